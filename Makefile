@@ -1,0 +1,22 @@
+# The two commands of the README: `make run` (main demo) and `make test` (whole test suite).
+# Both create/update the virtualenv .venv/ first (scripts/setup_env.sh; fast when nothing changed).
+PY := .venv/bin/python
+export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
+export RMW_IMPLEMENTATION ?= rmw_fastrtps_cpp
+
+.PHONY: venv run test bench reproduce clean
+
+venv:
+	@scripts/setup_env.sh
+
+run: venv
+	$(PY) -m brachiation_common.smoke
+
+test: venv
+	$(PY) -m pytest test
+
+bench: venv
+	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+
+clean:
+	rm -rf .venv build install log out

@@ -1,0 +1,19 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>brachiation_estimator</name>
+  <version>0.1.0</version>
+  <description>H-infinity Kalman filter and estimator node: reconstructs joint rates from joint angles.</description>
+  <maintainer email="dev@example.com">brachiation developers</maintainer>
+  <license>Apache-2.0</license>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>brachiation_msgs</exec_depend>
+  <exec_depend>brachiation_model</exec_depend>
+  <exec_depend>brachiation_common</exec_depend>
+  <test_depend>python3-pytest</test_depend>
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

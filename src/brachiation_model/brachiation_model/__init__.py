@@ -1,0 +1,1 @@
+"""brachiation_model package."""

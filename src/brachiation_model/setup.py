@@ -1,0 +1,26 @@
+"""Build script of the ament_python package ``brachiation_model``."""
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = 'brachiation_model'
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
+        ('share/' + PACKAGE, ['package.xml']),
+        ('share/' + PACKAGE + '/config', glob('config/*.yaml')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='brachiation developers',
+    maintainer_email='dev@example.com',
+    description='ROS-free model of the 3-link underactuated brachiation robot: parameters, equations of motion, exact Jacobians.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [],
+    },
+)

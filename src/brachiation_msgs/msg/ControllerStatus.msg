@@ -1,0 +1,36 @@
+# Status of one tick of the nonlinear H-infinity controller (brachiation_control/controller_node).
+# Published every tick on `controller_status`, beside the effort command.
+
+std_msgs/Header header              # stamp: time of the tick (sim time when /clock drives it)
+
+# --- state of the loop ---
+uint8 MODE_IDLE=0                   # no (fresh) state estimate: zero torque commanded
+uint8 MODE_ACTIVE=1                 # feedback control running
+uint8 MODE_FAULT=2                  # no valid gain available: safe (zero) torque commanded
+uint8 mode                          # one of MODE_*
+string controller_type              # "hinf" | "lqr" | "pd"
+uint64 tick                         # ticks since start (count)
+
+# --- Riccati solve of this tick ---
+bool riccati_ok                     # true: this tick's solve succeeded and verified
+bool gain_reused                    # true: this tick used the last good gain (solve failed)
+uint32 riccati_failures             # failed solves since start (count)
+float64 riccati_residual            # relative residual ||Ric(P)||_F / ||Q||_F (dimensionless)
+float64 solve_time_us               # wall time of linearize + Riccati + gain (microseconds)
+uint32 solver_iterations            # Newton-Kleinman iterations (0: Schur solve)
+float64 p_min_eigenvalue            # smallest eigenvalue of P (same unit as P; > 0 required)
+float64 rho                         # attenuation level used this tick (dimensionless)
+
+# --- gain and Lyapunov function ---
+float64[] gain                      # K = (1/r) B^T P, row-major (N*m per state unit)
+uint32 gain_rows                    # rows of K (number of inputs, 2)
+uint32 gain_cols                    # columns of K (number of states, 6)
+float64 lyapunov_value              # V = 1/2 e^T P e with e = x_hat - x_d
+
+# --- command ---
+float64[] tracking_error            # e = x_hat - x_d, [rad, rad/s, rad, rad/s, rad, rad/s]
+float64[] effort_unclipped          # u before limits [N*m]
+float64[] effort                    # u sent (after limits) [N*m]
+bool[] saturated                    # per input: true where the limit clipped u
+
+string message                      # human-readable summary, empty when all is well

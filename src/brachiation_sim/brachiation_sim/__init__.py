@@ -1,0 +1,1 @@
+"""brachiation_sim package."""

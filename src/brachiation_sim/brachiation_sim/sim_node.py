@@ -1,0 +1,1 @@
+"""Simulator node (written in issue 3)."""

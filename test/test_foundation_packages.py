@@ -1,0 +1,38 @@
+"""Every package imports; the ROS-free cores import with rclpy made unimportable."""
+import importlib
+import subprocess
+import sys
+
+import pytest
+
+ALL_MODULES = ['brachiation_model', 'brachiation_common', 'brachiation_sim',
+               'brachiation_estimator', 'brachiation_control', 'brachiation_msgs.msg']
+
+# The numerics: they must never need ROS (so they can be tested, benchmarked and reused alone).
+ROS_FREE_MODULES = ['brachiation_model']
+
+
+@pytest.mark.parametrize('module', ALL_MODULES)
+def test_package_imports(module):
+    importlib.import_module(module)
+
+
+@pytest.mark.parametrize('module', ROS_FREE_MODULES)
+def test_core_imports_without_rclpy(module):
+    code = (
+        "import sys\n"
+        "for name in ('rclpy', 'rosidl_runtime_py', 'std_msgs', 'sensor_msgs', 'brachiation_msgs'):\n"
+        "    sys.modules[name] = None  # makes `import name` raise ImportError\n"
+        f"import {module}\n"
+        "loaded = sorted(m for m in sys.modules if m.startswith('rcl') and sys.modules[m])\n"
+        "assert not loaded, loaded\n")
+    result = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+
+
+@pytest.mark.parametrize('executable', ['sim_node', 'estimator_node', 'controller_node'])
+def test_node_executables_in_venv(executable):
+    from pathlib import Path
+
+    script = Path(sys.executable).parent / executable
+    assert script.is_file(), f'{script} missing: the console script was not installed'
