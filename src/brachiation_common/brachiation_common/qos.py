@@ -10,7 +10,9 @@ LOOP_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST, depth=10,
     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
-# Setpoints are rare and must reach a controller that starts later: keep the last one.
-LATCHED_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=1,
+# Setpoints are rare, may be stamped in the future (a schedule published at once), and must reach
+# a controller that starts later: transient-local with room for a whole schedule.
+MAX_SETPOINT_SCHEDULE = 100
+SETPOINT_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=MAX_SETPOINT_SCHEDULE,
     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)

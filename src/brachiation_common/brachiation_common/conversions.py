@@ -1,0 +1,100 @@
+"""Conversions between ROS messages and numpy arrays, with the checks done at the edge.
+
+Every ``*_from_*`` function raises :class:`MessageError` with a reason a log line can carry; the
+nodes reject the message, log the reason, count it in their status and keep their last good data.
+"""
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+
+class MessageError(ValueError):
+    """An incoming message the node cannot use; the text says why."""
+
+
+def seconds_to_stamp(seconds: float) -> Time:
+    """``builtin_interfaces/Time`` for a time in seconds (≥ 0)."""
+    nanoseconds = int(round(seconds * 1e9))
+    return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
+
+
+def stamp_to_seconds(stamp: Time) -> float:
+    """Seconds of a ``builtin_interfaces/Time``."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def _values_by_name(msg_names: Sequence[str], values: Sequence[float], wanted: Sequence[str],
+                    field: str) -> np.ndarray:
+    if len(values) != len(msg_names):
+        raise MessageError(
+            f'{field} has {len(values)} values for {len(msg_names)} joint names')
+    index = {name: i for i, name in enumerate(msg_names)}
+    if len(index) != len(msg_names):
+        raise MessageError(f'duplicate joint names {list(msg_names)}')
+    unknown = [name for name in msg_names if name not in wanted]
+    if unknown:
+        raise MessageError(f'unknown joint names {unknown} (expected {list(wanted)})')
+    missing = [name for name in wanted if name not in index]
+    if missing:
+        raise MessageError(f'missing joints {missing} in {list(msg_names)}')
+    result = np.array([values[index[name]] for name in wanted], dtype=float)
+    if not np.all(np.isfinite(result)):
+        raise MessageError(f'non-finite {field} {result.tolist()}')
+    return result
+
+
+def joint_positions(msg: JointState, joint_names: Sequence[str]) -> np.ndarray:
+    """Positions of ``joint_names`` (in that order) from a JointState that may list them in any order.
+
+    Raises
+    ------
+    MessageError
+        Unknown, missing or duplicate names, a length mismatch, or NaN/Inf positions.
+    """
+    return _values_by_name(msg.name, msg.position, joint_names, 'position')
+
+
+def joint_positions_velocities(msg: JointState, joint_names: Sequence[str]
+                               ) -> tuple[np.ndarray, np.ndarray]:
+    """Positions and velocities of ``joint_names`` from a JointState (checks as above)."""
+    positions = _values_by_name(msg.name, msg.position, joint_names, 'position')
+    velocities = _values_by_name(msg.name, msg.velocity, joint_names, 'velocity')
+    return positions, velocities
+
+
+def joint_state_msg(joint_names: Sequence[str], stamp: Time, positions: Sequence[float],
+                    velocities: Sequence[float] = (), efforts: Sequence[float] = ()) -> JointState:
+    """A JointState with the given fields (empty sequences stay empty)."""
+    msg = JointState()
+    msg.header.stamp = stamp
+    msg.name = list(joint_names)
+    msg.position = [float(v) for v in positions]
+    msg.velocity = [float(v) for v in velocities]
+    msg.effort = [float(v) for v in efforts]
+    return msg
+
+
+def efforts_from_msg(msg: Float64MultiArray, length: int) -> np.ndarray:
+    """The ``length`` finite values of an effort command, or :class:`MessageError`."""
+    if len(msg.data) != length:
+        raise MessageError(f'expected {length} efforts, got {len(msg.data)}')
+    values = np.array(msg.data, dtype=float)
+    if not np.all(np.isfinite(values)):
+        raise MessageError(f'non-finite efforts {values.tolist()}')
+    return values
+
+
+def efforts_msg(values: Sequence[float]) -> Float64MultiArray:
+    """A Float64MultiArray carrying ``values`` (the JointGroupEffortController command)."""
+    return Float64MultiArray(data=[float(v) for v in values])
+
+
+def finite(values: Sequence[float]) -> bool:
+    """True when every value is a finite float."""
+    return all(math.isfinite(v) for v in values)

@@ -1,0 +1,242 @@
+"""Physical parameters of the 3-link brachiation robot.
+
+:class:`RobotParams` is a frozen dataclass: a value object that can be shared between the plant,
+the observer and the controller (each may hold a *different* instance, e.g. a perturbed plant and a
+nominal model, which is how the paper's robustness study in Table 2 is run).
+
+The constants that the equations of motion need (sums of mass/length/inertia products) are computed
+once per instance, lazily, and cached on the instance (:func:`functools.cached_property`
+stores into the instance ``__dict__``, which a frozen non-slots dataclass allows). The hot-path
+functions in :mod:`brachiation_model.dynamics` read only that cached tuple.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import numbers
+from typing import Any, Mapping, Optional, Sequence
+
+from .errors import ModelParameterError
+
+__all__ = ['RobotParams']
+
+_MASSES = ('m1', 'm2', 'm3')
+_LENGTHS = ('l1', 'l2', 'l3')
+_INERTIAS = ('I1', 'I2', 'I3')
+_FRICTIONS = ('b1', 'b2', 'b3')
+
+
+def _real(name: str, value: Any) -> float:
+    """Return ``value`` as a float, or raise :class:`ModelParameterError` naming ``name``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ModelParameterError(
+            f'{name} must be a real number, got {value!r} ({type(value).__name__})')
+    value = float(value)
+    if not math.isfinite(value):
+        raise ModelParameterError(f'{name} must be finite, got {value!r}')
+    return value
+
+
+def _scale_triple(name: str, scale: Sequence[float]) -> tuple:
+    """Validate a 3-sequence of positive finite scale factors."""
+    try:
+        items = tuple(scale)
+    except TypeError:
+        raise ModelParameterError(
+            f'{name} must be a sequence of 3 positive numbers, got {scale!r}') from None
+    if len(items) != 3:
+        raise ModelParameterError(
+            f'{name} must have 3 entries (links 1, 2, 3), got {len(items)}: {scale!r}')
+    out = []
+    for i, s in enumerate(items):
+        s = _real(f'{name}[{i}]', s)
+        if s <= 0.0:
+            raise ModelParameterError(f'{name}[{i}] must be > 0, got {s!r}')
+        out.append(s)
+    return tuple(out)
+
+
+@dataclasses.dataclass(frozen=True)
+class RobotParams:
+    """Physical parameters of the planar 3-link brachiation robot (SI units).
+
+    Link 1 hangs from the gripper pivot; links 2 and 3 both hinge at the distal end of link 1.
+    Every link has its centre of mass at half its length.
+
+    Parameters
+    ----------
+    m1, m2, m3 : float
+        Link masses [kg], > 0. Defaults 1, 1, 0.5 (paper, Sec. 5).
+    l1, l2, l3 : float
+        Link lengths [m], > 0, with ``l1 >= l3`` and ``l2 >= l3`` (paper, Sec. 2).
+        Defaults 1, 1, 0.5.
+    I1, I2, I3 : float or None
+        Moments of inertia about each link's centre of mass [kg m^2], > 0. ``None`` (default)
+        means a uniform slender rod, ``I_i = m_i l_i^2 / 12``. The paper gives no values.
+    b1, b2, b3 : float
+        Viscous friction coefficients of joints 1..3 [N m s], >= 0. Default 0.1 each.
+    g : float
+        Gravitational acceleration [m/s^2], > 0, acting along -y. Default 9.81.
+
+    Raises
+    ------
+    ModelParameterError
+        If any value is not a finite real number or violates the constraints above; the message
+        names the field and the value.
+
+    Notes
+    -----
+    Instances are immutable and hashable. Use :meth:`replace`, :meth:`scaled` or
+    :meth:`from_mapping` to build variants. The inertias are resolved to floats at construction,
+    so ``replace(l1=2.0)`` keeps the old ``I1``; pass ``I1=None`` explicitly to re-derive the
+    uniform-rod default from the new mass and length.
+    """
+
+    m1: float = 1.0
+    m2: float = 1.0
+    m3: float = 0.5
+    l1: float = 1.0
+    l2: float = 1.0
+    l3: float = 0.5
+    I1: Optional[float] = None
+    I2: Optional[float] = None
+    I3: Optional[float] = None
+    b1: float = 0.1
+    b2: float = 0.1
+    b3: float = 0.1
+    g: float = 9.81
+
+    def __post_init__(self) -> None:
+        """Resolve default inertias, coerce to float and validate every field."""
+        set_ = object.__setattr__
+        for name in _MASSES + _LENGTHS:
+            value = _real(name, getattr(self, name))
+            if value <= 0.0:
+                raise ModelParameterError(f'{name} must be > 0, got {value!r}')
+            set_(self, name, value)
+        for i, name in enumerate(_INERTIAS):
+            value = getattr(self, name)
+            if value is None:
+                m = getattr(self, _MASSES[i])
+                length = getattr(self, _LENGTHS[i])
+                value = m * length * length / 12.0   # uniform slender rod about its CoM
+            value = _real(name, value)
+            if value <= 0.0:
+                raise ModelParameterError(f'{name} must be > 0, got {value!r}')
+            set_(self, name, value)
+        for name in _FRICTIONS:
+            value = _real(name, getattr(self, name))
+            if value < 0.0:
+                raise ModelParameterError(f'{name} must be >= 0, got {value!r}')
+            set_(self, name, value)
+        value = _real('g', self.g)
+        if value <= 0.0:
+            raise ModelParameterError(f'g must be > 0, got {value!r}')
+        set_(self, 'g', value)
+        if self.l3 > self.l1:
+            raise ModelParameterError(
+                f'l3 must be <= l1 (paper assumption), got l3={self.l3!r} > l1={self.l1!r}')
+        if self.l3 > self.l2:
+            raise ModelParameterError(
+                f'l3 must be <= l2 (paper assumption), got l3={self.l3!r} > l2={self.l2!r}')
+
+    # ------------------------------------------------------------------ constructors / variants
+    @classmethod
+    def field_names(cls) -> tuple:
+        """Names of all parameter fields, in declaration order."""
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    @classmethod
+    def from_mapping(cls, mapping: Mapping[str, Any]) -> 'RobotParams':
+        """Build parameters from a mapping (e.g. a YAML section or ROS parameters).
+
+        Missing keys take their defaults; ``I_i: None`` selects the uniform-rod inertia.
+
+        Raises
+        ------
+        ModelParameterError
+            If ``mapping`` is not a mapping, contains a key that is not a field (the message names
+            the key), or any value is invalid.
+        """
+        if not isinstance(mapping, Mapping):
+            raise ModelParameterError(
+                f'RobotParams.from_mapping expects a mapping, got {type(mapping).__name__}')
+        known = cls.field_names()
+        for key in mapping:
+            if key not in known:
+                raise ModelParameterError(
+                    f'unknown robot parameter {key!r}; expected one of {", ".join(known)}')
+        return cls(**dict(mapping))
+
+    def replace(self, **fields: Any) -> 'RobotParams':
+        """Return a copy with some fields changed (validated like the constructor).
+
+        Raises
+        ------
+        ModelParameterError
+            If a keyword is not a field (the message names it) or a value is invalid.
+        """
+        known = self.field_names()
+        for key in fields:
+            if key not in known:
+                raise ModelParameterError(
+                    f'unknown robot parameter {key!r}; expected one of {", ".join(known)}')
+        return dataclasses.replace(self, **fields)
+
+    def scaled(self, inertia_scale: Sequence[float] = (1.0, 1.0, 1.0),
+               mass_scale: Sequence[float] = (1.0, 1.0, 1.0)) -> 'RobotParams':
+        """Return a perturbed copy, e.g. for the paper's Table 2 robustness study.
+
+        ``m_i -> s^m_i m_i`` and ``I_i -> s^I_i s^m_i I_i``: scaling a link's mass with its
+        geometry unchanged scales its density, hence its inertia about the CoM by the same factor
+        (for the uniform-rod default this keeps ``I_i = m_i l_i^2 / 12`` exactly);
+        ``inertia_scale`` then multiplies the inertia on top of that. Lengths, friction and
+        gravity are unchanged. Table 2's "+40 %" is ``scaled(inertia_scale=(1.4, 1.4, 1.4))``.
+
+        Parameters
+        ----------
+        inertia_scale, mass_scale : sequence of 3 floats
+            Positive factors for links 1, 2, 3.
+
+        Raises
+        ------
+        ModelParameterError
+            If a scale sequence does not have 3 positive finite entries.
+        """
+        si = _scale_triple('inertia_scale', inertia_scale)
+        sm = _scale_triple('mass_scale', mass_scale)
+        return dataclasses.replace(
+            self,
+            m1=self.m1 * sm[0], m2=self.m2 * sm[1], m3=self.m3 * sm[2],
+            I1=self.I1 * sm[0] * si[0], I2=self.I2 * sm[1] * si[1], I3=self.I3 * sm[2] * si[2])
+
+    def as_dict(self) -> dict:
+        """Return all (resolved) fields as a plain ``dict`` of floats."""
+        return {name: getattr(self, name) for name in self.field_names()}
+
+    # ------------------------------------------------------------------ cached derived constants
+    @functools.cached_property
+    def _dyn(self) -> tuple:
+        """Constants of the equations of motion, computed once per instance.
+
+        ``(p1, a2, a3, h2, h3, d2, d3, g1, g2, g3, b1, b2, b3)`` with
+
+        - ``M11 = p1 + a2 cos(th2) + a3 cos(th3)``, ``M12 = d2 + h2 cos(th2)``,
+          ``M13 = d3 + h3 cos(th3)``, ``M22 = d2``, ``M33 = d3`` (``h_i = a_i / 2``);
+        - ``G1 = -(g1 cos th1 + g2 cos(th1+th2) + g3 cos(th1+th3))``, ``G2 = -g2 cos(th1+th2)``,
+          ``G3 = -g3 cos(th1+th3)``.
+        """
+        m1, m2, m3 = self.m1, self.m2, self.m3
+        l1, l2, l3 = self.l1, self.l2, self.l3
+        p1 = (m1 * l1 * l1 / 4.0 + self.I1 + m2 * (l1 * l1 + l2 * l2 / 4.0) + self.I2
+              + m3 * (l1 * l1 + l3 * l3 / 4.0) + self.I3)
+        a2 = m2 * l1 * l2
+        a3 = m3 * l1 * l3
+        d2 = m2 * l2 * l2 / 4.0 + self.I2
+        d3 = m3 * l3 * l3 / 4.0 + self.I3
+        g1 = self.g * (m1 / 2.0 + m2 + m3) * l1
+        g2 = self.g * m2 * l2 / 2.0
+        g3 = self.g * m3 * l3 / 2.0
+        return (p1, a2, a3, 0.5 * a2, 0.5 * a3, d2, d3, g1, g2, g3, self.b1, self.b2, self.b3)

@@ -1,0 +1,178 @@
+"""sim_node over real DDS: angles only, matches the integrator, lockstep determinism, limits,
+stale-command fallback and rejection of bad commands."""
+import math
+
+import numpy as np
+import pytest
+import rclpy
+import yaml
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from brachiation_common.parameters import NodeParameterError
+from brachiation_common.qos import LOOP_QOS
+from brachiation_model import RobotParams, integrate
+from brachiation_sim.sim_node import PARAMETER_SPECS, SimNode
+from conftest import CONFIG_DIR, spin_until
+
+DISPLACED = [1.2, 0.0, 0.3, 0.0, 0.1, 0.0]
+
+
+class Driver:
+    """Test peer: publishes effort commands, records joint_states and ground truth."""
+
+    def __init__(self, executor, context):
+        self.node = rclpy.create_node('sim_test_driver', context=context)
+        executor.add_node(self.node)
+        self.executor = executor
+        self.measured: list[JointState] = []
+        self.truth: list[JointState] = []
+        self.pub = self.node.create_publisher(Float64MultiArray, 'effort_controller/commands',
+                                              LOOP_QOS)
+        self.node.create_subscription(JointState, 'joint_states', self.measured.append, LOOP_QOS)
+        self.node.create_subscription(JointState, 'ground_truth/joint_states', self.truth.append,
+                                      LOOP_QOS)
+
+    def connect(self):
+        assert spin_until(self.executor, lambda: self.pub.get_subscription_count() > 0
+                          and self.measured and self.truth), 'sim_node not discovered'
+
+    def command(self, values):
+        self.pub.publish(Float64MultiArray(data=[float(v) for v in values]))
+
+    def lockstep(self, steps, values=(0.0, 0.0)):
+        """Send one command per received measurement, ``steps`` times; return the truth states."""
+        start = len(self.truth)
+        for k in range(steps):
+            self.command(values)
+            assert spin_until(self.executor, lambda: len(self.truth) >= start + k + 1), \
+                f'lockstep step {k} timed out'
+        return self.truth[start:start + steps]
+
+
+def make_sim(executor, context, **overrides):
+    params = [Parameter(name, value=value) for name, value in overrides.items()]
+    node = SimNode(context=context, parameter_overrides=params)
+    executor.add_node(node)
+    return node
+
+
+def test_joint_states_carry_angles_only(executor, ros_context):
+    make_sim(executor, ros_context, time_mode='lockstep')
+    driver = Driver(executor, ros_context)
+    driver.connect()
+    msg = driver.measured[-1]
+    assert list(msg.name) == ['joint1', 'joint2', 'joint3']
+    assert len(msg.position) == 3 and all(math.isfinite(p) for p in msg.position)
+    assert len(msg.velocity) == 0 and len(msg.effort) == 0, 'joint_states must hold angles only'
+    truth = driver.truth[-1]
+    assert len(truth.velocity) == 3 and len(truth.effort) == 3
+
+
+def test_free_fall_matches_pure_integrator(executor, ros_context):
+    make_sim(executor, ros_context, time_mode='lockstep', initial_state=DISPLACED, substeps=2)
+    driver = Driver(executor, ros_context)
+    driver.connect()
+    steps = 300
+    states = driver.lockstep(steps)
+    reference = integrate(np.array(DISPLACED), np.zeros(2), 0.001, steps, RobotParams(), substeps=2)
+    got = np.array([[m.position[0], m.velocity[0], m.position[1], m.velocity[1],
+                     m.position[2], m.velocity[2]] for m in states])
+    np.testing.assert_allclose(got, reference[1:], rtol=0, atol=1e-12)
+    assert abs(got[-1, 0] - DISPLACED[0]) > 0.01, 'the robot should have moved under gravity'
+    stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in states]
+    np.testing.assert_allclose(stamps, 0.001 * np.arange(1, steps + 1), atol=1e-9)
+
+
+def _noisy_lockstep_run(executor, context):
+    node = make_sim(executor, context, time_mode='lockstep', angle_noise_sigma=1e-3, seed=7)
+    driver = Driver(executor, context)
+    driver.connect()
+    start = len(driver.measured)
+    driver.lockstep(50, values=(1.0, -2.0))
+    assert spin_until(executor, lambda: len(driver.measured) >= start + 50)
+    result = [tuple(m.position) for m in driver.measured[start:start + 50]]
+    truth = [tuple(m.position) + tuple(m.velocity) for m in driver.truth[-50:]]
+    executor.remove_node(node)
+    executor.remove_node(driver.node)
+    node.destroy_node()
+    driver.node.destroy_node()
+    return result, truth
+
+
+def test_lockstep_is_deterministic_run_to_run(executor, ros_context):
+    first = _noisy_lockstep_run(executor, ros_context)
+    second = _noisy_lockstep_run(executor, ros_context)
+    assert first == second, 'two lockstep runs with the same seed differ'
+
+
+def test_torque_limits_are_applied(executor, ros_context):
+    make_sim(executor, ros_context, time_mode='lockstep', torque_limits=[50.0, 80.0])
+    driver = Driver(executor, ros_context)
+    driver.connect()
+    state = driver.lockstep(1, values=(500.0, -500.0))[0]
+    assert list(state.effort) == [50.0, -80.0, 0.0]
+    state = driver.lockstep(1, values=(10.0, -20.0))[0]
+    assert list(state.effort) == [10.0, -20.0, 0.0]
+
+
+def test_stale_command_falls_back_to_zero_torque(executor, ros_context):
+    node = make_sim(executor, ros_context, time_mode='realtime', command_timeout=0.05)
+    driver = Driver(executor, ros_context)
+    driver.connect()
+    assert node.command_stale, 'no command yet: the plant must run on zero torque'
+    driver.command((5.0, 6.0))
+    assert spin_until(executor, lambda: list(driver.truth[-1].effort) == [5.0, 6.0, 0.0]), \
+        'command not applied'
+    assert not node.command_stale
+    assert spin_until(executor, lambda: node.command_stale, timeout=2.0), 'staleness not detected'
+    assert spin_until(executor, lambda: list(driver.truth[-1].effort) == [0.0, 0.0, 0.0])
+
+
+@pytest.mark.parametrize('bad', [[1.0], [1.0, 2.0, 3.0], [math.nan, 1.0], [1.0, math.inf], []])
+def test_bad_commands_are_rejected_and_keep_the_torque(executor, ros_context, bad):
+    node = make_sim(executor, ros_context, time_mode='lockstep')
+    driver = Driver(executor, ros_context)
+    driver.connect()
+    driver.lockstep(1, values=(3.0, 4.0))
+    count = len(driver.truth)
+    driver.command(bad)
+    assert spin_until(executor, lambda: node.sim.rejected_commands == 1), 'bad command not seen'
+    executor.spin_once(timeout_sec=0.05)
+    assert len(driver.truth) == count, 'a rejected command must not advance the lockstep plant'
+    assert node.sim.applied_torque.tolist() == [3.0, 4.0]
+    state = driver.lockstep(1, values=(3.0, 4.0))[0]
+    assert list(state.effort) == [3.0, 4.0, 0.0]
+
+
+def test_yaml_matches_declared_defaults():
+    values = yaml.safe_load((CONFIG_DIR / 'sim.yaml').read_text())['sim_node']['ros__parameters']
+
+    def flatten(tree, prefix=''):
+        for key, value in tree.items():
+            if isinstance(value, dict):
+                yield from flatten(value, f'{prefix}{key}.')
+            else:
+                yield f'{prefix}{key}', value
+
+    flat = dict(flatten(values))
+    defaults = {spec.name: spec.default for spec in PARAMETER_SPECS}
+    assert set(flat) == set(defaults)
+    for name, value in flat.items():
+        assert value == pytest.approx(defaults[name], abs=1e-15), name
+
+
+def test_yaml_file_starts_the_node(executor, ros_context):
+    node = SimNode(context=ros_context,
+                   cli_args=['--ros-args', '--params-file', str(CONFIG_DIR / 'sim.yaml')])
+    executor.add_node(node)
+    assert node.config.step_size == 0.001 and node.config.torque_limits == (200.0, 300.0)
+
+
+@pytest.mark.parametrize('name, value', [('step_size', -1.0), ('substeps', 0),
+                                         ('initial_state', [0.0] * 5), ('plant.m1', -1.0),
+                                         ('time_mode', 'sometimes'), ('torque_limits', [1.0, 0.0])])
+def test_bad_parameters_stop_start_up(ros_context, name, value):
+    with pytest.raises(NodeParameterError, match=name.split('.')[-1]):
+        SimNode(context=ros_context, parameter_overrides=[Parameter(name, value=value)])
