@@ -1,36 +1,38 @@
-# Parameters of sim_node (brachiation_sim). Usage:
+# Parameters of sim_node (brachiation_sim), generated from its declared defaults by
+# scripts/gen_node_configs.py. Usage:
 #   sim_node --ros-args --params-file config/sim.yaml
-# Every value here equals the node's built-in default (test_sim_node.py checks that); edit a copy.
+# Edit a copy to change values; bad values stop the node with a message naming them.
 sim_node:
   ros__parameters:
-    time_mode: realtime          # 'realtime' (wall timer) or 'lockstep' (one step per command)
-    step_size: 0.001             # simulation step Ts [s] (1 kHz)
-    substeps: 1                  # RK4 sub-steps per step
-    # x(0) = [th1, th1_dot, th2, th2_dot, th3, th3_dot] [rad, rad/s]: 0.1 rad off setpoint 1
-    initial_state: [0.7283185307179586, 0.0, 1.3566370614359173, 0.0, 1.042477796076938, 0.0]
-    torque_limits: [200.0, 300.0]  # |T1|, |T2| [N*m] (the paper's ranges)
-    command_timeout: 0.1         # older command -> zero torque [s]
-    angle_noise_sigma: 0.0       # Gaussian noise on published angles [rad]
-    seed: 0                      # noise seed
-    publish_ground_truth: true   # ground_truth/joint_states (evaluation only)
-    lockstep_resend_period: 0.2  # lockstep: re-send the last measurement while waiting [s]
-    disturbance:                 # external torque on [T1, T2] for start <= t < end
-      torque: [0.0, 0.0]         # [N*m]
-      start: 0.0                 # [s]
-      end: 0.0                   # [s]
-    plant:                       # the TRUE robot (may differ from the controller's model)
-      m1: 1.0                    # [kg]
-      m2: 1.0
-      m3: 0.5
-      l1: 1.0                    # [m]
-      l2: 1.0
-      l3: 0.5
-      I1: 0.0                    # [kg*m^2]; 0 = uniform rod m*l^2/12
-      I2: 0.0
-      I3: 0.0
-      b1: 0.1                    # viscous friction [N*m*s]
-      b2: 0.1
-      b3: 0.1
-      g: 9.81                    # [m/s^2]
-      inertia_scale: [1.0, 1.0, 1.0]  # factors on I1..I3 (Table 2 study: 1.0 ... 1.6)
-      mass_scale: [1.0, 1.0, 1.0]     # factors on m1..m3
+    time_mode: "realtime"  # 'realtime' or 'lockstep'
+    step_size: 0.001  # simulation step Ts [s]
+    substeps: 1  # RK4 sub-steps per step [-]
+    initial_state: [0.7283185307179586, 0.0, 1.3566370614359173, 0.0, 1.042477796076938, 0.0]  # x(0) = [th1, th1_dot, th2, th2_dot, th3, th3_dot] [rad, rad/s]
+    torque_limits: [200.0, 300.0]  # actuator limits |T1|, |T2| [N*m]
+    command_timeout: 0.1  # a command older than this is stale: zero torque [s]
+    angle_noise_sigma: 0.0  # std of Gaussian noise on published angles [rad]
+    seed: 0  # seed of the measurement noise [-]
+    publish_ground_truth: true  # publish ground_truth/joint_states
+    autostart: true  # start stepping at once (false: wait for the ~/start service)
+    end_time: 0.0  # stop stepping at this simulated time; 0: never [s]
+    lockstep_resend_period: 0.2  # lockstep: re-send the last measurement while no command came [s]
+    disturbance:
+      torque: [0.0, 0.0]  # external torque added to [T1, T2] after the limits [N*m]
+      start: 0.0  # disturbance on from this simulated time [s]
+      end: 0.0  # disturbance off from this simulated time [s]
+    plant:
+      m1: 1.0  # mass of link 1 [kg]
+      m2: 1.0  # mass of link 2 [kg]
+      m3: 0.5  # mass of link 3 [kg]
+      l1: 1.0  # length of link 1 [m]
+      l2: 1.0  # length of link 2 [m]
+      l3: 0.5  # length of link 3 [m]
+      I1: 0.0  # inertia about the CoM of link 1 [kg*m^2 (0: uniform rod m*l^2/12)]
+      I2: 0.0  # inertia about the CoM of link 2 [kg*m^2 (0: uniform rod m*l^2/12)]
+      I3: 0.0  # inertia about the CoM of link 3 [kg*m^2 (0: uniform rod m*l^2/12)]
+      b1: 0.1  # viscous friction of joint 1 [N*m*s]
+      b2: 0.1  # viscous friction of joint 2 [N*m*s]
+      b3: 0.1  # viscous friction of joint 3 [N*m*s]
+      g: 9.81  # gravitational acceleration [m/s^2]
+      inertia_scale: [1.0, 1.0, 1.0]  # factors on I1, I2, I3 (e.g. 1.6 = +60 %) [-]
+      mass_scale: [1.0, 1.0, 1.0]  # factors on m1, m2, m3 [-]

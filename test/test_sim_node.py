@@ -5,7 +5,6 @@ import math
 import numpy as np
 import pytest
 import rclpy
-import yaml
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -146,23 +145,6 @@ def test_bad_commands_are_rejected_and_keep_the_torque(executor, ros_context, ba
     assert list(state.effort) == [3.0, 4.0, 0.0]
 
 
-def test_yaml_matches_declared_defaults():
-    values = yaml.safe_load((CONFIG_DIR / 'sim.yaml').read_text())['sim_node']['ros__parameters']
-
-    def flatten(tree, prefix=''):
-        for key, value in tree.items():
-            if isinstance(value, dict):
-                yield from flatten(value, f'{prefix}{key}.')
-            else:
-                yield f'{prefix}{key}', value
-
-    flat = dict(flatten(values))
-    defaults = {spec.name: spec.default for spec in PARAMETER_SPECS}
-    assert set(flat) == set(defaults)
-    for name, value in flat.items():
-        assert value == pytest.approx(defaults[name], abs=1e-15), name
-
-
 def test_yaml_file_starts_the_node(executor, ros_context):
     node = SimNode(context=ros_context,
                    cli_args=['--ros-args', '--params-file', str(CONFIG_DIR / 'sim.yaml')])
@@ -176,3 +158,40 @@ def test_yaml_file_starts_the_node(executor, ros_context):
 def test_bad_parameters_stop_start_up(ros_context, name, value):
     with pytest.raises(NodeParameterError, match=name.split('.')[-1]):
         SimNode(context=ros_context, parameter_overrides=[Parameter(name, value=value)])
+
+
+def test_autostart_false_waits_for_start_service_and_stops_at_end_time(executor, ros_context):
+    from std_srvs.srv import Trigger
+
+    node = make_sim(executor, ros_context, time_mode='lockstep', autostart=False, end_time=0.005)
+    driver = Driver(executor, ros_context)
+    assert spin_until(executor, lambda: driver.pub.get_subscription_count() > 0)
+    executor.spin_once(timeout_sec=0.3)
+    assert not driver.measured, 'nothing may be published before ~/start'
+    client = driver.node.create_client(Trigger, '/sim_node/start')
+    assert client.wait_for_service(timeout_sec=5.0)
+    future = client.call_async(Trigger.Request())
+    executor.spin_until_future_complete(future, timeout_sec=5.0)
+    assert future.result().success
+    assert spin_until(executor, lambda: driver.truth), 'no measurement after ~/start'
+    driver.lockstep(5)
+    driver.command((0.0, 0.0))
+    executor.spin_once(timeout_sec=0.1)
+    assert node.sim.steps == 5 and not node.running, 'must stop at end_time = 5 steps'
+    assert len(driver.truth) == 6
+
+
+def test_reset_service_restores_the_initial_state(executor, ros_context):
+    from std_srvs.srv import Trigger
+
+    node = make_sim(executor, ros_context, time_mode='lockstep', initial_state=DISPLACED)
+    driver = Driver(executor, ros_context)
+    driver.connect()
+    driver.lockstep(20)
+    assert node.sim.time > 0
+    client = driver.node.create_client(Trigger, '/sim_node/reset')
+    assert client.wait_for_service(timeout_sec=5.0)
+    future = client.call_async(Trigger.Request())
+    executor.spin_until_future_complete(future, timeout_sec=5.0)
+    assert future.result().success and node.sim.time == 0.0
+    assert node.sim.state.tolist() == DISPLACED

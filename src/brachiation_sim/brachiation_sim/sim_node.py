@@ -11,6 +11,8 @@ pub ``ground_truth/joint_states`` (sensor_msgs/JointState): true positions [rad]
 pub ``/clock`` (rosgraph_msgs/Clock): simulated time.
 pub ``/diagnostics`` (diagnostic_msgs/DiagnosticArray): command health, once per second.
 srv ``~/reset`` (std_srvs/Trigger): back to the initial state at t = 0.
+srv ``~/start`` (std_srvs/Trigger): start stepping (with ``autostart: false``, so that a recorder
+    and the other nodes can be connected before the first measurement goes out).
 
 Time modes: ``realtime`` steps the plant on a wall timer every ``step_size``; ``lockstep`` steps it
 exactly once per received command (deterministic, faster than real time) and re-sends the last
@@ -54,6 +56,10 @@ PARAMETER_SPECS = [
                   'std of Gaussian noise on published angles [rad]', 0.0, 1.0),
     ParameterSpec('seed', DEFAULTS.seed, 'seed of the measurement noise [-]', 0, 2**31 - 1),
     ParameterSpec('publish_ground_truth', True, 'publish ground_truth/joint_states'),
+    ParameterSpec('autostart', True,
+                  'start stepping at once (false: wait for the ~/start service)'),
+    ParameterSpec('end_time', 0.0, 'stop stepping at this simulated time; 0: never [s]',
+                  0.0, 1e9),
     ParameterSpec('lockstep_resend_period', 0.2,
                   'lockstep: re-send the last measurement while no command came [s]', 0.01, 10.0),
     ParameterSpec('disturbance.torque', list(DEFAULTS.disturbance_torque),
@@ -104,6 +110,9 @@ class SimNode(Node):
         self.create_subscription(Float64MultiArray, 'effort_controller/commands',
                                  self._on_command, LOOP_QOS)
         self.create_service(Trigger, '~/reset', self._on_reset)
+        self.create_service(Trigger, '~/start', self._on_start)
+        self._end_time = values['end_time'] if values['end_time'] > 0 else float('inf')
+        self.running = bool(values['autostart'])
 
         self._last_command_wall: float | None = None
         self._stale = True
@@ -114,7 +123,8 @@ class SimNode(Node):
         else:
             self.create_timer(self.config.step_size, self._realtime_step, clock=self._wall)
         self.create_timer(1.0, self._publish_diagnostics, clock=self._wall)
-        self._publish()
+        if self.running:
+            self._publish()
         self.get_logger().info(
             f'{self.config.time_mode.value} simulation, Ts={self.config.step_size} s x '
             f'{self.config.substeps} RK4 substeps, limits {self.config.torque_limits} N*m, '
@@ -130,15 +140,28 @@ class SimNode(Node):
                 throttle_duration_sec=1.0)
             return
         self._last_command_wall = self._now_wall()
+        if not self.running:
+            return
         if self._stale:
             self.get_logger().info('receiving effort commands')
         self._stale = False
         if self.config.time_mode is TimeMode.LOCKSTEP:
             self._awaiting_command = False
-            self.sim.step()
-            self._publish()
+            self._step()
+
+    def _step(self) -> None:
+        """Advance one step and publish it, unless the end time has been reached."""
+        if self.sim.time >= self._end_time - 0.5 * self.config.step_size:
+            if self.running:
+                self.get_logger().info(f'end time {self._end_time} s reached: stopped')
+            self.running = False
+            return
+        self.sim.step()
+        self._publish()
 
     def _realtime_step(self) -> None:
+        if not self.running:
+            return
         if self._last_command_wall is not None and not self._stale and \
                 self._now_wall() - self._last_command_wall > self.config.command_timeout:
             self._stale = True
@@ -146,11 +169,10 @@ class SimNode(Node):
                 f'effort command stale (> {self.config.command_timeout} s): zero torque')
         if self._stale:
             self.sim.hold_zero_torque()
-        self.sim.step()
-        self._publish()
+        self._step()
 
     def _resend(self) -> None:
-        if self._awaiting_command:
+        if self._awaiting_command and self.running:
             self._publish(resend=True)
         self._awaiting_command = True
 
@@ -158,9 +180,22 @@ class SimNode(Node):
         self.sim.reset()
         self._stale = True
         self._last_command_wall = None
-        self._publish()
+        if self.running:
+            self._publish()
         response.success = True
         response.message = 'simulation reset to the initial state at t = 0'
+        return response
+
+    def start(self) -> None:
+        """Start stepping (and publish the current measurement)."""
+        if not self.running:
+            self.running = True
+            self._publish()
+
+    def _on_start(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        self.start()
+        response.success = True
+        response.message = 'simulation running'
         return response
 
     # --- publishing ------------------------------------------------------------------------
