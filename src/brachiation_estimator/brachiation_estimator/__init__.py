@@ -1,1 +1,12 @@
 """brachiation_estimator package."""
+
+from .filter_config import FilterConfig, FilterConfigError
+from .hinf_filter import (
+    FilterHealth, FilterInputError, HInfinityKalmanFilter, UpdateInfo, discretize_jacobian,
+    discretize_process_noise, hinf_predict, hinf_update, measurement_matrix)
+
+__all__ = [
+    'FilterConfig', 'FilterConfigError', 'FilterHealth', 'FilterInputError',
+    'HInfinityKalmanFilter', 'UpdateInfo', 'hinf_predict', 'hinf_update',
+    'discretize_jacobian', 'discretize_process_noise', 'measurement_matrix',
+]

@@ -1,0 +1,35 @@
+# Parameters of estimator_node (brachiation_estimator), generated from its declared defaults by
+# scripts/gen_node_configs.py. Usage:
+#   estimator_node --ros-args --params-file config/estimator.yaml
+# Edit a copy to change values; bad values stop the node with a message naming them.
+estimator_node:
+  ros__parameters:
+    theta: 10.0  # H-infinity level theta (0: Kalman filter)
+    W: [0.0, 1.0, 0.0, 1.0, 0.0, 1.0]  # diagonal of the error weight W (6)
+    Q: [1.0e-08, 1.0, 1.0e-08, 1.0, 1.0e-08, 1.0]  # diagonal of the continuous process-noise intensity Q (6) [rad^2/s, rad^2/s^3]
+    R: [1.0e-06, 1.0e-06, 1.0e-06]  # diagonal of the angle-noise covariance R (3) [rad^2]
+    P0: [0.01, 0.02, 0.01, 0.02, 0.01, 0.02]  # diagonal of the initial covariance (6)
+    x0: [1.5707963267948966, 0.0, 0.0, 0.0, 0.0, 0.0]  # initial estimate [rad, rad/s] (see init_from_first_measurement)
+    init_from_first_measurement: true  # start from the first measured angles with zero rates instead of x0
+    rate: 1000.0  # nominal measurement rate: a longer gap is predicted in steps of 1/rate [Hz]
+    max_gap: 1.0  # a longer gap between measurements restarts the filter [s]
+    torque_limits: [200.0, 300.0]  # actuator limits |T1|, |T2| [N*m]
+    phi_method: "taylor2"  # 'taylor2' or 'expm' discretization
+    substeps: 1  # RK4 substeps of the prediction [-]
+    existence_margin: 0.1  # margin of the existence condition check [-]
+    model:
+      m1: 1.0  # mass of link 1 [kg]
+      m2: 1.0  # mass of link 2 [kg]
+      m3: 0.5  # mass of link 3 [kg]
+      l1: 1.0  # length of link 1 [m]
+      l2: 1.0  # length of link 2 [m]
+      l3: 0.5  # length of link 3 [m]
+      I1: 0.0  # inertia about the CoM of link 1 [kg*m^2 (0: uniform rod m*l^2/12)]
+      I2: 0.0  # inertia about the CoM of link 2 [kg*m^2 (0: uniform rod m*l^2/12)]
+      I3: 0.0  # inertia about the CoM of link 3 [kg*m^2 (0: uniform rod m*l^2/12)]
+      b1: 0.1  # viscous friction of joint 1 [N*m*s]
+      b2: 0.1  # viscous friction of joint 2 [N*m*s]
+      b3: 0.1  # viscous friction of joint 3 [N*m*s]
+      g: 9.81  # gravitational acceleration [m/s^2]
+      inertia_scale: [1.0, 1.0, 1.0]  # factors on I1, I2, I3 (e.g. 1.6 = +60 %) [-]
+      mass_scale: [1.0, 1.0, 1.0]  # factors on m1, m2, m3 [-]

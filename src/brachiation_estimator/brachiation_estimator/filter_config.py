@@ -1,0 +1,309 @@
+"""Validated, immutable configuration of the H-infinity Kalman filter.
+
+:class:`FilterConfig` is the only way tuning enters :class:`~.hinf_filter.HInfinityKalmanFilter`:
+a node (or a test, or a YAML scenario) builds one, every field is checked once here, and the
+filter core never re-validates on its hot path. Every validation failure raises
+:class:`FilterConfigError` whose message starts with the offending field name and which carries
+that name in :attr:`FilterConfigError.field`.
+
+Matrices may be given as a scalar (``s I``), a 1-D diagonal or a full square matrix; they are
+stored as read-only ``float64`` ndarrays of full shape.
+
+Units (state ``x = [th1, dth1, th2, dth2, th3, dth3]`` in rad and rad/s, ``y = [th1, th2, th3]``
+in rad):
+
+- ``Q``: *continuous-time* process-noise intensity ``E[w(t) w(s)^T] = Q delta(t - s)``; rows of
+  angles in rad^2/s, rows of rates in (rad/s)^2/s = rad^2/s^3. The filter discretizes it per step
+  (``Q_d = dt (I + A dt/2) Q (I + A dt/2)^T``), so the tuning does not depend on the sample period.
+- ``R``: discrete measurement-noise covariance of one sample, rad^2.
+- ``P0``: covariance of the initial estimate ``x0``, rad^2 and (rad/s)^2.
+- ``W``, ``theta``: the H-infinity weight and level; ``theta W`` is subtracted from the
+  information matrix ``P^-1``, so ``theta W`` has units of ``P^-1`` (1/rad^2, s^2/rad^2).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import numbers
+from typing import Any, Mapping, Tuple
+
+import numpy as np
+
+from brachiation_model import ANGLE_INDICES, RobotParams
+
+__all__ = [
+    'FilterConfig',
+    'FilterConfigError',
+    'N_STATES',
+    'N_INPUTS',
+    'PHI_METHODS',
+    'DEFAULT_X0',
+    'full_matrix',
+    'check_definite',
+]
+
+N_STATES = 6   # [th1, dth1, th2, dth2, th3, dth3]
+N_INPUTS = 2   # [T1, T2] in N m (joint 3 is passive)
+PHI_METHODS = ('taylor2', 'expm')
+
+#: Default initial estimate: the robot hanging straight down at rest (rad, rad/s).
+DEFAULT_X0 = (math.pi / 2.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+# ---------------------------------------------------------------------------- default tuning
+# Chosen for Ts = 1 ms and angle-only measurements (encoder-grade noise sigma ~ 1e-3 rad); the
+# reasoning and the measured performance are in docs/estimator.md.
+_SIGMA_ANGLE = 1.0e-3            # rad, assumed angle-measurement noise standard deviation
+_DEFAULT_R = (_SIGMA_ANGLE ** 2,) * 3                 # rad^2
+_Q_ANGLE = 1.0e-8                # rad^2/s: angles integrate the rates (kinematics exact)
+_Q_RATE = 1.0                    # rad^2/s^3: unmodelled joint accelerations (friction, inertia)
+_DEFAULT_Q = (_Q_ANGLE, _Q_RATE) * 3
+_DEFAULT_P0 = (1.0e-2, 2.0e-2) * 3  # rad^2, (rad/s)^2: 0.1 rad, 0.14 rad/s (starts near rest)
+_DEFAULT_W = (0.0, 1.0, 0.0, 1.0, 0.0, 1.0)           # weight the rates (what we estimate)
+_DEFAULT_THETA = 10.0            # s^2/rad^2 with W above: ~1/3 of the steady-state limit (~31)
+_DEFAULT_MARGIN = 0.1            # existence condition checked at theta / (1 - margin)
+
+
+class FilterConfigError(ValueError):
+    """An invalid filter configuration value.
+
+    Attributes
+    ----------
+    field : str
+        Name of the offending :class:`FilterConfig` field (also the start of the message).
+    """
+
+    def __init__(self, field: str, message: str) -> None:
+        super().__init__(f'{field}: {message}')
+        self.field = field
+
+
+def full_matrix(field: str, value: Any, n: int) -> np.ndarray:
+    """Return ``value`` (scalar, length-``n`` diagonal or ``n x n``) as a full float matrix.
+
+    Raises
+    ------
+    FilterConfigError
+        Naming ``field``, if the value is not numeric, has the wrong shape, is non-finite or is
+        not symmetric.
+    """
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError) as error:
+        raise FilterConfigError(field, f'must be numeric, got {value!r}') from error
+    if arr.ndim == 0:
+        arr = float(arr) * np.eye(n)
+    elif arr.ndim == 1:
+        if arr.shape != (n,):
+            raise FilterConfigError(
+                field, f'diagonal must have {n} entries, got shape {arr.shape}')
+        arr = np.diag(arr)
+    elif arr.shape != (n, n):
+        raise FilterConfigError(
+            field, f'must be a scalar, a {n}-vector (diagonal) or a {n}x{n} matrix, '
+                   f'got shape {arr.shape}')
+    if not np.all(np.isfinite(arr)):
+        raise FilterConfigError(field, 'must be finite (no NaN or inf)')
+    scale = max(1.0, float(np.max(np.abs(arr))))
+    if np.max(np.abs(arr - arr.T)) > 1e-12 * scale:
+        raise FilterConfigError(field, 'must be symmetric')
+    return 0.5 * (arr + arr.T)
+
+
+def check_definite(field: str, arr: np.ndarray, strict: bool) -> None:
+    """Raise unless ``arr`` is positive definite (``strict``) or positive semidefinite."""
+    eig = np.linalg.eigvalsh(arr)
+    tol = 1e-12 * max(1.0, float(np.max(np.abs(eig))))
+    if strict and eig[0] <= 0.0:
+        raise FilterConfigError(
+            field, f'must be positive definite, smallest eigenvalue is {eig[0]:.3g}')
+    if not strict and eig[0] < -tol:
+        raise FilterConfigError(
+            field, f'must be positive semidefinite, smallest eigenvalue is {eig[0]:.3g}')
+
+
+def _real(field: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise FilterConfigError(field, f'must be a real number, got {value!r}')
+    value = float(value)
+    if not math.isfinite(value):
+        raise FilterConfigError(field, f'must be finite, got {value!r}')
+    return value
+
+
+def _frozen(arr: np.ndarray) -> np.ndarray:
+    arr = np.ascontiguousarray(arr, dtype=float)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class FilterConfig:
+    """Tuning and model of the H-infinity Kalman filter (Simon 2006, ch. 11; paper eqs. 74-75).
+
+    Parameters
+    ----------
+    theta : float
+        H-infinity performance level ``theta >= 0`` [1/(units of W)]. ``theta = 0`` is the
+        (extended) Kalman filter. Default 10 s^2/rad^2, about a third of the value (~31) above
+        which the steady-state recursion at setpoint 1 has no solution.
+    W : scalar, (6,) diagonal or (6, 6)
+        Symmetric positive semidefinite weight of the estimation error in the H-infinity cost.
+        Default ``diag(0, 1, 0, 1, 0, 1)``: the rates, which are what the filter reconstructs.
+    Q : scalar, (6,) or (6, 6)
+        Continuous-time process-noise intensity, symmetric PSD (rad^2/s, rad^2/s^3).
+        Default ``diag(1e-8, 1, 1e-8, 1, 1e-8, 1)``.
+    R : scalar, (m,) or (m, m)
+        Measurement-noise covariance, symmetric positive definite (rad^2). Default ``1e-6 I3``.
+    P0 : scalar, (6,) or (6, 6)
+        Initial covariance, symmetric positive definite. Default ``diag(1e-2, 2e-2, ...)``
+        (0.1 rad, 0.14 rad/s standard deviations), small enough that the default ``theta``
+        needs no fallback during the start-up transient. Note that the existence condition needs
+        ``theta < (1 - existence_margin) / P0_rate`` at the first step, else the first steps
+        fall back to ``theta = 0``.
+    x0 : (6,)
+        Initial state estimate (rad, rad/s). Default hanging straight down at rest,
+        ``[pi/2, 0, 0, 0, 0, 0]``. Also the state a divergence resets to.
+    params : RobotParams
+        The filter's own (nominal) model parameters; the plant may differ. Default nominal.
+    measured_indices : tuple of int
+        State indices that are measured, ``C = I6[measured_indices, :]``. Default (0, 2, 4).
+    phi_method : {'taylor2', 'expm'}
+        Discretization of the Jacobian: ``I + A dt + (A dt)^2 / 2`` (default; relative error vs
+        expm median 7e-8, max 1.3e-6 at 1 kHz along a closed-loop run, see docs/estimator.md)
+        or :func:`scipy.linalg.expm`.
+    substeps : int
+        RK4 substeps per prediction of the state (>= 1). Default 1.
+    existence_margin : float
+        ``0 <= margin < 1``. The existence condition is checked at ``theta / (1 - margin)``
+        instead of ``theta``, which bounds the posterior covariance by ``P_KF / margin`` (the
+        Kalman posterior divided by the margin). Default 0.1; 0 is the bare condition.
+
+    Raises
+    ------
+    FilterConfigError
+        For any invalid field; the message and ``.field`` name it.
+    """
+
+    theta: float = _DEFAULT_THETA
+    W: Any = _DEFAULT_W
+    Q: Any = _DEFAULT_Q
+    R: Any = _DEFAULT_R
+    P0: Any = _DEFAULT_P0
+    x0: Any = DEFAULT_X0
+    params: RobotParams = dataclasses.field(default_factory=RobotParams)
+    measured_indices: Tuple[int, ...] = tuple(ANGLE_INDICES)
+    phi_method: str = 'taylor2'
+    substeps: int = 1
+    existence_margin: float = _DEFAULT_MARGIN
+
+    def __post_init__(self) -> None:
+        """Validate every field and store matrices as read-only full ``float64`` arrays."""
+        set_ = object.__setattr__
+        n = N_STATES
+
+        theta = _real('theta', self.theta)
+        if theta < 0.0:
+            raise FilterConfigError('theta', f'must be >= 0, got {theta!r}')
+        set_(self, 'theta', theta)
+
+        try:
+            raw = tuple(self.measured_indices)
+        except TypeError as error:
+            raise FilterConfigError(
+                'measured_indices', f'must be a sequence of ints, got {self.measured_indices!r}'
+            ) from error
+        if any(isinstance(i, bool) or not isinstance(i, numbers.Integral) for i in raw):
+            raise FilterConfigError(
+                'measured_indices', f'must contain only ints, got {self.measured_indices!r}')
+        idx = tuple(int(i) for i in raw)
+        if not idx or len(set(idx)) != len(idx) or min(idx) < 0 or max(idx) >= n:
+            raise FilterConfigError(
+                'measured_indices', f'must be distinct state indices in [0, {n}), got {idx!r}')
+        set_(self, 'measured_indices', idx)
+        m = len(idx)
+
+        for name, size, strict in (('W', n, False), ('Q', n, False),
+                                   ('R', m, True), ('P0', n, True)):
+            arr = full_matrix(name, getattr(self, name), size)
+            check_definite(name, arr, strict)
+            set_(self, name, _frozen(arr))
+
+        try:
+            x0 = np.array(self.x0, dtype=float)
+        except (TypeError, ValueError) as error:
+            raise FilterConfigError('x0', f'must be numeric, got {self.x0!r}') from error
+        if x0.shape != (n,):
+            raise FilterConfigError('x0', f'must have shape ({n},), got {x0.shape}')
+        if not np.all(np.isfinite(x0)):
+            raise FilterConfigError('x0', 'must be finite')
+        set_(self, 'x0', _frozen(x0))
+
+        if not isinstance(self.params, RobotParams):
+            raise FilterConfigError(
+                'params', f'must be a RobotParams, got {type(self.params).__name__}')
+        if self.phi_method not in PHI_METHODS:
+            raise FilterConfigError(
+                'phi_method', f'must be one of {PHI_METHODS}, got {self.phi_method!r}')
+        if (isinstance(self.substeps, bool) or not isinstance(self.substeps, numbers.Integral)
+                or self.substeps < 1):
+            raise FilterConfigError('substeps', f'must be an int >= 1, got {self.substeps!r}')
+        set_(self, 'substeps', int(self.substeps))
+        margin = _real('existence_margin', self.existence_margin)
+        if not 0.0 <= margin < 1.0:
+            raise FilterConfigError('existence_margin', f'must be in [0, 1), got {margin!r}')
+        set_(self, 'existence_margin', margin)
+
+    # ---------------------------------------------------------------------------- helpers
+    @property
+    def C(self) -> np.ndarray:
+        """Measurement matrix ``C = I6[measured_indices, :]`` (a new array)."""
+        return np.eye(N_STATES)[list(self.measured_indices), :]
+
+    @classmethod
+    def field_names(cls) -> tuple:
+        """Names of all configuration fields, in declaration order."""
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    @classmethod
+    def from_mapping(cls, mapping: Mapping[str, Any]) -> 'FilterConfig':
+        """Build a configuration from a mapping (YAML section, ROS parameters).
+
+        Missing keys take their defaults. ``params`` may be a :class:`RobotParams` or a mapping
+        passed to :meth:`RobotParams.from_mapping`.
+
+        Raises
+        ------
+        FilterConfigError
+            For an unknown key (named in the message) or any invalid value.
+        """
+        if not isinstance(mapping, Mapping):
+            raise FilterConfigError(
+                'config', f'from_mapping expects a mapping, got {type(mapping).__name__}')
+        known = cls.field_names()
+        kwargs = dict(mapping)
+        for key in kwargs:
+            if key not in known:
+                raise FilterConfigError(
+                    str(key), f'unknown filter parameter; expected one of {", ".join(known)}')
+        if isinstance(kwargs.get('params'), Mapping):
+            try:
+                kwargs['params'] = RobotParams.from_mapping(kwargs['params'])
+            except ValueError as error:
+                raise FilterConfigError('params', str(error)) from error
+        return cls(**kwargs)
+
+    def replace(self, **fields: Any) -> 'FilterConfig':
+        """Return a validated copy with some fields changed.
+
+        Raises
+        ------
+        FilterConfigError
+            For an unknown field name or an invalid value.
+        """
+        known = self.field_names()
+        for key in fields:
+            if key not in known:
+                raise FilterConfigError(
+                    key, f'unknown filter parameter; expected one of {", ".join(known)}')
+        return dataclasses.replace(self, **fields)

@@ -1,0 +1,270 @@
+"""The H-infinity filter's equations (paper eqs. 74-75) against independent textbook forms."""
+
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from brachiation_model import RobotParams, equilibrium_torque, linearize, rk4_step
+from brachiation_estimator import (
+    FilterConfig, FilterHealth, FilterInputError, HInfinityKalmanFilter, discretize_jacobian,
+    discretize_process_noise, hinf_predict, hinf_update, measurement_matrix)
+
+SETPOINT_1 = np.array([math.pi / 5, 2 * math.pi / 5, math.pi / 2 - math.pi / 5])
+C = measurement_matrix()
+W_RATES = np.diag([0.0, 1.0, 0.0, 1.0, 0.0, 1.0])
+DT = 1e-3  # s
+
+
+def rel(a, b):
+    """Relative Frobenius difference."""
+    return np.linalg.norm(np.asarray(a) - np.asarray(b)) / max(np.linalg.norm(b), 1e-300)
+
+
+def random_spd(rng, n=6, scale=None):
+    """A random SPD matrix with a moderate condition number (~1e3)."""
+    Qm, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    eig = np.logspace(-3, 0, n) if scale is None else scale
+    return Qm @ np.diag(eig) @ Qm.T
+
+
+def textbook_kf_update(x, P, y, R):
+    """Standard (extended) Kalman measurement update, written out independently."""
+    S = C @ P @ C.T + R
+    K = P @ C.T @ np.linalg.inv(S)
+    return x + K @ (y - C @ x), (np.eye(6) - K @ C) @ P, K
+
+
+def paper_update(x, P, y, R, W, theta):
+    """Eq. 74 exactly as printed, with explicit inverses."""
+    R_inv = np.linalg.inv(R)
+    D = np.linalg.inv(np.eye(6) - theta * W @ P + C.T @ R_inv @ C @ P)
+    K = P @ D @ C.T @ R_inv
+    return x + K @ (y - C @ x), P @ D, K
+
+
+def theta_limit(P, R, W):
+    """Largest theta with P^-1 - theta W + C^T R^-1 C > 0 (generalized eigenproblem)."""
+    M0 = np.linalg.inv(P) + C.T @ np.linalg.inv(R) @ C
+    return 1.0 / scipy.linalg.eigh(W, M0, eigvals_only=True).max()
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(1234)
+
+
+# --------------------------------------------------------------------------- measurement update
+@pytest.mark.parametrize('trial', range(5))
+def test_theta_zero_is_the_kalman_update(rng, trial):
+    x = rng.standard_normal(6)
+    P = random_spd(rng)
+    R = random_spd(rng, 3, scale=np.array([1e-6, 4e-6, 1e-5]))
+    y = C @ x + 1e-3 * rng.standard_normal(3)
+    x_kf, P_kf, K_kf = textbook_kf_update(x, P, y, R)
+    x_h, P_h, info = hinf_update(x, P, y, R, W_RATES, 0.0)
+    assert info.health == FilterHealth.OK and info.theta_used == 0.0
+    assert rel(K_kf, info.K) < 1e-12, 'gain differs from the Kalman gain'
+    assert rel(x_kf, x_h) < 1e-12, 'state update differs from the Kalman filter'
+    # the H-infinity form's P update is P^- D; equal to (I - K C) P^- at theta = 0
+    assert rel(P_kf, P_h) < 1e-12, 'P^- D differs from (I - K C) P^-'
+    assert np.array_equal(P_h, P_h.T), 'posterior covariance must be exactly symmetric'
+
+
+@pytest.mark.parametrize('frac', [0.1, 0.5, 0.9])
+def test_update_equals_printed_eq_74(rng, frac):
+    """The congruence form L (L^T M L)^-1 L^T is the paper's P^- D, and K = P^- D C^T R^-1."""
+    x = rng.standard_normal(6)
+    P = random_spd(rng)
+    R = np.diag([1e-6, 2e-6, 3e-6])
+    y = C @ x + 1e-3 * rng.standard_normal(3)
+    theta = frac * theta_limit(P, R, W_RATES)
+    x_p, P_p, K_p = paper_update(x, P, y, R, W_RATES, theta)
+    x_h, P_h, info = hinf_update(x, P, y, R, W_RATES, theta)
+    assert info.health == FilterHealth.OK and info.theta_used == theta
+    assert rel(K_p, info.K) < 1e-10
+    assert rel(x_p, x_h) < 1e-10
+    assert rel(P_p, P_h) < 1e-10
+    # theta > 0 is more conservative than the Kalman filter: P_hinf - P_kf is PSD
+    _, P_kf, _ = textbook_kf_update(x, P, y, R)
+    assert np.linalg.eigvalsh(P_h - P_kf).min() > -1e-12 * np.linalg.norm(P_kf)
+
+
+def test_existence_failure_falls_back_to_theta_zero(rng):
+    x = rng.standard_normal(6)
+    P = random_spd(rng)
+    R = np.diag([1e-6, 1e-6, 1e-6])
+    y = C @ x
+    limit = theta_limit(P, R, W_RATES)
+    x_h, P_h, info = hinf_update(x, P, y, R, W_RATES, 1e3 * limit)   # "theta huge"
+    assert info.health == FilterHealth.THETA_FALLBACK, 'existence failure must be reported'
+    assert info.theta_used == 0.0
+    x0, P0, _ = hinf_update(x, P, y, R, W_RATES, 0.0)
+    np.testing.assert_array_equal(x_h, x0)
+    np.testing.assert_array_equal(P_h, P0)
+    assert np.isfinite(P_h).all() and np.linalg.eigvalsh(P_h).min() > 0.0
+
+
+def test_existence_margin_checks_at_inflated_theta(rng):
+    P = random_spd(rng)
+    R = np.diag([1e-6, 1e-6, 1e-6])
+    x = rng.standard_normal(6)
+    limit = theta_limit(P, R, W_RATES)
+    _, _, bare = hinf_update(x, P, C @ x, R, W_RATES, 0.95 * limit)
+    _, _, margin = hinf_update(x, P, C @ x, R, W_RATES, 0.95 * limit, existence_margin=0.1)
+    assert bare.health == FilterHealth.OK, 'below the limit the bare condition holds'
+    assert margin.health == FilterHealth.THETA_FALLBACK, '0.95 limit / 0.9 > limit must fail'
+    _, _, ok = hinf_update(x, P, C @ x, R, W_RATES, 0.85 * limit, existence_margin=0.1)
+    assert ok.health == FilterHealth.OK
+
+
+@pytest.mark.parametrize('y', [None, [np.nan, 0.1, 0.2], [0.1, np.nan, np.nan]])
+def test_missing_measurement_skips_update(rng, y):
+    x = rng.standard_normal(6)
+    P = random_spd(rng)
+    x_h, P_h, info = hinf_update(x, P, y, np.eye(3) * 1e-6, W_RATES, 1.0)
+    assert info.health == FilterHealth.NO_MEASUREMENT
+    assert info.K is None
+    np.testing.assert_array_equal(x_h, x)
+    np.testing.assert_array_equal(P_h, P)
+
+
+def test_update_reports_divergence_on_non_finite_input(rng):
+    x = rng.standard_normal(6)
+    P = random_spd(rng)
+    P[1, 2] = P[2, 1] = np.nan
+    _, _, info = hinf_update(x, P, C @ x, np.eye(3) * 1e-6, W_RATES, 0.0)
+    assert info.health == FilterHealth.DIVERGED
+    P = random_spd(rng)
+    x[3] = np.inf
+    _, _, info = hinf_update(x, P, np.zeros(3), np.eye(3) * 1e-6, W_RATES, 0.0)
+    assert info.health == FilterHealth.DIVERGED
+
+
+def test_update_rejects_bad_shapes(rng):
+    P = random_spd(rng)
+    with pytest.raises(FilterInputError):
+        hinf_update(np.zeros(6), P, np.zeros(2), np.eye(3), W_RATES, 0.0)
+    with pytest.raises(FilterInputError):
+        hinf_update(np.zeros(6), P, np.zeros(3), np.eye(2), W_RATES, 0.0)
+    with pytest.raises(FilterInputError):
+        hinf_update(np.zeros(6), P, np.zeros(3), np.eye(3), W_RATES, -1.0)
+
+
+# --------------------------------------------------------------------------- time update
+def van_loan(A, Q, dt):
+    """Exact Phi and Q_d = int_0^dt e^{As} Q e^{A^T s} ds (Van Loan 1978)."""
+    n = A.shape[0]
+    big = np.zeros((2 * n, 2 * n))
+    big[:n, :n] = -A
+    big[:n, n:] = Q
+    big[n:, n:] = A.T
+    E = scipy.linalg.expm(big * dt)
+    Phi = E[n:, n:].T
+    return Phi, Phi @ E[:n, n:]
+
+
+def setpoint_state(offset=0.0, rates=(0.0, 0.0, 0.0)):
+    x = np.zeros(6)
+    x[[0, 2, 4]] = SETPOINT_1 + offset
+    x[[1, 3, 5]] = rates
+    return x
+
+
+@pytest.mark.parametrize('x', [setpoint_state(), setpoint_state(0.3, (3.0, -4.0, 6.0)),
+                               np.array([math.pi / 2, 8.0, 0.5, -8.0, -1.0, 10.0])])
+def test_discretization_error_is_small_at_1khz(x):
+    params = RobotParams()
+    u = equilibrium_torque(SETPOINT_1, params)
+    A, _ = linearize(x, u, params)
+    Q = np.diag([1e-8, 1.0] * 3)
+    Phi_exact, Qd_exact = van_loan(A, Q, DT)
+    np.testing.assert_allclose(discretize_jacobian(A, DT, 'expm'), Phi_exact, rtol=0, atol=1e-13)
+    err_phi = rel(discretize_jacobian(A, DT, 'taylor2'), Phi_exact)
+    bound = np.linalg.norm(A * DT, 2) ** 3 / 6 * 1.1       # third-order remainder
+    assert err_phi <= max(bound, 1e-15), f'Phi error {err_phi:.2e} > {bound:.2e}'
+    assert err_phi < 1e-5, f'Phi error {err_phi:.2e}'
+    Qd = discretize_process_noise(A, Q, DT)
+    # relative error O(|A| dt) on the rate block; the angle block is q dt^3/4 vs q dt^3/3
+    rate_idx = np.ix_([1, 3, 5], [1, 3, 5])
+    assert rel(Qd[rate_idx], Qd_exact[rate_idx]) < 0.01
+    assert np.linalg.eigvalsh(Qd).min() >= -1e-20, 'Q_d must be PSD'
+
+
+def test_predict_propagates_the_nonlinear_model():
+    params = RobotParams()
+    x = setpoint_state(0.1, (0.5, -0.5, 0.3))
+    u = equilibrium_torque(SETPOINT_1, params)
+    P = np.diag([1e-6, 1e-3] * 3)
+    Q = np.diag([1e-8, 1.0] * 3)
+    x_pred, P_pred = hinf_predict(x, P, u, DT, params, Q)
+    np.testing.assert_array_equal(x_pred, rk4_step(x, u, DT, params))
+    A, _ = linearize(x, u, params)
+    Phi = discretize_jacobian(A, DT)
+    np.testing.assert_allclose(P_pred, Phi @ P @ Phi.T + discretize_process_noise(A, Q, DT),
+                               rtol=1e-13, atol=1e-20)
+    np.testing.assert_array_equal(P_pred, P_pred.T)
+    # The printed x(k+1) = A x + B u (read as x + dt (A x + B u), the linear model without the
+    # affine offset f(x*, u*) - A x* - B u*) is wrong by dt |offset|; RK4 is exact to ~1e-15.
+    x_exact = rk4_step(x, u, DT, params, substeps=20)
+    A, B = linearize(x, u, params)
+    x_paper = x + DT * (A @ x + B @ u)
+    err_paper = np.linalg.norm(x_paper - x_exact)
+    err_rk4 = np.linalg.norm(x_pred - x_exact)
+    assert err_rk4 < 1e-12
+    assert err_paper > 1e-3, f'printed propagation error {err_paper:.2e} rad(/s) per step'
+
+
+def test_ekf_and_theta_zero_filter_agree_over_a_run():
+    """Several full cycles: theta = 0 class == textbook EKF (update + the same prediction)."""
+    params = RobotParams()
+    cfg = FilterConfig(theta=0.0)
+    filt = HInfinityKalmanFilter(cfg)
+    u = equilibrium_torque(SETPOINT_1, params)
+    x_plant = setpoint_state(0.1, (0.5, -0.5, 0.3))
+    filt.reset(setpoint_state(0.1))
+    x_kf, P_kf = filt.x.copy(), filt.P.copy()
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        y = x_plant[[0, 2, 4]] + 1e-3 * rng.standard_normal(3)
+        assert filt.update(y) == FilterHealth.OK
+        x_kf, P_kf, _ = textbook_kf_update(x_kf, P_kf, y, cfg.R)
+        assert rel(filt.x, x_kf) < 1e-12
+        assert rel(filt.P, P_kf) < 1e-10
+        filt.predict(u, DT)
+        A, _ = linearize(x_kf, u, params)
+        Phi = discretize_jacobian(A, DT)
+        x_kf = rk4_step(x_kf, u, DT, params)
+        P_kf = Phi @ P_kf @ Phi.T + discretize_process_noise(A, cfg.Q, DT)
+        x_plant = rk4_step(x_plant, u, DT, params)
+
+
+# --------------------------------------------------------------------------- class == functions
+def test_class_and_pure_functions_agree():
+    params = RobotParams()
+    cfg = FilterConfig()
+    filt = HInfinityKalmanFilter(cfg)
+    u = equilibrium_torque(SETPOINT_1, params)
+    x_plant = setpoint_state(0.1, (0.5, -0.5, 0.3))
+    x0 = setpoint_state(0.1)
+    filt.reset(x0)
+    x, P = x0.copy(), cfg.P0.copy()
+    rng = np.random.default_rng(3)
+    healths = set()
+    for k in range(300):
+        y = x_plant[[0, 2, 4]] + 1e-3 * rng.standard_normal(3)
+        if k % 50 == 25:
+            y = None
+        health = filt.update(y)
+        x, P, info = hinf_update(x, P, y, cfg.R, cfg.W, cfg.theta,
+                                 existence_margin=cfg.existence_margin)
+        assert health == info.health
+        healths.add(health)
+        assert rel(filt.x, x) < 1e-12 and rel(filt.P, P) < 1e-12
+        filt.predict(u, DT)
+        x, P = hinf_predict(x, P, u, DT, params, cfg.Q)
+        assert rel(filt.x, x) < 1e-12 and rel(filt.P, P) < 1e-12
+        x_plant = rk4_step(x_plant, u, DT, params)
+    assert FilterHealth.NO_MEASUREMENT in healths and FilterHealth.OK in healths
+    assert filt.step_count == 300 and filt.n_missing == 6

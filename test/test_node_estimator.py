@@ -1,0 +1,154 @@
+"""estimator_node over real DDS: fed by sim_node it converges; bad input is rejected or reported."""
+import math
+
+import numpy as np
+import pytest
+import rclpy
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from brachiation_common.conversions import joint_state_msg, seconds_to_stamp
+from brachiation_common.parameters import NodeParameterError
+from brachiation_common.qos import LOOP_QOS
+from brachiation_estimator.estimator_node import EstimatorNode
+from brachiation_model import RobotParams, equilibrium_torque
+from brachiation_msgs.msg import StateEstimate
+from brachiation_sim.sim_node import SimNode
+from conftest import spin_until
+
+SETPOINT_1 = np.array([math.pi / 5, 2 * math.pi / 5, math.pi / 2 - math.pi / 5])
+JOINTS = ['joint1', 'joint2', 'joint3']
+
+
+class Peer:
+    """Test node: records estimates and ground truth, can publish joint_states and commands."""
+
+    def __init__(self, executor, context):
+        self.node = rclpy.create_node('estimator_test_peer', context=context)
+        executor.add_node(self.node)
+        self.estimates: list[StateEstimate] = []
+        self.joint_estimates: list[JointState] = []
+        self.truth: list[JointState] = []
+        self.node.create_subscription(StateEstimate, 'state_estimate', self.estimates.append,
+                                      LOOP_QOS)
+        self.node.create_subscription(JointState, 'estimated_joint_states',
+                                      self.joint_estimates.append, LOOP_QOS)
+        self.node.create_subscription(JointState, 'ground_truth/joint_states', self.truth.append,
+                                      LOOP_QOS)
+        self.commands = self.node.create_publisher(Float64MultiArray,
+                                                   'effort_controller/commands', LOOP_QOS)
+        self.measurements = self.node.create_publisher(JointState, 'joint_states', LOOP_QOS)
+
+
+def test_estimate_fed_by_the_simulator_converges(executor, ros_context):
+    """Lockstep loop sim -> estimator -> peer (constant holding torque) -> sim, 1.5 s."""
+    initial = [SETPOINT_1[0] + 0.1, 0.0, SETPOINT_1[1] + 0.1, 0.0, SETPOINT_1[2] + 0.1, 0.0]
+    estimator = EstimatorNode(context=ros_context)
+    executor.add_node(estimator)
+    peer = Peer(executor, ros_context)
+    torque = equilibrium_torque(SETPOINT_1, RobotParams()).tolist()
+    peer.node.create_subscription(
+        StateEstimate, 'state_estimate',
+        lambda msg: peer.commands.publish(Float64MultiArray(data=torque)), LOOP_QOS)
+    sim = SimNode(context=ros_context, parameter_overrides=[
+        Parameter('time_mode', value='lockstep'), Parameter('initial_state', value=initial)])
+    executor.add_node(sim)
+    steps = 1500
+    assert spin_until(executor, lambda: len(peer.truth) > steps and len(peer.estimates) > steps,
+                      timeout=60.0), f'loop stalled at {len(peer.truth)} steps'
+    truth = {(m.header.stamp.sec, m.header.stamp.nanosec): m for m in peer.truth}
+    errors = []
+    for estimate in peer.estimates:
+        t = estimate.header.stamp.sec + estimate.header.stamp.nanosec * 1e-9
+        m = truth.get((estimate.header.stamp.sec, estimate.header.stamp.nanosec))
+        if m is None or t < 1.0:
+            continue
+        errors.append(np.r_[np.subtract(estimate.position, m.position),
+                            np.subtract(estimate.velocity, m.velocity)])
+        assert estimate.health == StateEstimate.HEALTH_OK and estimate.healthy
+    errors = np.array(errors)
+    assert len(errors) > 300
+    rmse = np.sqrt(np.mean(errors ** 2, axis=0))
+    assert np.all(rmse[:3] < 1e-4), f'angle RMSE after 1 s {rmse[:3]}'
+    assert np.all(rmse[3:] < 1e-3), f'rate RMSE after 1 s {rmse[3:]}'
+    # the robot really moved: the rates are not trivially zero
+    assert max(abs(v) for m in peer.truth for v in m.velocity) > 0.05
+    assert len(peer.joint_estimates) >= len(peer.estimates) - 5
+    assert len(peer.joint_estimates[-1].velocity) == 3
+
+
+def _measure(peer, t, positions, names=JOINTS):
+    peer.measurements.publish(joint_state_msg(names, seconds_to_stamp(t), positions))
+
+
+def _started(executor, ros_context):
+    estimator = EstimatorNode(context=ros_context)
+    executor.add_node(estimator)
+    peer = Peer(executor, ros_context)
+    assert spin_until(executor, lambda: peer.measurements.get_subscription_count() > 0
+                      and estimator.count_subscribers('state_estimate') > 0)
+    _measure(peer, 0.001, SETPOINT_1)
+    assert spin_until(executor, lambda: len(peer.estimates) == 1)
+    return estimator, peer
+
+
+@pytest.mark.parametrize('names, positions', [
+    (['joint1', 'joint2', 'elbow'], [0.1, 0.2, 0.3]),      # unknown name
+    (['joint1', 'joint2'], [0.1, 0.2]),                    # missing joint
+    (['joint1', 'joint2', 'joint3'], [0.1, 0.2]),          # length mismatch
+    (['joint1', 'joint1', 'joint3'], [0.1, 0.2, 0.3]),     # duplicate
+])
+def test_bad_joint_states_are_rejected(executor, ros_context, names, positions):
+    estimator, peer = _started(executor, ros_context)
+    _measure(peer, 0.002, positions, names)
+    assert spin_until(executor, lambda: estimator.rejected_messages == 1), 'not rejected'
+    executor.spin_once(timeout_sec=0.05)
+    assert len(peer.estimates) == 1, 'a rejected message must not produce an estimate'
+
+
+def test_joint_order_does_not_matter(executor, ros_context):
+    estimator, peer = _started(executor, ros_context)
+    _measure(peer, 0.002, [SETPOINT_1[2], SETPOINT_1[0], SETPOINT_1[1]],
+             ['joint3', 'joint1', 'joint2'])
+    assert spin_until(executor, lambda: len(peer.estimates) == 2)
+    np.testing.assert_allclose(peer.estimates[-1].position, SETPOINT_1, atol=1e-3)
+
+
+@pytest.mark.parametrize('bad', [math.nan, math.inf])
+def test_nan_measurement_predicts_and_reports(executor, ros_context, bad):
+    estimator, peer = _started(executor, ros_context)
+    _measure(peer, 0.002, [bad, SETPOINT_1[1], SETPOINT_1[2]])
+    assert spin_until(executor, lambda: len(peer.estimates) == 2)
+    estimate = peer.estimates[-1]
+    assert estimate.health == StateEstimate.HEALTH_NO_MEASUREMENT and not estimate.healthy
+    assert all(math.isfinite(v) for v in estimate.position)
+    assert estimate.message
+    _measure(peer, 0.003, SETPOINT_1)
+    assert spin_until(executor, lambda: len(peer.estimates) == 3)
+    assert peer.estimates[-1].health == StateEstimate.HEALTH_OK
+
+
+def test_resent_and_old_measurements_are_ignored(executor, ros_context):
+    estimator, peer = _started(executor, ros_context)
+    _measure(peer, 0.001, SETPOINT_1)        # re-sent (same stamp)
+    _measure(peer, 0.0005, SETPOINT_1)       # older
+    _measure(peer, 0.002, SETPOINT_1)
+    assert spin_until(executor, lambda: len(peer.estimates) == 2)
+    executor.spin_once(timeout_sec=0.05)
+    assert len(peer.estimates) == 2
+    assert peer.estimates[-1].header.stamp.nanosec == 2_000_000
+
+
+def test_bad_command_is_rejected(executor, ros_context):
+    estimator, peer = _started(executor, ros_context)
+    peer.commands.publish(Float64MultiArray(data=[1.0, math.nan]))
+    assert spin_until(executor, lambda: estimator.rejected_messages == 1)
+
+
+@pytest.mark.parametrize('name, value', [('theta', -1.0), ('R', [1e-6, 1e-6]),
+                                         ('R', [1e-6, 0.0, 1e-6]), ('Q', [1.0] * 5),
+                                         ('phi_method', 'euler'), ('model.l3', 5.0)])
+def test_bad_parameters_stop_start_up(ros_context, name, value):
+    with pytest.raises(NodeParameterError, match=name.split('.')[-1]):
+        EstimatorNode(context=ros_context, parameter_overrides=[Parameter(name, value=value)])
