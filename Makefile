@@ -3,6 +3,8 @@
 PY := .venv/bin/python
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export RMW_IMPLEMENTATION ?= rmw_fastrtps_cpp
+# 6x6 LAPACK calls are slower and erratic with threaded OpenBLAS on a loaded 2-core machine.
+export OPENBLAS_NUM_THREADS ?= 1
 
 .PHONY: venv run test bench reproduce clean
 

@@ -10,7 +10,8 @@ ROOT=$PWD
 VENV=$ROOT/.venv
 STAMPS=$VENV/.stamps
 PYTHON=${PYTHON:-python3}
-PY_PACKAGES=(brachiation_model brachiation_common brachiation_sim brachiation_estimator brachiation_control)
+PY_PACKAGES=(brachiation_model brachiation_common brachiation_sim brachiation_estimator brachiation_control
+             brachiation_experiments)
 
 log() { printf '[setup] %s\n' "$*"; }
 digest() { cat "$@" | sha256sum | cut -d' ' -f1; }

@@ -1,0 +1,1 @@
+"""Closed-loop experiments of the brachiation suite."""

@@ -1,0 +1,170 @@
+"""Metrics of a closed-loop run, from arrays (ROS-free: numpy only).
+
+The same function serves an in-memory run and a run read back from a bag
+(:func:`brachiation_experiments.bag_analysis.run_data_from_bag`), so the two can be compared.
+
+Metrics (all in SI units; states ordered x = [θ1, θ̇1, θ2, θ̇2, θ3, θ̇3]):
+
+``rmse``
+    per state, whole run, true state vs the setpoint state x_d = [θ1d, 0, θ2d, 0, θ3d, 0].
+``rmse_steady``
+    per state, over the last ``steady_window`` s (10 s) of every constant-setpoint segment
+    (the whole segment when shorter), pooled over segments.
+``settling_time_s``
+    per segment: time from the segment's start until all three angles are within
+    ``settling_band`` (0.01 rad) of the setpoint and stay there to the segment's end; ``None``
+    when they never settle.
+``u_peak``, ``u_energy``
+    per input: max |u_i| [N·m] and ∫u_i² dt [N²·m²·s] of the applied torque.
+``estimation_rmse``
+    per state, estimate vs ground truth (at the estimate's stamps); ``None`` without estimates.
+``riccati``
+    ``solves``, ``failures``, ``solve_time_us_p50``, ``solve_time_us_p99`` from the controller
+    status; ``None`` without status.
+``unactuated_converged``
+    True when over the last second of the run |θ3 − θ3d| < ``settling_band`` and
+    |θ̇3| < ``settling_band`` rad/s.
+``chatter_fraction``
+    fraction of ticks where some torque jumps by more than 10 % of its range (2·limit).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional, Sequence
+
+import numpy as np
+
+ANGLES = (0, 2, 4)
+STATE_LABELS = ('x1', 'x2', 'x3', 'x4', 'x5', 'x6')
+
+
+@dataclass(frozen=True)
+class Setpoint:
+    """A setpoint ``theta`` [rad] that holds from time ``t`` [s] on."""
+
+    t: float
+    theta: tuple
+
+
+@dataclass
+class RunData:
+    """Time series of one run (times in s, relative to the run's start).
+
+    Attributes
+    ----------
+    t : (N,) true-state times;  x : (N, 6) true states;  u : (N, 2) applied torque at those times.
+    setpoints : schedule, sorted by time, the first at or before t[0].
+    t_est, x_est : estimate times (M,) and estimates (M, 6), optional.
+    solve_time_us : (K,) per-tick solve times; riccati_ok : (K,) bool, optional.
+    torque_limits : (2,) actuator limits [N·m], for the chatter metric.
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    setpoints: Sequence[Setpoint]
+    torque_limits: tuple = (200.0, 300.0)
+    t_est: Optional[np.ndarray] = None
+    x_est: Optional[np.ndarray] = None
+    solve_time_us: Optional[np.ndarray] = None
+    riccati_ok: Optional[np.ndarray] = None
+
+
+def setpoint_states(t: np.ndarray, setpoints: Sequence[Setpoint]) -> np.ndarray:
+    """x_d(t) for each time: the latest setpoint's angles with zero rates, shape (N, 6)."""
+    starts = np.array([s.t for s in setpoints])
+    index = np.clip(np.searchsorted(starts, t, side='right') - 1, 0, len(setpoints) - 1)
+    thetas = np.array([s.theta for s in setpoints], dtype=float)
+    x_d = np.zeros((len(t), 6))
+    x_d[:, ANGLES] = thetas[index]
+    return x_d
+
+
+def chatter_fraction(u: np.ndarray, torque_limits: Sequence[float], threshold: float = 0.1) -> float:
+    """Fraction of ticks where some |u_i(k) − u_i(k−1)| > ``threshold`` · 2 · limit_i."""
+    if len(u) < 2:
+        return 0.0
+    jumps = np.abs(np.diff(u, axis=0)) > threshold * 2.0 * np.asarray(torque_limits)
+    return float(np.mean(np.any(jumps, axis=1)))
+
+
+def _rmse(error: np.ndarray) -> list[float]:
+    return np.sqrt(np.mean(error ** 2, axis=0)).tolist() if len(error) else [None] * 6
+
+
+def _segments(run: RunData) -> list[tuple[float, float, Setpoint]]:
+    """(start, end, setpoint) of every setpoint segment inside the run.
+
+    A segment holds the samples ``start <= t < end``; the last one also the run's last sample.
+    Setpoints superseded at or before the run's start have no segment.
+    """
+    first, end = float(run.t[0]), float(run.t[-1])
+    points = [s for i, s in enumerate(run.setpoints) if s.t <= end and not (
+        i + 1 < len(run.setpoints) and run.setpoints[i + 1].t <= first)]
+    bounds = [max(s.t, first) for s in points] + [end]
+    return [(bounds[i], bounds[i + 1], points[i]) for i in range(len(points))]
+
+
+def settling_time(t: np.ndarray, angle_error: np.ndarray, start: float, end: float,
+                  band: float, include_end: bool = True) -> Optional[float]:
+    """Time after ``start`` from which every angle error stays within ``band`` until ``end``.
+
+    ``include_end=False`` leaves out a sample at ``end`` (the next segment's first sample, whose
+    error is already measured from the next setpoint).
+    """
+    inside = (t >= start) & ((t <= end) if include_end else (t < end))
+    times, errors = t[inside], angle_error[inside]
+    if len(times) == 0:
+        return None
+    outside = np.any(np.abs(errors) > band, axis=1)
+    if outside[-1]:
+        return None
+    if not outside.any():
+        return 0.0
+    last_out = np.nonzero(outside)[0][-1]
+    return float(times[last_out + 1] - start)
+
+
+def compute_metrics(run: RunData, steady_window: float = 10.0,
+                    settling_band: float = 0.01) -> dict:
+    """All metrics of :mod:`brachiation_experiments.analysis` for one run, as a JSON-able dict."""
+    x_d = setpoint_states(run.t, run.setpoints)
+    error = run.x - x_d
+    steady = np.zeros(len(run.t), dtype=bool)
+    settling = []
+    segments = _segments(run)
+    for k, (start, end, setpoint) in enumerate(segments):
+        last = k == len(segments) - 1
+        before_end = (run.t <= end) if last else (run.t < end)
+        steady |= (run.t >= max(start, end - steady_window)) & before_end
+        settling.append(settling_time(run.t, error[:, ANGLES], start, end, settling_band,
+                                      include_end=last))
+    dt = np.diff(run.t, prepend=run.t[0])
+    last_second = run.t >= run.t[-1] - 1.0
+    metrics = {
+        'duration_s': float(run.t[-1] - run.t[0]),
+        'samples': int(len(run.t)),
+        'rmse': _rmse(error),
+        'rmse_steady': _rmse(error[steady]),
+        'settling_time_s': settling,
+        'u_peak': np.max(np.abs(run.u), axis=0).tolist(),
+        'u_energy': np.sum(run.u ** 2 * dt[:, None], axis=0).tolist(),
+        'unactuated_converged': bool(
+            np.all(np.abs(error[last_second, 4]) < settling_band)
+            and np.all(np.abs(run.x[last_second, 5]) < settling_band)),
+        'chatter_fraction': chatter_fraction(run.u, run.torque_limits),
+        'estimation_rmse': None,
+        'riccati': None,
+    }
+    if run.t_est is not None and len(run.t_est):
+        truth = np.column_stack([np.interp(run.t_est, run.t, run.x[:, i]) for i in range(6)])
+        metrics['estimation_rmse'] = _rmse(run.x_est - truth)
+    if run.solve_time_us is not None and len(run.solve_time_us):
+        ok = np.asarray(run.riccati_ok, dtype=bool)
+        metrics['riccati'] = {
+            'solves': int(len(run.solve_time_us)),
+            'failures': int(np.sum(~ok)),
+            'solve_time_us_p50': float(np.percentile(run.solve_time_us, 50)),
+            'solve_time_us_p99': float(np.percentile(run.solve_time_us, 99)),
+        }
+    return metrics

@@ -1,0 +1,99 @@
+"""Outputs of a run: ``metrics.json``, ``report.md`` and PNG plots (from the recorded bag)."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from brachiation_experiments.analysis import RunData, compute_metrics, setpoint_states
+from brachiation_experiments.scenario import Scenario
+
+ANGLE_LABELS = ('θ1', 'θ2', 'θ3')
+RATE_LABELS = ('θ̇1', 'θ̇2', 'θ̇3')
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_run(run: RunData, title: str, path: Path) -> Path:
+    """Figure like the paper's: angles and rates vs setpoints, angle errors, torques."""
+    plt = _pyplot()
+    x_d = setpoint_states(run.t, run.setpoints)
+    fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex=True)
+    for k, (i, label) in enumerate(zip((0, 2, 4), ANGLE_LABELS)):
+        line, = axes[0, 0].plot(run.t, run.x[:, i], label=label)
+        axes[0, 0].plot(run.t, x_d[:, i], '--', color=line.get_color(), linewidth=0.8)
+        axes[1, 0].semilogy(run.t, np.maximum(np.abs(run.x[:, i] - x_d[:, i]), 1e-12),
+                            label=f'|e{i + 1}|')
+        axes[0, 1].plot(run.t, run.x[:, i + 1], label=RATE_LABELS[k])
+    axes[0, 0].set_ylabel('angle [rad] (dashed: setpoint)')
+    axes[0, 1].set_ylabel('rate [rad/s]')
+    axes[1, 0].set_ylabel('|angle error| [rad]')
+    axes[1, 1].plot(run.t, run.u[:, 0], label='T1')
+    axes[1, 1].plot(run.t, run.u[:, 1], label='T2')
+    axes[1, 1].set_ylabel('torque [N·m]')
+    for ax in axes.ravel():
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc='upper right', fontsize=8)
+    for ax in axes[1]:
+        ax.set_xlabel('t [s]')
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def plot_estimation(run: RunData, title: str, path: Path) -> Path | None:
+    """Estimation error (estimate − truth) of all six states."""
+    if run.t_est is None or not len(run.t_est):
+        return None
+    plt = _pyplot()
+    truth = np.column_stack([np.interp(run.t_est, run.t, run.x[:, i]) for i in range(6)])
+    fig, axes = plt.subplots(1, 2, figsize=(12, 3.5), sharex=True)
+    error = np.maximum(np.abs(run.x_est - truth), 1e-16)
+    for i in range(3):
+        axes[0].semilogy(run.t_est, error[:, 2 * i], label=ANGLE_LABELS[i])
+        axes[1].semilogy(run.t_est, error[:, 2 * i + 1], label=RATE_LABELS[i])
+    axes[0].set_ylabel('|angle estimation error| [rad]')
+    axes[1].set_ylabel('|rate estimation error| [rad/s]')
+    for ax in axes:
+        ax.set_xlabel('t [s]')
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def write_run_outputs(scenario: Scenario, bag_path: Path, out_dir: Path,
+                      wall_time_s: float | None = None) -> dict:
+    """Analyse the bag of a run; write ``metrics.json``, ``report.md`` and the plots."""
+    from brachiation_experiments.analyze import format_metrics_table
+    from brachiation_experiments.bag_analysis import run_data_from_bag
+
+    run = run_data_from_bag(bag_path)
+    metrics = compute_metrics(run)
+    metrics['scenario'] = scenario.name
+    if wall_time_s is not None:
+        metrics['wall_time_s'] = wall_time_s
+    (out_dir / 'metrics.json').write_text(json.dumps(metrics, indent=2))
+    figure = plot_run(run, f'{scenario.name}: {scenario.description}', out_dir / 'states.png')
+    estimation = plot_estimation(run, f'{scenario.name}: estimation error',
+                                 out_dir / 'estimation.png')
+    lines = [f'# Run {scenario.name}', '', scenario.description, '',
+             f'Bag: `{bag_path.name}/`. Regenerate: `brachiation-run {scenario.name} --out DIR`.',
+             '', '```', format_metrics_table(metrics), '```', '', f'![states]({figure.name})']
+    if estimation is not None:
+        lines += ['', f'![estimation]({estimation.name})']
+    (out_dir / 'report.md').write_text('\n'.join(lines) + '\n')
+    return metrics

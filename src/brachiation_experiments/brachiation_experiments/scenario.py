@@ -1,0 +1,234 @@
+"""Scenario files: a documented YAML schema, validated on load (ROS-free).
+
+Schema (``config/scenarios/*.yaml``; every key but ``name`` and ``setpoints`` is optional)::
+
+    name: setpoint_4                 # str, used for output names
+    description: ...                 # str, free text
+    duration: 40.0                   # run length [s] (simulated time)
+    control_period: 0.001            # Ts of plant step, estimator and controller [s]
+    sim_substeps: 1                  # RK4 sub-steps per period
+    time_mode: lockstep              # lockstep | realtime
+    initial_state: [th1, th1d, th2, th2d, th3, th3d]   # [rad, rad/s]; default: 0.1 rad off
+                                     # the first setpoint on each angle, at rest
+    setpoints:                       # schedule, first at t = 0
+      - {t: 0.0, theta: [th1, th2, th3]}     # [s], [rad]
+      - {t: 20.0, theta: [...]}
+    plant:                           # the TRUE robot: RobotParams fields (m1 … g) and
+      inertia_scale: [1.0, 1.0, 1.0] # factors on I1..I3, mass_scale: factors on m1..m3
+    noise: {angle_sigma: 0.0, seed: 0}        # measurement noise [rad]
+    disturbance: {torque: [d1, d2], start: 10.0, end: 12.0}   # added to T1, T2 [N·m], [s]
+    controller: {...}                # controller_node parameter overrides (name: value)
+    estimator: {...}                 # estimator_node parameter overrides (name: value)
+
+Angles can be written as numbers or as expressions of ``pi`` (``"pi/5"``, ``"pi/2 - pi/5"``).
+Unknown keys and bad values raise :class:`ScenarioError` naming the key.
+"""
+from __future__ import annotations
+
+import ast
+import dataclasses
+import math
+import operator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import yaml
+
+from brachiation_experiments.analysis import Setpoint
+from brachiation_model import ModelParameterError, RobotParams
+
+TIME_MODES = ('lockstep', 'realtime')
+_PLANT_FIELDS = {f.name for f in dataclasses.fields(RobotParams)} | {'inertia_scale', 'mass_scale'}
+
+
+class ScenarioError(ValueError):
+    """A scenario file that does not follow the schema; the message names the key."""
+
+
+@dataclass(frozen=True)
+class Disturbance:
+    """External torque ``torque`` [N·m] added to [T1, T2] for ``start ≤ t < end`` [s]."""
+
+    torque: tuple = (0.0, 0.0)
+    start: float = 0.0
+    end: float = 0.0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario (see the module docstring for the meaning of each field)."""
+
+    name: str
+    setpoints: tuple
+    description: str = ''
+    duration: float = 40.0
+    control_period: float = 0.001
+    sim_substeps: int = 1
+    time_mode: str = 'lockstep'
+    initial_state: tuple = ()
+    plant: Mapping[str, Any] = field(default_factory=dict)
+    angle_sigma: float = 0.0
+    seed: int = 0
+    disturbance: Disturbance | None = None
+    controller: Mapping[str, Any] = field(default_factory=dict)
+    estimator: Mapping[str, Any] = field(default_factory=dict)
+
+    def plant_params(self) -> RobotParams:
+        """The true plant's :class:`RobotParams` (overrides and scales applied)."""
+        fields = {k: v for k, v in self.plant.items() if k not in ('inertia_scale', 'mass_scale')}
+        return RobotParams(**fields).scaled(
+            inertia_scale=self.plant.get('inertia_scale', (1.0, 1.0, 1.0)),
+            mass_scale=self.plant.get('mass_scale', (1.0, 1.0, 1.0)))
+
+    def with_changes(self, **changes) -> 'Scenario':
+        """A copy with some fields replaced (re-validated)."""
+        return validate_scenario({**_as_mapping(self), **changes})
+
+
+_OPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
+        ast.Div: operator.truediv, ast.USub: operator.neg, ast.UAdd: operator.pos}
+
+
+def _eval(node: ast.AST) -> float:
+    if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)):
+        return float(node.value)
+    if isinstance(node, ast.Name) and node.id == 'pi':
+        return math.pi
+    if isinstance(node, ast.BinOp) and type(node.op) in _OPS:
+        return _OPS[type(node.op)](_eval(node.left), _eval(node.right))
+    if isinstance(node, ast.UnaryOp) and type(node.op) in _OPS:
+        return _OPS[type(node.op)](_eval(node.operand))
+    raise ValueError('only numbers, pi, + - * / are allowed')
+
+
+def number(value: Any, key: str) -> float:
+    """A finite float from a number or a ``pi`` expression string; ScenarioError names ``key``."""
+    try:
+        if isinstance(value, bool):
+            raise ValueError('a boolean is not a number')
+        result = _eval(ast.parse(value, mode='eval').body) if isinstance(value, str) \
+            else float(value)
+    except (ValueError, TypeError, SyntaxError, ZeroDivisionError) as error:
+        raise ScenarioError(f'{key}: not a number: {value!r} ({error})') from None
+    if not math.isfinite(result):
+        raise ScenarioError(f'{key}: must be finite, got {value!r}')
+    return result
+
+
+def _vector(value: Any, length: int, key: str) -> tuple:
+    if not isinstance(value, (list, tuple)) or len(value) != length:
+        raise ScenarioError(f'{key}: expected a list of {length} numbers, got {value!r}')
+    return tuple(number(v, f'{key}[{i}]') for i, v in enumerate(value))
+
+
+def _check_keys(mapping: Any, allowed: set, key: str) -> Mapping:
+    if not isinstance(mapping, Mapping):
+        raise ScenarioError(f'{key}: expected a mapping, got {mapping!r}')
+    unknown = sorted(set(mapping) - allowed)
+    if unknown:
+        where = f'{key}.' if key != 'scenario' else ''
+        raise ScenarioError(f'unknown key {where}{unknown[0]} (allowed: {sorted(allowed)})')
+    return mapping
+
+
+_TOP_KEYS = {f.name for f in dataclasses.fields(Scenario)} - {'angle_sigma', 'seed'} | {'noise'}
+
+
+def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
+    """Check a scenario mapping against the schema and return the :class:`Scenario`."""
+    raw = _check_keys(raw, _TOP_KEYS, 'scenario')
+    if 'name' not in raw or not isinstance(raw['name'], str) or not raw['name']:
+        raise ScenarioError('name: a non-empty string is required')
+    duration = number(raw.get('duration', 40.0), 'duration')
+    if duration <= 0:
+        raise ScenarioError(f'duration: must be > 0 s, got {duration}')
+    period = number(raw.get('control_period', 0.001), 'control_period')
+    if not 1e-5 <= period <= 0.1:
+        raise ScenarioError(f'control_period: must be in [1e-5, 0.1] s, got {period}')
+    substeps = raw.get('sim_substeps', 1)
+    if not isinstance(substeps, int) or isinstance(substeps, bool) or not 1 <= substeps <= 1000:
+        raise ScenarioError(f'sim_substeps: an integer in [1, 1000], got {substeps!r}')
+    mode = raw.get('time_mode', 'lockstep')
+    if mode not in TIME_MODES:
+        raise ScenarioError(f'time_mode: one of {TIME_MODES}, got {mode!r}')
+
+    schedule = raw.get('setpoints')
+    if not isinstance(schedule, list) or not schedule:
+        raise ScenarioError('setpoints: a non-empty list of {t, theta} is required')
+    setpoints = []
+    for i, item in enumerate(schedule):
+        key = f'setpoints[{i}]'
+        _check_keys(item, {'t', 'theta'}, key)
+        if 't' not in item or 'theta' not in item:
+            raise ScenarioError(f'{key}: needs both t and theta')
+        setpoints.append(Setpoint(t=number(item['t'], f'{key}.t'),
+                                  theta=_vector(item['theta'], 3, f'{key}.theta')))
+    times = [s.t for s in setpoints]
+    if times[0] != 0.0 or any(b <= a for a, b in zip(times, times[1:])):
+        raise ScenarioError(f'setpoints: times must start at 0 and increase, got {times}')
+
+    if 'initial_state' in raw:
+        initial = _vector(raw['initial_state'], 6, 'initial_state')
+    else:
+        th = setpoints[0].theta
+        initial = (th[0] + 0.1, 0.0, th[1] + 0.1, 0.0, th[2] + 0.1, 0.0)
+
+    plant = dict(_check_keys(raw.get('plant', {}), _PLANT_FIELDS, 'plant'))
+    for key in ('inertia_scale', 'mass_scale'):
+        if key in plant:
+            plant[key] = _vector(plant[key], 3, f'plant.{key}')
+    for key in set(plant) - {'inertia_scale', 'mass_scale'}:
+        plant[key] = number(plant[key], f'plant.{key}')
+
+    noise = _check_keys(raw.get('noise', {}), {'angle_sigma', 'seed'}, 'noise')
+    sigma = number(noise.get('angle_sigma', 0.0), 'noise.angle_sigma')
+    if sigma < 0:
+        raise ScenarioError(f'noise.angle_sigma: must be >= 0 rad, got {sigma}')
+    seed = noise.get('seed', 0)
+    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+        raise ScenarioError(f'noise.seed: a non-negative integer, got {seed!r}')
+
+    disturbance = None
+    if raw.get('disturbance') is not None:
+        d = _check_keys(raw['disturbance'], {'torque', 'start', 'end'}, 'disturbance')
+        disturbance = Disturbance(torque=_vector(d.get('torque', [0, 0]), 2, 'disturbance.torque'),
+                                  start=number(d.get('start', 0.0), 'disturbance.start'),
+                                  end=number(d.get('end', duration), 'disturbance.end'))
+    for key in ('controller', 'estimator'):
+        _check_keys(raw.get(key, {}), set(raw.get(key, {}) or {}), key)
+
+    scenario = Scenario(
+        name=raw['name'], description=str(raw.get('description', '')), duration=duration,
+        control_period=period, sim_substeps=substeps, time_mode=mode, initial_state=initial,
+        setpoints=tuple(setpoints), plant=plant, angle_sigma=sigma, seed=seed,
+        disturbance=disturbance, controller=dict(raw.get('controller', {})),
+        estimator=dict(raw.get('estimator', {})))
+    try:
+        scenario.plant_params()
+    except ModelParameterError as error:
+        raise ScenarioError(f'plant: {error}') from None
+    return scenario
+
+
+def _as_mapping(scenario: Scenario) -> dict:
+    raw = {k: v for k, v in dataclasses.asdict(scenario).items()
+           if k not in ('angle_sigma', 'seed', 'disturbance')}
+    raw['setpoints'] = [{'t': s.t, 'theta': list(s.theta)} for s in scenario.setpoints]
+    raw['noise'] = {'angle_sigma': scenario.angle_sigma, 'seed': scenario.seed}
+    if scenario.disturbance is not None:
+        raw['disturbance'] = dataclasses.asdict(scenario.disturbance)
+    return raw
+
+
+def load_scenario(path: Path | str) -> Scenario:
+    """Read and validate a scenario YAML file."""
+    path = Path(path)
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as error:
+        raise ScenarioError(f'{path}: {error}') from None
+    try:
+        return validate_scenario(raw)
+    except ScenarioError as error:
+        raise ScenarioError(f'{path.name}: {error}') from None

@@ -1,0 +1,95 @@
+"""Setpoint player node: publishes a setpoint schedule on ``setpoint`` (sensor_msgs/JointState).
+
+Every setpoint of the schedule is published at start-up, stamped with the time it takes effect
+(``start + t_i``); the controller holds future setpoints and switches exactly when its state
+estimate reaches the stamp, so a lockstep run switches on the same tick every time. ``start`` is 0
+for simulated time (lockstep runs stamp from 0) and the node's clock at start-up otherwise.
+
+Parameters: ``times`` [s] (increasing, first 0), ``thetas`` [rad] (3 per setpoint, flattened),
+``sim_time_origin`` (true: stamps from 0), or ``scenario`` (a scenario YAML path that provides both).
+"""
+from __future__ import annotations
+
+import sys
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from brachiation_common.conversions import joint_state_msg, seconds_to_stamp
+from brachiation_common.parameters import NodeParameterError, ParameterSpec, declare_parameters
+from brachiation_common.qos import MAX_SETPOINT_SCHEDULE, SETPOINT_QOS
+from brachiation_experiments.analysis import Setpoint
+from brachiation_experiments.scenario import ScenarioError, load_scenario
+from brachiation_model import JOINT_NAMES
+
+PARAMETER_SPECS = [
+    ParameterSpec('scenario', '', 'scenario YAML to take the schedule from (overrides times/thetas)'),
+    ParameterSpec('times', [0.0], 'setpoint start times [s], increasing, first 0'),
+    ParameterSpec('thetas', [0.6283185307179586, 1.2566370614359172, 0.9424777960769379],
+                  'setpoint angles [rad], 3 per setpoint (default: the paper setpoint 1)'),
+    ParameterSpec('sim_time_origin', False, 'stamp from t = 0 (lockstep simulated time)'),
+]
+
+
+def schedule_from_parameters(values: dict) -> list[Setpoint]:
+    """The schedule from ``scenario`` or ``times``/``thetas``; NodeParameterError when invalid."""
+    if values['scenario']:
+        try:
+            return list(load_scenario(values['scenario']).setpoints)
+        except ScenarioError as error:
+            raise NodeParameterError(f'scenario: {error}') from error
+    times, thetas = list(values['times']), list(values['thetas'])
+    if len(thetas) != 3 * len(times):
+        raise NodeParameterError(
+            f'thetas: expected 3 values per time ({3 * len(times)}), got {len(thetas)}')
+    if not times or times[0] != 0.0 or any(b <= a for a, b in zip(times, times[1:])):
+        raise NodeParameterError(f'times: must start at 0 and increase, got {times}')
+    if len(times) > MAX_SETPOINT_SCHEDULE:
+        raise NodeParameterError(f'times: at most {MAX_SETPOINT_SCHEDULE} setpoints')
+    return [Setpoint(t, tuple(thetas[3 * i:3 * i + 3])) for i, t in enumerate(times)]
+
+
+def setpoint_msg(setpoint: Setpoint, origin: float) -> JointState:
+    """The JointState of one setpoint, stamped with the time it takes effect."""
+    return joint_state_msg(JOINT_NAMES, seconds_to_stamp(origin + setpoint.t), setpoint.theta)
+
+
+class SetpointPlayer(Node):
+    """Publishes a whole setpoint schedule once, latched."""
+
+    def __init__(self, schedule: list[Setpoint] | None = None, sim_time_origin: bool | None = None,
+                 **kwargs) -> None:
+        super().__init__('setpoint_player', **kwargs)
+        values = declare_parameters(self, PARAMETER_SPECS)
+        self.schedule = schedule if schedule is not None else schedule_from_parameters(values)
+        use_zero = values['sim_time_origin'] if sim_time_origin is None else sim_time_origin
+        origin = 0.0 if use_zero else self.get_clock().now().nanoseconds * 1e-9
+        self._pub = self.create_publisher(JointState, 'setpoint', SETPOINT_QOS)
+        for setpoint in self.schedule:
+            self._pub.publish(setpoint_msg(setpoint, origin))
+        self.get_logger().info(f'published {len(self.schedule)} setpoints')
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of ``setpoint_player``."""
+    rclpy.init(args=args)
+    try:
+        node = SetpointPlayer()
+    except NodeParameterError as error:
+        print(f'setpoint_player: bad parameter: {error}', file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
