@@ -29,7 +29,7 @@ from brachiation_common.conversions import (MessageError, efforts_from_msg, join
 from brachiation_common.model_parameters import model_parameter_specs, robot_params_from
 from brachiation_common.parameters import (NodeParameterError, ParameterSpec, declare_parameters,
                                            float_list)
-from brachiation_common.qos import LOOP_QOS
+from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS
 from brachiation_estimator.filter_config import FilterConfig, FilterConfigError
 from brachiation_estimator.hinf_filter import FilterHealth, HInfinityKalmanFilter
 from brachiation_model import INPUT_DIM, JOINT_NAMES
@@ -109,8 +109,10 @@ class EstimatorNode(Node):
         self.create_subscription(Float64MultiArray, 'effort_controller/commands',
                                  self._on_command, LOOP_QOS)
         self.create_subscription(JointState, 'joint_states', self._on_joint_states, LOOP_QOS)
-        self._estimate_pub = self.create_publisher(StateEstimate, 'state_estimate', LOOP_QOS)
-        self._joint_pub = self.create_publisher(JointState, 'estimated_joint_states', LOOP_QOS)
+        self._estimate_pub = self.create_publisher(StateEstimate, 'state_estimate',
+                                                   LOOP_PUBLISHER_QOS)
+        self._joint_pub = self.create_publisher(JointState, 'estimated_joint_states',
+                                                LOOP_PUBLISHER_QOS)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.get_logger().info(f'H-infinity Kalman filter, theta={self.config.theta}')
 

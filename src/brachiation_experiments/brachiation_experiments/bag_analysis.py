@@ -196,14 +196,26 @@ def run_data_from_bag(bag_path: Path, torque_limits: Sequence[float] = (200.0, 3
         The bag cannot be read, a required topic (ground truth, setpoint) is missing or empty
         (the message names it), a topic has an unexpected type, or a message lacks joint values.
     """
-    messages = _read_topics(Path(bag_path), namespace)
+    return run_data_from_messages(_read_topics(Path(bag_path), namespace), torque_limits)
+
+
+def run_data_from_messages(messages: dict[str, list], torque_limits: Sequence[float] = (200.0, 300.0)
+                           ) -> RunData:
+    """Build the :class:`~.analysis.RunData` from messages keyed by short topic name.
+
+    The messages may be rosbags' deserialized ones (from a bag) or rclpy's (collected live by a
+    subscriber): both carry the same fields. Required topics must be present and non-empty.
+    """
+    for topic in REQUIRED_TOPICS:
+        if not messages.get(topic):
+            raise BagError(f'no messages on required topic {topic}')
     origin, t, x, u = _ground_truth(messages[GROUND_TRUTH])
-    estimates = _estimates(messages[STATE_ESTIMATE], origin, float(t[-1]))
+    estimates = _estimates(messages.get(STATE_ESTIMATE, []), origin, float(t[-1]))
     run = RunData(t=t, x=x, u=u, setpoints=_setpoints(messages[SETPOINT], origin),
                   torque_limits=tuple(float(v) for v in torque_limits))
     if estimates is not None:
         run.t_est, run.x_est = estimates
-    if messages[CONTROLLER_STATUS]:
+    if messages.get(CONTROLLER_STATUS):
         active = [m for m in messages[CONTROLLER_STATUS] if m.mode == MODE_ACTIVE]
         run.solve_time_us = np.array([m.solve_time_us for m in active], dtype=float)
         run.riccati_ok = np.array([bool(m.riccati_ok) for m in active], dtype=bool)

@@ -115,12 +115,32 @@ def _overrides(values: dict) -> list[Parameter]:
 
 @dataclass
 class RunResult:
-    """Where a run wrote its outputs, and its metrics."""
+    """Where a run wrote its outputs, and its metrics.
+
+    ``live_metrics`` (with ``collect=True``) are computed from the messages a subscriber received
+    live during the run, independently of the bag: they must equal ``metrics``.
+    """
 
     out_dir: Path
     bag_path: Path
     metrics: dict
     wall_time_s: float
+    live_metrics: dict | None = None
+
+
+def _collector(context):
+    """A node that keeps every message of the analysed topics, as received (rclpy types)."""
+    from brachiation_common.qos import SETPOINT_QOS
+    from brachiation_experiments.recorder import RECORD_QOS, message_class
+
+    node = rclpy.create_node('run_collector', context=context)
+    node.messages = {}
+    for topic in ('ground_truth/joint_states', 'setpoint', 'state_estimate', 'controller_status'):
+        node.messages[topic] = []
+        node.create_subscription(message_class(TOPIC_TYPES[topic]), topic,
+                                 node.messages[topic].append,
+                                 SETPOINT_QOS if topic == 'setpoint' else RECORD_QOS)
+    return node
 
 
 class _Loop:
@@ -189,7 +209,8 @@ def _nested(flat: dict) -> dict:
 
 def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
                  progress: bool = True, domain_id: int | None = None,
-                 analyse: bool = True, executor_kind: str = 'single') -> RunResult:
+                 analyse: bool = True, executor_kind: str = 'single',
+                 collect: bool = False) -> RunResult:
     """Run ``scenario`` end to end; write the bag and (``analyse``) the metrics and report.
 
     ``executor_kind`` is ``'single'`` (rclpy's SingleThreadedExecutor) or ``'events'`` (rclpy's
@@ -216,6 +237,9 @@ def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
         executor = SingleThreadedExecutor(context=context)
     recorder = BagRecorder(bag_path, TOPIC_TYPES, context=context)
     executor.add_node(recorder)
+    collector = _collector(context) if collect else None
+    if collector is not None:
+        executor.add_node(collector)
     loop = None
     started = time.monotonic()
     sim_time = [0.0]
@@ -243,12 +267,18 @@ def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
         recorder.destroy_node()
         context.try_shutdown()
     wall = time.monotonic() - started
+    live_metrics = None
+    if collector is not None:
+        from brachiation_experiments.analysis import compute_metrics
+        from brachiation_experiments.bag_analysis import run_data_from_messages
+
+        live_metrics = compute_metrics(run_data_from_messages(collector.messages))
     metrics = {}
     if analyse:
         from brachiation_experiments.report import write_run_outputs
 
         metrics = write_run_outputs(scenario, bag_path, out_dir, wall_time_s=wall)
-    return RunResult(out_dir, bag_path, metrics, wall)
+    return RunResult(out_dir, bag_path, metrics, wall, live_metrics)
 
 
 def _wait_for_graph(recorder, executor, loop: _Loop, timeout: float) -> None:

@@ -36,7 +36,7 @@ from brachiation_common.conversions import joint_state_msg, seconds_to_stamp
 from brachiation_common.model_parameters import model_parameter_specs, robot_params_from
 from brachiation_common.parameters import (NodeParameterError, ParameterSpec, declare_parameters,
                                            float_list)
-from brachiation_common.qos import LOOP_QOS
+from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS
 from brachiation_sim.simulator import (JOINT_NAMES, RATE_SLICE, CommandError, SimConfig,
                                        SimConfigError, Simulator, TimeMode)
 
@@ -103,8 +103,9 @@ class SimNode(Node):
         # Stamps: lockstep runs on its own time from 0; real time starts at the node's clock.
         self._time_origin = 0.0 if lockstep else self.get_clock().now().nanoseconds * 1e-9
 
-        self._state_pub = self.create_publisher(JointState, 'joint_states', LOOP_QOS)
-        self._truth_pub = self.create_publisher(JointState, 'ground_truth/joint_states', LOOP_QOS)
+        self._state_pub = self.create_publisher(JointState, 'joint_states', LOOP_PUBLISHER_QOS)
+        self._truth_pub = self.create_publisher(JointState, 'ground_truth/joint_states',
+                                                LOOP_PUBLISHER_QOS)
         self._clock_pub = self.create_publisher(ClockMsg, '/clock', 10)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(Float64MultiArray, 'effort_controller/commands',

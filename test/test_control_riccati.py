@@ -1,0 +1,211 @@
+"""The H-infinity Riccati solvers of brachiation_control.riccati: the mathematics."""
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+from brachiation_control.riccati import (
+    HInfRiccatiSolver, RiccatiError, RiccatiNoSolutionError, RiccatiShapeError, RiccatiStatus,
+    SolveMethod, hinf_are_residual, hinf_gain, hinf_quadratic_term, is_feasible, newton_kleinman,
+    rho_min, solve_hinf_are, solve_hinf_are_schur, solve_hinf_are_scipy, solve_lyapunov_sym,
+    verify_hinf_solution)
+from brachiation_model import RobotParams, equilibrium_torque, linearize
+
+PARAMS = RobotParams()
+Q = np.diag([3.0e4, 1.0, 1.0e4, 0.3, 100.0, 1.0])
+R_WEIGHT = 0.01
+
+
+def _paper_lin(a=5.0):
+    th = np.array([math.pi / a, 2 * math.pi / a, math.pi / 2 - math.pi / a])
+    x = np.array([th[0], 0.0, th[1], 0.0, th[2], 0.0])
+    return linearize(x, equilibrium_torque(th, PARAMS), PARAMS)
+
+
+def _random_states(n, seed=0):
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        x = np.array([rng.uniform(0.2, 1.5), rng.uniform(-2, 2), rng.uniform(-2, 2.5),
+                      rng.uniform(-2, 2), rng.uniform(-1, 1.5), rng.uniform(-2, 2)])
+        u = rng.uniform(-50, 50, 2)
+        yield linearize(x, u, PARAMS)
+
+
+def _scalar_solution(a, b, q, r, rho, l=1.0):
+    """Closed form of 2 a p + q - s p^2 = 0, s = 2 b^2 / r - l^2 / rho^2, stabilizing root."""
+    s = 2 * b * b / r - l * l / rho ** 2
+    return (a + math.sqrt(a * a + s * q)) / s
+
+
+def test_residual_zero_and_positive_definite_at_random_model_states():
+    for i, (A, B) in enumerate(_random_states(30)):
+        rho = 2.0 * rho_min(A, B, Q, R_WEIGHT, rtol=1e-2)
+        P = solve_hinf_are_schur(A, B, Q, R_WEIGHT, rho)
+        assert np.allclose(P, P.T, rtol=0, atol=1e-12 * np.abs(P).max()), f'state {i}: P.T != P'
+        assert np.linalg.eigvalsh(P)[0] > 0, f'state {i}: P not positive definite'
+        assert hinf_are_residual(A, B, Q, R_WEIGHT, rho, P) <= 1e-10, f'state {i}: residual'
+        K = hinf_gain(B, P, R_WEIGHT)
+        assert np.max(np.linalg.eigvals(A - B @ K).real) < 0, f'state {i}: closed loop not Hurwitz'
+
+
+@pytest.mark.parametrize('a', [-2.0, 0.0, 1.5])
+def test_scalar_case_matches_closed_form(a):
+    b, q, r, rho = 0.7, 3.0, 0.5, 2.0
+    p = _scalar_solution(a, b, q, r, rho)
+    A, B, Qs = np.array([[a]]), np.array([[b]]), np.array([[q]])
+    assert solve_hinf_are_schur(A, B, Qs, r, rho)[0, 0] == pytest.approx(p, rel=1e-12)
+    assert solve_hinf_are_scipy(A, B, Qs, r, rho)[0, 0] == pytest.approx(p, rel=1e-10)
+    P_nk, _ = newton_kleinman(A, hinf_quadratic_term(B, r, rho), Qs, np.array([[2 * p]]), tol=1e-15)
+    assert P_nk[0, 0] == pytest.approx(p, rel=1e-12)
+    # closed loop of eq. (62): a - b^2 p / r < 0
+    assert a - b * b * p / r < 0
+
+
+def test_newton_kleinman_and_schur_agree_to_1e9():
+    solver = HInfRiccatiSolver(Q, R_WEIGHT, 30.0, nk_tol=1e-14)
+    rng = np.random.default_rng(3)
+    A0, B0 = _paper_lin(5.0)
+    solver.solve(A0, B0)                              # Schur, seeds the warm start
+    for _ in range(20):                               # a slowly moving linearization point
+        A = A0 + 1e-2 * rng.standard_normal((6, 6))
+        res = solver.solve(A, B0)
+        assert res.ok and res.method is SolveMethod.NEWTON_KLEINMAN and not res.fallback
+        P_schur = solve_hinf_are_schur(A, B0, Q, R_WEIGHT, 30.0)
+        assert np.max(np.abs(res.P - P_schur)) <= 1e-9 * np.max(np.abs(P_schur))
+
+
+def test_scipy_augmented_form_identity():
+    A, B = _paper_lin(3.0)
+    rho = 30.0
+    L = np.eye(6)
+    Ba = np.hstack([B, L])
+    Ra = np.diag([R_WEIGHT / 2] * 2 + [-rho ** 2] * 6)
+    S = hinf_quadratic_term(B, R_WEIGHT, rho)
+    assert np.allclose(Ba @ np.linalg.solve(Ra, Ba.T), S, rtol=1e-13, atol=1e-9)
+    P_scipy = sla.solve_continuous_are(A, Ba, Q, Ra)
+    P_schur = solve_hinf_are_schur(A, B, Q, R_WEIGHT, rho)
+    assert np.max(np.abs(P_scipy - P_schur)) <= 1e-9 * np.max(np.abs(P_schur))
+
+
+def test_lyapunov_kronecker_matches_scipy():
+    rng = np.random.default_rng(7)
+    F = rng.standard_normal((6, 6)) - 3 * np.eye(6)
+    C = rng.standard_normal((6, 6))
+    C = C @ C.T
+    X = solve_lyapunov_sym(F, C)
+    assert np.allclose(X, sla.solve_continuous_lyapunov(F.T, -C), rtol=1e-11, atol=1e-12)
+    assert np.allclose(F.T @ X + X @ F + C, 0, atol=1e-10)
+    with pytest.raises(RiccatiError):
+        solve_lyapunov_sym(np.diag([1.0, -1.0, 2.0, 3.0, 4.0, 5.0]), np.eye(6))   # l1 + l2 = 0
+
+
+def test_rho_min_brackets_feasibility():
+    A, B = _paper_lin(5.0)
+    rm = rho_min(A, B, Q, R_WEIGHT, rtol=1e-4)
+    assert is_feasible(A, B, Q, R_WEIGHT, rm)
+    assert not is_feasible(A, B, Q, R_WEIGHT, rm * (1 - 2e-4))
+    assert is_feasible(A, B, Q, R_WEIGHT, 10 * rm)
+
+
+@pytest.mark.parametrize('a', [-1.5, 0.8])
+def test_rho_min_scalar_closed_form(a):
+    """Scalar: stable a -> rho_min^2 = l^2 / (2 b^2/r + a^2/q); unstable a -> l^2 r / (2 b^2)."""
+    b, q, r = 0.5, 2.0, 0.3
+    expected = math.sqrt(1 / (2 * b * b / r + a * a / q)) if a < 0 else math.sqrt(r / (2 * b * b))
+    got = rho_min(np.array([[a]]), np.array([[b]]), np.array([[q]]), r, rtol=1e-6)
+    assert got == pytest.approx(expected, rel=1e-4)
+
+
+def test_rho_min_scales_with_sqrt_q():
+    """rho_min(alpha Q, alpha r) = sqrt(alpha) rho_min(Q, r) exactly; Q alone roughly sqrt too."""
+    A, B = _paper_lin(4.0)
+    base = rho_min(A, B, Q, R_WEIGHT, rtol=1e-5)
+    assert rho_min(A, B, 9 * Q, 9 * R_WEIGHT, rtol=1e-5) == pytest.approx(3 * base, rel=1e-4)
+    ratio = rho_min(A, B, 100 * Q, R_WEIGHT, rtol=1e-4) / base
+    assert 5 < ratio < 20     # ~ sqrt(100) = 10
+
+
+def test_failure_is_reported_not_raised():
+    A, B = _paper_lin(5.0)
+    rm = rho_min(A, B, Q, R_WEIGHT, rtol=1e-3)
+    solver = HInfRiccatiSolver(Q, R_WEIGHT, 0.05 * rm)
+    res = solver.solve(A, B)
+    assert not res.ok and res.P is None
+    assert isinstance(res.status, RiccatiStatus) and res.status is not RiccatiStatus.OK
+    assert res.reason
+    # with a good warm start the fast path fails, the Schur fallback fails, still no exception
+    good = HInfRiccatiSolver(Q, R_WEIGHT, 2 * rm)
+    assert good.solve(A, B).ok
+    res = good.solve(A, B, rho=0.05 * rm)
+    assert not res.ok and res.fallback
+    nan = A.copy()
+    nan[1, 1] = np.nan
+    assert good.solve(nan, B).status is RiccatiStatus.INVALID_INPUT
+    with pytest.raises(RiccatiNoSolutionError) as info:
+        solve_hinf_are_schur(A, B, Q, R_WEIGHT, 0.05 * rm)
+    assert isinstance(info.value, ArithmeticError)
+    with pytest.raises(RiccatiNoSolutionError):
+        solve_hinf_are(A, B, Q, R_WEIGHT, 0.05 * rm)
+
+
+def test_verification_flags_bad_candidates():
+    A, B = _paper_lin(5.0)
+    P = solve_hinf_are_schur(A, B, Q, R_WEIGHT, 30.0)
+    assert verify_hinf_solution(A, B, Q, R_WEIGHT, 30.0, P).ok
+    skew = P.copy()
+    skew[0, 1] += 1e-3 * np.abs(P).max()
+    assert verify_hinf_solution(A, B, Q, R_WEIGHT, 30.0, skew).status is RiccatiStatus.NOT_SYMMETRIC
+    neg = verify_hinf_solution(A, B, Q, R_WEIGHT, 30.0, -P)
+    assert neg.status is RiccatiStatus.NOT_POSITIVE_DEFINITE
+    chk = verify_hinf_solution(A, B, Q, R_WEIGHT, 30.0, 1.001 * P)
+    assert chk.status is RiccatiStatus.RESIDUAL_TOO_LARGE and chk.residual > 1e-8
+
+
+def test_shape_errors_are_value_errors():
+    A, B = _paper_lin(5.0)
+    with pytest.raises(RiccatiShapeError):
+        solve_hinf_are_schur(A[:5], B, Q, R_WEIGHT, 30.0)
+    with pytest.raises(RiccatiShapeError):
+        solve_hinf_are_schur(A, B, Q[:5, :5], R_WEIGHT, 30.0)
+    with pytest.raises(ValueError):
+        solve_hinf_are_schur(A, B, Q, -1.0, 30.0)
+    with pytest.raises(RiccatiShapeError):
+        HInfRiccatiSolver(Q, R_WEIGHT, 0.0)
+
+
+def test_lyapunov_derivative_satisfies_hinf_criterion_eq70():
+    """Along e' = A e + B u + L d with u = -(1/r) B^T P e (eq. 62) and P from eq. (61):
+
+    V' = -1/2 e^T Q e - 1/(2 rho^2) |L^T P e|^2 + e^T P L d           (eq. 65, exact)
+       <= -1/2 e^T Q e + 1/2 rho^2 |d|^2                                 (eq. 70)
+
+    with equality for the worst-case disturbance d = L^T P e / rho^2.  The paper's intermediate
+    eq. (63) (1/(2 rho^2) inside the bracket) is off by |L^T P e|^2 / (4 rho^2): a typo that does
+    not affect eqs. (65)-(70).
+    """
+    rng = np.random.default_rng(11)
+    for A, B in list(_random_states(5, seed=5)) + [_paper_lin(5.0)]:
+        rho = 1.5 * rho_min(A, B, Q, R_WEIGHT, rtol=1e-3)
+        P = solve_hinf_are_schur(A, B, Q, R_WEIGHT, rho)
+        for _ in range(50):
+            e = rng.standard_normal(6)
+            d = rng.standard_normal(6) * rng.uniform(0.01, 100)
+            u = -(B.T @ P @ e) / R_WEIGHT
+            vdot = e @ P @ (A @ e + B @ u + d)        # V = 1/2 e^T P e, P symmetric
+            pe = P @ e
+            eq65 = -0.5 * e @ Q @ e - pe @ pe / (2 * rho ** 2) + pe @ d
+            scale = abs(e @ Q @ e) + pe @ pe / rho ** 2 + abs(pe @ d)
+            assert vdot == pytest.approx(eq65, abs=1e-9 * scale)
+            bound = -0.5 * e @ Q @ e + 0.5 * rho ** 2 * d @ d
+            assert vdot <= bound + 1e-9 * (scale + rho ** 2 * d @ d)
+            typo = (2 / R_WEIGHT) * B @ B.T - np.eye(6) / (2 * rho ** 2)
+            eq63 = 0.5 * e @ (-Q + P @ typo @ P) @ e + e @ P @ B @ u + pe @ d
+            assert eq63 - vdot == pytest.approx(pe @ pe / (4 * rho ** 2), rel=1e-6,
+                                                abs=1e-9 * scale)
+        e = rng.standard_normal(6)
+        d_worst = (P @ e) / rho ** 2
+        u = -(B.T @ P @ e) / R_WEIGHT
+        vdot = e @ P @ (A @ e + B @ u + d_worst)
+        bound = -0.5 * e @ Q @ e + 0.5 * rho ** 2 * d_worst @ d_worst
+        assert vdot == pytest.approx(bound, rel=1e-8)

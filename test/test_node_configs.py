@@ -1,0 +1,55 @@
+"""config/<node>.yaml equals each node's declared defaults, and starts the node."""
+import importlib
+
+import pytest
+import yaml
+
+from conftest import CONFIG_DIR
+
+NODES = [('sim_node', 'brachiation_sim.sim_node', 'SimNode', 'sim.yaml'),
+         ('estimator_node', 'brachiation_estimator.estimator_node', 'EstimatorNode',
+          'estimator.yaml'),
+         ('controller_node', 'brachiation_control.controller_node', 'ControllerNode',
+          'controller.yaml')]
+
+
+def _flatten(tree, prefix=''):
+    for key, value in tree.items():
+        if isinstance(value, dict):
+            yield from _flatten(value, f'{prefix}{key}.')
+        else:
+            yield f'{prefix}{key}', value
+
+
+@pytest.mark.parametrize('node_name, module, cls, filename', NODES)
+def test_yaml_equals_declared_defaults(node_name, module, cls, filename):
+    specs = importlib.import_module(module).PARAMETER_SPECS
+    values = yaml.safe_load((CONFIG_DIR / filename).read_text())[node_name]['ros__parameters']
+    flat = dict(_flatten(values))
+    defaults = {spec.name: spec.default for spec in specs}
+    assert set(flat) == set(defaults), 'run scripts/gen_node_configs.py'
+    for name, value in flat.items():
+        assert type(value) is type(defaults[name]), f'{name}: {value!r} vs {defaults[name]!r}'
+        if isinstance(value, (str, bool)):
+            assert value == defaults[name], name
+        else:
+            assert value == pytest.approx(defaults[name], rel=1e-15), name
+
+
+@pytest.mark.parametrize('node_name, module, cls, filename', NODES)
+def test_yaml_file_starts_the_node(executor, ros_context, node_name, module, cls, filename):
+    node_class = getattr(importlib.import_module(module), cls)
+    node = node_class(context=ros_context,
+                      cli_args=['--ros-args', '--params-file', str(CONFIG_DIR / filename)])
+    executor.add_node(node)
+    assert node.get_name() == node_name
+    for spec in importlib.import_module(module).PARAMETER_SPECS:
+        value = node.get_parameter(spec.name).value
+        if isinstance(spec.default, (str, bool)):
+            assert value == spec.default, spec.name
+        else:
+            value = list(value) if isinstance(spec.default, list) else value
+            assert value == pytest.approx(spec.default), spec.name
+    descriptor = node.describe_parameters([spec.name for spec in
+                                           importlib.import_module(module).PARAMETER_SPECS])
+    assert all(d.description for d in descriptor), 'every parameter has a description'
