@@ -6,12 +6,22 @@ export RMW_IMPLEMENTATION ?= rmw_fastrtps_cpp
 # 6x6 LAPACK calls are slower and erratic with threaded OpenBLAS on a loaded 2-core machine.
 export OPENBLAS_NUM_THREADS ?= 1
 
-.PHONY: venv run test bench reproduce clean
+.PHONY: venv run test bench reproduce smoke clean
 
 venv:
 	@scripts/setup_env.sh
 
+# The main demo: the paper's setpoint 4 (step at T/2), 40 s through the three nodes over DDS,
+# recorded and analysed (out/demo/: bag, metrics.json, report.md, plots). About 3 minutes.
 run: venv
+	rm -rf out/demo
+	.venv/bin/brachiation-run setpoint_4 --out out/demo
+
+# All paper experiments (Tables 1-3, figures): out/reproduce/report.md. About 40 minutes.
+reproduce: venv
+	.venv/bin/brachiation-reproduce --out out/reproduce --executor events
+
+smoke: venv
 	$(PY) -m brachiation_common.smoke
 
 test: venv

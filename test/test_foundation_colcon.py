@@ -13,6 +13,8 @@ NODE_EXECUTABLES = {
     'brachiation_sim': ['sim_node'],
     'brachiation_estimator': ['estimator_node'],
     'brachiation_control': ['controller_node'],
+    'brachiation_experiments': ['setpoint_player', 'brachiation-run', 'brachiation-record',
+                                'brachiation-analyze', 'brachiation-reproduce'],
 }
 PACKAGES = ['brachiation_msgs', 'brachiation_model', 'brachiation_common', *NODE_EXECUTABLES]
 
@@ -42,3 +44,9 @@ def test_colcon_build_installs_ros2_run_layout(tmp_path):
             assert path.is_file() and os.access(path, os.X_OK), f'{path} missing (ros2 run)'
     generated = list((install / 'brachiation_msgs').rglob('_controller_status.py'))
     assert generated, 'brachiation_msgs Python bindings were not generated'
+    for package, config in (('brachiation_sim', 'sim.yaml'),
+                            ('brachiation_estimator', 'estimator.yaml'),
+                            ('brachiation_control', 'controller.yaml'),
+                            ('brachiation_experiments', 'scenarios/setpoint_1.yaml')):
+        path = install / package / 'share' / package / 'config' / config
+        assert path.is_file(), f'{path} missing: config files must install to share/<pkg>'

@@ -6,10 +6,18 @@ import sys
 import pytest
 
 ALL_MODULES = ['brachiation_model', 'brachiation_common', 'brachiation_sim',
-               'brachiation_estimator', 'brachiation_control', 'brachiation_msgs.msg']
+               'brachiation_estimator', 'brachiation_control', 'brachiation_experiments',
+               'brachiation_msgs.msg', 'brachiation_sim.sim_node',
+               'brachiation_estimator.estimator_node', 'brachiation_control.controller_node',
+               'brachiation_experiments.run', 'brachiation_experiments.recorder',
+               'brachiation_experiments.reproduce', 'brachiation_experiments.setpoint_player']
 
 # The numerics: they must never need ROS (so they can be tested, benchmarked and reused alone).
-ROS_FREE_MODULES = ['brachiation_model']
+ROS_FREE_MODULES = ['brachiation_model', 'brachiation_sim.simulator', 'brachiation_estimator',
+                    'brachiation_estimator.hinf_filter', 'brachiation_control',
+                    'brachiation_control.riccati', 'brachiation_control.controllers',
+                    'brachiation_control.closed_loop', 'brachiation_experiments.analysis',
+                    'brachiation_experiments.scenario']
 
 
 @pytest.mark.parametrize('module', ALL_MODULES)
@@ -30,7 +38,10 @@ def test_core_imports_without_rclpy(module):
     assert result.returncode == 0, result.stderr
 
 
-@pytest.mark.parametrize('executable', ['sim_node', 'estimator_node', 'controller_node'])
+@pytest.mark.parametrize('executable', ['sim_node', 'estimator_node', 'controller_node',
+                                        'setpoint_player', 'brachiation-run',
+                                        'brachiation-record', 'brachiation-analyze',
+                                        'brachiation-reproduce'])
 def test_node_executables_in_venv(executable):
     from pathlib import Path
 

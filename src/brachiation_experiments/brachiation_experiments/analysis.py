@@ -34,6 +34,8 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from brachiation_control.controllers import chatter_fraction  # one definition, shared
+
 ANGLES = (0, 2, 4)
 STATE_LABELS = ('x1', 'x2', 'x3', 'x4', 'x5', 'x6')
 
@@ -78,14 +80,6 @@ def setpoint_states(t: np.ndarray, setpoints: Sequence[Setpoint]) -> np.ndarray:
     x_d = np.zeros((len(t), 6))
     x_d[:, ANGLES] = thetas[index]
     return x_d
-
-
-def chatter_fraction(u: np.ndarray, torque_limits: Sequence[float], threshold: float = 0.1) -> float:
-    """Fraction of ticks where some |u_i(k) − u_i(k−1)| > ``threshold`` · 2 · limit_i."""
-    if len(u) < 2:
-        return 0.0
-    jumps = np.abs(np.diff(u, axis=0)) > threshold * 2.0 * np.asarray(torque_limits)
-    return float(np.mean(np.any(jumps, axis=1)))
 
 
 def _rmse(error: np.ndarray) -> list[float]:

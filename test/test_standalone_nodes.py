@@ -1,0 +1,75 @@
+"""The three executables started with no arguments (as `ros2 run` users would, each in its own
+process) form a working real-time loop, and a setpoint published on `setpoint` is tracked."""
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rclpy
+from sensor_msgs.msg import JointState
+
+from brachiation_common.conversions import joint_state_msg, seconds_to_stamp
+from brachiation_common.qos import LOOP_QOS, SETPOINT_QOS
+from brachiation_msgs.msg import ControllerStatus
+from conftest import spin_until
+
+EXECUTABLES = ('sim_node', 'estimator_node', 'controller_node')
+TARGET = [math.pi / 4, 2 * math.pi / 4, math.pi / 2 - math.pi / 4]   # the paper's a = 4
+
+
+def _wrapped(error):
+    return (np.asarray(error) + math.pi) % (2 * math.pi) - math.pi
+
+
+@pytest.mark.slow
+def test_nodes_without_arguments_track_a_published_setpoint(executor, ros_context, tmp_path):
+    bin_dir = Path(sys.executable).parent
+    processes = [subprocess.Popen([str(bin_dir / name)], env=dict(os.environ),
+                                  stdout=open(tmp_path / f'{name}.log', 'w'),
+                                  stderr=subprocess.STDOUT) for name in EXECUTABLES]
+    try:
+        node = rclpy.create_node('standalone_watcher', context=ros_context)
+        executor.add_node(node)
+        truth, statuses = [], []
+        node.create_subscription(JointState, 'ground_truth/joint_states', truth.append, LOOP_QOS)
+        node.create_subscription(ControllerStatus, 'controller_status', statuses.append, LOOP_QOS)
+        setpoints = node.create_publisher(JointState, 'setpoint', SETPOINT_QOS)
+        assert spin_until(executor, lambda: any(s.mode == ControllerStatus.MODE_ACTIVE
+                                                for s in statuses[-10:]), timeout=30.0), \
+            'the loop did not become active (see the node logs in ' + str(tmp_path) + ')'
+        setpoints.publish(joint_state_msg(['joint1', 'joint2', 'joint3'], seconds_to_stamp(0.0),
+                                          TARGET))
+        sent = len(truth)
+        deadline = time.monotonic() + 25.0
+        settled_since = None
+        while time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+            if len(truth) <= sent:
+                continue
+            error = _wrapped(np.subtract(truth[-1].position, TARGET))
+            if np.max(np.abs(error)) < 0.01:
+                settled_since = settled_since or time.monotonic()
+                if time.monotonic() - settled_since > 1.0:
+                    break
+            else:
+                settled_since = None
+        assert settled_since is not None and time.monotonic() - settled_since > 1.0, \
+            f'setpoint not tracked: last angles {list(truth[-1].position)}'
+        assert all(p.poll() is None for p in processes), 'a node exited'
+        active = [s for s in statuses if s.mode == ControllerStatus.MODE_ACTIVE]
+        assert active[-1].riccati_ok
+        assert len(truth[-1].velocity) == 3
+    finally:
+        for process in processes:
+            process.send_signal(signal.SIGINT)
+        for process in processes:
+            try:
+                assert process.wait(timeout=10) == 0, f'{process.args[0]} did not exit cleanly'
+            except subprocess.TimeoutExpired:
+                process.kill()
+                raise
