@@ -5,7 +5,6 @@ and as separate processes; the loop converges, and the metrics computed from the
 equal those computed from the messages a live subscriber received.
 """
 import json
-import math
 
 import pytest
 

@@ -12,7 +12,7 @@ from std_msgs.msg import Float64MultiArray
 from brachiation_common.parameters import NodeParameterError
 from brachiation_common.qos import LOOP_QOS
 from brachiation_model import RobotParams, integrate
-from brachiation_sim.sim_node import PARAMETER_SPECS, SimNode
+from brachiation_sim.sim_node import SimNode
 from conftest import CONFIG_DIR, spin_until
 
 DISPLACED = [1.2, 0.0, 0.3, 0.0, 0.1, 0.0]

@@ -20,9 +20,7 @@ from __future__ import annotations
 import sys
 
 import numpy as np
-import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -31,6 +29,7 @@ from brachiation_common.conversions import (MessageError, efforts_msg, joint_pos
                                             joint_positions_velocities, seconds_to_stamp,
                                             stamp_to_seconds)
 from brachiation_common.model_parameters import model_parameter_specs, robot_params_from
+from brachiation_common.node_main import run_node
 from brachiation_common.parameters import (NodeParameterError, ParameterSpec, declare_parameters,
                                            float_list)
 from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS, SETPOINT_QOS
@@ -258,21 +257,7 @@ class ControllerNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``controller_node`` (``ros2 run brachiation_control controller_node``)."""
-    rclpy.init(args=args)
-    try:
-        node = ControllerNode()
-    except NodeParameterError as error:
-        print(f'controller_node: bad parameter: {error}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(ControllerNode, 'controller_node', args)
 
 
 if __name__ == '__main__':

@@ -17,8 +17,6 @@ from __future__ import annotations
 import sys
 
 import numpy as np
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -27,6 +25,7 @@ from std_srvs.srv import Trigger
 from brachiation_common.conversions import (MessageError, efforts_from_msg, joint_state_msg,
                                             stamp_to_seconds)
 from brachiation_common.model_parameters import model_parameter_specs, robot_params_from
+from brachiation_common.node_main import run_node
 from brachiation_common.parameters import (NodeParameterError, ParameterSpec, declare_parameters,
                                            float_list)
 from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS
@@ -189,21 +188,7 @@ class EstimatorNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``estimator_node`` (``ros2 run brachiation_estimator estimator_node``)."""
-    rclpy.init(args=args)
-    try:
-        node = EstimatorNode()
-    except NodeParameterError as error:
-        print(f'estimator_node: bad parameter: {error}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(EstimatorNode, 'estimator_node', args)
 
 
 if __name__ == '__main__':

@@ -12,12 +12,11 @@ from __future__ import annotations
 
 import sys
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from brachiation_common.conversions import joint_state_msg, seconds_to_stamp
+from brachiation_common.node_main import run_node
 from brachiation_common.parameters import NodeParameterError, ParameterSpec, declare_parameters
 from brachiation_common.qos import MAX_SETPOINT_SCHEDULE, SETPOINT_QOS
 from brachiation_experiments.analysis import Setpoint
@@ -74,21 +73,7 @@ class SetpointPlayer(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``setpoint_player``."""
-    rclpy.init(args=args)
-    try:
-        node = SetpointPlayer()
-    except NodeParameterError as error:
-        print(f'setpoint_player: bad parameter: {error}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(SetpointPlayer, 'setpoint_player', args)
 
 
 if __name__ == '__main__':

@@ -22,10 +22,8 @@ from __future__ import annotations
 
 import sys
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
@@ -34,6 +32,7 @@ from std_srvs.srv import Trigger
 
 from brachiation_common.conversions import joint_state_msg, seconds_to_stamp
 from brachiation_common.model_parameters import model_parameter_specs, robot_params_from
+from brachiation_common.node_main import run_node
 from brachiation_common.parameters import (NodeParameterError, ParameterSpec, declare_parameters,
                                            float_list)
 from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS
@@ -241,21 +240,7 @@ class SimNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``sim_node`` (``ros2 run brachiation_sim sim_node``)."""
-    rclpy.init(args=args)
-    try:
-        node = SimNode()
-    except NodeParameterError as error:
-        print(f'sim_node: bad parameter: {error}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(SimNode, 'sim_node', args)
 
 
 if __name__ == '__main__':
