@@ -53,3 +53,20 @@ def test_yaml_file_starts_the_node(executor, ros_context, node_name, module, cls
     descriptor = node.describe_parameters([spec.name for spec in
                                            importlib.import_module(module).PARAMETER_SPECS])
     assert all(d.description for d in descriptor), 'every parameter has a description'
+
+
+@pytest.mark.parametrize('executable, name, value', [
+    ('sim_node', 'step_size', '-1.0'), ('estimator_node', 'theta', '-2.0'),
+    ('controller_node', 'r', '0.0')])
+def test_bad_parameter_stops_the_executable_with_a_clear_message(domain_id, executable, name,
+                                                                 value):
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(sys.executable).parent / executable
+    result = subprocess.run([str(script), '--ros-args', '-p', f'{name}:={value}'],
+                            capture_output=True, text=True, timeout=60, env=dict(os.environ))
+    assert result.returncode == 2, result.stdout + result.stderr
+    assert f'{executable}: bad parameter' in result.stderr and name in result.stderr

@@ -20,6 +20,9 @@ from brachiation_experiments.scenario import ScenarioError, load_scenario
 
 SETPOINT_RUNS = [f'setpoint_{k}' for k in range(1, 9)]
 INERTIA_RUNS = [f'inertia_{pct:02d}' for pct in range(0, 70, 10)]
+# Conditions not tuned for: hanging start, random setpoints, 500 Hz, noise, perturbed plants.
+ROBUSTNESS_RUNS = ['robust_mass30', 'robust_inertia60', 'hanging_start_noisy']
+ALL_RUNS = SETPOINT_RUNS + INERTIA_RUNS + ROBUSTNESS_RUNS
 
 
 def _fmt(value) -> str:
@@ -76,9 +79,9 @@ def write_report(out_dir: Path, results: dict[str, dict], elapsed: float) -> Pat
               '| run | steady angle RMSE max [rad] | settling per segment [s] | chatter [% ticks] '
               '| u peak [N·m] | unactuated converged | Riccati failures | solve p50 [µs] |',
               '|---|---|---|---|---|---|---|---|']
-    lines += [_summary(results[name]) for name in SETPOINT_RUNS + INERTIA_RUNS if name in results]
+    lines += [_summary(results[name]) for name in ALL_RUNS if name in results]
     lines += ['', '### Figures', '']
-    for name in SETPOINT_RUNS + INERTIA_RUNS:
+    for name in ALL_RUNS:
         if name in results:
             lines.append(f'- {name}: [states]({name}/states.png), '
                          f'[estimation]({name}/estimation.png), [report]({name}/report.md)')
@@ -92,17 +95,22 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog='brachiation-reproduce',
                                      description=__doc__.splitlines()[0])
     parser.add_argument('--out', required=True, type=Path, help='output directory')
-    parser.add_argument('--only', choices=['setpoints', 'inertia'], help='run one study only')
+    parser.add_argument('--only', choices=['setpoints', 'inertia', 'robustness'],
+                        help='run one study only')
     parser.add_argument('--reuse', action='store_true',
                         help='keep runs whose metrics.json exists; rebuild the report')
     parser.add_argument('--executor', choices=['single', 'events'], default='single')
     parser.add_argument('--duration', type=float, help='override every run\'s duration [s]')
     args = parser.parse_args(argv)
-    names = {'setpoints': SETPOINT_RUNS, 'inertia': INERTIA_RUNS}.get(
-        args.only, SETPOINT_RUNS + INERTIA_RUNS)
+    names = {'setpoints': SETPOINT_RUNS, 'inertia': INERTIA_RUNS,
+             'robustness': ROBUSTNESS_RUNS}.get(args.only, ALL_RUNS)
     started = time.monotonic()
     results: dict[str, dict] = {}
     args.out.mkdir(parents=True, exist_ok=True)
+    if args.reuse:  # the report covers every finished run, also those of other --only calls
+        for name in ALL_RUNS:
+            if (args.out / name / 'metrics.json').is_file() and name not in names:
+                results[name] = json.loads((args.out / name / 'metrics.json').read_text())
     for index, name in enumerate(names, 1):
         run_dir = args.out / name
         metrics_path = run_dir / 'metrics.json'
