@@ -5,6 +5,9 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export RMW_IMPLEMENTATION ?= rmw_fastrtps_cpp
 # 6x6 LAPACK calls are slower and erratic with threaded OpenBLAS on a loaded 2-core machine.
 export OPENBLAS_NUM_THREADS ?= 1
+# The demo and the reproduction run on a DDS domain of their own, outside the range the tests
+# use (10-209), so that they never cross-talk with tests or other ROS graphs on this machine.
+DEMO_DOMAIN ?= 230
 
 .PHONY: venv run test bench reproduce smoke clean
 
@@ -15,11 +18,11 @@ venv:
 # recorded and analysed (out/demo/: bag, metrics.json, report.md, plots). About 3 minutes.
 run: venv
 	rm -rf out/demo
-	.venv/bin/brachiation-run setpoint_4 --out out/demo
+	ROS_DOMAIN_ID=$(DEMO_DOMAIN) .venv/bin/brachiation-run setpoint_4 --out out/demo
 
 # All paper experiments (Tables 1-3, figures): out/reproduce/report.md. About 40 minutes.
 reproduce: venv
-	.venv/bin/brachiation-reproduce --out out/reproduce --executor events
+	ROS_DOMAIN_ID=$(DEMO_DOMAIN) .venv/bin/brachiation-reproduce --out out/reproduce --executor events
 
 smoke: venv
 	$(PY) -m brachiation_common.smoke

@@ -6,6 +6,7 @@ equal those computed from the messages a live subscriber received.
 """
 import json
 
+import numpy as np
 import pytest
 
 from brachiation_experiments.analyze import main as analyze_main
@@ -66,3 +67,71 @@ def test_closed_loop_as_processes(tmp_path, domain_id):
     _assert_same_metrics(result.metrics, result.live_metrics)
     for name in ('sim_node', 'estimator_node', 'controller_node'):
         assert (tmp_path / 'run' / 'params' / f'{name}.yaml').is_file()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('processes', [False, True])
+def test_ctrl_c_during_a_run_stops_the_nodes_and_closes_the_bag(tmp_path, domain_id, processes):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    import yaml
+
+    from brachiation_experiments.bag_analysis import run_data_from_bag
+
+    scenario_file = tmp_path / 'long.yaml'
+    scenario_file.write_text(yaml.safe_dump({**SHORT, 'duration': 20.0}))
+    command = [sys.executable, '-m', 'brachiation_experiments.run', str(scenario_file),
+               '--out', str(tmp_path / 'run')] + (['--processes'] if processes else [])
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                               text=True, env=dict(os.environ))
+    lines = []
+    deadline = time.monotonic() + 180.0
+    while time.monotonic() < deadline:   # wait for the first progress line (t = 2 s of 20)
+        line = process.stdout.readline()
+        lines.append(line)
+        if 't =' in line:
+            break
+    process.send_signal(signal.SIGINT)
+    output, _ = process.communicate(timeout=60)
+    assert process.returncode == 130, ''.join(lines) + output
+    assert 'interrupted' in output and 'closed' in output
+    assert (tmp_path / 'run' / 'bag' / 'metadata.yaml').is_file(), 'bag not closed'
+    run = run_data_from_bag(tmp_path / 'run' / 'bag')
+    assert run.t[-1] >= 1.99, 'everything up to the stop is in the bag'
+    steps = np.diff(np.round(run.t * 1000).astype(int))
+    assert np.all(steps == 1), 'no ground-truth sample lost before the stop'
+    if processes:
+        for name in ('sim_node', 'estimator_node', 'controller_node'):
+            log = (tmp_path / 'run' / f'{name}.log').read_text()
+            assert 'Traceback' not in log, log
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('executor_kind', ['single', 'events'])
+def test_consecutive_runs_in_one_process_do_not_leak_into_each_other(tmp_path, domain_id,
+                                                                     executor_kind):
+    """A node of a finished run (the transient-local setpoint player) must not reach the next."""
+    from brachiation_experiments.bag_analysis import run_data_from_bag
+
+    first = validate_scenario({**SHORT, 'duration': 0.5, 'setpoints': SHORT['setpoints'][:1]})
+    second = validate_scenario({**SHORT, 'name': 'second', 'duration': 1.5, 'setpoints': [
+        {'t': 0.0, 'theta': ['pi/3', '2*pi/3', 'pi/2 - pi/3']}]})
+    import gc
+
+    gc.disable()  # a node kept alive only by a reference cycle must not matter either
+    try:
+        run_scenario(first, tmp_path / 'first', progress=False, domain_id=domain_id,
+                     analyse=False, executor_kind=executor_kind)
+        result = run_scenario(second, tmp_path / 'second', progress=False, domain_id=domain_id,
+                              executor_kind=executor_kind)
+    finally:
+        gc.enable()
+    run = run_data_from_bag(result.bag_path)
+    assert [s.theta for s in run.setpoints] == [second.setpoints[0].theta], \
+        'the first run\'s setpoint reached the second run'
+    error = np.abs(run.x[:, 0::2] - np.array(second.setpoints[0].theta))
+    assert error[-1].max() < 0.5 * error[0].max(), 'not tracking its own setpoint'

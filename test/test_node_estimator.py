@@ -152,3 +152,13 @@ def test_bad_command_is_rejected(executor, ros_context):
 def test_bad_parameters_stop_start_up(ros_context, name, value):
     with pytest.raises(NodeParameterError, match=name.split('.')[-1]):
         EstimatorNode(context=ros_context, parameter_overrides=[Parameter(name, value=value)])
+
+
+def test_long_measurement_gap_restarts_the_filter(executor, ros_context):
+    estimator, peer = _started(executor, ros_context)
+    moved = np.add(SETPOINT_1, 0.3)
+    _measure(peer, 5.0, moved)             # 5 s later (> max_gap = 1 s): restart, not predict
+    assert spin_until(executor, lambda: len(peer.estimates) == 2)
+    estimate = peer.estimates[-1]
+    np.testing.assert_allclose(estimate.position, moved, atol=1e-9)
+    np.testing.assert_allclose(estimate.velocity, 0.0, atol=1e-9)

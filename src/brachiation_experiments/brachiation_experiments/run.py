@@ -13,6 +13,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -51,6 +52,35 @@ REQUIRED_SUBSCRIBERS = {'joint_states': 2, 'ground_truth/joint_states': 1, 'stat
 
 class RunError(RuntimeError):
     """The experiment could not be run to its end (a node failed, the loop stalled)."""
+
+
+class RunInterrupted(RunError):
+    """Ctrl-C / SIGTERM during a run: the nodes were stopped and the bag closed (readable)."""
+
+
+class _StopRequest:
+    """SIGINT/SIGTERM set a flag instead of raising, so that the clean-up is never cut short."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        self._previous = {}
+
+    def __enter__(self) -> '_StopRequest':
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._previous[sig] = signal.signal(sig, self._request)
+        return self
+
+    def _request(self, *_) -> None:
+        self.requested = True
+
+    def check(self, where: str) -> None:
+        if self.requested:
+            raise RunInterrupted(f'interrupted {where}')
+
+    def __exit__(self, *_) -> None:
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
 
 
 def find_scenario(name_or_path: str) -> Path:
@@ -228,62 +258,68 @@ def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
     (out_dir / 'scenario.json').write_text(json.dumps(
         {'scenario': scenario.name, 'parameters': params}, indent=2, default=str))
 
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=domain_id)
-    if executor_kind == 'events':
-        from rclpy.experimental import EventsExecutor
-        executor = EventsExecutor(context=context)
-    else:
-        executor = SingleThreadedExecutor(context=context)
-    recorder = BagRecorder(bag_path, TOPIC_TYPES, context=context)
-    executor.add_node(recorder)
-    collector = _collector(context) if collect else None
-    if collector is not None:
-        executor.add_node(collector)
-    loop = None
-    started = time.monotonic()
-    sim_time = [0.0]
-    try:
-        loop = _Loop(scenario, params, context, executor, processes, out_dir, domain_id)
-        player = SetpointPlayer(list(scenario.setpoints), context=context,
-                                sim_time_origin=scenario.time_mode == 'lockstep')
-        executor.add_node(player)
-        player.create_subscription(ClockMsg, '/clock',
-                                     lambda m: sim_time.__setitem__(0, stamp_to_seconds(m.clock)),
-                                     10)
-        _wait_for_graph(recorder, executor, loop, timeout=30.0)
-        _call_start(recorder, executor)
-        _spin_until_end(scenario, executor, loop, sim_time, progress)
-        settle = time.monotonic() + 0.5  # let the last estimate/command/status arrive
-        while time.monotonic() < settle:
-            executor.spin_once(timeout_sec=0.02)
-    finally:
-        if loop is not None:
-            loop.stop(executor)
-        recorder.close()
-        executor.shutdown()
-        for node in executor.get_nodes():
-            node.destroy_node()
-        recorder.destroy_node()
-        context.try_shutdown()
-    wall = time.monotonic() - started
-    live_metrics = None
-    if collector is not None:
-        from brachiation_experiments.analysis import compute_metrics
-        from brachiation_experiments.bag_analysis import run_data_from_messages
+    with _StopRequest() as stop:
+        context = rclpy.Context()
+        rclpy.init(context=context, domain_id=domain_id,
+                   signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+        if executor_kind == 'events':
+            from rclpy.experimental import EventsExecutor
+            executor = EventsExecutor(context=context)
+        else:
+            executor = SingleThreadedExecutor(context=context)
+        recorder = BagRecorder(bag_path, TOPIC_TYPES, context=context)
+        executor.add_node(recorder)
+        collector = _collector(context) if collect else None
+        if collector is not None:
+            executor.add_node(collector)
+        loop = None
+        started = time.monotonic()
+        sim_time = [0.0]
+        try:
+            loop = _Loop(scenario, params, context, executor, processes, out_dir, domain_id)
+            player = SetpointPlayer(list(scenario.setpoints), context=context,
+                                    sim_time_origin=scenario.time_mode == 'lockstep')
+            executor.add_node(player)
+            player.create_subscription(
+                ClockMsg, '/clock', lambda m: sim_time.__setitem__(0, stamp_to_seconds(m.clock)),
+                10)
+            _wait_for_graph(recorder, executor, loop, timeout=30.0, stop=stop)
+            _call_start(recorder, executor)
+            _spin_until_end(scenario, executor, loop, sim_time, progress, stop)
+            settle = time.monotonic() + 0.5  # let the last estimate/command/status arrive
+            while time.monotonic() < settle:
+                executor.spin_once(timeout_sec=0.02)
+        finally:
+            if loop is not None:
+                loop.stop(executor)
+            recorder.close()
+            # Destroy every node of this run explicitly: a node that outlived its run (e.g. the
+            # setpoint player, whose schedule is transient-local) would reach the next run's
+            # controller in the same process.
+            for node in list(executor.get_nodes()):
+                executor.remove_node(node)
+                node.destroy_node()
+            executor.shutdown()
+            context.try_shutdown()
+        wall = time.monotonic() - started
+        live_metrics = None
+        if collector is not None:
+            from brachiation_experiments.analysis import compute_metrics
+            from brachiation_experiments.bag_analysis import run_data_from_messages
 
-        live_metrics = compute_metrics(run_data_from_messages(collector.messages))
-    metrics = {}
-    if analyse:
-        from brachiation_experiments.report import write_run_outputs
+            live_metrics = compute_metrics(run_data_from_messages(collector.messages))
+        metrics = {}
+        if analyse:
+            from brachiation_experiments.report import write_run_outputs
 
-        metrics = write_run_outputs(scenario, bag_path, out_dir, wall_time_s=wall)
-    return RunResult(out_dir, bag_path, metrics, wall, live_metrics)
+            metrics = write_run_outputs(scenario, bag_path, out_dir, wall_time_s=wall)
+        return RunResult(out_dir, bag_path, metrics, wall, live_metrics)
 
 
-def _wait_for_graph(recorder, executor, loop: _Loop, timeout: float) -> None:
+def _wait_for_graph(recorder, executor, loop: _Loop, timeout: float, stop: _StopRequest) -> None:
     deadline = time.monotonic() + timeout
     while True:
+        stop.check('while the nodes were connecting')
         loop.check_alive()
         missing = {topic: need for topic, need in REQUIRED_SUBSCRIBERS.items()
                    if recorder.count_subscribers(topic) < need}
@@ -309,12 +345,13 @@ def _call_start(node, executor) -> None:
 
 
 def _spin_until_end(scenario: Scenario, executor, loop: _Loop, sim_time: list,
-                    progress: bool) -> None:
+                    progress: bool, stop: _StopRequest) -> None:
     end = scenario.duration - 0.5 * scenario.control_period
     started = time.monotonic()
     last_change, last_time = started, -1.0
     next_report = 0.1
     while sim_time[0] < end:
+        stop.check(f'at t = {sim_time[0]:.3f} s')
         executor.spin_once(timeout_sec=0.05)
         now = time.monotonic()
         if sim_time[0] != last_time:
@@ -348,6 +385,10 @@ def main(argv: list[str] | None = None) -> int:
         scenario = load_scenario(find_scenario(args.scenario))
         result = run_scenario(scenario, args.out, processes=args.processes,
                               progress=not args.quiet, executor_kind=args.executor)
+    except RunInterrupted as error:
+        print(f'brachiation-run: {error}; the nodes were stopped and {args.out / "bag"} closed '
+              '(readable with brachiation-analyze)', file=sys.stderr)
+        return 130
     except (ScenarioError, RunError) as error:
         print(f'brachiation-run: {error}', file=sys.stderr)
         return 2
