@@ -59,11 +59,12 @@ def test_from_hanging_at_rest_to_setpoint_1_within_10_s():
 
 
 def test_feedforward_removes_the_steady_state_offset():
+    """The paper's law (no integral action): without u_d gravity leaves an offset ~ G/K."""
     sch = paper_schedule(1)
     x0 = _offset_start(sch.thetas[0])
     offsets = {}
     for ff in (True, False):
-        ctrl = HInfinityController(ControllerConfig(use_feedforward=ff))
+        ctrl = HInfinityController(ControllerConfig(use_feedforward=ff, integral_gain=(0.0, 0.0)))
         res = simulate(ctrl, NOMINAL, x0, sch, duration=10.0)
         offsets[ff] = np.abs(res.angle_error[-1]).max()
         drift = np.abs(res.angle_error[-1] - res.angle_error[-1000]).max()   # over the last 1 s
@@ -94,3 +95,26 @@ def test_robust_500hz_heavier_plant_settles_within_8_s():
     assert m.settling_time <= 8.0, m
     assert 1e-4 < m.steady_rmse_max < 0.01     # mass error -> small offset, inside the band
     assert res.chatter() < 0.01 and res.failures == 0
+
+
+def test_integral_action_removes_the_offset_of_a_heavier_plant():
+    """+30 % mass in the plant only: without integral action the nominal u_d leaves an offset
+    ΔG/K of a few mrad; the integral action (the default) drives it below 1e-4 rad."""
+    import math
+
+    import numpy as np
+
+    from brachiation_control.closed_loop import SetpointSchedule, segment_metrics, simulate
+    from brachiation_control.controllers import ControllerConfig, HInfinityController
+    from brachiation_model import RobotParams
+
+    plant = RobotParams().scaled(mass_scale=(1.3, 1.3, 1.3))
+    theta = (0.519, 0.359, math.pi / 2 - 0.519)
+    x0 = [theta[0] + 0.05, 0.0, theta[1] + 0.05, 0.0, theta[2], 0.0]
+    steady = {}
+    for name, gain in (('off', (0.0, 0.0)), ('default', ControllerConfig().integral_gain)):
+        ctrl = HInfinityController(ControllerConfig(integral_gain=gain))
+        result = simulate(ctrl, plant, x0, SetpointSchedule((0.0,), (theta,)), 10.0)
+        steady[name] = segment_metrics(result, window=2.0)[0].steady_rmse_max
+    assert steady['off'] > 2e-3, steady
+    assert steady['default'] < 1e-4, steady

@@ -81,7 +81,8 @@ def test_at_the_setpoint_the_output_is_the_feedforward():
 
 @pytest.mark.parametrize('mode', ['setpoint_torque', 'last_control'])
 def test_gain_is_one_over_r_bt_p_at_the_configured_linearization_point(mode):
-    cfg = ControllerConfig(linearize_at=mode, max_angle_error=math.inf)
+    cfg = ControllerConfig(linearize_at=mode, max_angle_error=math.inf,
+                           integral_gain=(0.0, 0.0))  # the paper's law exactly
     ctrl = HInfinityController(cfg)
     ctrl.set_setpoint(PAPER_1)
     u_eq = equilibrium_torque(PAPER_1, cfg.model)
@@ -154,7 +155,8 @@ def _failed(rho):
 
 
 def test_riccati_failure_mid_run_keeps_last_good_gain(monkeypatch):
-    ctrl = HInfinityController(ControllerConfig())
+    # no integral action, so that equal gains give equal torques tick after tick
+    ctrl = HInfinityController(ControllerConfig(integral_gain=(0.0, 0.0)))
     ctrl.set_setpoint(PAPER_1)
     x = _x(np.add(PAPER_1, 0.01))
     good = ctrl.compute(x)
@@ -266,3 +268,25 @@ def test_angle_errors_are_wrapped_by_default():
     np.testing.assert_allclose(outputs[True, 'turned'].e, outputs[True, 'x'].e, atol=1e-12)
     np.testing.assert_allclose(outputs[True, 'turned'].u, outputs[True, 'x'].u, atol=1e-9)
     assert abs(outputs[False, 'turned'].e[4] - 2 * math.pi) < 0.02, 'unwrapped: a full turn'
+
+
+def test_integral_action_integrates_only_near_the_setpoint_and_resets_on_a_new_one():
+    cfg = ControllerConfig()
+    ctrl = HInfinityController(cfg)
+    ctrl.set_setpoint(PAPER_1)
+    far = _x(np.add(PAPER_1, 0.2))            # |e_theta| > max_angle_error: no integration
+    for _ in range(5):
+        ctrl.compute(far)
+    assert np.all(ctrl.integral_torque == 0.0)
+    near = _x(np.add(PAPER_1, [0.01, -0.01, 0.0]))
+    for _ in range(5):
+        ctrl.compute(near)
+    expected = 5 * np.array(cfg.integral_gain) * np.array([0.01, -0.01]) * cfg.control_period
+    np.testing.assert_allclose(ctrl.integral_torque, expected, rtol=1e-12)
+    ctrl.set_setpoint(PAPER_1)
+    assert np.all(ctrl.integral_torque == 0.0), 'a new setpoint restarts the integral'
+    limited = HInfinityController(cfg.replace(integral_limit=(0.01, 0.01)))
+    limited.set_setpoint(PAPER_1)
+    for _ in range(50):
+        limited.compute(near)
+    np.testing.assert_allclose(np.abs(limited.integral_torque), 0.01)

@@ -69,10 +69,16 @@ PARAMETER_SPECS = [
     ParameterSpec('max_angle_error', DEFAULTS.max_angle_error,
                   'feedback sees the angle error scaled to at most this norm; 0: no limit '
                   '(the paper) [rad]', 0.0, 100.0),
+    ParameterSpec('integral_gain', list(DEFAULTS.integral_gain),
+                  'integral action on the errors of joints 1, 2 (our addition; [0, 0]: the paper) '
+                  '[N*m/(rad*s)]'),
+    ParameterSpec('integral_limit', list(DEFAULTS.integral_limit),
+                  'anti-windup bound on the integral torque of joints 1, 2 [N*m]'),
     ParameterSpec('wrap_angles', DEFAULTS.wrap_angles,
                   'wrap angle errors to [-pi, pi) (false: x - x_d literally, as the paper)'),
     ParameterSpec('tick_mode', 'timer', "'timer' (real time at rate) or 'on_estimate' (lockstep)"),
-    ParameterSpec('rate', 1000.0, 'tick rate in timer mode [Hz]', 1.0, 10000.0),
+    ParameterSpec('rate', 1000.0, 'tick rate in timer mode, and 1/Ts of the integral action '
+                  '(set it to the estimate rate in on_estimate mode) [Hz]', 1.0, 10000.0),
     ParameterSpec('estimate_timeout', 0.05, 'older estimate: zero torque (timer mode) [s]',
                   1e-4, 60.0),
     ParameterSpec('estimate_input', 'state_estimate',
@@ -106,6 +112,9 @@ def config_from_parameters(values: dict) -> ControllerConfig:
             warm_start=values['warm_start'], check_stabilizing=values['check_stabilizing'],
             max_angle_error=values['max_angle_error'] or float('inf'),
             wrap_angles=values['wrap_angles'],
+            integral_gain=float_list(values, 'integral_gain', 2),
+            integral_limit=float_list(values, 'integral_limit', 2),
+            control_period=1.0 / values['rate'],
             model=robot_params_from(values, 'model'))
     except ControllerConfigError as error:
         raise NodeParameterError(str(error)) from error
