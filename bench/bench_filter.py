@@ -30,6 +30,7 @@ from brachiation_model import RobotParams, equilibrium_torque, linearize, rk4_st
 from brachiation_estimator import (  # noqa: E402
     FilterConfig, HInfinityKalmanFilter, discretize_jacobian, discretize_process_noise,
     hinf_predict, hinf_update, measurement_matrix)
+from brachiation_estimator.hinf_filter import van_loan_discretization as van_loan  # noqa: E402
 
 DT = 1e-3            # s
 N_SAMPLES = 2000     # 2 s of data
@@ -139,15 +140,6 @@ def time_call(fn, n=5000):
     return 1e6 * best / n
 
 
-def van_loan(A, Q, dt):
-    n = A.shape[0]
-    big = np.zeros((2 * n, 2 * n))
-    big[:n, :n] = -A
-    big[:n, n:] = Q
-    big[n:, n:] = A.T
-    E = scipy.linalg.expm(big * dt)
-    Phi = E[n:, n:].T
-    return Phi, Phi @ E[:n, n:]
 
 
 def main():

@@ -10,6 +10,7 @@ from brachiation_model import RobotParams, equilibrium_torque, linearize, rk4_st
 from brachiation_estimator import (
     FilterConfig, FilterHealth, FilterInputError, HInfinityKalmanFilter, discretize_jacobian,
     discretize_process_noise, hinf_predict, hinf_update, measurement_matrix)
+from brachiation_estimator.hinf_filter import van_loan_discretization as van_loan
 
 SETPOINT_1 = np.array([math.pi / 5, 2 * math.pi / 5, math.pi / 2 - math.pi / 5])
 C = measurement_matrix()
@@ -153,16 +154,6 @@ def test_update_rejects_bad_shapes(rng):
 
 
 # --------------------------------------------------------------------------- time update
-def van_loan(A, Q, dt):
-    """Exact Phi and Q_d = int_0^dt e^{As} Q e^{A^T s} ds (Van Loan 1978)."""
-    n = A.shape[0]
-    big = np.zeros((2 * n, 2 * n))
-    big[:n, :n] = -A
-    big[:n, n:] = Q
-    big[n:, n:] = A.T
-    E = scipy.linalg.expm(big * dt)
-    Phi = E[n:, n:].T
-    return Phi, Phi @ E[:n, n:]
 
 
 def setpoint_state(offset=0.0, rates=(0.0, 0.0, 0.0)):

@@ -82,6 +82,7 @@ __all__ = [
     'discretize_jacobian',
     'discretize_process_noise',
     'measurement_matrix',
+    'van_loan_discretization',
 ]
 
 _EYE = np.eye(N_STATES)
@@ -186,6 +187,24 @@ def discretize_process_noise(A: np.ndarray, Q: np.ndarray, dt: float) -> np.ndar
     """
     M = _eye(A.shape[0]) + (0.5 * dt) * A
     return dt * (M @ Q @ M.T)
+
+
+def van_loan_discretization(A: np.ndarray, Q: np.ndarray, dt: float):
+    r"""Exact ``(Φ, Q_d)`` of ``ẋ = A x + w``, ``E[w wᵀ] = Q δ`` over ``dt`` (Van Loan 1978).
+
+    :math:`Φ = e^{A dt}`, :math:`Q_d = \int_0^{dt} e^{A s} Q e^{A^T s} ds`, from one ``expm`` of
+    the block matrix ``[[-A, Q], [0, Aᵀ]] dt``. The reference the fast approximations
+    (:func:`discretize_jacobian`, :func:`discretize_process_noise`) are checked against; too slow
+    for the filter step itself.
+    """
+    n = A.shape[0]
+    big = np.zeros((2 * n, 2 * n))
+    big[:n, :n] = -A
+    big[:n, n:] = Q
+    big[n:, n:] = A.T
+    E = scipy.linalg.expm(big * dt)
+    Phi = E[n:, n:].T
+    return Phi, Phi @ E[:n, n:]
 
 
 def measurement_matrix(measured_indices=(0, 2, 4), n: int = N_STATES) -> np.ndarray:
