@@ -70,3 +70,25 @@ def test_bad_parameter_stops_the_executable_with_a_clear_message(domain_id, exec
                             capture_output=True, text=True, timeout=60, env=dict(os.environ))
     assert result.returncode == 2, result.stdout + result.stderr
     assert f'{executable}: bad parameter' in result.stderr and name in result.stderr
+
+
+@pytest.mark.parametrize('executable', ['sim_node', 'estimator_node', 'controller_node'])
+@pytest.mark.parametrize('stop_signal', ['SIGINT', 'SIGTERM'])
+def test_executable_stops_cleanly_on_a_signal(domain_id, executable, stop_signal):
+    """A signal while the node is busy (sim and controller run 1 kHz timers) ends it with code 0
+    and no traceback."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    script = Path(sys.executable).parent / executable
+    process = subprocess.Popen([str(script)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                               text=True, env=dict(os.environ))
+    time.sleep(2.0)
+    process.send_signal(getattr(signal, stop_signal))
+    output, _ = process.communicate(timeout=20)
+    assert process.returncode == 0, output
+    assert 'Traceback' not in output, output
