@@ -13,6 +13,7 @@ sim_node:
     angle_noise_sigma: 0.0  # std of Gaussian noise on published angles [rad]
     seed: 0  # seed of the measurement noise [-]
     publish_ground_truth: true  # publish ground_truth/joint_states
+    hold_until_first_command: true  # realtime: keep the plant at its initial state (published, not integrated) until the first command arrives, like a robot on its stand
     autostart: true  # start stepping at once (false: wait for the ~/start service)
     end_time: 0.0  # stop stepping at this simulated time; 0: never [s]
     lockstep_resend_period: 0.2  # lockstep: re-send the last measurement while no command came [s]

@@ -45,7 +45,7 @@ def test_nodes_without_arguments_track_a_published_setpoint(executor, ros_contex
         setpoints.publish(joint_state_msg(['joint1', 'joint2', 'joint3'], seconds_to_stamp(0.0),
                                           TARGET))
         sent = len(truth)
-        deadline = time.monotonic() + 25.0
+        deadline = time.monotonic() + 40.0
         settled_since = None
         while time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)

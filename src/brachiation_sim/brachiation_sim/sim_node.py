@@ -55,6 +55,9 @@ PARAMETER_SPECS = [
                   'std of Gaussian noise on published angles [rad]', 0.0, 1.0),
     ParameterSpec('seed', DEFAULTS.seed, 'seed of the measurement noise [-]', 0, 2**31 - 1),
     ParameterSpec('publish_ground_truth', True, 'publish ground_truth/joint_states'),
+    ParameterSpec('hold_until_first_command', True,
+                  'realtime: keep the plant at its initial state (published, not integrated) '
+                  'until the first command arrives, like a robot on its stand'),
     ParameterSpec('autostart', True,
                   'start stepping at once (false: wait for the ~/start service)'),
     ParameterSpec('end_time', 0.0, 'stop stepping at this simulated time; 0: never [s]',
@@ -112,6 +115,7 @@ class SimNode(Node):
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(Trigger, '~/start', self._on_start)
         self._end_time = values['end_time'] if values['end_time'] > 0 else float('inf')
+        self._hold = bool(values['hold_until_first_command'])
         self.running = bool(values['autostart'])
 
         self._last_command_wall: float | None = None
@@ -161,6 +165,9 @@ class SimNode(Node):
 
     def _realtime_step(self) -> None:
         if not self.running:
+            return
+        if self._hold and self._last_command_wall is None:
+            self._publish(resend=True)  # on its stand: same state, same stamp, until commanded
             return
         if self._last_command_wall is not None and not self._stale and \
                 self._now_wall() - self._last_command_wall > self.config.command_timeout:
