@@ -47,7 +47,7 @@ TOPIC_TYPES = {
 # Matched subscribers each loop topic needs before the simulation starts (recorder included).
 REQUIRED_SUBSCRIBERS = {'joint_states': 2, 'ground_truth/joint_states': 1, 'state_estimate': 2,
                         'effort_controller/commands': 3, 'controller_status': 1,
-                        'estimated_joint_states': 1}
+                        'estimated_joint_states': 1, 'setpoint': 2}
 
 
 class RunError(RuntimeError):
@@ -284,6 +284,10 @@ def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
                 ClockMsg, '/clock', lambda m: sim_time.__setitem__(0, stamp_to_seconds(m.clock)),
                 10)
             _wait_for_graph(recorder, executor, loop, timeout=30.0, stop=stop)
+            # The controller must hold the schedule before the first measurement goes out
+            # (otherwise it commands zero torque until the transient-local delivery lands).
+            if not player.wait_delivered(timeout=10.0):
+                raise RunError('the setpoint schedule was not acknowledged by the controller')
             _call_start(recorder, executor)
             _spin_until_end(scenario, executor, loop, sim_time, progress, stop)
             settle = time.monotonic() + 0.5  # let the last estimate/command/status arrive

@@ -70,6 +70,12 @@ class SetpointPlayer(Node):
             self._pub.publish(setpoint_msg(setpoint, origin))
         self.get_logger().info(f'published {len(self.schedule)} setpoints')
 
+    def wait_delivered(self, timeout: float) -> bool:
+        """True once every matched subscriber has acknowledged the whole schedule."""
+        from rclpy.duration import Duration
+
+        return self._pub.wait_for_all_acked(Duration(seconds=timeout))
+
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``setpoint_player``."""
