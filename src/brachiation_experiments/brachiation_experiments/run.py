@@ -327,6 +327,9 @@ def _wait_for_graph(recorder, executor, loop: _Loop, timeout: float, stop: _Stop
         loop.check_alive()
         missing = {topic: need for topic, need in REQUIRED_SUBSCRIBERS.items()
                    if recorder.count_subscribers(topic) < need}
+        if not any(info.node_name == 'controller_node'
+                   for info in recorder.get_subscriptions_info_by_topic('/setpoint')):
+            missing['setpoint (controller_node)'] = 1
         if not missing and recorder.count_publishers('joint_states') >= 1:
             break
         if time.monotonic() > deadline:
