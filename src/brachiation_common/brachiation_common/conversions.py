@@ -5,7 +5,6 @@ nodes reject the message, log the reason, count it in their status and keep thei
 """
 from __future__ import annotations
 
-import math
 from typing import Sequence
 
 import numpy as np
@@ -30,7 +29,7 @@ def stamp_to_seconds(stamp: Time) -> float:
 
 
 def _values_by_name(msg_names: Sequence[str], values: Sequence[float], wanted: Sequence[str],
-                    field: str) -> np.ndarray:
+                    field: str, allow_nonfinite: bool = False) -> np.ndarray:
     if len(values) != len(msg_names):
         raise MessageError(
             f'{field} has {len(values)} values for {len(msg_names)} joint names')
@@ -44,20 +43,25 @@ def _values_by_name(msg_names: Sequence[str], values: Sequence[float], wanted: S
     if missing:
         raise MessageError(f'missing joints {missing} in {list(msg_names)}')
     result = np.array([values[index[name]] for name in wanted], dtype=float)
-    if not np.all(np.isfinite(result)):
+    if not allow_nonfinite and not np.all(np.isfinite(result)):
         raise MessageError(f'non-finite {field} {result.tolist()}')
     return result
 
 
-def joint_positions(msg: JointState, joint_names: Sequence[str]) -> np.ndarray:
+def joint_positions(msg: JointState, joint_names: Sequence[str],
+                    allow_nonfinite: bool = False) -> np.ndarray:
     """Positions of ``joint_names`` (in that order) from a JointState that may list them in any order.
+
+    ``allow_nonfinite`` keeps NaN/Inf positions (a consumer that treats them as a missing
+    measurement); the name checks apply either way.
 
     Raises
     ------
     MessageError
-        Unknown, missing or duplicate names, a length mismatch, or NaN/Inf positions.
+        Unknown, missing or duplicate names, a length mismatch, or (unless ``allow_nonfinite``)
+        NaN/Inf positions.
     """
-    return _values_by_name(msg.name, msg.position, joint_names, 'position')
+    return _values_by_name(msg.name, msg.position, joint_names, 'position', allow_nonfinite)
 
 
 def joint_positions_velocities(msg: JointState, joint_names: Sequence[str]
@@ -94,7 +98,3 @@ def efforts_msg(values: Sequence[float]) -> Float64MultiArray:
     """A Float64MultiArray carrying ``values`` (the JointGroupEffortController command)."""
     return Float64MultiArray(data=[float(v) for v in values])
 
-
-def finite(values: Sequence[float]) -> bool:
-    """True when every value is a finite float."""
-    return all(math.isfinite(v) for v in values)

@@ -22,8 +22,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
-from brachiation_common.conversions import (MessageError, efforts_from_msg, joint_state_msg,
-                                            stamp_to_seconds)
+from brachiation_common.conversions import (MessageError, efforts_from_msg, joint_positions,
+                                            joint_state_msg, stamp_to_seconds)
 from brachiation_common.model_parameters import model_parameter_specs, robot_params_from
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import (NodeParameterError, ParameterSpec, declare_parameters,
@@ -139,7 +139,7 @@ class EstimatorNode(Node):
 
     def _on_joint_states(self, msg: JointState) -> None:
         try:
-            y = self._angles(msg)
+            y = joint_positions(msg, JOINT_NAMES, allow_nonfinite=True)
         except MessageError as error:
             self._reject('joint_states', error)
             return
@@ -172,18 +172,6 @@ class EstimatorNode(Node):
         estimate, joints = estimate_msgs(self.filter, msg.header, health, innovation, text)
         self._estimate_pub.publish(estimate)
         self._joint_pub.publish(joints)
-
-    @staticmethod
-    def _angles(msg: JointState) -> np.ndarray:
-        """Angles by name; NaN/Inf are kept (a missing measurement), bad names raise."""
-        names = list(msg.name)
-        if len(msg.position) != len(names):
-            raise MessageError(f'position has {len(msg.position)} values for {len(names)} names')
-        unknown = [n for n in names if n not in JOINT_NAMES]
-        missing = [n for n in JOINT_NAMES if n not in names]
-        if unknown or missing or len(set(names)) != len(names):
-            raise MessageError(f'joint names {names}: unknown {unknown}, missing {missing}')
-        return np.array([msg.position[names.index(n)] for n in JOINT_NAMES], dtype=float)
 
 
 def main(args: list[str] | None = None) -> int:
