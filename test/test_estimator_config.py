@@ -7,11 +7,11 @@ import sys
 import numpy as np
 import pytest
 
-from brachiation_model import RobotParams, equilibrium_torque, rk4_step
+from brachiation_model import paper, RobotParams, equilibrium_torque, rk4_step
 from brachiation_estimator import (
     FilterConfig, FilterConfigError, FilterHealth, FilterInputError, HInfinityKalmanFilter)
 
-SETPOINT_1 = np.array([math.pi / 5, 2 * math.pi / 5, math.pi / 2 - math.pi / 5])
+SETPOINT_1 = np.array(paper.SETPOINT_1)
 DT = 1e-3  # s
 
 

@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from brachiation_model import RobotParams, equilibrium_torque, linearize, rk4_step
+from brachiation_model import paper, RobotParams, equilibrium_torque, linearize, rk4_step
 from brachiation_estimator import (
     FilterConfig, FilterHealth, FilterInputError, HInfinityKalmanFilter, discretize_jacobian,
     discretize_process_noise, hinf_predict, hinf_update, measurement_matrix)
 from brachiation_estimator.hinf_filter import van_loan_discretization as van_loan
 
-SETPOINT_1 = np.array([math.pi / 5, 2 * math.pi / 5, math.pi / 2 - math.pi / 5])
+SETPOINT_1 = np.array(paper.SETPOINT_1)
 C = measurement_matrix()
 W_RATES = np.diag([0.0, 1.0, 0.0, 1.0, 0.0, 1.0])
 DT = 1e-3  # s

@@ -9,7 +9,8 @@ import numpy as np
 
 from brachiation_model import ANGLE_INDICES, RATE_INDICES, RobotParams, equilibrium_torque
 from brachiation_estimator import FilterConfig, FilterHealth
-from brachiation_estimator.evaluation import SETPOINT_1, rmse, run_estimation
+from brachiation_estimator.evaluation import rmse, run_estimation
+from brachiation_model.paper import SETPOINT_1
 
 DT = 1e-3          # s, sample period
 NOMINAL = RobotParams()

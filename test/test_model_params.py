@@ -28,8 +28,9 @@ def test_default_inertia_follows_given_mass_and_length():
 
 
 def test_values_coerced_to_float():
-    p = RobotParams(m1=2, l1=1, I1=1)
-    assert all(type(v) is float for v in p.as_dict().values()), p.as_dict()
+    p = RobotParams(m1=2, l1=1, I1=1, torque_limits=(20, 30))
+    values = [v for v in p.as_dict().values() if not isinstance(v, tuple)]
+    assert all(type(v) is float for v in values + list(p.torque_limits)), p.as_dict()
 
 
 _BAD = [
@@ -38,6 +39,7 @@ _BAD = [
     ('I1', 0.0), ('I2', -1e-3), ('I3', math.inf),
     ('b1', -0.1), ('b2', math.nan), ('b3', -math.inf),
     ('g', 0.0), ('g', -9.81), ('g', math.nan),
+    ('torque_limits', (200.0, 0.0)), ('torque_limits', (200.0,)), ('torque_limits', (1.0, math.nan)),
     ('m1', 'heavy'), ('b1', None), ('g', True),
 ]
 

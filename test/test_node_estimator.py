@@ -12,12 +12,12 @@ from brachiation_common.conversions import joint_state_msg, seconds_to_stamp
 from brachiation_common.parameters import NodeParameterError
 from brachiation_common.qos import LOOP_QOS
 from brachiation_estimator.estimator_node import EstimatorNode
-from brachiation_model import RobotParams, equilibrium_torque
+from brachiation_model import paper, RobotParams, equilibrium_torque
 from brachiation_msgs.msg import StateEstimate
 from brachiation_sim.sim_node import SimNode
 from conftest import spin_until
 
-SETPOINT_1 = np.array([math.pi / 5, 2 * math.pi / 5, math.pi / 2 - math.pi / 5])
+SETPOINT_1 = np.array(paper.SETPOINT_1)
 JOINTS = ['joint1', 'joint2', 'joint3']
 
 

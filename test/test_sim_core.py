@@ -31,7 +31,7 @@ def test_noise_is_seeded_and_reset_restarts_it():
 
 
 def test_commands_are_clipped_and_bad_ones_rejected():
-    sim = Simulator(SimConfig(torque_limits=(10.0, 20.0)))
+    sim = Simulator(SimConfig(model=RobotParams(torque_limits=(10.0, 20.0))))
     np.testing.assert_array_equal(sim.set_command([50.0, -50.0]), [10.0, -20.0])
     assert sim.saturated.tolist() == [True, True]
     for bad in ([1.0], [1.0, math.nan], [math.inf, 0.0]):
@@ -43,7 +43,7 @@ def test_commands_are_clipped_and_bad_ones_rejected():
 
 @pytest.mark.parametrize('field, value', [('step_size', 0.0), ('substeps', 0),
                                           ('initial_state', (0.0,) * 5),
-                                          ('torque_limits', (1.0, 0.0)),
+                                          ('mass_scale', (1.0, 0.0, 1.0)),
                                           ('command_timeout', -1.0),
                                           ('angle_noise_sigma', -0.1), ('time_mode', 'fast'),
                                           ('disturbance_torque', (1.0, math.nan))])

@@ -107,7 +107,7 @@ def test_lockstep_is_deterministic_run_to_run(executor, ros_context):
 
 
 def test_torque_limits_are_applied(executor, ros_context):
-    make_sim(executor, ros_context, time_mode='lockstep', torque_limits=[50.0, 80.0])
+    make_sim(executor, ros_context, time_mode='lockstep', **{'model.torque_limits': [50.0, 80.0]})
     driver = Driver(executor, ros_context)
     driver.connect()
     state = driver.lockstep(1, values=(500.0, -500.0))[0]
@@ -149,12 +149,13 @@ def test_yaml_file_starts_the_node(executor, ros_context):
     node = SimNode(context=ros_context,
                    cli_args=['--ros-args', '--params-file', str(CONFIG_DIR / 'sim.yaml')])
     executor.add_node(node)
-    assert node.config.step_size == 0.001 and node.config.torque_limits == (200.0, 300.0)
+    assert node.config.step_size == 0.001 and node.config.plant.torque_limits == (200.0, 300.0)
 
 
 @pytest.mark.parametrize('name, value', [('step_size', -1.0), ('substeps', 0),
-                                         ('initial_state', [0.0] * 5), ('plant.m1', -1.0),
-                                         ('time_mode', 'sometimes'), ('torque_limits', [1.0, 0.0])])
+                                         ('initial_state', [0.0] * 5), ('model.m1', -1.0),
+                                         ('time_mode', 'sometimes'), ('model.torque_limits', [1.0, 0.0]),
+                                         ('plant.mass_scale', [1.0, 0.0, 1.0])])
 def test_bad_parameters_stop_start_up(ros_context, name, value):
     with pytest.raises(NodeParameterError, match=name.split('.')[-1]):
         SimNode(context=ros_context, parameter_overrides=[Parameter(name, value=value)])

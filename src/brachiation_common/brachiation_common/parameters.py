@@ -1,9 +1,19 @@
-"""Declare node parameters from typed specs, with descriptors and ranges rclpy enforces itself."""
+"""Node parameters derived from the one declaration of each setting (dataclass field metadata).
+
+Each setting is declared once, on a field of a ROS-free config dataclass
+(:func:`brachiation_model.declaration.declared`: description, unit, range, default). This module
+derives from it the :class:`ParameterSpec` s a node declares (with the ``ParameterDescriptor`` s rclpy
+enforces itself), and builds the config back from the declared values
+(:func:`config_from_values`). Nested dataclasses are parameter groups (``model.m1``).
+"""
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any, Iterable, Sequence
+from typing import Any, Iterable, Sequence, TypeVar
+
+from brachiation_model.declaration import declared_fields, ros_default
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
@@ -77,6 +87,79 @@ def declare_parameters(node: Node, specs: Iterable[ParameterSpec]) -> dict[str, 
     return values
 
 
+ConfigT = TypeVar('ConfigT')
+
+
+def _field_default(field: dataclasses.Field) -> Any:
+    if field.default is not dataclasses.MISSING:
+        return field.default
+    if field.default_factory is not dataclasses.MISSING:
+        return field.default_factory()
+    return None
+
+
+def parameter_specs(config_cls: type, prefix: str = '') -> list[ParameterSpec]:
+    """The :class:`ParameterSpec` of every declared field of ``config_cls`` (groups recursed).
+
+    The description shown by ``ros2 param describe`` is the declaration's, with its unit and, for
+    choices, the allowed values; scalar ranges become descriptor ranges.
+    """
+    specs: list[ParameterSpec] = []
+    for field, decl in declared_fields(config_cls):
+        if not decl.parameter:
+            continue
+        name = prefix + (decl.ros_name or field.name)
+        default = _field_default(field)
+        if dataclasses.is_dataclass(default):
+            specs += parameter_specs(type(default), name + '.')
+            continue
+        value = ros_default(field, decl)
+        text = decl.description
+        if decl.choices is not None:
+            text += ': one of ' + ', '.join(repr(c) for c in decl.choices)
+        text += f' [{decl.unit}]'
+        scalar = isinstance(value, (int, float)) and not isinstance(value, bool)
+        high = None if decl.high == math.inf else decl.high
+        specs.append(ParameterSpec(name, value, text,
+                                   low=decl.low if scalar else None,
+                                   high=high if scalar else None))
+    return specs
+
+
+def config_from_values(config_cls: type[ConfigT], values: dict[str, Any], prefix: str = '',
+                       **fixed: Any) -> ConfigT:
+    """Build ``config_cls`` from declared parameter values (the inverse of :func:`parameter_specs`).
+
+    Lists become tuples, the declaration's ``ros_none`` becomes ``None``, groups are built
+    recursively; ``fixed`` fields are passed as they are. The config validates itself.
+
+    Raises
+    ------
+    NodeParameterError
+        Naming the parameter, for any value the config rejects.
+    """
+    kwargs: dict[str, Any] = {}
+    for field, decl in declared_fields(config_cls):
+        if not decl.parameter or field.name in fixed:
+            continue
+        name = prefix + (decl.ros_name or field.name)
+        default = _field_default(field)
+        if dataclasses.is_dataclass(default):
+            kwargs[field.name] = config_from_values(type(default), values, name + '.')
+            continue
+        value = values[name]
+        if decl.ros_none is not None and value == decl.ros_none:
+            value = None
+        elif isinstance(value, list):
+            value = tuple(value)
+        kwargs[field.name] = value
+    kwargs.update(fixed)
+    try:
+        return config_cls(**kwargs)
+    except (ValueError, TypeError) as error:
+        raise NodeParameterError(f'{prefix}{error}' if prefix else str(error)) from error
+
+
 def float_list(values: dict[str, Any], name: str, length: int) -> tuple[float, ...]:
     """Return ``values[name]`` as a tuple of ``length`` finite floats, or raise naming ``name``."""
     raw: Sequence[Any] = values[name]
@@ -93,5 +176,5 @@ def use_sim_time_parameter(node: Node) -> bool:
     return bool(node.get_parameter('use_sim_time').value)
 
 
-__all__ = ['NodeParameterError', 'ParameterSpec', 'declare_parameters', 'float_list',
-           'use_sim_time_parameter', 'Parameter']
+__all__ = ['NodeParameterError', 'ParameterSpec', 'config_from_values', 'declare_parameters',
+           'float_list', 'parameter_specs', 'use_sim_time_parameter', 'Parameter']

@@ -37,10 +37,10 @@ from brachiation_control.controllers import (ControlOutput, ControllerConfig,
                                              ControllerConfigError, ControllerInputError,
                                              make_controller)
 from brachiation_model import JOINT_NAMES, is_passive_equilibrium
+from brachiation_model.paper import SETPOINT_1
 from brachiation_msgs.msg import ControllerStatus, StateEstimate
 
 DEFAULTS = ControllerConfig()
-PAPER_SETPOINT_1 = [float(np.pi / 5), float(2 * np.pi / 5), float(np.pi / 2 - np.pi / 5)]
 TICK_MODES = ('timer', 'on_estimate')
 
 PARAMETER_SPECS = [
@@ -89,7 +89,7 @@ PARAMETER_SPECS = [
                   "setpoint off the passive equilibrium: 'warn' (accept) or 'reject'"),
     ParameterSpec('use_default_setpoint', True,
                   'track default_setpoint until a setpoint is received (false: zero torque)'),
-    ParameterSpec('default_setpoint', PAPER_SETPOINT_1,
+    ParameterSpec('default_setpoint', list(SETPOINT_1),
                   'setpoint until one is received [rad] (default: the paper setpoint 1)'),
     *model_parameter_specs('model'),
 ]

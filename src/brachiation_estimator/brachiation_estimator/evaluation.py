@@ -25,10 +25,8 @@ from brachiation_model import ANGLE_INDICES, RATE_INDICES, RobotParams, rk4_step
 from .filter_config import FilterConfig
 from .hinf_filter import HInfinityKalmanFilter
 
-__all__ = ['SETPOINT_1', 'EstimationRun', 'run_estimation', 'rmse', 'initial_estimate']
+__all__ = ['EstimationRun', 'run_estimation', 'rmse', 'initial_estimate']
 
-#: The paper's setpoint 1 (Sec. 5), joint angles [rad].
-SETPOINT_1 = (math.pi / 5.0, 2.0 * math.pi / 5.0, math.pi / 2.0 - math.pi / 5.0)
 
 InputLike = Union[Sequence[float], np.ndarray, Callable[[float, np.ndarray], np.ndarray]]
 

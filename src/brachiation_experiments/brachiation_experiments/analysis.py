@@ -35,17 +35,10 @@ from typing import Optional, Sequence
 import numpy as np
 
 from brachiation_control.controllers import chatter_fraction  # one definition, shared
+from brachiation_model.paper import Setpoint
 
 ANGLES = (0, 2, 4)
 STATE_LABELS = ('x1', 'x2', 'x3', 'x4', 'x5', 'x6')
-
-
-@dataclass(frozen=True)
-class Setpoint:
-    """A setpoint ``theta`` [rad] that holds from time ``t`` [s] on."""
-
-    t: float
-    theta: tuple
 
 
 @dataclass

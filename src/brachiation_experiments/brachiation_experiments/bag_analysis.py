@@ -32,9 +32,10 @@ from typing import Sequence
 import numpy as np
 from rosbags.rosbag2 import Reader
 
-from brachiation_experiments.analysis import RunData, Setpoint
+from brachiation_experiments.analysis import RunData
 from brachiation_experiments.bagio import BagError, typestore
 from brachiation_model import JOINT_NAMES
+from brachiation_model.paper import Setpoint
 
 GROUND_TRUTH = 'ground_truth/joint_states'
 SETPOINT = 'setpoint'

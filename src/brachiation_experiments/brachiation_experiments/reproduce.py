@@ -14,7 +14,7 @@ import sys
 import time
 from pathlib import Path
 
-from brachiation_experiments.paper_tables import STATES, TABLE_1, TABLE_2, TABLE_3
+from brachiation_model.paper import STATES, TABLE_1, TABLE_2, TABLE_3
 from brachiation_experiments.run import RunError, find_scenario, run_scenario
 from brachiation_experiments.scenario import ScenarioError, load_scenario
 

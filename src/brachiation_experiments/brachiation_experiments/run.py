@@ -117,8 +117,9 @@ def node_parameters(scenario: Scenario) -> dict[str, dict]:
         'angle_noise_sigma': scenario.angle_sigma, 'seed': scenario.seed,
         'autostart': False, 'end_time': scenario.duration,
     }
-    for key, value in scenario.plant.items():
-        sim[f'plant.{key}'] = list(value) if isinstance(value, tuple) else float(value)
+    for key, value in scenario.plant.items():  # scales perturb the plant; values replace the model
+        group = 'plant' if key.endswith('_scale') else 'model'
+        sim[f'{group}.{key}'] = list(value) if isinstance(value, tuple) else float(value)
     if scenario.disturbance is not None:
         sim['disturbance.torque'] = list(scenario.disturbance.torque)
         sim['disturbance.start'] = scenario.disturbance.start

@@ -35,8 +35,8 @@ from typing import Any, Mapping
 
 import yaml
 
-from brachiation_experiments.analysis import Setpoint
 from brachiation_model import ModelParameterError, RobotParams
+from brachiation_model.paper import Setpoint
 
 TIME_MODES = ('lockstep', 'realtime')
 _PLANT_FIELDS = {f.name for f in dataclasses.fields(RobotParams)} | {'inertia_scale', 'mass_scale'}

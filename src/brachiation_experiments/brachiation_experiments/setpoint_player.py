@@ -19,7 +19,7 @@ from brachiation_common.conversions import joint_state_msg, seconds_to_stamp
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import NodeParameterError, ParameterSpec, declare_parameters
 from brachiation_common.qos import MAX_SETPOINT_SCHEDULE, SETPOINT_QOS
-from brachiation_experiments.analysis import Setpoint
+from brachiation_model.paper import Setpoint
 from brachiation_experiments.scenario import ScenarioError, load_scenario
 from brachiation_model import JOINT_NAMES
 

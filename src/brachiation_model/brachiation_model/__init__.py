@@ -12,10 +12,10 @@ from .dynamics import (
     validate_state, x_dot)
 from .errors import ModelError, ModelInputError, ModelParameterError
 from .integration import integrate, rk4_step
-from .params import RobotParams
+from .params import TORQUE_LIMITS, RobotParams
 
 __all__ = [
-    'RobotParams',
+    'RobotParams', 'TORQUE_LIMITS',
     'ModelError', 'ModelParameterError', 'ModelInputError',
     'STATE_DIM', 'INPUT_DIM', 'JOINT_NAMES', 'ANGLE_INDICES', 'RATE_INDICES',
     'validate_state', 'validate_input',

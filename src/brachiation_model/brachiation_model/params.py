@@ -18,9 +18,13 @@ import math
 import numbers
 from typing import Any, Mapping, Optional, Sequence
 
+from .declaration import check_declared, declared
 from .errors import ModelParameterError
 
-__all__ = ['RobotParams']
+TORQUE_LIMITS = (200.0, 300.0)
+"""Actuator limits |T1|, |T2| [N m] of the paper's robot (Sec. 5): the one place they are written."""
+
+__all__ = ['RobotParams', 'TORQUE_LIMITS']
 
 _MASSES = ('m1', 'm2', 'm3')
 _LENGTHS = ('l1', 'l2', 'l3')
@@ -79,6 +83,10 @@ class RobotParams:
         Viscous friction coefficients of joints 1..3 [N m s], >= 0. Default 0.1 each.
     g : float
         Gravitational acceleration [m/s^2], > 0, acting along -y. Default 9.81.
+    torque_limits : tuple of 2 float
+        Actuator limits ``|T1| <= torque_limits[0]``, ``|T2| <= torque_limits[1]`` [N m] (paper:
+        200, 300). Part of the robot, so the simulator, the estimator and the controller read
+        them from the one ``model`` group of parameters.
 
     Raises
     ------
@@ -94,19 +102,33 @@ class RobotParams:
     uniform-rod default from the new mass and length.
     """
 
-    m1: float = 1.0
-    m2: float = 1.0
-    m3: float = 0.5
-    l1: float = 1.0
-    l2: float = 1.0
-    l3: float = 0.5
-    I1: Optional[float] = None
-    I2: Optional[float] = None
-    I3: Optional[float] = None
-    b1: float = 0.1
-    b2: float = 0.1
-    b3: float = 0.1
-    g: float = 9.81
+    m1: float = declared(1.0, description='mass of link 1', unit='kg', low=0.0,
+                         exclusive_low=True)
+    m2: float = declared(1.0, description='mass of link 2', unit='kg', low=0.0,
+                         exclusive_low=True)
+    m3: float = declared(0.5, description='mass of link 3 (the passive body)', unit='kg',
+                         low=0.0, exclusive_low=True)
+    l1: float = declared(1.0, description='length of link 1 (gripper pivot to joints 2, 3)',
+                         unit='m', low=0.0, exclusive_low=True)
+    l2: float = declared(1.0, description='length of link 2', unit='m', low=0.0,
+                         exclusive_low=True)
+    l3: float = declared(0.5, description='length of link 3 (<= l1, l2)', unit='m', low=0.0,
+                         exclusive_low=True)
+    I1: Optional[float] = declared(None, description='inertia of link 1 about its CoM; 0: '
+                                   'uniform rod m1*l1^2/12', unit='kg*m^2', low=0.0, ros_none=0.0)
+    I2: Optional[float] = declared(None, description='inertia of link 2 about its CoM; 0: '
+                                   'uniform rod m2*l2^2/12', unit='kg*m^2', low=0.0, ros_none=0.0)
+    I3: Optional[float] = declared(None, description='inertia of link 3 about its CoM; 0: '
+                                   'uniform rod m3*l3^2/12', unit='kg*m^2', low=0.0, ros_none=0.0)
+    b1: float = declared(0.1, description='viscous friction of joint 1', unit='N*m*s', low=0.0)
+    b2: float = declared(0.1, description='viscous friction of joint 2', unit='N*m*s', low=0.0)
+    b3: float = declared(0.1, description='viscous friction of joint 3 (passive)', unit='N*m*s',
+                         low=0.0)
+    g: float = declared(9.81, description='gravitational acceleration (along -y)', unit='m/s^2',
+                        low=0.0, exclusive_low=True)
+    torque_limits: tuple = declared(TORQUE_LIMITS, description='actuator limits |T1|, |T2| '
+                                    '(paper: 200, 300); every node clips to them', unit='N*m',
+                                    low=0.0, exclusive_low=True, length=2)
 
     def __post_init__(self) -> None:
         """Resolve default inertias, coerce to float and validate every field."""
@@ -135,6 +157,13 @@ class RobotParams:
         if value <= 0.0:
             raise ModelParameterError(f'g must be > 0, got {value!r}')
         set_(self, 'g', value)
+        try:
+            limits = tuple(float(v) for v in self.torque_limits)
+        except (TypeError, ValueError):
+            raise ModelParameterError(
+                f'torque_limits must be 2 positive numbers, got {self.torque_limits!r}') from None
+        set_(self, 'torque_limits', limits)
+        check_declared(self, lambda name, reason: ModelParameterError(f'{name} {reason}'))
         if self.l3 > self.l1:
             raise ModelParameterError(
                 f'l3 must be <= l1 (paper assumption), got l3={self.l3!r} > l1={self.l1!r}')
@@ -213,7 +242,7 @@ class RobotParams:
             I1=self.I1 * sm[0] * si[0], I2=self.I2 * sm[1] * si[1], I3=self.I3 * sm[2] * si[2])
 
     def as_dict(self) -> dict:
-        """Return all (resolved) fields as a plain ``dict`` of floats."""
+        """Return all (resolved) fields as a plain ``dict`` (floats; ``torque_limits`` a tuple)."""
         return {name: getattr(self, name) for name in self.field_names()}
 
     # ------------------------------------------------------------------ cached derived constants

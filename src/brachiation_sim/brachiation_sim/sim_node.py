@@ -21,6 +21,7 @@ measurement every ``lockstep_resend_period`` s of wall time while it waits for t
 from __future__ import annotations
 
 import sys
+from dataclasses import dataclass
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
@@ -31,64 +32,31 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from brachiation_common.conversions import joint_state_msg, seconds_to_stamp
-from brachiation_common.model_parameters import model_parameter_specs, robot_params_from
 from brachiation_common.node_main import run_node
-from brachiation_common.parameters import (NodeParameterError, ParameterSpec, declare_parameters,
-                                           float_list)
+from brachiation_common.parameters import config_from_values, declare_parameters, parameter_specs
 from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS
-from brachiation_sim.simulator import (JOINT_NAMES, RATE_SLICE, CommandError, SimConfig,
-                                       SimConfigError, Simulator, TimeMode)
+from brachiation_model.declaration import declared
+from brachiation_sim.simulator import (JOINT_NAMES, RATE_SLICE, CommandError, SimConfig, Simulator,
+                                       TimeMode)
 
-DEFAULTS = SimConfig()
+@dataclass(frozen=True)
+class SimNodeSettings:
+    """Settings of the node itself (the plant's are :class:`SimConfig`)."""
 
-PARAMETER_SPECS = [
-    ParameterSpec('time_mode', DEFAULTS.time_mode.value, "'realtime' or 'lockstep'"),
-    ParameterSpec('step_size', DEFAULTS.step_size, 'simulation step Ts [s]', 1e-5, 0.1),
-    ParameterSpec('substeps', DEFAULTS.substeps, 'RK4 sub-steps per step [-]', 1, 1000),
-    ParameterSpec('initial_state', list(DEFAULTS.initial_state),
-                  'x(0) = [th1, th1_dot, th2, th2_dot, th3, th3_dot] [rad, rad/s]'),
-    ParameterSpec('torque_limits', list(DEFAULTS.torque_limits),
-                  'actuator limits |T1|, |T2| [N*m]'),
-    ParameterSpec('command_timeout', DEFAULTS.command_timeout,
-                  'a command older than this is stale: zero torque [s]', 1e-4, 60.0),
-    ParameterSpec('angle_noise_sigma', DEFAULTS.angle_noise_sigma,
-                  'std of Gaussian noise on published angles [rad]', 0.0, 1.0),
-    ParameterSpec('seed', DEFAULTS.seed, 'seed of the measurement noise [-]', 0, 2**31 - 1),
-    ParameterSpec('publish_ground_truth', True, 'publish ground_truth/joint_states'),
-    ParameterSpec('hold_until_first_command', True,
-                  'realtime: keep the plant at its initial state (published, not integrated) '
-                  'until the first command arrives, like a robot on its stand'),
-    ParameterSpec('autostart', True,
-                  'start stepping at once (false: wait for the ~/start service)'),
-    ParameterSpec('end_time', 0.0, 'stop stepping at this simulated time; 0: never [s]',
-                  0.0, 1e9),
-    ParameterSpec('lockstep_resend_period', 0.2,
-                  'lockstep: re-send the last measurement while no command came [s]', 0.01, 10.0),
-    ParameterSpec('disturbance.torque', list(DEFAULTS.disturbance_torque),
-                  'external torque added to [T1, T2] after the limits [N*m]'),
-    ParameterSpec('disturbance.start', DEFAULTS.disturbance_start,
-                  'disturbance on from this simulated time [s]'),
-    ParameterSpec('disturbance.end', DEFAULTS.disturbance_end,
-                  'disturbance off from this simulated time [s]'),
-    *model_parameter_specs('plant'),
-]
+    publish_ground_truth: bool = declared(True, description='publish ground_truth/joint_states')
+    hold_until_first_command: bool = declared(
+        True, description='realtime: keep the plant at its initial state (published, not '
+        'integrated) until the first command arrives, like a robot on its stand')
+    autostart: bool = declared(True, description='start stepping at once (false: wait for the '
+                               '~/start service)')
+    end_time: float = declared(0.0, description='stop stepping at this simulated time; 0: never',
+                               unit='s', low=0.0, high=1e9)
+    lockstep_resend_period: float = declared(0.2, description='lockstep: re-send the last '
+                                             'measurement while no command came', unit='s',
+                                             low=0.01, high=10.0)
 
 
-def config_from_parameters(values: dict) -> SimConfig:
-    """Convert declared parameter values into a validated :class:`SimConfig`."""
-    try:
-        return SimConfig(
-            step_size=values['step_size'], substeps=values['substeps'],
-            initial_state=float_list(values, 'initial_state', 6),
-            torque_limits=float_list(values, 'torque_limits', 2),
-            command_timeout=values['command_timeout'],
-            angle_noise_sigma=values['angle_noise_sigma'], seed=values['seed'],
-            time_mode=values['time_mode'],
-            disturbance_torque=float_list(values, 'disturbance.torque', 2),
-            disturbance_start=values['disturbance.start'], disturbance_end=values['disturbance.end'],
-            plant=robot_params_from(values, 'plant'))
-    except SimConfigError as error:
-        raise NodeParameterError(str(error)) from error
+PARAMETER_SPECS = parameter_specs(SimConfig) + parameter_specs(SimNodeSettings)
 
 
 class SimNode(Node):
@@ -97,9 +65,10 @@ class SimNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__('sim_node', **kwargs)
         values = declare_parameters(self, PARAMETER_SPECS)
-        self.config = config_from_parameters(values)
+        self.config = config_from_values(SimConfig, values)
+        settings = config_from_values(SimNodeSettings, values)
         self.sim = Simulator(self.config)
-        self._publish_truth = bool(values['publish_ground_truth'])
+        self._publish_truth = settings.publish_ground_truth
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         lockstep = self.config.time_mode is TimeMode.LOCKSTEP
         # Stamps: lockstep runs on its own time from 0; real time starts at the node's clock.
@@ -114,16 +83,16 @@ class SimNode(Node):
                                  self._on_command, LOOP_QOS)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(Trigger, '~/start', self._on_start)
-        self._end_time = values['end_time'] if values['end_time'] > 0 else float('inf')
-        self._hold = bool(values['hold_until_first_command'])
-        self.running = bool(values['autostart'])
+        self._end_time = settings.end_time if settings.end_time > 0 else float('inf')
+        self._hold = settings.hold_until_first_command
+        self.running = settings.autostart
 
         self._last_command_wall: float | None = None
         self._stale = True
         self._awaiting_command = True
         self._last_measurement: JointState | None = None
         if lockstep:
-            self.create_timer(values['lockstep_resend_period'], self._resend, clock=self._wall)
+            self.create_timer(settings.lockstep_resend_period, self._resend, clock=self._wall)
         else:
             self.create_timer(self.config.step_size, self._realtime_step, clock=self._wall)
         self.create_timer(1.0, self._publish_diagnostics, clock=self._wall)
@@ -131,7 +100,7 @@ class SimNode(Node):
             self._publish()
         self.get_logger().info(
             f'{self.config.time_mode.value} simulation, Ts={self.config.step_size} s x '
-            f'{self.config.substeps} RK4 substeps, limits {self.config.torque_limits} N*m, '
+            f'{self.config.substeps} RK4 substeps, limits {self.config.plant.torque_limits} N*m, '
             f'noise {self.config.angle_noise_sigma} rad')
 
     # --- callbacks -------------------------------------------------------------------------

@@ -8,13 +8,16 @@ messages and calls this class.
 from __future__ import annotations
 
 import enum
+import functools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
 
 from brachiation_model import INPUT_DIM, JOINT_NAMES, STATE_DIM, RobotParams, rk4_step
+from brachiation_model.declaration import check_declared, declared
+from brachiation_model.paper import SETPOINT_1
 
 ANGLE_SLICE = slice(0, STATE_DIM, 2)  # x1, x3, x5: the joint angles
 RATE_SLICE = slice(1, STATE_DIM, 2)   # x2, x4, x6: the joint rates
@@ -35,84 +38,89 @@ class TimeMode(str, enum.Enum):
     LOCKSTEP = 'lockstep'  # exactly one step per received command (deterministic, fast)
 
 
+_DEFAULT_X0 = (SETPOINT_1[0] + 0.1, 0.0, SETPOINT_1[1] + 0.1, 0.0, SETPOINT_1[2] + 0.1,
+               0.0)  # 0.1 rad off the paper's setpoint 1 on every angle, at rest
+
+
 @dataclass(frozen=True)
 class SimConfig:
-    """Validated simulator settings.
+    """Validated simulator settings (each field's declaration states its meaning, unit and range).
 
-    Attributes
-    ----------
-    step_size : float
-        Simulation / control period Ts [s]; each step integrates the plant over Ts.
-    substeps : int
-        RK4 sub-steps per step (the torque is held over the step: zero-order hold).
-    initial_state : tuple of 6 float
-        x(0) = [θ1, θ̇1, θ2, θ̇2, θ3, θ̇3] [rad, rad/s].
-    torque_limits : tuple of 2 float
-        Actuator limits |T1| ≤ τ1max, |T2| ≤ τ2max [N·m] (paper: 200, 300).
-    command_timeout : float
-        A command older than this [s] is stale: the plant falls back to zero torque.
-    angle_noise_sigma : float
-        Standard deviation of the Gaussian noise added to the published angles [rad].
-    seed : int
-        Seed of the measurement-noise generator (reset restarts the same sequence).
-    time_mode : TimeMode
-        ``realtime`` or ``lockstep``.
-    disturbance_torque : tuple of 2 float
-        External torque added to [T1, T2] after the limits [N·m], for
-        ``disturbance_start ≤ t < disturbance_end`` [s] (a matched input disturbance).
-    plant : RobotParams
-        The true plant's parameters (already scaled).
+    The true plant is :attr:`plant`: the robot ``model`` (``model.*`` parameters, shared with the
+    estimator and the controller, which keep it as their nominal model) with the link masses and
+    inertias scaled by ``plant.mass_scale`` and ``plant.inertia_scale`` (see
+    :meth:`RobotParams.scaled`), which is how the paper's Table 2 robustness study is run.
+
+    Raises
+    ------
+    SimConfigError
+        Naming the first bad setting.
     """
 
-    step_size: float = 0.001
-    substeps: int = 1
-    initial_state: tuple = (math.pi / 5 + 0.1, 0.0, 2 * math.pi / 5 + 0.1, 0.0,
-                            math.pi / 2 - math.pi / 5 + 0.1, 0.0)
-    torque_limits: tuple = (200.0, 300.0)
-    command_timeout: float = 0.1
-    angle_noise_sigma: float = 0.0
-    seed: int = 0
-    time_mode: TimeMode = TimeMode.REALTIME
-    disturbance_torque: tuple = (0.0, 0.0)
-    disturbance_start: float = 0.0
-    disturbance_end: float = 0.0
-    plant: RobotParams = field(default_factory=RobotParams)
+    time_mode: TimeMode = declared(TimeMode.REALTIME, description="how simulated time advances: "
+                                   "'realtime' (a wall timer steps the plant every step_size) or "
+                                   "'lockstep' (one step per received command)",
+                                   choices=('realtime', 'lockstep'))
+    step_size: float = declared(0.001, description='simulation / control period Ts: each step '
+                                'integrates the plant over Ts with the held torque', unit='s',
+                                low=1e-5, high=0.1)
+    substeps: int = declared(1, description='RK4 sub-steps per step (zero-order hold)', low=1,
+                             high=1000)
+    initial_state: tuple = declared(_DEFAULT_X0, description='x(0) = [th1, th1_dot, th2, '
+                                    'th2_dot, th3, th3_dot]', unit='rad, rad/s', length=STATE_DIM)
+    command_timeout: float = declared(0.1, description='a command older than this is stale: the '
+                                      'plant falls back to zero torque (real time)', unit='s',
+                                      low=1e-4, high=60.0)
+    angle_noise_sigma: float = declared(0.0, description='standard deviation of the Gaussian '
+                                        'noise on the published angles', unit='rad', low=0.0,
+                                        high=1.0)
+    seed: int = declared(0, description='seed of the measurement noise (reset restarts the same '
+                         'sequence)', low=0, high=2**31 - 1)
+    disturbance_torque: tuple = declared((0.0, 0.0), description='external torque added to [T1, '
+                                         'T2] after the limits (a matched input disturbance)',
+                                         unit='N*m', length=INPUT_DIM,
+                                         ros_name='disturbance.torque')
+    disturbance_start: float = declared(0.0, description='disturbance on from this simulated '
+                                        'time', unit='s', ros_name='disturbance.start')
+    disturbance_end: float = declared(0.0, description='disturbance off from this simulated time',
+                                      unit='s', ros_name='disturbance.end')
+    model: RobotParams = declared(default_factory=RobotParams, description='the robot',
+                                  ros_name='model')
+    mass_scale: tuple = declared((1.0, 1.0, 1.0), description='true plant: factors on m1, m2, m3 '
+                                 '(the estimator and the controller keep the model)', length=3,
+                                 low=0.0, exclusive_low=True, ros_name='plant.mass_scale')
+    inertia_scale: tuple = declared((1.0, 1.0, 1.0), description='true plant: factors on I1, I2, '
+                                    'I3 (e.g. 1.6 = +60 %)', length=3, low=0.0,
+                                    exclusive_low=True, ros_name='plant.inertia_scale')
 
     def __post_init__(self) -> None:
-        """Check every field; raise :class:`SimConfigError` naming the first bad one."""
-        if not (math.isfinite(self.step_size) and 0.0 < self.step_size <= 0.1):
-            raise SimConfigError(f'step_size must be in (0, 0.1] s, got {self.step_size!r}')
-        if not (isinstance(self.substeps, int) and 1 <= self.substeps <= 1000):
-            raise SimConfigError(f'substeps must be an integer in [1, 1000], got {self.substeps!r}')
-        state = tuple(float(v) for v in self.initial_state)
-        if len(state) != STATE_DIM or not all(math.isfinite(v) for v in state):
-            raise SimConfigError(
-                f'initial_state must be {STATE_DIM} finite values, got {self.initial_state!r}')
-        object.__setattr__(self, 'initial_state', state)
-        limits = tuple(float(v) for v in self.torque_limits)
-        if len(limits) != INPUT_DIM or not all(math.isfinite(v) and v > 0 for v in limits):
-            raise SimConfigError(
-                f'torque_limits must be {INPUT_DIM} positive values, got {self.torque_limits!r}')
-        object.__setattr__(self, 'torque_limits', limits)
-        if not (math.isfinite(self.command_timeout) and self.command_timeout > 0):
-            raise SimConfigError(f'command_timeout must be > 0 s, got {self.command_timeout!r}')
-        if not (math.isfinite(self.angle_noise_sigma) and self.angle_noise_sigma >= 0):
-            raise SimConfigError(
-                f'angle_noise_sigma must be >= 0 rad, got {self.angle_noise_sigma!r}')
+        """Coerce and check every field; raise :class:`SimConfigError` naming the first bad one."""
+        set_ = object.__setattr__
+        for name in ('initial_state', 'disturbance_torque', 'mass_scale', 'inertia_scale'):
+            try:
+                set_(self, name, tuple(float(v) for v in getattr(self, name)))
+            except (TypeError, ValueError):
+                raise SimConfigError(f'{name} must be a sequence of numbers, '
+                                     f'got {getattr(self, name)!r}') from None
         try:
-            object.__setattr__(self, 'time_mode', TimeMode(self.time_mode))
+            set_(self, 'time_mode', TimeMode(self.time_mode))
         except ValueError:
             raise SimConfigError(
                 f"time_mode must be 'realtime' or 'lockstep', got {self.time_mode!r}") from None
-        disturbance = tuple(float(v) for v in self.disturbance_torque)
-        if len(disturbance) != INPUT_DIM or not all(math.isfinite(v) for v in disturbance):
-            raise SimConfigError(
-                f'disturbance_torque must be {INPUT_DIM} finite values, got {disturbance!r}')
-        object.__setattr__(self, 'disturbance_torque', disturbance)
-        if not (math.isfinite(self.disturbance_start) and math.isfinite(self.disturbance_end)):
-            raise SimConfigError('disturbance_start and disturbance_end must be finite')
-        if not isinstance(self.plant, RobotParams):
-            raise SimConfigError(f'plant must be a RobotParams, got {type(self.plant).__name__}')
+        for name in ('substeps', 'seed'):
+            if isinstance(getattr(self, name), bool) or not isinstance(getattr(self, name), int):
+                raise SimConfigError(f'{name} must be an integer, got {getattr(self, name)!r}')
+        check_declared(self, lambda name, reason: SimConfigError(f'{name} {reason}'))
+        if not isinstance(self.model, RobotParams):
+            raise SimConfigError(f'model must be a RobotParams, got {type(self.model).__name__}')
+
+    @functools.cached_property
+    def plant(self) -> RobotParams:
+        """The true plant: ``model`` with the masses and inertias scaled."""
+        try:
+            return self.model.scaled(inertia_scale=self.inertia_scale, mass_scale=self.mass_scale)
+        except ValueError as error:
+            raise SimConfigError(str(error)) from error
 
 
 def validate_command(values: Sequence[float]) -> np.ndarray:
@@ -140,7 +148,7 @@ class Simulator:
 
     def __init__(self, config: SimConfig) -> None:
         self.config = config
-        self._limits = np.array(config.torque_limits)
+        self._limits = np.array(config.plant.torque_limits)
         self._dt = config.step_size
         self._disturbance = np.array(config.disturbance_torque)
         self.reset()

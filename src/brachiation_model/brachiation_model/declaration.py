@@ -1,0 +1,157 @@
+"""One declaration per setting: description, unit, range and default live on the dataclass field.
+
+Every configuration object of the suite (:class:`~brachiation_model.RobotParams`, the simulator's,
+the filter's and the controller's configs, and each node's own settings) is a frozen dataclass
+whose fields are created with :func:`declared`. Everything else is derived from that one place:
+
+- the ROS parameters of the nodes (``ParameterSpec`` s with descriptors and ranges,
+  :mod:`brachiation_common.parameters`), and the mapping from parameter values back to the config;
+- the generated ``config/<node>.yaml`` and ``docs/parameters.md``;
+- the generic checks of :func:`check_declared` (finite, range, choices, length), so the range
+  written in the declaration is the range the core enforces.
+
+"No limit" has one spelling in the whole suite: ``0`` (e.g. ``max_angle_error: 0``,
+``end_time: 0``), documented in the field's description.
+
+ROS-free: the standard library only.
+"""
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+import numbers
+from typing import Any, Callable, Iterator, Optional, Sequence
+
+__all__ = ['Declaration', 'declared', 'declaration_of', 'declared_fields', 'check_declared',
+           'ros_default']
+
+_KEY = 'brachiation_declaration'
+
+
+@dataclasses.dataclass(frozen=True)
+class Declaration:
+    """What a user needs to know about one setting.
+
+    Attributes
+    ----------
+    description : str
+        One line, shown by ``ros2 param describe`` and in ``docs/parameters.md``.
+    unit : str
+        SI unit (``'rad'``, ``'N*m'``, ``'-'`` for dimensionless).
+    low, high : float, optional
+        Inclusive range of a scalar, or of every entry of a vector.
+    choices : tuple of str, optional
+        Allowed values of a string / enum setting.
+    length : int, optional
+        Number of entries of a vector setting.
+    exclusive_low : bool
+        ``low`` itself is not allowed (``> low`` instead of ``>= low``).
+    parameter : bool
+        False for settings that are not exposed as ROS parameters (set only from code).
+    ros_name : str, optional
+        Parameter name when it differs from the field name (e.g. a nested group ``model``).
+    ros_none : Any
+        ROS value that stands for a ``None`` default (ROS parameters have no null).
+    """
+
+    description: str
+    unit: str = '-'
+    low: Optional[float] = None
+    high: Optional[float] = None
+    choices: Optional[tuple] = None
+    length: Optional[int] = None
+    exclusive_low: bool = False
+    parameter: bool = True
+    ros_name: Optional[str] = None
+    ros_none: Any = None
+
+
+def declared(default: Any = dataclasses.MISSING, *, description: str, unit: str = '-',
+             default_factory: Any = dataclasses.MISSING, low: Optional[float] = None,
+             high: Optional[float] = None, choices: Optional[Sequence[str]] = None,
+             length: Optional[int] = None, exclusive_low: bool = False, parameter: bool = True,
+             ros_name: Optional[str] = None, ros_none: Any = None) -> Any:
+    """A dataclass field carrying its :class:`Declaration` in ``field.metadata``."""
+    meta = {_KEY: Declaration(description, unit, low, high,
+                              None if choices is None else tuple(choices), length,
+                              exclusive_low, parameter, ros_name, ros_none)}
+    return dataclasses.field(default=default, default_factory=default_factory, metadata=meta)
+
+
+def declaration_of(field: dataclasses.Field) -> Optional[Declaration]:
+    """The field's declaration, or None for an undeclared field."""
+    return field.metadata.get(_KEY)
+
+
+def declared_fields(cls_or_obj) -> Iterator[tuple[dataclasses.Field, Declaration]]:
+    """``(field, declaration)`` of every declared field, in declaration order."""
+    for field in dataclasses.fields(cls_or_obj):
+        decl = declaration_of(field)
+        if decl is not None:
+            yield field, decl
+
+
+def _default(field: dataclasses.Field) -> Any:
+    if field.default is not dataclasses.MISSING:
+        return field.default
+    if field.default_factory is not dataclasses.MISSING:
+        return field.default_factory()
+    raise TypeError(f'field {field.name} has no default')
+
+
+def ros_default(field: dataclasses.Field, decl: Declaration) -> Any:
+    """The field's default as a ROS parameter value (bool, int, float, str or list)."""
+    value = _default(field)
+    if value is None:
+        return decl.ros_none
+    if isinstance(value, enum.Enum):
+        return value.value
+    if isinstance(value, (tuple, list)):
+        return [v.item() if hasattr(v, 'item') else v for v in value]
+    if hasattr(value, 'tolist'):       # numpy arrays (kept out of the imports: stdlib only)
+        return value.tolist()
+    return value
+
+
+def _check_scalar(name: str, value: Any, decl: Declaration, fail: Callable) -> None:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise fail(name, f'must be a real number, got {value!r}')
+    if math.isnan(value) or (math.isinf(value) and decl.high != math.inf):
+        raise fail(name, f'must be finite, got {value!r}')
+    if decl.low is not None:
+        if value < decl.low or (decl.exclusive_low and value == decl.low):
+            sign = '>' if decl.exclusive_low else '>='
+            raise fail(name, f'must be {sign} {decl.low:g} {decl.unit}, got {value!r}')
+    if decl.high is not None and value > decl.high:
+        raise fail(name, f'must be <= {decl.high:g} {decl.unit}, got {value!r}')
+
+
+def check_declared(obj, fail: Callable[[str, str], Exception]) -> None:
+    """Check every declared scalar / vector / choice field of ``obj`` against its declaration.
+
+    Parameters
+    ----------
+    obj : dataclass instance
+        Its fields hold already-coerced values (floats, tuples of floats, strings / enums).
+    fail : callable ``fail(field_name, reason) -> Exception``
+        Builds the caller's typed error (e.g. ``ControllerConfigError``), which is raised.
+    """
+    for field, decl in declared_fields(obj):
+        value = getattr(obj, field.name)
+        if decl.choices is not None:
+            raw = value.value if isinstance(value, enum.Enum) else value
+            if raw not in decl.choices:
+                raise fail(field.name, f'must be one of {list(decl.choices)}, got {raw!r}')
+            continue
+        if decl.length is not None:
+            if isinstance(value, (str, bytes)) or not hasattr(value, '__len__'):
+                raise fail(field.name, f'must be a sequence of {decl.length} numbers, '
+                                       f'got {value!r}')
+            if len(value) != decl.length:
+                raise fail(field.name, f'must have {decl.length} entries, got {len(value)}')
+            for i, item in enumerate(value):
+                _check_scalar(f'{field.name}[{i}]', item, decl, fail)
+            continue
+        if (decl.low is not None or decl.high is not None) and value is not None:
+            _check_scalar(field.name, value, decl, fail)
