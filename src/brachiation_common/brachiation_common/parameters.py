@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Iterable, Sequence, TypeVar
 
+from brachiation_model import declaration
 from brachiation_model.declaration import declared_fields, ros_default
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
@@ -128,34 +129,16 @@ def parameter_specs(config_cls: type, prefix: str = '') -> list[ParameterSpec]:
 
 def config_from_values(config_cls: type[ConfigT], values: dict[str, Any], prefix: str = '',
                        **fixed: Any) -> ConfigT:
-    """Build ``config_cls`` from declared parameter values (the inverse of :func:`parameter_specs`).
-
-    Lists become tuples, the declaration's ``ros_none`` becomes ``None``, groups are built
-    recursively; ``fixed`` fields are passed as they are. The config validates itself.
+    """Build ``config_cls`` from declared parameter values (see
+    :func:`brachiation_model.declaration.config_from_values`).
 
     Raises
     ------
     NodeParameterError
         Naming the parameter, for any value the config rejects.
     """
-    kwargs: dict[str, Any] = {}
-    for field, decl in declared_fields(config_cls):
-        if not decl.parameter or field.name in fixed:
-            continue
-        name = prefix + (decl.ros_name or field.name)
-        default = _field_default(field)
-        if dataclasses.is_dataclass(default):
-            kwargs[field.name] = config_from_values(type(default), values, name + '.')
-            continue
-        value = values[name]
-        if decl.ros_none is not None and value == decl.ros_none:
-            value = None
-        elif isinstance(value, list):
-            value = tuple(value)
-        kwargs[field.name] = value
-    kwargs.update(fixed)
     try:
-        return config_cls(**kwargs)
+        return declaration.config_from_values(config_cls, values, prefix, **fixed)
     except (ValueError, TypeError) as error:
         raise NodeParameterError(f'{prefix}{error}' if prefix else str(error)) from error
 

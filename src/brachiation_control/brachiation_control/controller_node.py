@@ -36,7 +36,8 @@ from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS, SETPOINT_QOS
 from brachiation_control.controllers import (ControlOutput, ControllerConfig,
                                              ControllerConfigError, ControllerInputError,
                                              make_controller)
-from brachiation_model import JOINT_NAMES, is_passive_equilibrium
+from brachiation_control.setpoint_queue import SetpointError, SetpointQueue
+from brachiation_model import JOINT_NAMES
 from brachiation_model.paper import SETPOINT_1
 from brachiation_msgs.msg import ControllerStatus, StateEstimate
 
@@ -91,7 +92,7 @@ PARAMETER_SPECS = [
                   'track default_setpoint until a setpoint is received (false: zero torque)'),
     ParameterSpec('default_setpoint', list(SETPOINT_1),
                   'setpoint until one is received [rad] (default: the paper setpoint 1)'),
-    *model_parameter_specs('model'),
+    *model_parameter_specs(),
 ]
 
 
@@ -117,7 +118,7 @@ def config_from_parameters(values: dict) -> ControllerConfig:
             integral_gain=float_list(values, 'integral_gain', 2),
             integral_limit=float_list(values, 'integral_limit', 2),
             control_period=1.0 / values['rate'],
-            model=robot_params_from(values, 'model'))
+            model=robot_params_from(values))
     except ControllerConfigError as error:
         raise NodeParameterError(str(error)) from error
 
@@ -150,7 +151,7 @@ class ControllerNode(Node):
         self._type = self.config.controller_type.value
         self._tick_on_estimate = values['tick_mode'] == 'on_estimate'
         self._timeout = values['estimate_timeout']
-        self._reject_off_equilibrium = values['setpoint_policy'] == 'reject'
+        self._setpoints = SetpointQueue(self.config.model, values['setpoint_policy'])
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.reset()
 
@@ -178,7 +179,7 @@ class ControllerNode(Node):
         self._x_hat: np.ndarray | None = None
         self._estimate_stamp = -np.inf       # [s] stamp of the last estimate used
         self._estimate_wall = -np.inf        # [s] wall time it arrived
-        self._pending: list[tuple[float, np.ndarray]] = []
+        self._setpoints.clear()
         self.ticks = 0
         self.rejected_messages = 0
 
@@ -205,21 +206,13 @@ class ControllerNode(Node):
 
     def _on_setpoint(self, msg: JointState) -> None:
         try:
-            theta = joint_positions(msg, JOINT_NAMES)
-        except MessageError as error:
+            warning = self._setpoints.push(stamp_to_seconds(msg.header.stamp),
+                                           joint_positions(msg, JOINT_NAMES))
+        except (MessageError, SetpointError) as error:
             self._reject('setpoint', error)
             return
-        if not is_passive_equilibrium(theta, self.config.model, tol=1e-6):
-            if self._reject_off_equilibrium:
-                self._reject('setpoint', ValueError(
-                    f'{theta.tolist()} is not an equilibrium of the passive joint '
-                    '(theta1 + theta3 != pi/2)'))
-                return
-            self.get_logger().warning(
-                f'setpoint {theta.tolist()} is not an equilibrium of the passive joint: the '
-                'error cannot converge to zero there')
-        self._pending.append((stamp_to_seconds(msg.header.stamp), theta))
-        self._pending.sort(key=lambda item: item[0])
+        if warning:
+            self.get_logger().warning(warning)
 
     def _apply_setpoint(self, theta: np.ndarray) -> None:
         try:
@@ -229,8 +222,9 @@ class ControllerNode(Node):
 
     # --- tick ------------------------------------------------------------------------------
     def _tick(self) -> None:
-        while self._pending and self._pending[0][0] <= self._estimate_stamp:
-            self._apply_setpoint(self._pending.pop(0)[1])
+        due = self._setpoints.pop_due(self._estimate_stamp)
+        if due is not None:
+            self._apply_setpoint(due)
         now = self._wall.now().nanoseconds * 1e-9
         if self._x_hat is None or (not self._tick_on_estimate
                                    and now - self._estimate_wall > self._timeout):

@@ -58,7 +58,7 @@ PARAMETER_SPECS = [
     ParameterSpec('substeps', DEFAULTS.substeps, 'RK4 substeps of the prediction [-]', 1, 1000),
     ParameterSpec('existence_margin', DEFAULTS.existence_margin,
                   'margin of the existence condition check [-]', 0.0, 0.999),
-    *model_parameter_specs('model'),
+    *model_parameter_specs(),
 ]
 
 
@@ -68,7 +68,7 @@ def config_from_parameters(values: dict) -> FilterConfig:
         return FilterConfig(
             theta=values['theta'], W=float_list(values, 'W', 6), Q=float_list(values, 'Q', 6),
             R=float_list(values, 'R', 3), P0=float_list(values, 'P0', 6),
-            x0=float_list(values, 'x0', 6), params=robot_params_from(values, 'model'),
+            x0=float_list(values, 'x0', 6), params=robot_params_from(values),
             phi_method=values['phi_method'], substeps=values['substeps'],
             existence_margin=values['existence_margin'])
     except FilterConfigError as error:

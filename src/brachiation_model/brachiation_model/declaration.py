@@ -24,7 +24,7 @@ import numbers
 from typing import Any, Callable, Iterator, Optional, Sequence
 
 __all__ = ['Declaration', 'declared', 'declaration_of', 'declared_fields', 'check_declared',
-           'ros_default']
+           'ros_default', 'parameter_defaults', 'config_from_values']
 
 _KEY = 'brachiation_declaration'
 
@@ -155,3 +155,51 @@ def check_declared(obj, fail: Callable[[str, str], Exception]) -> None:
             continue
         if (decl.low is not None or decl.high is not None) and value is not None:
             _check_scalar(field.name, value, decl, fail)
+
+
+def _parameter_fields(cls, prefix: str):
+    """``(field, declaration, parameter name, nested class or None)`` of every parameter field."""
+    for field, decl in declared_fields(cls):
+        if not decl.parameter:
+            continue
+        name = prefix + (decl.ros_name or field.name)
+        default = _default(field)
+        nested = type(default) if dataclasses.is_dataclass(default) else None
+        yield field, decl, name, nested
+
+
+def parameter_defaults(cls, prefix: str = '') -> dict:
+    """``{parameter name: ROS default}`` of every declared parameter of ``cls`` (groups flattened)."""
+    values = {}
+    for field, decl, name, nested in _parameter_fields(cls, prefix):
+        if nested is not None:
+            values.update(parameter_defaults(nested, name + '.'))
+        else:
+            values[name] = ros_default(field, decl)
+    return values
+
+
+def config_from_values(cls, values: dict, prefix: str = '', **fixed: Any):
+    """Build ``cls`` from parameter values keyed by parameter name (the inverse of the above).
+
+    Missing names take their declared defaults; lists become tuples; the declaration's
+    ``ros_none`` becomes ``None``; groups are built recursively; ``fixed`` fields are passed as
+    they are. The config validates itself and raises its own typed error.
+    """
+    kwargs: dict = {}
+    for field, decl, name, nested in _parameter_fields(cls, prefix):
+        if field.name in fixed:
+            continue
+        if nested is not None:
+            kwargs[field.name] = config_from_values(nested, values, name + '.')
+            continue
+        if name not in values:
+            continue
+        value = values[name]
+        if decl.ros_none is not None and value == decl.ros_none:
+            value = None
+        elif isinstance(value, list):
+            value = tuple(value)
+        kwargs[field.name] = value
+    kwargs.update(fixed)
+    return cls(**kwargs)

@@ -1,0 +1,128 @@
+"""Stamped setpoints, checked once and applied when the estimate's time reaches them (ROS-free).
+
+A setpoint ``(t, theta)`` takes effect at time ``t`` (the stamp of a ``setpoint`` message, on the
+simulator's / robot's clock): it is applied at the first controller tick whose state estimate is
+stamped ``>= t`` (:func:`brachiation_model.paper.active_setpoint` is the same rule for a whole
+schedule). A whole schedule can therefore be sent at once. The controller node and the offline loop
+both use :class:`SetpointQueue`, so they switch on the same tick.
+
+Every setpoint is checked here, once:
+
+- three finite angles within ``±max_angle`` [rad] (a physical joint range; the model is
+  2π-periodic, a larger value is a mistake, not a pose);
+- the passive joint must be in equilibrium there, ``|G3(theta)| <= passive_tolerance`` [N m]
+  (``theta1 + theta3 = pi/2``), else the error cannot converge to zero: with the policy ``warn``
+  the setpoint is accepted with a warning, with ``reject`` it is refused.
+"""
+from __future__ import annotations
+
+import bisect
+import enum
+import math
+from typing import Optional, Sequence
+
+import numpy as np
+
+from brachiation_model import RobotParams, passive_joint_residual
+
+__all__ = ['SetpointPolicy', 'SetpointError', 'SetpointQueue', 'PASSIVE_TOLERANCE',
+           'MAX_SETPOINT_ANGLE']
+
+PASSIVE_TOLERANCE = 1e-6
+"""Largest gravity torque on the passive joint of an accepted setpoint [N m]."""
+
+MAX_SETPOINT_ANGLE = 2.0 * math.pi
+"""Largest accepted |theta_i| of a setpoint [rad]."""
+
+
+class SetpointPolicy(str, enum.Enum):
+    """What to do with a setpoint that is not an equilibrium of the passive joint."""
+
+    WARN = 'warn'        # accept it and say why it cannot be held exactly
+    REJECT = 'reject'    # refuse it
+
+
+class SetpointError(ValueError):
+    """A setpoint that was refused; the message says why. No state was changed."""
+
+
+class SetpointQueue:
+    """Setpoints waiting for their time, in stamp order.
+
+    Parameters
+    ----------
+    model : RobotParams
+        Model for the passive-equilibrium check.
+    policy : SetpointPolicy or str
+        ``warn`` or ``reject`` (see the module docstring).
+    """
+
+    def __init__(self, model: RobotParams, policy: SetpointPolicy | str = SetpointPolicy.WARN):
+        self._model = model
+        self._policy = SetpointPolicy(policy)
+        self._times: list[float] = []
+        self._thetas: list[np.ndarray] = []
+
+    def __len__(self) -> int:
+        return len(self._times)
+
+    def clear(self) -> None:
+        """Drop every pending setpoint."""
+        self._times.clear()
+        self._thetas.clear()
+
+    def check(self, theta: Sequence[float]) -> tuple[np.ndarray, str]:
+        """Validate ``theta``; return it as an array and a warning ('' when none).
+
+        Raises
+        ------
+        SetpointError
+            Wrong length, non-finite or out-of-range angle, or off the passive equilibrium with
+            the ``reject`` policy.
+        """
+        values = np.asarray(theta, dtype=float)
+        if values.shape != (3,):
+            raise SetpointError(f'a setpoint has 3 joint angles, got {values.size}')
+        if not np.all(np.isfinite(values)):
+            raise SetpointError(f'setpoint angles must be finite, got {values.tolist()}')
+        if np.any(np.abs(values) > MAX_SETPOINT_ANGLE):
+            raise SetpointError(f'setpoint angles must be within ±{MAX_SETPOINT_ANGLE:.4f} rad, '
+                                f'got {values.tolist()}')
+        residual = passive_joint_residual(values, self._model)
+        if abs(residual) <= PASSIVE_TOLERANCE:
+            return values, ''
+        reason = (f'setpoint {values.tolist()} is not an equilibrium of the passive joint '
+                  f'(theta1 + theta3 != pi/2, |G3| = {abs(residual):.3g} N*m)')
+        if self._policy is SetpointPolicy.REJECT:
+            raise SetpointError(reason)
+        return values, reason + ': accepted, but the error cannot converge to zero there'
+
+    def push(self, t: float, theta: Sequence[float]) -> str:
+        """Queue ``theta`` to take effect at time ``t`` [s]; return a warning ('' when none).
+
+        A setpoint with the same ``t`` as a queued one replaces it (the newest wins).
+
+        Raises
+        ------
+        SetpointError
+            See :meth:`check`, or a non-finite ``t``.
+        """
+        if not math.isfinite(t):
+            raise SetpointError(f'setpoint stamp must be finite, got {t!r}')
+        values, warning = self.check(theta)
+        index = bisect.bisect_left(self._times, t)
+        if index < len(self._times) and self._times[index] == t:
+            self._thetas[index] = values
+        else:
+            self._times.insert(index, t)
+            self._thetas.insert(index, values)
+        return warning
+
+    def pop_due(self, t: float) -> Optional[np.ndarray]:
+        """The newest setpoint with time ``<= t`` (earlier due ones are superseded), or None."""
+        count = bisect.bisect_right(self._times, t)
+        if count == 0:
+            return None
+        theta = self._thetas[count - 1]
+        del self._times[:count], self._thetas[:count]
+        return theta
