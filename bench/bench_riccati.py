@@ -32,8 +32,10 @@ import scipy
 import scipy.linalg as sla
 
 from brachiation_control.closed_loop import paper_schedule, simulate
-from brachiation_control.controllers import ControllerConfig, HInfinityController
-from brachiation_control.riccati import HInfRiccatiSolver, solve_hinf_are_schur
+from brachiation_control.controller_config import ControllerConfig
+from brachiation_control.hinf_are import solve_hinf_are_schur
+from brachiation_control.hinf_controller import HInfinityController
+from brachiation_control.riccati_solver import HInfRiccatiSolver
 from brachiation_model import equilibrium_torque, linearize
 
 

@@ -7,7 +7,9 @@ import pytest
 from brachiation_control.closed_loop import (
     PAPER_SCHEDULE_A, SetpointSchedule, paper_schedule, paper_setpoint, segment_metrics,
     settling_time, simulate)
-from brachiation_control.controllers import ControllerConfig, HInfinityController, make_controller
+from brachiation_control.controller_base import make_controller
+from brachiation_control.controller_config import ControllerConfig
+from brachiation_control.hinf_controller import HInfinityController
 from brachiation_model import RobotParams
 
 NOMINAL = RobotParams()
@@ -105,7 +107,8 @@ def test_integral_action_removes_the_offset_of_a_heavier_plant():
     import numpy as np
 
     from brachiation_control.closed_loop import SetpointSchedule, segment_metrics, simulate
-    from brachiation_control.controllers import ControllerConfig, HInfinityController
+    from brachiation_control.controller_config import ControllerConfig
+    from brachiation_control.hinf_controller import HInfinityController
     from brachiation_model import RobotParams
 
     plant = RobotParams().scaled(mass_scale=(1.3, 1.3, 1.3))

@@ -1,4 +1,4 @@
-"""brachiation_control.controllers: configuration, interface, gain law, failure policy."""
+"""brachiation_control controllers: configuration, interface, gain law, failure policy."""
 import math
 import subprocess
 import sys
@@ -6,12 +6,14 @@ import sys
 import numpy as np
 import pytest
 
-from brachiation_control.controllers import (
-    ControllerConfig, ControllerConfigError, ControllerInputError, ControlOutput,
-    HInfinityController, LinearizeAt, LqrController, PdGravityController, chatter_fraction,
-    make_controller)
-from brachiation_control.riccati import (RiccatiResult, RiccatiStatus, SolveMethod,
-                                         solve_hinf_are_schur)
+from brachiation_control.baselines import LqrController, PdGravityController
+from brachiation_control.controller_base import ControlOutput, make_controller
+from brachiation_control.controller_config import (ControllerConfig, ControllerConfigError,
+                                                   ControllerInputError, LinearizeAt)
+from brachiation_control.hinf_are import RiccatiStatus, SolveMethod, solve_hinf_are_schur
+from brachiation_control.hinf_controller import HInfinityController
+from brachiation_control.metrics import chatter_fraction
+from brachiation_control.riccati_solver import RiccatiResult
 from brachiation_model import RobotParams, equilibrium_torque, linearize
 
 PAPER_1 = [math.pi / 5, 2 * math.pi / 5, math.pi / 2 - math.pi / 5]
@@ -240,7 +242,8 @@ def test_chatter_fraction():
 
 def test_core_imports_without_rclpy():
     code = ('import sys; sys.modules["rclpy"] = None\n'
-            'import brachiation_control.riccati, brachiation_control.controllers, '
+            'import brachiation_control.hinf_are, brachiation_control.riccati_solver, '
+            'brachiation_control.hinf_controller, brachiation_control.baselines, '
             'brachiation_control.closed_loop\n'
             'assert "rclpy" not in [m for m in sys.modules if sys.modules[m] is not None]\n')
     subprocess.run([sys.executable, '-c', code], check=True, timeout=60)
@@ -252,7 +255,8 @@ def test_angle_errors_are_wrapped_by_default():
 
     import numpy as np
 
-    from brachiation_control.controllers import ControllerConfig, make_controller
+    from brachiation_control.controller_base import make_controller
+    from brachiation_control.controller_config import ControllerConfig
 
     theta = [math.pi / 5, 2 * math.pi / 5, math.pi / 2 - math.pi / 5]
     x = np.array([theta[0] + 0.01, 0.1, theta[1], 0.0, theta[2] - 0.01, 0.0])

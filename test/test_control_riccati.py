@@ -1,15 +1,16 @@
-"""The H-infinity Riccati solvers of brachiation_control.riccati: the mathematics."""
+"""The H-infinity Riccati equation (hinf_are, lyapunov, riccati_solver): the mathematics."""
 import math
 
 import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from brachiation_control.riccati import (
-    HInfRiccatiSolver, RiccatiError, RiccatiNoSolutionError, RiccatiShapeError, RiccatiStatus,
-    SolveMethod, hinf_are_residual, hinf_gain, hinf_quadratic_term, is_feasible, newton_kleinman,
-    rho_min, solve_hinf_are, solve_hinf_are_schur, solve_hinf_are_scipy, solve_lyapunov_sym,
-    verify_hinf_solution)
+from brachiation_control.hinf_are import (
+    RiccatiNoSolutionError, RiccatiShapeError, RiccatiStatus, SolveMethod, hinf_are_residual,
+    hinf_gain, hinf_quadratic_term, is_feasible, newton_kleinman, rho_min, solve_hinf_are_schur,
+    solve_hinf_are_scipy, verify_hinf_solution)
+from brachiation_control.lyapunov import LyapunovError, solve_lyapunov_sym
+from brachiation_control.riccati_solver import HInfRiccatiSolver, solve_hinf_are
 from brachiation_model import RobotParams, equilibrium_torque, linearize
 
 PARAMS = RobotParams()
@@ -96,7 +97,7 @@ def test_lyapunov_kronecker_matches_scipy():
     X = solve_lyapunov_sym(F, C)
     assert np.allclose(X, sla.solve_continuous_lyapunov(F.T, -C), rtol=1e-11, atol=1e-12)
     assert np.allclose(F.T @ X + X @ F + C, 0, atol=1e-10)
-    with pytest.raises(RiccatiError):
+    with pytest.raises(LyapunovError):
         solve_lyapunov_sym(np.diag([1.0, -1.0, 2.0, 3.0, 4.0, 5.0]), np.eye(6))   # l1 + l2 = 0
 
 

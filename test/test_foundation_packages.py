@@ -15,7 +15,10 @@ ALL_MODULES = ['brachiation_model', 'brachiation_common', 'brachiation_sim',
 # The numerics: they must never need ROS (so they can be tested, benchmarked and reused alone).
 ROS_FREE_MODULES = ['brachiation_model', 'brachiation_sim.simulator', 'brachiation_estimator',
                     'brachiation_estimator.hinf_filter', 'brachiation_control',
-                    'brachiation_control.riccati', 'brachiation_control.controllers',
+                    'brachiation_control.lyapunov', 'brachiation_control.hinf_are',
+                    'brachiation_control.riccati_solver', 'brachiation_control.controller_config',
+                    'brachiation_control.controller_base', 'brachiation_control.hinf_controller',
+                    'brachiation_control.baselines', 'brachiation_control.metrics',
                     'brachiation_control.closed_loop', 'brachiation_experiments.analysis',
                     'brachiation_experiments.scenario']
 

@@ -29,7 +29,8 @@ import numpy as np
 
 from brachiation_model import RobotParams, rk4_step
 
-from .controllers import Controller, chatter_fraction
+from .controller_base import Controller
+from .metrics import chatter_fraction
 
 __all__ = [
     'paper_setpoint',

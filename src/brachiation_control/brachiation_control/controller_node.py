@@ -33,9 +33,9 @@ from brachiation_common.node_main import run_node
 from brachiation_common.parameters import (NodeParameterError, ParameterSpec, declare_parameters,
                                            float_list)
 from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS, SETPOINT_QOS
-from brachiation_control.controllers import (ControlOutput, ControllerConfig,
-                                             ControllerConfigError, ControllerInputError,
-                                             make_controller)
+from brachiation_control.controller_base import ControlOutput, make_controller
+from brachiation_control.controller_config import (ControllerConfig, ControllerConfigError,
+                                                   ControllerInputError)
 from brachiation_model import JOINT_NAMES, is_passive_equilibrium
 from brachiation_msgs.msg import ControllerStatus, StateEstimate
 

@@ -34,7 +34,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from brachiation_control.controllers import chatter_fraction  # one definition, shared
+from brachiation_control.metrics import chatter_fraction  # one definition, shared
 
 ANGLES = (0, 2, 4)
 STATE_LABELS = ('x1', 'x2', 'x3', 'x4', 'x5', 'x6')

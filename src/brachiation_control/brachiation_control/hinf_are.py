@@ -1,36 +1,43 @@
-"""H-infinity algebraic Riccati equation of the nonlinear optimal controller.
+"""The paper's H-infinity algebraic Riccati equation as mathematics (no per-tick policy).
 
 The paper (eqs. 54 and 61) designs the feedback gain of the linearized tracking-error
-dynamics :math:`\\dot e = A e + B u + L \\tilde d` from the positive definite solution of
+dynamics :math:`\\dot e = A e + B u + L \\tilde d` (eq. 55, ``L = I``) from the positive
+definite solution of
 
 .. math::
 
     A^T P + P A + Q - P \\left(\\frac{2}{r} B B^T - \\frac{1}{\\rho^2} L L^T\\right) P = 0,
 
-with the control law :math:`u = -\\frac{1}{r} B^T P e` (eq. 62).  Writing
-:math:`S = \\frac{2}{r} B B^T - \\frac{1}{\\rho^2} L L^T` the equation is the standard
-continuous ARE :math:`A^T P + P A + Q - P S P = 0` with an *indefinite* quadratic term.  It
-equals ``scipy.linalg.solve_continuous_are(A, [B, L], Q, diag((r/2) I, -rho^2 I))``.
+with the control law :math:`u = -\\frac{1}{r} B^T P e` (eqs. 53, 62).  Writing
+:math:`S = \\frac{2}{r} B B^T - \\frac{1}{\\rho^2} L L^T` (:func:`hinf_quadratic_term`) the
+equation is the standard continuous ARE :math:`A^T P + P A + Q - P S P = 0` with an
+*indefinite* quadratic term.  It equals
+``scipy.linalg.solve_continuous_are(A, [B, L], Q, diag((r/2) I, -rho^2 I))``
+(:func:`solve_hinf_are_scipy`).
 
-Two solvers are provided:
+Contents:
 
-* :func:`solve_hinf_are_schur` -- ordered real Schur decomposition of the Hamiltonian
-  :math:`H = [[A, -S], [-Q, -A^T]]`, polished by Newton steps (the reference/fallback path,
-  ~60-90 us for n = 6);
+* :func:`hinf_quadratic_term`, :func:`hinf_are_residual`, :func:`hinf_gain` (eq. 53);
 * :func:`newton_kleinman` -- Newton's method on the Riccati operator, one Lyapunov solve per
-  iteration (:func:`solve_lyapunov_sym`, a 21 x 21 symmetric Kronecker system for n = 6),
-  warm-started from the previous tick's solution (the fast path: 2 iterations while the robot
-  moves, 0 at rest).
+  iteration (:func:`~brachiation_control.lyapunov.solve_lyapunov_sym`);
+* :func:`solve_hinf_are_schur` -- ordered real Schur decomposition of the Hamiltonian
+  :math:`H = [[A, -S], [-Q, -A^T]]`, polished by Newton steps;
+* :func:`verify_hinf_solution` -- symmetric, positive definite, residual, closed loop of eq. (62)
+  and ``A - S P`` Hurwitz (the stabilizing solution);
+* :func:`is_feasible`, :func:`rho_min` -- the attenuation level (the paper's "smallest rho for
+  which an acceptable solution can be obtained");
+* the error, status and check types.
 
-:class:`HInfRiccatiSolver` combines them for the controller tick: fast path first, Schur as
-fallback, every solution verified (:func:`verify_hinf_solution`).  It never raises; failures
-come back as a :class:`RiccatiResult` with ``ok=False`` and a typed :class:`RiccatiStatus`.
+The per-tick solver that combines these (never raising) is
+:class:`brachiation_control.riccati_solver.HInfRiccatiSolver`.  The ``*_raw`` functions skip
+input checks for that caller.
 
 This module imports only numpy and scipy and does no I/O.
 """
 from __future__ import annotations
 
 import enum
+import functools
 import math
 from dataclasses import dataclass
 from typing import Optional, Tuple
@@ -38,6 +45,8 @@ from typing import Optional, Tuple
 import numpy as np
 import scipy.linalg as sla
 from scipy.linalg import lapack as _lapack
+
+from .lyapunov import check_matrix, lyap_sym_raw, sym_lyap_maps
 
 __all__ = [
     'RiccatiError',
@@ -47,20 +56,17 @@ __all__ = [
     'RiccatiStatus',
     'SolveMethod',
     'RiccatiCheck',
-    'RiccatiResult',
-    'HInfRiccatiSolver',
     'hinf_quadratic_term',
     'hinf_are_residual',
     'hinf_gain',
-    'solve_lyapunov_sym',
     'newton_kleinman',
     'solve_hinf_are_schur',
     'solve_hinf_are_scipy',
-    'solve_hinf_are',
     'verify_hinf_solution',
     'is_feasible',
     'rho_min',
 ]
+
 
 # Default acceptance tolerances (dimensionless).
 RESIDUAL_TOL = 1e-8        # relative residual accepted by verify_hinf_solution
@@ -150,84 +156,59 @@ class RiccatiCheck:
         return self.status is RiccatiStatus.OK
 
 
-@dataclass(frozen=True)
-class RiccatiResult:
-    """Outcome of one :meth:`HInfRiccatiSolver.solve` call.
-
-    Attributes
-    ----------
-    P : ndarray or None
-        Accepted solution (``None`` when ``ok`` is False).
-    ok : bool
-        True when ``P`` passed every check of :func:`verify_hinf_solution`.
-    status : RiccatiStatus
-        ``OK`` or the reason of failure.
-    reason : str
-        Human-readable explanation (empty when ok).
-    method : SolveMethod
-        Algorithm that produced ``P``.
-    iterations : int
-        Newton-Kleinman iterations spent (0 when only Schur ran).
-    fallback : bool
-        True when the fast path failed and the Schur solver was used.
-    residual, min_eig, cl_max_real, ham_max_real : float
-        Verification numbers of the returned (or last rejected) candidate.
-    rho : float
-        Attenuation level used.
-    """
-
-    P: Optional[np.ndarray]
-    ok: bool
-    status: RiccatiStatus
-    reason: str
-    method: SolveMethod
-    iterations: int
-    fallback: bool
-    residual: float
-    min_eig: float
-    cl_max_real: float
-    ham_max_real: float
-    rho: float
-
-
 # ----------------------------------------------------------------------------------------
 # Input checks
 # ----------------------------------------------------------------------------------------
-def _as_matrix(M, rows: int, cols: int, name: str, symmetric: bool = False) -> np.ndarray:
-    M = np.asarray(M, dtype=float)
-    if M.ndim == 1 and cols == 1:
-        M = M.reshape(-1, 1)
-    if M.shape != (rows, cols):
-        raise RiccatiShapeError(f'{name} must have shape ({rows}, {cols}), got {M.shape}')
-    if not np.all(np.isfinite(M)):
-        raise RiccatiShapeError(f'{name} must be finite')
-    if symmetric and not np.allclose(M, M.T, rtol=1e-12, atol=1e-12 * max(1.0, np.abs(M).max())):
-        raise RiccatiShapeError(f'{name} must be symmetric')
-    return M
+# The shape checks of the Lyapunov module, raising this module's error type.
+as_matrix = functools.partial(check_matrix, error=RiccatiShapeError)
 
 
-def _check_problem(A, B, Q, r, rho, L) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    A = np.asarray(A, dtype=float)
-    if A.ndim != 2 or A.shape[0] != A.shape[1]:
-        raise RiccatiShapeError(f'A must be square, got shape {A.shape}')
-    n = A.shape[0]
-    A = _as_matrix(A, n, n, 'A')
-    B = np.asarray(B, dtype=float)
-    if B.ndim == 1:
-        B = B.reshape(-1, 1)
-    B = _as_matrix(B, n, B.shape[1] if B.ndim == 2 else -1, 'B')
-    Q = _as_matrix(Q, n, n, 'Q', symmetric=True)
+def check_weights(Q, r, rho, L) -> Tuple[np.ndarray, np.ndarray]:
+    """Validated ``(Q, L)`` of the Riccati equation; ``L = I`` when None.
+
+    Raises
+    ------
+    RiccatiShapeError
+        ``Q`` not square/finite/symmetric, ``L`` not ``(n, p)``, ``r`` or ``rho`` not > 0.
+    """
+    Q = np.asarray(Q, dtype=float)
+    if Q.ndim != 2 or Q.shape[0] != Q.shape[1]:
+        raise RiccatiShapeError(f'Q must be square, got shape {Q.shape}')
+    n = Q.shape[0]
+    Q = as_matrix(Q, n, n, 'Q', symmetric=True)
     if L is None:
         L = np.eye(n)
     else:
         L = np.asarray(L, dtype=float)
         if L.ndim == 1:
             L = L.reshape(-1, 1)
-        L = _as_matrix(L, n, L.shape[1], 'L')
+        L = as_matrix(L, n, L.shape[1], 'L')
     if not (np.isfinite(r) and r > 0.0):
         raise RiccatiShapeError(f'r must be a finite positive number, got {r!r}')
     if not (np.isfinite(rho) and rho > 0.0):
         raise RiccatiShapeError(f'rho must be a finite positive number, got {rho!r}')
+    return Q, L
+
+
+def check_problem(A, B, Q, r, rho, L) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Validated ``(A, B, Q, L)`` (``B`` and ``L`` as 2-d arrays, ``L = I`` when None).
+
+    Raises
+    ------
+    RiccatiShapeError
+        Inconsistent shapes, non-finite entries, non-symmetric ``Q``, ``r`` or ``rho`` not > 0.
+    """
+    A = np.asarray(A, dtype=float)
+    if A.ndim != 2 or A.shape[0] != A.shape[1]:
+        raise RiccatiShapeError(f'A must be square, got shape {A.shape}')
+    n = A.shape[0]
+    A = as_matrix(A, n, n, 'A')
+    B = np.asarray(B, dtype=float)
+    if B.ndim == 1:
+        B = B.reshape(-1, 1)
+    B = as_matrix(B, n, B.shape[1] if B.ndim == 2 else -1, 'B')
+    Q = as_matrix(Q, n, n, 'Q', symmetric=True)
+    Q, L = check_weights(Q, r, rho, L)
     return A, B, Q, L
 
 
@@ -261,13 +242,6 @@ def hinf_quadratic_term(B, r: float, rho: float, L=None) -> np.ndarray:
     return (2.0 / r) * (B @ B.T) - LLt / (rho * rho)
 
 
-def _residual_from_S(A: np.ndarray, S: np.ndarray, Q: np.ndarray, P: np.ndarray) -> float:
-    AtP = A.T @ P
-    PSP = P @ S @ P
-    R = AtP + AtP.T + Q - PSP
-    den = 2.0 * _fro(AtP) + _fro(Q) + _fro(PSP)
-    return _fro(R) / den if den > 0.0 else _fro(R)
-
 
 def _fro(M: np.ndarray) -> float:
     return math.sqrt(float(np.vdot(M, M)))
@@ -287,9 +261,9 @@ def hinf_are_residual(A, B, Q, r: float, rho: float, P, L=None) -> float:
     float
         Dimensionless residual (0 for an exact solution).
     """
-    A, B, Q, L = _check_problem(A, B, Q, r, rho, L)
-    P = _as_matrix(P, A.shape[0], A.shape[0], 'P')
-    return _residual_from_S(A, hinf_quadratic_term(B, r, rho, L), Q, P)
+    A, B, Q, L = check_problem(A, B, Q, r, rho, L)
+    P = as_matrix(P, A.shape[0], A.shape[0], 'P')
+    return residual_parts(A, hinf_quadratic_term(B, r, rho, L), Q, P, _fro(Q))[0]
 
 
 def hinf_gain(B, P, r: float) -> np.ndarray:
@@ -302,98 +276,19 @@ def hinf_gain(B, P, r: float) -> np.ndarray:
     return (np.asarray(B, dtype=float).T @ np.asarray(P, dtype=float)) / r
 
 
-class _SymLyapMaps:
-    """Index maps for the symmetric Kronecker form of ``F^T X + X F = -C`` (built once per n).
-
-    With ``x`` the upper-triangular entries of the symmetric ``X`` (``n(n+1)/2`` unknowns) the
-    equations of the upper triangle read ``M(F) x = -c``, where ``vec(M(F)) = T vec(F)`` for a
-    constant 0/1 matrix ``T`` (the operator is linear in ``F``).
-    """
-
-    def __init__(self, n: int):
-        iu, ju = np.triu_indices(n)
-        ns = iu.size
-        sym = np.empty((n, n), dtype=np.intp)
-        sym[iu, ju] = np.arange(ns)
-        sym[ju, iu] = np.arange(ns)
-        T = np.zeros((ns * ns, n * n))
-        for m, (i, j) in enumerate(zip(iu, ju)):
-            # (F^T X)_ij = sum_k F_ki X_kj,  (X F)_ij = sum_l X_il F_lj
-            for k in range(n):
-                T[m * ns + sym[k, j], k * n + i] += 1.0
-                T[m * ns + sym[i, k], k * n + j] += 1.0
-        self.n = n
-        self.ns = ns
-        self.T = T
-        self.flat_upper = (iu * n + ju)      # indices of the upper triangle in C.ravel()
-        self.full_from_sym = sym.ravel()     # X.ravel() = x[full_from_sym]
-
-
-_SYM_MAPS: dict = {}
-
-
-def _sym_maps(n: int) -> _SymLyapMaps:
-    maps = _SYM_MAPS.get(n)
-    if maps is None:
-        maps = _SYM_MAPS[n] = _SymLyapMaps(n)
-    return maps
-
-
 _dgesv = _lapack.dgesv
 _dgees = _lapack.dgees
 _dgeev = _lapack.dgeev
 _dsyev = _lapack.dsyev
 
 
-def _lyap_sym_raw(F: np.ndarray, C: np.ndarray, maps: _SymLyapMaps) -> Optional[np.ndarray]:
-    """Solve ``F^T X + X F + C = 0`` for symmetric X; None when the operator is singular."""
-    ns = maps.ns
-    M = (maps.T @ F.ravel()).reshape(ns, ns)
-    rhs = -C.ravel()[maps.flat_upper]
-    _, _, x, info = _dgesv(M, rhs, overwrite_a=1, overwrite_b=1)
-    if info != 0:
-        return None
-    return x[maps.full_from_sym].reshape(maps.n, maps.n)
+def residual_parts(A, S, Q, P, qnorm):
+    """``(relative residual, S P, P S P)`` of ``A^T P + P A + Q - P S P = 0``.
 
-
-def solve_lyapunov_sym(F, C) -> np.ndarray:
-    """Solve the continuous Lyapunov equation :math:`F^T X + X F + C = 0` for symmetric X.
-
-    Uses the Kronecker form restricted to the ``n(n+1)/2`` independent entries of X (21 for
-    n = 6): one dense LU solve, about 5x faster than
-    ``scipy.linalg.solve_continuous_lyapunov`` for 6 x 6 (see ``bench/bench_riccati.py``).
-    Meant for small n (the system has ``(n(n+1)/2)^2`` entries).
-
-    Parameters
-    ----------
-    F : (n, n) array_like
-    C : (n, n) array_like, symmetric
-
-    Returns
-    -------
-    X : (n, n) ndarray, symmetric
-
-    Raises
-    ------
-    RiccatiShapeError
-        Bad shapes / non-finite input.
-    RiccatiError
-        The Lyapunov operator is singular (``F`` has eigenvalues with ``l_i + l_j = 0``).
+    The one residual of the package (see :func:`hinf_are_residual` for the formula);
+    ``qnorm = ||Q||_F`` is passed in because it is constant over a solve, and the products are
+    returned because the next Newton step reuses them.
     """
-    F = np.asarray(F, dtype=float)
-    if F.ndim != 2 or F.shape[0] != F.shape[1]:
-        raise RiccatiShapeError(f'F must be square, got shape {F.shape}')
-    n = F.shape[0]
-    F = _as_matrix(F, n, n, 'F')
-    C = _as_matrix(C, n, n, 'C', symmetric=True)
-    X = _lyap_sym_raw(F, C, _sym_maps(n))
-    if X is None:
-        raise RiccatiError('Lyapunov operator is singular (eigenvalues of F with l_i + l_j = 0)')
-    return X
-
-
-def _residual_parts(A, S, Q, P, qnorm):
-    """(relative residual, S P, P S P) -- the products are reused by the next Newton step."""
     AtP = A.T @ P
     SP = S @ P
     PSP = P @ SP
@@ -402,9 +297,9 @@ def _residual_parts(A, S, Q, P, qnorm):
     return (_fro(R) / den if den > 0.0 else _fro(R)), SP, PSP
 
 
-def _nk_raw(A, S, Q, P0, tol, max_iter, maps, out_sp: Optional[list] = None,
-            min_contraction: Optional[float] = None
-            ) -> Tuple[Optional[np.ndarray], int, float, RiccatiStatus]:
+def newton_kleinman_raw(A, S, Q, P0, tol, max_iter, maps, out_sp: Optional[list] = None,
+                        min_contraction: Optional[float] = None
+                        ) -> Tuple[Optional[np.ndarray], int, float, RiccatiStatus]:
     """Newton-Kleinman core without input checks.  Returns (P, iterations, residual, status).
 
     ``out_sp``, if given, receives ``S @ P`` of the returned P (reused by the verification).
@@ -414,15 +309,15 @@ def _nk_raw(A, S, Q, P0, tol, max_iter, maps, out_sp: Optional[list] = None,
     """
     P = P0
     qnorm = _fro(Q)
-    res, SP, PSP = _residual_parts(A, S, Q, P, qnorm)
+    res, SP, PSP = residual_parts(A, S, Q, P, qnorm)
     it = 0
     while res > tol and it < max_iter:
         it += 1
-        P = _lyap_sym_raw(A - SP, Q + PSP, maps)
+        P = lyap_sym_raw(A - SP, Q + PSP, maps)
         if P is None or not np.isfinite(P).all():
             return None, it, math.inf, RiccatiStatus.SINGULAR
         res_prev = res
-        res, SP, PSP = _residual_parts(A, S, Q, P, qnorm)
+        res, SP, PSP = residual_parts(A, S, Q, P, qnorm)
         if min_contraction is not None and it >= 2 and res > min_contraction * res_prev:
             break           # not in the quadratic regime: give up early (-> Schur fallback)
     if out_sp is not None:
@@ -465,18 +360,18 @@ def newton_kleinman(A, S, Q, P0, tol: float = NK_TOL,
     """
     A = np.asarray(A, dtype=float)
     n = A.shape[0]
-    A = _as_matrix(A, n, n, 'A')
-    S = _as_matrix(S, n, n, 'S', symmetric=True)
-    Q = _as_matrix(Q, n, n, 'Q', symmetric=True)
-    P0 = _as_matrix(P0, n, n, 'P0')
-    P, it, res, status = _nk_raw(A, S, Q, P0, tol, max_iter, _sym_maps(n))
+    A = as_matrix(A, n, n, 'A')
+    S = as_matrix(S, n, n, 'S', symmetric=True)
+    Q = as_matrix(Q, n, n, 'Q', symmetric=True)
+    P0 = as_matrix(P0, n, n, 'P0')
+    P, it, res, status = newton_kleinman_raw(A, S, Q, P0, tol, max_iter, sym_lyap_maps(n))
     if status is not RiccatiStatus.OK:
         raise RiccatiConvergenceError(
             f'Newton-Kleinman failed after {it} iterations ({status.value}, residual {res:.3g})')
     return 0.5 * (P + P.T), it
 
 
-def _schur_raw(A, S, Q) -> Tuple[Optional[np.ndarray], RiccatiStatus, str]:
+def schur_raw(A, S, Q) -> Tuple[Optional[np.ndarray], RiccatiStatus, str]:
     """Ordered-Schur solve of ``A^T P + P A + Q - P S P = 0``; no input checks."""
     n = A.shape[0]
     H = np.empty((2 * n, 2 * n))
@@ -506,7 +401,7 @@ def _schur_raw(A, S, Q) -> Tuple[Optional[np.ndarray], RiccatiStatus, str]:
     P = 0.5 * (X.T + X)
     # Newton refinement: U21 U11^{-1} loses digits when P spans many decades (large Q, small r);
     # one or two Newton-Kleinman steps from the Schur estimate restore full accuracy.
-    P_ref, _, _, status = _nk_raw(A, S, Q, P, NK_TOL, SCHUR_REFINE_STEPS, _sym_maps(n))
+    P_ref, _, _, status = newton_kleinman_raw(A, S, Q, P, NK_TOL, SCHUR_REFINE_STEPS, sym_lyap_maps(n))
     if P_ref is not None and status is RiccatiStatus.OK:
         P = P_ref
     return P, RiccatiStatus.OK, ''
@@ -535,12 +430,12 @@ def solve_hinf_are_schur(A, B, Q, r: float, rho: float, L=None) -> np.ndarray:
     RiccatiNoSolutionError
         No stabilizing positive definite solution (e.g. rho <= rho_min); ``.status`` tells why.
     """
-    A, B, Q, L = _check_problem(A, B, Q, r, rho, L)
+    A, B, Q, L = check_problem(A, B, Q, r, rho, L)
     S = hinf_quadratic_term(B, r, rho, L)
-    P, status, reason = _schur_raw(A, S, Q)
+    P, status, reason = schur_raw(A, S, Q)
     if P is None:
         raise RiccatiNoSolutionError(reason, status)
-    chk = _verify_raw(A, B, S, Q, r, P, RESIDUAL_TOL)
+    chk = verify_raw(A, B, S, Q, r, P, RESIDUAL_TOL)
     if not chk.ok:
         raise RiccatiNoSolutionError(
             f'Schur solution rejected: {chk.status.value} '
@@ -563,7 +458,7 @@ def solve_hinf_are_scipy(A, B, Q, r: float, rho: float, L=None) -> np.ndarray:
     RiccatiNoSolutionError
         SciPy failed or the result did not pass :func:`verify_hinf_solution`.
     """
-    A, B, Q, L = _check_problem(A, B, Q, r, rho, L)
+    A, B, Q, L = check_problem(A, B, Q, r, rho, L)
     m, p = B.shape[1], L.shape[1]
     Ba = np.hstack([B, L])
     Ra = np.diag(np.concatenate([np.full(m, r / 2.0), np.full(p, -rho * rho)]))
@@ -573,27 +468,10 @@ def solve_hinf_are_scipy(A, B, Q, r: float, rho: float, L=None) -> np.ndarray:
         raise RiccatiNoSolutionError(f'scipy solve_continuous_are failed: {exc}',
                                      RiccatiStatus.SOLVER_FAILED) from exc
     P = 0.5 * (P + P.T)
-    chk = _verify_raw(A, B, hinf_quadratic_term(B, r, rho, L), Q, r, P, RESIDUAL_TOL)
+    chk = verify_raw(A, B, hinf_quadratic_term(B, r, rho, L), Q, r, P, RESIDUAL_TOL)
     if not chk.ok:
         raise RiccatiNoSolutionError(f'scipy solution rejected: {chk.status.value}', chk.status)
     return P
-
-
-def solve_hinf_are(A, B, Q, r: float, rho: float, L=None, P0=None) -> np.ndarray:
-    """Solve the paper's Riccati equation: Newton-Kleinman from ``P0`` if given, else Schur.
-
-    Convenience wrapper that raises (the controller uses :class:`HInfRiccatiSolver`, which
-    does not).  See :func:`solve_hinf_are_schur` for the equation.
-
-    Raises
-    ------
-    RiccatiNoSolutionError
-    """
-    solver = HInfRiccatiSolver(Q, r, rho, L)
-    res = solver.solve(A, B, P0=P0)
-    if not res.ok:
-        raise RiccatiNoSolutionError(res.reason, res.status)
-    return res.P
 
 
 def _max_real_eig(M: np.ndarray) -> float:
@@ -603,7 +481,7 @@ def _max_real_eig(M: np.ndarray) -> float:
     return float(wr.max())
 
 
-def _verify_raw(A, B, S, Q, r, P, residual_tol, check_stabilizing: bool = True,
+def verify_raw(A, B, S, Q, r, P, residual_tol, check_stabilizing: bool = True,
                 residual: Optional[float] = None, SP: Optional[np.ndarray] = None,
                 trusted_symmetric: bool = False) -> RiccatiCheck:
     """Verification core without input checks.
@@ -618,7 +496,7 @@ def _verify_raw(A, B, S, Q, r, P, residual_tol, check_stabilizing: bool = True,
         return RiccatiCheck(RiccatiStatus.NOT_SYMMETRIC, nan, nan, nan, nan)
     w, _, info = _dsyev(P, compute_v=0)
     min_eig = float(w[0]) if info == 0 else nan
-    res = _residual_from_S(A, S, Q, P) if residual is None else residual
+    res = residual_parts(A, S, Q, P, _fro(Q))[0] if residual is None else residual
     if not (min_eig > 1e-12 * max(float(w[-1]), 0.0)) or min_eig <= 0.0:
         return RiccatiCheck(RiccatiStatus.NOT_POSITIVE_DEFINITE, res, min_eig, nan, nan)
     if not res <= residual_tol:
@@ -653,206 +531,10 @@ def verify_hinf_solution(A, B, Q, r: float, rho: float, P, L=None,
     -------
     RiccatiCheck
     """
-    A, B, Q, L = _check_problem(A, B, Q, r, rho, L)
-    P = _as_matrix(P, A.shape[0], A.shape[0], 'P')
-    return _verify_raw(A, B, hinf_quadratic_term(B, r, rho, L), Q, r, P, residual_tol,
+    A, B, Q, L = check_problem(A, B, Q, r, rho, L)
+    P = as_matrix(P, A.shape[0], A.shape[0], 'P')
+    return verify_raw(A, B, hinf_quadratic_term(B, r, rho, L), Q, r, P, residual_tol,
                        check_stabilizing)
-
-
-# ----------------------------------------------------------------------------------------
-# The controller-side solver: fast path + fallback, never raises
-# ----------------------------------------------------------------------------------------
-class HInfRiccatiSolver:
-    """Repeated solution of the paper's Riccati equation, one call per control tick.
-
-    .. math:: A^T P + P A + Q - P \\left(\\frac{2}{r} B B^T - \\frac{1}{\\rho^2} L L^T\\right) P = 0
-
-    :meth:`solve` tries Newton-Kleinman warm-started from the last accepted solution (fast
-    path), falls back to the ordered Schur method, and verifies whatever it returns.  It never
-    raises for numerical trouble: a failure is a :class:`RiccatiResult` with ``ok=False``.
-
-    Parameters
-    ----------
-    Q : (n, n) array_like
-        State weight, symmetric positive semi-definite.
-    r : float
-        Control weight (> 0).
-    rho : float
-        Default attenuation level (> 0).
-    L : (n, p) array_like, optional
-        Disturbance input matrix (identity by default).
-    nk_tol, nk_max_iter : float, int
-        Newton-Kleinman stopping tolerance (relative residual) and iteration cap.
-    residual_tol : float
-        Acceptance threshold of the verification.
-    check_stabilizing : bool
-        Also require ``A - S P`` Hurwitz (one extra 6 x 6 eigenvalue computation).
-    warm_start : bool
-        Use the fast path (False: Schur every call).
-
-    Raises
-    ------
-    RiccatiShapeError
-        Invalid constructor arguments (the only exception this class raises).
-    """
-
-    def __init__(self, Q, r: float, rho: float, L=None, *, nk_tol: float = NK_TOL,
-                 nk_max_iter: int = NK_MAX_ITER, residual_tol: float = RESIDUAL_TOL,
-                 check_stabilizing: bool = True, warm_start: bool = True):
-        Q = np.asarray(Q, dtype=float)
-        if Q.ndim != 2 or Q.shape[0] != Q.shape[1]:
-            raise RiccatiShapeError(f'Q must be square, got shape {Q.shape}')
-        n = Q.shape[0]
-        self._Q = _as_matrix(Q, n, n, 'Q', symmetric=True)
-        if not (np.isfinite(r) and r > 0.0):
-            raise RiccatiShapeError(f'r must be a finite positive number, got {r!r}')
-        if not (np.isfinite(rho) and rho > 0.0):
-            raise RiccatiShapeError(f'rho must be a finite positive number, got {rho!r}')
-        if L is None:
-            L = np.eye(n)
-        else:
-            L = np.atleast_2d(np.asarray(L, dtype=float))
-            L = _as_matrix(L, n, L.shape[1], 'L')
-        self._n = n
-        self._r = float(r)
-        self._rho = float(rho)
-        self._LLt = L @ L.T
-        self._nk_tol = float(nk_tol)
-        self._nk_max_iter = int(nk_max_iter)
-        self._residual_tol = float(residual_tol)
-        self._check_stabilizing = bool(check_stabilizing)
-        self._warm_start = bool(warm_start)
-        self._maps = _sym_maps(n)
-        self._P_last: Optional[np.ndarray] = None
-
-    @property
-    def n(self) -> int:
-        return self._n
-
-    @property
-    def r(self) -> float:
-        return self._r
-
-    @property
-    def rho(self) -> float:
-        return self._rho
-
-    @property
-    def Q(self) -> np.ndarray:
-        return self._Q.copy()
-
-    @property
-    def P_last(self) -> Optional[np.ndarray]:
-        """Last accepted solution (warm start of the next call), or None."""
-        return None if self._P_last is None else self._P_last.copy()
-
-    def reset(self) -> None:
-        """Forget the warm start (next call uses the Schur method)."""
-        self._P_last = None
-
-    def quadratic_term(self, B: np.ndarray, rho: Optional[float] = None) -> np.ndarray:
-        """``S = (2/r) B B^T - (1/rho^2) L L^T`` for this solver's weights."""
-        rho = self._rho if rho is None else rho
-        return (2.0 / self._r) * (B @ B.T) - self._LLt / (rho * rho)
-
-    @staticmethod
-    def _result(P, status, reason, method, iters, fallback, chk, rho) -> RiccatiResult:
-        """Assemble a result; ``P`` is kept only when ``status`` is OK."""
-        ok = status is RiccatiStatus.OK
-        if chk is None:
-            nums = (math.nan, math.nan, math.nan, math.nan)
-        else:
-            nums = (chk.residual, chk.min_eig, chk.cl_max_real, chk.ham_max_real)
-        return RiccatiResult(P if ok else None, ok, status, reason, method, iters, fallback,
-                             *nums, rho)
-
-    def _input_problem(self, A: np.ndarray, B: np.ndarray, rho: float) -> str:
-        n = self._n
-        if A.shape != (n, n) or B.ndim != 2 or B.shape[0] != n:
-            return f'bad shapes A {A.shape}, B {B.shape}'
-        if not (np.isfinite(A).all() and np.isfinite(B).all()):
-            return 'A or B not finite'
-        if not (rho > 0.0 and math.isfinite(rho)):
-            return f'rho={rho!r} invalid'
-        return ''
-
-    def _try_newton(self, A, B, S, P0):
-        """Fast path: (P or None, iterations, check or None, reason when rejected)."""
-        sp_out: list = []
-        P, iters, res, status = _nk_raw(A, S, self._Q, np.asarray(P0, dtype=float), self._nk_tol,
-                                        self._nk_max_iter, self._maps, sp_out, NK_MIN_CONTRACTION)
-        if P is None:
-            return None, iters, None, f'Newton-Kleinman failed ({status.value}); '
-        trusted = iters > 0          # Lyapunov solves return an exactly symmetric P
-        chk = _verify_raw(A, B, S, self._Q, self._r, P, self._residual_tol,
-                          self._check_stabilizing, res, sp_out[0], trusted)
-        if not chk.ok:
-            return None, iters, chk, f'Newton-Kleinman rejected ({chk.status.value}); '
-        return P, iters, chk, ''
-
-    def solve(self, A, B, P0=None, rho: Optional[float] = None, store: bool = True,
-              fast: bool = True) -> RiccatiResult:
-        """Solve for the linearization ``(A, B)``; never raises.
-
-        Parameters
-        ----------
-        A : (n, n) ndarray
-        B : (n, m) ndarray
-        P0 : (n, n) ndarray, optional
-            Warm start; defaults to the last accepted solution.
-        rho : float, optional
-            Attenuation level for this call (defaults to the constructor's).
-        store : bool
-            Keep an accepted solution as the next warm start.
-        fast : bool
-            Try the Newton-Kleinman fast path first (False: Schur only, e.g. for a retry at a
-            different rho, where the warm start is a poor guess).
-
-        Returns
-        -------
-        RiccatiResult
-        """
-        rho = self._rho if rho is None else float(rho)
-        none = SolveMethod.NONE
-        try:
-            A = np.asarray(A, dtype=float)
-            B = np.asarray(B, dtype=float)
-            problem = self._input_problem(A, B, rho)
-            if problem:
-                return self._result(None, RiccatiStatus.INVALID_INPUT, problem, none, 0, False,
-                                    None, rho)
-            S = self.quadratic_term(B, rho)
-            if not fast:
-                P0 = None
-            elif P0 is None and self._warm_start:
-                P0 = self._P_last
-            iters, nk_reason = 0, ''
-            if P0 is not None:
-                P, iters, chk, nk_reason = self._try_newton(A, B, S, P0)
-                if P is not None:
-                    if store:
-                        self._P_last = P
-                    return self._result(P, RiccatiStatus.OK, '', SolveMethod.NEWTON_KLEINMAN,
-                                        iters, False, chk, rho)
-            fallback = P0 is not None
-            P, status, reason = _schur_raw(A, S, self._Q)
-            if P is None:
-                return self._result(None, status, nk_reason + 'Schur: ' + reason,
-                                    SolveMethod.SCHUR, iters, fallback, None, rho)
-            chk = _verify_raw(A, B, S, self._Q, self._r, P, self._residual_tol,
-                              self._check_stabilizing)
-            if not chk.ok:
-                reason = nk_reason + f'Schur solution rejected ({chk.status.value})'
-                return self._result(None, chk.status, reason, SolveMethod.SCHUR, iters, fallback,
-                                    chk, rho)
-            if store:
-                self._P_last = P
-            return self._result(P, RiccatiStatus.OK, nk_reason.rstrip('; '), SolveMethod.SCHUR,
-                                iters, fallback, chk, rho)
-        except (np.linalg.LinAlgError, ValueError, FloatingPointError, ZeroDivisionError) as exc:
-            # LAPACK wrappers may raise on pathological input; the tick must not.
-            return self._result(None, RiccatiStatus.SOLVER_FAILED, f'{type(exc).__name__}: {exc}',
-                                none, 0, False, None, rho)
 
 
 # ----------------------------------------------------------------------------------------
@@ -860,12 +542,12 @@ class HInfRiccatiSolver:
 # ----------------------------------------------------------------------------------------
 def is_feasible(A, B, Q, r: float, rho: float, L=None) -> bool:
     """True when a verified stabilizing positive definite solution exists at ``rho``."""
-    A, B, Q, L = _check_problem(A, B, Q, r, rho, L)
+    A, B, Q, L = check_problem(A, B, Q, r, rho, L)
     S = hinf_quadratic_term(B, r, rho, L)
-    P, status, _ = _schur_raw(A, S, Q)
+    P, status, _ = schur_raw(A, S, Q)
     if P is None:
         return False
-    return _verify_raw(A, B, S, Q, r, P, RESIDUAL_TOL).ok
+    return verify_raw(A, B, S, Q, r, P, RESIDUAL_TOL).ok
 
 
 def rho_min(A, B, Q, r: float, L=None, rho_lo: float = 1e-6, rho_hi: float = 1e6,
@@ -889,7 +571,7 @@ def rho_min(A, B, Q, r: float, L=None, rho_lo: float = 1e-6, rho_hi: float = 1e6
     RiccatiNoSolutionError
         Not even ``rho_hi`` is feasible (e.g. ``(A, B)`` not stabilizable).
     """
-    A, B, Q, L = _check_problem(A, B, Q, r, rho_hi, L)
+    A, B, Q, L = check_problem(A, B, Q, r, rho_hi, L)
     if not (0.0 < rho_lo < rho_hi):
         raise RiccatiShapeError('need 0 < rho_lo < rho_hi')
     if not is_feasible(A, B, Q, r, rho_hi, L):

@@ -1,0 +1,118 @@
+"""Baseline controllers to compare the paper's H-infinity controller against.
+
+* :class:`LqrController` -- a fixed LQR gain, linearized once at the setpoint (the
+  ``rho -> inf``, linearize-once limit of the paper's method);
+* :class:`PdGravityController` -- PD on the actuated joints plus gravity compensation.
+
+Core module: imports numpy, scipy and ``brachiation_model`` only; no I/O.
+"""
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+import numpy as np
+import scipy.linalg as sla
+
+from brachiation_model import gravity, linearize
+
+from .controller_base import Controller, ControlOutput
+from .controller_config import ControllerConfig
+from .hinf_are import RiccatiStatus, SolveMethod
+
+__all__ = ['LqrController', 'PdGravityController']
+
+_nan = math.nan
+
+
+class LqrController(Controller):
+    """Fixed-gain LQR linearized once at the setpoint ``(x_d, u_eq)``.
+
+    Solves :math:`A^T P + P A + Q - \\frac{1}{r} P B B^T P = 0` (standard LQR with ``R = r I``,
+    i.e. the ``rho -> inf`` limit of the paper's form with the 2/r replaced by the 1/r that makes
+    ``K = (1/r) B^T P`` the optimal gain) at each new setpoint and applies
+    ``u = u_d - K (x_hat - x_d)``, clipped.  If the setpoint linearization is not stabilizable
+    the controller outputs zero torque and says so in ``message``.
+    """
+
+    def __init__(self, config: ControllerConfig):
+        super().__init__(config)
+        self._K: Optional[np.ndarray] = None
+        self._P: Optional[np.ndarray] = None
+        self._error = 'no setpoint'
+
+    def reset(self) -> None:
+        """Nothing to forget beyond the gain, which depends only on the setpoint."""
+
+    def _on_setpoint(self) -> None:
+        cfg = self._cfg
+        A, B = linearize(self._x_d, self._u_eq, self._params)
+        try:
+            P = sla.solve_continuous_are(A, B, cfg.Q, cfg.r * np.eye(2))
+        except (np.linalg.LinAlgError, ValueError) as exc:
+            self._K = self._P = None
+            self._error = f'LQR Riccati failed at this setpoint: {exc}'
+            return
+        P = 0.5 * (P + P.T)
+        self._P = P
+        self._K = (B.T @ P) / cfg.r
+        self._K.setflags(write=False)
+        self._min_eig = float(np.linalg.eigvalsh(P)[0])
+        self._error = ''
+
+    def compute(self, x_hat) -> ControlOutput:
+        x, msg = self._check_tick_input(x_hat)
+        if x is None:
+            return self._bad_input_output(msg, 0)
+        e = self._tracking_error(x)
+        if self._K is None:
+            return self._zero_torque_output(self._error, 1, RiccatiStatus.SOLVER_FAILED, e)
+        u_unc = self._u_ff - self._K @ self._feedback_error(e)
+        u, sat = self._clip(u_unc)
+        return ControlOutput(u=u, u_unclipped=u_unc, saturated=sat, K=self._K,
+                             P_min_eig=self._min_eig, residual=0.0, riccati_ok=True,
+                             riccati_reused=False, failures=0, solve_time_us=0.0, nk_iterations=0,
+                             rho=math.inf, V=0.5 * float(e @ self._P @ e), e=e,
+                             message=self._setpoint_warning, status=RiccatiStatus.OK,
+                             method=SolveMethod.SCHUR)
+
+
+class PdGravityController(Controller):
+    """PD on the actuated joints plus gravity compensation (baseline).
+
+    .. math::
+
+        T_i = [G_i(\\theta)] - k_{p,i} (\\theta_i - \\theta_{i,d}) - k_{d,i} \\dot\\theta_i,
+        \\qquad i = 1, 2,
+
+    where the bracketed gravity term is present when ``use_feedforward`` is True.  The passive
+    joint is not controlled (it settles only through its own friction and the coupling).
+    """
+
+    def __init__(self, config: ControllerConfig):
+        super().__init__(config)
+        self._kp = np.array(config.pd_kp)
+        self._kd = np.array(config.pd_kd)
+        K = np.zeros((2, 6))
+        K[0, 0], K[0, 1] = self._kp[0], self._kd[0]
+        K[1, 2], K[1, 3] = self._kp[1], self._kd[1]
+        K.setflags(write=False)
+        self._Kpd = K
+
+    def reset(self) -> None:
+        """Stateless."""
+
+    def compute(self, x_hat) -> ControlOutput:
+        x, msg = self._check_tick_input(x_hat)
+        if x is None:
+            return self._bad_input_output(msg, 0)
+        e = self._tracking_error(x)
+        u_unc = -(self._Kpd @ self._feedback_error(e))
+        if self._cfg.use_feedforward:
+            u_unc = u_unc + gravity((x[0], x[2], x[4]), self._params)[:2]
+        u, sat = self._clip(u_unc)
+        return ControlOutput(u=u, u_unclipped=u_unc, saturated=sat, K=self._Kpd, P_min_eig=_nan,
+                             residual=_nan, riccati_ok=True, riccati_reused=False, failures=0,
+                             solve_time_us=0.0, nk_iterations=0, rho=_nan, V=_nan, e=e,
+                             message=self._setpoint_warning, status=RiccatiStatus.OK,
+                             method=SolveMethod.NONE)

@@ -1,0 +1,262 @@
+"""The interface shared by the brachiation controllers: :class:`Controller` and its output.
+
+All controllers share one interface (:class:`Controller`)::
+
+    ctrl = make_controller(ControllerConfig())
+    ctrl.set_setpoint([th1_d, th2_d, th3_d])      # rad
+    out = ctrl.compute(x_hat)                      # x_hat = [th1, dth1, th2, dth2, th3, dth3]
+    out.u                                          # [T1, T2] N m, clipped to the torque limits
+
+Every controller applies :math:`u = u_d - K(\\hat x - x_d)` (eqs. 53, 62 of the paper for the
+H-infinity controller) clipped to the torque limits, with the tracking error
+:math:`e = \\hat x - x_d` (eq. 51) and the rest setpoint ``x_d`` of :func:`setpoint_state`.
+``compute`` never raises: numerical trouble is reported in the returned :class:`ControlOutput`.
+
+Core module: imports numpy and ``brachiation_model`` only; no I/O.
+"""
+from __future__ import annotations
+
+import abc
+import math
+from dataclasses import dataclass
+from typing import Optional, Tuple
+
+import numpy as np
+
+from brachiation_model import equilibrium_torque, passive_joint_residual
+
+from .controller_config import (ControllerConfig, ControllerConfigError, ControllerInputError,
+                                ControllerType)
+from .hinf_are import RiccatiStatus, SolveMethod
+
+__all__ = ['ControlOutput', 'Controller', 'setpoint_state', 'make_controller']
+
+_nan = math.nan
+
+
+# ------------------------------------------------------------------------------------------
+# Output
+# ------------------------------------------------------------------------------------------
+@dataclass(frozen=True, slots=True)
+class ControlOutput:
+    """Result of one controller tick.
+
+    Attributes
+    ----------
+    u : ndarray (2,)
+        Applied torques ``[T1, T2]`` [N m] (clipped).
+    u_unclipped : ndarray (2,)
+        Torques before clipping [N m].
+    saturated : tuple of 2 bool
+        Per-joint saturation flags.
+    K : ndarray (2, 6) or None
+        Gain used this tick (``u = u_d - K e``).
+    P_min_eig : float
+        Smallest eigenvalue of the Riccati solution used (``nan`` if none).
+    residual : float
+        Relative Riccati residual of the solution used.
+    riccati_ok : bool
+        The Riccati equation was solved and verified this tick (possibly at a raised rho).
+    riccati_reused : bool
+        The gain is the last good one from an earlier tick (this tick's solve failed).
+    failures : int
+        Cumulative number of ticks whose Riccati solve failed at every rho tried.
+    solve_time_us : float
+        Wall time of linearization + Riccati + gain [us].
+    nk_iterations : int
+        Newton-Kleinman iterations this tick.
+    rho : float
+        Attenuation level of the solution used.
+    V : float
+        Lyapunov function ``0.5 e^T P e`` (eq. 56).
+    e : ndarray (6,)
+        Tracking error ``x_hat - x_d``.
+    message : str
+        Empty when nominal; otherwise what happened (failure reason, rho raised, ...).
+    status : RiccatiStatus
+        Status of this tick's (last) Riccati attempt.
+    method : SolveMethod
+        Riccati algorithm that produced the accepted solution this tick.
+    """
+
+    u: np.ndarray
+    u_unclipped: np.ndarray
+    saturated: Tuple[bool, bool]
+    K: Optional[np.ndarray]
+    P_min_eig: float
+    residual: float
+    riccati_ok: bool
+    riccati_reused: bool
+    failures: int
+    solve_time_us: float
+    nk_iterations: int
+    rho: float
+    V: float
+    e: np.ndarray
+    message: str = ''
+    status: RiccatiStatus = RiccatiStatus.OK
+    method: SolveMethod = SolveMethod.NONE
+
+    @property
+    def any_saturated(self) -> bool:
+        return self.saturated[0] or self.saturated[1]
+
+
+def setpoint_state(theta_d) -> np.ndarray:
+    """State ``x_d = [th1_d, 0, th2_d, 0, th3_d, 0]`` of a rest setpoint."""
+    th = np.asarray(theta_d, dtype=float)
+    return np.array((th[0], 0.0, th[1], 0.0, th[2], 0.0))
+
+
+# ------------------------------------------------------------------------------------------
+# Controllers
+# ------------------------------------------------------------------------------------------
+class Controller(abc.ABC):
+    """Common interface: ``reset()``, ``set_setpoint(theta_d)``, ``compute(x_hat)``."""
+
+    def __init__(self, config: ControllerConfig):
+        if not isinstance(config, ControllerConfig):
+            raise ControllerConfigError(
+                '<config>', f'expected ControllerConfig, got {type(config).__name__}')
+        self._cfg = config
+        self._params = config.model
+        self._umax = np.array(config.torque_limits)
+        self._umin = -self._umax
+        self._x_d: Optional[np.ndarray] = None
+        self._u_eq = np.zeros(2)        # equilibrium torque of the setpoint [N m]
+        self._u_ff = np.zeros(2)        # feedforward actually added (u_eq or 0) [N m]
+        self._setpoint_warning = ''
+
+    @property
+    def config(self) -> ControllerConfig:
+        return self._cfg
+
+    @property
+    def setpoint(self) -> Optional[np.ndarray]:
+        """Setpoint state ``x_d`` (None before :meth:`set_setpoint`)."""
+        return None if self._x_d is None else self._x_d.copy()
+
+    @property
+    def u_d(self) -> np.ndarray:
+        """Feedforward torque added to the feedback [N m] (zeros when disabled)."""
+        return self._u_ff.copy()
+
+    @property
+    def setpoint_is_passive_equilibrium(self) -> bool:
+        return self._setpoint_warning == ''
+
+    @property
+    def setpoint_warning(self) -> str:
+        """Non-empty when the setpoint cannot be held at rest (passive joint not in equilibrium)."""
+        return self._setpoint_warning
+
+    def set_setpoint(self, theta_d) -> None:
+        """Set the joint-angle setpoint ``[th1_d, th2_d, th3_d]`` [rad] (rates 0).
+
+        A setpoint with ``th1_d + th3_d != pi/2`` is accepted but flagged
+        (:attr:`setpoint_warning`, and in every :class:`ControlOutput` message): link 3 cannot
+        be held there at rest, so the error cannot converge to zero.
+
+        Raises
+        ------
+        ControllerInputError
+            Not three finite numbers.
+        """
+        try:
+            th = np.array(theta_d, dtype=float).reshape(-1)
+        except (TypeError, ValueError) as exc:
+            raise ControllerInputError(f'setpoint must be 3 numbers: {exc}') from None
+        if th.shape != (3,) or not np.all(np.isfinite(th)):
+            raise ControllerInputError(f'setpoint must be 3 finite numbers, got {theta_d!r}')
+        self._x_d = setpoint_state(th)
+        self._u_eq = equilibrium_torque(th, self._params)
+        self._u_ff = self._u_eq.copy() if self._cfg.use_feedforward else np.zeros(2)
+        g3 = passive_joint_residual(th, self._params)
+        tol = 1e-6 * max(1.0, abs(self._params.m3 * self._params.g * self._params.l3))
+        self._setpoint_warning = '' if abs(g3) <= tol else \
+            f'setpoint is not a passive equilibrium (G3 = {g3:.3g} N m; need th1 + th3 = pi/2)'
+        self._on_setpoint()
+
+    def _on_setpoint(self) -> None:
+        """Hook for subclasses (called after a new setpoint)."""
+
+    @abc.abstractmethod
+    def reset(self) -> None:
+        """Forget all internal state except configuration and setpoint."""
+
+    @abc.abstractmethod
+    def compute(self, x_hat) -> ControlOutput:
+        """One control tick from the state estimate ``x_hat`` (6,); never raises."""
+
+    # helpers ----------------------------------------------------------------------------
+    def _tracking_error(self, x: np.ndarray) -> np.ndarray:
+        """``e = x - x_d``, with the angle errors wrapped to [-π, π) when ``wrap_angles``.
+
+        The model is 2π-periodic in every joint angle (it depends on them only through sin and
+        cos), so a link that has swung once around is at the setpoint again; without wrapping,
+        the controller would try to unwind the full turn.
+        """
+        e = x - self._x_d
+        if self._cfg.wrap_angles:
+            e[0::2] = (e[0::2] + math.pi) % (2.0 * math.pi) - math.pi
+        return e
+
+    def _feedback_error(self, e: np.ndarray) -> np.ndarray:
+        """Error fed to the gain: ``e`` with its angle part limited to ``max_angle_error``."""
+        e_max = self._cfg.max_angle_error
+        if e_max == math.inf:
+            return e
+        ea = e[0] * e[0] + e[2] * e[2] + e[4] * e[4]
+        if ea <= e_max * e_max:
+            return e
+        ef = e.copy()
+        s = e_max / math.sqrt(ea)
+        ef[0] *= s
+        ef[2] *= s
+        ef[4] *= s
+        return ef
+
+    def _clip(self, u_unc: np.ndarray):
+        u = np.minimum(np.maximum(u_unc, self._umin), self._umax)
+        sat = (bool(u[0] != u_unc[0]), bool(u[1] != u_unc[1]))
+        return u, sat
+
+    def _bad_input_output(self, message: str, failures: int) -> ControlOutput:
+        """Safe zero-torque output for a tick that cannot run (no setpoint / bad estimate)."""
+        return self._zero_torque_output(message, failures, RiccatiStatus.INVALID_INPUT,
+                                        np.full(6, _nan))
+
+    @staticmethod
+    def _zero_torque_output(message: str, failures: int, status: RiccatiStatus,
+                            e: np.ndarray) -> ControlOutput:
+        """Zero torque, no gain: the safe output of a tick without a usable control law."""
+        z = np.zeros(2)
+        return ControlOutput(u=z, u_unclipped=z.copy(), saturated=(False, False), K=None,
+                             P_min_eig=_nan, residual=_nan, riccati_ok=False,
+                             riccati_reused=False, failures=failures, solve_time_us=0.0,
+                             nk_iterations=0, rho=_nan, V=_nan, e=e, message=message,
+                             status=status, method=SolveMethod.NONE)
+
+    def _check_tick_input(self, x_hat):
+        """Return (x, message): x is a (6,) float array or None when the tick cannot run."""
+        if self._x_d is None:
+            return None, 'no setpoint: call set_setpoint() first; output zero torque'
+        try:
+            x = np.asarray(x_hat, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            return None, 'state estimate is not numeric; output zero torque'
+        if x.shape != (6,) or not np.isfinite(x).all():
+            return None, 'state estimate must be 6 finite numbers; output zero torque'
+        return x, ''
+
+
+def make_controller(config: ControllerConfig) -> Controller:
+    """Instantiate the controller selected by ``config.controller_type``."""
+    # Imported here: the controller modules import this one (for Controller).
+    from .baselines import LqrController, PdGravityController
+    from .hinf_controller import HInfinityController
+
+    cls = {ControllerType.HINF: HInfinityController,
+           ControllerType.LQR: LqrController,
+           ControllerType.PD: PdGravityController}[config.controller_type]
+    return cls(config)

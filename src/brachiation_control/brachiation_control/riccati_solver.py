@@ -1,0 +1,270 @@
+"""The per-tick Riccati solver of the H-infinity controller: fast path, fallback, never raises.
+
+Every control tick solves the paper's Riccati equation (eqs. 54/61, see
+:mod:`brachiation_control.hinf_are`)
+
+.. math:: A^T P + P A + Q - P \\left(\\frac{2}{r} B B^T - \\frac{1}{\\rho^2} L L^T\\right) P = 0
+
+for the linearization ``(A, B)`` of that tick (eqs. 20-22).  :class:`HInfRiccatiSolver` tries
+Newton-Kleinman warm-started from the previous tick's solution (2 iterations while the robot moves,
+0 at rest), falls back to the ordered Schur method, and verifies whatever it returns
+(:func:`~brachiation_control.hinf_are.verify_hinf_solution`).  Failures come back as a
+:class:`RiccatiResult` with ``ok=False`` and a typed
+:class:`~brachiation_control.hinf_are.RiccatiStatus`.
+
+This module imports only numpy and scipy and does no I/O.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from .hinf_are import (NK_MAX_ITER, NK_MIN_CONTRACTION, NK_TOL, RESIDUAL_TOL,
+                       RiccatiNoSolutionError, RiccatiStatus, SolveMethod, check_weights,
+                       hinf_quadratic_term, newton_kleinman_raw, schur_raw, verify_raw)
+from .lyapunov import sym_lyap_maps
+
+__all__ = ['RiccatiResult', 'HInfRiccatiSolver', 'solve_hinf_are']
+
+
+@dataclass(frozen=True)
+class RiccatiResult:
+    """Outcome of one :meth:`HInfRiccatiSolver.solve` call.
+
+    Attributes
+    ----------
+    P : ndarray or None
+        Accepted solution (``None`` when ``ok`` is False).
+    ok : bool
+        True when ``P`` passed every check of :func:`verify_hinf_solution`.
+    status : RiccatiStatus
+        ``OK`` or the reason of failure.
+    reason : str
+        Human-readable explanation (empty when ok).
+    method : SolveMethod
+        Algorithm that produced ``P``.
+    iterations : int
+        Newton-Kleinman iterations spent (0 when only Schur ran).
+    fallback : bool
+        True when the fast path failed and the Schur solver was used.
+    residual, min_eig, cl_max_real, ham_max_real : float
+        Verification numbers of the returned (or last rejected) candidate.
+    rho : float
+        Attenuation level used.
+    """
+
+    P: Optional[np.ndarray]
+    ok: bool
+    status: RiccatiStatus
+    reason: str
+    method: SolveMethod
+    iterations: int
+    fallback: bool
+    residual: float
+    min_eig: float
+    cl_max_real: float
+    ham_max_real: float
+    rho: float
+
+
+# ----------------------------------------------------------------------------------------
+# The controller-side solver: fast path + fallback, never raises
+# ----------------------------------------------------------------------------------------
+class HInfRiccatiSolver:
+    """Repeated solution of the paper's Riccati equation, one call per control tick.
+
+    .. math:: A^T P + P A + Q - P \\left(\\frac{2}{r} B B^T - \\frac{1}{\\rho^2} L L^T\\right) P = 0
+
+    :meth:`solve` tries Newton-Kleinman warm-started from the last accepted solution (fast
+    path), falls back to the ordered Schur method, and verifies whatever it returns.  It never
+    raises for numerical trouble: a failure is a :class:`RiccatiResult` with ``ok=False``.
+
+    Parameters
+    ----------
+    Q : (n, n) array_like
+        State weight, symmetric positive semi-definite.
+    r : float
+        Control weight (> 0).
+    rho : float
+        Default attenuation level (> 0).
+    L : (n, p) array_like, optional
+        Disturbance input matrix (identity by default).
+    nk_tol, nk_max_iter : float, int
+        Newton-Kleinman stopping tolerance (relative residual) and iteration cap.
+    residual_tol : float
+        Acceptance threshold of the verification.
+    check_stabilizing : bool
+        Also require ``A - S P`` Hurwitz (one extra 6 x 6 eigenvalue computation).
+    warm_start : bool
+        Use the fast path (False: Schur every call).
+
+    Raises
+    ------
+    RiccatiShapeError
+        Invalid constructor arguments (the only exception this class raises).
+    """
+
+    def __init__(self, Q, r: float, rho: float, L=None, *, nk_tol: float = NK_TOL,
+                 nk_max_iter: int = NK_MAX_ITER, residual_tol: float = RESIDUAL_TOL,
+                 check_stabilizing: bool = True, warm_start: bool = True):
+        self._Q, L_checked = check_weights(Q, r, rho, L)
+        n = self._Q.shape[0]
+        self._L = None if L is None else L_checked    # None: L = I (the paper, eq. 55)
+        self._n = n
+        self._r = float(r)
+        self._rho = float(rho)
+        self._nk_tol = float(nk_tol)
+        self._nk_max_iter = int(nk_max_iter)
+        self._residual_tol = float(residual_tol)
+        self._check_stabilizing = bool(check_stabilizing)
+        self._warm_start = bool(warm_start)
+        self._maps = sym_lyap_maps(n)
+        self._P_last: Optional[np.ndarray] = None
+
+    @property
+    def n(self) -> int:
+        return self._n
+
+    @property
+    def r(self) -> float:
+        return self._r
+
+    @property
+    def rho(self) -> float:
+        return self._rho
+
+    @property
+    def Q(self) -> np.ndarray:
+        return self._Q.copy()
+
+    @property
+    def P_last(self) -> Optional[np.ndarray]:
+        """Last accepted solution (warm start of the next call), or None."""
+        return None if self._P_last is None else self._P_last.copy()
+
+    def reset(self) -> None:
+        """Forget the warm start (next call uses the Schur method)."""
+        self._P_last = None
+
+    @staticmethod
+    def _result(P, status, reason, method, iters, fallback, chk, rho) -> RiccatiResult:
+        """Assemble a result; ``P`` is kept only when ``status`` is OK."""
+        ok = status is RiccatiStatus.OK
+        if chk is None:
+            nums = (math.nan, math.nan, math.nan, math.nan)
+        else:
+            nums = (chk.residual, chk.min_eig, chk.cl_max_real, chk.ham_max_real)
+        return RiccatiResult(P=P if ok else None, ok=ok, status=status, reason=reason,
+                             method=method, iterations=iters, fallback=fallback,
+                             residual=nums[0], min_eig=nums[1], cl_max_real=nums[2],
+                             ham_max_real=nums[3], rho=rho)
+
+    def _input_problem(self, A: np.ndarray, B: np.ndarray, rho: float) -> str:
+        n = self._n
+        if A.shape != (n, n) or B.ndim != 2 or B.shape[0] != n:
+            return f'bad shapes A {A.shape}, B {B.shape}'
+        if not (np.isfinite(A).all() and np.isfinite(B).all()):
+            return 'A or B not finite'
+        if not (rho > 0.0 and math.isfinite(rho)):
+            return f'rho={rho!r} invalid'
+        return ''
+
+    def _try_newton(self, A, B, S, P0):
+        """Fast path: (P or None, iterations, check or None, reason when rejected)."""
+        sp_out: list = []
+        P, iters, res, status = newton_kleinman_raw(A, S, self._Q, np.asarray(P0, dtype=float),
+                                                    self._nk_tol, self._nk_max_iter, self._maps,
+                                                    sp_out, NK_MIN_CONTRACTION)
+        if P is None:
+            return None, iters, None, f'Newton-Kleinman failed ({status.value}); '
+        trusted = iters > 0          # Lyapunov solves return an exactly symmetric P
+        chk = verify_raw(A, B, S, self._Q, self._r, P, self._residual_tol,
+                         self._check_stabilizing, res, sp_out[0], trusted)
+        if not chk.ok:
+            return None, iters, chk, f'Newton-Kleinman rejected ({chk.status.value}); '
+        return P, iters, chk, ''
+
+    def solve(self, A, B, P0=None, rho: Optional[float] = None, store: bool = True,
+              fast: bool = True) -> RiccatiResult:
+        """Solve for the linearization ``(A, B)``; never raises.
+
+        Parameters
+        ----------
+        A : (n, n) ndarray
+        B : (n, m) ndarray
+        P0 : (n, n) ndarray, optional
+            Warm start; defaults to the last accepted solution.
+        rho : float, optional
+            Attenuation level for this call (defaults to the constructor's).
+        store : bool
+            Keep an accepted solution as the next warm start.
+        fast : bool
+            Try the Newton-Kleinman fast path first (False: Schur only, e.g. for a retry at a
+            different rho, where the warm start is a poor guess).
+
+        Returns
+        -------
+        RiccatiResult
+        """
+        rho = self._rho if rho is None else float(rho)
+        none = SolveMethod.NONE
+        try:
+            A = np.asarray(A, dtype=float)
+            B = np.asarray(B, dtype=float)
+            problem = self._input_problem(A, B, rho)
+            if problem:
+                return self._result(None, RiccatiStatus.INVALID_INPUT, problem, none, 0, False,
+                                    None, rho)
+            S = hinf_quadratic_term(B, self._r, rho, self._L)
+            if not fast:
+                P0 = None
+            elif P0 is None and self._warm_start:
+                P0 = self._P_last
+            iters, nk_reason = 0, ''
+            if P0 is not None:
+                P, iters, chk, nk_reason = self._try_newton(A, B, S, P0)
+                if P is not None:
+                    if store:
+                        self._P_last = P
+                    return self._result(P, RiccatiStatus.OK, '', SolveMethod.NEWTON_KLEINMAN,
+                                        iters, False, chk, rho)
+            fallback = P0 is not None
+            P, status, reason = schur_raw(A, S, self._Q)
+            if P is None:
+                return self._result(None, status, nk_reason + 'Schur: ' + reason,
+                                    SolveMethod.SCHUR, iters, fallback, None, rho)
+            chk = verify_raw(A, B, S, self._Q, self._r, P, self._residual_tol,
+                             self._check_stabilizing)
+            if not chk.ok:
+                reason = nk_reason + f'Schur solution rejected ({chk.status.value})'
+                return self._result(None, chk.status, reason, SolveMethod.SCHUR, iters, fallback,
+                                    chk, rho)
+            if store:
+                self._P_last = P
+            return self._result(P, RiccatiStatus.OK, nk_reason.rstrip('; '), SolveMethod.SCHUR,
+                                iters, fallback, chk, rho)
+        except (np.linalg.LinAlgError, ValueError, FloatingPointError, ZeroDivisionError) as exc:
+            # LAPACK wrappers may raise on pathological input; the tick must not.
+            return self._result(None, RiccatiStatus.SOLVER_FAILED, f'{type(exc).__name__}: {exc}',
+                                none, 0, False, None, rho)
+
+
+def solve_hinf_are(A, B, Q, r: float, rho: float, L=None, P0=None) -> np.ndarray:
+    """Solve the paper's Riccati equation: Newton-Kleinman from ``P0`` if given, else Schur.
+
+    Convenience wrapper that raises (the controller uses :class:`HInfRiccatiSolver`, which
+    does not).  See :func:`~brachiation_control.hinf_are.solve_hinf_are_schur` for the equation.
+
+    Raises
+    ------
+    RiccatiNoSolutionError
+    """
+    solver = HInfRiccatiSolver(Q, r, rho, L)
+    res = solver.solve(A, B, P0=P0)
+    if not res.ok:
+        raise RiccatiNoSolutionError(res.reason, res.status)
+    return res.P
+
