@@ -9,7 +9,8 @@ ALL_MODULES = ['brachiation_model', 'brachiation_common', 'brachiation_sim',
                'brachiation_estimator', 'brachiation_control', 'brachiation_experiments',
                'brachiation_msgs.msg', 'brachiation_sim.sim_node',
                'brachiation_estimator.estimator_node', 'brachiation_control.controller_node',
-               'brachiation_experiments.run', 'brachiation_experiments.recorder',
+               'brachiation_experiments.run', 'brachiation_experiments.graph',
+               'brachiation_experiments.scenario_parameters', 'brachiation_experiments.recorder',
                'brachiation_experiments.reproduce', 'brachiation_experiments.setpoint_player']
 
 # The numerics: they must never need ROS (so they can be tested, benchmarked and reused alone).

@@ -10,77 +10,26 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import signal
-import subprocess
 import sys
-import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import rclpy
-import yaml
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMsg
-from std_srvs.srv import Trigger
 
 from brachiation_common.conversions import stamp_to_seconds
+from brachiation_experiments.graph import (TOPIC_TYPES, Loop, RunError, RunInterrupted,
+                                           StopRequest, call_start, collector_node,
+                                           spin_until_end, wait_for_graph)
 from brachiation_experiments.scenario import Scenario, ScenarioError, load_scenario
+from brachiation_experiments.scenario_parameters import node_parameters
+
+__all__ = ['RunError', 'RunInterrupted', 'RunResult', 'find_scenario', 'main', 'node_parameters',
+           'run_scenario']
 
 SCENARIO_DIR_ENV = 'BRACHIATION_SCENARIOS'
-NODE_MODULES = {
-    'sim_node': 'brachiation_sim.sim_node',
-    'estimator_node': 'brachiation_estimator.estimator_node',
-    'controller_node': 'brachiation_control.controller_node',
-}
-# What a run records: topic -> type.
-TOPIC_TYPES = {
-    'ground_truth/joint_states': 'sensor_msgs/msg/JointState',
-    'joint_states': 'sensor_msgs/msg/JointState',
-    'state_estimate': 'brachiation_msgs/msg/StateEstimate',
-    'estimated_joint_states': 'sensor_msgs/msg/JointState',
-    'controller_status': 'brachiation_msgs/msg/ControllerStatus',
-    'effort_controller/commands': 'std_msgs/msg/Float64MultiArray',
-    'setpoint': 'sensor_msgs/msg/JointState',
-}
-# Matched subscribers each loop topic needs before the simulation starts (recorder included).
-REQUIRED_SUBSCRIBERS = {'joint_states': 2, 'ground_truth/joint_states': 1, 'state_estimate': 2,
-                        'effort_controller/commands': 3, 'controller_status': 1,
-                        'estimated_joint_states': 1, 'setpoint': 2}
-
-
-class RunError(RuntimeError):
-    """The experiment could not be run to its end (a node failed, the loop stalled)."""
-
-
-class RunInterrupted(RunError):
-    """Ctrl-C / SIGTERM during a run: the nodes were stopped and the bag closed (readable)."""
-
-
-class _StopRequest:
-    """SIGINT/SIGTERM set a flag instead of raising, so that the clean-up is never cut short."""
-
-    def __init__(self) -> None:
-        self.requested = False
-        self._previous = {}
-
-    def __enter__(self) -> '_StopRequest':
-        if threading.current_thread() is threading.main_thread():
-            for sig in (signal.SIGINT, signal.SIGTERM):
-                self._previous[sig] = signal.signal(sig, self._request)
-        return self
-
-    def _request(self, *_) -> None:
-        self.requested = True
-
-    def check(self, where: str) -> None:
-        if self.requested:
-            raise RunInterrupted(f'interrupted {where}')
-
-    def __exit__(self, *_) -> None:
-        for sig, handler in self._previous.items():
-            signal.signal(sig, handler)
 
 
 def find_scenario(name_or_path: str) -> Path:
@@ -105,44 +54,6 @@ def find_scenario(name_or_path: str) -> Path:
     raise ScenarioError(f'scenario {name_or_path!r} not found (looked in {candidates})')
 
 
-def node_parameters(scenario: Scenario) -> dict[str, dict]:
-    """Parameter values of every node for ``scenario`` (validated against their declarations)."""
-    from brachiation_control.controller_node import PARAMETER_SPECS as CONTROLLER_SPECS
-    from brachiation_estimator.estimator_node import PARAMETER_SPECS as ESTIMATOR_SPECS
-
-    lockstep = scenario.time_mode == 'lockstep'
-    sim = {
-        'time_mode': scenario.time_mode, 'step_size': scenario.control_period,
-        'substeps': scenario.sim_substeps, 'initial_state': list(scenario.initial_state),
-        'angle_noise_sigma': scenario.angle_sigma, 'seed': scenario.seed,
-        'autostart': False, 'end_time': scenario.duration,
-    }
-    for key, value in scenario.plant.items():
-        sim[f'plant.{key}'] = list(value) if isinstance(value, tuple) else float(value)
-    if scenario.disturbance is not None:
-        sim['disturbance.torque'] = list(scenario.disturbance.torque)
-        sim['disturbance.start'] = scenario.disturbance.start
-        sim['disturbance.end'] = scenario.disturbance.end
-    estimator = {'rate': 1.0 / scenario.control_period}
-    controller = {'tick_mode': 'on_estimate' if lockstep else 'timer',
-                  'rate': 1.0 / scenario.control_period, 'use_default_setpoint': False}
-    for section, target, specs in (('estimator', estimator, ESTIMATOR_SPECS),
-                                   ('controller', controller, CONTROLLER_SPECS)):
-        declared = {spec.name: spec for spec in specs}
-        for key, value in getattr(scenario, section).items():
-            if key not in declared:
-                raise ScenarioError(f'unknown key {section}.{key} (not a parameter of the '
-                                    f'{section} node; see the README)')
-            default = declared[key].default
-            target[key] = float(value) if isinstance(default, float) else \
-                ([float(v) for v in value] if isinstance(default, list) else value)
-    return {'sim_node': sim, 'estimator_node': estimator, 'controller_node': controller}
-
-
-def _overrides(values: dict) -> list[Parameter]:
-    return [Parameter(name, value=value) for name, value in values.items()]
-
-
 @dataclass
 class RunResult:
     """Where a run wrote its outputs, and its metrics.
@@ -156,85 +67,6 @@ class RunResult:
     metrics: dict
     wall_time_s: float
     live_metrics: dict | None = None
-
-
-def _collector(context):
-    """A node that keeps every message of the analysed topics, as received (rclpy types)."""
-    from brachiation_common.qos import SETPOINT_QOS
-    from brachiation_experiments.recorder import RECORD_QOS, message_class
-
-    node = rclpy.create_node('run_collector', context=context)
-    node.messages = {}
-    for topic in ('ground_truth/joint_states', 'setpoint', 'state_estimate', 'controller_status'):
-        node.messages[topic] = []
-        node.create_subscription(message_class(TOPIC_TYPES[topic]), topic,
-                                 node.messages[topic].append,
-                                 SETPOINT_QOS if topic == 'setpoint' else RECORD_QOS)
-    return node
-
-
-class _Loop:
-    """The nodes of one run, in this process or as child processes."""
-
-    def __init__(self, scenario: Scenario, params: dict, context, executor, processes: bool,
-                 out_dir: Path, domain_id: int | None) -> None:
-        self.processes: list[subprocess.Popen] = []
-        self.nodes = []
-        if processes:
-            env = dict(os.environ)
-            if domain_id is not None:
-                env['ROS_DOMAIN_ID'] = str(domain_id)
-            param_dir = out_dir / 'params'
-            param_dir.mkdir(parents=True, exist_ok=True)
-            for name, module in NODE_MODULES.items():
-                path = param_dir / f'{name}.yaml'
-                path.write_text(yaml.safe_dump({name: {'ros__parameters': _nested(params[name])}}))
-                log = open(out_dir / f'{name}.log', 'w')
-                self.processes.append(subprocess.Popen(
-                    [sys.executable, '-m', module, '--ros-args', '--params-file', str(path)],
-                    stdout=log, stderr=subprocess.STDOUT, env=env))
-        else:
-            from brachiation_control.controller_node import ControllerNode
-            from brachiation_estimator.estimator_node import EstimatorNode
-            from brachiation_sim.sim_node import SimNode
-
-            for cls, name in ((EstimatorNode, 'estimator_node'),
-                              (ControllerNode, 'controller_node'), (SimNode, 'sim_node')):
-                node = cls(context=context, parameter_overrides=_overrides(params[name]))
-                executor.add_node(node)
-                self.nodes.append(node)
-
-    def check_alive(self) -> None:
-        for process in self.processes:
-            if process.poll() is not None:
-                raise RunError(f'{process.args[2]} exited with code {process.returncode} '
-                               '(see its log in the output directory)')
-
-    def stop(self, executor) -> None:
-        for process in self.processes:
-            if process.poll() is None:
-                process.send_signal(signal.SIGINT)
-        for process in self.processes:
-            try:
-                process.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                process.kill()
-                process.wait()
-        for node in self.nodes:
-            executor.remove_node(node)
-            node.destroy_node()
-
-
-def _nested(flat: dict) -> dict:
-    """``{'plant.m1': 1.0}`` → ``{'plant': {'m1': 1.0}}`` for a params file."""
-    tree: dict = {}
-    for key, value in flat.items():
-        *groups, leaf = key.split('.')
-        node = tree
-        for group in groups:
-            node = node.setdefault(group, {})
-        node[leaf] = value
-    return tree
 
 
 def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
@@ -258,7 +90,7 @@ def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
     (out_dir / 'scenario.json').write_text(json.dumps(
         {'scenario': scenario.name, 'parameters': params}, indent=2, default=str))
 
-    with _StopRequest() as stop:
+    with StopRequest() as stop:
         context = rclpy.Context()
         rclpy.init(context=context, domain_id=domain_id,
                    signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
@@ -269,27 +101,27 @@ def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
             executor = SingleThreadedExecutor(context=context)
         recorder = BagRecorder(bag_path, TOPIC_TYPES, context=context)
         executor.add_node(recorder)
-        collector = _collector(context) if collect else None
+        collector = collector_node(context) if collect else None
         if collector is not None:
             executor.add_node(collector)
         loop = None
         started = time.monotonic()
         sim_time = [0.0]
         try:
-            loop = _Loop(scenario, params, context, executor, processes, out_dir, domain_id)
+            loop = Loop(scenario, params, context, executor, processes, out_dir, domain_id)
             player = SetpointPlayer(list(scenario.setpoints), context=context,
                                     sim_time_origin=scenario.time_mode == 'lockstep')
             executor.add_node(player)
             player.create_subscription(
                 ClockMsg, '/clock', lambda m: sim_time.__setitem__(0, stamp_to_seconds(m.clock)),
                 10)
-            _wait_for_graph(recorder, executor, loop, timeout=30.0, stop=stop)
+            wait_for_graph(recorder, executor, loop, timeout=30.0, stop=stop)
             # The controller must hold the schedule before the first measurement goes out
             # (otherwise it commands zero torque until the transient-local delivery lands).
             if not player.wait_delivered(timeout=10.0):
                 raise RunError('the setpoint schedule was not acknowledged by the controller')
-            _call_start(recorder, executor)
-            _spin_until_end(scenario, executor, loop, sim_time, progress, stop)
+            call_start(recorder, executor)
+            spin_until_end(scenario, executor, loop, sim_time, progress, stop)
             settle = time.monotonic() + 0.5  # let the last estimate/command/status arrive
             while time.monotonic() < settle:
                 executor.spin_once(timeout_sec=0.02)
@@ -318,62 +150,6 @@ def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
 
             metrics = write_run_outputs(scenario, bag_path, out_dir, wall_time_s=wall)
         return RunResult(out_dir, bag_path, metrics, wall, live_metrics)
-
-
-def _wait_for_graph(recorder, executor, loop: _Loop, timeout: float, stop: _StopRequest) -> None:
-    deadline = time.monotonic() + timeout
-    while True:
-        stop.check('while the nodes were connecting')
-        loop.check_alive()
-        missing = {topic: need for topic, need in REQUIRED_SUBSCRIBERS.items()
-                   if recorder.count_subscribers(topic) < need}
-        if not any(info.node_name == 'controller_node'
-                   for info in recorder.get_subscriptions_info_by_topic('/setpoint')):
-            missing['setpoint (controller_node)'] = 1
-        if not missing and recorder.count_publishers('joint_states') >= 1:
-            break
-        if time.monotonic() > deadline:
-            raise RunError(f'the nodes did not connect within {timeout} s: {missing}')
-        executor.spin_once(timeout_sec=0.05)
-    settle = time.monotonic() + 0.3  # discovery seen → let the matching finish
-    while time.monotonic() < settle:
-        executor.spin_once(timeout_sec=0.02)
-
-
-def _call_start(node, executor) -> None:
-    client = node.create_client(Trigger, '/sim_node/start')
-    if not client.wait_for_service(timeout_sec=10.0):
-        raise RunError('sim_node/start service not available')
-    future = client.call_async(Trigger.Request())
-    executor.spin_until_future_complete(future, timeout_sec=10.0)
-    if not future.done() or not future.result().success:
-        raise RunError('sim_node did not start')
-    node.destroy_client(client)
-
-
-def _spin_until_end(scenario: Scenario, executor, loop: _Loop, sim_time: list,
-                    progress: bool, stop: _StopRequest) -> None:
-    end = scenario.duration - 0.5 * scenario.control_period
-    started = time.monotonic()
-    last_change, last_time = started, -1.0
-    next_report = 0.1
-    while sim_time[0] < end:
-        stop.check(f'at t = {sim_time[0]:.3f} s')
-        executor.spin_once(timeout_sec=0.05)
-        now = time.monotonic()
-        if sim_time[0] != last_time:
-            last_change, last_time = now, sim_time[0]
-        elif now - last_change > 10.0:
-            loop.check_alive()
-            raise RunError(f'the loop stalled at t = {sim_time[0]:.3f} s')
-        if progress and sim_time[0] >= next_report * scenario.duration:
-            wall = now - started
-            print(f'  {scenario.name}: t = {sim_time[0]:6.2f} / {scenario.duration:g} s '
-                  f'({wall:5.1f} s wall, x{sim_time[0] / max(wall, 1e-9):.2f} real time)',
-                  flush=True)
-            next_report += 0.1
-        if loop.processes and int(now) != int(now - 0.05):
-            loop.check_alive()
 
 
 def main(argv: list[str] | None = None) -> int:

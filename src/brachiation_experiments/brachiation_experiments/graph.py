@@ -1,0 +1,200 @@
+"""The graph of one run: its nodes in this process or as processes, connected, spun, stopped.
+
+``Loop`` starts the simulator, estimator and controller (in the caller's executor, or each as a
+child process the way ``ros2 run`` would); ``wait_for_graph`` waits until every loop topic has its
+subscribers; ``call_start`` starts the simulation; ``spin_until_end`` spins until the scenario's
+end in simulated time (or a stall); ``StopRequest`` turns SIGINT/SIGTERM into a clean stop.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import rclpy
+import yaml
+from std_srvs.srv import Trigger
+
+from brachiation_experiments.scenario import Scenario
+from brachiation_experiments.scenario_parameters import nested_parameters, parameter_overrides
+
+NODE_MODULES = {
+    'sim_node': 'brachiation_sim.sim_node',
+    'estimator_node': 'brachiation_estimator.estimator_node',
+    'controller_node': 'brachiation_control.controller_node',
+}
+# What a run records: topic -> type.
+TOPIC_TYPES = {
+    'ground_truth/joint_states': 'sensor_msgs/msg/JointState',
+    'joint_states': 'sensor_msgs/msg/JointState',
+    'state_estimate': 'brachiation_msgs/msg/StateEstimate',
+    'estimated_joint_states': 'sensor_msgs/msg/JointState',
+    'controller_status': 'brachiation_msgs/msg/ControllerStatus',
+    'effort_controller/commands': 'std_msgs/msg/Float64MultiArray',
+    'setpoint': 'sensor_msgs/msg/JointState',
+}
+# Matched subscribers each loop topic needs before the simulation starts (recorder included).
+REQUIRED_SUBSCRIBERS = {'joint_states': 2, 'ground_truth/joint_states': 1, 'state_estimate': 2,
+                        'effort_controller/commands': 3, 'controller_status': 1,
+                        'estimated_joint_states': 1, 'setpoint': 2}
+
+
+class RunError(RuntimeError):
+    """The experiment could not be run to its end (a node failed, the loop stalled)."""
+
+
+class RunInterrupted(RunError):
+    """Ctrl-C / SIGTERM during a run: the nodes were stopped and the bag closed (readable)."""
+
+
+class StopRequest:
+    """SIGINT/SIGTERM set a flag instead of raising, so that the clean-up is never cut short."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        self._previous = {}
+
+    def __enter__(self) -> 'StopRequest':
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._previous[sig] = signal.signal(sig, self._request)
+        return self
+
+    def _request(self, *_) -> None:
+        self.requested = True
+
+    def check(self, where: str) -> None:
+        if self.requested:
+            raise RunInterrupted(f'interrupted {where}')
+
+    def __exit__(self, *_) -> None:
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+
+
+def collector_node(context):
+    """A node that keeps every message of the analysed topics, as received (rclpy types)."""
+    from brachiation_common.qos import SETPOINT_QOS
+    from brachiation_experiments.recorder import RECORD_QOS, message_class
+
+    node = rclpy.create_node('run_collector', context=context)
+    node.messages = {}
+    for topic in ('ground_truth/joint_states', 'setpoint', 'state_estimate', 'controller_status'):
+        node.messages[topic] = []
+        node.create_subscription(message_class(TOPIC_TYPES[topic]), topic,
+                                 node.messages[topic].append,
+                                 SETPOINT_QOS if topic == 'setpoint' else RECORD_QOS)
+    return node
+
+
+class Loop:
+    """The nodes of one run, in this process or as child processes."""
+
+    def __init__(self, scenario: Scenario, params: dict, context, executor, processes: bool,
+                 out_dir: Path, domain_id: int | None) -> None:
+        self.processes: list[subprocess.Popen] = []
+        self.nodes = []
+        if processes:
+            env = dict(os.environ)
+            if domain_id is not None:
+                env['ROS_DOMAIN_ID'] = str(domain_id)
+            param_dir = out_dir / 'params'
+            param_dir.mkdir(parents=True, exist_ok=True)
+            for name, module in NODE_MODULES.items():
+                path = param_dir / f'{name}.yaml'
+                path.write_text(yaml.safe_dump({name: {'ros__parameters': nested_parameters(params[name])}}))
+                log = open(out_dir / f'{name}.log', 'w')
+                self.processes.append(subprocess.Popen(
+                    [sys.executable, '-m', module, '--ros-args', '--params-file', str(path)],
+                    stdout=log, stderr=subprocess.STDOUT, env=env))
+        else:
+            from brachiation_control.controller_node import ControllerNode
+            from brachiation_estimator.estimator_node import EstimatorNode
+            from brachiation_sim.sim_node import SimNode
+
+            for cls, name in ((EstimatorNode, 'estimator_node'),
+                              (ControllerNode, 'controller_node'), (SimNode, 'sim_node')):
+                node = cls(context=context,
+                           parameter_overrides=parameter_overrides(params[name]))
+                executor.add_node(node)
+                self.nodes.append(node)
+
+    def check_alive(self) -> None:
+        for process in self.processes:
+            if process.poll() is not None:
+                raise RunError(f'{process.args[2]} exited with code {process.returncode} '
+                               '(see its log in the output directory)')
+
+    def stop(self, executor) -> None:
+        for process in self.processes:
+            if process.poll() is None:
+                process.send_signal(signal.SIGINT)
+        for process in self.processes:
+            try:
+                process.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
+        for node in self.nodes:
+            executor.remove_node(node)
+            node.destroy_node()
+
+
+def wait_for_graph(recorder, executor, loop: Loop, timeout: float, stop: StopRequest) -> None:
+    deadline = time.monotonic() + timeout
+    while True:
+        stop.check('while the nodes were connecting')
+        loop.check_alive()
+        missing = {topic: need for topic, need in REQUIRED_SUBSCRIBERS.items()
+                   if recorder.count_subscribers(topic) < need}
+        if not any(info.node_name == 'controller_node'
+                   for info in recorder.get_subscriptions_info_by_topic('/setpoint')):
+            missing['setpoint (controller_node)'] = 1
+        if not missing and recorder.count_publishers('joint_states') >= 1:
+            break
+        if time.monotonic() > deadline:
+            raise RunError(f'the nodes did not connect within {timeout} s: {missing}')
+        executor.spin_once(timeout_sec=0.05)
+    settle = time.monotonic() + 0.3  # discovery seen → let the matching finish
+    while time.monotonic() < settle:
+        executor.spin_once(timeout_sec=0.02)
+
+
+def call_start(node, executor) -> None:
+    client = node.create_client(Trigger, '/sim_node/start')
+    if not client.wait_for_service(timeout_sec=10.0):
+        raise RunError('sim_node/start service not available')
+    future = client.call_async(Trigger.Request())
+    executor.spin_until_future_complete(future, timeout_sec=10.0)
+    if not future.done() or not future.result().success:
+        raise RunError('sim_node did not start')
+    node.destroy_client(client)
+
+
+def spin_until_end(scenario: Scenario, executor, loop: Loop, sim_time: list,
+                    progress: bool, stop: StopRequest) -> None:
+    end = scenario.duration - 0.5 * scenario.control_period
+    started = time.monotonic()
+    last_change, last_time = started, -1.0
+    next_report = 0.1
+    while sim_time[0] < end:
+        stop.check(f'at t = {sim_time[0]:.3f} s')
+        executor.spin_once(timeout_sec=0.05)
+        now = time.monotonic()
+        if sim_time[0] != last_time:
+            last_change, last_time = now, sim_time[0]
+        elif now - last_change > 10.0:
+            loop.check_alive()
+            raise RunError(f'the loop stalled at t = {sim_time[0]:.3f} s')
+        if progress and sim_time[0] >= next_report * scenario.duration:
+            wall = now - started
+            print(f'  {scenario.name}: t = {sim_time[0]:6.2f} / {scenario.duration:g} s '
+                  f'({wall:5.1f} s wall, x{sim_time[0] / max(wall, 1e-9):.2f} real time)',
+                  flush=True)
+            next_report += 0.1
+        if loop.processes and int(now) != int(now - 0.05):
+            loop.check_alive()

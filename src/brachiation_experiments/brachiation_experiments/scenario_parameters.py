@@ -1,0 +1,61 @@
+"""Scenario → parameters: the parameter values of every node for one scenario.
+
+The same values go to the nodes of a run in this process (``parameter_overrides``) and, through
+a params file per node, to the nodes started as processes.
+"""
+from __future__ import annotations
+
+from rclpy.parameter import Parameter
+
+from brachiation_experiments.scenario import Scenario, ScenarioError
+
+
+def node_parameters(scenario: Scenario) -> dict[str, dict]:
+    """Parameter values of every node for ``scenario`` (validated against their declarations)."""
+    from brachiation_control.controller_node import PARAMETER_SPECS as CONTROLLER_SPECS
+    from brachiation_estimator.estimator_node import PARAMETER_SPECS as ESTIMATOR_SPECS
+
+    lockstep = scenario.time_mode == 'lockstep'
+    sim = {
+        'time_mode': scenario.time_mode, 'step_size': scenario.control_period,
+        'substeps': scenario.sim_substeps, 'initial_state': list(scenario.initial_state),
+        'angle_noise_sigma': scenario.angle_sigma, 'seed': scenario.seed,
+        'autostart': False, 'end_time': scenario.duration,
+    }
+    for key, value in scenario.plant.items():
+        sim[f'plant.{key}'] = list(value) if isinstance(value, tuple) else float(value)
+    if scenario.disturbance is not None:
+        sim['disturbance.torque'] = list(scenario.disturbance.torque)
+        sim['disturbance.start'] = scenario.disturbance.start
+        sim['disturbance.end'] = scenario.disturbance.end
+    estimator = {'rate': 1.0 / scenario.control_period}
+    controller = {'tick_mode': 'on_estimate' if lockstep else 'timer',
+                  'rate': 1.0 / scenario.control_period, 'use_default_setpoint': False}
+    for section, target, specs in (('estimator', estimator, ESTIMATOR_SPECS),
+                                   ('controller', controller, CONTROLLER_SPECS)):
+        declared = {spec.name: spec for spec in specs}
+        for key, value in getattr(scenario, section).items():
+            if key not in declared:
+                raise ScenarioError(f'unknown key {section}.{key} (not a parameter of the '
+                                    f'{section} node; see the README)')
+            default = declared[key].default
+            target[key] = float(value) if isinstance(default, float) else \
+                ([float(v) for v in value] if isinstance(default, list) else value)
+    return {'sim_node': sim, 'estimator_node': estimator, 'controller_node': controller}
+
+
+def parameter_overrides(values: dict) -> list[Parameter]:
+    """``{name: value}`` → rclpy ``Parameter`` overrides for a node's constructor."""
+    return [Parameter(name, value=value) for name, value in values.items()]
+
+
+def nested_parameters(flat: dict) -> dict:
+    """``{'plant.m1': 1.0}`` → ``{'plant': {'m1': 1.0}}`` for a params file."""
+    tree: dict = {}
+    for key, value in flat.items():
+        *groups, leaf = key.split('.')
+        node = tree
+        for group in groups:
+            node = node.setdefault(group, {})
+        node[leaf] = value
+    return tree
