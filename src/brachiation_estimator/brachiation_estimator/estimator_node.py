@@ -29,6 +29,7 @@ from brachiation_common.node_main import run_node
 from brachiation_common.parameters import (NodeParameterError, ParameterSpec, declare_parameters,
                                            float_list)
 from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS
+from brachiation_estimator.estimator import EstimatorConfig, StateEstimator, StepEvent
 from brachiation_estimator.filter_config import FilterConfig, FilterConfigError
 from brachiation_estimator.hinf_filter import FilterHealth, HInfinityKalmanFilter
 from brachiation_model import INPUT_DIM, JOINT_NAMES
@@ -90,16 +91,20 @@ def estimate_msgs(flt: HInfinityKalmanFilter, header, health: FilterHealth, inno
 
 
 class EstimatorNode(Node):
-    """ROS wrapper of :class:`~brachiation_estimator.hinf_filter.HInfinityKalmanFilter`."""
+    """ROS wrapper of :class:`~brachiation_estimator.estimator.StateEstimator`."""
 
     def __init__(self, **kwargs) -> None:
         super().__init__('estimator_node', **kwargs)
         values = declare_parameters(self, PARAMETER_SPECS)
         self.config = config_from_parameters(values)
-        self.filter = HInfinityKalmanFilter(self.config)
-        self._init_from_measurement = bool(values['init_from_first_measurement'])
-        self._max_step = 1.0 / values['rate']
-        self._max_gap = values['max_gap']
+        try:
+            self.estimator = StateEstimator(EstimatorConfig(
+                filter=self.config,
+                init_from_first_measurement=bool(values['init_from_first_measurement']),
+                rate=values['rate'], max_gap=values['max_gap']))
+        except FilterConfigError as error:
+            raise NodeParameterError(str(error)) from error
+        self.filter = self.estimator.filter
         self._limits = np.array(float_list(values, 'torque_limits', 2))
         self.rejected_messages = 0
         self.reset()
@@ -117,8 +122,7 @@ class EstimatorNode(Node):
 
     def reset(self) -> None:
         """Restart: the next measurement re-initialises the filter; the held torque is zero."""
-        self.filter.reset()
-        self._last_stamp: float | None = None
+        self.estimator.reset()
         self._u = np.zeros(INPUT_DIM)
 
     def _on_reset(self, request, response):
@@ -143,33 +147,16 @@ class EstimatorNode(Node):
         except MessageError as error:
             self._reject('joint_states', error)
             return
-        stamp = stamp_to_seconds(msg.header.stamp)
-        if self._last_stamp is not None and stamp <= self._last_stamp:
+        step = self.estimator.advance(stamp_to_seconds(msg.header.stamp), y, self._u)
+        if not step.accepted:
             return  # re-sent or out of order: nothing new
-        health = FilterHealth.OK
-        if self._last_stamp is None or stamp - self._last_stamp > self._max_gap:
-            if self._last_stamp is not None:
-                self.get_logger().warning('measurement gap too long: filter restarted')
-            self.filter.reset()
-            if self._init_from_measurement and np.all(np.isfinite(y)):
-                x0 = np.zeros(6)
-                x0[0::2] = y
-                self.filter.reset(x0)
-        else:
-            gap = stamp - self._last_stamp
-            steps = max(1, int(np.ceil(gap / self._max_step - 1e-9)))
-            for _ in range(steps):
-                health = self.filter.predict(self._u, gap / steps)
-        self._last_stamp = stamp
-        if health == FilterHealth.OK:
-            health = self.filter.update(None if not np.all(np.isfinite(y)) else y)
-        info = self.filter.last_info
-        innovation = info.innovation if info is not None and health != FilterHealth.NO_MEASUREMENT \
-            else None
-        text = _HEALTH_TEXT[health]
+        if step.event is StepEvent.RESTARTED:
+            self.get_logger().warning('measurement gap too long: filter restarted')
+        text = _HEALTH_TEXT[step.health]
         if text:
             self.get_logger().warning(text, throttle_duration_sec=1.0)
-        estimate, joints = estimate_msgs(self.filter, msg.header, health, innovation, text)
+        estimate, joints = estimate_msgs(self.filter, msg.header, step.health, step.innovation,
+                                         text)
         self._estimate_pub.publish(estimate)
         self._joint_pub.publish(joints)
 
