@@ -4,36 +4,37 @@
 # Edit a copy to change values; bad values stop the node with a message naming them.
 sim_node:
   ros__parameters:
-    time_mode: "realtime"  # 'realtime' or 'lockstep'
-    step_size: 0.001  # simulation step Ts [s]
-    substeps: 1  # RK4 sub-steps per step [-]
+    time_mode: "realtime"  # how simulated time advances: 'realtime' (a wall timer steps the plant every step_size) or 'lockstep' (one step per received command): one of 'realtime', 'lockstep' [-]
+    step_size: 0.001  # simulation / control period Ts: each step integrates the plant over Ts with the held torque [s]
+    substeps: 1  # RK4 sub-steps per step (zero-order hold) [-]
     initial_state: [0.7283185307179586, 0.0, 1.3566370614359173, 0.0, 1.042477796076938, 0.0]  # x(0) = [th1, th1_dot, th2, th2_dot, th3, th3_dot] [rad, rad/s]
-    torque_limits: [200.0, 300.0]  # actuator limits |T1|, |T2| [N*m]
-    command_timeout: 0.1  # a command older than this is stale: zero torque [s]
-    angle_noise_sigma: 0.0  # std of Gaussian noise on published angles [rad]
-    seed: 0  # seed of the measurement noise [-]
-    publish_ground_truth: true  # publish ground_truth/joint_states
-    hold_until_first_command: true  # realtime: keep the plant at its initial state (published, not integrated) until the first command arrives, like a robot on its stand
-    autostart: true  # start stepping at once (false: wait for the ~/start service)
-    end_time: 0.0  # stop stepping at this simulated time; 0: never [s]
-    lockstep_resend_period: 0.2  # lockstep: re-send the last measurement while no command came [s]
+    command_timeout: 0.1  # a command older than this is stale: the plant falls back to zero torque (real time) [s]
+    angle_noise_sigma: 0.0  # standard deviation of the Gaussian noise on the published angles [rad]
+    seed: 0  # seed of the measurement noise (reset restarts the same sequence) [-]
     disturbance:
-      torque: [0.0, 0.0]  # external torque added to [T1, T2] after the limits [N*m]
+      torque: [0.0, 0.0]  # external torque added to [T1, T2] after the limits (a matched input disturbance) [N*m]
       start: 0.0  # disturbance on from this simulated time [s]
       end: 0.0  # disturbance off from this simulated time [s]
-    plant:
+    model:
       m1: 1.0  # mass of link 1 [kg]
       m2: 1.0  # mass of link 2 [kg]
-      m3: 0.5  # mass of link 3 [kg]
-      l1: 1.0  # length of link 1 [m]
+      m3: 0.5  # mass of link 3 (the passive body) [kg]
+      l1: 1.0  # length of link 1 (gripper pivot to joints 2, 3) [m]
       l2: 1.0  # length of link 2 [m]
-      l3: 0.5  # length of link 3 [m]
-      I1: 0.0  # inertia about the CoM of link 1 [kg*m^2 (0: uniform rod m*l^2/12)]
-      I2: 0.0  # inertia about the CoM of link 2 [kg*m^2 (0: uniform rod m*l^2/12)]
-      I3: 0.0  # inertia about the CoM of link 3 [kg*m^2 (0: uniform rod m*l^2/12)]
+      l3: 0.5  # length of link 3 (<= l1, l2) [m]
+      I1: 0.0  # inertia of link 1 about its CoM; 0: uniform rod m1*l1^2/12 [kg*m^2]
+      I2: 0.0  # inertia of link 2 about its CoM; 0: uniform rod m2*l2^2/12 [kg*m^2]
+      I3: 0.0  # inertia of link 3 about its CoM; 0: uniform rod m3*l3^2/12 [kg*m^2]
       b1: 0.1  # viscous friction of joint 1 [N*m*s]
       b2: 0.1  # viscous friction of joint 2 [N*m*s]
-      b3: 0.1  # viscous friction of joint 3 [N*m*s]
-      g: 9.81  # gravitational acceleration [m/s^2]
-      inertia_scale: [1.0, 1.0, 1.0]  # factors on I1, I2, I3 (e.g. 1.6 = +60 %) [-]
-      mass_scale: [1.0, 1.0, 1.0]  # factors on m1, m2, m3 [-]
+      b3: 0.1  # viscous friction of joint 3 (passive) [N*m*s]
+      g: 9.81  # gravitational acceleration (along -y) [m/s^2]
+      torque_limits: [200.0, 300.0]  # actuator limits |T1|, |T2| (paper: 200, 300); every node clips to them [N*m]
+    plant:
+      mass_scale: [1.0, 1.0, 1.0]  # true plant: factors on m1, m2, m3 (the estimator and the controller keep the model) [-]
+      inertia_scale: [1.0, 1.0, 1.0]  # true plant: factors on I1, I2, I3 (e.g. 1.6 = +60 %) [-]
+    publish_ground_truth: true  # publish ground_truth/joint_states [-]
+    hold_until_first_command: true  # realtime: keep the plant at its initial state (published, not integrated) until the first command arrives, like a robot on its stand [-]
+    autostart: true  # start stepping at once (false: wait for the ~/start service) [-]
+    end_time: 0.0  # stop stepping at this simulated time; 0: never [s]
+    lockstep_resend_period: 0.2  # lockstep: re-send the last measurement while no command came [s]

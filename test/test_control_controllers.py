@@ -31,8 +31,6 @@ def _x(theta, rates=(0.0, 0.0, 0.0)):
     ('r', float('nan')),
     ('rho', -1.0),
     ('rho', True),
-    ('torque_limits', (200.0, 0.0)),
-    ('torque_limits', (200.0,)),
     ('use_feedforward', 'yes'),
     ('linearize_at', 'somewhere'),
     ('controller_type', 'mpc'),
@@ -42,7 +40,7 @@ def _x(theta, rates=(0.0, 0.0, 0.0)):
     ('rho_max_raises', -1),
     ('rho_max_raises', 1.5),
     ('nk_max_iter', 0),
-    ('max_angle_error', 0.0),
+    ('max_angle_error', -0.1),
     ('warm_start', 1),
     ('model', {'m1': 1.0}),
 ])
@@ -83,7 +81,7 @@ def test_at_the_setpoint_the_output_is_the_feedforward():
 
 @pytest.mark.parametrize('mode', ['setpoint_torque', 'last_control'])
 def test_gain_is_one_over_r_bt_p_at_the_configured_linearization_point(mode):
-    cfg = ControllerConfig(linearize_at=mode, max_angle_error=math.inf,
+    cfg = ControllerConfig(linearize_at=mode, max_angle_error=0.0,
                            integral_gain=(0.0, 0.0))  # the paper's law exactly
     ctrl = HInfinityController(cfg)
     ctrl.set_setpoint(PAPER_1)
@@ -116,7 +114,8 @@ def test_error_limit_scales_only_the_angle_part():
 
 
 def test_saturation_is_clipped_and_flagged():
-    cfg = ControllerConfig(max_angle_error=math.inf, torque_limits=(20.0, 30.0))
+    cfg = ControllerConfig(max_angle_error=0.0,
+                           model=RobotParams(torque_limits=(20.0, 30.0)))
     ctrl = HInfinityController(cfg)
     ctrl.set_setpoint(PAPER_1)
     out = ctrl.compute(_x(np.add(PAPER_1, [0.5, -0.5, 0.3])))
@@ -218,7 +217,7 @@ def test_same_interface_for_all_controller_types():
 
 def test_pd_law():
     cfg = ControllerConfig(controller_type='pd', pd_kp=(100.0, 50.0), pd_kd=(10.0, 5.0),
-                           max_angle_error=math.inf)
+                           max_angle_error=0.0)
     ctrl = make_controller(cfg)
     ctrl.set_setpoint(PAPER_1)
     th = np.add(PAPER_1, [0.01, -0.02, 0.03])

@@ -203,7 +203,7 @@ class Controller(abc.ABC):
 
     def _feedback_error(self, e: np.ndarray) -> np.ndarray:
         """Error fed to the gain: ``e`` with its angle part limited to ``max_angle_error``."""
-        e_max = self._cfg.max_angle_error
+        e_max = self._cfg.angle_error_limit
         if e_max == math.inf:
             return e
         ea = e[0] * e[0] + e[2] * e[2] + e[4] * e[4]

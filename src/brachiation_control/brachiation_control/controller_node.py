@@ -18,6 +18,7 @@ Ticks on a wall timer at ``rate`` Hz (``tick_mode: timer``) or once per new esti
 from __future__ import annotations
 
 import sys
+from dataclasses import dataclass
 
 import numpy as np
 from rclpy.clock import Clock, ClockType
@@ -28,99 +29,57 @@ from std_msgs.msg import Float64MultiArray
 from brachiation_common.conversions import (MessageError, efforts_msg, joint_positions,
                                             joint_positions_velocities, seconds_to_stamp,
                                             stamp_to_seconds)
-from brachiation_common.model_parameters import model_parameter_specs, robot_params_from
 from brachiation_common.node_main import run_node
-from brachiation_common.parameters import (NodeParameterError, ParameterSpec, declare_parameters,
-                                           float_list)
+from brachiation_common.parameters import (NodeParameterError, config_from_values,
+                                           declare_parameters, parameter_specs)
 from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS, SETPOINT_QOS
 from brachiation_control.controller_base import ControlOutput, make_controller
-from brachiation_control.controller_config import (ControllerConfig, ControllerConfigError,
-                                                   ControllerInputError)
-from brachiation_control.setpoint_queue import SetpointError, SetpointQueue
+from brachiation_control.controller_config import ControllerConfig, ControllerInputError
+from brachiation_control.setpoint_queue import (MAX_SETPOINT_ANGLE, SetpointError, SetpointPolicy,
+                                                SetpointQueue)
 from brachiation_model import JOINT_NAMES
+from brachiation_model.declaration import check_declared, declared
 from brachiation_model.paper import SETPOINT_1
 from brachiation_msgs.msg import ControllerStatus, StateEstimate
 
-DEFAULTS = ControllerConfig()
-TICK_MODES = ('timer', 'on_estimate')
+@dataclass(frozen=True)
+class ControllerNodeSettings:
+    """Settings of the node itself (the controller's are :class:`ControllerConfig`)."""
 
-PARAMETER_SPECS = [
-    ParameterSpec('controller_type', DEFAULTS.controller_type.value,
-                  "'hinf' (the paper), 'lqr' (fixed gain at the setpoint) or 'pd' (PD + gravity)"),
-    ParameterSpec('q_diag', list(DEFAULTS.q_diag),
-                  'diagonal of Q, state order [th1, th1_dot, th2, th2_dot, th3, th3_dot]'),
-    ParameterSpec('r', DEFAULTS.r, 'control weight r of the Riccati equation [-]', 1e-9, 1e9),
-    ParameterSpec('rho', DEFAULTS.rho, 'attenuation level rho [-]', 1e-6, 1e9),
-    ParameterSpec('torque_limits', list(DEFAULTS.torque_limits), 'limits |T1|, |T2| [N*m]'),
-    ParameterSpec('use_feedforward', DEFAULTS.use_feedforward,
-                  'add u_d, the torque that holds the setpoint at rest'),
-    ParameterSpec('linearize_at', DEFAULTS.linearize_at.value,
-                  "u* of the linearization: 'last_control' (paper) or 'setpoint_torque'"),
-    ParameterSpec('pd_kp', list(DEFAULTS.pd_kp), 'PD controller: Kp of joints 1, 2 [N*m/rad]'),
-    ParameterSpec('pd_kd', list(DEFAULTS.pd_kd), 'PD controller: Kd of joints 1, 2 [N*m*s/rad]'),
-    ParameterSpec('rho_raise_factor', DEFAULTS.rho_raise_factor,
-                  'failed solve: retry this tick with rho * factor^k [-]', 1.0, 1e3),
-    ParameterSpec('rho_max_raises', DEFAULTS.rho_max_raises, 'retries per tick [-]', 0, 50),
-    ParameterSpec('nk_max_iter', DEFAULTS.nk_max_iter,
-                  'Newton-Kleinman iterations before the Schur fallback [-]', 1, 100),
-    ParameterSpec('warm_start', DEFAULTS.warm_start,
-                  'Newton-Kleinman fast path warm-started from the last P (false: Schur)'),
-    ParameterSpec('check_stabilizing', DEFAULTS.check_stabilizing,
-                  'also require A - S P Hurwitz (the stabilizing ARE solution) when verifying P'),
-    ParameterSpec('max_angle_error', DEFAULTS.max_angle_error,
-                  'feedback sees the angle error scaled to at most this norm; 0: no limit '
-                  '(the paper) [rad]', 0.0, 100.0),
-    ParameterSpec('integral_gain', list(DEFAULTS.integral_gain),
-                  'integral action on the errors of joints 1, 2 (our addition; [0, 0]: the paper) '
-                  '[N*m/(rad*s)]'),
-    ParameterSpec('integral_limit', list(DEFAULTS.integral_limit),
-                  'anti-windup bound on the integral torque of joints 1, 2 [N*m]'),
-    ParameterSpec('wrap_angles', DEFAULTS.wrap_angles,
-                  'wrap angle errors to [-pi, pi) (false: x - x_d literally, as the paper)'),
-    ParameterSpec('tick_mode', 'timer', "'timer' (real time at rate) or 'on_estimate' (lockstep)"),
+    tick_mode: str = declared('timer', description="'timer' (real time at rate) or "
+                              "'on_estimate' (one tick per new estimate: lockstep)",
+                              choices=('timer', 'on_estimate'))
     # 250 Hz in real time: three Python nodes at 1 kHz saturate a 2-core machine, and the
     # resulting scheduling delays destabilise the loop (measured); lockstep runs use 1 kHz.
-    ParameterSpec('rate', 250.0, 'tick rate in timer mode, and 1/Ts of the integral action '
-                  '(set it to the estimate rate in on_estimate mode) [Hz]', 1.0, 10000.0),
-    ParameterSpec('estimate_timeout', 0.05, 'older estimate: zero torque (timer mode) [s]',
-                  1e-4, 60.0),
-    ParameterSpec('estimate_input', 'state_estimate',
-                  "'state_estimate' (brachiation_msgs) or 'joint_state' (sensor_msgs)"),
-    ParameterSpec('setpoint_policy', 'warn',
-                  "setpoint off the passive equilibrium: 'warn' (accept) or 'reject'"),
-    ParameterSpec('use_default_setpoint', True,
-                  'track default_setpoint until a setpoint is received (false: zero torque)'),
-    ParameterSpec('default_setpoint', list(SETPOINT_1),
-                  'setpoint until one is received [rad] (default: the paper setpoint 1)'),
-    *model_parameter_specs(),
-]
+    rate: float = declared(250.0, description='tick rate in timer mode, and 1/Ts of the integral '
+                           'action (set it to the estimate rate in on_estimate mode)', unit='Hz',
+                           low=1.0, high=10000.0)
+    estimate_timeout: float = declared(0.05, description='older estimate: zero torque (timer '
+                                       'mode)', unit='s', low=1e-4, high=60.0)
+    estimate_input: str = declared('state_estimate', description="'state_estimate' "
+                                   "(brachiation_msgs) or 'joint_state' (sensor_msgs)",
+                                   choices=('state_estimate', 'joint_state'))
+    setpoint_policy: str = declared('warn', description="setpoint off the passive equilibrium: "
+                                    "'warn' (accept) or 'reject'",
+                                    choices=tuple(p.value for p in SetpointPolicy))
+    use_default_setpoint: bool = declared(True, description='track default_setpoint until a '
+                                          'setpoint is received (false: zero torque)')
+    default_setpoint: tuple = declared(SETPOINT_1, description='setpoint until one is received '
+                                       "(default: the paper's setpoint 1)", unit='rad', length=3,
+                                       low=-MAX_SETPOINT_ANGLE, high=MAX_SETPOINT_ANGLE)
+
+    def __post_init__(self) -> None:
+        check_declared(self, lambda name, reason: NodeParameterError(f'{name} {reason}'))
 
 
-def config_from_parameters(values: dict) -> ControllerConfig:
-    """Convert declared parameter values into a validated :class:`ControllerConfig`."""
-    for name, allowed in (('tick_mode', TICK_MODES),
-                          ('estimate_input', ('state_estimate', 'joint_state')),
-                          ('setpoint_policy', ('warn', 'reject'))):
-        if values[name] not in allowed:
-            raise NodeParameterError(f'{name}: one of {allowed}, got {values[name]!r}')
-    float_list(values, 'default_setpoint', 3)
-    try:
-        return ControllerConfig(
-            q_diag=float_list(values, 'q_diag', 6), r=values['r'], rho=values['rho'],
-            torque_limits=float_list(values, 'torque_limits', 2),
-            use_feedforward=values['use_feedforward'], linearize_at=values['linearize_at'],
-            controller_type=values['controller_type'], pd_kp=float_list(values, 'pd_kp', 2),
-            pd_kd=float_list(values, 'pd_kd', 2), rho_raise_factor=values['rho_raise_factor'],
-            rho_max_raises=values['rho_max_raises'], nk_max_iter=values['nk_max_iter'],
-            warm_start=values['warm_start'], check_stabilizing=values['check_stabilizing'],
-            max_angle_error=values['max_angle_error'] or float('inf'),
-            wrap_angles=values['wrap_angles'],
-            integral_gain=float_list(values, 'integral_gain', 2),
-            integral_limit=float_list(values, 'integral_limit', 2),
-            control_period=1.0 / values['rate'],
-            model=robot_params_from(values))
-    except ControllerConfigError as error:
-        raise NodeParameterError(str(error)) from error
+PARAMETER_SPECS = parameter_specs(ControllerConfig) + parameter_specs(ControllerNodeSettings)
+
+
+def configs_from_values(values: dict) -> tuple[ControllerConfig, ControllerNodeSettings]:
+    """The controller's and the node's settings from declared parameter values."""
+    settings = config_from_values(ControllerNodeSettings, values)
+    config = config_from_values(ControllerConfig, values, control_period=1.0 / settings.rate)
+    return config, settings
 
 
 def status_msg(output: ControlOutput, tick: int, mode: int, controller_type: str,
@@ -145,13 +104,12 @@ class ControllerNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__('controller_node', **kwargs)
-        values = declare_parameters(self, PARAMETER_SPECS)
-        self.config = config_from_parameters(values)
+        self.config, settings = configs_from_values(declare_parameters(self, PARAMETER_SPECS))
         self.controller = make_controller(self.config)
         self._type = self.config.controller_type.value
-        self._tick_on_estimate = values['tick_mode'] == 'on_estimate'
-        self._timeout = values['estimate_timeout']
-        self._setpoints = SetpointQueue(self.config.model, values['setpoint_policy'])
+        self._tick_on_estimate = settings.tick_mode == 'on_estimate'
+        self._timeout = settings.estimate_timeout
+        self._setpoints = SetpointQueue(self.config.model, settings.setpoint_policy)
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.reset()
 
@@ -159,18 +117,18 @@ class ControllerNode(Node):
                                               LOOP_PUBLISHER_QOS)
         self._status_pub = self.create_publisher(ControllerStatus, 'controller_status',
                                                  LOOP_PUBLISHER_QOS)
-        if values['estimate_input'] == 'state_estimate':
+        if settings.estimate_input == 'state_estimate':
             self.create_subscription(StateEstimate, 'state_estimate', self._on_estimate, LOOP_QOS)
         else:
             self.create_subscription(JointState, 'estimated_joint_states', self._on_estimate,
                                      LOOP_QOS)
         self.create_subscription(JointState, 'setpoint', self._on_setpoint, SETPOINT_QOS)
-        if values['use_default_setpoint']:
-            self._apply_setpoint(np.array(values['default_setpoint'], dtype=float))
+        if settings.use_default_setpoint:
+            self._apply_setpoint(np.array(settings.default_setpoint, dtype=float))
         if not self._tick_on_estimate:
-            self.create_timer(1.0 / values['rate'], self._tick, clock=self._wall)
+            self.create_timer(1.0 / settings.rate, self._tick, clock=self._wall)
         self.get_logger().info(
-            f'{self._type} controller, {values["tick_mode"]} ticks, Q={self.config.q_diag}, '
+            f'{self._type} controller, {settings.tick_mode} ticks, Q={self.config.q_diag}, '
             f'r={self.config.r}, rho={self.config.rho}, linearize_at={self.config.linearize_at.value}')
 
     def reset(self) -> None:

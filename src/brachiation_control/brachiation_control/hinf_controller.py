@@ -203,7 +203,7 @@ class HInfinityController(Controller):
 
     def _integrate(self, e: np.ndarray, saturated) -> None:
         """``K_I z += K_I [e_th1, e_th2] Ts`` near the setpoint and unsaturated; clamp."""
-        e_max = self._cfg.max_angle_error
+        e_max = self._cfg.angle_error_limit
         if saturated[0] or saturated[1] or e[0] * e[0] + e[2] * e[2] + e[4] * e[4] > e_max * e_max:
             return
         step = self._ki * np.array((e[0], e[2])) * self._cfg.control_period

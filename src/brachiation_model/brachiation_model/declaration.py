@@ -24,7 +24,8 @@ import numbers
 from typing import Any, Callable, Iterator, Optional, Sequence
 
 __all__ = ['Declaration', 'declared', 'declaration_of', 'declared_fields', 'check_declared',
-           'ros_default', 'parameter_defaults', 'config_from_values']
+           'ros_default', 'parameter_defaults', 'config_from_values', 'config_from_mapping',
+           'checked_replace']
 
 _KEY = 'brachiation_declaration'
 
@@ -202,4 +203,41 @@ def config_from_values(cls, values: dict, prefix: str = '', **fixed: Any):
             value = tuple(value)
         kwargs[field.name] = value
     kwargs.update(fixed)
+    return cls(**kwargs)
+
+
+def checked_replace(obj, changes: dict, fail: Callable[[str, str], Exception]):
+    """A validated copy of the dataclass ``obj`` with ``changes``; unknown names raise ``fail``."""
+    known = {field.name for field in dataclasses.fields(obj)}
+    for key in changes:
+        if key not in known:
+            raise fail(str(key), f'unknown field; expected one of {sorted(known)}')
+    return dataclasses.replace(obj, **changes)
+
+
+def config_from_mapping(cls, mapping, fail: Callable[[str, str], Exception]):
+    """Build the dataclass ``cls`` from a mapping of field names (a YAML section, a dict).
+
+    Missing keys take their defaults; a nested dataclass field may be given as a mapping.
+
+    Raises
+    ------
+    Exception
+        ``fail(key, reason)`` for a non-mapping, an unknown key, or an invalid nested mapping;
+        the config's own error for an invalid value.
+    """
+    if not hasattr(mapping, 'items'):
+        raise fail('<config>', f'expected a mapping, got {type(mapping).__name__}')
+    fields = {field.name: field for field in dataclasses.fields(cls)}
+    kwargs = {}
+    for key, value in mapping.items():
+        if key not in fields:
+            raise fail(str(key), f'unknown field; expected one of {sorted(fields)}')
+        default = _default(fields[key])
+        if dataclasses.is_dataclass(default) and hasattr(value, 'items'):
+            try:
+                value = config_from_mapping(type(default), value, fail)
+            except ValueError as error:
+                raise fail(key, str(error)) from error
+        kwargs[key] = value
     return cls(**kwargs)
