@@ -54,7 +54,6 @@ PARAMETER_SPECS = [
                   'of 1/rate [Hz]', 1.0, 100000.0),
     ParameterSpec('max_gap', 1.0, 'a longer gap between measurements restarts the filter [s]',
                   1e-3, 3600.0),
-    ParameterSpec('torque_limits', [200.0, 300.0], 'actuator limits |T1|, |T2| [N*m]'),
     ParameterSpec('phi_method', DEFAULTS.phi_method, "'taylor2' or 'expm' discretization"),
     ParameterSpec('substeps', DEFAULTS.substeps, 'RK4 substeps of the prediction [-]', 1, 1000),
     ParameterSpec('existence_margin', DEFAULTS.existence_margin,
@@ -63,7 +62,18 @@ PARAMETER_SPECS = [
 ]
 
 
-def config_from_parameters(values: dict) -> FilterConfig:
+def configs_from_values(values: dict) -> EstimatorConfig:
+    """The estimator's configuration from declared parameter values."""
+    try:
+        return EstimatorConfig(
+            filter=filter_config_from_values(values),
+            init_from_first_measurement=bool(values['init_from_first_measurement']),
+            rate=values['rate'], max_gap=values['max_gap'])
+    except FilterConfigError as error:
+        raise NodeParameterError(str(error)) from error
+
+
+def filter_config_from_values(values: dict) -> FilterConfig:
     """Convert declared parameter values into a validated :class:`FilterConfig`."""
     try:
         return FilterConfig(
@@ -96,16 +106,10 @@ class EstimatorNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__('estimator_node', **kwargs)
         values = declare_parameters(self, PARAMETER_SPECS)
-        self.config = config_from_parameters(values)
-        try:
-            self.estimator = StateEstimator(EstimatorConfig(
-                filter=self.config,
-                init_from_first_measurement=bool(values['init_from_first_measurement']),
-                rate=values['rate'], max_gap=values['max_gap']))
-        except FilterConfigError as error:
-            raise NodeParameterError(str(error)) from error
+        self.estimator = StateEstimator(configs_from_values(values))
+        self.config = self.estimator.config.filter
         self.filter = self.estimator.filter
-        self._limits = np.array(float_list(values, 'torque_limits', 2))
+        self._limits = np.array(self.config.params.torque_limits)
         self.rejected_messages = 0
         self.reset()
         # The command subscription is created first: within one executor wake-up it is served
