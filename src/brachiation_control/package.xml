@@ -7,11 +7,13 @@
   <maintainer email="dev@example.com">brachiation developers</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>brachiation_msgs</exec_depend>
-  <exec_depend>brachiation_model</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
   <exec_depend>brachiation_common</exec_depend>
+  <exec_depend>brachiation_model</exec_depend>
+  <exec_depend>brachiation_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>
