@@ -1,12 +1,14 @@
 # Status of one tick of the nonlinear H-infinity controller (brachiation_control/controller_node).
 # Published every tick on `controller_status`, beside the effort command.
 
-std_msgs/Header header              # stamp: time of the tick (sim time when /clock drives it)
+std_msgs/Header header              # stamp: stamp of the state estimate this tick used (0 before
+                                    # any), i.e. the time base of the measurements (simulated in
+                                    # a simulation); not the wall time of the tick
 
 # --- state of the loop ---
 uint8 MODE_IDLE=0                   # no (fresh) state estimate: zero torque commanded
 uint8 MODE_ACTIVE=1                 # feedback control running
-uint8 MODE_FAULT=2                  # no valid gain available: safe (zero) torque commanded
+uint8 MODE_FAULT=2                  # no valid gain available: zero torque commanded
 uint8 mode                          # one of MODE_*
 string controller_type              # "hinf" | "lqr" | "pd"
 uint64 tick                         # ticks since start (count)
@@ -15,9 +17,14 @@ uint64 tick                         # ticks since start (count)
 bool riccati_ok                     # true: this tick's solve succeeded and verified
 bool gain_reused                    # true: this tick used the last good gain (solve failed)
 uint32 riccati_failures             # failed solves since start (count)
-float64 riccati_residual            # relative residual ||Ric(P)||_F / ||Q||_F (dimensionless)
-float64 solve_time_us               # wall time of linearize + Riccati + gain (microseconds)
-uint32 solver_iterations            # Newton-Kleinman iterations (0: Schur solve)
+float64 riccati_residual            # relative residual of A^T P + P A + Q - P S P = 0:
+                                    # ||Ric(P)||_F / (2||A^T P||_F + ||Q||_F + ||P S P||_F)
+                                    # (dimensionless; NaN when not computed this tick)
+float64 solve_time_us               # wall time of linearize + Riccati + verification + gain
+                                    # (microseconds)
+uint32 solver_iterations            # Newton-Kleinman iterations tried this tick (0: Schur only;
+                                    # after a failed Newton-Kleinman, the Schur fallback keeps
+                                    # the count of the iterations that were tried)
 float64 p_min_eigenvalue            # smallest eigenvalue of P (same unit as P; > 0 required)
 float64 rho                         # attenuation level used this tick (dimensionless)
 

@@ -16,6 +16,8 @@ uint8 HEALTH_THETA_FALLBACK=2       # existence condition failed: this step used
 uint8 HEALTH_DIVERGED=3             # estimate non-finite: filter reset to its initial state
 uint8 health                        # one of HEALTH_*
 bool healthy                        # true when health == HEALTH_OK
-float64 theta                       # H-infinity level used this step (1/rad^2 scale; 0 = Kalman)
+float64 theta                       # configured H-infinity level theta (units of W^-1 * P^-1;
+                                    # 0 = Kalman filter); on HEALTH_THETA_FALLBACK this step
+                                    # used theta = 0 instead
 uint64 step                         # filter steps since start (count)
 string message                      # human-readable reason when not healthy
