@@ -23,6 +23,13 @@ def seconds_to_stamp(seconds: float) -> Time:
     return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
 
 
+def set_stamp(stamp: Time, seconds: float) -> None:
+    """Set a ``builtin_interfaces/Time`` in place to a time in seconds (≥ 0); as
+    :func:`seconds_to_stamp`, without allocating a message on a hot path."""
+    nanoseconds = int(round(seconds * 1e9))
+    stamp.sec, stamp.nanosec = divmod(nanoseconds, 1_000_000_000)
+
+
 def stamp_to_seconds(stamp: Time) -> float:
     """Seconds of a ``builtin_interfaces/Time``."""
     return stamp.sec + stamp.nanosec * 1e-9
@@ -33,6 +40,11 @@ def _values_by_name(msg_names: Sequence[str], values: Sequence[float], wanted: S
     if len(values) != len(msg_names):
         raise MessageError(
             f'{field} has {len(values)} values for {len(msg_names)} joint names')
+    if list(msg_names) == list(wanted):  # the usual case: our own order, nothing to look up
+        result = np.array(values, dtype=float)
+        if not allow_nonfinite and not np.all(np.isfinite(result)):
+            raise MessageError(f'non-finite {field} {result.tolist()}')
+        return result
     index = {name: i for i, name in enumerate(msg_names)}
     if len(index) != len(msg_names):
         raise MessageError(f'duplicate joint names {list(msg_names)}')

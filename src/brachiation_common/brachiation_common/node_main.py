@@ -6,10 +6,10 @@ import sys
 from typing import Callable
 
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
+from brachiation_common.executors import make_executor
 from brachiation_common.parameters import NodeParameterError
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -37,7 +37,7 @@ def run_node(make_node: Callable[[], Node], name: str, args: list[str] | None = 
         print(f'{name}: bad parameter: {error}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2
-    executor = SingleThreadedExecutor()
+    executor = make_executor()  # EventsExecutor: no wait set rebuilt per message (see its module)
     executor.add_node(node)
     try:
         while not stop_requested and rclpy.ok():

@@ -27,7 +27,7 @@ from std_msgs.msg import Float64MultiArray
 
 from brachiation_common.conversions import (MessageError, efforts_msg, joint_positions,
                                             joint_positions_velocities, seconds_to_stamp,
-                                            stamp_to_seconds)
+                                            set_stamp, stamp_to_seconds)
 from brachiation_common.model_parameters import model_parameter_specs, robot_params_from
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import (NodeParameterError, ParameterSpec, declare_parameters,
@@ -123,20 +123,33 @@ def config_from_parameters(values: dict) -> ControllerConfig:
 
 
 def status_msg(output: ControlOutput, tick: int, mode: int, controller_type: str,
-               message: str) -> ControllerStatus:
-    """The ControllerStatus of one tick (NaN fields stay NaN: "not computed this tick")."""
+               message: str, into: ControllerStatus | None = None) -> ControllerStatus:
+    """The ControllerStatus of one tick (NaN fields stay NaN: "not computed this tick").
+
+    ``into``: a message to fill in place (every field but the header), instead of a new one.
+    """
     gain = output.K if output.K is not None else np.zeros((0, 6))
-    return ControllerStatus(
-        mode=mode, controller_type=controller_type, tick=tick,
-        riccati_ok=bool(output.riccati_ok), gain_reused=bool(output.riccati_reused),
-        riccati_failures=int(output.failures), riccati_residual=float(output.residual),
-        solve_time_us=float(output.solve_time_us), solver_iterations=int(output.nk_iterations),
-        p_min_eigenvalue=float(output.P_min_eig), rho=float(output.rho),
-        gain=gain.ravel().tolist(), gain_rows=gain.shape[0], gain_cols=gain.shape[1],
-        lyapunov_value=float(output.V), tracking_error=np.asarray(output.e, float).tolist(),
-        effort_unclipped=np.asarray(output.u_unclipped, float).tolist(),
-        effort=np.asarray(output.u, float).tolist(), saturated=list(output.saturated),
-        message=message)
+    status = ControllerStatus() if into is None else into
+    status.mode = mode
+    status.controller_type = controller_type
+    status.tick = tick
+    status.riccati_ok = bool(output.riccati_ok)
+    status.gain_reused = bool(output.riccati_reused)
+    status.riccati_failures = int(output.failures)
+    status.riccati_residual = float(output.residual)
+    status.solve_time_us = float(output.solve_time_us)
+    status.solver_iterations = int(output.nk_iterations)
+    status.p_min_eigenvalue = float(output.P_min_eig)
+    status.rho = float(output.rho)
+    status.gain = gain.ravel().tolist()
+    status.gain_rows, status.gain_cols = gain.shape
+    status.lyapunov_value = float(output.V)
+    status.tracking_error = np.asarray(output.e, float).tolist()
+    status.effort_unclipped = np.asarray(output.u_unclipped, float).tolist()
+    status.effort = np.asarray(output.u, float).tolist()
+    status.saturated = [bool(v) for v in output.saturated]
+    status.message = message
+    return status
 
 
 class ControllerNode(Node):
@@ -158,6 +171,9 @@ class ControllerNode(Node):
                                               LOOP_PUBLISHER_QOS)
         self._status_pub = self.create_publisher(ControllerStatus, 'controller_status',
                                                  LOOP_PUBLISHER_QOS)
+        # Preallocated messages of an active tick, refilled in place (see status_msg).
+        self._command = Float64MultiArray()
+        self._status = ControllerStatus()
         if values['estimate_input'] == 'state_estimate':
             self.create_subscription(StateEstimate, 'state_estimate', self._on_estimate, LOOP_QOS)
         else:
@@ -249,9 +265,10 @@ class ControllerNode(Node):
             mode = ControllerStatus.MODE_ACTIVE
         if output.message:
             self.get_logger().warning(output.message, throttle_duration_sec=1.0)
-        self._cmd_pub.publish(efforts_msg(output.u))
-        status = status_msg(output, self.ticks, mode, self._type, output.message)
-        status.header.stamp = self._stamp()
+        self._command.data = np.asarray(output.u, float).tolist()
+        self._cmd_pub.publish(self._command)
+        status = status_msg(output, self.ticks, mode, self._type, output.message, self._status)
+        set_stamp(status.header.stamp, max(self._estimate_stamp, 0.0))
         self._status_pub.publish(status)
 
     def _stamp(self):

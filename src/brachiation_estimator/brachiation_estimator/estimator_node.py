@@ -23,7 +23,7 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from brachiation_common.conversions import (MessageError, efforts_from_msg, joint_positions,
-                                            joint_state_msg, stamp_to_seconds)
+                                            stamp_to_seconds)
 from brachiation_common.model_parameters import model_parameter_specs, robot_params_from
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import (NodeParameterError, ParameterSpec, declare_parameters,
@@ -75,18 +75,36 @@ def config_from_parameters(values: dict) -> FilterConfig:
         raise NodeParameterError(str(error)) from error
 
 
-def estimate_msgs(flt: HInfinityKalmanFilter, header, health: FilterHealth, innovation,
-                  message: str) -> tuple[StateEstimate, JointState]:
-    """The StateEstimate and JointState of the filter's current estimate."""
-    x = flt.x
-    estimate = StateEstimate(
-        name=list(JOINT_NAMES), position=x[0::2].tolist(), velocity=x[1::2].tolist(),
-        covariance=flt.P.ravel().tolist(),
-        innovation=[0.0] * 3 if innovation is None else np.asarray(innovation, float).tolist(),
-        health=int(health), healthy=health == FilterHealth.OK, theta=float(flt.theta),
-        step=flt.step_count, message=message)
-    estimate.header = header
-    return estimate, joint_state_msg(JOINT_NAMES, header.stamp, x[0::2], x[1::2])
+class EstimateMessages:
+    """The StateEstimate and JointState of the filter's estimate, preallocated and refilled.
+
+    One pair of messages per node, refilled in place each step: constructing two messages per
+    step cost more than the filling (measured in docs/performance.md).
+    """
+
+    def __init__(self) -> None:
+        self.estimate = StateEstimate(name=list(JOINT_NAMES))
+        self.joints = JointState(name=list(JOINT_NAMES))
+
+    def fill(self, flt: HInfinityKalmanFilter, header, health: FilterHealth, innovation,
+             message: str) -> tuple[StateEstimate, JointState]:
+        """Fill both messages from the filter's current estimate; return them."""
+        x = flt.x
+        estimate, joints = self.estimate, self.joints
+        estimate.header = header
+        estimate.position = x[0::2].tolist()
+        estimate.velocity = x[1::2].tolist()
+        estimate.covariance = np.array(flt.P, dtype=float).ravel()
+        estimate.innovation = np.zeros(3) if innovation is None else \
+            np.array(innovation, dtype=float)
+        estimate.health = int(health)
+        estimate.healthy = health == FilterHealth.OK
+        estimate.theta = float(flt.theta)
+        estimate.step = flt.step_count
+        estimate.message = message
+        joints.header.stamp = header.stamp
+        joints.position, joints.velocity = estimate.position, estimate.velocity
+        return estimate, joints
 
 
 class EstimatorNode(Node):
@@ -112,6 +130,7 @@ class EstimatorNode(Node):
                                                    LOOP_PUBLISHER_QOS)
         self._joint_pub = self.create_publisher(JointState, 'estimated_joint_states',
                                                 LOOP_PUBLISHER_QOS)
+        self._messages = EstimateMessages()
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.get_logger().info(f'H-infinity Kalman filter, theta={self.config.theta}')
 
@@ -169,7 +188,7 @@ class EstimatorNode(Node):
         text = _HEALTH_TEXT[health]
         if text:
             self.get_logger().warning(text, throttle_duration_sec=1.0)
-        estimate, joints = estimate_msgs(self.filter, msg.header, health, innovation, text)
+        estimate, joints = self._messages.fill(self.filter, msg.header, health, innovation, text)
         self._estimate_pub.publish(estimate)
         self._joint_pub.publish(joints)
 

@@ -175,26 +175,54 @@ def call_start(node, executor) -> None:
     node.destroy_client(client)
 
 
-def spin_until_end(scenario: Scenario, executor, loop: Loop, sim_time: list,
-                    progress: bool, stop: StopRequest) -> None:
-    end = scenario.duration - 0.5 * scenario.control_period
+class SimClock:
+    """The simulated time of a run, from ``/clock``, and a future done once it reaches ``end``.
+
+    Spinning until that future is done lets the executor serve every message of the loop without
+    returning to Python in between (with the EventsExecutor, the whole lockstep loop runs in C++
+    apart from the nodes' callbacks).
+    """
+
+    def __init__(self, node, end: float) -> None:
+        from rosgraph_msgs.msg import Clock as ClockMsg
+        from rclpy.task import Future
+
+        from brachiation_common.conversions import stamp_to_seconds
+
+        self.time = 0.0  # [s]
+        self.end = end   # [s]
+        self.reached = Future()
+        self._to_seconds = stamp_to_seconds
+        node.create_subscription(ClockMsg, '/clock', self._on_clock, 10)
+
+    def _on_clock(self, msg) -> None:
+        self.time = self._to_seconds(msg.clock)
+        if self.time >= self.end and not self.reached.done():
+            self.reached.set_result(self.time)
+
+
+SPIN_SLICE = 0.05  # [s] wall: how often the runner checks for a stop, a stall or a dead process
+
+
+def spin_until_end(scenario: Scenario, executor, loop: Loop, sim_clock: SimClock,
+                   progress: bool, stop: StopRequest) -> None:
     started = time.monotonic()
     last_change, last_time = started, -1.0
     next_report = 0.1
-    while sim_time[0] < end:
-        stop.check(f'at t = {sim_time[0]:.3f} s')
-        executor.spin_once(timeout_sec=0.05)
+    while not sim_clock.reached.done():
+        stop.check(f'at t = {sim_clock.time:.3f} s')
+        executor.spin_until_future_complete(sim_clock.reached, timeout_sec=SPIN_SLICE)
         now = time.monotonic()
-        if sim_time[0] != last_time:
-            last_change, last_time = now, sim_time[0]
+        if sim_clock.time != last_time:
+            last_change, last_time = now, sim_clock.time
         elif now - last_change > 10.0:
             loop.check_alive()
-            raise RunError(f'the loop stalled at t = {sim_time[0]:.3f} s')
-        if progress and sim_time[0] >= next_report * scenario.duration:
+            raise RunError(f'the loop stalled at t = {sim_clock.time:.3f} s')
+        if progress and sim_clock.time >= next_report * scenario.duration:
             wall = now - started
-            print(f'  {scenario.name}: t = {sim_time[0]:6.2f} / {scenario.duration:g} s '
-                  f'({wall:5.1f} s wall, x{sim_time[0] / max(wall, 1e-9):.2f} real time)',
+            print(f'  {scenario.name}: t = {sim_clock.time:6.2f} / {scenario.duration:g} s '
+                  f'({wall:5.1f} s wall, x{sim_clock.time / max(wall, 1e-9):.2f} real time)',
                   flush=True)
             next_report += 0.1
-        if loop.processes and int(now) != int(now - 0.05):
+        if loop.processes and int(now) != int(now - SPIN_SLICE):
             loop.check_alive()

@@ -24,6 +24,7 @@ import rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from brachiation_common.executors import make_executor
 from brachiation_experiments.bagio import BagError, open_writer, typestore
 
 # Depth bounds the messages a subscription buffers while the writer is busy (an MCAP chunk or
@@ -136,7 +137,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f'brachiation-record: {error}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2
-    executor = rclpy.executors.SingleThreadedExecutor()
+    executor = make_executor()
     executor.add_node(recorder)
     deadline = time.monotonic() + args.duration if args.duration > 0 else None
     last_report = 0.0

@@ -14,6 +14,7 @@ import sys
 import time
 from pathlib import Path
 
+from brachiation_common.executors import EXECUTOR_KINDS
 from brachiation_experiments.paper_tables import STATES, TABLE_1, TABLE_2, TABLE_3
 from brachiation_experiments.run import RunError, find_scenario, run_scenario
 from brachiation_experiments.scenario import ScenarioError, load_scenario
@@ -99,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
                         help='run one study only')
     parser.add_argument('--reuse', action='store_true',
                         help='keep runs whose metrics.json exists; rebuild the report')
-    parser.add_argument('--executor', choices=['single', 'events'], default='single')
+    parser.add_argument('--executor', choices=EXECUTOR_KINDS, default='events')
     parser.add_argument('--duration', type=float, help='override every run\'s duration [s]')
     args = parser.parse_args(argv)
     names = {'setpoints': SETPOINT_RUNS, 'inertia': INERTIA_RUNS,

@@ -16,11 +16,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
-from rosgraph_msgs.msg import Clock as ClockMsg
 
-from brachiation_common.conversions import stamp_to_seconds
-from brachiation_experiments.graph import (TOPIC_TYPES, Loop, RunError, RunInterrupted,
+from brachiation_common.executors import EXECUTOR_KINDS, make_executor
+from brachiation_experiments.graph import (TOPIC_TYPES, Loop, RunError, RunInterrupted, SimClock,
                                            StopRequest, call_start, collector_node,
                                            spin_until_end, wait_for_graph)
 from brachiation_experiments.scenario import Scenario, ScenarioError, load_scenario
@@ -71,12 +69,13 @@ class RunResult:
 
 def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
                  progress: bool = True, domain_id: int | None = None,
-                 analyse: bool = True, executor_kind: str = 'single',
+                 analyse: bool = True, executor_kind: str = 'events',
                  collect: bool = False) -> RunResult:
     """Run ``scenario`` end to end; write the bag and (``analyse``) the metrics and report.
 
-    ``executor_kind`` is ``'single'`` (rclpy's SingleThreadedExecutor) or ``'events'`` (rclpy's
-    experimental EventsExecutor, about 1.4x faster here).
+    ``executor_kind`` is ``'events'`` (rclpy's experimental EventsExecutor: the default, several
+    times faster here) or ``'single'`` (rclpy's SingleThreadedExecutor, the reference: both give
+    the same bag, message for message).
     """
     from brachiation_experiments.recorder import BagRecorder
     from brachiation_experiments.setpoint_player import SetpointPlayer
@@ -94,11 +93,7 @@ def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
         context = rclpy.Context()
         rclpy.init(context=context, domain_id=domain_id,
                    signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-        if executor_kind == 'events':
-            from rclpy.experimental import EventsExecutor
-            executor = EventsExecutor(context=context)
-        else:
-            executor = SingleThreadedExecutor(context=context)
+        executor = make_executor(executor_kind, context)
         recorder = BagRecorder(bag_path, TOPIC_TYPES, context=context)
         executor.add_node(recorder)
         collector = collector_node(context) if collect else None
@@ -106,22 +101,19 @@ def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
             executor.add_node(collector)
         loop = None
         started = time.monotonic()
-        sim_time = [0.0]
         try:
             loop = Loop(scenario, params, context, executor, processes, out_dir, domain_id)
             player = SetpointPlayer(list(scenario.setpoints), context=context,
                                     sim_time_origin=scenario.time_mode == 'lockstep')
             executor.add_node(player)
-            player.create_subscription(
-                ClockMsg, '/clock', lambda m: sim_time.__setitem__(0, stamp_to_seconds(m.clock)),
-                10)
+            sim_clock = SimClock(player, end=scenario.duration - 0.5 * scenario.control_period)
             wait_for_graph(recorder, executor, loop, timeout=30.0, stop=stop)
             # The controller must hold the schedule before the first measurement goes out
             # (otherwise it commands zero torque until the transient-local delivery lands).
             if not player.wait_delivered(timeout=10.0):
                 raise RunError('the setpoint schedule was not acknowledged by the controller')
             call_start(recorder, executor)
-            spin_until_end(scenario, executor, loop, sim_time, progress, stop)
+            spin_until_end(scenario, executor, loop, sim_clock, progress, stop)
             settle = time.monotonic() + 0.5  # let the last estimate/command/status arrive
             while time.monotonic() < settle:
                 executor.spin_once(timeout_sec=0.02)
@@ -159,9 +151,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--out', required=True, type=Path, help='output directory')
     parser.add_argument('--processes', action='store_true',
                         help='run each node in its own process (as ros2 run would)')
-    parser.add_argument('--executor', choices=['single', 'events'], default='single',
-                        help="'single': SingleThreadedExecutor; 'events': rclpy's experimental "
-                             'EventsExecutor (faster)')
+    parser.add_argument('--executor', choices=EXECUTOR_KINDS, default='events',
+                        help="'events': rclpy's experimental EventsExecutor (default, faster); "
+                             "'single': SingleThreadedExecutor (the reference)")
     parser.add_argument('--quiet', action='store_true', help='no progress lines')
     args = parser.parse_args(argv)
     try:

@@ -30,7 +30,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
-from brachiation_common.conversions import joint_state_msg, seconds_to_stamp
+from brachiation_common.conversions import set_stamp
 from brachiation_common.model_parameters import model_parameter_specs, robot_params_from
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import (NodeParameterError, ParameterSpec, declare_parameters,
@@ -121,7 +121,11 @@ class SimNode(Node):
         self._last_command_wall: float | None = None
         self._stale = True
         self._awaiting_command = True
-        self._last_measurement: JointState | None = None
+        # Preallocated messages, refilled every step (no message construction on the hot path).
+        self._measurement = JointState(name=list(JOINT_NAMES))
+        self._measured = False  # _measurement holds a measurement of the current run
+        self._truth = JointState(name=list(JOINT_NAMES))
+        self._clock_msg = ClockMsg()
         if lockstep:
             self.create_timer(values['lockstep_resend_period'], self._resend, clock=self._wall)
         else:
@@ -215,16 +219,22 @@ class SimNode(Node):
         ``resend`` re-publishes the last measurement unchanged (same noise draw, same stamp), so a
         lockstep run does not depend on how often the first measurement had to be re-sent.
         """
-        stamp = seconds_to_stamp(self._time_origin + self.sim.time)
-        if not resend or self._last_measurement is None:
-            self._last_measurement = joint_state_msg(JOINT_NAMES, stamp, self.sim.measure())
-        self._state_pub.publish(self._last_measurement)
-        self._clock_pub.publish(ClockMsg(clock=stamp))
+        stamp_seconds = self._time_origin + self.sim.time
+        if not resend or not self._measured:
+            set_stamp(self._measurement.header.stamp, stamp_seconds)
+            self._measurement.position = self.sim.measure().tolist()
+            self._measured = True
+        self._state_pub.publish(self._measurement)
+        set_stamp(self._clock_msg.clock, stamp_seconds)
+        self._clock_pub.publish(self._clock_msg)
         if self._publish_truth:
             state = self.sim.state
-            self._truth_pub.publish(joint_state_msg(
-                JOINT_NAMES, stamp, state[0::2], state[RATE_SLICE],
-                [*self.sim.applied_torque, 0.0]))
+            truth = self._truth
+            set_stamp(truth.header.stamp, stamp_seconds)
+            truth.position = state[0::2].tolist()
+            truth.velocity = state[RATE_SLICE].tolist()
+            truth.effort = [*self.sim.applied_torque.tolist(), 0.0]
+            self._truth_pub.publish(truth)
 
     def _publish_diagnostics(self) -> None:
         level = DiagnosticStatus.WARN if self._stale else DiagnosticStatus.OK
