@@ -37,3 +37,7 @@ sim_node:
       g: 9.81  # gravitational acceleration [m/s^2]
       inertia_scale: [1.0, 1.0, 1.0]  # factors on I1, I2, I3 (e.g. 1.6 = +60 %) [-]
       mass_scale: [1.0, 1.0, 1.0]  # factors on m1, m2, m3 [-]
+    markers:
+      enabled: true  # publish the robot as a MarkerArray on robot_markers
+      rate: 30.0  # marker arrays per second of simulated time [Hz]
+      trail_duration: 2.0  # length of the free gripper's trail in the markers; 0: none [s]

@@ -22,3 +22,8 @@ MAX_SETPOINT_SCHEDULE = 100
 SETPOINT_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST, depth=MAX_SETPOINT_SCHEDULE,
     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+# Published once and kept for late joiners, as robot_state_publisher does for robot_description.
+LATCHED_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=1,
+    reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -10,6 +10,11 @@ pub ``ground_truth/joint_states`` (sensor_msgs/JointState): true positions [rad]
     [rad/s] and applied efforts [N·m] (joint3: 0). For evaluation only.
 pub ``/clock`` (rosgraph_msgs/Clock): simulated time.
 pub ``/diagnostics`` (diagnostic_msgs/DiagnosticArray): command health, once per second.
+pub ``robot_markers`` (visualization_msgs/MarkerArray): the robot in frame ``world``
+    (:mod:`brachiation_sim.markers`), ``markers.rate`` times per second of simulated time
+    (lockstep: on the step that reaches the next 1/rate; real time: on a wall timer of its own).
+pub ``robot_description`` (std_msgs/String, transient local): the plant's URDF
+    (:func:`brachiation_model.urdf.robot_urdf`), once at start-up.
 srv ``~/reset`` (std_srvs/Trigger): back to the initial state at t = 0.
 srv ``~/start`` (std_srvs/Trigger): start stepping (with ``autostart: false``, so that a recorder
     and the other nodes can be connected before the first measurement goes out).
@@ -27,15 +32,18 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
+from visualization_msgs.msg import MarkerArray
 
 from brachiation_common.conversions import joint_state_msg, seconds_to_stamp
 from brachiation_common.model_parameters import model_parameter_specs, robot_params_from
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import (NodeParameterError, ParameterSpec, declare_parameters,
                                            float_list)
-from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS
+from brachiation_common.qos import LATCHED_QOS, LOOP_PUBLISHER_QOS, LOOP_QOS
+from brachiation_model.urdf import robot_urdf
+from brachiation_sim.markers import MarkerSampler
 from brachiation_sim.simulator import (JOINT_NAMES, RATE_SLICE, CommandError, SimConfig,
                                        SimConfigError, Simulator, TimeMode)
 
@@ -71,6 +79,11 @@ PARAMETER_SPECS = [
     ParameterSpec('disturbance.end', DEFAULTS.disturbance_end,
                   'disturbance off from this simulated time [s]'),
     *model_parameter_specs('plant'),
+    ParameterSpec('markers.enabled', True, 'publish the robot as a MarkerArray on robot_markers'),
+    ParameterSpec('markers.rate', 30.0,
+                  'marker arrays per second of simulated time [Hz]', 0.1, 1000.0),
+    ParameterSpec('markers.trail_duration', 2.0,
+                  "length of the free gripper's trail in the markers; 0: none [s]", 0.0, 60.0),
 ]
 
 
@@ -127,6 +140,16 @@ class SimNode(Node):
         else:
             self.create_timer(self.config.step_size, self._realtime_step, clock=self._wall)
         self.create_timer(1.0, self._publish_diagnostics, clock=self._wall)
+        self._description_pub = self.create_publisher(String, 'robot_description', LATCHED_QOS)
+        self._description_pub.publish(
+            String(data=robot_urdf(self.config.plant, self.config.torque_limits)))
+        self._markers = None
+        if values['markers.enabled']:
+            self._markers = MarkerSampler(self.config.plant, values['markers.rate'],
+                                          values['markers.trail_duration'])
+            self._marker_pub = self.create_publisher(MarkerArray, 'robot_markers', 10)
+            if not lockstep:  # a timer of its own: never inside the control step
+                self.create_timer(self._markers.period, self._publish_markers, clock=self._wall)
         if self.running:
             self._publish()
         self.get_logger().info(
@@ -185,6 +208,8 @@ class SimNode(Node):
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         self.sim.reset()
+        if self._markers is not None:
+            self._markers.reset()
         self._stale = True
         self._last_command_wall = None
         if self.running:
@@ -225,6 +250,13 @@ class SimNode(Node):
             self._truth_pub.publish(joint_state_msg(
                 JOINT_NAMES, stamp, state[0::2], state[RATE_SLICE],
                 [*self.sim.applied_torque, 0.0]))
+        if self._markers is not None and self.config.time_mode is TimeMode.LOCKSTEP \
+                and self._markers.due(self.sim.time):
+            self._publish_markers()  # after the loop's messages: off the critical path
+
+    def _publish_markers(self) -> None:
+        stamp = seconds_to_stamp(self._time_origin + self.sim.time)
+        self._marker_pub.publish(self._markers.sample(self.sim.state[0::2], self.sim.time, stamp))
 
     def _publish_diagnostics(self) -> None:
         level = DiagnosticStatus.WARN if self._stale else DiagnosticStatus.OK
