@@ -27,6 +27,8 @@ setup(
             'brachiation-analyze = brachiation_experiments.analyze:main',
             'brachiation-reproduce = brachiation_experiments.reproduce:main',
             'setpoint_player = brachiation_experiments.setpoint_player:main',
+            'brachiation-animate = brachiation_experiments.animation:main',
+            'brachiation-setpoint = brachiation_experiments.setpoint_cli:main',
         ],
     },
 )

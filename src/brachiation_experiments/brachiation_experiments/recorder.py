@@ -53,14 +53,18 @@ class BagRecorder(Node):
         ``'mcap'`` (Jazzy's default) or ``'sqlite3'``.
     qos : QoSProfile
         Base subscription QoS, adapted per topic to the publishers (see the module docstring).
+    latched : iterable of str
+        Topics subscribed transient local whatever the graph shows now (e.g. ``robot_description``,
+        published once by a node that may start after the recorder).
     """
 
     def __init__(self, bag_path: Path, topics, storage: str = 'mcap',
-                 qos: QoSProfile = RECORD_QOS, **kwargs) -> None:
+                 qos: QoSProfile = RECORD_QOS, latched=(), **kwargs) -> None:
         super().__init__('bag_recorder', **kwargs)
         self._writer = open_writer(bag_path, storage)
         self._store = typestore()
         self._qos = qos
+        self._latched = {self.resolve_topic_name(topic) for topic in latched}
         self._connections = {}
         self.counts: dict[str, int] = {}
         self.bag_path = Path(bag_path)
@@ -73,9 +77,11 @@ class BagRecorder(Node):
         self._connections[name] = self._writer.add_connection(name, type_name,
                                                               typestore=self._store)
         self.counts[name] = 0
+        qos = self.qos_for(name)
+        if name in self._latched:
+            qos.durability = DurabilityPolicy.TRANSIENT_LOCAL
         self.create_subscription(message_class(type_name), topic,
-                                 lambda raw, n=name: self._write(n, raw), self.qos_for(name),
-                                 raw=True)
+                                 lambda raw, n=name: self._write(n, raw), qos, raw=True)
 
     def qos_for(self, topic: str) -> QoSProfile:
         """The base QoS adapted to the publishers ``topic`` has now (none: unchanged)."""

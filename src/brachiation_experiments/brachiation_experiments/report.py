@@ -1,4 +1,4 @@
-"""Outputs of a run: ``metrics.json``, ``report.md`` and PNG plots (from the recorded bag)."""
+"""Outputs of a run: ``metrics.json``, ``report.md``, PNG plots and ``animation.gif`` (from the bag)."""
 from __future__ import annotations
 
 import json
@@ -76,8 +76,9 @@ def plot_estimation(run: RunData, title: str, path: Path) -> Path | None:
 
 
 def write_run_outputs(scenario: Scenario, bag_path: Path, out_dir: Path,
-                      wall_time_s: float | None = None) -> dict:
-    """Analyse the bag of a run; write ``metrics.json``, ``report.md`` and the plots."""
+                      wall_time_s: float | None = None, animate: bool = True) -> dict:
+    """Analyse the bag of a run; write ``metrics.json``, ``report.md``, the plots and (with
+    ``animate``) ``animation.gif`` (:mod:`brachiation_experiments.animation`)."""
     from brachiation_experiments.analyze import format_metrics_table
     from brachiation_experiments.bag_analysis import run_data_from_bag
 
@@ -95,5 +96,13 @@ def write_run_outputs(scenario: Scenario, bag_path: Path, out_dir: Path,
              '', '```', format_metrics_table(metrics), '```', '', f'![states]({figure.name})']
     if estimation is not None:
         lines += ['', f'![estimation]({estimation.name})']
+    if animate:
+        from brachiation_experiments.animation import AnimationOptions, render_gif
+
+        animation = out_dir / 'animation.gif'
+        render_gif(run, scenario.plant_params(), animation,
+                   AnimationOptions(title=f'{scenario.name}: {scenario.description}'[:70]))
+        first_plot = lines.index(f'![states]({figure.name})')
+        lines[first_plot:first_plot] = [f'![robot]({animation.name})', '']
     (out_dir / 'report.md').write_text('\n'.join(lines) + '\n')
     return metrics

@@ -3,7 +3,14 @@
 Starts the simulator, estimator and controller nodes (one process with a SingleThreadedExecutor by
 default; ``--processes`` runs each node as its own process, the way ``ros2 run`` would), plays the
 scenario's setpoint schedule, records every loop topic to ``DIR/bag`` (rosbag2, MCAP), stops at
-the scenario's end, then analyses the bag: ``DIR/metrics.json``, ``DIR/report.md``, ``DIR/*.png``.
+the scenario's end, then analyses the bag: ``DIR/metrics.json``, ``DIR/report.md``, ``DIR/*.png``
+and the animation of the robot ``DIR/animation.gif``.
+
+Examples::
+
+    brachiation-run setpoint_4 --out out/demo        # the demo (make run)
+    brachiation-run --list                           # the shipped scenarios
+    brachiation-run my_scenario.yaml --out out/mine --processes
 """
 from __future__ import annotations
 
@@ -43,7 +50,11 @@ TOPIC_TYPES = {
     'controller_status': 'brachiation_msgs/msg/ControllerStatus',
     'effort_controller/commands': 'std_msgs/msg/Float64MultiArray',
     'setpoint': 'sensor_msgs/msg/JointState',
+    'robot_markers': 'visualization_msgs/msg/MarkerArray',
+    'robot_description': 'std_msgs/msg/String',
 }
+# Published once (transient local) by a node that starts after the recorder.
+LATCHED_TOPICS = ('robot_description',)
 # Matched subscribers each loop topic needs before the simulation starts (recorder included).
 REQUIRED_SUBSCRIBERS = {'joint_states': 2, 'ground_truth/joint_states': 1, 'state_estimate': 2,
                         'effort_controller/commands': 3, 'controller_status': 1,
@@ -83,11 +94,9 @@ class _StopRequest:
             signal.signal(sig, handler)
 
 
-def find_scenario(name_or_path: str) -> Path:
-    """A scenario file from a path or a bare name in the shipped ``config/scenarios``."""
-    path = Path(name_or_path)
-    if path.is_file():
-        return path
+def scenario_dirs() -> list[Path]:
+    """Where bare scenario names are looked up: ``$BRACHIATION_SCENARIOS``, the repository's
+    ``config/scenarios``, the installed package's share directory (in this order)."""
     candidates = []
     if os.environ.get(SCENARIO_DIR_ENV):
         candidates.append(Path(os.environ[SCENARIO_DIR_ENV]))
@@ -98,11 +107,38 @@ def find_scenario(name_or_path: str) -> Path:
                           / 'config' / 'scenarios')
     except (ImportError, LookupError, ValueError, OSError):  # no ament index (plain venv)
         pass
+    return candidates
+
+
+def find_scenario(name_or_path: str) -> Path:
+    """A scenario file from a path or a bare name in the shipped ``config/scenarios``."""
+    path = Path(name_or_path)
+    if path.is_file():
+        return path
+    candidates = scenario_dirs()
     for directory in candidates:
         for candidate in (directory / name_or_path, directory / f'{name_or_path}.yaml'):
             if candidate.is_file():
                 return candidate
-    raise ScenarioError(f'scenario {name_or_path!r} not found (looked in {candidates})')
+    raise ScenarioError(f'scenario {name_or_path!r} not found (looked in '
+                        f'{[str(c) for c in candidates]}); brachiation-run --list shows the '
+                        'shipped ones, or give a path to a YAML file')
+
+
+def list_scenarios() -> list[tuple[str, str, Path]]:
+    """``(name, one-line description, file)`` of every scenario found by name, first dir wins."""
+    found: dict[str, tuple[str, str, Path]] = {}
+    for directory in scenario_dirs():
+        for path in sorted(directory.glob('*.yaml')) if directory.is_dir() else []:
+            if path.stem in found:
+                continue
+            try:
+                scenario = load_scenario(path)
+                found[path.stem] = (path.stem, scenario.description.splitlines()[0]
+                                    if scenario.description else '', path)
+            except ScenarioError as error:
+                found[path.stem] = (path.stem, f'INVALID: {error}', path)
+    return sorted(found.values())
 
 
 def node_parameters(scenario: Scenario) -> dict[str, dict]:
@@ -240,8 +276,11 @@ def _nested(flat: dict) -> dict:
 def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
                  progress: bool = True, domain_id: int | None = None,
                  analyse: bool = True, executor_kind: str = 'single',
-                 collect: bool = False) -> RunResult:
+                 collect: bool = False, animate: bool = True) -> RunResult:
     """Run ``scenario`` end to end; write the bag and (``analyse``) the metrics and report.
+
+    ``animate`` (with ``analyse``) also writes ``animation.gif``. ``progress`` shows a progress
+    bar on a terminal and plain lines otherwise.
 
     ``executor_kind`` is ``'single'`` (rclpy's SingleThreadedExecutor) or ``'events'`` (rclpy's
     experimental EventsExecutor, about 1.4x faster here).
@@ -267,7 +306,7 @@ def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
             executor = EventsExecutor(context=context)
         else:
             executor = SingleThreadedExecutor(context=context)
-        recorder = BagRecorder(bag_path, TOPIC_TYPES, context=context)
+        recorder = BagRecorder(bag_path, TOPIC_TYPES, context=context, latched=LATCHED_TOPICS)
         executor.add_node(recorder)
         collector = _collector(context) if collect else None
         if collector is not None:
@@ -316,7 +355,8 @@ def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
         if analyse:
             from brachiation_experiments.report import write_run_outputs
 
-            metrics = write_run_outputs(scenario, bag_path, out_dir, wall_time_s=wall)
+            metrics = write_run_outputs(scenario, bag_path, out_dir, wall_time_s=wall,
+                                        animate=animate)
         return RunResult(out_dir, bag_path, metrics, wall, live_metrics)
 
 
@@ -356,42 +396,101 @@ def _spin_until_end(scenario: Scenario, executor, loop: _Loop, sim_time: list,
     end = scenario.duration - 0.5 * scenario.control_period
     started = time.monotonic()
     last_change, last_time = started, -1.0
-    next_report = 0.1
-    while sim_time[0] < end:
-        stop.check(f'at t = {sim_time[0]:.3f} s')
-        executor.spin_once(timeout_sec=0.05)
-        now = time.monotonic()
-        if sim_time[0] != last_time:
-            last_change, last_time = now, sim_time[0]
-        elif now - last_change > 10.0:
-            loop.check_alive()
-            raise RunError(f'the loop stalled at t = {sim_time[0]:.3f} s')
-        if progress and sim_time[0] >= next_report * scenario.duration:
-            wall = now - started
-            print(f'  {scenario.name}: t = {sim_time[0]:6.2f} / {scenario.duration:g} s '
-                  f'({wall:5.1f} s wall, x{sim_time[0] / max(wall, 1e-9):.2f} real time)',
-                  flush=True)
-            next_report += 0.1
-        if loop.processes and int(now) != int(now - 0.05):
-            loop.check_alive()
+    bar = _Progress(scenario.name, scenario.duration) if progress else None
+    try:
+        while sim_time[0] < end:
+            stop.check(f'at t = {sim_time[0]:.3f} s')
+            executor.spin_once(timeout_sec=0.05)
+            now = time.monotonic()
+            if sim_time[0] != last_time:
+                last_change, last_time = now, sim_time[0]
+            elif now - last_change > 10.0:
+                loop.check_alive()
+                raise RunError(f'the loop stalled at t = {sim_time[0]:.3f} s')
+            if bar is not None:
+                bar.update(sim_time[0], now - started)
+            if loop.processes and int(now) != int(now - 0.05):
+                loop.check_alive()
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+class _Progress:
+    """Simulated time, real-time factor and ETA: a tqdm bar on a terminal, else a plain line at
+    every tenth of the run (logs and pipes stay readable)."""
+
+    def __init__(self, name: str, duration: float, stream=None) -> None:
+        self.name, self.duration = name, duration
+        self.stream = stream or sys.stderr
+        self._next_line = 0.1
+        self._bar = None
+        if self.stream.isatty():
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=duration, desc=name, unit='s', file=self.stream, leave=True,
+                             bar_format='{desc}: {percentage:3.0f}%|{bar}| t = {n:.2f} / '
+                                        '{total:g} s [{elapsed} < {remaining}, {postfix}]',
+                             mininterval=0.2, postfix='x0.00 real time')
+
+    def update(self, sim_time: float, wall: float) -> None:
+        """Show the run at ``sim_time`` [s] after ``wall`` [s] of wall time."""
+        factor = sim_time / max(wall, 1e-9)
+        if self._bar is not None:
+            if sim_time > self._bar.n:
+                self._bar.set_postfix_str(f'x{factor:.2f} real time', refresh=False)
+                self._bar.update(sim_time - self._bar.n)
+        elif sim_time >= self._next_line * self.duration:
+            eta = (self.duration - sim_time) / factor if factor > 0 else float('inf')
+            print(f'  {self.name}: t = {sim_time:6.2f} / {self.duration:g} s '
+                  f'({wall:5.1f} s wall, x{factor:.2f} real time, ETA {eta:4.0f} s)',
+                  file=self.stream, flush=True)
+            self._next_line += 0.1
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``brachiation-run``."""
-    parser = argparse.ArgumentParser(prog='brachiation-run', description=__doc__.splitlines()[0])
-    parser.add_argument('scenario', help='scenario YAML, or the name of a shipped one')
-    parser.add_argument('--out', required=True, type=Path, help='output directory')
+    parser = argparse.ArgumentParser(
+        prog='brachiation-run', description=__doc__.split('\n\n')[0].replace('``', ''),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog='examples:\n'
+               '  brachiation-run setpoint_4 --out out/demo     # the demo of make run\n'
+               '  brachiation-run --list                        # shipped scenarios\n'
+               '  brachiation-run my.yaml --out out/mine --processes')
+    parser.add_argument('scenario', nargs='?',
+                        help='scenario YAML, or the name of a shipped one (see --list)')
+    parser.add_argument('--out', type=Path, help='output directory (required for a run)')
+    parser.add_argument('--list', action='store_true',
+                        help='list the scenarios found by name, with their descriptions, and exit')
+    parser.add_argument('--no-animation', action='store_true',
+                        help='do not render animation.gif (saves about 10-20 s for 40 s runs)')
     parser.add_argument('--processes', action='store_true',
                         help='run each node in its own process (as ros2 run would)')
     parser.add_argument('--executor', choices=['single', 'events'], default='single',
                         help="'single': SingleThreadedExecutor; 'events': rclpy's experimental "
                              'EventsExecutor (faster)')
-    parser.add_argument('--quiet', action='store_true', help='no progress lines')
+    parser.add_argument('--quiet', action='store_true', help='no progress bar or lines')
     args = parser.parse_args(argv)
+    if args.list:
+        scenarios = list_scenarios()
+        width = max((len(name) for name, _, _ in scenarios), default=0)
+        for name, description, _ in scenarios:
+            print(f'{name:<{width}}  {description}')
+        return 0
+    if args.scenario is None or args.out is None:
+        parser.print_usage(sys.stderr)
+        print('brachiation-run: give a SCENARIO and --out DIR, e.g. brachiation-run setpoint_4 '
+              '--out out/demo (brachiation-run --list shows the scenarios)', file=sys.stderr)
+        return 2
     try:
         scenario = load_scenario(find_scenario(args.scenario))
         result = run_scenario(scenario, args.out, processes=args.processes,
-                              progress=not args.quiet, executor_kind=args.executor)
+                              progress=not args.quiet, executor_kind=args.executor,
+                              animate=not args.no_animation)
     except RunInterrupted as error:
         print(f'brachiation-run: {error}; the nodes were stopped and {args.out / "bag"} closed '
               '(readable with brachiation-analyze)', file=sys.stderr)
@@ -402,8 +501,8 @@ def main(argv: list[str] | None = None) -> int:
     from brachiation_experiments.analyze import format_metrics_table
 
     print(format_metrics_table(result.metrics))
-    print(f'wrote {result.out_dir}/ (bag/, metrics.json, report.md, plots) '
-          f'in {result.wall_time_s:.1f} s')
+    print(f'wrote {result.out_dir}/ (bag/, metrics.json, report.md, plots'
+          f'{"" if args.no_animation else ", animation.gif"}) in {result.wall_time_s:.1f} s')
     return 0
 
 

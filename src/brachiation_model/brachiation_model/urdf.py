@@ -21,7 +21,7 @@ from typing import Sequence
 
 from .params import RobotParams
 
-__all__ = ['ROBOT_NAME', 'VELOCITY_LIMIT', 'LINK_RADIUS', 'robot_urdf']
+__all__ = ['ROBOT_NAME', 'VELOCITY_LIMIT', 'LINK_RADIUS', 'robot_urdf', 'link_lengths_from_urdf']
 
 ROBOT_NAME = 'brachiation_robot'
 VELOCITY_LIMIT = 100.0
@@ -114,3 +114,30 @@ def robot_urdf(params: RobotParams, torque_limits: Sequence[float]) -> str:
                'passive: link 3, no actuator (effort 0), theta3 relative to link 1'),
         '</robot>\n',
     ])
+
+
+def link_lengths_from_urdf(text: str) -> tuple:
+    """``(l1, l2, l3)`` [m] of a URDF written by :func:`robot_urdf` (e.g. from a bag).
+
+    ``l1`` is joint 2's offset on link 1, ``l2`` the pivot height minus ``l1``, ``l3`` link 3's
+    cylinder length. Parsed with :mod:`xml.etree` (standard library: readers of a bag need no
+    URDF package).
+
+    Raises
+    ------
+    ValueError
+        If the text is not XML or lacks ``joint1``, ``joint2`` or ``link3``'s cylinder.
+    """
+    import xml.etree.ElementTree as ElementTree
+
+    try:
+        root = ElementTree.fromstring(text)
+        joints = {j.get('name'): j for j in root.iter('joint')}
+        pivot_z = float(joints['joint1'].find('origin').get('xyz').split()[2])
+        l1 = float(joints['joint2'].find('origin').get('xyz').split()[0])
+        link3 = next(link for link in root.iter('link') if link.get('name') == 'link3')
+        l3 = float(link3.find('visual/geometry/cylinder').get('length'))
+    except (ElementTree.ParseError, KeyError, AttributeError, StopIteration, IndexError,
+            TypeError, ValueError) as error:
+        raise ValueError(f'not a URDF of brachiation_model.urdf.robot_urdf: {error!r}') from None
+    return l1, pivot_z - l1, l3

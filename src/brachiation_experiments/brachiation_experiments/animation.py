@@ -1,0 +1,330 @@
+"""Animations of a run: the robot drawn to scale from the forward kinematics, as an animated GIF.
+
+Every frame shows the three links (:func:`brachiation_model.kinematics.link_points`), the bar the
+robot hangs from, the active setpoint pose as a faint ghost, the free gripper's recent path, the
+torques as arc arrows around joints 1 and 2 (sweep proportional to ``|T_i| / limit_i``, clockwise
+for a positive torque, which drives its angle up, i.e. downward), the time and the active
+setpoint. The estimate can be drawn dashed over the ground truth, or alone.
+
+Frames are taken every ``speed / fps`` seconds of the run and shown for ``1 / fps`` s: the GIF plays
+at ``speed`` times real time. They are rendered with matplotlib (Agg) and reduced to one shared
+64-colour palette (no dithering), which keeps a 40 s run at 12 frames/s near 1-2 MB and renders in
+a few seconds; Pillow (matplotlib's own image dependency) writes the GIF.
+
+``brachiation-animate BAG [--out FILE] [--start T] [--end T] [--speed X] [--estimate]`` does the
+same from any recorded bag; ``brachiation-run`` writes ``animation.gif`` beside its plots.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from brachiation_experiments.analysis import RunData, setpoint_states
+from brachiation_model import RobotParams
+from brachiation_model.kinematics import link_points
+
+LINK_COLOURS = ('#3366cc', '#d9591a', '#339955')   # links 1, 2, 3 (as the markers)
+PALETTE_COLOURS = 64
+TRAIL_SECONDS = 1.5
+
+
+class AnimationError(ValueError):
+    """Options that leave nothing to draw (empty time window, no estimate); names the option."""
+
+
+@dataclass(frozen=True)
+class AnimationOptions:
+    """What to draw and how fast to play it.
+
+    Attributes
+    ----------
+    start, end : float or None
+        Time window [s] of the run (None: from its start / to its end).
+    speed : float
+        Playback speed, > 0 (1: real time).
+    fps : float
+        Frames per second of the GIF, in (0, 50].
+    estimate : str
+        ``'off'`` (ground truth), ``'overlay'`` (estimate dashed over the truth) or ``'only'``.
+    width, height : int
+        Frame size [px].
+    title : str
+        Shown above the robot.
+    """
+
+    start: float | None = None
+    end: float | None = None
+    speed: float = 1.0
+    fps: float = 12.0
+    estimate: str = 'off'
+    width: int = 480
+    height: int = 360
+    title: str = ''
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.speed) and self.speed > 0):
+            raise AnimationError(f'--speed must be > 0, got {self.speed}')
+        if not (0 < self.fps <= 50):
+            raise AnimationError(f'--fps must be in (0, 50] (GIF frame delays are 1/100 s), '
+                                 f'got {self.fps}')
+        if self.estimate not in ('off', 'overlay', 'only'):
+            raise AnimationError(f"estimate must be 'off', 'overlay' or 'only', got "
+                                 f'{self.estimate!r}')
+
+
+def frame_times(run: RunData, options: AnimationOptions) -> np.ndarray:
+    """Times [s] of the run shown by the frames: every ``speed / fps`` s in the window."""
+    start = run.t[0] if options.start is None else max(options.start, run.t[0])
+    end = run.t[-1] if options.end is None else min(options.end, run.t[-1])
+    if end < start:
+        raise AnimationError(f'empty time window: --start {options.start} / --end {options.end} '
+                             f'lie outside the run ({run.t[0]:g} to {run.t[-1]:g} s)')
+    step = options.speed / options.fps
+    return start + step * np.arange(int(math.floor((end - start) / step + 1e-9)) + 1)
+
+
+def _at(times: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Index of the last sample at or before each of ``t`` (exact states, no interpolation)."""
+    return np.clip(np.searchsorted(times, t + 1e-9, side='right') - 1, 0, len(times) - 1)
+
+
+def _arc(centre, radius: float, start: float, sweep: float):
+    """Points of an arc from angle ``start`` turning by ``sweep`` [rad], and its arrowhead."""
+    angles = start + np.linspace(0.0, sweep, 24)
+    points = np.column_stack((centre[0] + radius * np.cos(angles),
+                              centre[1] + radius * np.sin(angles)))
+    end = points[-1]
+    tangent = np.sign(sweep or 1.0) * np.array((-math.sin(angles[-1]), math.cos(angles[-1])))
+    normal = np.array((math.cos(angles[-1]), math.sin(angles[-1])))
+    size = 0.09
+    head = np.array((end + size * tangent, end - 0.5 * size * tangent + 0.5 * size * normal,
+                     end - 0.5 * size * tangent - 0.5 * size * normal))
+    return points, head
+
+
+class _Scene:
+    """The matplotlib artists of one frame, updated in place frame after frame.
+
+    The static part (bar, scale, title) is drawn once and restored for every frame (blitting);
+    the changing texts are drawn by Pillow with matplotlib's own DejaVu fonts, because
+    matplotlib's text layout takes most of a full redraw (about 45 ms of 60 ms per frame here).
+    """
+
+    def __init__(self, params: RobotParams, torque_limits, options: AnimationOptions) -> None:
+        import matplotlib
+
+        matplotlib.use('Agg')
+        from matplotlib.figure import Figure
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.patches import Polygon
+
+        self.params = params
+        self.limits = tuple(float(v) for v in torque_limits)
+        dpi = 80
+        self.fig = Figure(figsize=(options.width / dpi, options.height / dpi), dpi=dpi)
+        self.canvas = FigureCanvasAgg(self.fig)
+        ax = self.fig.add_axes((0.02, 0.02, 0.96, 0.86))
+        reach = params.l1 + max(params.l2, params.l3)
+        height = params.l1 + params.l2
+        ax.set_xlim(-1.25 * reach, 1.25 * reach)
+        ax.set_ylim(height - 1.12 * reach, height + 0.3 * reach)
+        ax.set_aspect('equal')
+        ax.set_axis_off()
+        ax.plot([-2 * reach, 2 * reach], [height, height], color='#555555', lw=3,
+                solid_capstyle='butt')   # the bar (cable)
+        scale_x, scale_y = 0.95 * reach, height - 1.05 * reach
+        ax.plot([scale_x, scale_x + 0.5], [scale_y, scale_y], color='k', lw=1.5)
+        ax.text(scale_x + 0.25, scale_y + 0.04, '0.5 m', ha='center', va='bottom', fontsize=7)
+        self.ghost = [ax.plot([], [], color='#999999', lw=5, alpha=0.3, solid_capstyle='round')[0]
+                      for _ in range(3)]
+        self.trail, = ax.plot([], [], color=LINK_COLOURS[1], lw=1, alpha=0.5)
+        self.links = [ax.plot([], [], color=c, lw=5, solid_capstyle='round')[0]
+                      for c in LINK_COLOURS]
+        self.joints, = ax.plot([], [], 'o', color='#222222', ms=6)
+        self.gripper, = ax.plot([], [], 'o', color=LINK_COLOURS[1], ms=8)
+        self.estimate = [ax.plot([], [], color='k', lw=1.2, ls='--')[0] for _ in range(3)]
+        self.arcs = [ax.plot([], [], color=c, lw=2)[0] for c in LINK_COLOURS[:2]]
+        self.heads = [ax.add_patch(Polygon(np.zeros((3, 2)), closed=True, color=c))
+                      for c in LINK_COLOURS[:2]]
+        self.fig.text(0.02, 0.975, options.title, fontsize=9, va='top', weight='bold')
+        self.ax = ax
+        self.dynamic = [*self.ghost, self.trail, *self.links, self.joints, self.gripper,
+                        *self.estimate, *self.arcs, *self.heads]
+        for artist in self.dynamic:
+            artist.set_animated(True)   # left out of the full draw: drawn per frame
+        self.canvas.draw()
+        self.background = self.canvas.copy_from_bbox(self.fig.bbox)
+        self.size = (options.width, options.height)
+        from matplotlib import font_manager
+        from PIL import ImageFont
+
+        self.font = ImageFont.truetype(font_manager.findfont('DejaVu Sans'), 11)
+        self.mono = ImageFont.truetype(font_manager.findfont('DejaVu Sans Mono'), 11)
+        self.speed = options.speed
+
+    @staticmethod
+    def _draw_pose(lines, points) -> None:
+        pivot, elbow, gripper, tail = points
+        for line, (a, b) in zip(lines, ((pivot, elbow), (elbow, gripper), (elbow, tail))):
+            line.set_data([a[0], b[0]], [a[1], b[1]])
+
+    def draw(self, t: float, theta, theta_ghost, theta_estimate, torque, trail):
+        """Render one frame; return it as an RGB ``PIL.Image`` of the options' size."""
+        from PIL import Image, ImageDraw
+
+        points = link_points(theta, self.params)
+        self._draw_pose(self.links, points)
+        self._draw_pose(self.ghost, link_points(theta_ghost, self.params))
+        if theta_estimate is not None:
+            self._draw_pose(self.estimate, link_points(theta_estimate, self.params))
+        self.joints.set_data(points[:2, 0], points[:2, 1])
+        self.gripper.set_data([points[2, 0]], [points[2, 1]])
+        self.trail.set_data(trail[:, 0], trail[:, 1])
+        for k, (centre, link_angle, radius) in enumerate((
+                (points[0], -theta[0], 0.22), (points[1], -(theta[0] + theta[1]), 0.17))):
+            fraction = min(abs(torque[k]) / self.limits[k], 1.0)
+            # positive torque drives its angle up: clockwise in this x-right / y-up view
+            sweep = -math.copysign(fraction * 1.75 * math.pi, torque[k])
+            arc, head = _arc(centre, radius, link_angle, sweep)
+            self.arcs[k].set_data(arc[:, 0], arc[:, 1])
+            self.heads[k].set_xy(head)
+            self.heads[k].set_visible(fraction > 0.01)
+        self.canvas.restore_region(self.background)
+        for artist in self.dynamic:
+            self.ax.draw_artist(artist)
+        image = Image.fromarray(np.asarray(self.canvas.buffer_rgba())[:, :, :3])
+        pen = ImageDraw.Draw(image)
+        width, height = self.size
+        clock = f't = {t:6.2f} s' + (f'  (x{self.speed:g})' if self.speed != 1 else '')
+        pen.text((width - 8, 8), clock, font=self.mono, fill=(0, 0, 0), anchor='ra')
+        pen.text((8, 28), 'setpoint (ghost) θ = [' + ', '.join(f'{v:.3f}' for v in theta_ghost)
+                 + '] rad', font=self.font, fill=(85, 85, 85))
+        for row, (name, value, limit, colour) in enumerate((
+                ('T1', torque[0], self.limits[0], LINK_COLOURS[0]),
+                ('T2', torque[1], self.limits[1], LINK_COLOURS[1]))):
+            pen.text((8, height - 36 + 16 * row),
+                     f'{name} = {value:7.1f} N·m ({100 * abs(value) / limit:3.0f} % of {limit:g})',
+                     font=self.mono, fill=colour)
+        return image
+
+
+def render_gif(run: RunData, params: RobotParams, path: Path,
+               options: AnimationOptions = AnimationOptions()) -> int:
+    """Write the animation of ``run`` to ``path`` (GIF); return the number of frames.
+
+    Parameters
+    ----------
+    run : RunData
+        Ground truth (angles, applied torque), setpoints and optionally the estimate.
+    params : RobotParams
+        The plant's parameters (link lengths [m]).
+    path : Path
+        Output file (``.gif``).
+    options : AnimationOptions
+        Window, speed, frame rate, estimate drawing.
+
+    Raises
+    ------
+    AnimationError
+        Empty time window, or an estimate was asked for and the run has none.
+    """
+    from PIL import Image
+
+    if options.estimate != 'off' and (run.t_est is None or not len(run.t_est)):
+        raise AnimationError('--estimate: the run has no state_estimate messages to draw')
+    times = frame_times(run, options)
+    truth = run.x[_at(run.t, times)][:, 0::2]
+    torque = run.u[_at(run.t, times)]
+    ghost = setpoint_states(times, run.setpoints)[:, 0::2]
+    estimate = run.x_est[_at(run.t_est, times)][:, 0::2] if options.estimate != 'off' else None
+    shown = estimate if options.estimate == 'only' else truth
+    gripper = link_points(run.x[:, 0::2], params)[:, 2]
+    scene = _Scene(params, run.torque_limits, options)
+    frames, palette = [], None
+    for k, t in enumerate(times):
+        recent = (run.t >= t - TRAIL_SECONDS) & (run.t <= t + 1e-9)
+        trail = gripper[recent][::max(1, int(recent.sum() // 60))]
+        image = scene.draw(t, shown[k], ghost[k],
+                           truth[k] if options.estimate == 'only' else
+                           (estimate[k] if estimate is not None else None), torque[k], trail)
+        if palette is None:   # one palette for all frames: small files, no colour flicker
+            palette = image.quantize(colors=PALETTE_COLOURS, method=Image.Quantize.MEDIANCUT)
+        frames.append(image.quantize(palette=palette, dither=Image.Dither.NONE))
+    duration_ms = int(round(1000.0 / options.fps))
+    frames[0].save(path, save_all=True, append_images=frames[1:], duration=duration_ms, loop=0)
+    return len(frames)
+
+
+def plant_params_from_bag(bag_path: Path) -> tuple[RobotParams, str]:
+    """The link lengths from the bag's ``robot_description`` (else the defaults), and whence."""
+    from brachiation_experiments.bagio import BagError, read_messages
+    from brachiation_model.urdf import link_lengths_from_urdf
+
+    try:
+        for _, _, msg in read_messages(bag_path, ['robot_description']):
+            l1, l2, l3 = link_lengths_from_urdf(msg.data)
+            return RobotParams(l1=l1, l2=l2, l3=l3), 'robot_description'
+    except (BagError, ValueError):
+        pass
+    return RobotParams(), 'default RobotParams (no robot_description in the bag)'
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``brachiation-animate``; exit 0, or 2 with a message naming the problem."""
+    parser = argparse.ArgumentParser(
+        prog='brachiation-animate', description=__doc__.splitlines()[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog='examples:\n'
+               '  brachiation-animate out/demo/bag                      # out/demo/animation.gif\n'
+               '  brachiation-animate out/demo/bag --out step.gif --start 18 --end 26 --speed 0.5\n'
+               '  brachiation-animate out/demo/bag --estimate           # estimate dashed over truth')
+    parser.add_argument('bag', type=Path, help='rosbag2 bag directory (MCAP or sqlite3)')
+    parser.add_argument('--out', type=Path,
+                        help='GIF to write (default: animation.gif beside the bag directory)')
+    parser.add_argument('--start', type=float, help='first time shown [s] (default: run start)')
+    parser.add_argument('--end', type=float, help='last time shown [s] (default: run end)')
+    parser.add_argument('--speed', type=float, default=1.0,
+                        help='playback speed, 1 = real time (default: 1)')
+    parser.add_argument('--fps', type=float, default=AnimationOptions.fps,
+                        help=f'frames per second (default: {AnimationOptions.fps:g})')
+    show = parser.add_mutually_exclusive_group()
+    show.add_argument('--estimate', action='store_true',
+                      help='draw the state estimate dashed over the ground truth')
+    show.add_argument('--estimate-only', action='store_true',
+                      help='draw the estimate (the truth dashed)')
+    args = parser.parse_args(argv)
+    from brachiation_experiments.bag_analysis import run_data_from_bag
+    from brachiation_experiments.bagio import BagError
+
+    out = args.out or args.bag.resolve().parent / 'animation.gif'
+    try:
+        options = AnimationOptions(
+            start=args.start, end=args.end, speed=args.speed, fps=args.fps,
+            estimate='overlay' if args.estimate else ('only' if args.estimate_only else 'off'),
+            title=args.bag.resolve().parent.name)
+        run = run_data_from_bag(args.bag)
+        params, source = plant_params_from_bag(args.bag)
+        frames = render_gif(run, params, out, options)
+    except BagError as error:
+        print(f'brachiation-animate: {error} (give the bag directory, the one with '
+              'metadata.yaml)', file=sys.stderr)
+        return 2
+    except AnimationError as error:
+        print(f'brachiation-animate: {error}', file=sys.stderr)
+        return 2
+    except OSError as error:
+        print(f'brachiation-animate: cannot write {out}: {error.strerror}; check --out',
+              file=sys.stderr)
+        return 2
+    print(f'wrote {out} ({frames} frames, {out.stat().st_size / 1e6:.2f} MB; lengths from '
+          f'{source})')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
