@@ -6,10 +6,10 @@ torques as arc arrows around joints 1 and 2 (sweep proportional to ``|T_i| / lim
 for a positive torque, which drives its angle up, i.e. downward), the time and the active
 setpoint. The estimate can be drawn dashed over the ground truth, or alone.
 
-Frames are taken every ``speed / fps`` seconds of the run and shown for ``1 / fps`` s: the GIF plays
-at ``speed`` times real time. They are rendered with matplotlib (Agg) and reduced to one shared
-64-colour palette (no dithering), which keeps a 40 s run at 12 frames/s near 1-2 MB and renders in
-a few seconds; Pillow (matplotlib's own image dependency) writes the GIF.
+GIF frame delays are whole hundredths of a second, so the delay is ``round(100 / fps)`` cs and the
+frames are taken every ``speed x delay`` seconds of the run: the GIF plays at exactly ``speed`` times
+real time (the default 12.5 frames/s: 80 ms per frame). They are rendered with matplotlib (Agg) and reduced to one shared
+64-colour palette (no dithering), which keeps a 40 s run (501 frames) near 1 MB; Pillow (matplotlib's own image dependency) writes the GIF.
 
 ``brachiation-animate BAG [--out FILE] [--start T] [--end T] [--speed X] [--estimate]`` does the
 same from any recorded bag; ``brachiation-run`` writes ``animation.gif`` beside its plots.
@@ -31,6 +31,8 @@ from brachiation_model.kinematics import link_points
 LINK_COLOURS = ('#3366cc', '#d9591a', '#339955')   # links 1, 2, 3 (as the markers)
 PALETTE_COLOURS = 64
 TRAIL_SECONDS = 1.5
+TORQUE_ARC_RADII = (0.3, 0.22)     # [m] of the arc arrows around joints 1 and 2
+FULL_SCALE_SWEEP = 1.75 * math.pi  # [rad] arc of a torque at its limit (the faint circle)
 
 
 class AnimationError(ValueError):
@@ -48,7 +50,7 @@ class AnimationOptions:
     speed : float
         Playback speed, > 0 (1: real time).
     fps : float
-        Frames per second of the GIF, in (0, 50].
+        Frames per second of the GIF, in [1, 50] (rounded to a delay of whole 1/100 s).
     estimate : str
         ``'off'`` (ground truth), ``'overlay'`` (estimate dashed over the truth) or ``'only'``.
     width, height : int
@@ -60,17 +62,22 @@ class AnimationOptions:
     start: float | None = None
     end: float | None = None
     speed: float = 1.0
-    fps: float = 12.0
+    fps: float = 12.5
     estimate: str = 'off'
     width: int = 480
     height: int = 360
     title: str = ''
 
+    @property
+    def delay_cs(self) -> int:
+        """Display time of a frame [1/100 s]."""
+        return int(round(100.0 / self.fps))
+
     def __post_init__(self) -> None:
         if not (math.isfinite(self.speed) and self.speed > 0):
             raise AnimationError(f'--speed must be > 0, got {self.speed}')
-        if not (0 < self.fps <= 50):
-            raise AnimationError(f'--fps must be in (0, 50] (GIF frame delays are 1/100 s), '
+        if not (1 <= self.fps <= 50):
+            raise AnimationError(f'--fps must be in [1, 50] (GIF frame delays are whole 1/100 s), '
                                  f'got {self.fps}')
         if self.estimate not in ('off', 'overlay', 'only'):
             raise AnimationError(f"estimate must be 'off', 'overlay' or 'only', got "
@@ -78,13 +85,13 @@ class AnimationOptions:
 
 
 def frame_times(run: RunData, options: AnimationOptions) -> np.ndarray:
-    """Times [s] of the run shown by the frames: every ``speed / fps`` s in the window."""
+    """Times [s] of the run shown by the frames: every ``speed x delay`` s in the window."""
     start = run.t[0] if options.start is None else max(options.start, run.t[0])
     end = run.t[-1] if options.end is None else min(options.end, run.t[-1])
     if end < start:
         raise AnimationError(f'empty time window: --start {options.start} / --end {options.end} '
                              f'lie outside the run ({run.t[0]:g} to {run.t[-1]:g} s)')
-    step = options.speed / options.fps
+    step = options.speed * options.delay_cs / 100.0
     return start + step * np.arange(int(math.floor((end - start) / step + 1e-9)) + 1)
 
 
@@ -131,8 +138,8 @@ class _Scene:
         ax = self.fig.add_axes((0.02, 0.02, 0.96, 0.86))
         reach = params.l1 + max(params.l2, params.l3)
         height = params.l1 + params.l2
-        ax.set_xlim(-1.25 * reach, 1.25 * reach)
-        ax.set_ylim(height - 1.12 * reach, height + 0.3 * reach)
+        ax.set_xlim(-1.15 * reach, 1.15 * reach)
+        ax.set_ylim(height - 1.08 * reach, height + 0.12 * reach)
         ax.set_aspect('equal')
         ax.set_axis_off()
         ax.plot([-2 * reach, 2 * reach], [height, height], color='#555555', lw=3,
@@ -148,13 +155,14 @@ class _Scene:
         self.joints, = ax.plot([], [], 'o', color='#222222', ms=6)
         self.gripper, = ax.plot([], [], 'o', color=LINK_COLOURS[1], ms=8)
         self.estimate = [ax.plot([], [], color='k', lw=1.2, ls='--')[0] for _ in range(3)]
-        self.arcs = [ax.plot([], [], color=c, lw=2)[0] for c in LINK_COLOURS[:2]]
+        self.gauges = [ax.plot([], [], color=c, lw=1, alpha=0.25)[0] for c in LINK_COLOURS[:2]]
+        self.arcs = [ax.plot([], [], color=c, lw=3)[0] for c in LINK_COLOURS[:2]]
         self.heads = [ax.add_patch(Polygon(np.zeros((3, 2)), closed=True, color=c))
                       for c in LINK_COLOURS[:2]]
         self.fig.text(0.02, 0.975, options.title, fontsize=9, va='top', weight='bold')
         self.ax = ax
         self.dynamic = [*self.ghost, self.trail, *self.links, self.joints, self.gripper,
-                        *self.estimate, *self.arcs, *self.heads]
+                        *self.estimate, *self.gauges, *self.arcs, *self.heads]
         for artist in self.dynamic:
             artist.set_animated(True)   # left out of the full draw: drawn per frame
         self.canvas.draw()
@@ -186,11 +194,14 @@ class _Scene:
         self.gripper.set_data([points[2, 0]], [points[2, 1]])
         self.trail.set_data(trail[:, 0], trail[:, 1])
         for k, (centre, link_angle, radius) in enumerate((
-                (points[0], -theta[0], 0.22), (points[1], -(theta[0] + theta[1]), 0.17))):
+                (points[0], -theta[0], TORQUE_ARC_RADII[0]),
+                (points[1], -(theta[0] + theta[1]), TORQUE_ARC_RADII[1]))):
             fraction = min(abs(torque[k]) / self.limits[k], 1.0)
             # positive torque drives its angle up: clockwise in this x-right / y-up view
-            sweep = -math.copysign(fraction * 1.75 * math.pi, torque[k])
+            sweep = -math.copysign(fraction * FULL_SCALE_SWEEP, torque[k])
             arc, head = _arc(centre, radius, link_angle, sweep)
+            track, _ = _arc(centre, radius, link_angle, FULL_SCALE_SWEEP)   # 100 % of the limit
+            self.gauges[k].set_data(track[:, 0], track[:, 1])
             self.arcs[k].set_data(arc[:, 0], arc[:, 1])
             self.heads[k].set_xy(head)
             self.heads[k].set_visible(fraction > 0.01)
@@ -255,8 +266,8 @@ def render_gif(run: RunData, params: RobotParams, path: Path,
         if palette is None:   # one palette for all frames: small files, no colour flicker
             palette = image.quantize(colors=PALETTE_COLOURS, method=Image.Quantize.MEDIANCUT)
         frames.append(image.quantize(palette=palette, dither=Image.Dither.NONE))
-    duration_ms = int(round(1000.0 / options.fps))
-    frames[0].save(path, save_all=True, append_images=frames[1:], duration=duration_ms, loop=0)
+    frames[0].save(path, save_all=True, append_images=frames[1:], duration=10 * options.delay_cs,
+                   loop=0)
     return len(frames)
 
 
