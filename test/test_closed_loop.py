@@ -49,7 +49,7 @@ def test_closed_loop_in_one_executor(tmp_path, domain_id, capsys):
     _check_converged(result.metrics)
     _assert_same_metrics(result.metrics, result.live_metrics)
     assert result.metrics['samples'] == 12001, 'one ground-truth sample per tick from t = 0'
-    for name in ('metrics.json', 'report.md', 'states.png', 'estimation.png'):
+    for name in ('metrics.json', 'report.md', 'states.png', 'estimation.png', 'animation.gif'):
         assert (tmp_path / 'run' / name).is_file(), name
     # the bag is readable by the stand-alone analysis, with the same numbers
     capsys.readouterr()
@@ -62,7 +62,7 @@ def test_closed_loop_in_one_executor(tmp_path, domain_id, capsys):
 def test_closed_loop_as_processes(tmp_path, domain_id):
     scenario = validate_scenario(SHORT)
     result = run_scenario(scenario, tmp_path / 'run', processes=True, progress=False,
-                          domain_id=domain_id, collect=True)
+                          domain_id=domain_id, collect=True, animate=False)
     _check_converged(result.metrics)
     _assert_same_metrics(result.metrics, result.live_metrics)
     for name in ('sim_node', 'estimator_node', 'controller_node'):
@@ -127,7 +127,7 @@ def test_consecutive_runs_in_one_process_do_not_leak_into_each_other(tmp_path, d
         run_scenario(first, tmp_path / 'first', progress=False, domain_id=domain_id,
                      analyse=False, executor_kind=executor_kind)
         result = run_scenario(second, tmp_path / 'second', progress=False, domain_id=domain_id,
-                              executor_kind=executor_kind)
+                              executor_kind=executor_kind, animate=False)
     finally:
         gc.enable()
     run = run_data_from_bag(result.bag_path)

@@ -2,15 +2,13 @@
 applied (no ros2cli needed).
 
 Publishes ``sensor_msgs/JointState`` on ``setpoint`` once (transient local, stamp 0: "apply at
-once"), then waits for two acknowledgements:
-
-1. delivery: ``controller_node``'s subscription has acknowledged the message (DDS reliable
-   acknowledgement, ``Publisher.wait_for_all_acked``);
-2. application: a ``controller_status`` of an active tick tracks the new setpoint. The status
-   carries the tracking error ``e = x_hat - x_d`` and the stamp of the estimate ``x_hat`` it used,
-   so ``x_d = x_hat - e`` is recovered from the ``state_estimate`` with that stamp (angles
-   compared modulo 2 pi, the controller wraps them). The controller has no setpoint
-   acknowledgement message of its own; this is the status showing the new setpoint.
+once") and waits until a ``controller_status`` of an active tick tracks the new setpoint. The
+controller has no setpoint acknowledgement message of its own; its status is the acknowledgement:
+it carries the tracking error ``e = x_hat - x_d`` and the stamp of the estimate ``x_hat`` it used,
+so ``x_d = x_hat - e`` is recovered from the ``state_estimate`` with that stamp (angles compared
+modulo 2 pi, as the controller wraps them). When that does not happen in time, the DDS reliable
+acknowledgement (``Publisher.wait_for_all_acked``) tells "not delivered" from "delivered but not
+applied". (Waiting for that acknowledgement first would cost up to Fast DDS's 3 s heartbeat.)
 
 Exit codes: 0 applied; 2 bad arguments; 3 no ``controller_node`` subscribes to ``setpoint``;
 4 not acknowledged or not applied within ``--timeout`` (e.g. rejected by
@@ -148,31 +146,34 @@ def main(argv: list[str] | None = None) -> int:
             executor.spin_once(timeout_sec=0.05)
         publisher.publish(joint_state_msg(JOINT_NAMES, seconds_to_stamp(0.0), theta))
         sent = time.monotonic()
-        if not publisher.wait_for_all_acked(Duration(seconds=max(deadline - sent, 0.01))):
-            print(f'brachiation-setpoint: {CONTROLLER_NODE} did not acknowledge the setpoint '
-                  f'within {timeout:g} s (raise --timeout)', file=sys.stderr)
-            return EXIT_NOT_APPLIED
-        print(f'setpoint {[round(v, 6) for v in theta]} rad delivered to {CONTROLLER_NODE} '
-              f'(acknowledged in {1e3 * (time.monotonic() - sent):.0f} ms)', flush=True)
+        statuses.clear()   # ticks before the publish cannot show the new setpoint
         while True:
             while statuses:
                 stamp, error = statuses.popleft()
                 positions = estimates.get(stamp)
                 if positions is not None and tracks(theta, positions, error):
-                    print(f'applied: controller_status at t = {stamp:.3f} s tracks it '
-                          f'({1e3 * (time.monotonic() - sent):.0f} ms after sending)')
+                    print(f'setpoint {[round(v, 6) for v in theta]} rad applied by '
+                          f'{CONTROLLER_NODE}: its controller_status of the estimate stamped '
+                          f'{stamp:.3f} s tracks it ({1e3 * (time.monotonic() - sent):.0f} ms '
+                          'after sending)')
                     return EXIT_OK
                 if positions is None and estimates and stamp > next(reversed(estimates)):
                     statuses.appendleft((stamp, error))   # its estimate has not arrived yet
                     break
             if time.monotonic() > deadline:
-                state = (f'last status: mode {last_status[0].mode}, "{last_status[0].message}"'
-                         if last_status else 'no controller_status received')
-                print(f'brachiation-setpoint: delivered, but no controller_status tracked it '
-                      f'within {timeout:g} s ({state}); check the controller log (a rejected '
-                      'setpoint is logged there) and that an estimator runs', file=sys.stderr)
-                return EXIT_NOT_APPLIED
+                break
             executor.spin_once(timeout_sec=0.02)
+        if not publisher.wait_for_all_acked(Duration(seconds=0.5)):
+            print(f'brachiation-setpoint: {CONTROLLER_NODE} did not acknowledge the setpoint '
+                  f'within {timeout:g} s (raise --timeout)', file=sys.stderr)
+        else:
+            state = (f'last status: mode {last_status[0].mode}, "{last_status[0].message}"'
+                     if last_status else 'no controller_status received')
+            print(f'brachiation-setpoint: delivered to {CONTROLLER_NODE}, but no '
+                  f'controller_status tracked it within {timeout:g} s ({state}); check the '
+                  'controller log (a rejected setpoint is logged there) and that an estimator '
+                  'runs', file=sys.stderr)
+        return EXIT_NOT_APPLIED
     finally:
         executor.remove_node(node)
         node.destroy_node()
