@@ -10,9 +10,13 @@
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>brachiation_model</exec_depend>
   <exec_depend>brachiation_common</exec_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>urdfdom_py</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

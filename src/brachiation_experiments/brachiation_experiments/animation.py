@@ -16,7 +16,6 @@ same from any recorded bag; ``brachiation-run`` writes ``animation.gif`` beside 
 """
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from dataclasses import dataclass
@@ -287,13 +286,13 @@ def plant_params_from_bag(bag_path: Path) -> tuple[RobotParams, str]:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``brachiation-animate``; exit 0, or 2 with a message naming the problem."""
-    parser = argparse.ArgumentParser(
-        prog='brachiation-animate', description=__doc__.splitlines()[0],
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog='examples:\n'
-               '  brachiation-animate out/demo/bag                      # out/demo/animation.gif\n'
-               '  brachiation-animate out/demo/bag --out step.gif --start 18 --end 26 --speed 0.5\n'
-               '  brachiation-animate out/demo/bag --estimate           # estimate dashed over truth')
+    from brachiation_common.cli import command_parser
+
+    parser = command_parser('brachiation-animate', __doc__, [
+        ('brachiation-animate out/demo/bag', 'writes out/demo/animation.gif'),
+        ('brachiation-animate out/demo/bag --out step.gif --start 18 --end 26 --speed 0.5',
+         'the step, slowed down'),
+        ('brachiation-animate out/demo/bag --estimate', 'the estimate dashed over the truth')])
     parser.add_argument('bag', type=Path, help='rosbag2 bag directory (MCAP or sqlite3)')
     parser.add_argument('--out', type=Path,
                         help='GIF to write (default: animation.gif beside the bag directory)')

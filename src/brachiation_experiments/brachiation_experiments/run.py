@@ -454,13 +454,12 @@ class _Progress:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``brachiation-run``."""
-    parser = argparse.ArgumentParser(
-        prog='brachiation-run', description=__doc__.split('\n\n')[0].replace('``', ''),
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog='examples:\n'
-               '  brachiation-run setpoint_4 --out out/demo     # the demo of make run\n'
-               '  brachiation-run --list                        # shipped scenarios\n'
-               '  brachiation-run my.yaml --out out/mine --processes')
+    from brachiation_common.cli import command_parser
+
+    parser = command_parser('brachiation-run', __doc__, [
+        ('brachiation-run setpoint_4 --out out/demo', 'the demo of make run'),
+        ('brachiation-run --list', 'the shipped scenarios'),
+        ('brachiation-run my.yaml --out out/mine --processes', 'each node its own process')])
     parser.add_argument('scenario', nargs='?',
                         help='scenario YAML, or the name of a shipped one (see --list)')
     parser.add_argument('--out', type=Path, help='output directory (required for a run)')

@@ -21,12 +21,12 @@ Examples::
 """
 from __future__ import annotations
 
-import argparse
 import collections
 import math
 import sys
 import time
 
+from brachiation_common.cli import command_parser
 from brachiation_model import JOINT_NAMES, RobotParams, is_passive_equilibrium
 
 EXIT_OK, EXIT_USAGE, EXIT_NO_CONTROLLER, EXIT_NOT_APPLIED = 0, 2, 3, 4
@@ -59,13 +59,10 @@ def tracks(theta, estimate_positions, tracking_error) -> bool:
 
 
 def _parse(argv):
-    parser = argparse.ArgumentParser(
-        prog='brachiation-setpoint', description=__doc__.split('\n\n')[0].replace('``', ''),
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog='examples:\n'
-               '  brachiation-setpoint 0.63 1.26 0.94     # theta1 theta2 theta3 [rad]\n'
-               '  brachiation-setpoint --paper-a 4.5      # [pi/a, 2 pi/a, pi/2 - pi/a]\n'
-               'ROS arguments go after --ros-args (e.g. -r setpoint:=/robot1/setpoint).')
+    parser = command_parser('brachiation-setpoint', __doc__, [
+        ('brachiation-setpoint 0.63 1.26 0.94', 'theta1 theta2 theta3 [rad]'),
+        ('brachiation-setpoint --paper-a 4.5', '[pi/a, 2 pi/a, pi/2 - pi/a]')],
+        note='ROS arguments go after --ros-args (e.g. -r setpoint:=/robot1/setpoint).')
     parser.add_argument('theta', nargs='*', type=float, metavar='THETA',
                         help='three joint angles theta1 theta2 theta3 [rad]')
     parser.add_argument('--paper-a', type=float, metavar='A',

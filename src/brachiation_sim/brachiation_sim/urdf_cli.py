@@ -14,10 +14,10 @@ Examples::
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
+from brachiation_common.cli import command_parser
 from brachiation_model.urdf import robot_urdf
 from brachiation_sim.simulator import SimConfig
 
@@ -30,10 +30,9 @@ def default_urdf() -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``brachiation-urdf``; exit 0, 1 (``--check``: out of date) or 2 (I/O)."""
-    parser = argparse.ArgumentParser(
-        prog='brachiation-urdf', description=__doc__.splitlines()[0],
-        epilog='example: brachiation-urdf --out config/brachiation.urdf',
-        formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = command_parser('brachiation-urdf', __doc__, [
+        ('brachiation-urdf --out config/brachiation.urdf', 'regenerate the shipped file'),
+        ('brachiation-urdf --check config/brachiation.urdf', 'exit 1 when it is out of date')])
     group = parser.add_mutually_exclusive_group()
     group.add_argument('--out', type=Path, help='write the URDF to this file (default: stdout)')
     group.add_argument('--check', type=Path, metavar='FILE',
