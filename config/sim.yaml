@@ -38,3 +38,7 @@ sim_node:
     autostart: true  # start stepping at once (false: wait for the ~/start service) [-]
     end_time: 0.0  # stop stepping at this simulated time; 0: never [s]
     lockstep_resend_period: 0.2  # lockstep: re-send the last measurement while no command came [s]
+    markers:
+      enabled: true  # publish the robot as a MarkerArray on robot_markers [-]
+      rate: 30.0  # marker arrays per second of simulated time [Hz]
+      trail_duration: 2.0  # length of the free gripper's trail in the markers; 0: none [s]

@@ -19,6 +19,7 @@ import rclpy
 import yaml
 from std_srvs.srv import Trigger
 
+from brachiation_experiments.progress import Progress
 from brachiation_experiments.scenario import Scenario
 from brachiation_experiments.scenario_parameters import nested_parameters, parameter_overrides
 
@@ -36,7 +37,11 @@ TOPIC_TYPES = {
     'controller_status': 'brachiation_msgs/msg/ControllerStatus',
     'effort_controller/commands': 'std_msgs/msg/Float64MultiArray',
     'setpoint': 'sensor_msgs/msg/JointState',
+    'robot_markers': 'visualization_msgs/msg/MarkerArray',
+    'robot_description': 'std_msgs/msg/String',
 }
+# Published once (transient local) by a node that starts after the recorder.
+LATCHED_TOPICS = ('robot_description',)
 # Matched subscribers each loop topic needs before the simulation starts (recorder included).
 REQUIRED_SUBSCRIBERS = {'joint_states': 2, 'ground_truth/joint_states': 1, 'state_estimate': 2,
                         'effort_controller/commands': 3, 'controller_status': 1,
@@ -208,21 +213,21 @@ def spin_until_end(scenario: Scenario, executor, loop: Loop, sim_clock: SimClock
                    progress: bool, stop: StopRequest) -> None:
     started = time.monotonic()
     last_change, last_time = started, -1.0
-    next_report = 0.1
-    while not sim_clock.reached.done():
-        stop.check(f'at t = {sim_clock.time:.3f} s')
-        executor.spin_until_future_complete(sim_clock.reached, timeout_sec=SPIN_SLICE)
-        now = time.monotonic()
-        if sim_clock.time != last_time:
-            last_change, last_time = now, sim_clock.time
-        elif now - last_change > 10.0:
-            loop.check_alive()
-            raise RunError(f'the loop stalled at t = {sim_clock.time:.3f} s')
-        if progress and sim_clock.time >= next_report * scenario.duration:
-            wall = now - started
-            print(f'  {scenario.name}: t = {sim_clock.time:6.2f} / {scenario.duration:g} s '
-                  f'({wall:5.1f} s wall, x{sim_clock.time / max(wall, 1e-9):.2f} real time)',
-                  flush=True)
-            next_report += 0.1
-        if loop.processes and int(now) != int(now - SPIN_SLICE):
-            loop.check_alive()
+    bar = Progress(scenario.name, scenario.duration) if progress else None
+    try:
+        while not sim_clock.reached.done():
+            stop.check(f'at t = {sim_clock.time:.3f} s')
+            executor.spin_until_future_complete(sim_clock.reached, timeout_sec=SPIN_SLICE)
+            now = time.monotonic()
+            if sim_clock.time != last_time:
+                last_change, last_time = now, sim_clock.time
+            elif now - last_change > 10.0:
+                loop.check_alive()
+                raise RunError(f'the loop stalled at t = {sim_clock.time:.3f} s')
+            if bar is not None:
+                bar.update(sim_clock.time, now - started)
+            if loop.processes and int(now) != int(now - SPIN_SLICE):
+                loop.check_alive()
+    finally:
+        if bar is not None:
+            bar.close()

@@ -3,11 +3,17 @@
 Starts the simulator, estimator and controller nodes (one process with a SingleThreadedExecutor by
 default; ``--processes`` runs each node as its own process, the way ``ros2 run`` would), plays the
 scenario's setpoint schedule, records every loop topic to ``DIR/bag`` (rosbag2, MCAP), stops at
-the scenario's end, then analyses the bag: ``DIR/metrics.json``, ``DIR/report.md``, ``DIR/*.png``.
+the scenario's end, then analyses the bag: ``DIR/metrics.json``, ``DIR/report.md``, ``DIR/*.png``
+and the animation of the robot ``DIR/animation.gif``.
+
+Examples::
+
+    brachiation-run setpoint_4 --out out/demo        # the demo (make run)
+    brachiation-run --list                           # the shipped scenarios
+    brachiation-run my_scenario.yaml --out out/mine --processes
 """
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import sys
@@ -18,7 +24,7 @@ from pathlib import Path
 import rclpy
 
 from brachiation_common.executors import EXECUTOR_KINDS, make_executor
-from brachiation_experiments.graph import (TOPIC_TYPES, Loop, RunError, RunInterrupted, SimClock,
+from brachiation_experiments.graph import (LATCHED_TOPICS, TOPIC_TYPES, Loop, RunError, RunInterrupted, SimClock,
                                            StopRequest, call_start, collector_node,
                                            spin_until_end, wait_for_graph)
 from brachiation_experiments.scenario import Scenario, ScenarioError, load_scenario
@@ -30,11 +36,9 @@ __all__ = ['RunError', 'RunInterrupted', 'RunResult', 'find_scenario', 'main', '
 SCENARIO_DIR_ENV = 'BRACHIATION_SCENARIOS'
 
 
-def find_scenario(name_or_path: str) -> Path:
-    """A scenario file from a path or a bare name in the shipped ``config/scenarios``."""
-    path = Path(name_or_path)
-    if path.is_file():
-        return path
+def scenario_dirs() -> list[Path]:
+    """Where bare scenario names are looked up: ``$BRACHIATION_SCENARIOS``, the repository's
+    ``config/scenarios``, the installed package's share directory (in this order)."""
     candidates = []
     if os.environ.get(SCENARIO_DIR_ENV):
         candidates.append(Path(os.environ[SCENARIO_DIR_ENV]))
@@ -45,11 +49,38 @@ def find_scenario(name_or_path: str) -> Path:
                           / 'config' / 'scenarios')
     except (ImportError, LookupError, ValueError, OSError):  # no ament index (plain venv)
         pass
+    return candidates
+
+
+def find_scenario(name_or_path: str) -> Path:
+    """A scenario file from a path or a bare name in the shipped ``config/scenarios``."""
+    path = Path(name_or_path)
+    if path.is_file():
+        return path
+    candidates = scenario_dirs()
     for directory in candidates:
         for candidate in (directory / name_or_path, directory / f'{name_or_path}.yaml'):
             if candidate.is_file():
                 return candidate
-    raise ScenarioError(f'scenario {name_or_path!r} not found (looked in {candidates})')
+    raise ScenarioError(f'scenario {name_or_path!r} not found (looked in '
+                        f'{[str(c) for c in candidates]}); brachiation-run --list shows the '
+                        'shipped ones, or give a path to a YAML file')
+
+
+def list_scenarios() -> list[tuple[str, str, Path]]:
+    """``(name, one-line description, file)`` of every scenario found by name, first dir wins."""
+    found: dict[str, tuple[str, str, Path]] = {}
+    for directory in scenario_dirs():
+        for path in sorted(directory.glob('*.yaml')) if directory.is_dir() else []:
+            if path.stem in found:
+                continue
+            try:
+                scenario = load_scenario(path)
+                found[path.stem] = (path.stem, scenario.description.splitlines()[0]
+                                    if scenario.description else '', path)
+            except ScenarioError as error:
+                found[path.stem] = (path.stem, f'INVALID: {error}', path)
+    return sorted(found.values())
 
 
 @dataclass
@@ -70,8 +101,11 @@ class RunResult:
 def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
                  progress: bool = True, domain_id: int | None = None,
                  analyse: bool = True, executor_kind: str = 'events',
-                 collect: bool = False) -> RunResult:
+                 collect: bool = False, animate: bool = True) -> RunResult:
     """Run ``scenario`` end to end; write the bag and (``analyse``) the metrics and report.
+
+    ``animate`` (with ``analyse``) also writes ``animation.gif``. ``progress`` shows a progress
+    bar on a terminal and plain lines otherwise.
 
     ``executor_kind`` is ``'events'`` (rclpy's experimental EventsExecutor: the default, several
     times faster here) or ``'single'`` (rclpy's SingleThreadedExecutor, the reference: both give
@@ -94,7 +128,7 @@ def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
         rclpy.init(context=context, domain_id=domain_id,
                    signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         executor = make_executor(executor_kind, context)
-        recorder = BagRecorder(bag_path, TOPIC_TYPES, context=context)
+        recorder = BagRecorder(bag_path, TOPIC_TYPES, context=context, latched=LATCHED_TOPICS)
         executor.add_node(recorder)
         collector = collector_node(context) if collect else None
         if collector is not None:
@@ -140,26 +174,49 @@ def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
         if analyse:
             from brachiation_experiments.report import write_run_outputs
 
-            metrics = write_run_outputs(scenario, bag_path, out_dir, wall_time_s=wall)
+            metrics = write_run_outputs(scenario, bag_path, out_dir, wall_time_s=wall,
+                                        animate=animate)
         return RunResult(out_dir, bag_path, metrics, wall, live_metrics)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``brachiation-run``."""
-    parser = argparse.ArgumentParser(prog='brachiation-run', description=__doc__.splitlines()[0])
-    parser.add_argument('scenario', help='scenario YAML, or the name of a shipped one')
-    parser.add_argument('--out', required=True, type=Path, help='output directory')
+    from brachiation_common.cli import command_parser
+
+    parser = command_parser('brachiation-run', __doc__, [
+        ('brachiation-run setpoint_4 --out out/demo', 'the demo of make run'),
+        ('brachiation-run --list', 'the shipped scenarios'),
+        ('brachiation-run my.yaml --out out/mine --processes', 'each node its own process')])
+    parser.add_argument('scenario', nargs='?',
+                        help='scenario YAML, or the name of a shipped one (see --list)')
+    parser.add_argument('--out', type=Path, help='output directory (required for a run)')
+    parser.add_argument('--list', action='store_true',
+                        help='list the scenarios found by name, with their descriptions, and exit')
+    parser.add_argument('--no-animation', action='store_true',
+                        help='do not render animation.gif (saves about 10-20 s for 40 s runs)')
     parser.add_argument('--processes', action='store_true',
                         help='run each node in its own process (as ros2 run would)')
     parser.add_argument('--executor', choices=EXECUTOR_KINDS, default='events',
                         help="'events': rclpy's experimental EventsExecutor (default, faster); "
                              "'single': SingleThreadedExecutor (the reference)")
-    parser.add_argument('--quiet', action='store_true', help='no progress lines')
+    parser.add_argument('--quiet', action='store_true', help='no progress bar or lines')
     args = parser.parse_args(argv)
+    if args.list:
+        scenarios = list_scenarios()
+        width = max((len(name) for name, _, _ in scenarios), default=0)
+        for name, description, _ in scenarios:
+            print(f'{name:<{width}}  {description}')
+        return 0
+    if args.scenario is None or args.out is None:
+        parser.print_usage(sys.stderr)
+        print('brachiation-run: give a SCENARIO and --out DIR, e.g. brachiation-run setpoint_4 '
+              '--out out/demo (brachiation-run --list shows the scenarios)', file=sys.stderr)
+        return 2
     try:
         scenario = load_scenario(find_scenario(args.scenario))
         result = run_scenario(scenario, args.out, processes=args.processes,
-                              progress=not args.quiet, executor_kind=args.executor)
+                              progress=not args.quiet, executor_kind=args.executor,
+                              animate=not args.no_animation)
     except RunInterrupted as error:
         print(f'brachiation-run: {error}; the nodes were stopped and {args.out / "bag"} closed '
               '(readable with brachiation-analyze)', file=sys.stderr)
@@ -170,8 +227,8 @@ def main(argv: list[str] | None = None) -> int:
     from brachiation_experiments.analyze import format_metrics_table
 
     print(format_metrics_table(result.metrics))
-    print(f'wrote {result.out_dir}/ (bag/, metrics.json, report.md, plots) '
-          f'in {result.wall_time_s:.1f} s')
+    print(f'wrote {result.out_dir}/ (bag/, metrics.json, report.md, plots'
+          f'{"" if args.no_animation else ", animation.gif"}) in {result.wall_time_s:.1f} s')
     return 0
 
 
