@@ -341,7 +341,7 @@ def test_unreadable_bag_exits_2(tmp_path, capsys):
 def test_topics_constant_and_read_messages_filtering(tmp_path):
     assert set(REQUIRED_TOPICS) <= set(TOPICS)
     assert {'joint_states', 'state_estimate', 'estimated_joint_states', 'controller_status',
-            'effort_controller/commands', '/clock'} <= set(TOPICS)
+            'effort_controller/commands', 'robot_markers'} <= set(TOPICS)
     bag = tmp_path / 'run'
     write_run_bag(bag, 'mcap', with_optional=False)
     assert list(read_messages(bag, ['no_such_topic'])) == []

@@ -26,6 +26,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+from brachiation_common import topics
 from brachiation_common.conversions import (MessageError, efforts_msg, joint_positions,
                                             joint_positions_velocities, seconds_to_stamp,
                                             set_stamp, stamp_to_seconds)
@@ -126,19 +127,19 @@ class ControllerNode(Node):
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.reset()
 
-        self._cmd_pub = self.create_publisher(Float64MultiArray, 'effort_controller/commands',
+        self._cmd_pub = self.create_publisher(Float64MultiArray, topics.EFFORT_COMMANDS,
                                               LOOP_PUBLISHER_QOS)
-        self._status_pub = self.create_publisher(ControllerStatus, 'controller_status',
+        self._status_pub = self.create_publisher(ControllerStatus, topics.CONTROLLER_STATUS,
                                                  LOOP_PUBLISHER_QOS)
         # Preallocated messages of an active tick, refilled in place (see status_msg).
         self._command = Float64MultiArray()
         self._status = ControllerStatus()
         if settings.estimate_input == 'state_estimate':
-            self.create_subscription(StateEstimate, 'state_estimate', self._on_estimate, LOOP_QOS)
+            self.create_subscription(StateEstimate, topics.STATE_ESTIMATE, self._on_estimate, LOOP_QOS)
         else:
-            self.create_subscription(JointState, 'estimated_joint_states', self._on_estimate,
+            self.create_subscription(JointState, topics.ESTIMATED_JOINT_STATES, self._on_estimate,
                                      LOOP_QOS)
-        self.create_subscription(JointState, 'setpoint', self._on_setpoint, SETPOINT_QOS)
+        self.create_subscription(JointState, topics.SETPOINT, self._on_setpoint, SETPOINT_QOS)
         if settings.use_default_setpoint:
             self._apply_setpoint(np.array(settings.default_setpoint, dtype=float))
         if not self._tick_on_estimate:

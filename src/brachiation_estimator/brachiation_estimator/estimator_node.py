@@ -22,6 +22,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
+from brachiation_common import topics
 from brachiation_common.conversions import (MessageError, efforts_from_msg, joint_positions,
                                             stamp_to_seconds)
 from brachiation_common.model_parameters import model_parameter_specs, robot_params_from
@@ -132,12 +133,12 @@ class EstimatorNode(Node):
         self.reset()
         # The command subscription is created first: within one executor wake-up it is served
         # before a measurement that arrived at the same time.
-        self.create_subscription(Float64MultiArray, 'effort_controller/commands',
+        self.create_subscription(Float64MultiArray, topics.EFFORT_COMMANDS,
                                  self._on_command, LOOP_QOS)
-        self.create_subscription(JointState, 'joint_states', self._on_joint_states, LOOP_QOS)
-        self._estimate_pub = self.create_publisher(StateEstimate, 'state_estimate',
+        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, LOOP_QOS)
+        self._estimate_pub = self.create_publisher(StateEstimate, topics.STATE_ESTIMATE,
                                                    LOOP_PUBLISHER_QOS)
-        self._joint_pub = self.create_publisher(JointState, 'estimated_joint_states',
+        self._joint_pub = self.create_publisher(JointState, topics.ESTIMATED_JOINT_STATES,
                                                 LOOP_PUBLISHER_QOS)
         self._messages = EstimateMessages()
         self.create_service(Trigger, '~/reset', self._on_reset)

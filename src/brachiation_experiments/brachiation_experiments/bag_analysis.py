@@ -32,36 +32,20 @@ from typing import Sequence
 import numpy as np
 from rosbags.rosbag2 import Reader
 
+from brachiation_common import topics
+from brachiation_common.topics import CONTROLLER_STATUS, GROUND_TRUTH, SETPOINT, STATE_ESTIMATE
 from brachiation_experiments.analysis import RunData
 from brachiation_experiments.bagio import BagError, typestore
 from brachiation_model import JOINT_NAMES
 from brachiation_model.paper import Setpoint
 
-GROUND_TRUTH = 'ground_truth/joint_states'
-SETPOINT = 'setpoint'
-STATE_ESTIMATE = 'state_estimate'
-CONTROLLER_STATUS = 'controller_status'
-
-#: Topics a run records (relative names resolve in the recorder's namespace). Analysis needs
-#: :data:`REQUIRED_TOPICS`; the estimate and the status are used when present; the rest
-#: (measurement, estimate as JointState, effort commands, /clock) are for inspection.
-TOPICS = (
-    GROUND_TRUTH,
-    'joint_states',
-    STATE_ESTIMATE,
-    'estimated_joint_states',
-    CONTROLLER_STATUS,
-    'effort_controller/commands',
-    SETPOINT,
-    '/clock',
-)
+#: Topics a run records (:mod:`brachiation_common.topics`; relative names resolve in the
+#: recorder's namespace). Analysis needs :data:`REQUIRED_TOPICS`; the estimate and the status are
+#: used when present; the rest are for inspection.
+TOPICS = tuple(topics.recorded_types())
 REQUIRED_TOPICS = (GROUND_TRUTH, SETPOINT)
-MESSAGE_TYPES = {
-    GROUND_TRUTH: 'sensor_msgs/msg/JointState',
-    SETPOINT: 'sensor_msgs/msg/JointState',
-    STATE_ESTIMATE: 'brachiation_msgs/msg/StateEstimate',
-    CONTROLLER_STATUS: 'brachiation_msgs/msg/ControllerStatus',
-}
+MESSAGE_TYPES = {name: topics.by_name(name).type
+                 for name in (GROUND_TRUTH, SETPOINT, STATE_ESTIMATE, CONTROLLER_STATUS)}
 MODE_ACTIVE = 1  # brachiation_msgs/ControllerStatus.MODE_ACTIVE
 
 

@@ -19,6 +19,7 @@ import rclpy
 import yaml
 from std_srvs.srv import Trigger
 
+from brachiation_common import topics
 from brachiation_experiments.progress import Progress
 from brachiation_experiments.scenario import Scenario
 from brachiation_experiments.scenario_parameters import nested_parameters, parameter_overrides
@@ -28,24 +29,10 @@ NODE_MODULES = {
     'estimator_node': 'brachiation_estimator.estimator_node',
     'controller_node': 'brachiation_control.controller_node',
 }
-# What a run records: topic -> type.
-TOPIC_TYPES = {
-    'ground_truth/joint_states': 'sensor_msgs/msg/JointState',
-    'joint_states': 'sensor_msgs/msg/JointState',
-    'state_estimate': 'brachiation_msgs/msg/StateEstimate',
-    'estimated_joint_states': 'sensor_msgs/msg/JointState',
-    'controller_status': 'brachiation_msgs/msg/ControllerStatus',
-    'effort_controller/commands': 'std_msgs/msg/Float64MultiArray',
-    'setpoint': 'sensor_msgs/msg/JointState',
-    'robot_markers': 'visualization_msgs/msg/MarkerArray',
-    'robot_description': 'std_msgs/msg/String',
-}
-# Published once (transient local) by a node that starts after the recorder.
-LATCHED_TOPICS = ('robot_description',)
-# Matched subscribers each loop topic needs before the simulation starts (recorder included).
-REQUIRED_SUBSCRIBERS = {'joint_states': 2, 'ground_truth/joint_states': 1, 'state_estimate': 2,
-                        'effort_controller/commands': 3, 'controller_status': 1,
-                        'estimated_joint_states': 1, 'setpoint': 2}
+# What a run records (topic -> type), and what must be connected before it starts.
+TOPIC_TYPES = topics.recorded_types()
+LATCHED_TOPICS = topics.latched_topics()
+REQUIRED_SUBSCRIBERS = topics.required_subscribers()
 
 
 class RunError(RuntimeError):
@@ -88,7 +75,8 @@ def collector_node(context):
 
     node = rclpy.create_node('run_collector', context=context)
     node.messages = {}
-    for topic in ('ground_truth/joint_states', 'setpoint', 'state_estimate', 'controller_status'):
+    for topic in (topics.GROUND_TRUTH, topics.SETPOINT, topics.STATE_ESTIMATE,
+                  topics.CONTROLLER_STATUS):
         node.messages[topic] = []
         node.create_subscription(message_class(TOPIC_TYPES[topic]), topic,
                                  node.messages[topic].append,
@@ -198,7 +186,7 @@ class SimClock:
         self.end = end   # [s]
         self.reached = Future()
         self._to_seconds = stamp_to_seconds
-        node.create_subscription(ClockMsg, '/clock', self._on_clock, 10)
+        node.create_subscription(ClockMsg, topics.CLOCK, self._on_clock, 10)
 
     def _on_clock(self, msg) -> None:
         self.time = self._to_seconds(msg.clock)

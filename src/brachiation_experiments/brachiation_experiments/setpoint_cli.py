@@ -26,6 +26,7 @@ import math
 import sys
 import time
 
+from brachiation_common import topics
 from brachiation_common.cli import command_parser
 from brachiation_model import JOINT_NAMES, RobotParams, is_passive_equilibrium
 
@@ -126,10 +127,10 @@ def main(argv: list[str] | None = None) -> int:
         if msg.mode == ControllerStatus.MODE_ACTIVE:
             statuses.append((stamp_to_seconds(msg.header.stamp), list(msg.tracking_error)))
 
-    node.create_subscription(StateEstimate, 'state_estimate', on_estimate, LOOP_QOS)
-    node.create_subscription(JointState, 'estimated_joint_states', on_estimate, LOOP_QOS)
-    node.create_subscription(ControllerStatus, 'controller_status', on_status, LOOP_QOS)
-    publisher = node.create_publisher(JointState, 'setpoint', SETPOINT_QOS)
+    node.create_subscription(StateEstimate, topics.STATE_ESTIMATE, on_estimate, LOOP_QOS)
+    node.create_subscription(JointState, topics.ESTIMATED_JOINT_STATES, on_estimate, LOOP_QOS)
+    node.create_subscription(ControllerStatus, topics.CONTROLLER_STATUS, on_status, LOOP_QOS)
+    publisher = node.create_publisher(JointState, topics.SETPOINT, SETPOINT_QOS)
     topic = publisher.topic_name
     deadline = time.monotonic() + timeout
     try:

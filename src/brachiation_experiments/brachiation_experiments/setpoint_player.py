@@ -15,6 +15,7 @@ import sys
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
+from brachiation_common import topics
 from brachiation_common.conversions import joint_state_msg, seconds_to_stamp
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import NodeParameterError, ParameterSpec, declare_parameters
@@ -65,7 +66,7 @@ class SetpointPlayer(Node):
         self.schedule = schedule if schedule is not None else schedule_from_parameters(values)
         use_zero = values['sim_time_origin'] if sim_time_origin is None else sim_time_origin
         origin = 0.0 if use_zero else self.get_clock().now().nanoseconds * 1e-9
-        self._pub = self.create_publisher(JointState, 'setpoint', SETPOINT_QOS)
+        self._pub = self.create_publisher(JointState, topics.SETPOINT, SETPOINT_QOS)
         for setpoint in self.schedule:
             self._pub.publish(setpoint_msg(setpoint, origin))
         self.get_logger().info(f'published {len(self.schedule)} setpoints')

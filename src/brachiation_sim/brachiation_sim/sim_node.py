@@ -37,6 +37,7 @@ from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
+from brachiation_common import topics
 from brachiation_common.conversions import seconds_to_stamp, set_stamp
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import config_from_values, declare_parameters, parameter_specs
@@ -89,12 +90,12 @@ class SimNode(Node):
         # Stamps: lockstep runs on its own time from 0; real time starts at the node's clock.
         self._time_origin = 0.0 if lockstep else self.get_clock().now().nanoseconds * 1e-9
 
-        self._state_pub = self.create_publisher(JointState, 'joint_states', LOOP_PUBLISHER_QOS)
-        self._truth_pub = self.create_publisher(JointState, 'ground_truth/joint_states',
+        self._state_pub = self.create_publisher(JointState, topics.JOINT_STATES, LOOP_PUBLISHER_QOS)
+        self._truth_pub = self.create_publisher(JointState, topics.GROUND_TRUTH,
                                                 LOOP_PUBLISHER_QOS)
-        self._clock_pub = self.create_publisher(ClockMsg, '/clock', 10)
-        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_subscription(Float64MultiArray, 'effort_controller/commands',
+        self._clock_pub = self.create_publisher(ClockMsg, topics.CLOCK, 10)
+        self._diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
+        self.create_subscription(Float64MultiArray, topics.EFFORT_COMMANDS,
                                  self._on_command, LOOP_QOS)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(Trigger, '~/start', self._on_start)
@@ -115,14 +116,14 @@ class SimNode(Node):
         else:
             self.create_timer(self.config.step_size, self._realtime_step, clock=self._wall)
         self.create_timer(1.0, self._publish_diagnostics, clock=self._wall)
-        self._description_pub = self.create_publisher(String, 'robot_description', LATCHED_QOS)
+        self._description_pub = self.create_publisher(String, topics.ROBOT_DESCRIPTION, LATCHED_QOS)
         self._description_pub.publish(
             String(data=robot_urdf(self.config.plant)))
         self._markers = None
         if settings.markers_enabled:
             self._markers = MarkerSampler(self.config.plant, settings.markers_rate,
                                           settings.markers_trail_duration)
-            self._marker_pub = self.create_publisher(MarkerArray, 'robot_markers', 10)
+            self._marker_pub = self.create_publisher(MarkerArray, topics.ROBOT_MARKERS, 10)
             if not lockstep:  # a timer of its own: never inside the control step
                 self.create_timer(self._markers.period, self._publish_markers, clock=self._wall)
         if self.running:
