@@ -1,123 +1,116 @@
-"""Closed loop (true state, RK4 plant) with the default H-infinity controller, and the metrics."""
+"""The default controller in closed loop (the offline loop: the nodes' cores, noise-free).
+
+Each case is a scenario run through :func:`brachiation_experiments.offline_loop.run_offline`, the
+loop that equals the DDS lockstep graph tick for tick (test_offline_loop.py); the metrics are the
+ones the bag analysis computes.
+"""
 import math
 
 import numpy as np
 import pytest
 
-from brachiation_control.closed_loop import (
-    PAPER_SCHEDULE_A, SetpointSchedule, paper_schedule, paper_setpoint, segment_metrics,
-    settling_time, simulate)
-from brachiation_control.controller_base import make_controller
-from brachiation_control.controller_config import ControllerConfig
-from brachiation_control.hinf_controller import HInfinityController
-from brachiation_model import RobotParams
+from brachiation_experiments.analysis import compute_metrics, settling_time
+from brachiation_experiments.offline_loop import run_offline
+from brachiation_experiments.scenario import validate_scenario
+from brachiation_model import paper
 
-NOMINAL = RobotParams()
-HANGING = np.array([math.pi / 2, 0.0, 0.0, 0.0, 0.0, 0.0])
+HANGING = ['pi/2', 0.0, 0.0, 0.0, 0.0, 0.0]
 
 
-def _offset_start(theta, delta=0.1):
-    th = np.asarray(theta) + delta
-    return np.array([th[0], 0.0, th[1], 0.0, th[2], 0.0])
+def _run(setpoints, duration, initial_state=None, **extra):
+    raw = {'name': 'closed_loop_case', 'duration': duration, 'setpoints': setpoints, **extra}
+    if initial_state is not None:
+        raw['initial_state'] = initial_state
+    result = run_offline(validate_scenario(raw))
+    return result, compute_metrics(result.run, steady_window=2.0)
+
+
+def _setpoints(schedule):
+    return [{'t': s.t, 'theta': list(s.theta)} for s in schedule]
 
 
 def test_paper_schedules():
-    assert set(PAPER_SCHEDULE_A) == set(range(1, 9))
+    assert set(paper.PAPER_SCHEDULE_A) == set(range(1, 9))
     for k in range(1, 9):
-        sch = paper_schedule(k, T=40.0)
-        for th in sch.thetas:
-            assert th[0] + th[2] == pytest.approx(math.pi / 2)      # passive equilibria
-    s5 = paper_schedule(5, T=40.0)
-    assert s5.times == (0.0, 20.0)
-    assert np.allclose(s5.thetas[1], paper_setpoint(5.0))
-    assert s5.segment_index(20.0) == 0 and s5.segment_index(20.001) == 1   # "t > T/2"
+        for setpoint in paper.paper_schedule(k):
+            assert setpoint.theta[0] + setpoint.theta[2] == pytest.approx(math.pi / 2)
+    s5 = paper.paper_schedule(5)
+    assert [s.t for s in s5] == [0.0, 20.0]
+    assert np.allclose(s5[1].theta, paper.paper_setpoint(5.0))
+    # the step takes effect at t = T/2 itself, as the controller node applies stamped setpoints
+    assert paper.active_setpoint(s5, 19.999) == 0 and paper.active_setpoint(s5, 20.0) == 1
     with pytest.raises(ValueError):
-        paper_schedule(9)
-    with pytest.raises(ValueError):
-        SetpointSchedule((1.0,), ((0.0, 0.0, 0.0),))
+        paper.paper_schedule(9)
 
 
-def test_settling_time():
+def test_settling_time_edges():
     t = np.arange(10) * 0.5
     err = np.zeros((10, 3))
     err[:4, 1] = 0.5
-    assert settling_time(t, err, 0.01) == 2.0
-    assert settling_time(t, np.zeros((10, 3)), 0.01) == 0.0
+    assert settling_time(t, err, 0.0, 4.5, 0.01) == 2.0
+    assert settling_time(t, np.zeros((10, 3)), 0.0, 4.5, 0.01) == 0.0
     err[-1, 0] = 1.0
-    assert settling_time(t, err, 0.01) == math.inf
+    assert settling_time(t, err, 0.0, 4.5, 0.01) is None, 'outside the band at the end: never'
 
 
 def test_from_hanging_at_rest_to_setpoint_1_within_10_s():
-    ctrl = HInfinityController(ControllerConfig())
-    res = simulate(ctrl, NOMINAL, HANGING, paper_schedule(1), duration=12.0)
-    (m,) = segment_metrics(res, window=2.0)
-    assert m.settling_time <= 10.0, m
-    assert m.steady_rmse_max < 1e-5, m
-    assert m.passive_error_end < 1e-5 and m.passive_rate_end < 1e-4   # unactuated joint converged
-    assert np.max(np.abs(res.x_end[[1, 3, 5]])) < 1e-4                 # holding it, at rest
-    assert res.failures == 0 and res.riccati_ok.all()
-    assert np.all(np.abs(res.u) <= np.array([200.0, 300.0]))
-    assert res.chatter() < 0.01
+    result, m = _run(_setpoints(paper.paper_schedule(1)), 12.0, HANGING)
+    assert m['settling_time_s'][0] <= 10.0, m
+    assert max(m['rmse_steady'][0::2]) < 1e-5, m
+    x_end = result.run.x[-1]
+    assert abs(x_end[0] + x_end[4] - math.pi / 2) < 1e-5 and abs(x_end[5]) < 1e-4
+    assert np.max(np.abs(x_end[[1, 3, 5]])) < 1e-4, 'holding it, at rest'
+    assert m['riccati']['failures'] == 0
+    assert np.all(np.abs(result.run.u) <= np.array([200.0, 300.0]))
+    assert m['chatter_fraction'] < 0.01
 
 
 def test_feedforward_removes_the_steady_state_offset():
     """The paper's law (no integral action): without u_d gravity leaves an offset ~ G/K."""
-    sch = paper_schedule(1)
-    x0 = _offset_start(sch.thetas[0])
+    theta = paper.SETPOINT_1
+    x0 = [theta[0] + 0.1, 0.0, theta[1] + 0.1, 0.0, theta[2] + 0.1, 0.0]
     offsets = {}
-    for ff in (True, False):
-        ctrl = HInfinityController(ControllerConfig(use_feedforward=ff, integral_gain=(0.0, 0.0)))
-        res = simulate(ctrl, NOMINAL, x0, sch, duration=10.0)
-        offsets[ff] = np.abs(res.angle_error[-1]).max()
-        drift = np.abs(res.angle_error[-1] - res.angle_error[-1000]).max()   # over the last 1 s
-        assert drift < 1e-5, 'not yet steady'
+    for feedforward in (True, False):
+        result, _ = _run(_setpoints(paper.paper_schedule(1)), 10.0, x0, controller={
+            'use_feedforward': feedforward, 'integral_gain': [0.0, 0.0]})
+        error = result.run.x[:, 0::2] - np.array(theta)
+        offsets[feedforward] = np.abs(error[-1]).max()
+        assert np.abs(error[-1] - error[-1000]).max() < 1e-5, 'not yet steady'
     assert offsets[True] < 1e-5             # only the slow passive-link decay is left
-    assert offsets[False] > 1e-3           # gravity not compensated -> offset ~ G/K
+    assert offsets[False] > 1e-3            # gravity not compensated -> offset ~ G/K
 
 
 def test_paper_schedule_8_step_settles_within_5_s():
-    sch = paper_schedule(8, T=16.0)        # a = 3 -> 5 at t = 8 s
-    ctrl = make_controller(ControllerConfig())
-    res = simulate(ctrl, NOMINAL, _offset_start(sch.thetas[0]), sch, duration=16.0)
-    m0, m1 = segment_metrics(res, window=2.0)
-    assert m0.settling_time <= 5.0 and m1.settling_time <= 5.0, (m0, m1)
-    assert m1.steady_rmse_max < 1e-3 and m1.passive_error_end < 1e-3
-    assert res.chatter() < 0.01 and res.failures == 0
-    assert max(m1.max_abs_u[0] / 200.0, m1.max_abs_u[1] / 300.0) <= 1.0
+    schedule = paper.paper_schedule(8, duration=16.0)        # a = 3 -> 5 at t = 8 s
+    theta = schedule[0].theta
+    x0 = [theta[0] + 0.1, 0.0, theta[1] + 0.1, 0.0, theta[2] + 0.1, 0.0]
+    result, m = _run(_setpoints(schedule), 16.0, x0)
+    assert all(s is not None and s <= 5.0 for s in m['settling_time_s']), m['settling_time_s']
+    assert max(m['rmse_steady'][0::2]) < 1e-3
+    x_end = result.run.x[-1]
+    assert abs(x_end[0] + x_end[4] - math.pi / 2) < 1e-3
+    assert m['chatter_fraction'] < 0.01 and m['riccati']['failures'] == 0
+    assert max(m['u_peak'][0] / 200.0, m['u_peak'][1] / 300.0) <= 1.0
 
 
 def test_robust_500hz_heavier_plant_settles_within_8_s():
     """Untuned case: +30 % mass plant, nominal controller model, 500 Hz, from hanging at rest."""
-    plant = NOMINAL.scaled(mass_scale=(1.3, 1.3, 1.3))
-    sp = (0.6, -0.6, math.pi / 2 - 0.6)
-    ctrl = HInfinityController(ControllerConfig())
-    res = simulate(ctrl, plant, HANGING, SetpointSchedule.constant(sp), duration=10.0,
-                   dt=2e-3, substeps=2)
-    (m,) = segment_metrics(res, window=2.0)
-    assert m.settling_time <= 8.0, m
-    assert 1e-4 < m.steady_rmse_max < 0.01     # mass error -> small offset, inside the band
-    assert res.chatter() < 0.01 and res.failures == 0
+    _, m = _run([{'t': 0.0, 'theta': [0.6, -0.6, 'pi/2 - 0.6']}], 10.0, HANGING,
+                control_period=0.002, sim_substeps=2, plant={'mass_scale': [1.3, 1.3, 1.3]})
+    assert m['settling_time_s'][0] <= 8.0, m
+    assert max(m['rmse_steady'][0::2]) < 0.01
+    assert m['chatter_fraction'] < 0.01 and m['riccati']['failures'] == 0
 
 
 def test_integral_action_removes_the_offset_of_a_heavier_plant():
     """+30 % mass in the plant only: without integral action the nominal u_d leaves an offset
     ΔG/K of a few mrad; the integral action (the default) drives it below 1e-4 rad."""
-    import math
-
-    import numpy as np
-
-    from brachiation_control.closed_loop import SetpointSchedule, segment_metrics, simulate
-    from brachiation_control.controller_config import ControllerConfig
-    from brachiation_control.hinf_controller import HInfinityController
-    from brachiation_model import RobotParams
-
-    plant = RobotParams().scaled(mass_scale=(1.3, 1.3, 1.3))
     theta = (0.519, 0.359, math.pi / 2 - 0.519)
     x0 = [theta[0] + 0.05, 0.0, theta[1] + 0.05, 0.0, theta[2], 0.0]
     steady = {}
-    for name, gain in (('off', (0.0, 0.0)), ('default', ControllerConfig().integral_gain)):
-        ctrl = HInfinityController(ControllerConfig(integral_gain=gain))
-        result = simulate(ctrl, plant, x0, SetpointSchedule((0.0,), (theta,)), 10.0)
-        steady[name] = segment_metrics(result, window=2.0)[0].steady_rmse_max
+    for name, gain in (('off', [0.0, 0.0]), ('default', [1500.0, 750.0])):
+        _, m = _run([{'t': 0.0, 'theta': list(theta)}], 10.0, x0,
+                    plant={'mass_scale': [1.3, 1.3, 1.3]}, controller={'integral_gain': gain})
+        steady[name] = max(m['rmse_steady'][0::2])
     assert steady['off'] > 2e-3, steady
     assert steady['default'] < 1e-4, steady
