@@ -7,6 +7,13 @@ recorded run (PD on the estimate from hanging down to setpoint 1, 1 kHz, sigma =
 noise) in the same process; times are the best of several repetitions, in microseconds per
 sample. Also measured: the error and cost of the Phi approximation and of Q_d.
 
+Per-step distributions (``make bench`` merges them into ``bench/results.json``):
+``estimator_step_us_p50/p99`` is one :meth:`StateEstimator.advance` call (what estimator_node
+does per measurement: validation, policy, innovation gate, prediction and update);
+``filter_step_us_p50/p99`` one ``update`` + ``predict`` of the filter class; ``reference`` is the
+recursion as it was before the fast path (the pure functions :func:`hinf_update` +
+:func:`hinf_predict`, which the class used to call), ``baseline`` the textbook form below.
+
 Baseline = the same recursion (same theta, margin and Q_d) written the obvious way: eq. 74 with
 explicit ``np.linalg.inv`` (R^-1, D, and P^-1 for the existence check, tested with ``eigvalsh``)
 and ``scipy.linalg.expm`` for Phi. It must agree with our ``phi_method='expm'`` variant.
@@ -16,6 +23,7 @@ import math
 import os
 import sys
 import time
+from pathlib import Path
 
 # 6x6 problems never gain from BLAS threads, and on a loaded machine idle OpenBLAS workers spin:
 # scipy.linalg.expm then varied between 13 and 670 us per call (our default path stayed ~67 us
@@ -28,9 +36,12 @@ import scipy.linalg  # noqa: E402
 
 from brachiation_model import RobotParams, equilibrium_torque, linearize, rk4_step  # noqa: E402
 from brachiation_estimator import (  # noqa: E402
-    FilterConfig, HInfinityKalmanFilter, discretize_jacobian, discretize_process_noise,
+    FilterConfig, HInfinityKalmanFilter, StateEstimator, discretize_jacobian, discretize_process_noise,
     hinf_predict, hinf_update, measurement_matrix)
 from brachiation_estimator.hinf_filter import van_loan_discretization as van_loan  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from results_io import merge_results  # noqa: E402
 
 DT = 1e-3            # s
 N_SAMPLES = 2000     # 2 s of data
@@ -115,6 +126,66 @@ def functions_run(cfg, ys, us, out=None):
     return x
 
 
+def estimator_run(cfg, ys, us, out=None, clock=None):
+    """The node's path: one :meth:`StateEstimator.advance` per measurement, stamps k * DT."""
+    estimator = StateEstimator()
+    advance = estimator.advance
+    for k, (y, u) in enumerate(zip(ys, us)):
+        # the node holds the last command: u of sample k is applied until sample k + 1
+        t0 = clock() if clock else 0
+        step = advance(k * DT, y, us[k - 1] if k else us[0])
+        if clock:
+            out[k] = clock() - t0
+        elif out is not None:
+            out[k] = step.x
+    return estimator
+
+
+def timed_filter_run(cfg, ys, us, out, clock):
+    """``class_run`` with each update + predict timed into ``out`` [ns]."""
+    filt = HInfinityKalmanFilter(cfg)
+    x0 = cfg.x0.copy()
+    x0[[0, 2, 4]] = ys[0]
+    x0[[1, 3, 5]] = 0.0
+    filt.reset(x0)
+    update, predict = filt.update, filt.predict
+    for k, (y, u) in enumerate(zip(ys, us)):
+        t0 = clock()
+        update(y)
+        predict(u, DT)
+        out[k] = clock() - t0
+
+
+def timed_reference_run(cfg, ys, us, out, clock):
+    """``functions_run`` with each step timed into ``out`` [ns]."""
+    x = cfg.x0.copy()
+    x[[0, 2, 4]] = ys[0]
+    x[[1, 3, 5]] = 0.0
+    P = cfg.P0
+    for k, (y, u) in enumerate(zip(ys, us)):
+        t0 = clock()
+        x, P, _ = hinf_update(x, P, y, cfg.R, cfg.W, cfg.theta,
+                              existence_margin=cfg.existence_margin)
+        x, P = hinf_predict(x, P, u, DT, cfg.params, cfg.Q, phi_method=cfg.phi_method)
+        out[k] = clock() - t0
+
+
+def step_distributions(cfg, ys, us):
+    """p50 / p99 per step [us] of each timed variant, repeats interleaved, all samples pooled."""
+    variants = {'estimator_step': lambda out: estimator_run(cfg, ys, us, out, time.perf_counter_ns),
+                'filter_step': lambda out: timed_filter_run(cfg, ys, us, out, time.perf_counter_ns),
+                'reference_step': lambda out: timed_reference_run(cfg, ys, us, out,
+                                                                  time.perf_counter_ns)}
+    samples = {name: [] for name in variants}
+    for _ in range(REPEATS):
+        for name, run in variants.items():
+            out = np.empty(N_SAMPLES)
+            run(out)
+            samples[name].append(out[1:])            # sample 0 starts the filter
+    return {name: (1e-3 * np.percentile(np.concatenate(s), 50),
+                   1e-3 * np.percentile(np.concatenate(s), 99)) for name, s in samples.items()}
+
+
 def interleaved_best_us(variants, ys, us):
     """Best-of-REPEATS time per sample [us] of each ``(name, run_fn, cfg)``.
 
@@ -165,6 +236,15 @@ def main():
     for name, us_step in rows:
         print(f'{name:44s} {us_step:9.1f} {base / us_step:14.2f}')
 
+    dist = step_distributions(cfg, ys, us)
+    print(f'\nper-step distribution over {REPEATS} x {N_SAMPLES - 1} steps:')
+    print(f'{"":44s} {"p50 us":>9s} {"p99 us":>9s}')
+    for name, (p50, p99) in dist.items():
+        print(f'{name:44s} {p50:9.1f} {p99:9.1f}')
+    ref50 = dist['reference_step'][0]
+    print(f'  filter step: {ref50 / dist["filter_step"][0]:.2f}x faster than the reference '
+          f'(p50), {base / rows[0][1]:.2f}x the textbook baseline (best mean)')
+
     x0 = xs[N_SAMPLES // 2]
     u0 = us[N_SAMPLES // 2]
     A0, _ = linearize(x0, u0, params)
@@ -207,10 +287,24 @@ def main():
           f'median {np.median(d_phi):.1e} (rad, rad/s)')
     print(f'  estimate difference ours (expm) vs baseline: max {np.abs(est_e - est_b).max():.1e}')
     print(f'  estimate difference class vs functions: max {np.abs(est_t - est_f).max():.1e}')
+    rel = np.abs(est_t - est_f).max(axis=1) / np.abs(est_f).max(axis=1)
+    print(f'  relative difference class vs functions (max-norm per sample): max {rel.max():.1e}')
     err = est_t - xs
     print(f'  rate RMSE (sigma = 1e-3 rad, after 1 s): '
           f'{np.sqrt(np.mean(err[N_SAMPLES // 2:, rate] ** 2)):.3e} rad/s')
-    print(f'\ntotal bench time {time.perf_counter() - t_start:.1f} s')
+    merge_results({
+        'estimator_step_us_p50': round(dist['estimator_step'][0], 2),
+        'estimator_step_us_p99': round(dist['estimator_step'][1], 2),
+        'filter_step_us_p50': round(dist['filter_step'][0], 2),
+        'filter_step_us_p99': round(dist['filter_step'][1], 2),
+        'filter_reference_step_us_p50': round(ref50, 2),
+        'filter_step_speedup_vs_reference': round(ref50 / dist['filter_step'][0], 2),
+        'estimator_step_speedup_vs_reference': round(ref50 / dist['estimator_step'][0], 2),
+        'filter_step_speedup_vs_textbook': round(base / rows[0][1], 2),
+        'filter_vs_reference_max_rel_diff': float(f'{rel.max():.2e}'),
+    })
+    print(f'\nmerged into {Path(__file__).resolve().parent / "results.json"}')
+    print(f'total bench time {time.perf_counter() - t_start:.1f} s')
 
 
 if __name__ == '__main__':

@@ -81,8 +81,10 @@ def test_gap_of_k_periods_is_k_single_predictions(k):
     for _ in range(k):
         reference.predict(u, (t_next - 2 * DT) / k)
     reference.update(xs[2 + k, 0::2])
-    np.testing.assert_array_equal(step.x, reference.x)
-    np.testing.assert_array_equal(step.P, reference.P)
+    # equal up to rounding: the estimator predicts from its cached factor of P, the reference
+    # (reset from P) from a Cholesky factor of it
+    np.testing.assert_allclose(step.x, reference.x, rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(step.P, reference.P, rtol=1e-10, atol=1e-18)
     assert step.health == FilterHealth.OK
 
 
@@ -142,3 +144,206 @@ def test_reset_starts_again_at_the_next_measurement():
 def test_bad_estimator_config_names_the_field(field, value):
     with pytest.raises(FilterConfigError, match=field):
         EstimatorConfig(**{field: value})
+
+
+# --------------------------------------------------------------------------- hostile inputs
+def _running(n=50, config=None):
+    """An estimator fed ``n`` clean samples of a swinging robot; returns it and the trajectory."""
+    xs = _trajectory(n + 40)
+    estimator = StateEstimator(config)
+    for k in range(n):
+        step = estimator.advance(k * DT, xs[k, 0::2], U_HOLD)
+        assert step.accepted and step.health == FilterHealth.OK
+    return estimator, xs
+
+
+def _unchanged(estimator, before):
+    x, P, stamp = before
+    np.testing.assert_array_equal(estimator.filter.x, x)
+    np.testing.assert_array_equal(estimator.filter.P, P)
+    assert estimator.last_stamp == stamp
+
+
+def _state(estimator):
+    return estimator.filter.x.copy(), estimator.filter.P.copy(), estimator.last_stamp
+
+
+@pytest.mark.parametrize('bad', [1e306, -1e306, 1000.0, 100.5])
+def test_out_of_range_angles_are_rejected_without_changing_anything(bad):
+    estimator, xs = _running()
+    before = _state(estimator)
+    y = xs[50, 0::2].copy()
+    y[1] = bad
+    step = estimator.advance(50 * DT, y, U_HOLD)
+    assert step.event is StepEvent.REJECTED and step.rejected is RejectReason.OUT_OF_RANGE
+    assert step.health == FilterHealth.NO_MEASUREMENT
+    assert estimator.rejections[RejectReason.OUT_OF_RANGE] == 1
+    _unchanged(estimator, before)
+    # the next good measurement (two periods later) is used normally
+    step = estimator.advance(51 * DT, xs[51, 0::2], U_HOLD)
+    assert step.health == FilterHealth.OK and step.predictions == 2
+    assert np.abs(step.x[1::2] - xs[51, 1::2]).max() < 0.05
+
+
+def test_a_wild_glitch_is_gated_and_leaves_the_estimate_alone():
+    estimator, xs = _running()
+    before = _state(estimator)
+    y = xs[50, 0::2] + [0.0, 0.3, 0.0]                   # 0.3 rad in 1 ms: not physical
+    step = estimator.advance(50 * DT, y, U_HOLD)
+    assert step.rejected is RejectReason.INNOVATION_GATE
+    assert step.distance > estimator.config.gate
+    np.testing.assert_allclose(step.innovation[1], 0.3, atol=0.01)
+    _unchanged(estimator, before)
+    assert estimator.advance(51 * DT, xs[51, 0::2], U_HOLD).health == FilterHealth.OK
+
+
+def test_consecutive_gated_measurements_restart_the_filter():
+    estimator, xs = _running()
+    count = estimator.config.gate_reset_count
+    moved = xs[50:50 + count, 0::2] + 0.5                # the robot really is somewhere else
+    for k in range(count - 1):
+        assert estimator.advance((50 + k) * DT, moved[k], U_HOLD).rejected is \
+            RejectReason.INNOVATION_GATE
+    step = estimator.advance((49 + count) * DT, moved[-1], U_HOLD)
+    assert step.event is StepEvent.RECOVERED and step.health == FilterHealth.DIVERGED
+    np.testing.assert_allclose(step.x[0::2], moved[-1], atol=1e-12)
+    np.testing.assert_array_equal(step.x[1::2], 0.0)
+    np.testing.assert_array_equal(step.P, estimator.filter.P)
+    assert estimator.last_stamp == (49 + count) * DT
+
+
+def test_a_gate_rejection_streak_is_broken_by_a_good_measurement():
+    estimator, xs = _running()
+    count = estimator.config.gate_reset_count
+    k = 50
+    for _ in range(3):
+        for _ in range(count - 1):
+            assert estimator.advance(k * DT, xs[k, 0::2] + 0.5, U_HOLD).accepted is False
+            k += 1
+        assert estimator.advance(k * DT, xs[k, 0::2], U_HOLD).event is StepEvent.UPDATED
+        k += 1
+    assert estimator.events[StepEvent.RECOVERED] == 0
+
+
+def test_a_single_future_stamp_is_rejected_not_adopted():
+    """One message stamped years ahead used to restart the filter and lock out the real stream."""
+    estimator, xs = _running()
+    before = _state(estimator)
+    step = estimator.advance(50 * DT + 3.0e8, xs[50, 0::2], U_HOLD)
+    assert step.rejected is RejectReason.STAMP_JUMP
+    _unchanged(estimator, before)
+    for k in range(50, 60):
+        step = estimator.advance(k * DT, xs[k, 0::2], U_HOLD)
+        assert step.event is StepEvent.UPDATED and step.health == FilterHealth.OK
+
+
+def test_a_stream_that_really_jumped_is_reanchored():
+    estimator, xs = _running()
+    n = estimator.config.reanchor_count
+    for jump in (+1.0e8, -40.0 * DT):                   # far ahead, then back (a sim reset)
+        t0 = estimator.last_stamp + jump
+        for k in range(n - 1):
+            step = estimator.advance(t0 + k * DT, xs[k, 0::2], U_HOLD)
+            assert not step.accepted and step.rejected in (RejectReason.STAMP_JUMP,
+                                                           RejectReason.STAMP_BEFORE_LAST)
+        step = estimator.advance(t0 + (n - 1) * DT, xs[n - 1, 0::2], U_HOLD)
+        assert step.event is StepEvent.REANCHORED and step.accepted
+        assert estimator.last_stamp == t0 + (n - 1) * DT
+        np.testing.assert_allclose(step.x[0::2], xs[n - 1, 0::2], atol=1e-12)
+        step = estimator.advance(t0 + n * DT, xs[n, 0::2], U_HOLD)
+        assert step.event is StepEvent.UPDATED
+
+
+def test_inconsistent_wild_stamps_never_reanchor():
+    estimator, xs = _running()
+    for k in range(20):                                 # each one far from the previous
+        step = estimator.advance(1.0e6 * (k + 1), xs[50, 0::2], U_HOLD)
+        assert step.rejected is RejectReason.STAMP_JUMP
+    assert estimator.events[StepEvent.REANCHORED] == 0
+    assert estimator.advance(50 * DT, xs[50, 0::2], U_HOLD).event is StepEvent.UPDATED
+
+
+def test_reset_always_recovers():
+    estimator, xs = _running()
+    estimator.advance(1.0e8, xs[50, 0::2], U_HOLD)
+    estimator.advance(math.nan, xs[50, 0::2], U_HOLD)
+    estimator.reset()
+    step = estimator.advance(0.0, xs[0, 0::2], U_HOLD)
+    assert step.event is StepEvent.STARTED and step.health == FilterHealth.OK
+
+
+def test_non_finite_stamp_is_rejected():
+    estimator, xs = _running()
+    before = _state(estimator)
+    assert estimator.advance(math.inf, xs[50, 0::2], U_HOLD).rejected is \
+        RejectReason.INVALID_STAMP
+    _unchanged(estimator, before)
+
+
+def test_a_missing_first_measurement_does_not_start():
+    estimator = StateEstimator()
+    step = estimator.advance(0.0, None, U_HOLD)
+    assert step.rejected is RejectReason.NO_START and estimator.last_stamp is None
+    assert np.isfinite(step.x).all()
+
+
+def test_diverged_estimate_restarts_at_the_measurement_and_output_stays_finite():
+    estimator, xs = _running()
+    estimator.filter.x = estimator.filter.x + [0, 1e300, 0, 0, 0, 0]     # a runaway estimate
+    step = estimator.advance(50 * DT, xs[50, 0::2], U_HOLD)
+    assert step.event is StepEvent.RECOVERED and step.health == FilterHealth.DIVERGED
+    assert np.isfinite(step.x).all() and np.isfinite(step.P).all()
+    np.testing.assert_allclose(step.x[0::2], xs[50, 0::2], atol=1e-12)
+
+
+def test_implausible_rates_count_as_divergence():
+    config = EstimatorConfig(max_abs_rate=1.0)
+    estimator, xs = _running(config=config)
+    estimator.filter.x = estimator.filter.x + [0, 5.0, 0, 0, 0, 0]       # finite but absurd
+    step = estimator.advance(50 * DT, xs[50, 0::2], U_HOLD)
+    assert step.health == FilterHealth.DIVERGED and np.abs(step.x[1::2]).max() <= 1.0
+
+
+def test_divergence_without_a_measurement_waits_for_one():
+    estimator, xs = _running()
+    estimator.filter.x = estimator.filter.x + [0, 1e300, 0, 0, 0, 0]
+    step = estimator.advance(50 * DT, None, U_HOLD)
+    assert step.event is StepEvent.DIVERGED and step.health == FilterHealth.DIVERGED
+    assert np.isfinite(step.x).all() and estimator.last_stamp is None
+    assert estimator.advance(51 * DT, xs[51, 0::2], U_HOLD).event is StepEvent.STARTED
+
+
+def test_hostile_stream_never_yields_non_finite_or_healthy_garbage():
+    """Random mix of good, NaN, huge, glitched and badly stamped samples."""
+    rng = np.random.default_rng(7)
+    xs = _trajectory(2000)
+    estimator = StateEstimator()
+    for k in range(2000):
+        y, t = xs[k, 0::2].copy(), k * DT
+        kind = rng.integers(8)
+        if kind == 0:
+            y[rng.integers(3)] = rng.choice([math.nan, math.inf, 1e306, -1e3, 1e200])
+        elif kind == 1:
+            y += rng.normal(0.0, 0.5, 3)
+        elif kind == 2:
+            t = rng.choice([t + 1e9, t - 5.0, t + 20.0, t])
+        step = estimator.advance(t, y, U_HOLD)
+        assert np.isfinite(step.x).all() and np.isfinite(step.P).all()
+        if step.health == FilterHealth.OK and k > 200:
+            assert np.abs(step.x[0::2] - xs[k, 0::2]).max() < 0.05, (k, kind, step.event)
+            assert np.abs(step.x[1::2]).max() < 50.0
+
+
+@pytest.mark.parametrize('field, value', [('max_stamp_jump', 0.5), ('gate', 0.0),
+                                          ('gate', math.nan), ('gate_reset_count', 0),
+                                          ('reanchor_count', 1.5), ('max_abs_angle', -1.0),
+                                          ('max_abs_rate', math.inf)])
+def test_bad_safety_config_names_the_field(field, value):
+    with pytest.raises(FilterConfigError, match=field):
+        EstimatorConfig(**{field: value})
+
+
+def test_no_gate_accepts_glitches():
+    estimator, xs = _running(config=EstimatorConfig(gate=math.inf))
+    step = estimator.advance(50 * DT, xs[50, 0::2] + 0.3, U_HOLD)
+    assert step.event is StepEvent.UPDATED

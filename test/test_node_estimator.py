@@ -162,3 +162,25 @@ def test_long_measurement_gap_restarts_the_filter(executor, ros_context):
     estimate = peer.estimates[-1]
     np.testing.assert_allclose(estimate.position, moved, atol=1e-9)
     np.testing.assert_allclose(estimate.velocity, 0.0, atol=1e-9)
+
+
+def test_hostile_measurements_are_refused_and_the_real_stream_goes_on(executor, ros_context):
+    """1e306 rad, 1000 rad and a stamp years ahead: none is adopted, control is not lost."""
+    estimator, peer = _started(executor, ros_context)
+    _measure(peer, 0.002, [1e306, SETPOINT_1[1], SETPOINT_1[2]])
+    _measure(peer, 0.003, [SETPOINT_1[0], 1000.0, SETPOINT_1[2]])
+    assert spin_until(executor, lambda: len(peer.estimates) == 3), 'rejections not reported'
+    for estimate in peer.estimates[1:]:
+        assert estimate.health == StateEstimate.HEALTH_NO_MEASUREMENT and not estimate.healthy
+        assert 'out of range' in estimate.message
+        np.testing.assert_allclose(estimate.position, SETPOINT_1, atol=1e-3)
+    _measure(peer, 0.004 + 3.0e8, SETPOINT_1)           # ~10 years ahead: ignored
+    _measure(peer, 0.004, SETPOINT_1)
+    assert spin_until(executor, lambda: len(peer.estimates) == 4)
+    executor.spin_once(timeout_sec=0.05)
+    last = peer.estimates[-1]
+    assert len(peer.estimates) == 4 and last.header.stamp.sec == 0
+    assert last.health == StateEstimate.HEALTH_OK and last.healthy
+    assert all(math.isfinite(v) for v in [*last.position, *last.velocity, *last.covariance])
+    rejections = estimator.estimator.rejections
+    assert sum(rejections.values()) == 3, rejections

@@ -1,16 +1,36 @@
-r"""The estimator's stepping policy: when to start, restart, predict and update (ROS-free).
+r"""The estimator's stepping policy: when to start, predict, update, reject and restart (ROS-free).
 
 :class:`StateEstimator` wraps :class:`~.hinf_filter.HInfinityKalmanFilter` and owns every
-decision a measurement stream needs, so a node only converts messages and calls
-:meth:`StateEstimator.advance` once per measurement:
+decision a stream of time-stamped measurements needs, so a node only converts messages and calls
+:meth:`StateEstimator.advance` once per measurement. The rules, in the order they are applied
+to a measurement ``y`` stamped ``t`` (``t_last``: stamp of the last accepted measurement):
 
-- the first measurement starts the filter (at the measured angles with zero rates, or at
-  ``FilterConfig.x0``) and is used in an update at once;
-- a gap :math:`\Delta t = t - t_{last}` up to ``max_gap`` is predicted in
-  :math:`k = \lceil \Delta t / T_{nom} \rceil` equal steps of :math:`\Delta t / k`
-  (:math:`T_{nom} = 1/\text{rate}`), then the measurement updates the estimate;
-- a longer gap restarts the filter at the new measurement;
-- a re-sent stamp (equal to the last) and an older stamp are ignored.
+1. **Duplicate** ``t == t_last``: a re-sent message; rejected.
+2. **Stamp** ``t < t_last`` (out of order, or the stream went back) or
+   ``t - t_last > max_stamp_jump`` (a wild stamp): rejected, never adopted. But if
+   ``reanchor_count`` such measurements in a row are valid and consistent with each other
+   (increasing stamps, gaps of at most ``max_gap``), the stream really jumped (e.g. a simulator
+   reset): the filter **re-anchors**, i.e. restarts at the last of them.
+3. **Value** ``|y_i| > max_abs_angle`` (e.g. 1e306 or 1000 rad, a corrupted message): rejected.
+   ``y = None`` or NaN/inf entries are a *missing* measurement (the sensor's "no value"): the
+   estimate is predicted to ``t``, without update (``NO_MEASUREMENT``).
+4. **Start**: the first measurement (after construction or :meth:`~StateEstimator.reset`) starts
+   the filter at the measured angles with zero rates (or at ``x0``) and updates with it.
+5. **Restart**: if the last *update* is more than ``max_gap`` before ``t``, the filter restarts
+   at ``y`` (a long outage makes the old estimate worthless).
+6. **Predict** the gap :math:`\Delta t = t - t_{last}` in :math:`k = \lceil \Delta t / T_{nom}
+   \rceil` equal steps (:math:`T_{nom} = 1/\text{rate}`; ``k`` steps of :math:`\Delta t/k`).
+7. **Gate**: if the Mahalanobis distance of the innovation
+   :math:`d = \sqrt{\nu^T (C P^- C^T + R)^{-1} \nu}`, :math:`\nu = y - C\hat x^-`, exceeds
+   ``gate``, the measurement is rejected and the prediction is undone. ``gate_reset_count``
+   rejections in a row mean that the filter, not the sensor, is wrong: it restarts at ``y``
+   (``DIVERGED``).
+8. **Update**; if the filter diverged (non-finite) or the estimate left the physical range
+   (``|angle| > max_abs_angle`` or ``|rate| > max_abs_rate``), the filter restarts at ``y``
+   (``DIVERGED``).
+
+A rejected measurement changes nothing but the rejection counters
+(:attr:`StateEstimator.rejections`). Every estimate returned is finite.
 
 The module has no I/O and imports only numpy and the estimator core.
 """
@@ -20,26 +40,34 @@ import dataclasses
 import enum
 import math
 import numbers
-from typing import Optional
+import operator
+from typing import NamedTuple, Optional
 
 import numpy as np
 
-from .filter_config import FilterConfig, FilterConfigError
+from .filter_config import N_INPUTS, N_STATES, FilterConfig, FilterConfigError
 from .hinf_filter import FilterHealth, FilterInputError, HInfinityKalmanFilter
 
 __all__ = ['EstimatorConfig', 'StepEvent', 'RejectReason', 'EstimateStep', 'StateEstimator']
 
 
-def _positive(field: str, value, low: float = 0.0) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not \
-            math.isfinite(value) or value <= low:
-        raise FilterConfigError(field, f'must be a finite number > {low:g}, got {value!r}')
+def _number(field: str, value, low: float = 0.0, allow_inf: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or math.isnan(value) or \
+            (math.isinf(value) and not allow_inf) or value <= low:
+        raise FilterConfigError(field, f'must be a {"" if allow_inf else "finite "}number > '
+                                       f'{low:g}, got {value!r}')
     return float(value)
+
+
+def _count(field: str, value) -> int:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
+        raise FilterConfigError(field, f'must be an int >= 1, got {value!r}')
+    return int(value)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class EstimatorConfig:
-    """Filter tuning plus the stepping policy of :class:`StateEstimator`.
+    """Filter tuning plus the stepping policy of :class:`StateEstimator` (module docstring).
 
     Parameters
     ----------
@@ -50,7 +78,29 @@ class EstimatorConfig:
     rate : float
         Nominal measurement rate [Hz]: a gap is predicted in steps no longer than ``1/rate``.
     max_gap : float
-        A longer gap between accepted measurements restarts the filter [s].
+        If the last update is longer ago than this, the filter restarts at the new measurement
+        [s]. Default 1 s.
+    max_stamp_jump : float
+        A measurement stamped more than this after the last accepted one is rejected (a wild
+        stamp), not adopted [s], ``>= max_gap``. Default 10 s.
+    max_abs_angle : float
+        Physical range of a measured or estimated angle, ``|theta_i| <= max_abs_angle`` [rad].
+        Default 100 rad: the angles are not wrapped, and 100 rad (16 turns) is far beyond what
+        the robot does in any experiment (``|theta| < 2 pi``) while any corrupted value that
+        would break the model's trigonometry or precision (1e306, 1e3 rad) is refused.
+    max_abs_rate : float
+        Physical range of an estimated rate [rad/s]; an estimate beyond it is a divergence.
+        Default 500 rad/s (80 turns/s; the experiments stay below 20 rad/s).
+    gate : float
+        Innovation gate on the Mahalanobis distance ``d`` [-] (``inf``: no gate). Default 50:
+        along closed-loop runs ``d`` stays below 4.6 at the configured noise (sigma = 1e-3 rad),
+        below 9.2 at twice that noise and with a +30 % mass/inertia mismatch
+        (docs/estimator.md), while a 0.1 rad glitch gives ``d`` of about 70.
+    gate_reset_count : int
+        This many gated measurements in a row restart the filter at the measurement. Default 5.
+    reanchor_count : int
+        This many consistent measurements in a row whose stamps disagree with the last accepted
+        one re-anchor the filter on them. Default 5.
 
     Raises
     ------
@@ -62,37 +112,63 @@ class EstimatorConfig:
     init_from_first_measurement: bool = True
     rate: float = 1000.0
     max_gap: float = 1.0
+    max_stamp_jump: float = 10.0
+    max_abs_angle: float = 100.0
+    max_abs_rate: float = 500.0
+    gate: float = 50.0
+    gate_reset_count: int = 5
+    reanchor_count: int = 5
 
     def __post_init__(self) -> None:
         """Validate every field."""
+        set_ = object.__setattr__
         if not isinstance(self.filter, FilterConfig):
             raise FilterConfigError(
                 'filter', f'must be a FilterConfig, got {type(self.filter).__name__}')
         if not isinstance(self.init_from_first_measurement, bool):
             raise FilterConfigError('init_from_first_measurement',
                                     f'must be a bool, got {self.init_from_first_measurement!r}')
-        object.__setattr__(self, 'rate', _positive('rate', self.rate))
-        object.__setattr__(self, 'max_gap', _positive('max_gap', self.max_gap))
+        for name in ('rate', 'max_gap', 'max_stamp_jump', 'max_abs_angle', 'max_abs_rate'):
+            set_(self, name, _number(name, getattr(self, name)))
+        set_(self, 'gate', _number('gate', self.gate, allow_inf=True))
+        for name in ('gate_reset_count', 'reanchor_count'):
+            set_(self, name, _count(name, getattr(self, name)))
+        if self.max_stamp_jump < self.max_gap:
+            raise FilterConfigError('max_stamp_jump', f'must be >= max_gap ({self.max_gap}), '
+                                                      f'got {self.max_stamp_jump}')
 
 
 class StepEvent(enum.Enum):
     """What :meth:`StateEstimator.advance` did with one measurement."""
 
     STARTED = 'started'            #: first measurement (or first after reset): filter started
-    UPDATED = 'updated'            #: predicted to the stamp, then updated (or predicted only)
-    RESTARTED = 'restarted'        #: gap longer than ``max_gap``: filter restarted here
+    UPDATED = 'updated'            #: predicted to the stamp and updated
+    PREDICTED = 'predicted'        #: missing measurement (None/NaN): predicted only
+    RESTARTED = 'restarted'        #: last update longer than ``max_gap`` ago: restarted here
+    REANCHORED = 'reanchored'      #: the stream's stamps jumped: restarted on the new stream
+    RECOVERED = 'recovered'        #: the filter diverged (or was gated too often): restarted
+    DIVERGED = 'diverged'          #: the filter diverged with no measurement to restart from
     REJECTED = 'rejected'          #: measurement not used; the estimator is unchanged
 
 
 class RejectReason(enum.Enum):
     """Why a measurement was not used (the counts are in :attr:`StateEstimator.rejections`)."""
 
-    DUPLICATE_STAMP = 'duplicate stamp'            #: same stamp as the last accepted (re-sent)
-    STAMP_BEFORE_LAST = 'stamp before the last'    #: out of order
+    DUPLICATE_STAMP = 'duplicate stamp'                #: same stamp as the last accepted
+    STAMP_BEFORE_LAST = 'stamp before the last'        #: out of order, or the stream went back
+    STAMP_JUMP = 'stamp too far ahead'                 #: more than max_stamp_jump ahead
+    INVALID_STAMP = 'non-finite stamp'                 #: NaN/inf stamp
+    OUT_OF_RANGE = 'angle out of range'                #: |y_i| > max_abs_angle
+    INNOVATION_GATE = 'innovation gate'                #: Mahalanobis distance > gate
+    NO_START = 'missing measurement before the start'  #: nothing to start from
 
 
-@dataclasses.dataclass(frozen=True)
-class EstimateStep:
+#: Reasons that concern the stamp: the measurement cannot be placed in time at all.
+STAMP_REASONS = frozenset((RejectReason.DUPLICATE_STAMP, RejectReason.STAMP_BEFORE_LAST,
+                           RejectReason.STAMP_JUMP, RejectReason.INVALID_STAMP))
+
+
+class EstimateStep(NamedTuple):
     """Result of one :meth:`StateEstimator.advance` call.
 
     Attributes
@@ -100,15 +176,19 @@ class EstimateStep:
     t : float
         The measurement stamp [s].
     x : ndarray (6,)
-        The estimate after the call [rad, rad/s] (the filter's own array: do not modify).
+        The estimate after the call [rad, rad/s], always finite (the filter's own array: do
+        not modify). Unchanged for a rejected measurement.
     P : ndarray (6, 6)
         Its covariance (the filter's own array: do not modify).
     health : FilterHealth
-        Outcome of the filter step (``NO_MEASUREMENT`` for a rejected or missing measurement).
-    innovation : ndarray (3,) or None
-        ``y - C x^-`` of the update [rad]; ``None`` when no update was computed.
+        ``OK`` / ``THETA_FALLBACK`` (updated), ``NO_MEASUREMENT`` (predicted only, or rejected),
+        ``DIVERGED`` (the filter had diverged and was restarted).
     event : StepEvent
         What happened.
+    innovation : ndarray (m,) or None
+        ``y - C x^-`` [rad] when it was computed (also for a gated measurement), else ``None``.
+    distance : float
+        Mahalanobis distance of the innovation [-] (NaN when not computed).
     predictions : int
         Number of prediction steps performed (``k`` for a gap of ``k`` nominal periods).
     rejected : RejectReason or None
@@ -119,8 +199,9 @@ class EstimateStep:
     x: np.ndarray
     P: np.ndarray
     health: FilterHealth
-    innovation: Optional[np.ndarray]
     event: StepEvent
+    innovation: Optional[np.ndarray] = None
+    distance: float = math.nan
     predictions: int = 0
     rejected: Optional[RejectReason] = None
 
@@ -131,7 +212,7 @@ class EstimateStep:
 
 
 class StateEstimator:
-    """The H-infinity filter driven by a stream of time-stamped measurements.
+    """The H-infinity filter driven by a stream of time-stamped measurements (module docstring).
 
     Parameters
     ----------
@@ -146,6 +227,8 @@ class StateEstimator:
         Stamp of the last accepted measurement [s]; ``None`` before the start.
     rejections : dict
         Number of rejected measurements per :class:`RejectReason`.
+    events : dict
+        Number of measurements per :class:`StepEvent`.
     """
 
     def __init__(self, config: Optional[EstimatorConfig] = None) -> None:
@@ -153,31 +236,73 @@ class StateEstimator:
         if not isinstance(self.config, EstimatorConfig):
             raise FilterInputError(
                 f'config must be an EstimatorConfig, got {type(self.config).__name__}')
-        self.filter = HInfinityKalmanFilter(self.config.filter)
-        self._max_step = 1.0 / self.config.rate
+        cfg = self.config
+        self.filter = HInfinityKalmanFilter(cfg.filter)
+        self._max_step = 1.0 / cfg.rate
+        self._angles = list(cfg.filter.measured_indices)
+        self._angle_limits = [cfg.max_abs_angle] * len(self._angles)
+        self._state_limits = [cfg.max_abs_angle if i in self._angles else cfg.max_abs_rate
+                              for i in range(N_STATES)]
         self.rejections = {reason: 0 for reason in RejectReason}
+        self.events = {event: 0 for event in StepEvent}
         self.reset()
 
     def reset(self) -> None:
-        """Forget the stream: the next measurement starts the filter again."""
+        """Forget the stream: the next measurement starts the filter again (always recovers)."""
         self.filter.reset()
         self.last_stamp: Optional[float] = None
+        self._last_update_stamp = -math.inf
+        self._gated_in_a_row = 0
+        self._candidates: list = []         # (t, y) of stamp-rejected but valid measurements
 
-    def _start(self, y: Optional[np.ndarray]) -> None:
-        """(Re)start at the measured angles with zero rates, or at ``x0`` (P0 either way)."""
-        self.filter.reset()
-        if self.config.init_from_first_measurement and y is not None and \
-                np.isfinite(y).all():
-            x0 = np.zeros(6)
-            x0[list(self.config.filter.measured_indices)] = y
-            self.filter.reset(x0)
+    # --------------------------------------------------------------------------- helpers
+    def _step(self, t, health, event, **fields) -> EstimateStep:
+        self.events[event] += 1
+        return EstimateStep(t, self.filter.x, self.filter.P, health, event, **fields)
 
-    def _reject(self, t: float, reason: RejectReason) -> EstimateStep:
+    def _reject(self, t: float, reason: RejectReason, **fields) -> EstimateStep:
         self.rejections[reason] += 1
-        return EstimateStep(t=t, x=self.filter.x, P=self.filter.P,
-                            health=FilterHealth.NO_MEASUREMENT, innovation=None,
-                            event=StepEvent.REJECTED, rejected=reason)
+        return self._step(t, FilterHealth.NO_MEASUREMENT, StepEvent.REJECTED, rejected=reason,
+                          **fields)
 
+    def _in_range(self, y_list) -> bool:
+        """``|y_i| <= max_abs_angle`` for all i (False for NaN: it fails every comparison)."""
+        return all(map(operator.le, map(abs, y_list), self._angle_limits))
+
+    def _plausible(self, x: np.ndarray) -> bool:
+        """``x`` finite and within the physical ranges of angles and rates."""
+        return all(map(operator.le, map(abs, x.tolist()), self._state_limits))
+
+    def _start(self, t: float, y: np.ndarray, event: StepEvent,
+               health: Optional[FilterHealth] = None) -> EstimateStep:
+        """(Re)start at ``y`` (angles measured, rates 0; or ``x0``), P0, and update with ``y``."""
+        flt = self.filter
+        flt.reset()
+        if self.config.init_from_first_measurement:
+            x0 = np.zeros(N_STATES)
+            x0[self._angles] = y
+            flt.reset(x0)
+        update_health = flt.update(y)
+        self.last_stamp = self._last_update_stamp = t
+        self._gated_in_a_row = 0
+        self._candidates.clear()
+        info = flt.last_info
+        return self._step(t, update_health if health is None else health, event,
+                          innovation=info.innovation)
+
+    def _stamp_rejection(self, t: float, y, y_ok: bool, reason: RejectReason) -> EstimateStep:
+        """Reject a measurement whose stamp disagrees with the stream; re-anchor if it persists."""
+        candidates = self._candidates
+        if not y_ok:
+            return self._reject(t, reason)
+        if candidates and not (0.0 < t - candidates[-1][0] <= self.config.max_gap):
+            candidates.clear()
+        candidates.append((t, y))
+        if len(candidates) >= self.config.reanchor_count:
+            return self._start(t, y, StepEvent.REANCHORED)
+        return self._reject(t, reason)
+
+    # --------------------------------------------------------------------------- the policy
     def advance(self, t: float, y: Optional[np.ndarray], u: np.ndarray) -> EstimateStep:
         """Process the measurement ``y`` taken at ``t``, with torque ``u`` held since the last.
 
@@ -185,37 +310,94 @@ class StateEstimator:
         ----------
         t : float
             Measurement stamp [s].
-        y : ndarray (3,) or None
-            Measured angles [rad]; ``None`` or NaN entries: predict only (``NO_MEASUREMENT``).
+        y : ndarray (m,) or None
+            Measured angles [rad]; ``None`` or NaN/inf entries: missing (predict only).
         u : ndarray (2,)
-            Torque [N m] applied since the last measurement (held, zero-order).
+            Torque [N m] applied since the last measurement (held, zero-order), finite.
 
         Returns
         -------
         EstimateStep
+
+        Raises
+        ------
+        FilterInputError
+            If ``y`` (not None) or ``u`` has the wrong shape, or ``u`` is not finite.
         """
+        flt = self.filter
+        cfg = self.config
+        if type(u) is not np.ndarray or u.dtype != np.float64:
+            u = np.asarray(u, dtype=float)
+        if u.shape != (N_INPUTS,) or not math.isfinite(sum(u.tolist())):
+            raise FilterInputError(f'u must be a finite ({N_INPUTS},) vector [N m], got {u!r}')
+        missing = y is None
+        if not missing:
+            if type(y) is not np.ndarray or y.dtype != np.float64:
+                y = np.asarray(y, dtype=float)
+            if y.shape != (len(self._angles),):
+                raise FilterInputError(f'y must have shape ({len(self._angles)},), '
+                                       f'got {y.shape}')
+            y_list = y.tolist()
+            missing = not math.isfinite(sum(y_list))
+        y_ok = not missing and self._in_range(y_list)
+
         last = self.last_stamp
+        if not math.isfinite(t):
+            return self._reject(t, RejectReason.INVALID_STAMP)
         if last is not None:
             if t == last:
                 return self._reject(t, RejectReason.DUPLICATE_STAMP)
             if t < last:
-                return self._reject(t, RejectReason.STAMP_BEFORE_LAST)
+                return self._stamp_rejection(t, y, y_ok, RejectReason.STAMP_BEFORE_LAST)
+            if t - last > cfg.max_stamp_jump:
+                return self._stamp_rejection(t, y, y_ok, RejectReason.STAMP_JUMP)
+        if not missing and not y_ok:
+            return self._reject(t, RejectReason.OUT_OF_RANGE)
+        if last is None:
+            if missing:
+                return self._reject(t, RejectReason.NO_START)
+            return self._start(t, y, StepEvent.STARTED)
+        if y_ok and t - self._last_update_stamp > cfg.max_gap:
+            return self._start(t, y, StepEvent.RESTARTED)
+
+        saved = flt._snapshot()
+        gap = t - last
+        predictions = max(1, int(math.ceil(gap / self._max_step - 1e-9)))
+        dt = gap / predictions
         health = FilterHealth.OK
-        predictions = 0
-        if last is None or t - last > self.config.max_gap:
-            event = StepEvent.STARTED if last is None else StepEvent.RESTARTED
-            self._start(y)
-        else:
-            event = StepEvent.UPDATED
-            gap = t - last
-            predictions = max(1, int(math.ceil(gap / self._max_step - 1e-9)))
-            for _ in range(predictions):
-                health = self.filter.predict(u, gap / predictions)
+        for _ in range(predictions):
+            health = flt._predict(u, dt)
+            if health == FilterHealth.DIVERGED:
+                break
+        if health != FilterHealth.DIVERGED:
+            if missing:
+                health = flt.update(None)
+                event = StepEvent.PREDICTED
+            else:
+                health = flt._update(y, cfg.gate)
+                info = flt.last_info
+                if info.gated:
+                    flt._restore(saved)
+                    self._gated_in_a_row += 1
+                    if self._gated_in_a_row >= cfg.gate_reset_count:
+                        return self._start(t, y, StepEvent.RECOVERED, FilterHealth.DIVERGED)
+                    return self._reject(t, RejectReason.INNOVATION_GATE,
+                                        innovation=info.innovation, distance=info.distance)
+                flt.step_count += 1
+                self._gated_in_a_row = 0
+                event = StepEvent.UPDATED
+        if health == FilterHealth.DIVERGED or not self._plausible(flt.x):
+            if y_ok:
+                return self._start(t, y, StepEvent.RECOVERED, FilterHealth.DIVERGED)
+            flt.reset()                      # nothing to restart from: wait for a measurement
+            self.last_stamp = None
+            return self._step(t, FilterHealth.DIVERGED, StepEvent.DIVERGED,
+                              predictions=predictions)
         self.last_stamp = t
-        if health == FilterHealth.OK:
-            health = self.filter.update(None if y is None or not np.isfinite(y).all() else y)
-        info = self.filter.last_info
-        innovation = info.innovation if info is not None and \
-            health != FilterHealth.NO_MEASUREMENT else None
-        return EstimateStep(t=t, x=self.filter.x, P=self.filter.P, health=health,
-                            innovation=innovation, event=event, predictions=predictions)
+        self._candidates.clear()
+        if missing:
+            return self._step(t, health, event, predictions=predictions)
+        self._last_update_stamp = t
+        info = flt.last_info
+        return self._step(t, health, event, innovation=info.innovation,
+                          distance=info.distance, predictions=predictions)

@@ -3,9 +3,13 @@
 Topics
 ------
 sub ``joint_states`` (sensor_msgs/JointState): positions of joint1..joint3 [rad], any order.
-    Unknown or missing names are rejected (logged, counted). NaN/Inf positions count as a missing
-    measurement: the filter predicts through it and reports ``HEALTH_NO_MEASUREMENT``. A stamp not
-    newer than the last one (re-sent or out of order) is ignored.
+    Unknown or missing names are rejected (logged, counted in ``rejected_messages``). Everything
+    else is the policy of :class:`~brachiation_estimator.estimator.StateEstimator`: NaN/Inf
+    positions are a missing measurement (predicted through, ``HEALTH_NO_MEASUREMENT``); a re-sent,
+    out-of-order or wildly future stamp is ignored (nothing published); an angle out of range or
+    an innovation beyond the gate is rejected: the unchanged estimate is published with
+    ``HEALTH_NO_MEASUREMENT`` and the reason in ``message``. Restarts are logged and their reason
+    is in ``message``.
 sub ``effort_controller/commands`` (std_msgs/Float64MultiArray): [T1, T2] N·m, held and used
     (clipped to ``torque_limits``, as the actuators do) in the prediction to the next measurement.
 pub ``state_estimate`` (brachiation_msgs/StateEstimate): estimate, covariance, innovation, health.
@@ -29,7 +33,8 @@ from brachiation_common.node_main import run_node
 from brachiation_common.parameters import (NodeParameterError, ParameterSpec, declare_parameters,
                                            float_list)
 from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS
-from brachiation_estimator.estimator import EstimatorConfig, StateEstimator, StepEvent
+from brachiation_estimator.estimator import (STAMP_REASONS, EstimatorConfig, RejectReason,
+                                             StateEstimator, StepEvent)
 from brachiation_estimator.filter_config import FilterConfig, FilterConfigError
 from brachiation_estimator.hinf_filter import FilterHealth, HInfinityKalmanFilter
 from brachiation_model import INPUT_DIM, JOINT_NAMES
@@ -39,6 +44,10 @@ DEFAULTS = FilterConfig()
 _HEALTH_TEXT = {FilterHealth.OK: '', FilterHealth.NO_MEASUREMENT: 'no valid measurement: predicted',
                 FilterHealth.THETA_FALLBACK: 'existence condition failed: theta = 0 this step',
                 FilterHealth.DIVERGED: 'estimate diverged: filter reset'}
+_EVENT_TEXT = {StepEvent.RESTARTED: 'measurement gap too long: filter restarted',
+               StepEvent.REANCHORED: 'measurement stamps jumped: filter restarted on the new stream',
+               StepEvent.RECOVERED: 'estimate diverged: filter restarted at the measurement',
+               StepEvent.DIVERGED: 'estimate diverged: waiting for a valid measurement'}
 
 PARAMETER_SPECS = [
     ParameterSpec('theta', DEFAULTS.theta, 'H-infinity level theta (0: Kalman filter)', 0.0, 1e9),
@@ -148,11 +157,14 @@ class EstimatorNode(Node):
             self._reject('joint_states', error)
             return
         step = self.estimator.advance(stamp_to_seconds(msg.header.stamp), y, self._u)
-        if not step.accepted:
-            return  # re-sent or out of order: nothing new
-        if step.event is StepEvent.RESTARTED:
-            self.get_logger().warning('measurement gap too long: filter restarted')
-        text = _HEALTH_TEXT[step.health]
+        if step.rejected in STAMP_REASONS:
+            if step.rejected is not RejectReason.DUPLICATE_STAMP:
+                self.get_logger().warning(f'rejected joint_states: {step.rejected.value}',
+                                          throttle_duration_sec=1.0)
+            return  # nothing to publish at a stamp that does not fit the stream
+        text = _EVENT_TEXT.get(step.event) or _HEALTH_TEXT[step.health]
+        if step.rejected is not None:
+            text = f'measurement rejected ({step.rejected.value}): estimate held'
         if text:
             self.get_logger().warning(text, throttle_duration_sec=1.0)
         estimate, joints = estimate_msgs(self.filter, msg.header, step.health, step.innovation,

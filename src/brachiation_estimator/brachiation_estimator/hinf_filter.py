@@ -134,12 +134,23 @@ class UpdateInfo(NamedTuple):
         The gain ``K = P^- D C^T R^{-1}``; ``None`` if no update was computed.
     innovation : ndarray (m,) or None
         ``y - C x^-`` [rad]; ``None`` if no update was computed.
+    distance : float
+        Mahalanobis distance of the innovation, ``sqrt(nu^T (C P^- C^T + R)^-1 nu)`` [-], when an
+        innovation gate was applied (else NaN).
+    gated : bool
+        Whether the gate rejected the measurement (then no update was applied).
     """
 
     health: FilterHealth
     theta_used: float
     K: Optional[np.ndarray]
     innovation: Optional[np.ndarray]
+    distance: float = math.nan
+    gated: bool = False
+
+
+_NOT_UPDATED = UpdateInfo(FilterHealth.NO_MEASUREMENT, math.nan, None, None)
+_NOT_COMPUTED = UpdateInfo(FilterHealth.DIVERGED, math.nan, None, None)
 
 
 # ------------------------------------------------------------------------------- discretization
@@ -406,6 +417,36 @@ def hinf_update(x: np.ndarray, P: np.ndarray, y: Optional[np.ndarray], R: np.nda
     return _measurement_update(x, P, y, C, np.linalg.inv(R), W, theta, existence_margin)
 
 
+def _finite(x: np.ndarray, P: np.ndarray) -> bool:
+    """Whether every entry of ``x`` and ``P`` is finite, in ~0.6 us (a third of ``np.isfinite``).
+
+    One Python sum over both: a NaN or inf anywhere makes it non-finite. So does an overflow
+    of the sum (entries ~1e308), which is a runaway estimate anyway.
+    """
+    return math.isfinite(sum(x.tolist()) + sum(P.ravel().tolist()))
+
+
+def _index(indices):
+    """``indices`` as a slice when they are evenly spaced (a view, ~10x cheaper than a list)."""
+    idx = list(indices)
+    step = idx[1] - idx[0] if len(idx) > 1 else 1
+    if step > 0 and idx == list(range(idx[0], idx[-1] + 1, step)):
+        return slice(idx[0], idx[-1] + 1, step)
+    return idx
+
+
+def _mahalanobis(CL: np.ndarray, R: np.ndarray, innovation: np.ndarray) -> float:
+    r"""Distance :math:`\sqrt{\nu^T S^{-1} \nu}`, :math:`S = (CL)(CL)^T + R = C P C^T + R`.
+
+    ``inf`` if ``S`` is not positive definite (only with a broken ``P``).
+    """
+    factor = _chol(CL @ CL.T + R)
+    if factor is None:
+        return math.inf
+    whitened = _dtrtri(factor, lower=1)[0] @ innovation
+    return math.sqrt(whitened @ whitened)
+
+
 # ------------------------------------------------------------------------------- the filter class
 class HInfinityKalmanFilter:
     r"""H-infinity Kalman filter of the brachiation robot (filterpy-style class).
@@ -454,13 +495,17 @@ class HInfinityKalmanFilter:
         self._C = measurement_matrix(cfg.measured_indices)
         self._C.setflags(write=False)
         self._m = self._C.shape[0]
+        self._measured = _index(cfg.measured_indices)
         self._phi_method = cfg.phi_method
         self._substeps = cfg.substeps
         self._margin = cfg.existence_margin
+        self._ready = False                 # the setters below refresh the caches once at the end
         self.Q = cfg.Q
         self.R = cfg.R
         self.W = cfg.W
         self.theta = cfg.theta
+        self._ready = True
+        self._refresh()
         self.step_count = 0
         self.n_missing = 0
         self.n_theta_fallbacks = 0
@@ -479,6 +524,41 @@ class HInfinityKalmanFilter:
         arr.setflags(write=False)
         return arr
 
+    def _refresh(self) -> None:
+        r"""Rebuild the matrices the step uses from ``Q, R, W, theta`` (after any of them changes).
+
+        ``H0 = C^T R^-1 C`` and ``H(t) = H0 - t W``, so that ``N(t) = I + L^T H(t) L``
+        (module docstring) costs two products; ``_H`` stacks the ``H`` of the existence check
+        (at ``theta / (1 - margin)``) and of the step. ``F`` is a factor ``F^T F = Q`` with one
+        row per non-zero eigenvalue, so that ``Q_d = (sqrt(dt) F M^T)^T (sqrt(dt) F M^T)``.
+        """
+        if not self._ready:
+            return
+        C, R_inv, W, theta = self._C, self._R_inv, self._W, self._theta
+        self._CtRinv = C.T @ R_inv
+        self._R_inv_norm = 1.0 / float(np.linalg.eigvalsh(self._R)[0])    # 1 / lambda_min(R)
+        self._H0 = (self._CtRinv @ C)[np.newaxis]
+        if theta == 0.0:
+            self._H, self._check = self._H0, False
+        elif self._margin == 0.0:
+            self._H, self._check = self._H0 - theta * W, False
+        else:
+            self._H = np.stack((self._H0[0] - (theta / (1.0 - self._margin)) * W,
+                                self._H0[0] - theta * W))
+            self._check = True
+        Q = self._Q
+        if np.count_nonzero(Q - np.diag(Q.diagonal())) == 0:
+            q = Q.diagonal()
+            F = np.diag(np.sqrt(q))[q > 0.0]
+        else:
+            lam, V = np.linalg.eigh(Q)
+            keep = lam > 0.0
+            F = np.sqrt(lam[keep])[:, np.newaxis] * V[:, keep].T
+        self._Q_factor = F
+        self._gram = np.empty((N_STATES + F.shape[0], N_STATES))   # [Z Phi^T; sqrt(dt) F M^T]
+        self._factor_dt = math.nan                                  # dt of _Q_factor_dt
+        self._Q_factor_dt = F
+
     @property
     def C(self) -> np.ndarray:
         """Measurement matrix ``C`` (m, 6), read-only."""
@@ -492,6 +572,7 @@ class HInfinityKalmanFilter:
     @Q.setter
     def Q(self, value) -> None:
         self._Q = self._square('Q', value, N_STATES, strict=False)
+        self._refresh()
 
     @property
     def R(self) -> np.ndarray:
@@ -502,6 +583,7 @@ class HInfinityKalmanFilter:
     def R(self, value) -> None:
         self._R = self._square('R', value, self._m, strict=True)
         self._R_inv = np.linalg.inv(self._R)
+        self._refresh()
 
     @property
     def W(self) -> np.ndarray:
@@ -511,6 +593,7 @@ class HInfinityKalmanFilter:
     @W.setter
     def W(self, value) -> None:
         self._W = self._square('W', value, N_STATES, strict=False)
+        self._refresh()
 
     @property
     def theta(self) -> float:
@@ -526,6 +609,17 @@ class HInfinityKalmanFilter:
         if not (math.isfinite(value) and value >= 0.0):
             raise FilterConfigError('theta', f'must be finite and >= 0, got {value!r}')
         self._theta = value
+        self._refresh()
+
+    @property
+    def P(self) -> np.ndarray:
+        """Covariance of ``x`` (6, 6); assigning it drops the cached factor of the old one."""
+        return self._P
+
+    @P.setter
+    def P(self, value) -> None:
+        self._P = value
+        self._P_factor = None
 
     # --------------------------------------------------------------------------- recursion
     def reset(self, x0: Optional[np.ndarray] = None, P0: Optional[np.ndarray] = None) -> None:
@@ -546,6 +640,17 @@ class HInfinityKalmanFilter:
             raise FilterInputError(f'P0 must be a finite ({N_STATES}, {N_STATES}) matrix')
         self.x = np.array(x, dtype=float)
         self.P = np.array(P, dtype=float)
+
+    def _snapshot(self) -> tuple:
+        """The recursion's state (``x``, ``P`` and its factor), for :meth:`_restore`.
+
+        Cheap: a step replaces these arrays and never modifies them in place.
+        """
+        return self.x, self._P, self._P_factor, self.K
+
+    def _restore(self, snapshot: tuple) -> None:
+        """Undo the steps since :meth:`_snapshot` (the event counters are kept)."""
+        self.x, self._P, self._P_factor, self.K = snapshot
 
     def _diverged(self) -> FilterHealth:
         self.n_resets += 1
@@ -571,23 +676,70 @@ class HInfinityKalmanFilter:
             raise FilterInputError(f'u must be a finite ({N_INPUTS},) vector [N m], got {u!r}')
         if not (dt > 0.0 and math.isfinite(dt)):
             raise FilterInputError(f'dt must be finite and > 0 [s], got {dt!r}')
+        return self._predict(u, dt)
+
+    def _predict(self, u: np.ndarray, dt: float) -> FilterHealth:
+        r""":meth:`predict` on a validated ``u`` and ``dt`` (the hot path).
+
+        Same recursion as :func:`hinf_predict`, with the covariance in Gram form: with a factor
+        :math:`P = Z^T Z` (kept from the update, else :math:`Z = L^T` by Cholesky),
+
+        .. math:: P^- = \Phi P \Phi^T + Q_d = S^T S, \qquad
+                  S = \begin{bmatrix} Z \Phi^T \\ \sqrt{dt}\, F M^T \end{bmatrix},
+
+        one product that is symmetric and positive semidefinite by construction.
+        """
+        x = self.x
         try:
-            x, P = hinf_predict(self.x, self.P, u, dt, self.params, self._Q,
-                                phi_method=self._phi_method, substeps=self._substeps)
+            x_pred = rk4_step(x, u, dt, self.params, substeps=self._substeps)
+            A, _ = linearize(x, u, self.params)                      # at the posterior (x, u)
+            Ad = A * dt
+            M = _EYE + 0.5 * Ad                                      # shared by Phi and Q_d
+            if self._phi_method == 'taylor2':
+                Phi = _EYE + Ad @ M                                  # I + A dt + (A dt)^2 / 2
+            else:
+                Phi = scipy.linalg.expm(Ad)
         except (ValueError, ArithmeticError, np.linalg.LinAlgError):
-            # e.g. the model rejecting a non-finite state or overflowing on a runaway estimate
+            # e.g. the model overflowing on a runaway estimate
             return self._diverged()
-        if not _all_finite(x, P):
+        Z = self._P_factor
+        if Z is None:
+            L = _chol(self._P)
+            Z = None if L is None else L.T
+        if Z is None:                                                # P not definite: plain form
+            P_pred = Phi @ self._P @ Phi.T + dt * (M @ self._Q @ M.T)
+            P_pred = 0.5 * (P_pred + P_pred.T)
+        else:
+            if dt != self._factor_dt:
+                self._Q_factor_dt = math.sqrt(dt) * self._Q_factor
+                self._factor_dt = dt
+            S = self._gram
+            np.matmul(Z, Phi.T, out=S[:N_STATES])
+            np.matmul(self._Q_factor_dt, M.T, out=S[N_STATES:])
+            P_pred = S.T @ S
+        if not _finite(x_pred, P_pred):
             return self._diverged()
-        self.x, self.P = x, P
+        self.x, self.P = x_pred, P_pred
         self.health = FilterHealth.OK
         return self.health
 
-    def update(self, y: Optional[np.ndarray]) -> FilterHealth:
+    def update(self, y: Optional[np.ndarray], gate: float = math.inf) -> FilterHealth:
         """Measurement update with angles ``y`` [rad] (see :func:`hinf_update`).
 
         ``y = None`` or a ``y`` containing NaN skips the update (``NO_MEASUREMENT``); keep calling
         :meth:`predict`.
+
+        Parameters
+        ----------
+        y : ndarray (m,) or None
+            Measured angles [rad].
+        gate : float, optional
+            Innovation gate: if the Mahalanobis distance of the innovation,
+            :math:`d = \\sqrt{\\nu^T (C P^- C^T + R)^{-1} \\nu}` [-], exceeds ``gate``, the
+            update is not applied (``NO_MEASUREMENT``, the filter unchanged,
+            ``last_info.gated``). Default: no gate. ``d`` is computed (``last_info.distance``)
+            only when the bound :math:`|\\nu|^2 / \\lambda_{min}(R) \\ge d^2` exceeds
+            ``gate^2``; otherwise the measurement passes and ``distance`` is NaN.
 
         Returns
         -------
@@ -605,19 +757,62 @@ class HInfinityKalmanFilter:
                 raise FilterInputError(f'y must have shape ({self._m},), got {y.shape}')
         if _measurement_missing(y):
             self.n_missing += 1
-            self.last_info = UpdateInfo(FilterHealth.NO_MEASUREMENT, math.nan, None, None)
+            self.last_info = _NOT_UPDATED
             self.health = FilterHealth.NO_MEASUREMENT
             return self.health
-        x, P, info = _measurement_update(self.x, self.P, y, self._C, self._R_inv, self._W,
-                                         self._theta, self._margin)
-        self.last_info = info
-        if info.health == FilterHealth.DIVERGED:
+        return self._update(y, gate)
+
+    def _update(self, y: np.ndarray, gate: float) -> FilterHealth:
+        """:meth:`update` on a finite (m,) ``y``, without counting the step (the hot path).
+
+        The recursion of :func:`_measurement_update` with ``N(t) = I + L^T H(t) L`` from the
+        cached ``H`` (see :meth:`_refresh`), both ``N`` in one stacked product.
+        """
+        x = self.x
+        L = _chol(self._P)                                           # P^- = L L^T
+        if L is None:
+            self.last_info = _NOT_COMPUTED
             return self._diverged()
-        if info.health == FilterHealth.THETA_FALLBACK:
+        innovation = y - x[self._measured]                           # rad
+        distance = math.nan
+        # S = C P^- C^T + R >= R, so d^2 <= |nu|^2 / lambda_min(R): the exact distance is only
+        # needed when that cheap bound exceeds the gate (rarely: |nu| > 0.05 rad by default)
+        if gate < math.inf and (innovation @ innovation) * self._R_inv_norm > gate * gate:
+            distance = _mahalanobis(L[self._measured], self._R, innovation)
+            if not distance <= gate:
+                self.last_info = UpdateInfo(FilterHealth.NO_MEASUREMENT, math.nan, None,
+                                            innovation, distance, True)
+                self.health = FilterHealth.NO_MEASUREMENT
+                return self.health
+        N = L.T @ (self._H @ L)
+        N += _EYE
+        health = FilterHealth.OK
+        theta_used = self._theta
+        G = None
+        if not self._check or _chol(N[0]) is not None:
+            G = _chol(N[-1])                                         # N = L^T M L = G G^T
+        if G is None:
+            health = FilterHealth.THETA_FALLBACK
+            theta_used = 0.0
+            G = _chol(L.T @ (self._H0[0] @ L) + _EYE)
+            if G is None:                                            # only with NaN/inf in P
+                self.last_info = _NOT_COMPUTED
+                return self._diverged()
+        G_inv, _ = _dtrtri(G, lower=1)                               # lower-triangular G^-1
+        Z = G_inv @ L.T                                              # Z = G^-1 L^T
+        P_post = Z.T @ Z                                             # = L N^-1 L^T = P^- D
+        K = P_post @ self._CtRinv                                    # = P^- D C^T R^-1
+        x_post = x + K @ innovation
+        info = UpdateInfo(health, theta_used, K, innovation, distance, False)
+        self.last_info = info
+        if not _finite(x_post, P_post):
+            return self._diverged()
+        if health == FilterHealth.THETA_FALLBACK:
             self.n_theta_fallbacks += 1
-        self.x, self.P, self.K = x, P, info.K
-        self.health = info.health
-        return self.health
+        self.x, self.K = x_post, K
+        self._P, self._P_factor = P_post, Z
+        self.health = health
+        return health
 
     def step(self, y: Optional[np.ndarray], u: np.ndarray, dt: float) -> np.ndarray:
         """One sample: :meth:`update` with ``y``, then :meth:`predict` with ``u`` over ``dt``.
