@@ -326,13 +326,13 @@ class StateEstimator:
         """
         flt = self.filter
         cfg = self.config
-        if type(u) is not np.ndarray or u.dtype != np.float64:
+        if type(u) is not np.ndarray:
             u = np.asarray(u, dtype=float)
         if u.shape != (N_INPUTS,) or not math.isfinite(sum(u.tolist())):
             raise FilterInputError(f'u must be a finite ({N_INPUTS},) vector [N m], got {u!r}')
         missing = y is None
         if not missing:
-            if type(y) is not np.ndarray or y.dtype != np.float64:
+            if type(y) is not np.ndarray:
                 y = np.asarray(y, dtype=float)
             if y.shape != (len(self._angles),):
                 raise FilterInputError(f'y must have shape ({len(self._angles)},), '

@@ -417,6 +417,24 @@ def hinf_update(x: np.ndarray, P: np.ndarray, y: Optional[np.ndarray], R: np.nda
     return _measurement_update(x, P, y, C, np.linalg.inv(R), W, theta, existence_margin)
 
 
+def _definite_in_place(a: np.ndarray) -> bool:
+    """Whether the symmetric C-ordered ``a`` is positive definite; ``a`` is destroyed.
+
+    ``a.T`` is Fortran-ordered, so LAPACK factors it in place without the copy it would make of
+    ``a`` (0.4 us instead of 1.4 us for 6x6); its upper triangle is ``a``'s lower one.
+    """
+    return _dpotrf(a.T, 0, 0, 1)[1] == 0
+
+
+def _upper_factor_in_place(a: np.ndarray) -> Optional[np.ndarray]:
+    """Upper Cholesky factor ``U`` (``U^T U = a``, Fortran-ordered, other triangle zeroed) of the
+    symmetric C-ordered ``a``, computed in ``a``'s storage (``a`` is destroyed); ``None`` if ``a``
+    is not positive definite. Reads ``a``'s lower triangle.
+    """
+    factor, info = _dpotrf(a.T, 0, 1, 1)
+    return factor if info == 0 else None
+
+
 def _finite(x: np.ndarray, P: np.ndarray) -> bool:
     """Whether every entry of ``x`` and ``P`` is finite, in ~0.6 us (a third of ``np.isfinite``).
 
@@ -788,18 +806,18 @@ class HInfinityKalmanFilter:
         N += _EYE
         health = FilterHealth.OK
         theta_used = self._theta
-        G = None
-        if not self._check or _chol(N[0]) is not None:
-            G = _chol(N[-1])                                         # N = L^T M L = G G^T
-        if G is None:
+        U = None
+        if not self._check or _definite_in_place(N[0]):
+            U = _upper_factor_in_place(N[-1])                        # N = L^T M L = U^T U
+        if U is None:
             health = FilterHealth.THETA_FALLBACK
             theta_used = 0.0
-            G = _chol(L.T @ (self._H0[0] @ L) + _EYE)
-            if G is None:                                            # only with NaN/inf in P
+            U = _upper_factor_in_place(L.T @ (self._H0[0] @ L) + _EYE)
+            if U is None:                                            # only with NaN/inf in P
                 self.last_info = _NOT_COMPUTED
                 return self._diverged()
-        G_inv, _ = _dtrtri(G, lower=1)                               # lower-triangular G^-1
-        Z = G_inv @ L.T                                              # Z = G^-1 L^T
+        U_inv, _ = _dtrtri(U, lower=0)                               # upper-triangular U^-1
+        Z = U_inv.T @ L.T                                            # Z = G^-1 L^T, G = U^T
         P_post = Z.T @ Z                                             # = L N^-1 L^T = P^- D
         K = P_post @ self._CtRinv                                    # = P^- D C^T R^-1
         x_post = x + K @ innovation
