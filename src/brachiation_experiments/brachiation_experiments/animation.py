@@ -284,6 +284,17 @@ def plant_params_from_bag(bag_path: Path) -> tuple[RobotParams, str]:
     return RobotParams(), 'default RobotParams (no robot_description in the bag)'
 
 
+def _title(bag_path: Path) -> str:
+    """The scenario name from ``scenario.json`` beside a run's bag, else the run directory's name."""
+    import json
+
+    run_dir = Path(bag_path).resolve().parent
+    try:
+        return str(json.loads((run_dir / 'scenario.json').read_text())['scenario'])
+    except (OSError, ValueError, KeyError, TypeError):
+        return run_dir.name
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``brachiation-animate``; exit 0, or 2 with a message naming the problem."""
     from brachiation_common.cli import command_parser
@@ -316,7 +327,7 @@ def main(argv: list[str] | None = None) -> int:
         options = AnimationOptions(
             start=args.start, end=args.end, speed=args.speed, fps=args.fps,
             estimate='overlay' if args.estimate else ('only' if args.estimate_only else 'off'),
-            title=args.bag.resolve().parent.name)
+            title=_title(args.bag))
         run = run_data_from_bag(args.bag)
         params, source = plant_params_from_bag(args.bag)
         frames = render_gif(run, params, out, options)
