@@ -18,8 +18,7 @@ from __future__ import annotations
 
 import abc
 import math
-from dataclasses import dataclass
-from typing import Optional, Tuple
+from typing import NamedTuple, Optional, Tuple
 
 import numpy as np
 
@@ -32,14 +31,18 @@ from .hinf_are import RiccatiStatus, SolveMethod
 __all__ = ['ControlOutput', 'Controller', 'setpoint_state', 'make_controller']
 
 _nan = math.nan
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi
 
 
 # ------------------------------------------------------------------------------------------
 # Output
 # ------------------------------------------------------------------------------------------
-@dataclass(frozen=True, slots=True)
-class ControlOutput:
+class ControlOutput(NamedTuple):
     """Result of one controller tick.
+
+    An immutable record (a ``NamedTuple``: built one per tick, about three times cheaper than a
+    frozen dataclass).
 
     Attributes
     ----------
@@ -120,8 +123,9 @@ class Controller(abc.ABC):
                 '<config>', f'expected ControllerConfig, got {type(config).__name__}')
         self._cfg = config
         self._params = config.model
-        self._umax = np.array(config.torque_limits)
-        self._umin = -self._umax
+        self._umax0, self._umax1 = (float(v) for v in config.torque_limits)
+        self._umin0, self._umin1 = -self._umax0, -self._umax1
+        self._wrap_angles = config.wrap_angles
         self._x_d: Optional[np.ndarray] = None
         self._u_eq = np.zeros(2)        # equilibrium torque of the setpoint [N m]
         self._u_ff = np.zeros(2)        # feedforward actually added (u_eq or 0) [N m]
@@ -197,8 +201,13 @@ class Controller(abc.ABC):
         the controller would try to unwind the full turn.
         """
         e = x - self._x_d
-        if self._cfg.wrap_angles:
-            e[0::2] = (e[0::2] + math.pi) % (2.0 * math.pi) - math.pi
+        if self._wrap_angles:
+            # Three scalar wraps: the same floating-point operations as the vectorised
+            # (e + pi) % 2pi - pi on e[0::2], without its four temporary arrays.
+            e0, e2, e4 = float(e[0]), float(e[2]), float(e[4])
+            e[0] = (e0 + _PI) % _TWO_PI - _PI
+            e[2] = (e2 + _PI) % _TWO_PI - _PI
+            e[4] = (e4 + _PI) % _TWO_PI - _PI
         return e
 
     def _feedback_error(self, e: np.ndarray) -> np.ndarray:
@@ -217,9 +226,11 @@ class Controller(abc.ABC):
         return ef
 
     def _clip(self, u_unc: np.ndarray):
-        u = np.minimum(np.maximum(u_unc, self._umin), self._umax)
-        sat = (bool(u[0] != u_unc[0]), bool(u[1] != u_unc[1]))
-        return u, sat
+        """``(u, saturated)``: ``u_unc`` clipped to the torque limits, and which joints clipped."""
+        v0, v1 = u_unc.tolist()
+        u0 = min(max(v0, self._umin0), self._umax0)
+        u1 = min(max(v1, self._umin1), self._umax1)
+        return np.array((u0, u1)), (u0 != v0, u1 != v1)
 
     def _bad_input_output(self, message: str, failures: int) -> ControlOutput:
         """Safe zero-torque output for a tick that cannot run (no setpoint / bad estimate)."""

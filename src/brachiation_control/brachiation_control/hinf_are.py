@@ -39,8 +39,7 @@ from __future__ import annotations
 import enum
 import functools
 import math
-from dataclasses import dataclass
-from typing import Optional, Tuple
+from typing import NamedTuple, Optional, Tuple
 
 import numpy as np
 import scipy.linalg as sla
@@ -126,9 +125,11 @@ class SolveMethod(str, enum.Enum):
     NONE = 'none'
 
 
-@dataclass(frozen=True)
-class RiccatiCheck:
+class RiccatiCheck(NamedTuple):
     """Verification summary of a candidate solution (see :func:`verify_hinf_solution`).
+
+    An immutable record (a ``NamedTuple``: built one per verification, about three times cheaper than a
+    frozen dataclass).
 
     Attributes
     ----------
@@ -140,9 +141,12 @@ class RiccatiCheck:
     min_eig : float
         Smallest eigenvalue of ``P`` (``nan`` when not computed).
     cl_max_real : float
-        Largest real part of the eigenvalues of ``A - (1/r) B B^T P`` (closed loop, eq. 62).
+        Largest real part of the eigenvalues of ``A - (1/r) B B^T P`` (closed loop, eq. 62);
+        ``nan`` when not computed (not reached, or proved Hurwitz by a Lyapunov certificate,
+        see :func:`verify_raw`).
     ham_max_real : float
-        Largest real part of the eigenvalues of ``A - S P`` (stabilizing-solution test).
+        Largest real part of the eigenvalues of ``A - S P`` (stabilizing-solution test);
+        ``nan`` when not computed, as for ``cl_max_real``.
     """
 
     status: RiccatiStatus
@@ -237,13 +241,19 @@ def hinf_quadratic_term(B, r: float, rho: float, L=None) -> np.ndarray:
         Symmetric (generally indefinite) matrix.
     """
     B = np.asarray(B, dtype=float)
-    n = B.shape[0]
-    LLt = np.eye(n) if L is None else np.asarray(L, dtype=float) @ np.asarray(L, dtype=float).T
-    return (2.0 / r) * (B @ B.T) - LLt / (rho * rho)
+    S = (2.0 / r) * (B @ B.T)
+    if L is None:
+        # L L^T = I: subtract on the diagonal only (the same floating-point result as
+        # subtracting I / rho^2, without building I every tick).
+        S.flat[::B.shape[0] + 1] -= 1.0 / (rho * rho)
+        return S
+    L = np.asarray(L, dtype=float)
+    return S - (L @ L.T) / (rho * rho)
 
 
 
-def _fro(M: np.ndarray) -> float:
+def fro_norm(M: np.ndarray) -> float:
+    """Frobenius norm ``sqrt(sum M_ij^2)`` (cheaper than np.linalg.norm for 6 x 6)."""
     return math.sqrt(float(np.vdot(M, M)))
 
 
@@ -263,7 +273,7 @@ def hinf_are_residual(A, B, Q, r: float, rho: float, P, L=None) -> float:
     """
     A, B, Q, L = check_problem(A, B, Q, r, rho, L)
     P = as_matrix(P, A.shape[0], A.shape[0], 'P')
-    return residual_parts(A, hinf_quadratic_term(B, r, rho, L), Q, P, _fro(Q))[0]
+    return residual_parts(A, hinf_quadratic_term(B, r, rho, L), Q, P, fro_norm(Q))[0]
 
 
 def hinf_gain(B, P, r: float) -> np.ndarray:
@@ -280,49 +290,54 @@ _dgesv = _lapack.dgesv
 _dgees = _lapack.dgees
 _dgeev = _lapack.dgeev
 _dsyev = _lapack.dsyev
+_dpotrf = _lapack.dpotrf
 
 
-def residual_parts(A, S, Q, P, qnorm):
-    """``(relative residual, S P, P S P)`` of ``A^T P + P A + Q - P S P = 0``.
+def residual_parts(A, S, Q, P, qnorm: float) -> Tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+    """``(relative residual, S P, P S P, A^T P)`` of ``A^T P + P A + Q - P S P = 0``.
 
     The one residual of the package (see :func:`hinf_are_residual` for the formula);
     ``qnorm = ||Q||_F`` is passed in because it is constant over a solve, and the products are
-    returned because the next Newton step reuses them.
+    returned because the next Newton step and the verification (:func:`verify_raw`) reuse them.
     """
     AtP = A.T @ P
     SP = S @ P
     PSP = P @ SP
     R = AtP + AtP.T + Q - PSP
-    den = 2.0 * _fro(AtP) + qnorm + _fro(PSP)
-    return (_fro(R) / den if den > 0.0 else _fro(R)), SP, PSP
+    den = 2.0 * fro_norm(AtP) + qnorm + fro_norm(PSP)
+    return (fro_norm(R) / den if den > 0.0 else fro_norm(R)), SP, PSP, AtP
 
 
-def newton_kleinman_raw(A, S, Q, P0, tol, max_iter, maps, out_sp: Optional[list] = None,
-                        min_contraction: Optional[float] = None
-                        ) -> Tuple[Optional[np.ndarray], int, float, RiccatiStatus]:
-    """Newton-Kleinman core without input checks.  Returns (P, iterations, residual, status).
+def newton_kleinman_raw(A, S, Q, P0, tol, max_iter, maps, min_contraction: Optional[float] = None,
+                        qnorm: Optional[float] = None):
+    """Newton-Kleinman core without input checks.
 
-    ``out_sp``, if given, receives ``S @ P`` of the returned P (reused by the verification).
+    Returns ``(P, iterations, parts, status)`` with ``parts`` the :func:`residual_parts` of the
+    returned ``P`` (``None`` with status SINGULAR when a Lyapunov solve failed or produced a
+    non-finite ``P``: the residual of a non-finite ``P`` is not finite).
     ``min_contraction``: stop early (NOT_CONVERGED) when, from the 2nd step on, the residual
     shrinks by less than this factor -- the warm start is outside the quadratic regime and the
-    Schur fallback is cheaper than more Newton steps.
+    Schur fallback is cheaper than more Newton steps.  ``qnorm = ||Q||_F`` may be passed in.
     """
     P = P0
-    qnorm = _fro(Q)
-    res, SP, PSP = residual_parts(A, S, Q, P, qnorm)
+    if qnorm is None:
+        qnorm = fro_norm(Q)
+    parts = residual_parts(A, S, Q, P, qnorm)
+    res = parts[0]
     it = 0
     while res > tol and it < max_iter:
         it += 1
-        P = lyap_sym_raw(A - SP, Q + PSP, maps)
-        if P is None or not np.isfinite(P).all():
-            return None, it, math.inf, RiccatiStatus.SINGULAR
+        P = lyap_sym_raw(A - parts[1], Q + parts[2], maps)
+        if P is None:
+            return None, it, None, RiccatiStatus.SINGULAR
         res_prev = res
-        res, SP, PSP = residual_parts(A, S, Q, P, qnorm)
+        parts = residual_parts(A, S, Q, P, qnorm)
+        res = parts[0]
+        if not math.isfinite(res):
+            return None, it, None, RiccatiStatus.SINGULAR
         if min_contraction is not None and it >= 2 and res > min_contraction * res_prev:
             break           # not in the quadratic regime: give up early (-> Schur fallback)
-    if out_sp is not None:
-        out_sp.append(SP)
-    return P, it, res, (RiccatiStatus.OK if res <= tol else RiccatiStatus.NOT_CONVERGED)
+    return P, it, parts, (RiccatiStatus.OK if res <= tol else RiccatiStatus.NOT_CONVERGED)
 
 
 def newton_kleinman(A, S, Q, P0, tol: float = NK_TOL,
@@ -364,8 +379,9 @@ def newton_kleinman(A, S, Q, P0, tol: float = NK_TOL,
     S = as_matrix(S, n, n, 'S', symmetric=True)
     Q = as_matrix(Q, n, n, 'Q', symmetric=True)
     P0 = as_matrix(P0, n, n, 'P0')
-    P, it, res, status = newton_kleinman_raw(A, S, Q, P0, tol, max_iter, sym_lyap_maps(n))
+    P, it, parts, status = newton_kleinman_raw(A, S, Q, P0, tol, max_iter, sym_lyap_maps(n))
     if status is not RiccatiStatus.OK:
+        res = math.inf if parts is None else parts[0]
         raise RiccatiConvergenceError(
             f'Newton-Kleinman failed after {it} iterations ({status.value}, residual {res:.3g})')
     return 0.5 * (P + P.T), it
@@ -382,7 +398,7 @@ def schur_raw(A, S, Q) -> Tuple[Optional[np.ndarray], RiccatiStatus, str]:
     T, sdim, wr, wi, Z, _, info = _dgees(lambda re, im: re < 0.0, H, compute_v=1, sort_t=1)
     if info < 0 or 0 < info <= 2 * n + 1:   # 2n+2: reordering roundoff, caught by the sdim test
         return None, RiccatiStatus.SOLVER_FAILED, f'dgees info={info}'
-    hnorm = _fro(H)
+    hnorm = fro_norm(H)
     if np.min(np.abs(wr)) <= IMAG_AXIS_TOL * max(hnorm, 1.0):
         return None, RiccatiStatus.IMAGINARY_AXIS_EIGENVALUES, \
             'Hamiltonian has eigenvalues on the imaginary axis (rho at or below rho_min?)'
@@ -401,7 +417,8 @@ def schur_raw(A, S, Q) -> Tuple[Optional[np.ndarray], RiccatiStatus, str]:
     P = 0.5 * (X.T + X)
     # Newton refinement: U21 U11^{-1} loses digits when P spans many decades (large Q, small r);
     # one or two Newton-Kleinman steps from the Schur estimate restore full accuracy.
-    P_ref, _, _, status = newton_kleinman_raw(A, S, Q, P, NK_TOL, SCHUR_REFINE_STEPS, sym_lyap_maps(n))
+    P_ref, _, _, status = newton_kleinman_raw(A, S, Q, P, NK_TOL, SCHUR_REFINE_STEPS,
+                                              sym_lyap_maps(n))
     if P_ref is not None and status is RiccatiStatus.OK:
         P = P_ref
     return P, RiccatiStatus.OK, ''
@@ -481,35 +498,68 @@ def _max_real_eig(M: np.ndarray) -> float:
     return float(wr.max())
 
 
-def verify_raw(A, B, S, Q, r, P, residual_tol, check_stabilizing: bool = True,
-                residual: Optional[float] = None, SP: Optional[np.ndarray] = None,
-                trusted_symmetric: bool = False) -> RiccatiCheck:
-    """Verification core without input checks.
+def _lyapunov_certificate(W: np.ndarray) -> bool:
+    """True when the symmetric ``W`` is positive definite (a Cholesky factorization exists)."""
+    return _dpotrf(W, lower=0, clean=0, overwrite_a=1)[1] == 0
 
-    ``residual`` and ``SP = S @ P`` may be passed in when already known; ``trusted_symmetric``
-    skips the symmetry test for solvers that return an exactly symmetric P by construction.
+
+def verify_raw(A, B, S, Q, r, P, residual_tol, check_stabilizing: bool = True,
+               parts=None, trusted_symmetric: bool = False,
+               certify: bool = False, K: Optional[np.ndarray] = None) -> RiccatiCheck:
+    """Verification core without input checks (see :func:`verify_hinf_solution`).
+
+    ``parts`` are the :func:`residual_parts` of this ``P`` when already known;
+    ``trusted_symmetric`` skips the symmetry test for solvers that return an exactly symmetric
+    ``P`` by construction; ``K = B^T P / r`` (eq. 53) may be passed in for the certificate.
+
+    ``certify`` first tries to prove each Hurwitz property without an eigenvalue problem, by
+    Lyapunov's theorem: for ``P > 0`` (tested just before), ``F`` is Hurwitz if
+    :math:`W = -(F^T P + P F)` is positive definite, which one 6 x 6 Cholesky factorization
+    decides.  With the products the residual already formed (``A^T P``, ``P S P``):
+
+    * closed loop :math:`A_{cl} = A - \\frac{1}{r} B B^T P`:
+      :math:`W_{cl} = 2 r K^T K - (A^T P + P A)` with :math:`K = B^T P / r`, which equals
+      :math:`Q + \\rho^{-2} P L L^T P` up to the residual (positive definite for ``Q > 0``);
+    * stabilizing solution :math:`F = A - S P`: :math:`W_F = P S P + (P S P)^T - (A^T P + P A)`,
+      equal to :math:`Q + P S P` up to the residual.
+
+    A certificate that succeeds proves the property, so the accept decision is that of the
+    eigenvalue test; when it fails (e.g. ``Q + P S P`` indefinite at a small ``rho``, or a
+    non-stabilizing ARE solution) the eigenvalue test decides, as without ``certify``.  A
+    certified property is reported as ``nan`` in ``cl_max_real`` / ``ham_max_real`` (no
+    eigenvalue was computed).
     """
     nan = math.nan
-    if not np.isfinite(P).all():
+    # A finite residual proves P finite (an inf or nan in P reaches A^T P and the residual), so
+    # the elementwise test runs only when the residual is unknown or not finite.
+    if not ((parts is not None and math.isfinite(parts[0])) or np.isfinite(P).all()):
         return RiccatiCheck(RiccatiStatus.NOT_FINITE, math.inf, nan, nan, nan)
-    if not trusted_symmetric and _fro(P - P.T) > SYMMETRY_TOL * max(_fro(P), 1e-300):
+    if not trusted_symmetric and fro_norm(P - P.T) > SYMMETRY_TOL * max(fro_norm(P), 1e-300):
         return RiccatiCheck(RiccatiStatus.NOT_SYMMETRIC, nan, nan, nan, nan)
     w, _, info = _dsyev(P, compute_v=0)
     min_eig = float(w[0]) if info == 0 else nan
-    res = residual_parts(A, S, Q, P, _fro(Q))[0] if residual is None else residual
+    if parts is None:
+        parts = residual_parts(A, S, Q, P, fro_norm(Q))
+    res, SP, PSP, AtP = parts
     if not (min_eig > 1e-12 * max(float(w[-1]), 0.0)) or min_eig <= 0.0:
         return RiccatiCheck(RiccatiStatus.NOT_POSITIVE_DEFINITE, res, min_eig, nan, nan)
     if not res <= residual_tol:
         return RiccatiCheck(RiccatiStatus.RESIDUAL_TOO_LARGE, res, min_eig, nan, nan)
-    cl = _max_real_eig(A - (B @ (B.T @ P)) * (1.0 / r))
-    if not cl < 0.0:
-        return RiccatiCheck(RiccatiStatus.CLOSED_LOOP_UNSTABLE, res, min_eig, cl, nan)
-    if check_stabilizing:
-        ham = _max_real_eig(A - (S @ P if SP is None else SP))
-        if not ham < 0.0:
-            return RiccatiCheck(RiccatiStatus.NOT_STABILIZING, res, min_eig, cl, ham)
-    else:
-        ham = nan
+    sym_AtP = AtP + AtP.T if certify else None
+    if certify and K is None:
+        K = (B.T @ P) * (1.0 / r)
+    cl = nan
+    if not (certify and _lyapunov_certificate((2.0 * r) * (K.T @ K) - sym_AtP)):
+        cl = _max_real_eig(A - (B @ (B.T @ P)) * (1.0 / r))
+        if not cl < 0.0:
+            return RiccatiCheck(RiccatiStatus.CLOSED_LOOP_UNSTABLE, res, min_eig, cl, nan)
+    if not check_stabilizing:
+        return RiccatiCheck(RiccatiStatus.OK, res, min_eig, cl, nan)
+    if certify and _lyapunov_certificate(PSP + PSP.T - sym_AtP):
+        return RiccatiCheck(RiccatiStatus.OK, res, min_eig, cl, nan)
+    ham = _max_real_eig(A - SP)
+    if not ham < 0.0:
+        return RiccatiCheck(RiccatiStatus.NOT_STABILIZING, res, min_eig, cl, ham)
     return RiccatiCheck(RiccatiStatus.OK, res, min_eig, cl, ham)
 
 

@@ -65,19 +65,20 @@ class HInfinityController(Controller):
         self._solver = HInfRiccatiSolver(cfg.Q, cfg.r, cfg.rho, nk_max_iter=cfg.nk_max_iter,
                                          check_stabilizing=cfg.check_stabilizing,
                                          warm_start=cfg.warm_start)
-        self._inv_r = 1.0 / cfg.r
         self._use_last = cfg.linearize_at is LinearizeAt.LAST_CONTROL
         self._rhos = tuple(cfg.rho * cfg.rho_raise_factor ** k
                            for k in range(cfg.rho_max_raises + 1))
-        self._ki = np.array(cfg.integral_gain)
-        self._integral_max = np.array(cfg.integral_limit)
-        self._integrating = bool(np.any(self._ki > 0.0))
+        self._ki = cfg.integral_gain                  # (2,) N m / (rad s)
+        self._integral_max = cfg.integral_limit       # (2,) N m
+        self._ts = cfg.control_period                 # s
+        self._e_max_sq = cfg.max_angle_error * cfg.max_angle_error   # rad^2 (inf: no limit)
+        self._integrating = cfg.integral_gain[0] > 0.0 or cfg.integral_gain[1] > 0.0
         self.reset()
 
     def reset(self) -> None:
         """Forget warm start, last control, last good gain, integral and the failure count."""
         self._solver.reset()
-        self._integral_torque = np.zeros(2)   # K_I z [N m]
+        self._integral = (0.0, 0.0)           # K_I z [N m], joints 1 and 2
         self._u_last: Optional[np.ndarray] = None
         self._K_good: Optional[np.ndarray] = None
         self._P_good: Optional[np.ndarray] = None
@@ -92,7 +93,7 @@ class HInfinityController(Controller):
     @property
     def integral_torque(self) -> np.ndarray:
         """The integral action's torque ``K_I z`` on joints 1, 2 [N m] (subtracted from u)."""
-        return self._integral_torque.copy()
+        return np.array(self._integral)
 
     @property
     def solver(self) -> HInfRiccatiSolver:
@@ -109,7 +110,7 @@ class HInfinityController(Controller):
         This moves the first, cold Schur solve (and LAPACK's first-call overhead, ~1-2 ms) out of
         the first control tick; a failure here is harmless (the tick falls back to Schur).
         """
-        self._integral_torque = np.zeros(2)   # a new setpoint has its own offset
+        self._integral = (0.0, 0.0)           # a new setpoint has its own offset
         if self._solver.P_last is None and self._cfg.warm_start:
             try:
                 A, B = linearize(self._x_d, self._u_eq, self._params)
@@ -157,9 +158,7 @@ class HInfinityController(Controller):
         reused = False
         self._last_result = res
         if res is not None and res.ok:
-            P = res.P
-            K = (B.T @ P) * self._inv_r
-            K.setflags(write=False)
+            P, K = res.P, res.K
             self._K_good, self._P_good = K, P
             self._good_info = (res.min_eig, res.residual, res.rho)
             min_eig, residual, rho = self._good_info
@@ -187,7 +186,11 @@ class HInfinityController(Controller):
             V = _nan
             min_eig = residual = rho = _nan
         else:
-            u_unc = self._u_ff - K @ self._feedback_error(e) - self._integral_torque
+            u_unc = self._u_ff - K @ self._feedback_error(e)
+            if self._integrating:
+                z0, z1 = self._integral
+                v0, v1 = u_unc.tolist()
+                u_unc = np.array((v0 - z0, v1 - z1))
             u, sat = self._clip(u_unc)
             V = 0.5 * float(e @ P @ e)
             if self._integrating:
@@ -202,10 +205,17 @@ class HInfinityController(Controller):
 
 
     def _integrate(self, e: np.ndarray, saturated) -> None:
-        """``K_I z += K_I [e_th1, e_th2] Ts`` near the setpoint and unsaturated; clamp."""
-        e_max = self._cfg.max_angle_error
-        if saturated[0] or saturated[1] or e[0] * e[0] + e[2] * e[2] + e[4] * e[4] > e_max * e_max:
+        """``K_I z += K_I [e_th1, e_th2] Ts`` near the setpoint and unsaturated; clamp.
+
+        Frozen (anti-windup) while any torque saturates or the angle error is outside
+        ``max_angle_error``; the sum is clamped to ``|K_I z| <= integral_limit`` per joint.
+        """
+        if saturated[0] or saturated[1]:
             return
-        step = self._ki * np.array((e[0], e[2])) * self._cfg.control_period
-        self._integral_torque = np.clip(self._integral_torque + step, -self._integral_max,
-                                        self._integral_max)
+        e0, e2, e4 = float(e[0]), float(e[2]), float(e[4])
+        if e0 * e0 + e2 * e2 + e4 * e4 > self._e_max_sq:
+            return
+        (k0, k1), (m0, m1), ts = self._ki, self._integral_max, self._ts
+        z0, z1 = self._integral
+        self._integral = (min(max(z0 + k0 * e0 * ts, -m0), m0),
+                          min(max(z1 + k1 * e2 * ts, -m1), m1))

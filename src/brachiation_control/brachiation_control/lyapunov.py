@@ -54,7 +54,11 @@ class _SymLyapMaps:
 
     With ``x`` the upper-triangular entries of the symmetric ``X`` (``n(n+1)/2`` unknowns) the
     equations of the upper triangle read ``M(F) x = -c``, where ``vec(M(F)) = T vec(F)`` for a
-    constant 0/1 matrix ``T`` (the operator is linear in ``F``).
+    constant matrix ``T`` of small integers (the operator is linear in ``F``).  Every entry of
+    ``M`` is a sum of at most two entries of ``F`` (a coefficient 2 is the same entry twice), so
+    ``M`` is assembled by two gathers from ``[vec(F), 0]`` (:attr:`gather_a`, :attr:`gather_b`;
+    index ``n*n`` is the appended zero) -- the same floating-point sums as ``T vec(F)``, without
+    the dense ``(ns^2 x n^2)`` product.
     """
 
     def __init__(self, n: int):
@@ -69,9 +73,23 @@ class _SymLyapMaps:
             for k in range(n):
                 T[m * ns + sym[k, j], k * n + i] += 1.0
                 T[m * ns + sym[i, k], k * n + j] += 1.0
+        zero = n * n
+        gather_a = np.full(ns * ns, zero, dtype=np.intp)
+        gather_b = np.full(ns * ns, zero, dtype=np.intp)
+        for row in range(ns * ns):
+            cols = np.flatnonzero(T[row])
+            weights = T[row, cols]
+            if len(cols) == 1 and weights[0] == 2.0:
+                gather_a[row] = gather_b[row] = cols[0]
+            elif len(cols) <= 2 and np.all(weights == 1.0):
+                gather_a[row], gather_b[row] = list(cols) + [zero] * (2 - len(cols))
+            else:   # cannot happen: each of the two sums contributes at most once per entry
+                raise AssertionError(f'unexpected Kronecker row {row}: {cols}, {weights}')
         self.n = n
         self.ns = ns
-        self.T = T
+        self.gather_a = gather_a
+        self.gather_b = gather_b
+        self.zero = np.zeros(1)
         self.flat_upper = (iu * n + ju)      # indices of the upper triangle in C.ravel()
         self.full_from_sym = sym.ravel()     # X.ravel() = x[full_from_sym]
 
@@ -96,7 +114,8 @@ def lyap_sym_raw(F: np.ndarray, C: np.ndarray, maps: _SymLyapMaps) -> Optional[n
     No input checks (the per-tick Newton step calls it with arrays it built itself).
     """
     ns = maps.ns
-    M = (maps.T @ F.ravel()).reshape(ns, ns)
+    f = np.concatenate((F.ravel(), maps.zero))
+    M = (f[maps.gather_a] + f[maps.gather_b]).reshape(ns, ns)
     rhs = -C.ravel()[maps.flat_upper]
     _, _, x, info = _dgesv(M, rhs, overwrite_a=1, overwrite_b=1)
     if info != 0:

@@ -17,22 +17,24 @@ This module imports only numpy and scipy and does no I/O.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Optional
+from typing import NamedTuple, Optional
 
 import numpy as np
 
 from .hinf_are import (NK_MAX_ITER, NK_MIN_CONTRACTION, NK_TOL, RESIDUAL_TOL,
                        RiccatiNoSolutionError, RiccatiStatus, SolveMethod, check_weights,
-                       hinf_quadratic_term, newton_kleinman_raw, schur_raw, verify_raw)
+                       fro_norm, hinf_quadratic_term, newton_kleinman_raw, schur_raw,
+                       verify_raw)
 from .lyapunov import sym_lyap_maps
 
 __all__ = ['RiccatiResult', 'HInfRiccatiSolver', 'solve_hinf_are']
 
 
-@dataclass(frozen=True)
-class RiccatiResult:
+class RiccatiResult(NamedTuple):
     """Outcome of one :meth:`HInfRiccatiSolver.solve` call.
+
+    An immutable record (a ``NamedTuple``: built one per tick, about three times cheaper than a
+    frozen dataclass).
 
     Attributes
     ----------
@@ -54,6 +56,9 @@ class RiccatiResult:
         Verification numbers of the returned (or last rejected) candidate.
     rho : float
         Attenuation level used.
+    K : ndarray (m, n) or None
+        Gain of eq. (53), :math:`K = \\frac{1}{r} B^T P`, of the accepted ``P`` (read-only;
+        ``None`` when ``ok`` is False).
     """
 
     P: Optional[np.ndarray]
@@ -68,6 +73,7 @@ class RiccatiResult:
     cl_max_real: float
     ham_max_real: float
     rho: float
+    K: Optional[np.ndarray] = None
 
 
 # ----------------------------------------------------------------------------------------
@@ -115,6 +121,7 @@ class HInfRiccatiSolver:
         self._L = None if L is None else L_checked    # None: L = I (the paper, eq. 55)
         self._n = n
         self._r = float(r)
+        self._inv_r = 1.0 / self._r
         self._rho = float(rho)
         self._nk_tol = float(nk_tol)
         self._nk_max_iter = int(nk_max_iter)
@@ -122,6 +129,7 @@ class HInfRiccatiSolver:
         self._check_stabilizing = bool(check_stabilizing)
         self._warm_start = bool(warm_start)
         self._maps = sym_lyap_maps(n)
+        self._qnorm = fro_norm(self._Q)       # constant term of every residual
         self._P_last: Optional[np.ndarray] = None
 
     @property
@@ -150,42 +158,45 @@ class HInfRiccatiSolver:
         self._P_last = None
 
     @staticmethod
-    def _result(P, status, reason, method, iters, fallback, chk, rho) -> RiccatiResult:
-        """Assemble a result; ``P`` is kept only when ``status`` is OK."""
+    def _result(P, status, reason, method, iters, fallback, chk, rho, K=None) -> RiccatiResult:
+        """Assemble a result; ``P`` and ``K`` are kept only when ``status`` is OK."""
         ok = status is RiccatiStatus.OK
         if chk is None:
             nums = (math.nan, math.nan, math.nan, math.nan)
         else:
             nums = (chk.residual, chk.min_eig, chk.cl_max_real, chk.ham_max_real)
+        if ok:
+            K.setflags(write=False)
         return RiccatiResult(P=P if ok else None, ok=ok, status=status, reason=reason,
                              method=method, iterations=iters, fallback=fallback,
                              residual=nums[0], min_eig=nums[1], cl_max_real=nums[2],
-                             ham_max_real=nums[3], rho=rho)
+                             ham_max_real=nums[3], rho=rho, K=K if ok else None)
 
-    def _input_problem(self, A: np.ndarray, B: np.ndarray, rho: float) -> str:
+    def _shape_problem(self, A: np.ndarray, B: np.ndarray, rho: float) -> str:
+        """What is wrong with the shapes of ``A``, ``B`` or with ``rho`` ('' when nothing)."""
         n = self._n
         if A.shape != (n, n) or B.ndim != 2 or B.shape[0] != n:
             return f'bad shapes A {A.shape}, B {B.shape}'
-        if not (np.isfinite(A).all() and np.isfinite(B).all()):
-            return 'A or B not finite'
         if not (rho > 0.0 and math.isfinite(rho)):
             return f'rho={rho!r} invalid'
         return ''
 
     def _try_newton(self, A, B, S, P0):
-        """Fast path: (P or None, iterations, check or None, reason when rejected)."""
-        sp_out: list = []
-        P, iters, res, status = newton_kleinman_raw(A, S, self._Q, np.asarray(P0, dtype=float),
-                                                    self._nk_tol, self._nk_max_iter, self._maps,
-                                                    sp_out, NK_MIN_CONTRACTION)
+        """Fast path: (P or None, K, iterations, check or None, reason when rejected)."""
+        P, iters, parts, status = newton_kleinman_raw(
+            A, S, self._Q, np.asarray(P0, dtype=float), self._nk_tol, self._nk_max_iter,
+            self._maps, NK_MIN_CONTRACTION, self._qnorm)
         if P is None:
-            return None, iters, None, f'Newton-Kleinman failed ({status.value}); '
-        trusted = iters > 0          # Lyapunov solves return an exactly symmetric P
+            return None, None, iters, None, f'Newton-Kleinman failed ({status.value}); '
+        K = (B.T @ P) * self._inv_r
+        # Exactly symmetric by construction: the output of a Lyapunov solve, or the stored
+        # warm start (an accepted solution).  A caller's P0 is tested.
+        trusted = iters > 0 or P0 is self._P_last
         chk = verify_raw(A, B, S, self._Q, self._r, P, self._residual_tol,
-                         self._check_stabilizing, res, sp_out[0], trusted)
+                         self._check_stabilizing, parts, trusted, certify=True, K=K)
         if not chk.ok:
-            return None, iters, chk, f'Newton-Kleinman rejected ({chk.status.value}); '
-        return P, iters, chk, ''
+            return None, None, iters, chk, f'Newton-Kleinman rejected ({chk.status.value}); '
+        return P, K, iters, chk, ''
 
     def solve(self, A, B, P0=None, rho: Optional[float] = None, store: bool = True,
               fast: bool = True) -> RiccatiResult:
@@ -214,7 +225,7 @@ class HInfRiccatiSolver:
         try:
             A = np.asarray(A, dtype=float)
             B = np.asarray(B, dtype=float)
-            problem = self._input_problem(A, B, rho)
+            problem = self._shape_problem(A, B, rho)
             if problem:
                 return self._result(None, RiccatiStatus.INVALID_INPUT, problem, none, 0, False,
                                     None, rho)
@@ -225,19 +236,26 @@ class HInfRiccatiSolver:
                 P0 = self._P_last
             iters, nk_reason = 0, ''
             if P0 is not None:
-                P, iters, chk, nk_reason = self._try_newton(A, B, S, P0)
+                P, K, iters, chk, nk_reason = self._try_newton(A, B, S, P0)
                 if P is not None:
                     if store:
                         self._P_last = P
                     return self._result(P, RiccatiStatus.OK, '', SolveMethod.NEWTON_KLEINMAN,
-                                        iters, False, chk, rho)
+                                        iters, False, chk, rho, K)
+            # Finiteness of A and B is tested only here, off the fast path: with a non-finite A
+            # or B the warm start's residual is not finite (every entry of A or B meets a
+            # positive diagonal entry of P), so the fast path has rejected it.
+            if not (np.isfinite(A).all() and np.isfinite(B).all()):
+                return self._result(None, RiccatiStatus.INVALID_INPUT, 'A or B not finite',
+                                    none, 0, False, None, rho)
             fallback = P0 is not None
             P, status, reason = schur_raw(A, S, self._Q)
             if P is None:
                 return self._result(None, status, nk_reason + 'Schur: ' + reason,
                                     SolveMethod.SCHUR, iters, fallback, None, rho)
+            K = (B.T @ P) * self._inv_r
             chk = verify_raw(A, B, S, self._Q, self._r, P, self._residual_tol,
-                             self._check_stabilizing)
+                             self._check_stabilizing, certify=True, K=K)
             if not chk.ok:
                 reason = nk_reason + f'Schur solution rejected ({chk.status.value})'
                 return self._result(None, chk.status, reason, SolveMethod.SCHUR, iters, fallback,
@@ -245,7 +263,7 @@ class HInfRiccatiSolver:
             if store:
                 self._P_last = P
             return self._result(P, RiccatiStatus.OK, nk_reason.rstrip('; '), SolveMethod.SCHUR,
-                                iters, fallback, chk, rho)
+                                iters, fallback, chk, rho, K)
         except (np.linalg.LinAlgError, ValueError, FloatingPointError, ZeroDivisionError) as exc:
             # LAPACK wrappers may raise on pathological input; the tick must not.
             return self._result(None, RiccatiStatus.SOLVER_FAILED, f'{type(exc).__name__}: {exc}',
