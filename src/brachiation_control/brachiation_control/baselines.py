@@ -60,7 +60,7 @@ class LqrController(Controller):
         self._min_eig = float(np.linalg.eigvalsh(P)[0])
         self._error = ''
 
-    def compute(self, x_hat) -> ControlOutput:
+    def compute(self, x_hat, t: Optional[float] = None) -> ControlOutput:
         x, msg = self._check_tick_input(x_hat)
         if x is None:
             return self._bad_input_output(msg, 0)
@@ -102,7 +102,7 @@ class PdGravityController(Controller):
     def reset(self) -> None:
         """Stateless."""
 
-    def compute(self, x_hat) -> ControlOutput:
+    def compute(self, x_hat, t: Optional[float] = None) -> ControlOutput:
         x, msg = self._check_tick_input(x_hat)
         if x is None:
             return self._bad_input_output(msg, 0)

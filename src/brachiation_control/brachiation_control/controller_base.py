@@ -189,8 +189,9 @@ class Controller(abc.ABC):
         """Forget all internal state except configuration and setpoint."""
 
     @abc.abstractmethod
-    def compute(self, x_hat) -> ControlOutput:
-        """One control tick from the state estimate ``x_hat`` (6,); never raises."""
+    def compute(self, x_hat, t: Optional[float] = None) -> ControlOutput:
+        """One control tick from the state estimate ``x_hat`` (6,) taken at time ``t`` [s]
+        (optional: controllers with memory use it for their time step); never raises."""
 
     # helpers ----------------------------------------------------------------------------
     def _tracking_error(self, x: np.ndarray) -> np.ndarray:

@@ -87,7 +87,8 @@ class ControllerConfig:
     - ``max_angle_error``: when the Euclidean norm of the three joint-angle errors exceeds it, the
       angle part of the error fed to ``-K e`` is scaled down to this norm (direction kept; rate
       errors untouched); ``0`` (no limit) reproduces the paper. Inactive near the setpoint.
-    - ``integral_gain``: ``u = u_d - K e - K_I z``, ``z_k+1 = z_k + [e_th1, e_th2] Ts``,
+    - ``integral_gain``: ``u = u_d - K e - K_I z``, ``z_k+1 = z_k + [e_th1, e_th2] Ts_k`` with
+      ``Ts_k`` the time since the last tick (the estimates' stamps; see ``control_period``),
       integrating only while the angle error is inside ``max_angle_error`` and no torque
       saturates, reset on every new setpoint. It removes the static offset ``ΔG / K`` that a
       plant heavier than the model leaves (+30 % mass: 4.5e-3 rad without, < 1e-4 rad with).
@@ -140,8 +141,10 @@ class ControllerConfig:
         unit='N*m', length=2, low=0.0)
     wrap_angles: bool = declared(True, description='wrap angle errors to [-pi, pi) (false: x - '
                                  'x_d literally, as the paper)')
-    control_period: float = declared(0.001, description='Ts of the integral action: the node '
-                                     'sets it to its tick period', unit='s', low=0.0,
+    control_period: float = declared(0.001, description='nominal tick period: the integral '
+                                     "action steps by the time between the estimates' stamps, "
+                                     'this on the first tick, at most 5x this after a gap (the '
+                                     'node sets it to 1/rate)', unit='s', low=0.0,
                                      exclusive_low=True, parameter=False)
     model: RobotParams = declared(default_factory=RobotParams, description='nominal model (the '
                                   'plant may differ)', ros_name='model')

@@ -210,7 +210,7 @@ class ControllerNode(Node):
         if self.controller.setpoint is None:
             self._publish_idle('no setpoint yet: zero torque')
             return
-        output = self.controller.compute(self._x_hat)
+        output = self.controller.compute(self._x_hat, self._estimate_stamp)
         self.ticks += 1
         if output.K is None and not output.riccati_ok:
             mode = ControllerStatus.MODE_FAULT

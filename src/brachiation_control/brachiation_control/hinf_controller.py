@@ -29,6 +29,9 @@ from .riccati_solver import HInfRiccatiSolver
 __all__ = ['HInfinityController']
 
 _nan = math.nan
+
+MAX_INTEGRAL_STEPS = 5
+"""Longest integral step, in nominal tick periods: a gap in the estimates is not integrated."""
 _perf_ns = time.perf_counter_ns
 
 
@@ -70,7 +73,7 @@ class HInfinityController(Controller):
                            for k in range(cfg.rho_max_raises + 1))
         self._ki = cfg.integral_gain                  # (2,) N m / (rad s)
         self._integral_max = cfg.integral_limit       # (2,) N m
-        self._ts = cfg.control_period                 # s
+        self._ts = cfg.control_period                 # s, nominal tick period
         self._e_max_sq = cfg.angle_error_limit ** 2   # rad^2 (inf: no limit)
         self._integrating = cfg.integral_gain[0] > 0.0 or cfg.integral_gain[1] > 0.0
         self.reset()
@@ -85,6 +88,7 @@ class HInfinityController(Controller):
         self._good_info = (_nan, _nan, _nan)  # (min eig, residual, rho) of the last good solution
         self._failures = 0
         self._last_result = None
+        self._t_last: Optional[float] = None  # [s] time of the last tick, when given
 
     @property
     def failures(self) -> int:
@@ -123,20 +127,30 @@ class HInfinityController(Controller):
             return self._u_last
         return self._u_eq
 
-    def compute(self, x_hat) -> ControlOutput:
-        """One tick: linearize, solve the Riccati equation, apply the gain (never raises)."""
+    def compute(self, x_hat, t: Optional[float] = None) -> ControlOutput:
+        """One tick: linearize, solve the Riccati equation, apply the gain (never raises).
+
+        ``t`` [s] is the time of the estimate (its stamp): the integral action then steps by the
+        actual time since the last tick, bounded to ``[0, MAX_INTEGRAL_STEPS * control_period]``
+        (``control_period`` without ``t``, or on the first tick).
+        """
         x, msg = self._check_tick_input(x_hat)
         if x is None:
             return self._bad_input_output(msg, self._failures)
+        ts = self._ts
+        if t is not None:
+            if self._t_last is not None:
+                ts = min(max(t - self._t_last, 0.0), MAX_INTEGRAL_STEPS * self._ts)
+            self._t_last = t
         try:
-            return self._tick(x)
+            return self._tick(x, ts)
         except Exception as exc:  # noqa: BLE001 - safety net: the tick must not raise
             self._failures += 1
             self._u_last = np.zeros(2)
             message = f'internal error {type(exc).__name__}: {exc}; zero torque'
             return self._bad_input_output(message, self._failures)
 
-    def _tick(self, x: np.ndarray) -> ControlOutput:
+    def _tick(self, x: np.ndarray, ts: float) -> ControlOutput:
         msg = ''
         t0 = _perf_ns()
         try:
@@ -194,7 +208,7 @@ class HInfinityController(Controller):
             u, sat = self._clip(u_unc)
             V = 0.5 * float(e @ P @ e)
             if self._integrating:
-                self._integrate(e, sat)
+                self._integrate(e, sat, ts)
         self._u_last = u
         if self._setpoint_warning:
             msg = f'{msg}; {self._setpoint_warning}' if msg else self._setpoint_warning
@@ -204,8 +218,8 @@ class HInfinityController(Controller):
                              rho=rho, V=V, e=e, message=msg, status=status, method=method)
 
 
-    def _integrate(self, e: np.ndarray, saturated) -> None:
-        """``K_I z += K_I [e_th1, e_th2] Ts`` near the setpoint and unsaturated; clamp.
+    def _integrate(self, e: np.ndarray, saturated, ts: float) -> None:
+        """``K_I z += K_I [e_th1, e_th2] ts`` near the setpoint and unsaturated; clamp.
 
         Frozen (anti-windup) while any torque saturates or the angle error is outside
         ``max_angle_error``; the sum is clamped to ``|K_I z| <= integral_limit`` per joint.
@@ -215,7 +229,7 @@ class HInfinityController(Controller):
         e0, e2, e4 = float(e[0]), float(e[2]), float(e[4])
         if e0 * e0 + e2 * e2 + e4 * e4 > self._e_max_sq:
             return
-        (k0, k1), (m0, m1), ts = self._ki, self._integral_max, self._ts
+        (k0, k1), (m0, m1) = self._ki, self._integral_max
         z0, z1 = self._integral
         self._integral = (min(max(z0 + k0 * e0 * ts, -m0), m0),
                           min(max(z1 + k1 * e2 * ts, -m1), m1))

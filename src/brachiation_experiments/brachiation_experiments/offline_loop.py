@@ -132,7 +132,7 @@ def run_offline(scenario: Scenario,
         if controller.setpoint is None:
             command = np.zeros(2)
         else:
-            output = controller.compute(step.x.copy())
+            output = controller.compute(step.x.copy(), t)
             outputs.append(output)
             command = np.asarray(output.u, dtype=float)
         held = np.clip(command, -limits, limits)
