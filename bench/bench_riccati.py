@@ -31,23 +31,29 @@ import numpy as np
 import scipy
 import scipy.linalg as sla
 
-from brachiation_control.closed_loop import paper_schedule, simulate
 from brachiation_control.controller_config import ControllerConfig
 from brachiation_control.hinf_are import solve_hinf_are_schur
 from brachiation_control.hinf_controller import HInfinityController
 from brachiation_control.riccati_solver import HInfRiccatiSolver
-from brachiation_model import equilibrium_torque, linearize
+from brachiation_experiments.offline_loop import run_offline
+from brachiation_experiments.scenario import validate_scenario
+from brachiation_model import equilibrium_torque, linearize, paper
 
 
 def closed_loop_sequence(duration):
-    """(x, u*) of consecutive ticks of a closed-loop run (setpoint-torque linearization)."""
+    """(x_hat, u*) of consecutive ticks of a closed-loop run of paper schedule 8 (a step at
+    T/2), through the offline loop (the nodes' cores), with the setpoint-torque linearization."""
     cfg = ControllerConfig()
-    sch = paper_schedule(8, T=duration)
-    th0 = np.asarray(sch.thetas[0]) + 0.1
-    x0 = np.array([th0[0], 0.0, th0[1], 0.0, th0[2], 0.0])
-    res = simulate(HInfinityController(cfg), cfg.model, x0, sch, duration)
-    u_eq = [equilibrium_torque(th, cfg.model) for th in sch.thetas]
-    return [(x, u_eq[s]) for x, s in zip(res.x, res.segment)], cfg
+    schedule = paper.paper_schedule(8, duration=duration)
+    th0 = np.asarray(schedule[0].theta) + 0.1
+    scenario = validate_scenario({
+        'name': 'bench_schedule_8', 'duration': duration,
+        'initial_state': [th0[0], 0.0, th0[1], 0.0, th0[2], 0.0],
+        'setpoints': [{'t': s.t, 'theta': list(s.theta)} for s in schedule]})
+    run = run_offline(scenario).run
+    u_eq = [equilibrium_torque(s.theta, cfg.model) for s in schedule]
+    active = [paper.active_setpoint(schedule, t) for t in run.t_est]
+    return [(x, u_eq[k]) for x, k in zip(run.x_est, active)], cfg
 
 
 def run_ours(seq, cfg, warm):

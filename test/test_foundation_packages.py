@@ -19,8 +19,11 @@ ROS_FREE_MODULES = ['brachiation_model', 'brachiation_sim.simulator', 'brachiati
                     'brachiation_control.lyapunov', 'brachiation_control.hinf_are',
                     'brachiation_control.riccati_solver', 'brachiation_control.controller_config',
                     'brachiation_control.controller_base', 'brachiation_control.hinf_controller',
-                    'brachiation_control.baselines', 'brachiation_control.metrics',
-                    'brachiation_control.closed_loop', 'brachiation_experiments.analysis',
+                    'brachiation_control.baselines',
+                    'brachiation_control.setpoint_queue', 'brachiation_control.controller_factory',
+                    'brachiation_estimator.estimator', 'brachiation_model.paper',
+                    'brachiation_model.declaration', 'brachiation_common.topics',
+                    'brachiation_experiments.analysis',
                     'brachiation_experiments.scenario']
 
 

@@ -1,19 +1,19 @@
 """brachiation_control package."""
 from .baselines import LqrController, PdGravityController
-from .controller_base import ControlOutput, Controller, make_controller, setpoint_state
+from .controller_base import ControlOutput, Controller, setpoint_state
+from .controller_factory import make_controller
 from .controller_config import (ControllerConfig, ControllerConfigError, ControllerInputError,
                                 ControllerType, LinearizeAt)
 from .hinf_are import (RiccatiError, RiccatiNoSolutionError, RiccatiShapeError, RiccatiStatus,
                        rho_min)
 from .hinf_controller import HInfinityController
 from .lyapunov import LyapunovError
-from .metrics import chatter_fraction
 from .riccati_solver import HInfRiccatiSolver, RiccatiResult, solve_hinf_are
 
 __all__ = [
     'ControlOutput', 'Controller', 'ControllerConfig', 'ControllerConfigError',
     'ControllerInputError', 'ControllerType', 'HInfinityController', 'LinearizeAt',
-    'LqrController', 'PdGravityController', 'chatter_fraction', 'make_controller',
+    'LqrController', 'PdGravityController', 'make_controller',
     'setpoint_state', 'HInfRiccatiSolver', 'LyapunovError', 'RiccatiError',
     'RiccatiNoSolutionError', 'RiccatiResult', 'RiccatiShapeError', 'RiccatiStatus', 'rho_min',
     'solve_hinf_are',

@@ -22,13 +22,13 @@ from typing import NamedTuple, Optional, Tuple
 
 import numpy as np
 
-from brachiation_model import equilibrium_torque, passive_joint_residual
+from brachiation_model import equilibrium_torque
 
-from .controller_config import (ControllerConfig, ControllerConfigError, ControllerInputError,
-                                ControllerType)
+from .controller_config import ControllerConfig, ControllerConfigError, ControllerInputError
 from .hinf_are import RiccatiStatus, SolveMethod
+from .setpoint_queue import passive_equilibrium_warning
 
-__all__ = ['ControlOutput', 'Controller', 'setpoint_state', 'make_controller']
+__all__ = ['ControlOutput', 'Controller', 'setpoint_state']
 
 _nan = math.nan
 _PI = math.pi
@@ -175,10 +175,7 @@ class Controller(abc.ABC):
         self._x_d = setpoint_state(th)
         self._u_eq = equilibrium_torque(th, self._params)
         self._u_ff = self._u_eq.copy() if self._cfg.use_feedforward else np.zeros(2)
-        g3 = passive_joint_residual(th, self._params)
-        tol = 1e-6 * max(1.0, abs(self._params.m3 * self._params.g * self._params.l3))
-        self._setpoint_warning = '' if abs(g3) <= tol else \
-            f'setpoint is not a passive equilibrium (G3 = {g3:.3g} N m; need th1 + th3 = pi/2)'
+        self._setpoint_warning = passive_equilibrium_warning(th, self._params)
         self._on_setpoint()
 
     def _on_setpoint(self) -> None:
@@ -260,15 +257,3 @@ class Controller(abc.ABC):
         if x.shape != (6,) or not np.isfinite(x).all():
             return None, 'state estimate must be 6 finite numbers; output zero torque'
         return x, ''
-
-
-def make_controller(config: ControllerConfig) -> Controller:
-    """Instantiate the controller selected by ``config.controller_type``."""
-    # Imported here: the controller modules import this one (for Controller).
-    from .baselines import LqrController, PdGravityController
-    from .hinf_controller import HInfinityController
-
-    cls = {ControllerType.HINF: HInfinityController,
-           ControllerType.LQR: LqrController,
-           ControllerType.PD: PdGravityController}[config.controller_type]
-    return cls(config)

@@ -34,7 +34,8 @@ from brachiation_common.node_main import run_node
 from brachiation_common.parameters import (NodeParameterError, config_from_values,
                                            declare_parameters, parameter_specs)
 from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS, SETPOINT_QOS
-from brachiation_control.controller_base import ControlOutput, make_controller
+from brachiation_control.controller_base import ControlOutput
+from brachiation_control.controller_factory import make_controller
 from brachiation_control.controller_config import ControllerConfig, ControllerInputError
 from brachiation_control.setpoint_queue import (MAX_SETPOINT_ANGLE, SetpointError, SetpointPolicy,
                                                 SetpointQueue)

@@ -26,13 +26,23 @@ import numpy as np
 from brachiation_model import RobotParams, passive_joint_residual
 
 __all__ = ['SetpointPolicy', 'SetpointError', 'SetpointQueue', 'PASSIVE_TOLERANCE',
-           'MAX_SETPOINT_ANGLE']
+           'MAX_SETPOINT_ANGLE', 'passive_equilibrium_warning']
 
 PASSIVE_TOLERANCE = 1e-6
 """Largest gravity torque on the passive joint of an accepted setpoint [N m]."""
 
 MAX_SETPOINT_ANGLE = 2.0 * math.pi
 """Largest accepted |theta_i| of a setpoint [rad]."""
+
+
+def passive_equilibrium_warning(theta: np.ndarray, model: RobotParams) -> str:
+    """'' when the passive joint is in equilibrium at ``theta`` (``|G3| <= PASSIVE_TOLERANCE``),
+    else why the setpoint cannot be held at rest (the one passive-equilibrium check)."""
+    residual = passive_joint_residual(theta, model)
+    if abs(residual) <= PASSIVE_TOLERANCE:
+        return ''
+    return (f'setpoint {np.asarray(theta).tolist()} is not an equilibrium of the passive joint '
+            f'(theta1 + theta3 != pi/2, |G3| = {abs(residual):.3g} N*m)')
 
 
 class SetpointPolicy(str, enum.Enum):
@@ -88,11 +98,9 @@ class SetpointQueue:
         if np.any(np.abs(values) > MAX_SETPOINT_ANGLE):
             raise SetpointError(f'setpoint angles must be within ±{MAX_SETPOINT_ANGLE:.4f} rad, '
                                 f'got {values.tolist()}')
-        residual = passive_joint_residual(values, self._model)
-        if abs(residual) <= PASSIVE_TOLERANCE:
+        reason = passive_equilibrium_warning(values, self._model)
+        if not reason:
             return values, ''
-        reason = (f'setpoint {values.tolist()} is not an equilibrium of the passive joint '
-                  f'(theta1 + theta3 != pi/2, |G3| = {abs(residual):.3g} N*m)')
         if self._policy is SetpointPolicy.REJECT:
             raise SetpointError(reason)
         return values, reason + ': accepted, but the error cannot converge to zero there'

@@ -34,11 +34,10 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from brachiation_control.metrics import chatter_fraction  # one definition, shared
+from brachiation_model import TORQUE_LIMITS
 from brachiation_model.paper import Setpoint
 
 ANGLES = (0, 2, 4)
-STATE_LABELS = ('x1', 'x2', 'x3', 'x4', 'x5', 'x6')
 
 
 @dataclass
@@ -58,11 +57,41 @@ class RunData:
     x: np.ndarray
     u: np.ndarray
     setpoints: Sequence[Setpoint]
-    torque_limits: tuple = (200.0, 300.0)
+    torque_limits: tuple = TORQUE_LIMITS
     t_est: Optional[np.ndarray] = None
     x_est: Optional[np.ndarray] = None
     solve_time_us: Optional[np.ndarray] = None
     riccati_ok: Optional[np.ndarray] = None
+
+
+def chatter_fraction(u, torque_limits: Sequence[float] = TORQUE_LIMITS,
+                     threshold: float = 0.1) -> float:
+    """Fraction of ticks where some torque jumps by more than ``threshold`` of its range.
+
+    ``range_i = 2 * torque_limits[i]``; a tick ``k >= 1`` chatters when
+    ``max_i |u[k, i] - u[k-1, i]| / range_i > threshold``.  The fraction is over the
+    ``N - 1`` consecutive pairs.
+
+    Parameters
+    ----------
+    u : (N, m) array_like
+        Torque history [N m].
+    torque_limits : m floats
+        Symmetric limits [N m].
+    threshold : float
+        Jump size as a fraction of the range (default 10 %).
+
+    Returns
+    -------
+    float
+        In [0, 1]; 0 for fewer than 2 samples.
+    """
+    u = np.asarray(u, dtype=float)
+    if u.ndim != 2 or u.shape[0] < 2:
+        return 0.0
+    rng = 2.0 * np.asarray(torque_limits, dtype=float)
+    jumps = np.abs(np.diff(u, axis=0)) > threshold * rng
+    return float(np.count_nonzero(jumps.any(axis=1))) / (u.shape[0] - 1)
 
 
 def setpoint_states(t: np.ndarray, setpoints: Sequence[Setpoint]) -> np.ndarray:

@@ -29,7 +29,8 @@ import numpy as np
 
 from brachiation_common.conversions import seconds_to_stamp
 from brachiation_common.parameters import config_from_values
-from brachiation_control.controller_base import Controller, ControlOutput, make_controller
+from brachiation_control.controller_base import Controller, ControlOutput
+from brachiation_control.controller_factory import make_controller
 from brachiation_control.controller_config import ControllerConfig
 from brachiation_control.setpoint_queue import SetpointQueue
 from brachiation_estimator.estimator import EstimatorConfig, StateEstimator
