@@ -190,6 +190,6 @@ def test_update_rejects_wrong_shape():
 def test_core_imports_without_ros():
     code = ('import sys; sys.modules["rclpy"] = None; '
             'import brachiation_estimator.hinf_filter, brachiation_estimator.filter_config, '
-            'brachiation_estimator.evaluation, brachiation_estimator.estimator; '
+            'brachiation_experiments.estimation_study, brachiation_estimator.estimator; '
             'assert not any(m.startswith("rclpy") and sys.modules[m] for m in sys.modules)')
     subprocess.run([sys.executable, '-c', code], check=True, timeout=60)

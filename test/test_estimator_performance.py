@@ -9,7 +9,7 @@ import numpy as np
 
 from brachiation_model import ANGLE_INDICES, RATE_INDICES, RobotParams, equilibrium_torque
 from brachiation_estimator import FilterConfig, FilterHealth
-from brachiation_estimator.evaluation import rmse, run_estimation
+from brachiation_experiments.estimation_study import rmse, run_estimation
 from brachiation_model.paper import SETPOINT_1
 
 DT = 1e-3          # s, sample period
@@ -77,7 +77,7 @@ def test_rate_rmse_with_angle_noise():
     """
     sigma = 1e-3
     run = run_estimation(FilterConfig(), NOMINAL, offset_start(), U_EQ, DT, 5000,
-                         noise_std=sigma, rng=np.random.default_rng(42))
+                         noise_std=sigma, seed=42)
     ang, rate = report('held torque, sigma = 1e-3 rad', run)
     sel = run.t >= 1.0
     predicted = math.sqrt(run.P_diag[sel][:, list(RATE_INDICES)].mean())
@@ -123,7 +123,7 @@ def test_theta_versus_q_inflation_tradeoff():
     for q, theta in ((1.0, 0.0), (1.0, 10.0), (1.0, 20.0), (3.0, 0.0)):
         cfg = FilterConfig(theta=theta, Q=(1e-8, q) * 3)
         noisy = run_estimation(cfg, NOMINAL, offset_start(), U_EQ, DT, 3000, noise_std=1e-3,
-                               rng=np.random.default_rng(42))
+                               seed=42)
         heavy = run_estimation(cfg, HEAVY, HANGING, pd_on_estimate, DT, 5000)
         noise_rmse, mismatch_rmse = rmse(noisy, 1.0), rmse(heavy, 1.0)
         print(f'q = {q:g} rad^2/s^3, theta = {theta:g}: rate RMSE with sigma = 1e-3 rad '
