@@ -11,6 +11,7 @@ Parameters: ``times`` [s] (increasing, first 0), ``thetas`` [rad] (3 per setpoin
 from __future__ import annotations
 
 import sys
+from dataclasses import dataclass
 
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -18,19 +19,28 @@ from sensor_msgs.msg import JointState
 from brachiation_common import topics
 from brachiation_common.conversions import joint_state_msg, seconds_to_stamp
 from brachiation_common.node_main import run_node
-from brachiation_common.parameters import NodeParameterError, ParameterSpec, declare_parameters
+from brachiation_common.parameters import NodeParameterError, declare_parameters, parameter_specs
 from brachiation_common.qos import MAX_SETPOINT_SCHEDULE, SETPOINT_QOS
-from brachiation_model.paper import Setpoint
+from brachiation_model.declaration import declared
+from brachiation_model.paper import SETPOINT_1, Setpoint
 from brachiation_experiments.scenario import ScenarioError, load_scenario
 from brachiation_model import JOINT_NAMES
 
-PARAMETER_SPECS = [
-    ParameterSpec('scenario', '', 'scenario YAML to take the schedule from (overrides times/thetas)'),
-    ParameterSpec('times', [0.0], 'setpoint start times [s], increasing, first 0'),
-    ParameterSpec('thetas', [0.6283185307179586, 1.2566370614359172, 0.9424777960769379],
-                  'setpoint angles [rad], 3 per setpoint (default: the paper setpoint 1)'),
-    ParameterSpec('sim_time_origin', False, 'stamp from t = 0 (lockstep simulated time)'),
-]
+@dataclass(frozen=True)
+class SetpointPlayerSettings:
+    """Parameters of the setpoint player (one declaration each)."""
+
+    scenario: str = declared('', description='scenario YAML to take the schedule from '
+                             '(overrides times/thetas)')
+    times: tuple = declared((0.0,), description='setpoint start times, increasing, first 0',
+                            unit='s')
+    thetas: tuple = declared(SETPOINT_1, description="setpoint angles, 3 per setpoint "
+                             "(default: the paper's setpoint 1)", unit='rad')
+    sim_time_origin: bool = declared(False, description='stamp from t = 0 (lockstep simulated '
+                                     'time)')
+
+
+PARAMETER_SPECS = parameter_specs(SetpointPlayerSettings)
 
 
 def schedule_from_parameters(values: dict) -> list[Setpoint]:
