@@ -4,18 +4,12 @@
 # Edit a copy to change values; bad values stop the node with a message naming them.
 estimator_node:
   ros__parameters:
-    theta: 10.0  # H-infinity level theta (0: Kalman filter)
-    W: [0.0, 1.0, 0.0, 1.0, 0.0, 1.0]  # diagonal of the error weight W (6)
+    theta: 10.0  # H-infinity level theta (0: the Kalman filter) [1/(units of W) (s^2/rad^2 with the default W)]
+    W: [0.0, 1.0, 0.0, 1.0, 0.0, 1.0]  # diagonal of the error weight W (6) [-]
     Q: [1.0e-08, 1.0, 1.0e-08, 1.0, 1.0e-08, 1.0]  # diagonal of the continuous process-noise intensity Q (6) [rad^2/s, rad^2/s^3]
     R: [1.0e-06, 1.0e-06, 1.0e-06]  # diagonal of the angle-noise covariance R (3) [rad^2]
-    P0: [0.01, 0.02, 0.01, 0.02, 0.01, 0.02]  # diagonal of the initial covariance (6)
-    x0: [1.5707963267948966, 0.0, 0.0, 0.0, 0.0, 0.0]  # initial estimate [rad, rad/s] (see init_from_first_measurement)
-    init_from_first_measurement: true  # start from the first measured angles with zero rates instead of x0
-    rate: 1000.0  # nominal measurement rate: a longer gap is predicted in steps of 1/rate [Hz]
-    max_gap: 1.0  # a longer gap between measurements restarts the filter [s]
-    phi_method: "taylor2"  # 'taylor2' or 'expm' discretization
-    substeps: 1  # RK4 substeps of the prediction [-]
-    existence_margin: 0.1  # margin of the existence condition check [-]
+    P0: [0.01, 0.02, 0.01, 0.02, 0.01, 0.02]  # diagonal of the initial covariance (6) [rad^2, (rad/s)^2]
+    x0: [1.5707963267948966, 0.0, 0.0, 0.0, 0.0, 0.0]  # initial estimate (see init_from_first_measurement) [rad, rad/s]
     model:
       m1: 1.0  # mass of link 1 [kg]
       m2: 1.0  # mass of link 2 [kg]
@@ -31,3 +25,15 @@ estimator_node:
       b3: 0.1  # viscous friction of joint 3 (passive) [N*m*s]
       g: 9.81  # gravitational acceleration (along -y) [m/s^2]
       torque_limits: [200.0, 300.0]  # actuator limits |T1|, |T2| (paper: 200, 300); every node clips to them [N*m]
+    phi_method: "taylor2"  # discretization of the Jacobian: one of 'taylor2', 'expm' [-]
+    substeps: 1  # RK4 substeps of the prediction [-]
+    existence_margin: 0.1  # margin of the existence condition check [-]
+    init_from_first_measurement: true  # start from the first measured angles with zero rates instead of x0 [-]
+    rate: 1000.0  # nominal measurement rate: a longer gap is predicted in steps of 1/rate [Hz]
+    max_gap: 1.0  # a longer gap between measurements restarts the filter [s]
+    max_stamp_jump: 10.0  # a measurement stamped further ahead of the last accepted one is refused (a wild stamp) [s]
+    max_abs_angle: 100.0  # physical range |theta_i| of a measured or estimated angle [rad]
+    max_abs_rate: 500.0  # physical range of an estimated rate; beyond it the estimate has diverged [rad/s]
+    gate: 50.0  # innovation gate on the Mahalanobis distance of the innovation; 0: no gate [-]
+    gate_reset_count: 5  # this many gated measurements in a row restart the filter at the measurement [-]
+    reanchor_count: 5  # this many consistent measurements in a row whose stamps disagree with the last accepted one re-anchor the filter on them [-]

@@ -334,7 +334,7 @@ def test_hostile_stream_never_yields_non_finite_or_healthy_garbage():
             assert np.abs(step.x[1::2]).max() < 50.0
 
 
-@pytest.mark.parametrize('field, value', [('max_stamp_jump', 0.5), ('gate', 0.0),
+@pytest.mark.parametrize('field, value', [('max_stamp_jump', 0.5), ('gate', -1.0),
                                           ('gate', math.nan), ('gate_reset_count', 0),
                                           ('reanchor_count', 1.5), ('max_abs_angle', -1.0),
                                           ('max_abs_rate', math.inf)])
@@ -344,6 +344,6 @@ def test_bad_safety_config_names_the_field(field, value):
 
 
 def test_no_gate_accepts_glitches():
-    estimator, xs = _running(config=EstimatorConfig(gate=math.inf))
+    estimator, xs = _running(config=EstimatorConfig(gate=0.0))
     step = estimator.advance(50 * DT, xs[50, 0::2] + 0.3, U_HOLD)
     assert step.event is StepEvent.UPDATED

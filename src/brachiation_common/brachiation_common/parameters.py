@@ -8,13 +8,12 @@ enforces itself), and builds the config back from the declared values
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any, Iterable, Sequence, TypeVar
 
 from brachiation_model import declaration
-from brachiation_model.declaration import declared_fields, ros_default
+from brachiation_model.declaration import ros_default
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
@@ -127,14 +126,6 @@ def declare_parameters(node: Node, specs: Iterable[ParameterSpec]) -> dict[str, 
 ConfigT = TypeVar('ConfigT')
 
 
-def _field_default(field: dataclasses.Field) -> Any:
-    if field.default is not dataclasses.MISSING:
-        return field.default
-    if field.default_factory is not dataclasses.MISSING:
-        return field.default_factory()
-    return None
-
-
 def parameter_specs(config_cls: type, prefix: str = '') -> list[ParameterSpec]:
     """The :class:`ParameterSpec` of every declared field of ``config_cls`` (groups recursed).
 
@@ -142,13 +133,9 @@ def parameter_specs(config_cls: type, prefix: str = '') -> list[ParameterSpec]:
     choices, the allowed values; scalar ranges become descriptor ranges.
     """
     specs: list[ParameterSpec] = []
-    for field, decl in declared_fields(config_cls):
-        if not decl.parameter:
-            continue
-        name = prefix + (decl.ros_name or field.name)
-        default = _field_default(field)
-        if dataclasses.is_dataclass(default):
-            specs += parameter_specs(type(default), name + '.')
+    for field, decl, name, nested in declaration.parameter_fields(config_cls, prefix):
+        if nested is not None:
+            specs += parameter_specs(nested, prefix if decl.ros_name == '' else name + '.')
             continue
         value = ros_default(field, decl)
         text = decl.description

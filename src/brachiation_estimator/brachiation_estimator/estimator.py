@@ -45,23 +45,23 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 
+from brachiation_model.declaration import check_declared, declared
+
 from .filter_config import N_INPUTS, N_STATES, FilterConfig, FilterConfigError
 from .hinf_filter import FilterHealth, FilterInputError, HInfinityKalmanFilter
 
 __all__ = ['EstimatorConfig', 'StepEvent', 'RejectReason', 'EstimateStep', 'StateEstimator']
 
 
-def _number(field: str, value, low: float = 0.0, allow_inf: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or math.isnan(value) or \
-            (math.isinf(value) and not allow_inf) or value <= low:
-        raise FilterConfigError(field, f'must be a {"" if allow_inf else "finite "}number > '
-                                       f'{low:g}, got {value!r}')
+def _number(field: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
+        raise FilterConfigError(field, f'must be a finite number, got {value!r}')
     return float(value)
 
 
 def _count(field: str, value) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
-        raise FilterConfigError(field, f'must be an int >= 1, got {value!r}')
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise FilterConfigError(field, f'must be an int, got {value!r}')
     return int(value)
 
 
@@ -92,7 +92,7 @@ class EstimatorConfig:
         Physical range of an estimated rate [rad/s]; an estimate beyond it is a divergence.
         Default 500 rad/s (80 turns/s; the experiments stay below 20 rad/s).
     gate : float
-        Innovation gate on the Mahalanobis distance ``d`` [-] (``inf``: no gate). Default 50:
+        Innovation gate on the Mahalanobis distance ``d`` [-] (``0``: no gate). Default 50:
         along closed-loop runs ``d`` stays below 4.6 at the configured noise (sigma = 1e-3 rad),
         below 9.2 at twice that noise and with a +30 % mass/inertia mismatch
         (docs/estimator.md), while a 0.1 rad glitch gives ``d`` of about 70.
@@ -108,16 +108,30 @@ class EstimatorConfig:
         Naming the offending field.
     """
 
-    filter: FilterConfig = dataclasses.field(default_factory=FilterConfig)
-    init_from_first_measurement: bool = True
-    rate: float = 1000.0
-    max_gap: float = 1.0
-    max_stamp_jump: float = 10.0
-    max_abs_angle: float = 100.0
-    max_abs_rate: float = 500.0
-    gate: float = 50.0
-    gate_reset_count: int = 5
-    reanchor_count: int = 5
+    filter: FilterConfig = declared(default_factory=FilterConfig, description='the filter',
+                                    ros_name='')
+    init_from_first_measurement: bool = declared(True, description='start from the first '
+                                                 'measured angles with zero rates instead of x0')
+    rate: float = declared(1000.0, description='nominal measurement rate: a longer gap is '
+                           'predicted in steps of 1/rate', unit='Hz', low=1.0, high=100000.0)
+    max_gap: float = declared(1.0, description='a longer gap between measurements restarts the '
+                              'filter', unit='s', low=1e-3, high=3600.0)
+    max_stamp_jump: float = declared(10.0, description='a measurement stamped further ahead of '
+                                     'the last accepted one is refused (a wild stamp)',
+                                     unit='s', low=1e-3, high=1e6)
+    max_abs_angle: float = declared(100.0, description='physical range |theta_i| of a measured '
+                                    'or estimated angle', unit='rad', low=0.0,
+                                    exclusive_low=True, high=1e4)
+    max_abs_rate: float = declared(500.0, description='physical range of an estimated rate; '
+                                   'beyond it the estimate has diverged', unit='rad/s', low=0.0,
+                                   exclusive_low=True, high=1e6)
+    gate: float = declared(50.0, description='innovation gate on the Mahalanobis distance of '
+                           'the innovation; 0: no gate', low=0.0, high=1e9)
+    gate_reset_count: int = declared(5, description='this many gated measurements in a row '
+                                     'restart the filter at the measurement', low=1, high=10000)
+    reanchor_count: int = declared(5, description='this many consistent measurements in a row '
+                                   'whose stamps disagree with the last accepted one re-anchor '
+                                   'the filter on them', low=1, high=10000)
 
     def __post_init__(self) -> None:
         """Validate every field."""
@@ -128,11 +142,12 @@ class EstimatorConfig:
         if not isinstance(self.init_from_first_measurement, bool):
             raise FilterConfigError('init_from_first_measurement',
                                     f'must be a bool, got {self.init_from_first_measurement!r}')
-        for name in ('rate', 'max_gap', 'max_stamp_jump', 'max_abs_angle', 'max_abs_rate'):
+        for name in ('rate', 'max_gap', 'max_stamp_jump', 'max_abs_angle', 'max_abs_rate',
+                     'gate'):
             set_(self, name, _number(name, getattr(self, name)))
-        set_(self, 'gate', _number('gate', self.gate, allow_inf=True))
         for name in ('gate_reset_count', 'reanchor_count'):
             set_(self, name, _count(name, getattr(self, name)))
+        check_declared(self, FilterConfigError)
         if self.max_stamp_jump < self.max_gap:
             raise FilterConfigError('max_stamp_jump', f'must be >= max_gap ({self.max_gap}), '
                                                       f'got {self.max_stamp_jump}')
@@ -374,7 +389,7 @@ class StateEstimator:
                 health = flt.update(None)
                 event = StepEvent.PREDICTED
             else:
-                health = flt._update(y, cfg.gate)
+                health = flt._update(y, cfg.gate if cfg.gate > 0.0 else math.inf)
                 info = flt.last_info
                 if info.gated:
                     flt._restore(saved)

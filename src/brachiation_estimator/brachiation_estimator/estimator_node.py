@@ -29,19 +29,15 @@ from std_srvs.srv import Trigger
 from brachiation_common import topics
 from brachiation_common.conversions import (MessageError, efforts_from_msg, joint_positions,
                                             stamp_to_seconds)
-from brachiation_common.model_parameters import model_parameter_specs, robot_params_from
 from brachiation_common.node_main import run_node
-from brachiation_common.parameters import (NodeParameterError, ParameterSpec, declare_parameters,
-                                           float_list)
+from brachiation_common.parameters import config_from_values, declare_parameters, parameter_specs
 from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS
 from brachiation_estimator.estimator import (STAMP_REASONS, EstimatorConfig, RejectReason,
                                              StateEstimator, StepEvent)
-from brachiation_estimator.filter_config import FilterConfig, FilterConfigError
 from brachiation_estimator.hinf_filter import FilterHealth, HInfinityKalmanFilter
 from brachiation_model import INPUT_DIM, JOINT_NAMES
 from brachiation_msgs.msg import StateEstimate
 
-DEFAULTS = FilterConfig()
 _HEALTH_TEXT = {FilterHealth.OK: '', FilterHealth.NO_MEASUREMENT: 'no valid measurement: predicted',
                 FilterHealth.THETA_FALLBACK: 'existence condition failed: theta = 0 this step',
                 FilterHealth.DIVERGED: 'estimate diverged: filter reset'}
@@ -50,50 +46,12 @@ _EVENT_TEXT = {StepEvent.RESTARTED: 'measurement gap too long: filter restarted'
                StepEvent.RECOVERED: 'estimate diverged: filter restarted at the measurement',
                StepEvent.DIVERGED: 'estimate diverged: waiting for a valid measurement'}
 
-PARAMETER_SPECS = [
-    ParameterSpec('theta', DEFAULTS.theta, 'H-infinity level theta (0: Kalman filter)', 0.0, 1e9),
-    ParameterSpec('W', np.diag(DEFAULTS.W).tolist(), 'diagonal of the error weight W (6)'),
-    ParameterSpec('Q', np.diag(DEFAULTS.Q).tolist(),
-                  'diagonal of the continuous process-noise intensity Q (6) [rad^2/s, rad^2/s^3]'),
-    ParameterSpec('R', np.diag(DEFAULTS.R).tolist(), 'diagonal of the angle-noise covariance R (3) [rad^2]'),
-    ParameterSpec('P0', np.diag(DEFAULTS.P0).tolist(), 'diagonal of the initial covariance (6)'),
-    ParameterSpec('x0', DEFAULTS.x0.tolist(), 'initial estimate [rad, rad/s] (see init_from_first_measurement)'),
-    ParameterSpec('init_from_first_measurement', True,
-                  'start from the first measured angles with zero rates instead of x0'),
-    ParameterSpec('rate', 1000.0, 'nominal measurement rate: a longer gap is predicted in steps '
-                  'of 1/rate [Hz]', 1.0, 100000.0),
-    ParameterSpec('max_gap', 1.0, 'a longer gap between measurements restarts the filter [s]',
-                  1e-3, 3600.0),
-    ParameterSpec('phi_method', DEFAULTS.phi_method, "'taylor2' or 'expm' discretization"),
-    ParameterSpec('substeps', DEFAULTS.substeps, 'RK4 substeps of the prediction [-]', 1, 1000),
-    ParameterSpec('existence_margin', DEFAULTS.existence_margin,
-                  'margin of the existence condition check [-]', 0.0, 0.999),
-    *model_parameter_specs(),
-]
+PARAMETER_SPECS = parameter_specs(EstimatorConfig)
 
 
 def configs_from_values(values: dict) -> EstimatorConfig:
     """The estimator's configuration from declared parameter values."""
-    try:
-        return EstimatorConfig(
-            filter=filter_config_from_values(values),
-            init_from_first_measurement=bool(values['init_from_first_measurement']),
-            rate=values['rate'], max_gap=values['max_gap'])
-    except FilterConfigError as error:
-        raise NodeParameterError(str(error)) from error
-
-
-def filter_config_from_values(values: dict) -> FilterConfig:
-    """Convert declared parameter values into a validated :class:`FilterConfig`."""
-    try:
-        return FilterConfig(
-            theta=values['theta'], W=float_list(values, 'W', 6), Q=float_list(values, 'Q', 6),
-            R=float_list(values, 'R', 3), P0=float_list(values, 'P0', 6),
-            x0=float_list(values, 'x0', 6), params=robot_params_from(values),
-            phi_method=values['phi_method'], substeps=values['substeps'],
-            existence_margin=values['existence_margin'])
-    except FilterConfigError as error:
-        raise NodeParameterError(str(error)) from error
+    return config_from_values(EstimatorConfig, values)
 
 
 class EstimateMessages:

@@ -31,6 +31,8 @@ from typing import Any, Mapping, Tuple
 import numpy as np
 
 from brachiation_model import ANGLE_INDICES, RobotParams
+from brachiation_model.declaration import (check_declared, checked_replace, config_from_mapping,
+                                           declared)
 
 __all__ = [
     'FilterConfig',
@@ -185,27 +187,34 @@ class FilterConfig:
         For any invalid field; the message and ``.field`` name it.
     """
 
-    theta: float = _DEFAULT_THETA
-    W: Any = _DEFAULT_W
-    Q: Any = _DEFAULT_Q
-    R: Any = _DEFAULT_R
-    P0: Any = _DEFAULT_P0
-    x0: Any = DEFAULT_X0
-    params: RobotParams = dataclasses.field(default_factory=RobotParams)
-    measured_indices: Tuple[int, ...] = tuple(ANGLE_INDICES)
-    phi_method: str = 'taylor2'
-    substeps: int = 1
-    existence_margin: float = _DEFAULT_MARGIN
+    theta: float = declared(_DEFAULT_THETA, description='H-infinity level theta (0: the Kalman '
+                            'filter)', unit='1/(units of W) (s^2/rad^2 with the default W)',
+                            low=0.0, high=1e9)
+    W: Any = declared(_DEFAULT_W, description='diagonal of the error weight W (6)')
+    Q: Any = declared(_DEFAULT_Q, description='diagonal of the continuous process-noise intensity '
+                      'Q (6)', unit='rad^2/s, rad^2/s^3')
+    R: Any = declared(_DEFAULT_R, description='diagonal of the angle-noise covariance R (3)',
+                      unit='rad^2')
+    P0: Any = declared(_DEFAULT_P0, description='diagonal of the initial covariance (6)',
+                       unit='rad^2, (rad/s)^2')
+    x0: Any = declared(DEFAULT_X0, description='initial estimate (see '
+                       'init_from_first_measurement)', unit='rad, rad/s')
+    params: RobotParams = declared(default_factory=RobotParams, description="the filter's "
+                                   'nominal model', ros_name='model')
+    measured_indices: Tuple[int, ...] = declared(tuple(ANGLE_INDICES), description='measured '
+                                                 'state indices', parameter=False)
+    phi_method: str = declared('taylor2', description='discretization of the Jacobian',
+                               choices=PHI_METHODS)
+    substeps: int = declared(1, description='RK4 substeps of the prediction', low=1, high=1000)
+    existence_margin: float = declared(_DEFAULT_MARGIN, description='margin of the existence '
+                                       'condition check', low=0.0, high=0.999)
 
     def __post_init__(self) -> None:
         """Validate every field and store matrices as read-only full ``float64`` arrays."""
         set_ = object.__setattr__
         n = N_STATES
 
-        theta = _real('theta', self.theta)
-        if theta < 0.0:
-            raise FilterConfigError('theta', f'must be >= 0, got {theta!r}')
-        set_(self, 'theta', theta)
+        set_(self, 'theta', _real('theta', self.theta))
 
         try:
             raw = tuple(self.measured_indices)
@@ -242,17 +251,11 @@ class FilterConfig:
         if not isinstance(self.params, RobotParams):
             raise FilterConfigError(
                 'params', f'must be a RobotParams, got {type(self.params).__name__}')
-        if self.phi_method not in PHI_METHODS:
-            raise FilterConfigError(
-                'phi_method', f'must be one of {PHI_METHODS}, got {self.phi_method!r}')
-        if (isinstance(self.substeps, bool) or not isinstance(self.substeps, numbers.Integral)
-                or self.substeps < 1):
-            raise FilterConfigError('substeps', f'must be an int >= 1, got {self.substeps!r}')
+        if isinstance(self.substeps, bool) or not isinstance(self.substeps, numbers.Integral):
+            raise FilterConfigError('substeps', f'must be an int, got {self.substeps!r}')
         set_(self, 'substeps', int(self.substeps))
-        margin = _real('existence_margin', self.existence_margin)
-        if not 0.0 <= margin < 1.0:
-            raise FilterConfigError('existence_margin', f'must be in [0, 1), got {margin!r}')
-        set_(self, 'existence_margin', margin)
+        set_(self, 'existence_margin', _real('existence_margin', self.existence_margin))
+        check_declared(self, FilterConfigError)   # the declared ranges of the scalars
 
     # ---------------------------------------------------------------------------- helpers
     @property
@@ -270,28 +273,14 @@ class FilterConfig:
         """Build a configuration from a mapping (YAML section, ROS parameters).
 
         Missing keys take their defaults. ``params`` may be a :class:`RobotParams` or a mapping
-        passed to :meth:`RobotParams.from_mapping`.
+        of its fields.
 
         Raises
         ------
         FilterConfigError
             For an unknown key (named in the message) or any invalid value.
         """
-        if not isinstance(mapping, Mapping):
-            raise FilterConfigError(
-                'config', f'from_mapping expects a mapping, got {type(mapping).__name__}')
-        known = cls.field_names()
-        kwargs = dict(mapping)
-        for key in kwargs:
-            if key not in known:
-                raise FilterConfigError(
-                    str(key), f'unknown filter parameter; expected one of {", ".join(known)}')
-        if isinstance(kwargs.get('params'), Mapping):
-            try:
-                kwargs['params'] = RobotParams.from_mapping(kwargs['params'])
-            except ValueError as error:
-                raise FilterConfigError('params', str(error)) from error
-        return cls(**kwargs)
+        return config_from_mapping(cls, mapping, FilterConfigError)
 
     def replace(self, **fields: Any) -> 'FilterConfig':
         """Return a validated copy with some fields changed.
@@ -301,9 +290,4 @@ class FilterConfig:
         FilterConfigError
             For an unknown field name or an invalid value.
         """
-        known = self.field_names()
-        for key in fields:
-            if key not in known:
-                raise FilterConfigError(
-                    key, f'unknown filter parameter; expected one of {", ".join(known)}')
-        return dataclasses.replace(self, **fields)
+        return checked_replace(self, fields, FilterConfigError)

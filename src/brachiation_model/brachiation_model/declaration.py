@@ -24,7 +24,7 @@ import numbers
 from typing import Any, Callable, Iterator, Optional, Sequence
 
 __all__ = ['Declaration', 'declared', 'declaration_of', 'declared_fields', 'check_declared',
-           'ros_default', 'parameter_defaults', 'config_from_values', 'config_from_mapping',
+           'ros_default', 'parameter_fields', 'parameter_defaults', 'config_from_values', 'config_from_mapping',
            'checked_replace']
 
 _KEY = 'brachiation_declaration'
@@ -158,23 +158,33 @@ def check_declared(obj, fail: Callable[[str, str], Exception]) -> None:
             _check_scalar(field.name, value, decl, fail)
 
 
-def _parameter_fields(cls, prefix: str):
-    """``(field, declaration, parameter name, nested class or None)`` of every parameter field."""
+def parameter_fields(cls, prefix: str = ''):
+    """``(field, declaration, parameter name, nested class or None)`` of every parameter field.
+
+    A nested dataclass field is a group: its fields are named ``<name>.<field>``, or flat (no
+    group) when its declaration's ``ros_name`` is ``''``.
+    """
     for field, decl in declared_fields(cls):
         if not decl.parameter:
             continue
-        name = prefix + (decl.ros_name or field.name)
         default = _default(field)
         nested = type(default) if dataclasses.is_dataclass(default) else None
-        yield field, decl, name, nested
+        if nested is not None and decl.ros_name == '':
+            yield field, decl, prefix, nested
+            continue
+        yield field, decl, prefix + (decl.ros_name or field.name), nested
+
+
+def _group_prefix(name: str, decl: Declaration, prefix: str) -> str:
+    return prefix if decl.ros_name == '' else name + '.'
 
 
 def parameter_defaults(cls, prefix: str = '') -> dict:
     """``{parameter name: ROS default}`` of every declared parameter of ``cls`` (groups flattened)."""
     values = {}
-    for field, decl, name, nested in _parameter_fields(cls, prefix):
+    for field, decl, name, nested in parameter_fields(cls, prefix):
         if nested is not None:
-            values.update(parameter_defaults(nested, name + '.'))
+            values.update(parameter_defaults(nested, _group_prefix(name, decl, prefix)))
         else:
             values[name] = ros_default(field, decl)
     return values
@@ -188,11 +198,12 @@ def config_from_values(cls, values: dict, prefix: str = '', **fixed: Any):
     they are. The config validates itself and raises its own typed error.
     """
     kwargs: dict = {}
-    for field, decl, name, nested in _parameter_fields(cls, prefix):
+    for field, decl, name, nested in parameter_fields(cls, prefix):
         if field.name in fixed:
             continue
         if nested is not None:
-            kwargs[field.name] = config_from_values(nested, values, name + '.')
+            kwargs[field.name] = config_from_values(nested, values,
+                                                    _group_prefix(name, decl, prefix))
             continue
         if name not in values:
             continue
