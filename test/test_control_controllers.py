@@ -5,6 +5,7 @@ import sys
 
 import numpy as np
 import pytest
+import scipy.linalg as sla
 
 from brachiation_control.baselines import LqrController, PdGravityController
 from brachiation_control.controller_base import ControlOutput, make_controller
@@ -294,3 +295,98 @@ def test_integral_action_integrates_only_near_the_setpoint_and_resets_on_a_new_o
     for _ in range(50):
         limited.compute(near)
     np.testing.assert_allclose(np.abs(limited.integral_torque), 0.01)
+
+
+def _angle_error_state(theta_d, norm, rates=(0.3, -0.2, 0.1)):
+    """A state whose joint-angle error has Euclidean norm ``norm`` (direction fixed)."""
+    direction = np.array([3.0, -2.0, 1.0]) / math.sqrt(14.0)
+    return _x(np.add(theta_d, norm * direction), rates)
+
+
+@pytest.mark.parametrize('ratio', [0.5, 1.0, 1.5, 4.0])
+def test_max_angle_error_scales_the_angle_error_exactly_at_the_limit(ratio):
+    """Inside the limit the gain sees e itself; outside, the angle part of e scaled to norm
+    max_angle_error (direction kept), rate errors untouched."""
+    e_max = 0.05
+    cfg = ControllerConfig(max_angle_error=e_max, integral_gain=(0.0, 0.0),
+                           torque_limits=(1e6, 1e6))
+    ctrl = HInfinityController(cfg)
+    ctrl.set_setpoint(PAPER_1)
+    out = ctrl.compute(_angle_error_state(PAPER_1, ratio * e_max))
+    e = out.e
+    norm = math.sqrt(e[0] ** 2 + e[2] ** 2 + e[4] ** 2)
+    assert norm == pytest.approx(ratio * e_max, rel=1e-9)
+    fed = e.copy()
+    if norm > e_max:
+        fed[0::2] *= e_max / norm
+        assert math.sqrt(np.sum(fed[0::2] ** 2)) == pytest.approx(e_max, rel=1e-12)
+    expected = ctrl.u_d - out.K @ fed
+    np.testing.assert_allclose(out.u_unclipped, expected, rtol=1e-12, atol=1e-9)
+    if ratio > 1.0:   # and it really is different from the unscaled law
+        assert np.max(np.abs(out.u_unclipped - (ctrl.u_d - out.K @ e))) > 1.0
+
+
+@pytest.mark.parametrize('limits, saturating', [((200.0, 300.0), ()), ((200.0, 5.0), (1,)),
+                                                ((20.0, 300.0), (0,)), ((20.0, 5.0), (0, 1))])
+def test_integral_is_frozen_while_any_torque_saturates(limits, saturating):
+    """Anti-windup: K_I z does not move on a tick where either joint's torque was clipped."""
+    ctrl = HInfinityController(ControllerConfig(torque_limits=limits))
+    ctrl.set_setpoint(PAPER_1)
+    near = _x(np.add(PAPER_1, [0.01, -0.01, 0.0]))      # inside max_angle_error
+    for _ in range(5):
+        out = ctrl.compute(near)
+        assert tuple(np.flatnonzero(out.saturated)) == saturating
+        assert np.all(np.abs(out.u) <= limits)
+    if saturating:
+        assert np.all(ctrl.integral_torque == 0.0), 'integrated while saturated'
+    else:
+        assert np.all(ctrl.integral_torque != 0.0), 'the unsaturated control case integrates'
+
+
+def test_rho_raise_does_not_persist_to_the_next_tick(monkeypatch):
+    """A tick that needed a raised rho reports it; the next tick starts from the configured rho
+    again (and, when that one is feasible, uses it)."""
+    cfg = ControllerConfig(rho_raise_factor=2.0, rho_max_raises=3)
+    ctrl = HInfinityController(cfg)
+    ctrl.set_setpoint(PAPER_1)
+    solve = ctrl.solver.solve
+    calls = []
+    fail_configured_rho = [True]
+
+    def recording_solve(A, B, rho=None, **kw):
+        calls.append(rho)
+        if fail_configured_rho[0] and rho == cfg.rho:
+            return _failed(rho)
+        return solve(A, B, rho=rho, **kw)
+
+    monkeypatch.setattr(ctrl.solver, 'solve', recording_solve)
+    state = _x(np.add(PAPER_1, 0.01))
+    raised = ctrl.compute(state)
+    assert calls == [cfg.rho, 2.0 * cfg.rho]
+    assert raised.riccati_ok and raised.rho == 2.0 * cfg.rho and 'rho raised' in raised.message
+    fail_configured_rho[0] = False
+    calls.clear()
+    nxt = ctrl.compute(state)
+    assert calls == [cfg.rho], 'the next tick must start from the configured rho'
+    assert nxt.riccati_ok and nxt.rho == cfg.rho and 'rho raised' not in nxt.message
+
+
+@pytest.mark.parametrize('a', [5.0, 3.0])
+def test_lqr_gain_is_scipys_continuous_are_gain(a):
+    """The LQR baseline at a setpoint: K = R^-1 B^T P with R = r I and P from
+    scipy.linalg.solve_continuous_are(A, B, Q, R) at the setpoint linearization; the Riccati
+    equation A^T P + P A + Q - P B R^-1 B^T P = 0 holds and A - B K is Hurwitz."""
+    cfg = ControllerConfig(controller_type='lqr')
+    theta = [math.pi / a, 2 * math.pi / a, math.pi / 2 - math.pi / a]
+    ctrl = make_controller(cfg)
+    ctrl.set_setpoint(theta)
+    out = ctrl.compute(_x(np.add(theta, 0.01)))
+    A, B = linearize(_x(theta), equilibrium_torque(theta, cfg.model), cfg.model)
+    R = cfg.r * np.eye(2)
+    P = sla.solve_continuous_are(A, B, cfg.Q, R)
+    residual = A.T @ P + P @ A + cfg.Q - P @ B @ np.linalg.solve(R, B.T) @ P
+    assert np.max(np.abs(residual)) <= 1e-8 * np.max(np.abs(P @ A))
+    K = np.linalg.solve(R, B.T @ P)
+    np.testing.assert_allclose(out.K, K, rtol=1e-10, atol=1e-10 * np.max(np.abs(K)))
+    assert np.max(np.linalg.eigvals(A - B @ out.K).real) < 0
+    assert out.P_min_eig == pytest.approx(np.linalg.eigvalsh(P)[0], rel=1e-9)

@@ -210,3 +210,69 @@ def test_lyapunov_derivative_satisfies_hinf_criterion_eq70():
         vdot = e @ P @ (A @ e + B @ u + d_worst)
         bound = -0.5 * e @ Q @ e + 0.5 * rho ** 2 * d_worst @ d_worst
         assert vdot == pytest.approx(bound, rel=1e-8)
+
+
+def _are_solution_from_subspace(A, B, rho, flip_slowest):
+    """An ARE solution ``P = U21 U11^-1`` from an invariant subspace of the Hamiltonian.
+
+    The Hamiltonian's eigenvalues come in pairs ``(l, -conj(l))``.  ``flip_slowest`` = 0 takes the
+    stable half (the stabilizing solution); k > 0 swaps the k slowest stable conjugate pairs for
+    their mirror images (another solution of the same equation, with those eigenvalues in
+    ``A - S P``); k = n/2 (all pairs, for this plant) takes the whole unstable half (the
+    anti-stabilizing solution).
+    """
+    S = hinf_quadratic_term(B, R_WEIGHT, rho)
+    w, V = np.linalg.eig(np.block([[A, -S], [-Q, -A.T]]))
+    stable = sorted(np.flatnonzero(w.real < 0), key=lambda i: (-w[i].real, w[i].imag))
+    chosen = list(stable)
+    for i in stable[:2 * flip_slowest]:          # complex pairs: both members flip
+        chosen[chosen.index(i)] = int(np.argmin(np.abs(w + np.conj(w[i]))))
+    U = V[:, chosen]
+    P = np.linalg.solve(U[:6].T, U[6:].T).T
+    assert np.abs(P.imag).max() <= 1e-9 * np.abs(P.real).max(), 'subspace not closed under conj'
+    P = 0.5 * (P.real + P.real.T)
+    return P, np.sort_complex(w[chosen])
+
+
+def test_verification_rejects_other_are_solutions_non_and_anti_stabilizing():
+    """Every choice of n Hamiltonian eigenvalues closed under conjugation gives an ARE solution;
+    only the stable half gives the stabilizing one.  The verification (and the per-tick solver's
+    Lyapunov-certificate path) must reject the others, and fall back to the right solution."""
+    A, B = _paper_lin(5.0)
+    rho = 30.0
+    P_stab, eig_stab = _are_solution_from_subspace(A, B, rho, 0)
+    assert np.all(eig_stab.real < 0)
+    assert verify_hinf_solution(A, B, Q, R_WEIGHT, rho, P_stab).ok
+    S = hinf_quadratic_term(B, R_WEIGHT, rho)
+
+    # non-stabilizing: slowest pair mirrored. Positive definite, zero residual, closed loop of
+    # eq. (62) Hurwitz -- only the stabilizing test can tell.
+    P_non, eig_non = _are_solution_from_subspace(A, B, rho, 1)
+    assert np.sum(eig_non.real > 0) == 2
+    assert np.linalg.eigvalsh(P_non)[0] > 0
+    assert hinf_are_residual(A, B, Q, R_WEIGHT, rho, P_non) <= 1e-10
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(A - S @ P_non)), eig_non,
+                               rtol=1e-6)
+    lax = verify_hinf_solution(A, B, Q, R_WEIGHT, rho, P_non, check_stabilizing=False)
+    assert lax.ok, 'the candidate is otherwise a valid solution'
+    chk = verify_hinf_solution(A, B, Q, R_WEIGHT, rho, P_non)
+    assert chk.status is RiccatiStatus.NOT_STABILIZING and chk.ham_max_real > 0
+
+    # anti-stabilizing: the whole unstable half
+    P_anti, eig_anti = _are_solution_from_subspace(A, B, rho, 3)
+    assert np.all(eig_anti.real > 0)
+    assert hinf_are_residual(A, B, Q, R_WEIGHT, rho, P_anti) <= 1e-10
+    chk = verify_hinf_solution(A, B, Q, R_WEIGHT, rho, P_anti)
+    assert chk.status is RiccatiStatus.NOT_POSITIVE_DEFINITE
+
+    # The per-tick solver: a warm start that already solves the equation is verified as it is
+    # (no Newton step) with the Lyapunov certificates; both candidates must be rejected there and
+    # the Schur fallback must return the stabilizing solution.
+    solver = HInfRiccatiSolver(Q, R_WEIGHT, rho)
+    for name, P0 in (('non-stabilizing', P_non), ('anti-stabilizing', P_anti)):
+        res = solver.solve(A, B, P0=P0, store=False)
+        assert res.ok and res.fallback and res.method is SolveMethod.SCHUR, name
+        assert res.iterations == 0, f'{name}: expected to be verified without a Newton step'
+        np.testing.assert_allclose(res.P, P_stab, rtol=1e-9, atol=1e-9 * np.abs(P_stab).max())
+    res = solver.solve(A, B, P0=P_stab, store=False)
+    assert res.ok and res.method is SolveMethod.NEWTON_KLEINMAN and not res.fallback

@@ -245,7 +245,7 @@ def hinf_quadratic_term(B, r: float, rho: float, L=None) -> np.ndarray:
     if L is None:
         # L L^T = I: subtract on the diagonal only (the same floating-point result as
         # subtracting I / rho^2, without building I every tick).
-        S.flat[::B.shape[0] + 1] -= 1.0 / (rho * rho)
+        S.ravel()[::B.shape[0] + 1] -= 1.0 / (rho * rho)
         return S
     L = np.asarray(L, dtype=float)
     return S - (L @ L.T) / (rho * rho)
