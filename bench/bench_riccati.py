@@ -22,7 +22,8 @@ Rows:
 - ``scipy care``: ``linearize`` + ``scipy.linalg.solve_continuous_are(A, [B, I], Q,
   diag(r/2 I, -rho^2 I))`` + gain, the baseline (no verification).
 
-The slow rows (schur, scipy) run on every ``--stride``-th state of the sequence (default 10).
+The baseline rows (schur, nk scipy-lyap, scipy care) run on every ``--stride``-th state of the
+sequence (default 10).
 Per-tick times are ``perf_counter_ns`` around each call, over several passes.  Two estimators
 are printed: the per-tick minimum over the passes (what the code costs; a tick preempted in one
 pass is clean in another -- the machine is shared) and the raw times of the best pass (lowest
@@ -179,7 +180,7 @@ def main(argv=None):
                         help='10 s of the schedule instead of 40 s, 2 passes')
     parser.add_argument('--passes', type=int, default=None, help='passes per row (default 3)')
     parser.add_argument('--stride', type=int, default=10,
-                        help='slow rows (schur, scipy) run on every STRIDE-th state')
+                        help='baseline rows run on every STRIDE-th state (default 10)')
     parser.add_argument('--no-json', action='store_true', help='do not write results.json')
     args = parser.parse_args(argv)
     duration = 10.0 if args.quick else 40.0
@@ -194,7 +195,7 @@ def main(argv=None):
         ('controller tick', len(seq), lambda: run_controller(states, segments, schedule, cfg)),
         ('riccati fast', len(seq), lambda: run_solver(seq, cfg, True)),
         ('riccati schur', len(strided), lambda: run_solver(strided, cfg, False)),
-        ('nk scipy-lyap', len(seq), lambda: run_nk_scipy_lyap(seq, cfg)),
+        ('nk scipy-lyap', len(strided), lambda: run_nk_scipy_lyap(strided, cfg)),
         ('scipy care', len(strided), lambda: run_scipy_care(strided, cfg)),
     ]
     results = {name: (n, measure(fn, passes)) for name, n, fn in rows}
@@ -210,7 +211,7 @@ def main(argv=None):
     base = float(np.median(results['scipy care'][1][0]))
     print(f'python {sys.version.split()[0]}, numpy {np.__version__}, scipy {scipy.__version__}; '
           f'{len(seq)} ticks of paper schedule {SCHEDULE} ({duration:g} s at 1 kHz), '
-          f'{passes} passes; slow rows on every {args.stride}th tick')
+          f'{passes} passes; baseline rows on every {args.stride}th tick')
     print(f'Q = diag{cfg.q_diag}, r = {cfg.r:g}, rho = {cfg.rho:g}; us per tick')
     print(f'{"":<16} {"ticks":>6} | {"per-tick min over passes":^26} | '
           f'{"best pass, raw":^18} | {"care/this":>9}')

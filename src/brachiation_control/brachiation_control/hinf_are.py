@@ -291,21 +291,27 @@ _dgees = _lapack.dgees
 _dgeev = _lapack.dgeev
 _dsyev = _lapack.dsyev
 _dpotrf = _lapack.dpotrf
+_vdot = np.vdot
+_sqrt = math.sqrt
 
 
 def residual_parts(A, S, Q, P, qnorm: float) -> Tuple[float, np.ndarray, np.ndarray, np.ndarray]:
-    """``(relative residual, S P, P S P, A^T P)`` of ``A^T P + P A + Q - P S P = 0``.
+    """``(relative residual, S P, P S P, A^T P + P A)`` of ``A^T P + P A + Q - P S P = 0``.
 
     The one residual of the package (see :func:`hinf_are_residual` for the formula);
     ``qnorm = ||Q||_F`` is passed in because it is constant over a solve, and the products are
     returned because the next Newton step and the verification (:func:`verify_raw`) reuse them.
+    (``P A`` is taken as ``(A^T P)^T``: ``P`` is symmetric.)
     """
     AtP = A.T @ P
     SP = S @ P
     PSP = P @ SP
-    R = AtP + AtP.T + Q - PSP
-    den = 2.0 * fro_norm(AtP) + qnorm + fro_norm(PSP)
-    return (fro_norm(R) / den if den > 0.0 else fro_norm(R)), SP, PSP, AtP
+    sym_AtP = AtP + AtP.T
+    R = sym_AtP + Q - PSP
+    # Frobenius norms inline (fro_norm): this runs one to four times per control tick.
+    den = 2.0 * _sqrt(_vdot(AtP, AtP)) + qnorm + _sqrt(_vdot(PSP, PSP))
+    r_norm = _sqrt(_vdot(R, R))
+    return (r_norm / den if den > 0.0 else r_norm), SP, PSP, sym_AtP
 
 
 def newton_kleinman_raw(A, S, Q, P0, tol, max_iter, maps, min_contraction: Optional[float] = None,
@@ -498,11 +504,6 @@ def _max_real_eig(M: np.ndarray) -> float:
     return float(wr.max())
 
 
-def _lyapunov_certificate(W: np.ndarray) -> bool:
-    """True when the symmetric ``W`` is positive definite (a Cholesky factorization exists)."""
-    return _dpotrf(W, lower=0, clean=0, overwrite_a=1)[1] == 0
-
-
 def verify_raw(A, B, S, Q, r, P, residual_tol, check_stabilizing: bool = True,
                parts=None, trusted_symmetric: bool = False,
                certify: bool = False, K: Optional[np.ndarray] = None) -> RiccatiCheck:
@@ -540,22 +541,23 @@ def verify_raw(A, B, S, Q, r, P, residual_tol, check_stabilizing: bool = True,
     min_eig = float(w[0]) if info == 0 else nan
     if parts is None:
         parts = residual_parts(A, S, Q, P, fro_norm(Q))
-    res, SP, PSP, AtP = parts
+    res, SP, PSP, sym_AtP = parts
     if not (min_eig > 1e-12 * max(float(w[-1]), 0.0)) or min_eig <= 0.0:
         return RiccatiCheck(RiccatiStatus.NOT_POSITIVE_DEFINITE, res, min_eig, nan, nan)
     if not res <= residual_tol:
         return RiccatiCheck(RiccatiStatus.RESIDUAL_TOO_LARGE, res, min_eig, nan, nan)
-    sym_AtP = AtP + AtP.T if certify else None
     if certify and K is None:
         K = (B.T @ P) * (1.0 / r)
     cl = nan
-    if not (certify and _lyapunov_certificate((2.0 * r) * (K.T @ K) - sym_AtP)):
+    # Certificates: positive definite <=> the Cholesky factorization exists (info == 0).
+    if not (certify and _dpotrf((2.0 * r) * (K.T @ K) - sym_AtP, lower=0, clean=0,
+                                overwrite_a=1)[1] == 0):
         cl = _max_real_eig(A - (B @ (B.T @ P)) * (1.0 / r))
         if not cl < 0.0:
             return RiccatiCheck(RiccatiStatus.CLOSED_LOOP_UNSTABLE, res, min_eig, cl, nan)
     if not check_stabilizing:
         return RiccatiCheck(RiccatiStatus.OK, res, min_eig, cl, nan)
-    if certify and _lyapunov_certificate(PSP + PSP.T - sym_AtP):
+    if certify and _dpotrf(PSP + PSP.T - sym_AtP, lower=0, clean=0, overwrite_a=1)[1] == 0:
         return RiccatiCheck(RiccatiStatus.OK, res, min_eig, cl, nan)
     ham = _max_real_eig(A - SP)
     if not ham < 0.0:
