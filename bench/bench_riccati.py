@@ -223,8 +223,10 @@ def main(argv=None):
     print(f'every accepted tick: relative residual <= {MAX_RESIDUAL:g}; gains agree with scipy '
           f'care to < 1e-7 relative; bench wall time {time.perf_counter() - t_start:.1f} s')
 
-    tick, tick_raw = stats(results['controller tick'][1][0]), stats(results['controller tick'][1][1])
-    ric, ric_raw = stats(results['riccati fast'][1][0]), stats(results['riccati fast'][1][1])
+    tick_min, tick_best = results['controller tick'][1][:2]
+    tick, tick_raw = stats(tick_min), stats(tick_best)
+    ric_min, ric_best = results['riccati fast'][1][:2]
+    ric, ric_raw = stats(ric_min), stats(ric_best)
     care = stats(results['scipy care'][1][0])
     schur = stats(results['riccati schur'][1][0])
     updates = {

@@ -41,8 +41,8 @@ _TWO_PI = 2.0 * math.pi
 class ControlOutput(NamedTuple):
     """Result of one controller tick.
 
-    An immutable record (a ``NamedTuple``: built one per tick, about three times cheaper than a
-    frozen dataclass).
+    An immutable record: a ``NamedTuple``, built every tick, about three times
+    cheaper to build than a frozen dataclass.
 
     Attributes
     ----------

@@ -128,8 +128,8 @@ class SolveMethod(str, enum.Enum):
 class RiccatiCheck(NamedTuple):
     """Verification summary of a candidate solution (see :func:`verify_hinf_solution`).
 
-    An immutable record (a ``NamedTuple``: built one per verification, about three times cheaper than a
-    frozen dataclass).
+    An immutable record: a ``NamedTuple``, built by every verification, about three times
+    cheaper to build than a frozen dataclass.
 
     Attributes
     ----------

@@ -101,7 +101,10 @@ class HInfinityController(Controller):
 
     @property
     def last_riccati(self):
-        """The :class:`~brachiation_control.riccati_solver.RiccatiResult` of the last tick (or None)."""
+        """The :class:`~brachiation_control.riccati_solver.RiccatiResult` of the last tick.
+
+        ``None`` before the first tick.
+        """
         return self._last_result
 
     def _on_setpoint(self) -> None:

@@ -33,8 +33,8 @@ __all__ = ['RiccatiResult', 'HInfRiccatiSolver', 'solve_hinf_are']
 class RiccatiResult(NamedTuple):
     """Outcome of one :meth:`HInfRiccatiSolver.solve` call.
 
-    An immutable record (a ``NamedTuple``: built one per tick, about three times cheaper than a
-    frozen dataclass).
+    An immutable record: a ``NamedTuple``, built every tick, about three times
+    cheaper to build than a frozen dataclass.
 
     Attributes
     ----------
