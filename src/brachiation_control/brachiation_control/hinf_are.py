@@ -219,7 +219,8 @@ def check_problem(A, B, Q, r, rho, L) -> Tuple[np.ndarray, np.ndarray, np.ndarra
 # ----------------------------------------------------------------------------------------
 # Building blocks
 # ----------------------------------------------------------------------------------------
-def hinf_quadratic_term(B, r: float, rho: float, L=None) -> np.ndarray:
+def hinf_quadratic_term(B, r: float, rho: float, L=None, *,
+                        disturbance_term: Optional[np.ndarray] = None) -> np.ndarray:
     """Quadratic coefficient of the paper's Riccati equation (eq. 54).
 
     .. math:: S = \\frac{2}{r} B B^T - \\frac{1}{\\rho^2} L L^T
@@ -234,6 +235,9 @@ def hinf_quadratic_term(B, r: float, rho: float, L=None) -> np.ndarray:
         Attenuation level (> 0).
     L : (n, p) array_like, optional
         Disturbance input matrix, identity by default (paper, eq. 55).
+    disturbance_term : (n, n) ndarray, optional
+        :math:`\\frac{1}{\\rho^2} L L^T` already computed for this ``rho`` and ``L`` (the
+        per-tick solver keeps it; ``L`` is then ignored).
 
     Returns
     -------
@@ -241,15 +245,11 @@ def hinf_quadratic_term(B, r: float, rho: float, L=None) -> np.ndarray:
         Symmetric (generally indefinite) matrix.
     """
     B = np.asarray(B, dtype=float)
-    S = (2.0 / r) * (B @ B.T)
-    if L is None:
-        # L L^T = I: subtract on the diagonal only (the same floating-point result as
-        # subtracting I / rho^2, without building I every tick).
-        S.ravel()[::B.shape[0] + 1] -= 1.0 / (rho * rho)
-        return S
-    L = np.asarray(L, dtype=float)
-    return S - (L @ L.T) / (rho * rho)
-
+    if disturbance_term is None:
+        n = B.shape[0]
+        LLt = np.eye(n) if L is None else np.asarray(L, dtype=float) @ np.asarray(L, dtype=float).T
+        disturbance_term = LLt / (rho * rho)
+    return (2.0 / r) * (B @ B.T) - disturbance_term
 
 
 def fro_norm(M: np.ndarray) -> float:

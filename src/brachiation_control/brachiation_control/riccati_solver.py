@@ -123,6 +123,9 @@ class HInfRiccatiSolver:
         self._r = float(r)
         self._inv_r = 1.0 / self._r
         self._rho = float(rho)
+        # (1/rho^2) L L^T of the configured rho: constant part of every tick's S
+        self._disturbance_term = (np.eye(n) if L is None else L_checked @ L_checked.T) / (
+            self._rho * self._rho)
         self._nk_tol = float(nk_tol)
         self._nk_max_iter = int(nk_max_iter)
         self._residual_tol = float(residual_tol)
@@ -229,7 +232,9 @@ class HInfRiccatiSolver:
             if problem:
                 return self._result(None, RiccatiStatus.INVALID_INPUT, problem, none, 0, False,
                                     None, rho)
-            S = hinf_quadratic_term(B, self._r, rho, self._L)
+            S = hinf_quadratic_term(
+                B, self._r, rho, self._L,
+                disturbance_term=self._disturbance_term if rho == self._rho else None)
             if not fast:
                 P0 = None
             elif P0 is None and self._warm_start:
