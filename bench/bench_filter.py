@@ -74,9 +74,7 @@ def baseline_run(cfg, ys, us, out=None):
     params = cfg.params
     C = measurement_matrix(cfg.measured_indices)
     I6 = np.eye(6)
-    x, P = cfg.x0.copy(), cfg.P0.copy()
-    x[[0, 2, 4]] = ys[0]
-    x[[1, 3, 5]] = 0.0
+    x, P = start_state(cfg, ys[0]), cfg.P0.copy()
     Q, R, W, theta = cfg.Q, cfg.R, cfg.W, cfg.theta
     theta_check = theta / (1.0 - cfg.existence_margin)
     for k, (y, u) in enumerate(zip(ys, us)):
@@ -97,32 +95,43 @@ def baseline_run(cfg, ys, us, out=None):
     return x
 
 
-def class_run(cfg, ys, us, out=None):
-    filt = HInfinityKalmanFilter(cfg)
+def start_state(cfg, y0):
+    """The first measured angles with zero rates."""
     x0 = cfg.x0.copy()
-    x0[[0, 2, 4]] = ys[0]
+    x0[[0, 2, 4]] = y0
     x0[[1, 3, 5]] = 0.0
-    filt.reset(x0)
+    return x0
+
+
+def class_run(cfg, ys, us, out=None, clock=None):
+    """The filter class; ``out`` gets the posteriors, or with ``clock`` each step's time [ns]."""
+    filt = HInfinityKalmanFilter(cfg)
+    filt.reset(start_state(cfg, ys[0]))
     update, predict = filt.update, filt.predict
     for k, (y, u) in enumerate(zip(ys, us)):
+        t0 = clock() if clock else 0
         update(y)
-        if out is not None:
+        if out is not None and not clock:
             out[k] = filt.x
         predict(u, DT)
+        if clock:
+            out[k] = clock() - t0
     return filt
 
 
-def functions_run(cfg, ys, us, out=None):
-    x = cfg.x0.copy()
-    x[[0, 2, 4]] = ys[0]
-    x[[1, 3, 5]] = 0.0
+def functions_run(cfg, ys, us, out=None, clock=None):
+    """The pure functions (the reference); ``out`` as in :func:`class_run`."""
+    x = start_state(cfg, ys[0])
     P = cfg.P0
     for k, (y, u) in enumerate(zip(ys, us)):
+        t0 = clock() if clock else 0
         x, P, _ = hinf_update(x, P, y, cfg.R, cfg.W, cfg.theta,
                               existence_margin=cfg.existence_margin)
-        if out is not None:
+        if out is not None and not clock:
             out[k] = x
         x, P = hinf_predict(x, P, u, DT, cfg.params, cfg.Q, phi_method=cfg.phi_method)
+        if clock:
+            out[k] = clock() - t0
     return x
 
 
@@ -141,41 +150,12 @@ def estimator_run(cfg, ys, us, out=None, clock=None):
     return estimator
 
 
-def timed_filter_run(cfg, ys, us, out, clock):
-    """``class_run`` with each update + predict timed into ``out`` [ns]."""
-    filt = HInfinityKalmanFilter(cfg)
-    x0 = cfg.x0.copy()
-    x0[[0, 2, 4]] = ys[0]
-    x0[[1, 3, 5]] = 0.0
-    filt.reset(x0)
-    update, predict = filt.update, filt.predict
-    for k, (y, u) in enumerate(zip(ys, us)):
-        t0 = clock()
-        update(y)
-        predict(u, DT)
-        out[k] = clock() - t0
-
-
-def timed_reference_run(cfg, ys, us, out, clock):
-    """``functions_run`` with each step timed into ``out`` [ns]."""
-    x = cfg.x0.copy()
-    x[[0, 2, 4]] = ys[0]
-    x[[1, 3, 5]] = 0.0
-    P = cfg.P0
-    for k, (y, u) in enumerate(zip(ys, us)):
-        t0 = clock()
-        x, P, _ = hinf_update(x, P, y, cfg.R, cfg.W, cfg.theta,
-                              existence_margin=cfg.existence_margin)
-        x, P = hinf_predict(x, P, u, DT, cfg.params, cfg.Q, phi_method=cfg.phi_method)
-        out[k] = clock() - t0
-
-
 def step_distributions(cfg, ys, us):
     """p50 / p99 per step [us] of each timed variant, repeats interleaved, all samples pooled."""
-    variants = {'estimator_step': lambda out: estimator_run(cfg, ys, us, out, time.perf_counter_ns),
-                'filter_step': lambda out: timed_filter_run(cfg, ys, us, out, time.perf_counter_ns),
-                'reference_step': lambda out: timed_reference_run(cfg, ys, us, out,
-                                                                  time.perf_counter_ns)}
+    clock = time.perf_counter_ns
+    variants = {'estimator_step': lambda out: estimator_run(cfg, ys, us, out, clock),
+                'filter_step': lambda out: class_run(cfg, ys, us, out, clock),
+                'reference_step': lambda out: functions_run(cfg, ys, us, out, clock)}
     samples = {name: [] for name in variants}
     for _ in range(REPEATS):
         for name, run in variants.items():

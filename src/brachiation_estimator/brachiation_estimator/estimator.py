@@ -239,6 +239,8 @@ class StateEstimator:
         cfg = self.config
         self.filter = HInfinityKalmanFilter(cfg.filter)
         self._max_step = 1.0 / cfg.rate
+        # gaps that ceil(gap / max_step - 1e-9) surely predicts in one step (the common case)
+        self._one_step_gap = self._max_step * (1.0 + 0.5e-9)
         self._angles = list(cfg.filter.measured_indices)
         self._angle_limits = [cfg.max_abs_angle] * len(self._angles)
         self._state_limits = [cfg.max_abs_angle if i in self._angles else cfg.max_abs_rate
@@ -362,8 +364,11 @@ class StateEstimator:
 
         saved = flt._snapshot()
         gap = t - last
-        predictions = max(1, int(math.ceil(gap / self._max_step - 1e-9)))
-        dt = gap / predictions
+        if gap <= self._one_step_gap:
+            predictions, dt = 1, gap
+        else:
+            predictions = int(math.ceil(gap / self._max_step - 1e-9))
+            dt = gap / predictions
         health = FilterHealth.OK
         for _ in range(predictions):
             health = flt._predict(u, dt)
@@ -399,5 +404,6 @@ class StateEstimator:
             return self._step(t, health, event, predictions=predictions)
         self._last_update_stamp = t
         info = flt.last_info
-        return self._step(t, health, event, innovation=info.innovation,
-                          distance=info.distance, predictions=predictions)
+        self.events[event] += 1
+        return EstimateStep(t, flt.x, flt.P, health, event, info.innovation, info.distance,
+                            predictions)

@@ -574,6 +574,7 @@ class HInfinityKalmanFilter:
             F = np.sqrt(lam[keep])[:, np.newaxis] * V[:, keep].T
         self._Q_factor = F
         self._gram = np.empty((N_STATES + F.shape[0], N_STATES))   # [Z Phi^T; sqrt(dt) F M^T]
+        self._gram_top, self._gram_bottom = self._gram[:N_STATES], self._gram[N_STATES:]
         self._factor_dt = math.nan                                  # dt of _Q_factor_dt
         self._Q_factor_dt = F
 
@@ -709,7 +710,7 @@ class HInfinityKalmanFilter:
         """
         x = self.x
         try:
-            x_pred = rk4_step(x, u, dt, self.params, substeps=self._substeps)
+            x_pred = rk4_step(x, u, dt, self.params, self._substeps)
             A, _ = linearize(x, u, self.params)                      # at the posterior (x, u)
             Ad = A * dt
             M = _EYE + 0.5 * Ad                                      # shared by Phi and Q_d
@@ -732,8 +733,8 @@ class HInfinityKalmanFilter:
                 self._Q_factor_dt = math.sqrt(dt) * self._Q_factor
                 self._factor_dt = dt
             S = self._gram
-            np.matmul(Z, Phi.T, out=S[:N_STATES])
-            np.matmul(self._Q_factor_dt, M.T, out=S[N_STATES:])
+            np.matmul(Z, Phi.T, out=self._gram_top)
+            np.matmul(self._Q_factor_dt, M.T, out=self._gram_bottom)
             P_pred = S.T @ S
         if not _finite(x_pred, P_pred):
             return self._diverged()
