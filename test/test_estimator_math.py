@@ -259,3 +259,65 @@ def test_class_and_pure_functions_agree():
         x_plant = rk4_step(x_plant, u, DT, params)
     assert FilterHealth.NO_MEASUREMENT in healths and FilterHealth.OK in healths
     assert filt.step_count == 300 and filt.n_missing == 6
+
+
+_Q_FULL = np.diag([1e-6, 1.0, 1e-6, 0.5, 1e-6, 2.0])
+_Q_FULL[1, 3] = _Q_FULL[3, 1] = 0.3
+
+
+@pytest.mark.parametrize('fields', [
+    {'existence_margin': 0.0},                          # one N, no separate check
+    {'theta': 0.0},                                      # the Kalman filter
+    {'theta': 1e9},                                      # fallback every step
+    {'Q': _Q_FULL},                                      # non-diagonal Q: eigen-factor
+    {'Q': (0.0, 1.0, 0.0, 1.0, 0.0, 1.0)},               # singular Q: fewer factor rows
+    {'measured_indices': (0, 4), 'R': 1e-6},             # not all angles: C has 2 rows
+    {'measured_indices': (4, 0, 2)},                     # unordered: list indexing, not a slice
+    {'phi_method': 'expm'},
+])
+def test_fast_class_path_matches_the_pure_functions(fields):
+    """The class's cached/Gram-form recursion equals the textbook-shaped functions to 1e-12."""
+    params = RobotParams()
+    cfg = FilterConfig(**fields)
+    idx = list(cfg.measured_indices)
+    filt = HInfinityKalmanFilter(cfg)
+    u = equilibrium_torque(SETPOINT_1, params) + [3.0, -2.0]
+    x_plant = setpoint_state(0.1, (0.5, -0.5, 0.3))
+    x = setpoint_state(0.1)
+    filt.reset(x)
+    P = cfg.P0.copy()
+    rng = np.random.default_rng(5)
+    for k in range(200):
+        y = x_plant[idx] + 1e-3 * rng.standard_normal(len(idx))
+        health = filt.update(y)
+        x, P, info = hinf_update(x, P, y, cfg.R, cfg.W, cfg.theta, C=cfg.C,
+                                 existence_margin=cfg.existence_margin)
+        assert health == info.health
+        assert rel(filt.x, x) < 1e-12 and rel(filt.P, P) < 1e-12, k
+        filt.predict(u, DT)
+        x, P = hinf_predict(x, P, u, DT, params, cfg.Q, phi_method=cfg.phi_method)
+        assert rel(filt.x, x) < 1e-12 and rel(filt.P, P) < 1e-12, k
+        x_plant = rk4_step(x_plant, u, DT, params)
+
+
+def test_predict_without_a_definite_covariance_uses_the_plain_form():
+    filt = HInfinityKalmanFilter()
+    P = np.diag([1e-2, 2e-2, 1e-2, 2e-2, 1e-2, 0.0])         # PSD, not definite: no Cholesky
+    filt.reset(setpoint_state(0.0), P)
+    u = equilibrium_torque(SETPOINT_1, RobotParams())
+    assert filt.predict(u, DT) == FilterHealth.OK
+    x, P_ref = hinf_predict(setpoint_state(0.0), P, u, DT, RobotParams(), filt.Q)
+    assert rel(filt.P, P_ref) < 1e-15 and rel(filt.x, x) < 1e-15
+
+
+def test_tuning_assignment_refreshes_the_cached_matrices():
+    a, b = HInfinityKalmanFilter(), HInfinityKalmanFilter(FilterConfig(theta=3.0, R=4e-6, Q=0.5))
+    a.theta, a.R, a.Q = 3.0, 4e-6, 0.5
+    y = SETPOINT_1 + 1e-3
+    for flt in (a, b):
+        flt.reset(setpoint_state(0.0))
+        flt.update(y)
+        flt.predict([0.0, 0.0], DT)
+        flt.update(y)
+    np.testing.assert_array_equal(a.x, b.x)
+    np.testing.assert_array_equal(a.P, b.P)

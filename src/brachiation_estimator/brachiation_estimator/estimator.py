@@ -255,7 +255,7 @@ class StateEstimator:
         self.last_stamp: Optional[float] = None
         self._last_update_stamp = -math.inf
         self._gated_in_a_row = 0
-        self._candidates: list = []         # (t, y) of stamp-rejected but valid measurements
+        self._candidates: list = []         # stamps of stamp-rejected but valid measurements
 
     # --------------------------------------------------------------------------- helpers
     def _step(self, t, health, event, **fields) -> EstimateStep:
@@ -297,9 +297,9 @@ class StateEstimator:
         candidates = self._candidates
         if not y_ok:
             return self._reject(t, reason)
-        if candidates and not (0.0 < t - candidates[-1][0] <= self.config.max_gap):
+        if candidates and not (0.0 < t - candidates[-1] <= self.config.max_gap):
             candidates.clear()
-        candidates.append((t, y))
+        candidates.append(t)
         if len(candidates) >= self.config.reanchor_count:
             return self._start(t, y, StepEvent.REANCHORED)
         return self._reject(t, reason)
