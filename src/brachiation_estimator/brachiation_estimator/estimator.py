@@ -254,6 +254,8 @@ class StateEstimator:
         cfg = self.config
         self.filter = HInfinityKalmanFilter(cfg.filter)
         self._max_step = 1.0 / cfg.rate
+        # gaps that ceil(gap / max_step - 1e-9) surely predicts in one step (the common case)
+        self._one_step_gap = self._max_step * (1.0 + 0.5e-9)
         self._angles = list(cfg.filter.measured_indices)
         self._angle_limits = [cfg.max_abs_angle] * len(self._angles)
         self._state_limits = [cfg.max_abs_angle if i in self._angles else cfg.max_abs_rate
@@ -268,7 +270,7 @@ class StateEstimator:
         self.last_stamp: Optional[float] = None
         self._last_update_stamp = -math.inf
         self._gated_in_a_row = 0
-        self._candidates: list = []         # (t, y) of stamp-rejected but valid measurements
+        self._candidates: list = []         # stamps of stamp-rejected but valid measurements
 
     # --------------------------------------------------------------------------- helpers
     def _step(self, t, health, event, **fields) -> EstimateStep:
@@ -310,9 +312,9 @@ class StateEstimator:
         candidates = self._candidates
         if not y_ok:
             return self._reject(t, reason)
-        if candidates and not (0.0 < t - candidates[-1][0] <= self.config.max_gap):
+        if candidates and not (0.0 < t - candidates[-1] <= self.config.max_gap):
             candidates.clear()
-        candidates.append((t, y))
+        candidates.append(t)
         if len(candidates) >= self.config.reanchor_count:
             return self._start(t, y, StepEvent.REANCHORED)
         return self._reject(t, reason)
@@ -377,8 +379,11 @@ class StateEstimator:
 
         saved = flt._snapshot()
         gap = t - last
-        predictions = max(1, int(math.ceil(gap / self._max_step - 1e-9)))
-        dt = gap / predictions
+        if gap <= self._one_step_gap:
+            predictions, dt = 1, gap
+        else:
+            predictions = int(math.ceil(gap / self._max_step - 1e-9))
+            dt = gap / predictions
         health = FilterHealth.OK
         for _ in range(predictions):
             health = flt._predict(u, dt)
@@ -414,5 +419,6 @@ class StateEstimator:
             return self._step(t, health, event, predictions=predictions)
         self._last_update_stamp = t
         info = flt.last_info
-        return self._step(t, health, event, innovation=info.innovation,
-                          distance=info.distance, predictions=predictions)
+        self.events[event] += 1
+        return EstimateStep(t, flt.x, flt.P, health, event, info.innovation, info.distance,
+                            predictions)
