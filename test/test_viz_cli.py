@@ -31,19 +31,34 @@ def _run_cli(executor, args, timeout=60.0):
 
 @pytest.mark.slow
 def test_setpoint_command_waits_until_the_controller_applies_it(executor, ros_context):
+    """The three nodes in real time (their defaults); also: sim_node's markers on a wall timer."""
+    import rclpy
+    from std_msgs.msg import String
+    from visualization_msgs.msg import MarkerArray
+
+    from brachiation_common.qos import LATCHED_QOS
     from brachiation_control.controller_node import ControllerNode
     from brachiation_estimator.estimator_node import EstimatorNode
     from brachiation_sim.sim_node import SimNode
+    from brachiation_sim.urdf_cli import default_urdf
 
     nodes = [cls(context=ros_context) for cls in (SimNode, EstimatorNode, ControllerNode)]
     for node in nodes:
         executor.add_node(node)
     controller = nodes[2]
+    watcher = rclpy.create_node('viz_watcher', context=ros_context)
+    executor.add_node(watcher)
+    markers, descriptions = [], []
+    watcher.create_subscription(MarkerArray, 'robot_markers', markers.append, 10)
+    watcher.create_subscription(String, 'robot_description', descriptions.append, LATCHED_QOS)
     code, out, err = _run_cli(executor, ['0.63', '1.26', '0.94', '--timeout', '30'])
     assert code == setpoint_cli.EXIT_OK, out + err
     assert 'applied by controller_node' in out, out
     assert 'not an equilibrium of the passive joint' in err, 'warned before sending'
     np.testing.assert_array_equal(controller.controller.setpoint[0::2], [0.63, 1.26, 0.94])
+    assert [d.data for d in descriptions] == [default_urdf()], 'latched robot_description'
+    assert len(markers) >= 10, 'markers at 30 Hz of wall time while the CLI ran (> 1 s)'
+    assert markers[-1].markers[1].header.frame_id == 'world'
 
 
 def test_paper_a_gives_the_papers_setpoint():

@@ -19,6 +19,7 @@ lockstep run, so that a recorded bag plays back at the true speed) and keeps the
 from __future__ import annotations
 
 import collections
+import functools
 import math
 
 import numpy as np
@@ -44,6 +45,17 @@ def _point(xyz) -> Point:
 
 def _colour(rgb, alpha: float = 1.0) -> ColorRGBA:
     return ColorRGBA(r=float(rgb[0]), g=float(rgb[1]), b=float(rgb[2]), a=float(alpha))
+
+
+@functools.lru_cache(maxsize=None)
+def _colour_cached(rgb, alpha: float) -> ColorRGBA:
+    # A ColorRGBA costs ~8 us to build (field checks): build each colour once and share it.
+    return _colour(rgb, alpha)
+
+
+@functools.lru_cache(maxsize=64)
+def _trail_colours(n: int) -> tuple:
+    return tuple(_colour(LINK_COLOURS[1], 0.8 * (k + 1) / n) for k in range(n))
 
 
 def _marker(marker_id: int, kind: int, stamp: Time, scale: float) -> Marker:
@@ -74,29 +86,28 @@ def robot_markers(theta, params: RobotParams, stamp: Time, trail=()) -> MarkerAr
     span = 1.5 * (params.l1 + params.l2)
     bar = _marker(BAR_ID, Marker.LINE_STRIP, stamp, 0.03)
     bar.points = [_point((-span, 0.0, pivot[2])), _point((span, 0.0, pivot[2]))]
-    bar.color = _colour((0.3, 0.3, 0.3))
+    bar.color = _colour_cached((0.3, 0.3, 0.3), 1.0)
 
     links = _marker(LINKS_ID, Marker.LINE_LIST, stamp, LINK_WIDTH)
     links.points = [_point(p) for p in (pivot, elbow, elbow, gripper, elbow, tail)]
-    links.colors = [_colour(rgb) for rgb in LINK_COLOURS for _ in range(2)]
-    links.color = _colour(LINK_COLOURS[0])
+    links.colors = [_colour_cached(rgb, 1.0) for rgb in LINK_COLOURS for _ in range(2)]
+    links.color = _colour_cached(LINK_COLOURS[0], 1.0)
 
     joints = _marker(JOINTS_ID, Marker.SPHERE_LIST, stamp, JOINT_DIAMETER)
     joints.points = [_point(pivot), _point(elbow)]
-    joints.color = _colour((0.1, 0.1, 0.1))
+    joints.color = _colour_cached((0.1, 0.1, 0.1), 1.0)
 
     grip = _marker(GRIPPER_ID, Marker.SPHERE, stamp, 1.3 * JOINT_DIAMETER)
     grip.pose.position = _point(gripper)
-    grip.color = _colour(LINK_COLOURS[1])
+    grip.color = _colour_cached(LINK_COLOURS[1], 1.0)
 
     markers = [bar, links, joints, grip]
     trail = list(trail)
     if trail:
         path = _marker(TRAIL_ID, Marker.LINE_STRIP, stamp, 0.015)
         path.points = [_point(p) for p in planar_to_world(np.asarray(trail, dtype=float))]
-        n = len(trail)
-        path.colors = [_colour(LINK_COLOURS[1], 0.8 * (k + 1) / n) for k in range(n)]
-        path.color = _colour(LINK_COLOURS[1], 0.8)
+        path.colors = list(_trail_colours(len(trail)))
+        path.color = _colour_cached(LINK_COLOURS[1], 0.8)
         markers.append(path)
     return MarkerArray(markers=markers)
 
