@@ -397,23 +397,21 @@ def _spin_until_end(scenario: Scenario, executor, loop: _Loop, sim_time: list,
     started = time.monotonic()
     last_change, last_time = started, -1.0
     bar = _Progress(scenario.name, scenario.duration) if progress else None
-    try:
-        while sim_time[0] < end:
-            stop.check(f'at t = {sim_time[0]:.3f} s')
-            executor.spin_once(timeout_sec=0.05)
-            now = time.monotonic()
-            if sim_time[0] != last_time:
-                last_change, last_time = now, sim_time[0]
-            elif now - last_change > 10.0:
-                loop.check_alive()
-                raise RunError(f'the loop stalled at t = {sim_time[0]:.3f} s')
-            if bar is not None:
-                bar.update(sim_time[0], now - started)
-            if loop.processes and int(now) != int(now - 0.05):
-                loop.check_alive()
-    finally:
+    while sim_time[0] < end:
+        stop.check(f'at t = {sim_time[0]:.3f} s')
+        executor.spin_once(timeout_sec=0.05)
+        now = time.monotonic()
+        if sim_time[0] != last_time:
+            last_change, last_time = now, sim_time[0]
+        elif now - last_change > 10.0:
+            loop.check_alive()
+            raise RunError(f'the loop stalled at t = {sim_time[0]:.3f} s')
         if bar is not None:
-            bar.close()
+            bar.update(sim_time[0], now - started)
+        if loop.processes and int(now) != int(now - 0.05):
+            loop.check_alive()
+    if bar is not None:
+        bar.close()
 
 
 class _Progress:
@@ -422,7 +420,7 @@ class _Progress:
 
     def __init__(self, name: str, duration: float, stream=None) -> None:
         self.name, self.duration = name, duration
-        self.stream = stream or sys.stderr
+        self.stream = stream or sys.stdout
         self._next_line = 0.1
         self._bar = None
         if self.stream.isatty():
@@ -430,7 +428,7 @@ class _Progress:
 
             self._bar = tqdm(total=duration, desc=name, unit='s', file=self.stream, leave=True,
                              bar_format='{desc}: {percentage:3.0f}%|{bar}| t = {n:.2f} / '
-                                        '{total:g} s [{elapsed} < {remaining}, {postfix}]',
+                                        '{total:g} s [{elapsed} < {remaining}{postfix}]',
                              mininterval=0.2, postfix='x0.00 real time')
 
     def update(self, sim_time: float, wall: float) -> None:
