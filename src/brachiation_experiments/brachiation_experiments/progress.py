@@ -10,7 +10,7 @@ class Progress:
 
     def __init__(self, name: str, duration: float, stream=None) -> None:
         self.name, self.duration = name, duration
-        self.stream = stream or sys.stderr
+        self.stream = stream or sys.stdout
         self._next_line = 0.1
         self._bar = None
         if self.stream.isatty():
@@ -18,7 +18,7 @@ class Progress:
 
             self._bar = tqdm(total=duration, desc=name, unit='s', file=self.stream, leave=True,
                              bar_format='{desc}: {percentage:3.0f}%|{bar}| t = {n:.2f} / '
-                                        '{total:g} s [{elapsed} < {remaining}, {postfix}]',
+                                        '{total:g} s [{elapsed} < {remaining}{postfix}]',
                              mininterval=0.2, postfix='x0.00 real time')
 
     def update(self, sim_time: float, wall: float) -> None:
