@@ -1,0 +1,328 @@
+#!/usr/bin/env python3
+"""Benchmark of the closed loop over DDS: lockstep throughput and the real-time loop.
+
+Run: ``.venv/bin/python bench/bench_loop.py [--quick]`` (about 4 minutes; ``--quick``: shorter
+runs, for a smoke check). Writes its figures into ``bench/results.json`` (read-modify-write: other
+benchmarks add their own keys) and prints them.
+
+Lockstep (sim → estimator → controller, recorder on, the runner of ``brachiation-run``):
+ticks per second of wall time over the loop itself (first to last ground-truth sample, from the
+recorder's receive times), with rclpy's SingleThreadedExecutor (the baseline: what the suite used
+before) and the EventsExecutor (the default), in one process and with ``--processes``. In one
+process the numeric calls (controller ``compute``, filter ``predict``/``update``, plant ``step``
+and ``measure``) are timed in place, so that the ROS overhead per tick = wall time per tick −
+time inside the numerics can be judged separately from the numerics' speed.
+
+Real time: the three node executables started as a user starts them (``--ros-args --params-file
+config/<node>.yaml``), ``brachiation-record`` beside them, for ``REALTIME_S`` seconds at a
+controller rate of 1 kHz and 500 Hz. From the bag and /proc:
+
+- late ticks: controller ticks that came more than one period after the previous one plus one
+  period (gap between consecutive ``controller_status`` receive times > 2 periods), in percent;
+- simulator real-time factor: simulated time advanced / wall time (ground-truth stamps against
+  the recorder's receive times);
+- angle error after settling: max |θ − θ_d| over the last ``REALTIME_S - SETTLE_S`` seconds;
+- command age: receive time of ``controller_status`` (published with the command, stamped with
+  the measurement it answers) − receive time of that measurement, both at the recorder, which
+  receives them like the simulator does (p50, p99, microseconds);
+- CPU per node: (utime + stime) from /proc/<pid>/stat over the window / window length, percent of
+  one core.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import platform
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
+os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+
+import numpy as np  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+RESULTS = REPO / 'bench' / 'results.json'
+BIN = Path(sys.executable).parent
+# Outside the tests' domains (10-209) and the demo's (230).
+DOMAIN_ID = int(os.environ.get('BENCH_ROS_DOMAIN_ID', '231'))
+LOCKSTEP_S = 4.0      # simulated seconds per lockstep run
+REALTIME_S = 30.0     # wall seconds per real-time trial (measurement window)
+SETTLE_S = 10.0       # the error after settling is taken over the window after this
+RECORDED = ['joint_states', 'ground_truth/joint_states', 'state_estimate',
+            'effort_controller/commands', 'controller_status']
+SETPOINT_1 = np.array([np.pi / 5, 2 * np.pi / 5, np.pi / 2 - np.pi / 5])
+
+
+# --- lockstep ---------------------------------------------------------------------------------
+class NumericsTimer:
+    """Wall time spent inside the numeric calls of the nodes (patched in place, this process)."""
+
+    def __init__(self) -> None:
+        from brachiation_control.controllers import HInfinityController
+        from brachiation_estimator.hinf_filter import HInfinityKalmanFilter
+        from brachiation_sim.simulator import Simulator
+
+        self.seconds = 0.0
+        self._patched = []
+        for cls, names in ((HInfinityController, ('compute',)),
+                           (HInfinityKalmanFilter, ('predict', 'update')),
+                           (Simulator, ('step', 'measure'))):
+            for name in names:
+                self._patch(cls, name)
+
+    def _patch(self, cls, name: str) -> None:
+        original = getattr(cls, name)
+        timer = self
+
+        def timed(*args, **kwargs):
+            start = time.perf_counter()
+            try:
+                return original(*args, **kwargs)
+            finally:
+                timer.seconds += time.perf_counter() - start
+
+        setattr(cls, name, timed)
+        self._patched.append((cls, name, original))
+
+    def restore(self) -> None:
+        for cls, name, original in self._patched:
+            setattr(cls, name, original)
+
+
+def _receive_times(bag_path: Path, topic: str) -> np.ndarray:
+    from rosbags.rosbag2 import Reader
+
+    with Reader(bag_path) as reader:
+        connections = [c for c in reader.connections if c.topic == topic]
+        return np.array([t for _, t, _ in reader.messages(connections=connections)]) * 1e-9
+
+
+def lockstep_run(executor_kind: str, processes: bool, duration: float, substeps: int = 1) -> dict:
+    """One lockstep run; ticks/s over the loop, and (in one process) the numerics' share."""
+    from brachiation_experiments.run import run_scenario
+    from brachiation_experiments.scenario import validate_scenario
+
+    scenario = validate_scenario({
+        'name': 'bench_loop', 'duration': duration, 'control_period': 0.001,
+        'time_mode': 'lockstep', 'sim_substeps': substeps,
+        'setpoints': [{'t': 0.0, 'theta': ['pi/5', '2*pi/5', 'pi/2 - pi/5']},
+                      {'t': duration / 2, 'theta': ['pi/4', '2*pi/4', 'pi/2 - pi/4']}]})
+    timer = None if processes else NumericsTimer()
+    cpu0 = time.process_time()
+    try:
+        with tempfile.TemporaryDirectory(prefix='bench_loop_') as out:
+            run_scenario(scenario, Path(out) / 'run', processes=processes, progress=False,
+                         domain_id=DOMAIN_ID, analyse=False, executor_kind=executor_kind)
+            t = _receive_times(Path(out) / 'run' / 'bag', '/ground_truth/joint_states')
+    finally:
+        if timer is not None:
+            timer.restore()
+    ticks = len(t) - 1
+    loop_s = t[-1] - t[0]
+    result = {'ticks_per_s': ticks / loop_s, 'wall_us_per_tick': 1e6 * loop_s / ticks}
+    if timer is not None:
+        # The numerics run inside the loop only (none before the first sample), so their share
+        # of the loop window is their total.
+        result['numerics_us_per_tick'] = 1e6 * timer.seconds / ticks
+        result['ros_overhead_us_per_tick'] = result['wall_us_per_tick'] - \
+            result['numerics_us_per_tick']
+        result['process_cpu_s'] = time.process_time() - cpu0
+    return result
+
+
+# --- real time --------------------------------------------------------------------------------
+def _cpu_seconds(pid: int) -> float:
+    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def realtime_trial(rate: float, window: float, settle: float) -> dict:
+    """Three node processes + brachiation-record at a controller rate of ``rate`` Hz."""
+    from brachiation_experiments.bagio import read_messages
+
+    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN_ID))
+    config = REPO / 'config'
+    commands = {
+        'sim_node': [str(BIN / 'sim_node'), '--ros-args', '--params-file',
+                     str(config / 'sim.yaml')],
+        'estimator_node': [str(BIN / 'estimator_node'), '--ros-args', '--params-file',
+                           str(config / 'estimator.yaml')],
+        'controller_node': [str(BIN / 'controller_node'), '--ros-args', '--params-file',
+                            str(config / 'controller.yaml'), '-p', f'rate:={float(rate)}'],
+    }
+    with tempfile.TemporaryDirectory(prefix='bench_rt_') as out:
+        bag = Path(out) / 'bag'
+        logs = {name: open(Path(out) / f'{name}.log', 'w') for name in [*commands, 'recorder']}
+        procs = {'recorder': subprocess.Popen(
+            [str(BIN / 'brachiation-record'), *RECORDED, '--out', str(bag)],
+            stdout=logs['recorder'], stderr=subprocess.STDOUT, env=env)}
+        time.sleep(1.0)  # the recorder first: it subscribes as soon as each topic has a publisher
+        for name, command in commands.items():
+            procs[name] = subprocess.Popen(command, stdout=logs[name], stderr=subprocess.STDOUT,
+                                           env=env)
+        try:
+            time.sleep(4.0)  # discovery, matching, the first commands (not measured)
+            for name, proc in procs.items():
+                if proc.poll() is not None:
+                    raise RuntimeError(f'{name} exited: {(Path(out) / f"{name}.log").read_text()}')
+            cpu0 = {name: _cpu_seconds(p.pid) for name, p in procs.items()}
+            wall0 = time.time()
+            time.sleep(window)
+            cpu1 = {name: _cpu_seconds(p.pid) for name, p in procs.items()}
+            wall1 = time.time()
+        finally:
+            for proc in procs.values():
+                if proc.poll() is None:
+                    proc.send_signal(signal.SIGINT)
+            for proc in procs.values():
+                try:
+                    proc.wait(timeout=15)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+            for log in logs.values():
+                log.close()
+        cpu = {name: 100.0 * (cpu1[name] - cpu0[name]) / (wall1 - wall0) for name in procs}
+
+        def in_window(topic):
+            return [(t * 1e-9, m) for _, t, m in read_messages(bag, [topic])
+                    if wall0 <= t * 1e-9 <= wall1]
+
+        status = in_window('controller_status')
+        truth = in_window('ground_truth/joint_states')
+        measured_at = {}
+        for t, m in in_window('joint_states'):
+            measured_at.setdefault((m.header.stamp.sec, m.header.stamp.nanosec), t)
+    period = 1.0 / rate
+    tick_times = np.array([t for t, _ in status])
+    gaps = np.diff(tick_times)
+    stamps = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for _, m in truth])
+    received = np.array([t for t, _ in truth])
+    theta = np.array([m.position for _, m in truth])
+    settled = received >= wall0 + settle
+    ages = [t - measured_at[key] for t, m in status
+            if (key := (m.header.stamp.sec, m.header.stamp.nanosec)) in measured_at]
+    return {
+        'rate_hz': rate,
+        'ticks': len(tick_times),
+        'expected_ticks': int(round((wall1 - wall0) * rate)),
+        'late_pct': 100.0 * float(np.mean(gaps > 2 * period)) if len(gaps) else 100.0,
+        'realtime_factor': float((stamps[-1] - stamps[0]) / (received[-1] - received[0])),
+        'max_error_rad': float(np.max(np.abs(theta[settled] - SETPOINT_1))),
+        'command_age_us_p50': float(np.percentile(ages, 50) * 1e6),
+        'command_age_us_p99': float(np.percentile(ages, 99) * 1e6),
+        'cpu_pct': {name: round(value, 1) for name, value in cpu.items()},
+    }
+
+
+# --- results ----------------------------------------------------------------------------------
+def machine() -> dict:
+    model = 'unknown'
+    for line in Path('/proc/cpuinfo').read_text().splitlines():
+        if line.startswith('model name'):
+            model = line.split(':', 1)[1].strip()
+            break
+    return {'cores': os.cpu_count(), 'cpu_model': model, 'python': platform.python_version(),
+            'load_average_1min_at_start': os.getloadavg()[0]}
+
+
+def merge_results(figures: dict) -> None:
+    """Read-modify-write ``bench/results.json``: other benchmarks own the other keys."""
+    results = json.loads(RESULTS.read_text()) if RESULTS.is_file() else {}
+    results.update(figures)
+    RESULTS.write_text(json.dumps(results, indent=2, sort_keys=True) + '\n')
+
+
+def make_run_seconds() -> float:
+    """Wall time of the demo ``make run`` runs (``brachiation-run setpoint_4``, analysis too)."""
+    with tempfile.TemporaryDirectory(prefix='bench_make_run_') as out:
+        start = time.monotonic()
+        subprocess.run([str(BIN / 'brachiation-run'), 'setpoint_4', '--out', f'{out}/demo',
+                        '--quiet'], check=True, stdout=subprocess.DEVNULL,
+                       stderr=subprocess.DEVNULL, env=dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN_ID)))
+        return time.monotonic() - start
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--quick', action='store_true', help='short runs (smoke check)')
+    parser.add_argument('--skip-make-run', action='store_true', help='do not time make run')
+    args = parser.parse_args(argv)
+    lockstep_s, window = (1.0, 8.0) if args.quick else (LOCKSTEP_S, REALTIME_S)
+    settle = min(SETTLE_S, window / 2)
+    info = machine()
+    figures: dict = {}
+
+    print(f'lockstep, {lockstep_s:g} s simulated at 1 kHz, recorder on '
+          f'(load {info["load_average_1min_at_start"]:.2f}):')
+    runs = {}
+    for processes in (False, True):
+        for kind in ('single', 'events'):
+            runs[kind, processes] = run = lockstep_run(kind, processes, lockstep_s)
+            extra = '' if processes else (
+                f', numerics {run["numerics_us_per_tick"]:.0f} us/tick, ROS overhead '
+                f'{run["ros_overhead_us_per_tick"]:.0f} us/tick')
+            print(f'  {kind:6s} {"processes" if processes else "one process":11s} '
+                  f'{run["ticks_per_s"]:7.0f} ticks/s ({run["wall_us_per_tick"]:.0f} us/tick{extra})')
+    events, single = runs['events', False], runs['single', False]
+    figures.update({
+        'lockstep_ticks_per_s': round(events['ticks_per_s'], 1),
+        'lockstep_ticks_per_s_processes': round(runs['events', True]['ticks_per_s'], 1),
+        'lockstep_ticks_per_s_baseline_single_executor': round(single['ticks_per_s'], 1),
+        'lockstep_speedup_vs_single_executor': round(events['ticks_per_s'] / single['ticks_per_s'], 2),
+        'lockstep_numerics_us_per_tick': round(events['numerics_us_per_tick'], 1),
+        'lockstep_ros_overhead_us_per_tick': round(events['ros_overhead_us_per_tick'], 1),
+        'lockstep_ros_overhead_us_per_tick_baseline': round(single['ros_overhead_us_per_tick'], 1),
+    })
+
+    print('cost per tick against the simulator substeps (lockstep, one process, events):')
+    substep_rows = {}
+    for substeps in (1, 4, 16):
+        run = lockstep_run('events', False, min(lockstep_s, 2.0), substeps=substeps)
+        substep_rows[str(substeps)] = {k: round(run[k], 1) for k in (
+            'wall_us_per_tick', 'numerics_us_per_tick', 'ros_overhead_us_per_tick')}
+        print(f'  substeps {substeps:2d}: {run["wall_us_per_tick"]:.0f} us/tick, numerics '
+              f'{run["numerics_us_per_tick"]:.0f}, ROS {run["ros_overhead_us_per_tick"]:.0f}')
+    figures['lockstep_cost_by_substeps'] = substep_rows
+
+    print(f'real time, 3 node processes + brachiation-record, {window:g} s each:')
+    trials = {}
+    for rate in (1000.0, 500.0, 250.0):
+        trials[rate] = trial = realtime_trial(rate, window, settle)
+        print(f'  {rate:6.0f} Hz: late {trial["late_pct"]:.2f} % ({trial["ticks"]} of '
+              f'{trial["expected_ticks"]} ticks), RTF {trial["realtime_factor"]:.4f}, max error '
+              f'{trial["max_error_rad"]:.2e} rad, command age p50 {trial["command_age_us_p50"]:.0f}'
+              f' p99 {trial["command_age_us_p99"]:.0f} us, CPU {trial["cpu_pct"]}')
+    one_khz = trials[1000.0]
+    figures.update({
+        'realtime_1khz_late_pct': round(one_khz['late_pct'], 3),
+        'realtime_500hz_late_pct': round(trials[500.0]['late_pct'], 3),
+        'realtime_factor_1khz': round(one_khz['realtime_factor'], 4),
+        'realtime_1khz_max_error_rad': one_khz['max_error_rad'],
+        'cpu_pct_per_node': one_khz['cpu_pct'],
+        'command_age_us_p50': round(one_khz['command_age_us_p50'], 1),
+        'command_age_us_p99': round(one_khz['command_age_us_p99'], 1),
+        'realtime_by_rate': {f'{rate:g}': trial for rate, trial in trials.items()},
+    })
+    if not args.skip_make_run:
+        figures['make_run_s'] = round(make_run_seconds(), 1)
+        print(f'make run (brachiation-run setpoint_4, 40 s simulated): {figures["make_run_s"]} s')
+    info['load_average_1min_at_end'] = os.getloadavg()[0]
+    figures['machine'] = {'cores': info['cores'], 'cpu_model': info['cpu_model']}
+    figures['date'] = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds')
+    figures['loop_load_average_1min'] = [info['load_average_1min_at_start'],
+                                         info['load_average_1min_at_end']]
+    if not args.quick:
+        merge_results(figures)
+        print(f'wrote {RESULTS}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
