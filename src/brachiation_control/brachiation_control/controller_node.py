@@ -25,9 +25,9 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from brachiation_common.conversions import (MessageError, efforts_msg, joint_positions,
-                                            joint_positions_velocities, seconds_to_stamp,
-                                            set_stamp, stamp_to_seconds)
+from brachiation_common.conversions import (MessageError, joint_positions,
+                                            joint_positions_velocities, set_stamp,
+                                            stamp_to_seconds)
 from brachiation_common.model_parameters import model_parameter_specs, robot_params_from
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import (NodeParameterError, ParameterSpec, declare_parameters,
@@ -174,6 +174,9 @@ class ControllerNode(Node):
         # Preallocated messages of an active tick, refilled in place (see status_msg).
         self._command = Float64MultiArray()
         self._status = ControllerStatus()
+        self._idle_command = Float64MultiArray()
+        self._idle_status = ControllerStatus(mode=ControllerStatus.MODE_IDLE,
+                                             controller_type=self._type, effort=[0.0, 0.0])
         if values['estimate_input'] == 'state_estimate':
             self.create_subscription(StateEstimate, 'state_estimate', self._on_estimate, LOOP_QOS)
         else:
@@ -268,18 +271,20 @@ class ControllerNode(Node):
         self._command.data = np.asarray(output.u, float).tolist()
         self._cmd_pub.publish(self._command)
         status = status_msg(output, self.ticks, mode, self._type, output.message, self._status)
-        set_stamp(status.header.stamp, max(self._estimate_stamp, 0.0))
+        self._set_status_stamp(status)
         self._status_pub.publish(status)
 
-    def _stamp(self):
+    def _set_status_stamp(self, status: ControllerStatus) -> None:
         """Status stamp: the stamp of the estimate the tick used (0 before any)."""
-        return seconds_to_stamp(max(self._estimate_stamp, 0.0))
+        set_stamp(status.header.stamp, max(self._estimate_stamp, 0.0))
 
     def _publish_idle(self, message: str) -> None:
-        self._cmd_pub.publish(efforts_msg((0.0, 0.0)))
-        status = ControllerStatus(mode=ControllerStatus.MODE_IDLE, controller_type=self._type,
-                                  tick=self.ticks, effort=[0.0, 0.0], message=message)
-        status.header.stamp = self._stamp()
+        self._idle_command.data = [0.0, 0.0]
+        self._cmd_pub.publish(self._idle_command)
+        status = self._idle_status
+        status.tick = self.ticks
+        status.message = message
+        self._set_status_stamp(status)
         self._status_pub.publish(status)
 
 
