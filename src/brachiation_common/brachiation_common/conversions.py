@@ -42,7 +42,7 @@ def _values_by_name(msg_names: Sequence[str], values: Sequence[float], wanted: S
             f'{field} has {len(values)} values for {len(msg_names)} joint names')
     if list(msg_names) == list(wanted):  # the usual case: our own order, nothing to look up
         result = np.array(values, dtype=float)
-        if not allow_nonfinite and not np.all(np.isfinite(result)):
+        if not allow_nonfinite and not np.isfinite(result).all():
             raise MessageError(f'non-finite {field} {result.tolist()}')
         return result
     index = {name: i for i, name in enumerate(msg_names)}
@@ -55,7 +55,7 @@ def _values_by_name(msg_names: Sequence[str], values: Sequence[float], wanted: S
     if missing:
         raise MessageError(f'missing joints {missing} in {list(msg_names)}')
     result = np.array([values[index[name]] for name in wanted], dtype=float)
-    if not allow_nonfinite and not np.all(np.isfinite(result)):
+    if not allow_nonfinite and not np.isfinite(result).all():
         raise MessageError(f'non-finite {field} {result.tolist()}')
     return result
 
@@ -101,7 +101,7 @@ def efforts_from_msg(msg: Float64MultiArray, length: int) -> np.ndarray:
     if len(msg.data) != length:
         raise MessageError(f'expected {length} efforts, got {len(msg.data)}')
     values = np.array(msg.data, dtype=float)
-    if not np.all(np.isfinite(values)):
+    if not np.isfinite(values).all():
         raise MessageError(f'non-finite efforts {values.tolist()}')
     return values
 

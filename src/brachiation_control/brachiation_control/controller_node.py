@@ -18,6 +18,7 @@ Ticks on a wall timer at ``rate`` Hz (``tick_mode: timer``) or once per new esti
 from __future__ import annotations
 
 import sys
+import time
 
 import numpy as np
 from rclpy.clock import Clock, ClockType
@@ -218,7 +219,7 @@ class ControllerNode(Node):
         self._x_hat = np.empty(6)
         self._x_hat[0::2], self._x_hat[1::2] = positions, velocities
         self._estimate_stamp = stamp
-        self._estimate_wall = self._wall.now().nanoseconds * 1e-9
+        self._estimate_wall = time.monotonic()  # the timer's steady clock (CLOCK_MONOTONIC)
         if self._tick_on_estimate:
             self._tick()
 
@@ -250,7 +251,7 @@ class ControllerNode(Node):
     def _tick(self) -> None:
         while self._pending and self._pending[0][0] <= self._estimate_stamp:
             self._apply_setpoint(self._pending.pop(0)[1])
-        now = self._wall.now().nanoseconds * 1e-9
+        now = time.monotonic()
         if self._x_hat is None or (not self._tick_on_estimate
                                    and now - self._estimate_wall > self._timeout):
             reason = 'no state estimate yet' if self._x_hat is None else \

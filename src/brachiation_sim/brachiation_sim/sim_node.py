@@ -21,6 +21,7 @@ measurement every ``lockstep_resend_period`` s of wall time while it waits for t
 from __future__ import annotations
 
 import sys
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
@@ -210,8 +211,10 @@ class SimNode(Node):
         return response
 
     # --- publishing ------------------------------------------------------------------------
-    def _now_wall(self) -> float:
-        return self._wall.now().nanoseconds * 1e-9
+    @staticmethod
+    def _now_wall() -> float:
+        # The steady clock of the timers (CLOCK_MONOTONIC), without rclpy's Time objects.
+        return time.monotonic()
 
     def _publish(self, resend: bool = False) -> None:
         """Publish the measurement, /clock and ground truth of the current step.
