@@ -23,7 +23,7 @@ controller_node:
     integral_limit: [50.0, 50.0]  # anti-windup bound on the integral torque of joints 1, 2 [N*m]
     wrap_angles: true  # wrap angle errors to [-pi, pi) (false: x - x_d literally, as the paper)
     tick_mode: "timer"  # 'timer' (real time at rate) or 'on_estimate' (lockstep)
-    rate: 250.0  # tick rate in timer mode, and 1/Ts of the integral action (set it to the estimate rate in on_estimate mode) [Hz]
+    rate: 1000.0  # tick rate in timer mode, and 1/Ts of the integral action (set it to the estimate rate in on_estimate mode) [Hz]
     estimate_timeout: 0.05  # older estimate: zero torque (timer mode) [s]
     estimate_input: "state_estimate"  # 'state_estimate' (brachiation_msgs) or 'joint_state' (sensor_msgs)
     setpoint_policy: "warn"  # setpoint off the passive equilibrium: 'warn' (accept) or 'reject'

@@ -8,6 +8,8 @@ callbacks in the same order of arrival, so a lockstep run records the same bag w
 """
 from __future__ import annotations
 
+import sys
+
 import rclpy
 from rclpy.executors import Executor, SingleThreadedExecutor
 
@@ -25,7 +27,17 @@ def make_executor(kind: str = 'events', context: rclpy.Context | None = None) ->
     if kind == 'events':
         from rclpy.experimental import EventsExecutor
 
-        return EventsExecutor(context=context)
+        # It enables faulthandler on sys.stderr, which needs a file descriptor: a captured
+        # stderr (pytest's capsys, an IDE console) has none, so lend it the process's own.
+        captured = sys.stderr
+        try:
+            captured.fileno()
+        except (AttributeError, OSError, ValueError):  # io.UnsupportedOperation is an OSError
+            sys.stderr = sys.__stderr__
+        try:
+            return EventsExecutor(context=context)
+        finally:
+            sys.stderr = captured
     if kind == 'single':
         return SingleThreadedExecutor(context=context)
     raise ValueError(f'executor kind must be one of {EXECUTOR_KINDS}, got {kind!r}')

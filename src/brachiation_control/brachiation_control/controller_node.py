@@ -78,9 +78,9 @@ PARAMETER_SPECS = [
     ParameterSpec('wrap_angles', DEFAULTS.wrap_angles,
                   'wrap angle errors to [-pi, pi) (false: x - x_d literally, as the paper)'),
     ParameterSpec('tick_mode', 'timer', "'timer' (real time at rate) or 'on_estimate' (lockstep)"),
-    # 250 Hz in real time: three Python nodes at 1 kHz saturate a 2-core machine, and the
-    # resulting scheduling delays destabilise the loop (measured); lockstep runs use 1 kHz.
-    ParameterSpec('rate', 250.0, 'tick rate in timer mode, and 1/Ts of the integral action '
+    # 1 kHz, the paper's Ts = 1 ms, in real time too (docs/performance.md: CPU per node and late
+    # ticks at 1 kHz and 500 Hz, measured).
+    ParameterSpec('rate', 1000.0, 'tick rate in timer mode, and 1/Ts of the integral action '
                   '(set it to the estimate rate in on_estimate mode) [Hz]', 1.0, 10000.0),
     ParameterSpec('estimate_timeout', 0.05, 'older estimate: zero torque (timer mode) [s]',
                   1e-4, 60.0),

@@ -190,7 +190,8 @@ class EstimatorNode(Node):
             self.get_logger().warning(text, throttle_duration_sec=1.0)
         estimate, joints = self._messages.fill(self.filter, msg.header, health, innovation, text)
         self._estimate_pub.publish(estimate)
-        self._joint_pub.publish(joints)
+        if self._joint_pub.get_subscription_count():  # volatile: unheard, it makes no difference
+            self._joint_pub.publish(joints)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -176,11 +176,15 @@ def call_start(node, executor) -> None:
 
 
 class SimClock:
-    """The simulated time of a run, from ``/clock``, and a future done once it reaches ``end``.
+    """The simulated time of a run, from ``/clock``; futures for the end and for wall-time slices.
 
-    Spinning until that future is done lets the executor serve every message of the loop without
+    Spinning until a future is done lets the executor serve every message of the loop without
     returning to Python in between (with the EventsExecutor, the whole lockstep loop runs in C++
-    apart from the nodes' callbacks).
+    apart from the nodes' callbacks). ``reached`` is done once the time reaches ``end``. The
+    EventsExecutor's ``spin_until_future_complete`` honours its timeout only when its event queue
+    runs empty, which a lockstep loop never lets happen: :meth:`slice` gives a future that the
+    clock's own callback completes once ``seconds`` of wall time have passed, so the runner gets
+    control back to check for a stop request, a stall and progress.
     """
 
     def __init__(self, node, end: float) -> None:
@@ -192,13 +196,28 @@ class SimClock:
         self.time = 0.0  # [s]
         self.end = end   # [s]
         self.reached = Future()
+        self._future = Future
         self._to_seconds = stamp_to_seconds
+        self._slice = Future()
+        self._slice_end = 0.0  # [s] monotonic wall time
         node.create_subscription(ClockMsg, '/clock', self._on_clock, 10)
+
+    def slice(self, seconds: float):
+        """A future done at the first clock message after ``seconds`` of wall time, or at the end."""
+        self._slice = self._future()
+        self._slice_end = time.monotonic() + seconds
+        if self.reached.done():
+            self._slice.set_result(self.time)
+        return self._slice
 
     def _on_clock(self, msg) -> None:
         self.time = self._to_seconds(msg.clock)
         if self.time >= self.end and not self.reached.done():
             self.reached.set_result(self.time)
+            if not self._slice.done():
+                self._slice.set_result(self.time)
+        elif not self._slice.done() and time.monotonic() >= self._slice_end:
+            self._slice.set_result(self.time)
 
 
 SPIN_SLICE = 0.05  # [s] wall: how often the runner checks for a stop, a stall or a dead process
@@ -211,7 +230,7 @@ def spin_until_end(scenario: Scenario, executor, loop: Loop, sim_clock: SimClock
     next_report = 0.1
     while not sim_clock.reached.done():
         stop.check(f'at t = {sim_clock.time:.3f} s')
-        executor.spin_until_future_complete(sim_clock.reached, timeout_sec=SPIN_SLICE)
+        executor.spin_until_future_complete(sim_clock.slice(SPIN_SLICE), timeout_sec=SPIN_SLICE)
         now = time.monotonic()
         if sim_clock.time != last_time:
             last_change, last_time = now, sim_clock.time

@@ -228,9 +228,12 @@ class SimNode(Node):
             self._measurement.position = self.sim.measure().tolist()
             self._measured = True
         self._state_pub.publish(self._measurement)
-        set_stamp(self._clock_msg.clock, stamp_seconds)
-        self._clock_pub.publish(self._clock_msg)
-        if self._publish_truth:
+        # Topics nobody subscribes to are not published: nothing can tell the difference (they
+        # are volatile), and each publish costs tens of microseconds of the 1 ms period.
+        if self._clock_pub.get_subscription_count():
+            set_stamp(self._clock_msg.clock, stamp_seconds)
+            self._clock_pub.publish(self._clock_msg)
+        if self._publish_truth and self._truth_pub.get_subscription_count():
             state = self.sim.state
             truth = self._truth
             set_stamp(truth.header.stamp, stamp_seconds)
