@@ -37,7 +37,7 @@ controller_node:
       g: 9.81  # gravitational acceleration (along -y) [m/s^2]
       torque_limits: [200.0, 300.0]  # actuator limits |T1|, |T2| (paper: 200, 300); every node clips to them [N*m]
     tick_mode: "timer"  # 'timer' (real time at rate) or 'on_estimate' (one tick per new estimate: lockstep): one of 'timer', 'on_estimate' [-]
-    rate: 250.0  # tick rate in timer mode, and 1/Ts of the integral action (set it to the estimate rate in on_estimate mode) [Hz]
+    rate: 1000.0  # tick rate in timer mode, and 1/Ts of the integral action (set it to the estimate rate in on_estimate mode) [Hz]
     estimate_timeout: 0.05  # older estimate: zero torque (timer mode) [s]
     estimate_input: "state_estimate"  # 'state_estimate' (brachiation_msgs) or 'joint_state' (sensor_msgs): one of 'state_estimate', 'joint_state' [-]
     setpoint_policy: "warn"  # setpoint off the passive equilibrium: 'warn' (accept) or 'reject': one of 'warn', 'reject' [-]

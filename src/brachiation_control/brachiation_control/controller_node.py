@@ -18,6 +18,7 @@ Ticks on a wall timer at ``rate`` Hz (``tick_mode: timer``) or once per new esti
 from __future__ import annotations
 
 import sys
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,9 +28,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from brachiation_common import topics
-from brachiation_common.conversions import (MessageError, efforts_msg, joint_positions,
-                                            joint_positions_velocities, seconds_to_stamp,
-                                            set_stamp, stamp_to_seconds)
+from brachiation_common.conversions import (MessageError, joint_positions,
+                                            joint_positions_velocities, set_stamp,
+                                            stamp_to_seconds)
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import (NodeParameterError, config_from_values,
                                            declare_parameters, parameter_specs)
@@ -51,9 +52,9 @@ class ControllerNodeSettings:
     tick_mode: str = declared('timer', description="'timer' (real time at rate) or "
                               "'on_estimate' (one tick per new estimate: lockstep)",
                               choices=('timer', 'on_estimate'))
-    # 250 Hz in real time: three Python nodes at 1 kHz saturate a 2-core machine, and the
-    # resulting scheduling delays destabilise the loop (measured); lockstep runs use 1 kHz.
-    rate: float = declared(250.0, description='tick rate in timer mode, and 1/Ts of the integral '
+    # 1 kHz, the paper's Ts = 1 ms, in real time too (docs/performance.md: CPU per node and late
+    # ticks at 1 kHz and 500 Hz, measured).
+    rate: float = declared(1000.0, description='tick rate in timer mode, and 1/Ts of the integral '
                            'action (set it to the estimate rate in on_estimate mode)', unit='Hz',
                            low=1.0, high=10000.0)
     estimate_timeout: float = declared(0.05, description='older estimate: zero torque (timer '
@@ -135,6 +136,9 @@ class ControllerNode(Node):
         # Preallocated messages of an active tick, refilled in place (see status_msg).
         self._command = Float64MultiArray()
         self._status = ControllerStatus()
+        self._idle_command = Float64MultiArray()
+        self._idle_status = ControllerStatus(mode=ControllerStatus.MODE_IDLE,
+                                             controller_type=self._type, effort=[0.0, 0.0])
         if settings.estimate_input == 'state_estimate':
             self.create_subscription(StateEstimate, topics.STATE_ESTIMATE, self._on_estimate, LOOP_QOS)
         else:
@@ -176,7 +180,7 @@ class ControllerNode(Node):
         self._x_hat = np.empty(6)
         self._x_hat[0::2], self._x_hat[1::2] = positions, velocities
         self._estimate_stamp = stamp
-        self._estimate_wall = self._wall.now().nanoseconds * 1e-9
+        self._estimate_wall = time.monotonic()  # the timer's steady clock (CLOCK_MONOTONIC)
         if self._tick_on_estimate:
             self._tick()
 
@@ -201,7 +205,7 @@ class ControllerNode(Node):
         due = self._setpoints.pop_due(self._estimate_stamp)
         if due is not None:
             self._apply_setpoint(due)
-        now = self._wall.now().nanoseconds * 1e-9
+        now = time.monotonic()
         if self._x_hat is None or (not self._tick_on_estimate
                                    and now - self._estimate_wall > self._timeout):
             reason = 'no state estimate yet' if self._x_hat is None else \
@@ -222,18 +226,20 @@ class ControllerNode(Node):
         self._command.data = np.asarray(output.u, float).tolist()
         self._cmd_pub.publish(self._command)
         status = status_msg(output, self.ticks, mode, self._type, output.message, self._status)
-        set_stamp(status.header.stamp, max(self._estimate_stamp, 0.0))
+        self._set_status_stamp(status)
         self._status_pub.publish(status)
 
-    def _stamp(self):
+    def _set_status_stamp(self, status: ControllerStatus) -> None:
         """Status stamp: the stamp of the estimate the tick used (0 before any)."""
-        return seconds_to_stamp(max(self._estimate_stamp, 0.0))
+        set_stamp(status.header.stamp, max(self._estimate_stamp, 0.0))
 
     def _publish_idle(self, message: str) -> None:
-        self._cmd_pub.publish(efforts_msg((0.0, 0.0)))
-        status = ControllerStatus(mode=ControllerStatus.MODE_IDLE, controller_type=self._type,
-                                  tick=self.ticks, effort=[0.0, 0.0], message=message)
-        status.header.stamp = self._stamp()
+        self._idle_command.data = [0.0, 0.0]
+        self._cmd_pub.publish(self._idle_command)
+        status = self._idle_status
+        status.tick = self.ticks
+        status.message = message
+        self._set_status_stamp(status)
         self._status_pub.publish(status)
 
 

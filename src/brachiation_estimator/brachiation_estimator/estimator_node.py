@@ -152,7 +152,8 @@ class EstimatorNode(Node):
         estimate, joints = self._messages.fill(self.filter, msg.header, step.health,
                                                step.innovation, text)
         self._estimate_pub.publish(estimate)
-        self._joint_pub.publish(joints)
+        if self._joint_pub.get_subscription_count():  # volatile: unheard, it makes no difference
+            self._joint_pub.publish(joints)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -26,6 +26,7 @@ measurement every ``lockstep_resend_period`` s of wall time while it waits for t
 from __future__ import annotations
 
 import sys
+import time
 from dataclasses import dataclass
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -207,8 +208,10 @@ class SimNode(Node):
         return response
 
     # --- publishing ------------------------------------------------------------------------
-    def _now_wall(self) -> float:
-        return self._wall.now().nanoseconds * 1e-9
+    @staticmethod
+    def _now_wall() -> float:
+        # The steady clock of the timers (CLOCK_MONOTONIC), without rclpy's Time objects.
+        return time.monotonic()
 
     def _publish(self, resend: bool = False) -> None:
         """Publish the measurement, /clock and ground truth of the current step.
@@ -222,9 +225,12 @@ class SimNode(Node):
             self._measurement.position = self.sim.measure().tolist()
             self._measured = True
         self._state_pub.publish(self._measurement)
-        set_stamp(self._clock_msg.clock, stamp_seconds)
-        self._clock_pub.publish(self._clock_msg)
-        if self._publish_truth:
+        # Topics nobody subscribes to are not published: nothing can tell the difference (they
+        # are volatile), and each publish costs tens of microseconds of the 1 ms period.
+        if self._clock_pub.get_subscription_count():
+            set_stamp(self._clock_msg.clock, stamp_seconds)
+            self._clock_pub.publish(self._clock_msg)
+        if self._publish_truth and self._truth_pub.get_subscription_count():
             state = self.sim.state
             truth = self._truth
             set_stamp(truth.header.stamp, stamp_seconds)
