@@ -13,7 +13,6 @@ estimator_node:
     init_from_first_measurement: true  # start from the first measured angles with zero rates instead of x0
     rate: 1000.0  # nominal measurement rate: a longer gap is predicted in steps of 1/rate [Hz]
     max_gap: 1.0  # a longer gap between measurements restarts the filter [s]
-    torque_limits: [200.0, 300.0]  # actuator limits |T1|, |T2| [N*m]
     phi_method: "taylor2"  # 'taylor2' or 'expm' discretization
     substeps: 1  # RK4 substeps of the prediction [-]
     existence_margin: 0.1  # margin of the existence condition check [-]

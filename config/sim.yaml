@@ -15,6 +15,7 @@ sim_node:
       torque: [0.0, 0.0]  # external torque added to [T1, T2] after the limits (a matched input disturbance) [N*m]
       start: 0.0  # disturbance on from this simulated time [s]
       end: 0.0  # disturbance off from this simulated time [s]
+      pulses: [0.0]  # Gaussian torque pulses, a flat list of [joint (1|2), centre, width (std. dev.), amplitude] per pulse, added after the limits; [0.0]: none [-, s, s, N*m]
     model:
       m1: 1.0  # mass of link 1 [kg]
       m2: 1.0  # mass of link 2 [kg]
@@ -33,6 +34,15 @@ sim_node:
     plant:
       mass_scale: [1.0, 1.0, 1.0]  # true plant: factors on m1, m2, m3 (the estimator and the controller keep the model) [-]
       inertia_scale: [1.0, 1.0, 1.0]  # true plant: factors on I1, I2, I3 (e.g. 1.6 = +60 %) [-]
+      length_scale: [1.0, 1.0, 1.0]  # true plant: factors on l1, l2, l3 (inertias scale by the square) [-]
+      friction_scale: [1.0, 1.0, 1.0]  # true plant: factors on b1, b2, b3 [-]
+      torque_limit_scale: [1.0, 1.0]  # true plant: factors on the actuator limits |T1|, |T2| (the nodes keep the model) [-]
+    actuator:
+      torque_noise_sigma: 0.0  # standard deviation of the Gaussian torque noise on T1, T2, drawn each step (seeded by seed) [N*m]
+      time_constant: 0.0  # first-order lag of the actuators between command and torque; 0: none [s]
+      response_gain: 1.0  # k of u <- u_prev + k (u_cmd - u_prev) each step (1: the command at once) [-]
+    sensor:
+      delay: 0.0  # the sensor returns the angles of t - delay [s]
     publish_ground_truth: true  # publish ground_truth/joint_states [-]
     hold_until_first_command: true  # realtime: keep the plant at its initial state (published, not integrated) until the first command arrives, like a robot on its stand [-]
     autostart: true  # start stepping at once (false: wait for the ~/start service) [-]

@@ -92,7 +92,8 @@ def _stamp_ns(seconds: float) -> int:
 
 
 def run_offline(scenario: Scenario,
-                make: Optional[Callable[[ControllerConfig], Controller]] = None) -> OfflineRun:
+                make: Optional[Callable[[ControllerConfig], Controller]] = None,
+                estimator: Optional[Callable[[EstimatorConfig], object]] = None) -> OfflineRun:
     """Run ``scenario`` in this process through the nodes' cores (see the module docstring).
 
     Parameters
@@ -102,10 +103,15 @@ def run_offline(scenario: Scenario,
     make : callable, optional
         ``make(config) -> Controller``: a controller of the user's own behind the same interface
         (default :func:`make_controller`, what the controller node runs).
+    estimator : callable, optional
+        ``estimator(config) -> object`` with the :class:`StateEstimator` interface
+        (``advance(t, y, u)`` returning an ``EstimateStep``), e.g. a
+        :class:`~brachiation_estimator.finite_difference.FiniteDifferenceEstimator`
+        (default :class:`StateEstimator`, what the estimator node runs).
     """
     configs = loop_configs(scenario)
     sim = Simulator(configs.sim)
-    estimator = StateEstimator(configs.estimator)
+    estimator = (estimator or StateEstimator)(configs.estimator)
     controller = (make or make_controller)(configs.controller)
     setpoints = SetpointQueue(configs.controller.model, configs.setpoint_policy)
     for setpoint in scenario.setpoints:

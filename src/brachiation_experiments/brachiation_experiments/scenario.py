@@ -14,9 +14,15 @@ Schema (``config/scenarios/*.yaml``; every key but ``name`` and ``setpoints`` is
       - {t: 0.0, theta: [th1, th2, th3]}     # [s], [rad]
       - {t: 20.0, theta: [...]}
     plant:                           # the TRUE robot: RobotParams fields (m1 … g) and
-      inertia_scale: [1.0, 1.0, 1.0] # factors on I1..I3, mass_scale: factors on m1..m3
-    noise: {angle_sigma: 0.0, seed: 0}        # measurement noise [rad]
+      inertia_scale: [1.0, 1.0, 1.0] # factors on I1..I3, mass_scale: factors on m1..m3,
+                                     # length_scale: l1..l3, friction_scale: b1..b3,
+                                     # torque_limit_scale: [s1, s2] on the actuator limits
+    noise: {angle_sigma: 0.0, torque_sigma: 0.0, seed: 0}   # angle [rad] and torque [N·m] noise
+    actuator: {time_constant: 0.0, response_gain: 1.0}       # lag tau [s]; u += k (u_cmd - u)
+    sensor: {delay: 0.0}             # the sensor returns the angles of t - delay [s]
     disturbance: {torque: [d1, d2], start: 10.0, end: 12.0}   # added to T1, T2 [N·m], [s]
+    pulses:                          # Gaussian torque pulses added to T1 or T2
+      - {joint: 1, t: 2.0, width: 0.05, amplitude: 30.0}     # [-], centre [s], std [s], [N·m]
     controller: {...}                # controller_node parameter overrides (name: value)
     estimator: {...}                 # estimator_node parameter overrides (name: value)
 
@@ -39,7 +45,10 @@ from brachiation_model import ModelParameterError, RobotParams
 from brachiation_model.paper import Setpoint
 
 TIME_MODES = ('lockstep', 'realtime')
-_PLANT_FIELDS = {f.name for f in dataclasses.fields(RobotParams)} | {'inertia_scale', 'mass_scale'}
+_PLANT_SCALES = {'inertia_scale': 3, 'mass_scale': 3, 'length_scale': 3, 'friction_scale': 3,
+                 'torque_limit_scale': 2}
+"""Plant scale factors (:meth:`RobotParams.scaled`) and their lengths."""
+_PLANT_FIELDS = {f.name for f in dataclasses.fields(RobotParams)} | set(_PLANT_SCALES)
 
 
 class ScenarioError(ValueError):
@@ -53,6 +62,19 @@ class Disturbance:
     torque: tuple = (0.0, 0.0)
     start: float = 0.0
     end: float = 0.0
+
+
+@dataclass(frozen=True)
+class TorquePulse:
+    """Gaussian torque pulse ``amplitude * exp(-(t - t_c)^2 / (2 width^2))`` on ``joint`` (1 | 2).
+
+    ``t`` is the centre [s], ``width`` the standard deviation [s], ``amplitude`` [N·m].
+    """
+
+    joint: int
+    t: float
+    width: float
+    amplitude: float
 
 
 @dataclass(frozen=True)
@@ -73,13 +95,17 @@ class Scenario:
     disturbance: Disturbance | None = None
     controller: Mapping[str, Any] = field(default_factory=dict)
     estimator: Mapping[str, Any] = field(default_factory=dict)
+    torque_sigma: float = 0.0
+    actuator_time_constant: float = 0.0
+    actuator_response_gain: float = 1.0
+    measurement_delay: float = 0.0
+    pulses: tuple = ()
 
     def plant_params(self) -> RobotParams:
         """The true plant's :class:`RobotParams` (overrides and scales applied)."""
-        fields = {k: v for k, v in self.plant.items() if k not in ('inertia_scale', 'mass_scale')}
-        return RobotParams(**fields).scaled(
-            inertia_scale=self.plant.get('inertia_scale', (1.0, 1.0, 1.0)),
-            mass_scale=self.plant.get('mass_scale', (1.0, 1.0, 1.0)))
+        fields = {k: v for k, v in self.plant.items() if k not in _PLANT_SCALES}
+        return RobotParams(**fields).scaled(**{k: v for k, v in self.plant.items()
+                                               if k in _PLANT_SCALES})
 
     def with_changes(self, **changes) -> 'Scenario':
         """A copy with some fields replaced (re-validated)."""
@@ -132,7 +158,39 @@ def _check_keys(mapping: Any, allowed: set, key: str) -> Mapping:
     return mapping
 
 
-_TOP_KEYS = {f.name for f in dataclasses.fields(Scenario)} - {'angle_sigma', 'seed'} | {'noise'}
+_NESTED_FIELDS = {'angle_sigma': 'noise', 'torque_sigma': 'noise', 'seed': 'noise',
+                  'actuator_time_constant': 'actuator', 'actuator_response_gain': 'actuator',
+                  'measurement_delay': 'sensor'}
+"""Scenario fields written inside a YAML section (``noise.angle_sigma``, ``sensor.delay``, ...)."""
+_TOP_KEYS = ({f.name for f in dataclasses.fields(Scenario)} - set(_NESTED_FIELDS)
+             | set(_NESTED_FIELDS.values()))
+
+
+def _non_negative(section: Mapping, key: str, where: str, default: float = 0.0) -> float:
+    value = number(section.get(key, default), f'{where}.{key}')
+    if value < 0:
+        raise ScenarioError(f'{where}.{key}: must be >= 0, got {value}')
+    return value
+
+
+def _pulses(raw: Any) -> tuple:
+    if not isinstance(raw, list):
+        raise ScenarioError(f'pulses: a list of {{joint, t, width, amplitude}}, got {raw!r}')
+    pulses = []
+    for i, item in enumerate(raw):
+        key = f'pulses[{i}]'
+        _check_keys(item, {'joint', 't', 'width', 'amplitude'}, key)
+        if item.get('joint') not in (1, 2) or isinstance(item.get('joint'), bool):
+            raise ScenarioError(f'{key}.joint: 1 or 2 (the actuated joints), got '
+                                f'{item.get("joint")!r}')
+        width = number(item.get('width', 0.0), f'{key}.width')
+        if width <= 0:
+            raise ScenarioError(f'{key}.width: must be > 0 s, got {width}')
+        pulses.append(TorquePulse(joint=item['joint'], t=number(item.get('t', 0.0), f'{key}.t'),
+                                  width=width,
+                                  amplitude=number(item.get('amplitude', 0.0),
+                                                   f'{key}.amplitude')))
+    return tuple(pulses)
 
 
 def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
@@ -175,16 +233,24 @@ def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
         initial = (th[0] + 0.1, 0.0, th[1] + 0.1, 0.0, th[2] + 0.1, 0.0)
 
     plant = dict(_check_keys(raw.get('plant', {}), _PLANT_FIELDS, 'plant'))
-    for key in ('inertia_scale', 'mass_scale'):
+    for key, length in _PLANT_SCALES.items():
         if key in plant:
-            plant[key] = _vector(plant[key], 3, f'plant.{key}')
-    for key in set(plant) - {'inertia_scale', 'mass_scale'}:
+            plant[key] = _vector(plant[key], length, f'plant.{key}')
+    for key in set(plant) - set(_PLANT_SCALES):
         plant[key] = number(plant[key], f'plant.{key}')
 
-    noise = _check_keys(raw.get('noise', {}), {'angle_sigma', 'seed'}, 'noise')
-    sigma = number(noise.get('angle_sigma', 0.0), 'noise.angle_sigma')
-    if sigma < 0:
-        raise ScenarioError(f'noise.angle_sigma: must be >= 0 rad, got {sigma}')
+    noise = _check_keys(raw.get('noise', {}), {'angle_sigma', 'torque_sigma', 'seed'}, 'noise')
+    sigma = _non_negative(noise, 'angle_sigma', 'noise')
+    torque_sigma = _non_negative(noise, 'torque_sigma', 'noise')
+    actuator = _check_keys(raw.get('actuator', {}), {'time_constant', 'response_gain'},
+                           'actuator')
+    time_constant = _non_negative(actuator, 'time_constant', 'actuator')
+    response_gain = _non_negative(actuator, 'response_gain', 'actuator', 1.0)
+    if not 0.0 < response_gain <= 2.0:
+        raise ScenarioError(f'actuator.response_gain: must be in (0, 2], got {response_gain}')
+    sensor = _check_keys(raw.get('sensor', {}), {'delay'}, 'sensor')
+    delay = _non_negative(sensor, 'delay', 'sensor')
+    pulses = _pulses(raw.get('pulses', []))
     seed = noise.get('seed', 0)
     if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
         raise ScenarioError(f'noise.seed: a non-negative integer, got {seed!r}')
@@ -203,7 +269,9 @@ def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
         control_period=period, sim_substeps=substeps, time_mode=mode, initial_state=initial,
         setpoints=tuple(setpoints), plant=plant, angle_sigma=sigma, seed=seed,
         disturbance=disturbance, controller=dict(raw.get('controller', {})),
-        estimator=dict(raw.get('estimator', {})))
+        estimator=dict(raw.get('estimator', {})), torque_sigma=torque_sigma,
+        actuator_time_constant=time_constant, actuator_response_gain=response_gain,
+        measurement_delay=delay, pulses=pulses)
     try:
         scenario.plant_params()
     except ModelParameterError as error:
@@ -213,9 +281,14 @@ def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
 
 def _as_mapping(scenario: Scenario) -> dict:
     raw = {k: v for k, v in dataclasses.asdict(scenario).items()
-           if k not in ('angle_sigma', 'seed', 'disturbance')}
+           if k not in _NESTED_FIELDS and k != 'disturbance'}
     raw['setpoints'] = [{'t': s.t, 'theta': list(s.theta)} for s in scenario.setpoints]
-    raw['noise'] = {'angle_sigma': scenario.angle_sigma, 'seed': scenario.seed}
+    raw['pulses'] = [dataclasses.asdict(p) for p in scenario.pulses]
+    raw['noise'] = {'angle_sigma': scenario.angle_sigma, 'torque_sigma': scenario.torque_sigma,
+                    'seed': scenario.seed}
+    raw['actuator'] = {'time_constant': scenario.actuator_time_constant,
+                       'response_gain': scenario.actuator_response_gain}
+    raw['sensor'] = {'delay': scenario.measurement_delay}
     if scenario.disturbance is not None:
         raw['disturbance'] = dataclasses.asdict(scenario.disturbance)
     return raw

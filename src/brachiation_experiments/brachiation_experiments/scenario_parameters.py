@@ -29,6 +29,16 @@ def node_parameters(scenario: Scenario) -> dict[str, dict]:
         sim['disturbance.torque'] = list(scenario.disturbance.torque)
         sim['disturbance.start'] = scenario.disturbance.start
         sim['disturbance.end'] = scenario.disturbance.end
+    plant_options = {'actuator.torque_noise_sigma': (scenario.torque_sigma, 0.0),
+                     'actuator.time_constant': (scenario.actuator_time_constant, 0.0),
+                     'actuator.response_gain': (scenario.actuator_response_gain, 1.0),
+                     'sensor.delay': (scenario.measurement_delay, 0.0)}
+    for name, (value, off) in plant_options.items():   # only what differs from the default
+        if value != off:
+            sim[name] = float(value)
+    if scenario.pulses:
+        sim['disturbance.pulses'] = [float(v) for p in scenario.pulses
+                                     for v in (p.joint, p.t, p.width, p.amplitude)]
     estimator = {'rate': 1.0 / scenario.control_period}
     controller = {'tick_mode': 'on_estimate' if lockstep else 'timer',
                   'rate': 1.0 / scenario.control_period, 'use_default_setpoint': False}

@@ -43,16 +43,16 @@ def _real(name: str, value: Any) -> float:
     return value
 
 
-def _scale_triple(name: str, scale: Sequence[float]) -> tuple:
-    """Validate a 3-sequence of positive finite scale factors."""
+def _scale_triple(name: str, scale: Sequence[float], count: int = 3) -> tuple:
+    """Validate a ``count``-sequence (default 3) of positive finite scale factors."""
     try:
         items = tuple(scale)
     except TypeError:
         raise ModelParameterError(
-            f'{name} must be a sequence of 3 positive numbers, got {scale!r}') from None
-    if len(items) != 3:
+            f'{name} must be a sequence of {count} positive numbers, got {scale!r}') from None
+    if len(items) != count:
         raise ModelParameterError(
-            f'{name} must have 3 entries (links 1, 2, 3), got {len(items)}: {scale!r}')
+            f'{name} must have {count} entries, got {len(items)}: {scale!r}')
     out = []
     for i, s in enumerate(items):
         s = _real(f'{name}[{i}]', s)
@@ -215,31 +215,47 @@ class RobotParams:
         return dataclasses.replace(self, **fields)
 
     def scaled(self, inertia_scale: Sequence[float] = (1.0, 1.0, 1.0),
-               mass_scale: Sequence[float] = (1.0, 1.0, 1.0)) -> 'RobotParams':
+               mass_scale: Sequence[float] = (1.0, 1.0, 1.0),
+               length_scale: Sequence[float] = (1.0, 1.0, 1.0),
+               friction_scale: Sequence[float] = (1.0, 1.0, 1.0),
+               torque_limit_scale: Sequence[float] = (1.0, 1.0)) -> 'RobotParams':
         """Return a perturbed copy, e.g. for the paper's Table 2 robustness study.
 
-        ``m_i -> s^m_i m_i`` and ``I_i -> s^I_i s^m_i I_i``: scaling a link's mass with its
-        geometry unchanged scales its density, hence its inertia about the CoM by the same factor
-        (for the uniform-rod default this keeps ``I_i = m_i l_i^2 / 12`` exactly);
-        ``inertia_scale`` then multiplies the inertia on top of that. Lengths, friction and
-        gravity are unchanged. Table 2's "+40 %" is ``scaled(inertia_scale=(1.4, 1.4, 1.4))``.
+        ``m_i -> s^m_i m_i``, ``l_i -> s^l_i l_i``, ``I_i -> s^I_i s^m_i (s^l_i)^2 I_i``,
+        ``b_i -> s^b_i b_i`` and ``T_max,j -> s^T_j T_max,j``: scaling a link's mass at fixed
+        geometry scales its density, hence its inertia about the CoM by the same factor, and
+        scaling its length at fixed mass stretches the mass distribution, which scales the inertia
+        by the square (for the uniform-rod default both keep ``I_i = m_i l_i^2 / 12`` exactly);
+        ``inertia_scale`` then multiplies the inertia on top of that. Gravity is unchanged.
+        Table 2's "+40 %" is ``scaled(inertia_scale=(1.4, 1.4, 1.4))``. With every factor 1 the
+        copy equals ``self`` bit for bit.
 
         Parameters
         ----------
-        inertia_scale, mass_scale : sequence of 3 floats
-            Positive factors for links 1, 2, 3.
+        inertia_scale, mass_scale, length_scale, friction_scale : sequence of 3 floats
+            Positive factors for links (joints) 1, 2, 3.
+        torque_limit_scale : sequence of 2 floats
+            Positive factors on the actuator limits ``|T1|``, ``|T2|``.
 
         Raises
         ------
         ModelParameterError
-            If a scale sequence does not have 3 positive finite entries.
+            If a scale sequence does not have its count of positive finite entries, or the
+            scaled lengths break ``l3 <= l1, l2``.
         """
         si = _scale_triple('inertia_scale', inertia_scale)
         sm = _scale_triple('mass_scale', mass_scale)
+        sl = _scale_triple('length_scale', length_scale)
+        sb = _scale_triple('friction_scale', friction_scale)
+        st = _scale_triple('torque_limit_scale', torque_limit_scale, count=2)
         return dataclasses.replace(
             self,
             m1=self.m1 * sm[0], m2=self.m2 * sm[1], m3=self.m3 * sm[2],
-            I1=self.I1 * sm[0] * si[0], I2=self.I2 * sm[1] * si[1], I3=self.I3 * sm[2] * si[2])
+            l1=self.l1 * sl[0], l2=self.l2 * sl[1], l3=self.l3 * sl[2],
+            I1=self.I1 * sm[0] * si[0] * sl[0] ** 2, I2=self.I2 * sm[1] * si[1] * sl[1] ** 2,
+            I3=self.I3 * sm[2] * si[2] * sl[2] ** 2,
+            b1=self.b1 * sb[0], b2=self.b2 * sb[1], b3=self.b3 * sb[2],
+            torque_limits=(self.torque_limits[0] * st[0], self.torque_limits[1] * st[1]))
 
     def as_dict(self) -> dict:
         """Return all (resolved) fields as a plain ``dict`` (floats; ``torque_limits`` a tuple)."""

@@ -1,17 +1,31 @@
 """ROS-free plant simulator: fixed-step RK4 of the nonlinear model with actuator limits.
 
 The simulator owns the *true* plant: its :class:`~brachiation_model.RobotParams` may differ from the
-nominal ones the estimator and controller use (``inertia_scale``, ``mass_scale``), which is how the
-paper's Table 2 robustness study is run. The node (:mod:`brachiation_sim.sim_node`) only converts
-messages and calls this class.
+nominal ones the estimator and controller use (``inertia_scale``, ``mass_scale``,
+``length_scale``, ``friction_scale``, ``torque_limit_scale``), which is how the paper's Table 2
+robustness study and the robustness benchmark are run. Besides the model, the plant has options
+that a real robot brings (all off by default, each a node parameter):
+
+- torque noise: Gaussian ``w_k ~ N(0, sigma_T^2)`` on each actuated joint, drawn once per step and
+  held over it, added after the limits (its own seeded generator: the angle noise is unchanged);
+- actuator response: the torque acting on the plant follows the (clipped) command through
+  ``u_k = u_{k-1} + k_eff (u_cmd - u_{k-1})`` with ``k_eff = k (1 - exp(-Ts / tau))``, a
+  first-order lag of time constant ``tau`` discretised exactly (``tau = 0``: no lag) times the
+  response gain ``k`` (``k > 1`` overshoots), clipped to the limits again;
+- measurement delay ``d``: the sensor returns the angles of ``t - d`` (linear interpolation
+  between steps; the initial angles before ``t = d``), then the angle noise is added;
+- torque pulses: ``sum_p a_p exp(-(t - c_p)^2 / (2 w_p^2))`` on joint ``j_p``, added after the limits.
+
+The node (:mod:`brachiation_sim.sim_node`) only converts messages and calls this class.
 """
 from __future__ import annotations
 
+import collections
 import enum
 import functools
 import math
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Optional, Sequence
 
 import numpy as np
 
@@ -84,6 +98,10 @@ class SimConfig:
                                         'time', unit='s', ros_name='disturbance.start')
     disturbance_end: float = declared(0.0, description='disturbance off from this simulated time',
                                       unit='s', ros_name='disturbance.end')
+    torque_pulses: Optional[tuple] = declared(
+        None, description='Gaussian torque pulses, a flat list of [joint (1|2), centre, width '
+        '(std. dev.), amplitude] per pulse, added after the limits; [0.0]: none',
+        unit='-, s, s, N*m', ros_name='disturbance.pulses', ros_none=[0.0])
     model: RobotParams = declared(default_factory=RobotParams, description='the robot',
                                   ros_name='model')
     mass_scale: tuple = declared((1.0, 1.0, 1.0), description='true plant: factors on m1, m2, m3 '
@@ -92,11 +110,36 @@ class SimConfig:
     inertia_scale: tuple = declared((1.0, 1.0, 1.0), description='true plant: factors on I1, I2, '
                                     'I3 (e.g. 1.6 = +60 %)', length=3, low=0.0,
                                     exclusive_low=True, ros_name='plant.inertia_scale')
+    length_scale: tuple = declared((1.0, 1.0, 1.0), description='true plant: factors on l1, l2, '
+                                   'l3 (inertias scale by the square)', length=3, low=0.0,
+                                   exclusive_low=True, ros_name='plant.length_scale')
+    friction_scale: tuple = declared((1.0, 1.0, 1.0), description='true plant: factors on b1, b2, '
+                                     'b3', length=3, low=0.0, exclusive_low=True,
+                                     ros_name='plant.friction_scale')
+    torque_limit_scale: tuple = declared((1.0, 1.0), description='true plant: factors on the '
+                                         'actuator limits |T1|, |T2| (the nodes keep the model)',
+                                         length=2, low=0.0, exclusive_low=True,
+                                         ros_name='plant.torque_limit_scale')
+    torque_noise_sigma: float = declared(0.0, description='standard deviation of the Gaussian '
+                                         'torque noise on T1, T2, drawn each step (seeded by '
+                                         'seed)', unit='N*m', low=0.0, high=1e4,
+                                         ros_name='actuator.torque_noise_sigma')
+    actuator_time_constant: float = declared(0.0, description='first-order lag of the actuators '
+                                             'between command and torque; 0: none', unit='s',
+                                             low=0.0, high=10.0, ros_name='actuator.time_constant')
+    actuator_response_gain: float = declared(1.0, description='k of u <- u_prev + k (u_cmd - '
+                                             'u_prev) each step (1: the command at once)',
+                                             low=0.0, exclusive_low=True, high=2.0,
+                                             ros_name='actuator.response_gain')
+    measurement_delay: float = declared(0.0, description='the sensor returns the angles of t - '
+                                        'delay', unit='s', low=0.0, high=10.0,
+                                        ros_name='sensor.delay')
 
     def __post_init__(self) -> None:
         """Coerce and check every field; raise :class:`SimConfigError` naming the first bad one."""
         set_ = object.__setattr__
-        for name in ('initial_state', 'disturbance_torque', 'mass_scale', 'inertia_scale'):
+        for name in ('initial_state', 'disturbance_torque', 'mass_scale', 'inertia_scale',
+                     'length_scale', 'friction_scale', 'torque_limit_scale'):
             try:
                 set_(self, name, tuple(float(v) for v in getattr(self, name)))
             except (TypeError, ValueError):
@@ -113,14 +156,53 @@ class SimConfig:
         check_declared(self, lambda name, reason: SimConfigError(f'{name} {reason}'))
         if not isinstance(self.model, RobotParams):
             raise SimConfigError(f'model must be a RobotParams, got {type(self.model).__name__}')
+        set_(self, 'torque_pulses', _checked_pulses(self.torque_pulses))
 
     @functools.cached_property
     def plant(self) -> RobotParams:
-        """The true plant: ``model`` with the masses and inertias scaled."""
+        """The true plant: ``model`` with masses, inertias, lengths, friction and limits scaled."""
         try:
-            return self.model.scaled(inertia_scale=self.inertia_scale, mass_scale=self.mass_scale)
+            return self.model.scaled(inertia_scale=self.inertia_scale, mass_scale=self.mass_scale,
+                                     length_scale=self.length_scale,
+                                     friction_scale=self.friction_scale,
+                                     torque_limit_scale=self.torque_limit_scale)
         except ValueError as error:
             raise SimConfigError(str(error)) from error
+
+    @property
+    def actuator_gain(self) -> float:
+        """``k_eff = k (1 - exp(-Ts / tau))`` of the actuator response (``k`` for ``tau = 0``)."""
+        lag = 1.0 if self.actuator_time_constant == 0.0 else \
+            -math.expm1(-self.step_size / self.actuator_time_constant)
+        return self.actuator_response_gain * lag
+
+
+PULSE_FIELDS = 4
+"""Entries per torque pulse in ``SimConfig.torque_pulses``: joint, centre [s], width [s], amplitude."""
+
+
+def _checked_pulses(pulses) -> Optional[tuple]:
+    """``torque_pulses`` as a tuple of ``(joint index 0|1, centre, width, amplitude)`` or None."""
+    if pulses is None:
+        return None
+    if len(pulses) and isinstance(pulses[0], tuple):    # already checked (dataclasses.replace)
+        return tuple(pulses)
+    try:
+        flat = [float(v) for v in pulses]
+    except (TypeError, ValueError):
+        raise SimConfigError(f'torque_pulses must be a list of numbers, got {pulses!r}') from None
+    if len(flat) % PULSE_FIELDS or not all(math.isfinite(v) for v in flat):
+        raise SimConfigError(f'torque_pulses must be finite [joint, centre, width, amplitude] '
+                             f'quadruples, got {len(flat)} values')
+    checked = []
+    for i in range(0, len(flat), PULSE_FIELDS):
+        joint, centre, width, amplitude = flat[i:i + PULSE_FIELDS]
+        if joint not in (1.0, 2.0):
+            raise SimConfigError(f'torque_pulses[{i}]: joint must be 1 or 2, got {joint:g}')
+        if width <= 0.0:
+            raise SimConfigError(f'torque_pulses[{i + 2}]: width must be > 0 s, got {width:g}')
+        checked.append((int(joint) - 1, centre, width, amplitude))
+    return tuple(checked) or None
 
 
 def validate_command(values: Sequence[float]) -> np.ndarray:
@@ -151,16 +233,25 @@ class Simulator:
         self._limits = np.array(config.plant.torque_limits)
         self._dt = config.step_size
         self._disturbance = np.array(config.disturbance_torque)
+        self._actuator_gain = config.actuator_gain
+        self._delay_steps = config.measurement_delay / config.step_size
         self.reset()
 
     def reset(self) -> None:
-        """Return to ``initial_state`` at t = 0 with zero torque and a fresh noise generator."""
+        """Return to ``initial_state`` at t = 0 with zero torque and fresh noise generators."""
         self.state = np.array(self.config.initial_state, dtype=float)
         self.applied_torque = np.zeros(INPUT_DIM)
+        self.commanded_torque = np.zeros(INPUT_DIM)
         self.saturated = np.zeros(INPUT_DIM, dtype=bool)
         self.steps = 0
         self.rejected_commands = 0
         self._rng = np.random.default_rng(self.config.seed)
+        # Its own stream, so switching torque noise on leaves the angle-noise draws unchanged.
+        self._torque_rng = np.random.default_rng((self.config.seed, 1))
+        self._angle_history = None
+        if self._delay_steps > 0.0:
+            self._angle_history = collections.deque(
+                [self.state[ANGLE_SLICE].copy()], maxlen=int(math.ceil(self._delay_steps)) + 2)
 
     @property
     def time(self) -> float:
@@ -180,32 +271,76 @@ class Simulator:
         except CommandError:
             self.rejected_commands += 1
             raise
-        self.applied_torque = np.clip(command, -self._limits, self._limits)
-        self.saturated = self.applied_torque != command
-        return self.applied_torque
+        self.commanded_torque = np.clip(command, -self._limits, self._limits)
+        self.saturated = self.commanded_torque != command
+        if self._actuator_gain == 1.0:
+            self.applied_torque = self.commanded_torque
+        return self.commanded_torque
 
     def hold_zero_torque(self) -> None:
         """Fall back to zero torque (used when the command is stale)."""
-        self.applied_torque = np.zeros(INPUT_DIM)
+        self.commanded_torque = np.zeros(INPUT_DIM)
+        if self._actuator_gain == 1.0:
+            self.applied_torque = self.commanded_torque
         self.saturated = np.zeros(INPUT_DIM, dtype=bool)
 
+    def external_torque(self, t: float) -> Optional[np.ndarray]:
+        """Torque added after the limits at time ``t`` [N m]: disturbance + pulses (None: none)."""
+        torque = None
+        if self.config.disturbance_start <= t < self.config.disturbance_end:
+            torque = self._disturbance.copy()
+        for joint, centre, width, amplitude in self.config.torque_pulses or ():
+            z = (t - centre) / width
+            if abs(z) < 10.0:          # exp(-50) ~ 2e-22 of the amplitude: nothing
+                torque = np.zeros(INPUT_DIM) if torque is None else torque
+                torque[joint] += amplitude * math.exp(-0.5 * z * z)
+        return torque
+
     def step(self) -> np.ndarray:
-        """Integrate the plant over one ``step_size`` with the held torque; return the new state."""
+        """Integrate the plant over one ``step_size`` with the held torque; return the new state.
+
+        The actuators move the applied torque towards the command first (when they have a
+        response), then the external torque and the torque noise of this step are added.
+        """
+        if self._actuator_gain != 1.0:
+            self.applied_torque = np.clip(
+                self.applied_torque + self._actuator_gain
+                * (self.commanded_torque - self.applied_torque), -self._limits, self._limits)
         torque = self.applied_torque
-        if self.config.disturbance_start <= self.time < self.config.disturbance_end:
-            torque = torque + self._disturbance
+        external = self.external_torque(self.time)
+        if external is not None:
+            torque = torque + external
+        if self.config.torque_noise_sigma > 0.0:
+            torque = torque + self._torque_rng.normal(0.0, self.config.torque_noise_sigma,
+                                                      size=INPUT_DIM)
         self.state = rk4_step(self.state, torque, self._dt, self.config.plant,
                               self.config.substeps)
         self.steps += 1
+        if self._angle_history is not None:
+            self._angle_history.append(self.state[ANGLE_SLICE].copy())
         return self.state
+
+    def true_angles_at_delay(self) -> np.ndarray:
+        """The true angles of ``t - measurement_delay`` [rad] (linear between steps)."""
+        if self._angle_history is None:
+            return self.state[ANGLE_SLICE].copy()
+        back = min(self._delay_steps, float(self.steps))   # before t = d: the initial angles
+        history = self._angle_history
+        whole = int(math.floor(back))
+        newer = history[-1 - whole]
+        fraction = back - whole
+        if fraction == 0.0:
+            return newer.copy()
+        older = history[-2 - whole]
+        return newer + fraction * (older - newer)
 
     def measure(self) -> np.ndarray:
         """Joint angles [θ1, θ2, θ3] [rad] as a sensor reads them (with the configured noise)."""
-        angles = self.state[ANGLE_SLICE].copy()
+        angles = self.true_angles_at_delay()
         if self.config.angle_noise_sigma > 0.0:
             angles += self._rng.normal(0.0, self.config.angle_noise_sigma, size=angles.shape)
         return angles
 
 
-__all__ = ['ANGLE_SLICE', 'RATE_SLICE', 'CommandError', 'JOINT_NAMES', 'SimConfig',
-           'SimConfigError', 'Simulator', 'TimeMode', 'validate_command']
+__all__ = ['ANGLE_SLICE', 'PULSE_FIELDS', 'RATE_SLICE', 'CommandError', 'JOINT_NAMES',
+           'SimConfig', 'SimConfigError', 'Simulator', 'TimeMode', 'validate_command']

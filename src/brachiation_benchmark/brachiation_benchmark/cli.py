@@ -1,0 +1,163 @@
+"""``brachiation-benchmark``: run the robustness benchmark and write its report.
+
+Examples::
+
+    brachiation-benchmark --quick                       # one pair, a few values: ~3 min on 2 cores
+    brachiation-benchmark                               # everything: 12 pairs x 2 tasks x 827 runs
+    brachiation-benchmark --levels 5 --seeds 3 --profiles 5 --pairs ours+hinf,paper+hinf
+    brachiation-benchmark --scheduler tcp://10.0.0.1:8786  # on an existing Dask cluster
+    brachiation-benchmark --controller mine=my_pkg.my_module:make_controller
+
+A user's controller is the one entry point ``--controller NAME=module:function``:
+``function(config: ControllerConfig) -> Controller`` returns an object of the
+:class:`~brachiation_control.controller_base.Controller` interface (``set_setpoint``,
+``compute(x_hat) -> ControlOutput``, ``reset``); ``config`` carries the nominal model and the
+torque limits. ``NAME`` is then benchmarked with our H-infinity filter (``NAME+hinf``) unless
+``--pairs`` names other pairs. The module must be importable on every Dask worker.
+
+Results are cached in ``OUT/cache`` (``--cache``): an interrupted run resumes, a repeated one is
+free. The exit status is 0 when every run produced a result.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import logging
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Optional, Sequence
+
+import numpy as np
+
+from .execute import ResultCache, case_key, code_fingerprint, run_dask, run_serial
+from .report import write_outputs
+from .spec import (CATEGORIES, FILTERS, LEVELS, MODEL_PARAMETERS, PROFILES, QUICK,
+                   SEEDS_PER_LEVEL, TASKS, BenchmarkSpec, BenchmarkSpecError, cases)
+
+__all__ = ['main', 'build_spec', 'make_client']
+
+
+def _names(text: Optional[str]) -> Optional[tuple]:
+    return None if text is None else tuple(n.strip() for n in text.split(',') if n.strip())
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog='brachiation-benchmark', description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument('--quick', action='store_true',
+                        help='ours+hinf only, 2 values per sweep, 3 model parameters, 1 seed, '
+                        '2 pulse profiles, task rest (22 runs)')
+    parser.add_argument('--out', type=Path, default=Path('out/benchmark'),
+                        help='output folder (default out/benchmark)')
+    parser.add_argument('--scheduler', help='address of a running Dask scheduler '
+                        '(tcp://host:port); default: a LocalCluster on this machine')
+    parser.add_argument('--workers', type=int, default=os.cpu_count() or 1,
+                        help='LocalCluster workers (default: one per core)')
+    parser.add_argument('--serial', action='store_true', help='no Dask: run in this process')
+    parser.add_argument('--pairs', help='comma list of <controller>+<filter> (controllers: '
+                        "ours, paper, lqr, pd or a --controller name; filters: "
+                        f"{', '.join(FILTERS)})")
+    parser.add_argument('--controller', action='append', default=[], metavar='NAME=MOD:FUNC',
+                        help="a user's controller factory f(ControllerConfig) -> Controller")
+    parser.add_argument('--tasks', help=f'comma list of {", ".join(TASKS)} (default both)')
+    parser.add_argument('--categories', help=f'comma list of {", ".join(CATEGORIES)}')
+    parser.add_argument('--levels', type=int, help=f'values per sweep, evenly picked out of '
+                        f'the {LEVELS} (default all)')
+    parser.add_argument('--seeds', type=int, help=f'seeds per noise level (default '
+                        f'{SEEDS_PER_LEVEL})')
+    parser.add_argument('--profiles', type=int, help=f'pulse profiles (default {PROFILES})')
+    parser.add_argument('--model-parameters', help=f'comma list of {", ".join(MODEL_PARAMETERS)}')
+    parser.add_argument('--duration', type=float, help='run length [s] (default 15; shorter runs '
+                        'only to smoke-test the machinery)')
+    parser.add_argument('--cache', type=Path, help='cache folder (default OUT/cache)')
+    parser.add_argument('--no-cache', action='store_true', help='compute every run again')
+    return parser
+
+
+def build_spec(args: argparse.Namespace) -> BenchmarkSpec:
+    """The :class:`BenchmarkSpec` the command-line options select."""
+    base = QUICK if args.quick else BenchmarkSpec()
+    factories = []
+    for item in args.controller:
+        name, _, path = item.partition('=')
+        if not name or ':' not in path or '+' in name:
+            raise BenchmarkSpecError(f"--controller {item!r}: expected NAME=module:function")
+        factories.append((name, path))
+    changes: dict = {'factories': tuple(factories)}
+    if args.pairs:
+        changes['pairs'] = _names(args.pairs)
+    elif factories:
+        changes['pairs'] = tuple(f'{name}+hinf' for name, _ in factories)
+    for option, key in (('tasks', 'tasks'), ('categories', 'categories'),
+                        ('model_parameters', 'model_parameters')):
+        if getattr(args, option):
+            changes[key] = _names(getattr(args, option))
+    if args.levels is not None:
+        if not 1 <= args.levels <= LEVELS:
+            raise BenchmarkSpecError(f'--levels must be in 1..{LEVELS}')
+        changes['indices'] = tuple(sorted({int(round(i)) for i in
+                                           np.linspace(0, LEVELS - 1, args.levels)}))
+    for option in ('seeds', 'profiles', 'duration'):
+        if getattr(args, option) is not None:
+            changes[option] = getattr(args, option)
+    return dataclasses.replace(base, **changes)
+
+
+def make_client(scheduler: Optional[str], workers: int):
+    """A Dask client: connected to ``scheduler``, or to a new LocalCluster of ``workers``."""
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        return Client(scheduler)
+    # Each worker is one single-threaded process: the 6x6 LAPACK calls gain nothing from threads.
+    os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                           dashboard_address=None, silence_logs=logging.ERROR)
+    return Client(cluster)
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        spec = build_spec(args)
+    except BenchmarkSpecError as error:
+        print(f'brachiation-benchmark: {error}', file=sys.stderr)
+        return 2
+    todo = cases(spec)
+    cache = ResultCache(None if args.no_cache else (args.cache or args.out / 'cache'))
+    fingerprint = code_fingerprint()
+    cached = sum(cache.get(case_key(case, fingerprint)) is not None for case in todo)
+    start = time.perf_counter()
+    print(f'[benchmark] {len(todo)} runs ({cached} cached), pairs {", ".join(spec.pairs)}',
+          file=sys.stderr)
+    if args.serial:
+        workers = 1
+        results = run_serial(todo, cache, fingerprint)
+    else:
+        client = make_client(args.scheduler, args.workers)
+        try:
+            workers = len(client.scheduler_info()['workers'])
+            results = run_dask(todo, cache, client, fingerprint)
+        finally:
+            cluster = client.cluster
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    wall = time.perf_counter() - start
+    meta = {'wall_s': wall, 'workers': workers, 'tasks': list(spec.tasks),
+            'selection': 'quick' if args.quick else ('full' if spec == BenchmarkSpec() else
+                                                     'partial'),
+            'computed': len(results) - cached, 'cached': cached,
+            'cpu_s': float(sum(r['wall_s'] for r in results))}
+    table = write_outputs(args.out, todo, results, meta)
+    for pair, entry in sorted(table['pairs'].items(), key=lambda kv: -kv[1]['overall']):
+        cats = ' '.join(f'{k}={v:.2f}' for k, v in entry['categories'].items())
+        print(f'{pair:14s} overall {entry["overall"]:.2f}  {cats}')
+    print(f'[benchmark] {wall:.1f} s wall; report: {args.out / "report.md"}', file=sys.stderr)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,133 @@
+r"""One benchmark run and its judgement: success criterion and quality figures.
+
+:func:`run_case` runs a :class:`~.spec.Case` through
+:func:`brachiation_experiments.offline_loop.run_offline` (the nodes' own cores, ticking as the
+lockstep DDS graph) and :func:`judge` scores the run.
+
+**Success** (over the last ``WINDOW`` = 2 s of the run, every condition):
+
+- every angle within ``ANGLE_TOLERANCE`` = 0.01 rad of the setpoint;
+- every rate below ``RATE_TOLERANCE`` = 0.05 rad/s;
+- the controller's commands within the plant's torque limits (no saturation: a torque held at
+  the limit is not control);
+- the Riccati equation solved on every tick (a failure earlier in the run is allowed when it was
+  recovered from);
+- no divergence: the true state and the estimate finite over the whole run, every rate below
+  ``DIVERGED_RATE`` = 100 rad/s.
+
+**Quality figures** (besides success): steady RMSE of the angles over the window
+:math:`\sqrt{\frac{1}{3N}\sum_k \lVert\theta_k - \theta_d\rVert^2}` [rad]; settling time [s] (the
+time after which every angle stays within 0.01 rad, ``None`` when never); peak torque
+:math:`\max_{k,i} |u_i|` [N m]; control energy :math:`\int u^T u\,dt` [N² m² s]; chatter (the
+fraction of ticks where a torque jumps by more than 10 % of its range).
+"""
+from __future__ import annotations
+
+import importlib
+import math
+import time
+from typing import Callable, Optional
+
+import numpy as np
+
+from .spec import Case
+
+__all__ = ['WINDOW', 'ANGLE_TOLERANCE', 'RATE_TOLERANCE', 'DIVERGED_RATE', 'run_case', 'judge',
+           'load_factory']
+
+WINDOW = 2.0
+"""Final window of the success criterion [s] (the whole run when shorter)."""
+ANGLE_TOLERANCE = 0.01
+"""Largest angle error in the window [rad]."""
+RATE_TOLERANCE = 0.05
+"""Largest joint rate in the window [rad/s]."""
+DIVERGED_RATE = 100.0
+"""A joint rate above this, anywhere in the run, is a divergence [rad/s]."""
+
+_ANGLES = [0, 2, 4]
+_RATES = [1, 3, 5]
+
+
+def load_factory(path: str) -> Callable:
+    """The callable ``module:function`` (a user's controller factory ``f(config) -> Controller``).
+
+    Raises
+    ------
+    ValueError
+        Not of the form ``module:function``, or the module has no such attribute.
+    """
+    module, _, name = path.partition(':')
+    if not module or not name:
+        raise ValueError(f"controller factory must be 'module:function', got {path!r}")
+    try:
+        return getattr(importlib.import_module(module), name)
+    except AttributeError:
+        raise ValueError(f'{module} has no {name!r}') from None
+
+
+def _finite_or_none(value) -> Optional[float]:
+    return float(value) if value is not None and math.isfinite(value) else None
+
+
+def judge(offline, setpoint) -> dict:
+    """Success and quality figures of an :class:`~brachiation_experiments.offline_loop.OfflineRun`."""
+    from brachiation_experiments.analysis import compute_metrics
+
+    run = offline.run
+    limits = np.array(offline.configs.sim.plant.torque_limits)
+    in_window = run.t >= run.t[-1] - WINDOW
+    reasons = []
+    finite = bool(np.isfinite(run.x).all() and np.isfinite(run.x_est).all())
+    if not finite or np.abs(run.x[:, _RATES]).max() > DIVERGED_RATE:
+        reasons.append('diverged')
+    with np.errstate(invalid='ignore'):
+        angle_error = np.abs(run.x[in_window][:, _ANGLES] - np.asarray(setpoint))
+        rate = np.abs(run.x[in_window][:, _RATES])
+    max_angle_error = float(np.max(angle_error)) if finite else math.inf
+    max_rate = float(np.max(rate)) if finite else math.inf
+    if not max_angle_error <= ANGLE_TOLERANCE:
+        reasons.append('angle error')
+    if not max_rate <= RATE_TOLERANCE:
+        reasons.append('rate')
+    window_ticks = int(np.count_nonzero(in_window))
+    tail = offline.outputs[-window_ticks:]
+    commands = np.array([o.u_unclipped for o in tail]) if tail else np.zeros((0, 2))
+    if len(commands) and not np.all(np.abs(commands) <= limits):
+        reasons.append('torque limit')
+    if any(not o.riccati_ok for o in tail):
+        reasons.append('riccati')
+    metrics = compute_metrics(run, steady_window=WINDOW) if finite else None
+    steady_rmse = float(np.sqrt(np.mean(angle_error ** 2))) if finite else None
+    return {
+        'success': not reasons,
+        'reasons': reasons,
+        'max_angle_error': _finite_or_none(max_angle_error),
+        'max_rate': _finite_or_none(max_rate),
+        'steady_rmse': steady_rmse,
+        'settling_time': metrics['settling_time_s'][0] if metrics else None,
+        'peak_torque': float(max(metrics['u_peak'])) if metrics else None,
+        'energy': float(sum(metrics['u_energy'])) if metrics else None,
+        'chatter': float(metrics['chatter_fraction']) if metrics else None,
+    }
+
+
+def run_case(case: dict) -> dict:
+    """Run one case (a :meth:`Case.as_dict`) and return its judgement plus the wall time [s].
+
+    A pure function of ``case``: the same case gives the same result on any worker.
+    """
+    from brachiation_estimator.finite_difference import FiniteDifferenceEstimator
+    from brachiation_experiments.offline_loop import run_offline
+    from brachiation_experiments.scenario import validate_scenario
+
+    spec = Case(**case)
+    scenario = validate_scenario(spec.scenario())
+    make = load_factory(spec.controller_factory) if spec.controller_factory else None
+    estimator = (lambda config: FiniteDifferenceEstimator(config.max_gap)) \
+        if spec.filter == 'fd' else None
+    start = time.perf_counter()
+    with np.errstate(all='ignore'):        # a diverging plant overflows; judged as 'diverged'
+        offline = run_offline(scenario, make=make, estimator=estimator)
+    result = judge(offline, scenario.setpoints[0].theta)
+    result['wall_s'] = time.perf_counter() - start
+    return result
