@@ -163,6 +163,8 @@ def run_dask(cases: Sequence[Case], cache: ResultCache, client, fingerprint: Opt
                                pure=False, retries=retries)
         futures.setdefault(future.key, (future, []))[1].append(i)
     done = 0
+    if not futures:                          # everything cached: no cluster needed
+        return results
     for future, result in as_completed([f for f, _ in futures.values()], with_results=True):
         for i in futures[future.key][1]:
             results[i] = result

@@ -183,7 +183,7 @@ class Case:
         return dataclasses.asdict(self)
 
     def scenario(self) -> dict:
-        """The scenario mapping of this run (:func:`brachiation_experiments.scenario.validate_scenario`)."""
+        """The scenario mapping of this run (for ``validate_scenario``)."""
         period = CONTROL_PERIOD
         raw: dict = {'name': f'bench_{self.category}_{self.label}_{self.value:g}_{self.seed}',
                      'duration': self.duration, 'initial_state': list(task_state(self.task)),

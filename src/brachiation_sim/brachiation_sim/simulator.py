@@ -14,7 +14,8 @@ that a real robot brings (all off by default, each a node parameter):
   response gain ``k`` (``k > 1`` overshoots), clipped to the limits again;
 - measurement delay ``d``: the sensor returns the angles of ``t - d`` (linear interpolation
   between steps; the initial angles before ``t = d``), then the angle noise is added;
-- torque pulses: ``sum_p a_p exp(-(t - c_p)^2 / (2 w_p^2))`` on joint ``j_p``, added after the limits.
+- torque pulses: ``sum_p a_p exp(-(t - c_p)^2 / (2 w_p^2))`` on joint ``j_p``, added after the
+  limits.
 
 The node (:mod:`brachiation_sim.sim_node`) only converts messages and calls this class.
 """
@@ -178,7 +179,7 @@ class SimConfig:
 
 
 PULSE_FIELDS = 4
-"""Entries per torque pulse in ``SimConfig.torque_pulses``: joint, centre [s], width [s], amplitude."""
+"""Entries per pulse in ``SimConfig.torque_pulses``: joint, centre [s], width [s], amplitude."""
 
 
 def _checked_pulses(pulses) -> Optional[tuple]:
