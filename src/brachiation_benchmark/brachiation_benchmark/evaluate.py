@@ -70,7 +70,7 @@ def _finite_or_none(value) -> Optional[float]:
 
 
 def judge(offline, setpoint) -> dict:
-    """Success and quality figures of an ``OfflineRun`` (:mod:`brachiation_experiments.offline_loop`)."""
+    """Success and quality figures of an ``OfflineRun`` (see :mod:`.evaluate`)."""
     from brachiation_experiments.analysis import compute_metrics
 
     run = offline.run
