@@ -50,6 +50,12 @@ def test_cases_become_scenarios_that_perturb_only_the_plant():
     slow = loop_configs(validate_scenario(spec.Case('control_rate', 'control_rate', 50.0, 0,
                                                     'rest', 'ours', 'hinf').scenario()))
     assert slow.sim.step_size == pytest.approx(0.02) and slow.sim.substeps == 10
+    variant = dataclasses.replace(case, filter='q01', filter_params='{"Q": [1e-8, 0.1, 1e-8, 0.1, '
+                                  '1e-8, 0.1]}')
+    tuned = loop_configs(validate_scenario(variant.scenario())).estimator.filter
+    np.testing.assert_array_equal(np.diag(tuned.Q), [1e-8, 0.1, 1e-8, 0.1, 1e-8, 0.1])
+    with pytest.raises(spec.BenchmarkSpecError, match='JSON'):
+        spec.BenchmarkSpec(pairs=('ours+bad',), filter_variants=(('bad', '[1, 2]'),))
     pulses = spec.pulse_profile(3)
     assert len(pulses) == 6 and pulses == spec.pulse_profile(3)
     assert all(0.05 <= p['width'] <= 0.1 and abs(p['amplitude']) <= 60 for p in pulses)

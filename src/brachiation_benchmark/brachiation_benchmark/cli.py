@@ -61,6 +61,9 @@ def _parser() -> argparse.ArgumentParser:
                         f"{', '.join(FILTERS)})")
     parser.add_argument('--controller', action='append', default=[], metavar='NAME=MOD:FUNC',
                         help="a user's controller factory f(ControllerConfig) -> Controller")
+    parser.add_argument('--filter', action='append', default=[], metavar='NAME=JSON',
+                        help='a tuning variant of our H-infinity filter: estimator-node '
+                        'parameter overrides as a JSON mapping (pair it with --pairs)')
     parser.add_argument('--tasks', help=f'comma list of {", ".join(TASKS)} (default both)')
     parser.add_argument('--categories', help=f'comma list of {", ".join(CATEGORIES)}')
     parser.add_argument('--levels', type=int, help=f'values per sweep, evenly picked out of '
@@ -85,7 +88,13 @@ def build_spec(args: argparse.Namespace) -> BenchmarkSpec:
         if not name or ':' not in path or '+' in name:
             raise BenchmarkSpecError(f"--controller {item!r}: expected NAME=module:function")
         factories.append((name, path))
-    changes: dict = {'factories': tuple(factories)}
+    variants = []
+    for item in args.filter:
+        name, _, text = item.partition('=')
+        if not name or '+' in name or not text:
+            raise BenchmarkSpecError(f"--filter {item!r}: expected NAME=JSON")
+        variants.append((name, text))
+    changes: dict = {'factories': tuple(factories), 'filter_variants': tuple(variants)}
     if args.pairs:
         changes['pairs'] = _names(args.pairs)
     elif factories:

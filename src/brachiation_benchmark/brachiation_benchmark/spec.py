@@ -28,6 +28,7 @@ be cached by a hash of them. ROS-free: the standard library and numpy only.
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 from dataclasses import dataclass
 from typing import Optional, Sequence
@@ -160,6 +161,9 @@ class Case:
         Names of the pair (:data:`CONTROLLERS` or a user's, :data:`FILTERS`).
     controller_factory : str
         ``'module:function'`` of a user's controller (``''``: a built-in one).
+    filter_params : str
+        JSON of estimator-node overrides of a tuning variant of our filter (``''``: a built-in
+        filter), e.g. ``'{"Q": [1e-8, 0.1, 1e-8, 0.1, 1e-8, 0.1]}'``.
     duration : float
         Run length [s] (:data:`DURATION`; shorter only in tests).
     """
@@ -173,6 +177,7 @@ class Case:
     filter: str
     controller_factory: str = ''
     duration: float = DURATION
+    filter_params: str = ''
 
     @property
     def pair(self) -> str:
@@ -214,7 +219,8 @@ class Case:
         raw['control_period'] = period
         raw['sim_substeps'] = max(1, int(math.ceil(period / PLANT_STEP_MAX - 1e-9)))
         raw['controller'] = dict(CONTROLLERS.get(self.controller, {}))
-        raw['estimator'] = dict(FILTERS.get(self.filter) or {})
+        raw['estimator'] = {**(FILTERS.get(self.filter) or {}),
+                            **(json.loads(self.filter_params) if self.filter_params else {})}
         return raw
 
 
@@ -236,15 +242,24 @@ class BenchmarkSpec:
     profiles: int = PROFILES
     duration: float = DURATION
     factories: tuple = ()      # ((controller name, 'module:function'), ...) of users' controllers
+    filter_variants: tuple = ()  # ((filter name, JSON of estimator overrides), ...)
 
     def __post_init__(self) -> None:
         known = set(CONTROLLERS) | {name for name, _ in self.factories}
+        filters = set(FILTERS) | {name for name, _ in self.filter_variants}
+        for name, text in self.filter_variants:
+            try:
+                if not isinstance(json.loads(text), dict):
+                    raise ValueError('not a mapping')
+            except ValueError as error:
+                raise BenchmarkSpecError(f'filter {name!r}: a JSON mapping of estimator '
+                                         f'parameters is needed ({error})') from None
         for pair in self.pairs:
             controller, _, flt = pair.partition('+')
-            if controller not in known or flt not in FILTERS:
+            if controller not in known or flt not in filters:
                 raise BenchmarkSpecError(f'pair {pair!r}: expected <controller>+<filter> with a '
                                          f'controller of {sorted(known)} and a filter of '
-                                         f'{sorted(FILTERS)}')
+                                         f'{sorted(filters)}')
         for name in self.categories:
             if name not in CATEGORIES:
                 raise BenchmarkSpecError(f'category {name!r}: one of {CATEGORIES}')
@@ -283,7 +298,7 @@ def _category_cases(category: str, spec: BenchmarkSpec) -> list[tuple[str, float
 
 def cases(spec: BenchmarkSpec) -> list[Case]:
     """Every run of ``spec``, pair by pair, task by task, category by category."""
-    factories = dict(spec.factories)
+    factories, variants = dict(spec.factories), dict(spec.filter_variants)
     out = []
     for pair in spec.pairs:
         controller, _, flt = pair.partition('+')
@@ -291,5 +306,6 @@ def cases(spec: BenchmarkSpec) -> list[Case]:
             for category in spec.categories:
                 for label, value, seed in _category_cases(category, spec):
                     out.append(Case(category, label, value, seed, task, controller, flt,
-                                    factories.get(controller, ''), spec.duration))
+                                    factories.get(controller, ''), spec.duration,
+                                    variants.get(flt, '')))
     return out
