@@ -68,6 +68,10 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument('--categories', help=f'comma list of {", ".join(CATEGORIES)}')
     parser.add_argument('--levels', type=int, help=f'values per sweep, evenly picked out of '
                         f'the {LEVELS} (default all)')
+    parser.add_argument('--indices', help=f'comma list of sweep indices 0..{LEVELS - 1} '
+                        '(instead of --levels)')
+    parser.add_argument('--seed-offset', type=int, default=0, help='first noise seed (held-out '
+                        'seeds for tuning studies)')
     parser.add_argument('--seeds', type=int, help=f'seeds per noise level (default '
                         f'{SEEDS_PER_LEVEL})')
     parser.add_argument('--profiles', type=int, help=f'pulse profiles (default {PROFILES})')
@@ -108,6 +112,9 @@ def build_spec(args: argparse.Namespace) -> BenchmarkSpec:
             raise BenchmarkSpecError(f'--levels must be in 1..{LEVELS}')
         changes['indices'] = tuple(sorted({int(round(i)) for i in
                                            np.linspace(0, LEVELS - 1, args.levels)}))
+    if args.indices:
+        changes['indices'] = tuple(int(i) for i in _names(args.indices))
+    changes['seed_offset'] = args.seed_offset
     for option in ('seeds', 'profiles', 'duration'):
         if getattr(args, option) is not None:
             changes[option] = getattr(args, option)

@@ -229,7 +229,8 @@ class BenchmarkSpec:
     """A selection of the benchmark: which values, seeds, tasks and pairs.
 
     ``indices`` picks values out of each 21-value sweep (None: all 21); ``model_parameters`` the
-    swept model parameters; ``seeds`` the seeds per noise level; ``profiles`` the number of pulse
+    swept model parameters; ``seeds`` the seeds per noise level (from ``seed_offset`` on:
+    held-out seeds for a tuning study); ``profiles`` the number of pulse
     profiles; ``pairs`` ``'<controller>+<filter>'`` names.
     """
 
@@ -239,6 +240,7 @@ class BenchmarkSpec:
     indices: Optional[tuple] = None
     model_parameters: tuple = MODEL_PARAMETERS
     seeds: int = SEEDS_PER_LEVEL
+    seed_offset: int = 0
     profiles: int = PROFILES
     duration: float = DURATION
     factories: tuple = ()      # ((controller name, 'module:function'), ...) of users' controllers
@@ -287,7 +289,8 @@ def _category_cases(category: str, spec: BenchmarkSpec) -> list[tuple[str, float
     if category == 'model':
         return [(name, v, 0) for name in spec.model_parameters for v in levels('model', idx)]
     if category in NOISE_CATEGORIES:
-        return [(category, v, seed) for v in levels(category, idx) for seed in range(spec.seeds)]
+        return [(category, v, seed) for v in levels(category, idx)
+                for seed in range(spec.seed_offset, spec.seed_offset + spec.seeds)]
     if category == 'actuator':
         return [('lag', v, 0) for v in levels('actuator_lag', idx)] + \
             [('gain', v, 0) for v in levels('actuator_gain', idx)]
