@@ -159,8 +159,9 @@ def run_dask(cases: Sequence[Case], cache: ResultCache, client, fingerprint: Opt
     bar = Progress(len(cases), len(cases) - len(todo), progress)
     futures = {}
     for i in todo:     # the key is the content hash: equal cases are computed once
+        # the longest runs first: they bound the tail of the benchmark
         future = client.submit(run_case, cases[i].as_dict(), key=f'bench-{keys[i]}',
-                               pure=False, retries=retries)
+                               pure=False, retries=retries, priority=cases[i].ticks)
         futures.setdefault(future.key, (future, []))[1].append(i)
     done = 0
     if not futures:                          # everything cached: no cluster needed

@@ -187,6 +187,12 @@ class Case:
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
 
+    @property
+    def ticks(self) -> int:
+        """Control ticks of the run (its cost, up to the pair's cost per tick)."""
+        rate = self.value if self.category == 'control_rate' else 1.0 / CONTROL_PERIOD
+        return int(round(self.duration * rate))
+
     def scenario(self) -> dict:
         """The scenario mapping of this run (for ``validate_scenario``)."""
         period = CONTROL_PERIOD
