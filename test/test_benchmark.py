@@ -114,9 +114,9 @@ def test_dask_equals_serial_and_a_killed_worker_loses_no_result(serial_quick, tm
 
 def test_cli_writes_scores_json_and_report(tmp_path):
     out = tmp_path / 'out'
-    code = main(['--serial', '--duration', '0.2', '--categories', 'delay,torque_limit',
-                 '--levels', '1', '--pairs', 'ours+hinf,pd+fd', '--tasks', 'rest',
-                 '--out', str(out)])
+    args = ['--serial', '--duration', '0.2', '--categories', 'delay,torque_limit', '--levels',
+            '1', '--tasks', 'rest', '--pairs', 'ours+hinf,pd+fd']
+    code = main(args + ['--out', str(out)])
     assert code == 0
     table = json.loads((out / 'scores.json').read_text())
     assert set(table['pairs']) == {'ours+hinf', 'pd+fd'}
@@ -127,6 +127,12 @@ def test_cli_writes_scores_json_and_report(tmp_path):
     assert '| pair | overall |' in (out / 'report.md').read_text()
     assert len((out / 'results.jsonl').read_text().splitlines()) == 4
     assert main(['--pairs', 'nobody+hinf', '--out', str(out)]) == 2
+    # an interrupted benchmark is reported from its cache; a pair with missing runs is left out
+    (out / 'scores.json').unlink()
+    assert main(args[:-2] + ['--pairs', 'ours+hinf,lqr+fd', '--out', str(out),
+                             '--report-only']) == 0
+    assert set(json.loads((out / 'scores.json').read_text())['pairs']) == {'ours+hinf'}
+    assert 'lqr+fd' in (out / 'report.md').read_text()
 
 
 def test_a_users_controller_plugs_in_through_the_factory_entry_point(tmp_path):

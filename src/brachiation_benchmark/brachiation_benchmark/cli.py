@@ -31,7 +31,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from .execute import ResultCache, case_key, code_fingerprint, run_dask, run_serial
+from .execute import ResultCache, cached_runs, case_key, code_fingerprint, run_dask, run_serial
 from .report import write_outputs
 from .spec import (CATEGORIES, FILTERS, LEVELS, MODEL_PARAMETERS, PROFILES, QUICK,
                    SEEDS_PER_LEVEL, TASKS, BenchmarkSpec, BenchmarkSpecError, cases)
@@ -80,6 +80,9 @@ def _parser() -> argparse.ArgumentParser:
                         'only to smoke-test the machinery)')
     parser.add_argument('--cache', type=Path, help='cache folder (default OUT/cache)')
     parser.add_argument('--no-cache', action='store_true', help='compute every run again')
+    parser.add_argument('--report-only', action='store_true',
+                        help='compute nothing: report the selection from the results in the '
+                        'cache (pairs with missing runs are left out and named)')
     return parser
 
 
@@ -134,6 +137,34 @@ def make_client(scheduler: Optional[str], workers: int):
     return Client(cluster)
 
 
+def _selection(args: argparse.Namespace, spec: BenchmarkSpec) -> str:
+    return 'quick' if args.quick else ('full' if spec == BenchmarkSpec() else 'partial')
+
+
+def _print_scores(table: dict) -> None:
+    for pair, entry in sorted(table['pairs'].items(), key=lambda kv: -kv[1]['overall']):
+        cats = ' '.join(f'{k}={v:.2f}' for k, v in entry['categories'].items())
+        print(f'{pair:14s} overall {entry["overall"]:.2f}  {cats}')
+
+
+def _report_only(args: argparse.Namespace, spec: BenchmarkSpec, todo: list) -> int:
+    stored = cached_runs(args.cache or args.out / 'cache')
+    complete = [p for p in spec.pairs if all(c in stored for c in todo if c.pair == p)]
+    missing = [p for p in spec.pairs if p not in complete]
+    chosen = [c for c in todo if c.pair in complete]
+    if not chosen:
+        print('brachiation-benchmark: no pair has all its results in the cache', file=sys.stderr)
+        return 1
+    results = [stored[c] for c in chosen]
+    meta = {'wall_s': 0.0, 'workers': '?', 'tasks': list(spec.tasks),
+            'selection': _selection(args, spec), 'computed': 0, 'cached': len(chosen),
+            'incomplete_pairs': missing, 'cpu_s': float(sum(r['wall_s'] for r in results))}
+    _print_scores(write_outputs(args.out, chosen, results, meta))
+    if missing:
+        print(f'[benchmark] left out (runs missing): {", ".join(missing)}', file=sys.stderr)
+    return 0
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
     args = _parser().parse_args(argv)
     try:
@@ -142,6 +173,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print(f'brachiation-benchmark: {error}', file=sys.stderr)
         return 2
     todo = cases(spec)
+    if args.report_only:
+        return _report_only(args, spec, todo)
     cache = ResultCache(None if args.no_cache else (args.cache or args.out / 'cache'))
     fingerprint = code_fingerprint()
     cached = sum(cache.get(case_key(case, fingerprint)) is not None for case in todo)
@@ -163,14 +196,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                 cluster.close()
     wall = time.perf_counter() - start
     meta = {'wall_s': wall, 'workers': workers, 'tasks': list(spec.tasks),
-            'selection': 'quick' if args.quick else ('full' if spec == BenchmarkSpec() else
-                                                     'partial'),
+            'selection': _selection(args, spec),
             'computed': len(results) - cached, 'cached': cached,
             'cpu_s': float(sum(r['wall_s'] for r in results))}
-    table = write_outputs(args.out, todo, results, meta)
-    for pair, entry in sorted(table['pairs'].items(), key=lambda kv: -kv[1]['overall']):
-        cats = ' '.join(f'{k}={v:.2f}' for k, v in entry['categories'].items())
-        print(f'{pair:14s} overall {entry["overall"]:.2f}  {cats}')
+    _print_scores(write_outputs(args.out, todo, results, meta))
     print(f'[benchmark] {wall:.1f} s wall; report: {args.out / "report.md"}', file=sys.stderr)
     return 0
 

@@ -27,7 +27,7 @@ from .evaluate import run_case
 from .spec import Case
 
 __all__ = ['CACHE_VERSION', 'code_fingerprint', 'case_key', 'ResultCache', 'Progress',
-           'run_serial', 'run_dask']
+           'cached_runs', 'run_serial', 'run_dask']
 
 CACHE_VERSION = 1
 """Bumped when the layout of a cached result changes."""
@@ -84,6 +84,22 @@ class ResultCache:
                                          delete=False) as handle:
             json.dump({'case': case.as_dict(), 'result': result}, handle)
         os.replace(handle.name, path)
+
+
+def cached_runs(root: Path | str) -> dict:
+    """``{Case: result}`` of every result stored under ``root``, whatever code computed it.
+
+    For writing a report of an interrupted run (``--report-only``) without knowing the code
+    fingerprint it ran with.
+    """
+    runs = {}
+    for path in Path(root).glob('*/*.json'):
+        try:
+            entry = json.loads(path.read_text())
+            runs[Case(**entry['case'])] = entry['result']
+        except (OSError, ValueError, KeyError, TypeError):
+            continue
+    return runs
 
 
 class Progress:

@@ -105,6 +105,8 @@ def _report(table: dict, quality: dict, cases: Sequence[Case], results: Sequence
              f'{cases[0].duration:g} s at Ts = 2 ms. Success: over the last {WINDOW:g} s every '
              f'angle within {ANGLE_TOLERANCE:g} rad, every rate below {RATE_TOLERANCE:g} rad/s, '
              'commands within the plant limits, every Riccati solve good, no divergence.', '',
+             *([f'Left out, runs missing from the cache: {", ".join(meta["incomplete_pairs"])}.',
+                ''] if meta.get('incomplete_pairs') else []),
              '## Scores', '',
              '| pair | overall | ' + ' | '.join(categories) + ' |',
              '|---|---|' + '---|' * len(categories)]
