@@ -83,21 +83,37 @@ def test_setpoint_gives_status_with_verified_riccati_gain(executor, ros_context)
     np.testing.assert_allclose(status.tracking_error[0::2], 0.05, atol=1e-12)
 
 
-def test_no_estimate_means_zero_torque_and_idle_status(executor, ros_context):
+def test_no_estimate_no_command_then_stale_estimate_holds_then_feedforward(executor, ros_context):
     node = ControllerNode(context=ros_context, parameter_overrides=[
-        Parameter('rate', value=200.0), Parameter('estimate_timeout', value=0.05)])
+        Parameter('rate', value=200.0), Parameter('estimate_timeout', value=0.05),
+        Parameter('hold_timeout', value=0.2)])
     executor.add_node(node)
     peer = Peer(executor, ros_context)
     assert spin_until(executor, lambda: len(peer.statuses) >= 3)
-    assert all(list(c.data) == [0.0, 0.0] for c in peer.commands)
+    # idle zero torque would release a simulator waiting for its first command
+    assert peer.commands == [], 'a command before any estimate'
     assert peer.statuses[-1].mode == ControllerStatus.MODE_IDLE
     assert 'no state estimate' in peer.statuses[-1].message
-    # one estimate, then silence: active, then stale -> zero torque again
+    # one estimate, then silence: active, then the last command held, then u_d only
     peer.estimate(1.0, np.add(_theta(5), 0.02))
     assert spin_until(executor, lambda: peer.statuses[-1].mode == ControllerStatus.MODE_ACTIVE)
-    assert any(c.data[0] != 0.0 for c in peer.commands)
-    assert spin_until(executor, lambda: 'stale' in peer.statuses[-1].message, timeout=2.0)
-    assert list(peer.commands[-1].data) == [0.0, 0.0]
+    assert peer.commands[-1].data[0] != 0.0
+    assert spin_until(executor, lambda: peer.statuses[-1].mode == ControllerStatus.MODE_HOLD,
+                      timeout=2.0)
+    assert 'stale' in peer.statuses[-1].message
+    modes = [s.mode for s in peer.statuses]
+    first_hold = modes.index(ControllerStatus.MODE_HOLD)
+    assert modes[first_hold - 1] == ControllerStatus.MODE_ACTIVE
+    assert list(peer.statuses[first_hold].effort) == list(peer.statuses[first_hold - 1].effort), \
+        'HOLD must repeat the last command'
+    assert list(peer.commands[-1].data) == list(peer.statuses[first_hold].effort)
+    assert spin_until(executor, lambda: peer.statuses[-1].mode == ControllerStatus.MODE_FALLBACK,
+                      timeout=2.0)
+    np.testing.assert_allclose(peer.commands[-1].data, node.controller.u_d, rtol=0, atol=0)
+    assert np.any(node.controller.u_d != 0.0)
+    modes = [s.mode for s in peer.statuses]
+    first_fallback = modes.index(ControllerStatus.MODE_FALLBACK)
+    assert ControllerStatus.MODE_ACTIVE not in modes[first_fallback:]
 
 
 def test_future_setpoint_switches_at_its_stamp(executor, ros_context):

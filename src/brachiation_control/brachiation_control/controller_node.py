@@ -4,16 +4,27 @@ Topics
 ------
 sub ``state_estimate`` (brachiation_msgs/StateEstimate) — or ``estimated_joint_states``
     (sensor_msgs/JointState, positions + velocities) when ``estimate_input: joint_state``.
+    Every estimate is checked first (:class:`~brachiation_control.input_guard.EstimateGuard`):
+    finite, ``|angle| <= max_abs_angle``, ``|rate| <= max_abs_rate``, stamp after the last
+    accepted one and at most ``max_stamp_jump`` ahead (a stream that really jumped is re-anchored
+    on after ``reanchor_count`` consistent estimates). A rejected estimate is logged
+    (rate-limited, with the reason), counted in the status's ``rejected_inputs`` and not used.
 sub ``setpoint`` (sensor_msgs/JointState): joint angles [rad] by name. A setpoint stamped in the
     future is held until the estimate's stamp reaches it (whole schedules can be sent at once);
-    stamp 0 or past: applied at once. A setpoint that is not an equilibrium of the passive joint
+    stamp 0 or past: applied at once. A stamp on the wall clock while the estimates are on
+    simulated time (or behind a slow simulator) is placed by
+    :func:`~brachiation_control.setpoint_queue.effect_time` (the same delay from now on the
+    estimates' clock). A setpoint that is not an equilibrium of the passive joint
     (θ1 + θ3 ≠ π/2) is accepted with a warning (``setpoint_policy: warn``) or rejected (``reject``).
-pub ``effort_controller/commands`` (std_msgs/Float64MultiArray): [T1, T2] N·m.
+pub ``effort_controller/commands`` (std_msgs/Float64MultiArray): [T1, T2] N·m, always finite and
+    within the torque limits.
 pub ``controller_status`` (brachiation_msgs/ControllerStatus): every tick.
 
 Ticks on a wall timer at ``rate`` Hz (``tick_mode: timer``) or once per new estimate
-(``tick_mode: on_estimate``, for lockstep runs). With no estimate yet, or one older than
-``estimate_timeout`` (timer mode), it commands zero torque and says so in the status.
+(``tick_mode: on_estimate``, for lockstep runs). Before the first estimate it publishes its status
+only (no command: an idle zero torque must not release a simulator waiting for its first
+command). With an estimate older than ``estimate_timeout`` (timer mode) it holds the last command
+up to ``hold_timeout``, then commands the setpoint's equilibrium torque only (docs/reliability.md).
 """
 from __future__ import annotations
 
@@ -36,8 +47,10 @@ from brachiation_common.parameters import (NodeParameterError, config_from_value
 from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS, SETPOINT_QOS
 from brachiation_control.controller_base import ControlOutput, make_controller
 from brachiation_control.controller_config import ControllerConfig, ControllerInputError
+from brachiation_control.input_guard import (EstimateGuard, EstimateLimits, FallbackMode,
+                                             fallback_mode, fallback_torque, finite_command)
 from brachiation_control.setpoint_queue import (MAX_SETPOINT_ANGLE, SetpointError, SetpointPolicy,
-                                                SetpointQueue)
+                                                SetpointQueue, effect_time, on_wall_clock)
 from brachiation_model import JOINT_NAMES
 from brachiation_model.declaration import check_declared, declared
 from brachiation_model.paper import SETPOINT_1
@@ -55,8 +68,21 @@ class ControllerNodeSettings:
     rate: float = declared(250.0, description='tick rate in timer mode, and 1/Ts of the integral '
                            'action (set it to the estimate rate in on_estimate mode)', unit='Hz',
                            low=1.0, high=10000.0)
-    estimate_timeout: float = declared(0.05, description='older estimate: zero torque (timer '
-                                       'mode)', unit='s', low=1e-4, high=60.0)
+    estimate_timeout: float = declared(0.05, description='older estimate: hold the last command '
+                                       '(timer mode)', unit='s', low=1e-4, high=60.0)
+    hold_timeout: float = declared(0.25, description='older estimate: the setpoint\'s '
+                                   'equilibrium torque only (timer mode; >= estimate_timeout)',
+                                   unit='s', low=1e-4, high=60.0)
+    max_abs_angle: float = declared(100.0, description='estimates with a larger |angle| are '
+                                    'rejected', unit='rad', low=1.0, high=1e6)
+    max_abs_rate: float = declared(500.0, description='estimates with a larger |rate| are '
+                                   'rejected', unit='rad/s', low=1.0, high=1e6)
+    max_stamp_jump: float = declared(10.0, description='estimates stamped further ahead of the '
+                                     'last accepted one are rejected', unit='s', low=1e-3,
+                                     high=1e6)
+    reanchor_count: int = declared(5, description='this many consistent estimates in a row off '
+                                   'the last accepted stamp re-anchor on the new stream', low=1,
+                                   high=1000)
     estimate_input: str = declared('state_estimate', description="'state_estimate' "
                                    "(brachiation_msgs) or 'joint_state' (sensor_msgs)",
                                    choices=('state_estimate', 'joint_state'))
@@ -71,6 +97,15 @@ class ControllerNodeSettings:
 
     def __post_init__(self) -> None:
         check_declared(self, lambda name, reason: NodeParameterError(f'{name} {reason}'))
+        if self.hold_timeout < self.estimate_timeout:
+            raise NodeParameterError(f'hold_timeout must be >= estimate_timeout '
+                                     f'({self.estimate_timeout} s), got {self.hold_timeout}')
+
+    @property
+    def estimate_limits(self) -> EstimateLimits:
+        """The ranges of an acceptable estimate."""
+        return EstimateLimits(self.max_abs_angle, self.max_abs_rate, self.max_stamp_jump,
+                              self.reanchor_count)
 
 
 PARAMETER_SPECS = parameter_specs(ControllerConfig) + parameter_specs(ControllerNodeSettings)
@@ -84,7 +119,8 @@ def configs_from_values(values: dict) -> tuple[ControllerConfig, ControllerNodeS
 
 
 def status_msg(output: ControlOutput, tick: int, mode: int, controller_type: str,
-               message: str, into: ControllerStatus | None = None) -> ControllerStatus:
+               message: str, into: ControllerStatus | None = None,
+               rejected: int = 0) -> ControllerStatus:
     """The ControllerStatus of one tick (NaN fields stay NaN: "not computed this tick").
 
     ``into``: a message to fill in place (every field but the header), instead of a new one.
@@ -94,6 +130,7 @@ def status_msg(output: ControlOutput, tick: int, mode: int, controller_type: str
     status.mode = mode
     status.controller_type = controller_type
     status.tick = tick
+    status.rejected_inputs = rejected
     status.riccati_ok = bool(output.riccati_ok)
     status.gain_reused = bool(output.riccati_reused)
     status.riccati_failures = int(output.failures)
@@ -123,8 +160,14 @@ class ControllerNode(Node):
         self._type = self.config.controller_type.value
         self._tick_on_estimate = settings.tick_mode == 'on_estimate'
         self._timeout = settings.estimate_timeout
+        self._hold_timeout = settings.hold_timeout
+        self._guard = EstimateGuard(settings.estimate_limits)
+        self._limits = np.array(self.config.torque_limits, dtype=float)
         self._setpoints = SetpointQueue(self.config.model, settings.setpoint_policy)
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self._system = Clock(clock_type=ClockType.SYSTEM_TIME)  # the clock of wall stamps
+        self.rejected_messages = 0
+        self.replaced_commands = 0
         self.reset()
 
         self._cmd_pub = self.create_publisher(Float64MultiArray, topics.EFFORT_COMMANDS,
@@ -154,12 +197,14 @@ class ControllerNode(Node):
         self._x_hat: np.ndarray | None = None
         self._estimate_stamp = -np.inf       # [s] stamp of the last estimate used
         self._estimate_wall = -np.inf        # [s] wall time it arrived
+        self._last_command = np.zeros(2)     # [N m] last command of an active tick
+        self._guard.reset()
         self._setpoints.clear()
+        self._unplaced: list = []            # wall-stamped setpoints before the first estimate
         self.ticks = 0
-        self.rejected_messages = 0
 
     # --- inputs ----------------------------------------------------------------------------
-    def _reject(self, what: str, error: Exception) -> None:
+    def _reject(self, what: str, error: Exception | str) -> None:
         self.rejected_messages += 1
         self.get_logger().warning(f'rejected {what}: {error}', throttle_duration_sec=1.0)
 
@@ -169,25 +214,55 @@ class ControllerNode(Node):
         except MessageError as error:
             self._reject('state estimate', error)
             return
+        x_hat = np.empty(6)
+        x_hat[0::2], x_hat[1::2] = positions, velocities
         stamp = stamp_to_seconds(msg.header.stamp)
-        if stamp <= self._estimate_stamp:
-            return  # a re-sent or out-of-order estimate carries nothing new
-        self._x_hat = np.empty(6)
-        self._x_hat[0::2], self._x_hat[1::2] = positions, velocities
+        accepted, reason = self._guard.check(stamp, x_hat)
+        if not accepted:
+            if reason is not None:  # None: re-sent, nothing new
+                self._reject('state estimate', f'{reason.value} (stamp {stamp:.9g} s, last '
+                             f'accepted {self._guard.last_stamp}, x {x_hat.tolist()})')
+            return
+        first = self._x_hat is None
+        self._x_hat = x_hat
         self._estimate_stamp = stamp
         self._estimate_wall = self._wall.now().nanoseconds * 1e-9
+        if first:
+            for setpoint_stamp, theta in self._unplaced:
+                self._queue_setpoint(setpoint_stamp, theta)
+            self._unplaced.clear()
         if self._tick_on_estimate:
             self._tick()
 
     def _on_setpoint(self, msg: JointState) -> None:
         try:
-            warning = self._setpoints.push(stamp_to_seconds(msg.header.stamp),
-                                           joint_positions(msg, JOINT_NAMES))
+            theta = joint_positions(msg, JOINT_NAMES)
+            stamp = stamp_to_seconds(msg.header.stamp)
+            self._setpoints.check(theta)  # fail now, not when placed
         except (MessageError, SetpointError) as error:
             self._reject('setpoint', error)
             return
+        if self._x_hat is None and on_wall_clock(stamp):
+            self._unplaced.append((stamp, theta))  # placed on the estimates' clock later
+            return
+        self._queue_setpoint(stamp, theta)
+
+    def _queue_setpoint(self, stamp: float, theta: np.ndarray) -> None:
+        """Queue a checked setpoint at its time on the estimates' clock (see effect_time)."""
+        t = stamp
+        if on_wall_clock(stamp) and self._x_hat is not None:
+            t = effect_time(stamp, self._estimate_stamp, self._system.now().nanoseconds * 1e-9)
+            if t != stamp:
+                self.get_logger().info(
+                    f'setpoint stamped {stamp:.3f} s on the wall clock: takes effect at '
+                    f'{t:.3f} s on the estimates\' clock', throttle_duration_sec=1.0)
+        try:
+            warning = self._setpoints.push(t, theta)
+        except SetpointError as error:
+            self._reject('setpoint', error)
+            return
         if warning:
-            self.get_logger().warning(warning)
+            self.get_logger().warning(warning, throttle_duration_sec=1.0)
 
     def _apply_setpoint(self, theta: np.ndarray) -> None:
         try:
@@ -200,27 +275,42 @@ class ControllerNode(Node):
         due = self._setpoints.pop_due(self._estimate_stamp)
         if due is not None:
             self._apply_setpoint(due)
-        now = self._wall.now().nanoseconds * 1e-9
-        if self._x_hat is None or (not self._tick_on_estimate
-                                   and now - self._estimate_wall > self._timeout):
-            reason = 'no state estimate yet' if self._x_hat is None else \
-                f'state estimate stale (> {self._timeout} s)'
-            self._publish_idle(f'{reason}: zero torque')
+        if self._x_hat is None:
+            # Status only: an idle zero-torque command would release a simulator that holds
+            # the robot until its first command (hold_until_first_command).
+            self._publish_idle('no state estimate yet: no command', command=False)
             return
         if self.controller.setpoint is None:
             self._publish_idle('no setpoint yet: zero torque')
             return
+        if not self._tick_on_estimate:
+            age = self._wall.now().nanoseconds * 1e-9 - self._estimate_wall
+            fallback = fallback_mode(age, self._timeout, self._hold_timeout)
+            if fallback is not FallbackMode.ACTIVE:
+                self._publish_fallback(fallback, age)
+                return
         output = self.controller.compute(self._x_hat)
         self.ticks += 1
         if output.K is None and not output.riccati_ok:
             mode = ControllerStatus.MODE_FAULT
         else:
             mode = ControllerStatus.MODE_ACTIVE
-        if output.message:
-            self.get_logger().warning(output.message, throttle_duration_sec=1.0)
-        self._command.data = np.asarray(output.u, float).tolist()
+        message = output.message
+        u, finite = finite_command(output.u, self._limits, self.controller.u_d)
+        if not finite:
+            self.replaced_commands += 1
+            mode = ControllerStatus.MODE_FAULT
+            message = (f'controller produced {np.asarray(output.u).tolist()} N*m: replaced by '
+                       f'the equilibrium torque {u.tolist()}')
+        if message:
+            self.get_logger().warning(message, throttle_duration_sec=1.0)
+        self._last_command = u
+        self._command.data = u.tolist()
         self._cmd_pub.publish(self._command)
-        status = status_msg(output, self.ticks, mode, self._type, output.message, self._status)
+        status = status_msg(output, self.ticks, mode, self._type, message, self._status,
+                            self.rejected_messages)
+        if not finite:
+            status.effort = u.tolist()
         set_stamp(status.header.stamp, max(self._estimate_stamp, 0.0))
         self._status_pub.publish(status)
 
@@ -228,10 +318,28 @@ class ControllerNode(Node):
         """Status stamp: the stamp of the estimate the tick used (0 before any)."""
         return seconds_to_stamp(max(self._estimate_stamp, 0.0))
 
-    def _publish_idle(self, message: str) -> None:
-        self._cmd_pub.publish(efforts_msg((0.0, 0.0)))
-        status = ControllerStatus(mode=ControllerStatus.MODE_IDLE, controller_type=self._type,
-                                  tick=self.ticks, effort=[0.0, 0.0], message=message)
+    def _publish_idle(self, message: str, command: bool = True) -> None:
+        if command:
+            self._cmd_pub.publish(efforts_msg((0.0, 0.0)))
+        self._publish_status(ControllerStatus.MODE_IDLE, (0.0, 0.0), message)
+
+    def _publish_fallback(self, fallback: FallbackMode, age: float) -> None:
+        """Command the stale-estimate torque of ``fallback`` (input_guard) and say so."""
+        u = fallback_torque(fallback, self._last_command, self.controller.u_d)
+        u, _ = finite_command(u, self._limits, np.zeros(2))
+        if fallback is FallbackMode.HOLD:
+            mode, what = ControllerStatus.MODE_HOLD, 'last command held'
+        else:
+            mode, what = ControllerStatus.MODE_FALLBACK, "setpoint's equilibrium torque only"
+        message = f'state estimate stale ({age:.3f} s > {self._timeout} s): {what}'
+        self.get_logger().warning(message, throttle_duration_sec=1.0)
+        self._cmd_pub.publish(efforts_msg(u))
+        self._publish_status(mode, u, message)
+
+    def _publish_status(self, mode: int, effort, message: str) -> None:
+        status = ControllerStatus(mode=mode, controller_type=self._type, tick=self.ticks,
+                                  rejected_inputs=self.rejected_messages,
+                                  effort=[float(v) for v in effort], message=message)
         status.header.stamp = self._stamp()
         self._status_pub.publish(status)
 

@@ -26,13 +26,45 @@ import numpy as np
 from brachiation_model import RobotParams, passive_joint_residual
 
 __all__ = ['SetpointPolicy', 'SetpointError', 'SetpointQueue', 'PASSIVE_TOLERANCE',
-           'MAX_SETPOINT_ANGLE']
+           'MAX_SETPOINT_ANGLE', 'WALL_CLOCK_EPOCH', 'on_wall_clock', 'effect_time']
 
 PASSIVE_TOLERANCE = 1e-6
 """Largest gravity torque on the passive joint of an accepted setpoint [N m]."""
 
 MAX_SETPOINT_ANGLE = 2.0 * math.pi
 """Largest accepted |theta_i| of a setpoint [rad]."""
+
+
+WALL_CLOCK_EPOCH = 1e9
+"""Stamps at or after this [s] (2001-09-09 in Unix time) are on the wall clock; earlier ones on a
+clock that started near 0 (simulated time of a lockstep run, or a schedule's own times)."""
+
+
+def on_wall_clock(stamp: float) -> bool:
+    """Whether ``stamp`` [s] is a wall-clock (Unix) time rather than a time from 0."""
+    return stamp >= WALL_CLOCK_EPOCH
+
+
+def effect_time(stamp: float, estimate_stamp: float, wall_now: float) -> float:
+    r"""The time on the estimates' clock at which a setpoint stamped ``stamp`` takes effect.
+
+    The estimates' stamps are the robot's time base: simulated time from 0 (lockstep), or the
+    simulator's wall-clock start plus simulated time (real time), which falls behind the wall
+    clock when the simulator runs slower than real time. A setpoint stamped on the wall clock
+    (``stamp >= WALL_CLOCK_EPOCH``, e.g. a tool's ``now()``) means "``stamp - wall_now`` from
+    now", so it is placed at
+
+    .. math:: t = \min(\text{stamp},\; t_{\hat x} + (\text{stamp} - t_{wall}))
+
+    (``t_x̂``: stamp of the latest estimate; ``t_wall``: the receiver's wall clock [s]). On the
+    same, real-time clock this is the stamp itself (less the transport latency); on simulated
+    time, or behind a slow simulator, it is the same delay on the robot's clock, instead of a
+    setpoint held forever. A stamp on the time from 0 is used as it is (on a wall-clock time
+    base it is in the past: applied at once).
+    """
+    if not on_wall_clock(stamp):
+        return stamp
+    return min(stamp, estimate_stamp + (stamp - wall_now))
 
 
 class SetpointPolicy(str, enum.Enum):

@@ -6,12 +6,17 @@ std_msgs/Header header              # stamp: stamp of the state estimate this ti
                                     # a simulation); not the wall time of the tick
 
 # --- state of the loop ---
-uint8 MODE_IDLE=0                   # no (fresh) state estimate: zero torque commanded
+uint8 MODE_IDLE=0                   # no state estimate (or no setpoint) yet: zero torque
 uint8 MODE_ACTIVE=1                 # feedback control running
 uint8 MODE_FAULT=2                  # no valid gain available: zero torque commanded
+uint8 MODE_HOLD=3                   # estimate stale (> estimate_timeout): last command held
+uint8 MODE_FALLBACK=4               # estimate stale (> hold_timeout): setpoint's equilibrium
+                                    # torque only (docs/reliability.md)
 uint8 mode                          # one of MODE_*
 string controller_type              # "hinf" | "lqr" | "pd"
 uint64 tick                         # ticks since start (count)
+uint32 rejected_inputs              # estimates and setpoints rejected since start (count; the
+                                    # reasons are logged, rate-limited)
 
 # --- Riccati solve of this tick ---
 bool riccati_ok                     # true: this tick's solve succeeded and verified

@@ -1,0 +1,217 @@
+r"""What the controller does with a state estimate before and after it goes bad (ROS-free).
+
+Two decisions the controller node delegates here, so that they are testable without ROS:
+
+**Which estimates are used** (:class:`EstimateGuard`). An estimate ``(t, x)`` with
+``x = [th1, dth1, th2, dth2, th3, dth3]`` is accepted only if
+
+- ``t`` is finite, ``t > t_last`` (``t_last``: stamp of the last accepted estimate; an equal stamp
+  is a re-sent message, ignored without counting) and ``t - t_last <= max_stamp_jump`` [s];
+- every entry is finite, ``|th_i| <= max_abs_angle`` [rad] and ``|dth_i| <= max_abs_rate`` [rad/s].
+
+A rejected estimate changes nothing but a counter (:attr:`EstimateGuard.rejections`): a single wild
+stamp (years ahead) is never adopted, so it cannot latch the controller off. When the stream itself
+jumped (a simulator reset back to 0, an estimator restarted on another clock), ``reanchor_count``
+valid estimates in a row with increasing stamps, each within ``max_stamp_jump`` of the one before,
+*re-anchor* the guard on the new stream: it accepts the last of them.
+
+**What torque is commanded when no fresh estimate is available** (:func:`fallback_torque`), in
+timer mode, as a function of the age ``a`` of the last accepted estimate (wall time since it
+arrived):
+
+======================================  =====================================================
+``a <= estimate_timeout``               normal control (``MODE_ACTIVE``)
+``estimate_timeout < a <= hold_timeout`` *hold*: the last command, i.e. the last good gain on the
+                                        last good estimate (``MODE_HOLD``)
+``a > hold_timeout``                    *feedforward only*: the equilibrium torque ``u_d`` of the
+                                        setpoint, which holds the robot at rest there
+                                        (``MODE_FALLBACK``; zero if ``use_feedforward`` is off)
+======================================  =====================================================
+
+Zero torque mid-swing drops the robot; the held command is the best guess for a short dropout,
+and once the estimate is too old to trust, ``u_d`` is the one torque that is right at the
+setpoint, independent of a state the controller no longer knows (a damping law would need rates
+it does not have).
+
+:func:`finite_command` is the last check before a command is published: a non-finite torque is
+replaced (and counted by the caller), so no published command is ever NaN or infinite.
+
+Core module: imports numpy only.
+"""
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+__all__ = ['EstimateLimits', 'EstimateRejection', 'EstimateGuard', 'FallbackMode',
+           'fallback_mode', 'fallback_torque', 'finite_command']
+
+
+class EstimateRejection(enum.Enum):
+    """Why an estimate was not used (counts in :attr:`EstimateGuard.rejections`)."""
+
+    INVALID_STAMP = 'non-finite stamp'
+    STAMP_BEFORE_LAST = 'stamp before the last accepted'
+    STAMP_JUMP = 'stamp too far ahead of the last accepted'
+    NON_FINITE = 'non-finite value'
+    ANGLE_RANGE = 'angle out of range'
+    RATE_RANGE = 'rate out of range'
+
+
+@dataclass(frozen=True)
+class EstimateLimits:
+    """Ranges of an acceptable estimate (see the module docstring).
+
+    Parameters
+    ----------
+    max_abs_angle : float
+        ``|th_i|`` bound [rad].
+    max_abs_rate : float
+        ``|dth_i|`` bound [rad/s].
+    max_stamp_jump : float
+        Largest accepted step of the stamp beyond the last accepted one [s].
+    reanchor_count : int
+        Consistent stamp-rejected estimates in a row that re-anchor the guard (>= 1).
+    """
+
+    max_abs_angle: float = 100.0
+    max_abs_rate: float = 500.0
+    max_stamp_jump: float = 10.0
+    reanchor_count: int = 5
+
+    def __post_init__(self) -> None:
+        for name in ('max_abs_angle', 'max_abs_rate', 'max_stamp_jump'):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f'{name} must be a finite number > 0, got {value!r}')
+        if isinstance(self.reanchor_count, bool) or not isinstance(self.reanchor_count, int) \
+                or self.reanchor_count < 1:
+            raise ValueError(f'reanchor_count must be an int >= 1, got {self.reanchor_count!r}')
+
+
+class EstimateGuard:
+    """Accepts or rejects each estimate of a stream (module docstring); no other state.
+
+    Attributes
+    ----------
+    last_stamp : float or None
+        Stamp of the last accepted estimate [s] (None before the first).
+    rejections : dict
+        Rejected estimates per :class:`EstimateRejection`.
+    reanchors : int
+        Times the guard re-anchored on a new stream.
+    """
+
+    def __init__(self, limits: EstimateLimits = EstimateLimits()) -> None:
+        self.limits = limits
+        self._bounds = [limits.max_abs_angle, limits.max_abs_rate] * 3
+        self.rejections = {reason: 0 for reason in EstimateRejection}
+        self.reanchors = 0
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the stream (the counters are kept)."""
+        self.last_stamp: Optional[float] = None
+        self._candidate_stamps: list[float] = []
+
+    @property
+    def rejected(self) -> int:
+        """Total number of rejected estimates."""
+        return sum(self.rejections.values())
+
+    def value_problem(self, x) -> Optional[EstimateRejection]:
+        """Why the state ``x`` (6,) is unusable, or None when it is finite and within range."""
+        values = np.asarray(x, dtype=float).reshape(-1).tolist()
+        if len(values) != 6 or not math.isfinite(sum(values)):
+            return EstimateRejection.NON_FINITE
+        for i, (value, bound) in enumerate(zip(values, self._bounds)):
+            if abs(value) > bound:
+                return EstimateRejection.ANGLE_RANGE if i % 2 == 0 else \
+                    EstimateRejection.RATE_RANGE
+        return None
+
+    def check(self, t: float, x) -> tuple[bool, Optional[EstimateRejection]]:
+        """Decide on the estimate ``x`` stamped ``t`` [s].
+
+        Returns
+        -------
+        (accepted, reason)
+            ``(True, None)``: use it (``last_stamp`` is now ``t``); ``(False, None)``: a re-sent
+            estimate (same stamp), nothing new; ``(False, reason)``: rejected and counted.
+        """
+        reason = None if math.isfinite(t) else EstimateRejection.INVALID_STAMP
+        if reason is None:
+            reason = self.value_problem(x)
+        last = self.last_stamp
+        if reason is None and last is not None:
+            if t == last:
+                return False, None
+            if t < last:
+                reason = EstimateRejection.STAMP_BEFORE_LAST
+            elif t - last > self.limits.max_stamp_jump:
+                reason = EstimateRejection.STAMP_JUMP
+            if reason is not None and self._reanchored(t):
+                reason = None
+        if reason is not None:
+            self.rejections[reason] += 1
+            return False, reason
+        self.last_stamp = t
+        self._candidate_stamps.clear()
+        return True, None
+
+    def _reanchored(self, t: float) -> bool:
+        """Whether ``t``, a valid estimate off the stream, completes a new consistent stream."""
+        stamps = self._candidate_stamps
+        if stamps and not 0.0 < t - stamps[-1] <= self.limits.max_stamp_jump:
+            stamps.clear()
+        stamps.append(t)
+        if len(stamps) < self.limits.reanchor_count:
+            return False
+        self.reanchors += 1
+        return True
+
+
+class FallbackMode(enum.IntEnum):
+    """What the controller commands for a given age of its last estimate (module docstring)."""
+
+    ACTIVE = 0      # a fresh estimate: normal control
+    HOLD = 1        # the last command, held
+    FEEDFORWARD = 2  # the setpoint's equilibrium torque only
+
+
+def fallback_mode(age: float, estimate_timeout: float, hold_timeout: float) -> FallbackMode:
+    """The :class:`FallbackMode` for an estimate ``age`` [s] (wall time since it arrived)."""
+    if age <= estimate_timeout:
+        return FallbackMode.ACTIVE
+    if age <= hold_timeout:
+        return FallbackMode.HOLD
+    return FallbackMode.FEEDFORWARD
+
+
+def fallback_torque(mode: FallbackMode, last_command: np.ndarray,
+                    feedforward: np.ndarray) -> np.ndarray:
+    """The torque [N m] of a stale tick: ``last_command`` (HOLD) or ``feedforward``."""
+    return np.array(last_command if mode is FallbackMode.HOLD else feedforward, dtype=float)
+
+
+def finite_command(u, limits, replacement) -> tuple[np.ndarray, bool]:
+    """``(u, True)`` if ``u`` is finite and within ``±limits``, else ``(replacement, False)``.
+
+    Parameters
+    ----------
+    u : array_like (2,)
+        Torque [N m] about to be published.
+    limits : array_like (2,)
+        Actuator limits ``|T_i| <= limits[i]`` [N m].
+    replacement : array_like (2,)
+        Finite torque within the limits, published instead of a bad ``u``.
+    """
+    values = np.asarray(u, dtype=float).reshape(-1)
+    bound = np.asarray(limits, dtype=float)
+    if values.shape == bound.shape and np.all(np.abs(values) <= bound):  # False for NaN
+        return values, True
+    return np.clip(np.nan_to_num(np.asarray(replacement, dtype=float)), -bound, bound), False
