@@ -15,6 +15,7 @@ sim_node:
       torque: [0.0, 0.0]  # external torque added to [T1, T2] after the limits (a matched input disturbance) [N*m]
       start: 0.0  # disturbance on from this simulated time [s]
       end: 0.0  # disturbance off from this simulated time [s]
+    max_command: 1000.0  # a command with a larger |T_i| is rejected as corrupt (up to it, commands are clipped to the torque limits); >= the torque limits [N*m]
     model:
       m1: 1.0  # mass of link 1 [kg]
       m2: 1.0  # mass of link 2 [kg]
@@ -38,6 +39,7 @@ sim_node:
     autostart: true  # start stepping at once (false: wait for the ~/start service) [-]
     end_time: 0.0  # stop stepping at this simulated time; 0: never [s]
     lockstep_resend_period: 0.2  # lockstep: re-send the last measurement while no command came [s]
+    realtime_warn_factor: 0.9  # real time: warn when the achieved real-time factor over a second falls below this [-]
     markers:
       enabled: true  # publish the robot as a MarkerArray on robot_markers [-]
       rate: 30.0  # marker arrays per second of simulated time [Hz]

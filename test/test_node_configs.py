@@ -57,6 +57,7 @@ def test_yaml_file_starts_the_node(executor, ros_context, node_name, module, cls
 
 @pytest.mark.parametrize('executable, name, value', [
     ('sim_node', 'step_size', '-1.0'), ('estimator_node', 'theta', '-2.0'),
+    ('sim_node', 'disturbance.torque', '[1e308, 0.0]'),
     ('controller_node', 'r', '0.0')])
 def test_bad_parameter_stops_the_executable_with_a_clear_message(domain_id, executable, name,
                                                                  value):
@@ -87,7 +88,11 @@ def test_executable_stops_cleanly_on_a_signal(domain_id, executable, stop_signal
     script = Path(sys.executable).parent / executable
     process = subprocess.Popen([str(script)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                text=True, env=dict(os.environ))
-    time.sleep(2.0)
+    # Its start-up log line: the node is constructed and spinning (no fixed sleep, which a loaded
+    # machine can outlast while the process still imports, before the handlers are installed).
+    first_line = process.stdout.readline()
+    assert '[INFO]' in first_line, first_line
+    time.sleep(0.5)   # busy for a while (not a timing assumption: any moment must work)
     process.send_signal(getattr(signal, stop_signal))
     output, _ = process.communicate(timeout=20)
     assert process.returncode == 0, output

@@ -50,3 +50,14 @@ def test_commands_are_clipped_and_bad_ones_rejected():
 def test_bad_config_names_the_field(field, value):
     with pytest.raises(SimConfigError, match=field):
         SimConfig(**{field: value})
+
+
+def test_a_step_that_would_give_a_non_finite_state_raises_and_keeps_the_state():
+    from brachiation_sim.simulator import PlantDivergedError
+    sim = Simulator(SimConfig(time_mode='lockstep'))
+    sim.state = np.array([1e308, 1e308, 0.0, 0.0, 0.0, 0.0])
+    before = sim.state.copy()
+    with pytest.raises(PlantDivergedError, match='non-finite'):
+        sim.step()
+    np.testing.assert_array_equal(sim.state, before)
+    assert sim.steps == 0

@@ -88,11 +88,16 @@ def _noisy_lockstep_run(executor, context):
     node = make_sim(executor, context, time_mode='lockstep', angle_noise_sigma=1e-3, seed=7)
     driver = Driver(executor, context)
     driver.connect()
-    start = len(driver.measured)
-    driver.lockstep(50, values=(1.0, -2.0))
-    assert spin_until(executor, lambda: len(driver.measured) >= start + 50)
-    result = [tuple(m.position) for m in driver.measured[start:start + 50]]
-    truth = [tuple(m.position) + tuple(m.velocity) for m in driver.truth[-50:]]
+    states = driver.lockstep(50, values=(1.0, -2.0))
+    # Keyed by stamp: the first measurement may be re-sent (lockstep_resend_period) any number of
+    # times before the first command, depending on the machine's load; a re-send is identical.
+    stamps = [(m.header.stamp.sec, m.header.stamp.nanosec) for m in states]
+    assert spin_until(executor, lambda: stamps[-1] in {
+        (m.header.stamp.sec, m.header.stamp.nanosec) for m in driver.measured})
+    by_stamp = {(m.header.stamp.sec, m.header.stamp.nanosec): tuple(m.position)
+                for m in driver.measured}
+    result = [by_stamp[stamp] for stamp in stamps]
+    truth = [tuple(m.position) + tuple(m.velocity) for m in states]
     executor.remove_node(node)
     executor.remove_node(driver.node)
     node.destroy_node()
@@ -129,7 +134,8 @@ def test_stale_command_falls_back_to_zero_torque(executor, ros_context):
     assert spin_until(executor, lambda: list(driver.truth[-1].effort) == [0.0, 0.0, 0.0])
 
 
-@pytest.mark.parametrize('bad', [[1.0], [1.0, 2.0, 3.0], [math.nan, 1.0], [1.0, math.inf], []])
+@pytest.mark.parametrize('bad', [[1.0], [1.0, 2.0, 3.0], [math.nan, 1.0], [1.0, math.inf], [],
+                                 [1e308, 0.0], [0.0, -1001.0]])
 def test_bad_commands_are_rejected_and_keep_the_torque(executor, ros_context, bad):
     node = make_sim(executor, ros_context, time_mode='lockstep')
     driver = Driver(executor, ros_context)
@@ -155,7 +161,10 @@ def test_yaml_file_starts_the_node(executor, ros_context):
 @pytest.mark.parametrize('name, value', [('step_size', -1.0), ('substeps', 0),
                                          ('initial_state', [0.0] * 5), ('model.m1', -1.0),
                                          ('time_mode', 'sometimes'), ('model.torque_limits', [1.0, 0.0]),
-                                         ('plant.mass_scale', [1.0, 0.0, 1.0])])
+                                         ('plant.mass_scale', [1.0, 0.0, 1.0]),
+                                         ('disturbance.torque', [1e308, 0.0]),
+                                         ('initial_state', [1e5, 0.0, 0.0, 0.0, 0.0, 0.0]),
+                                         ('disturbance.end', -1.0), ('max_command', 100.0)])
 def test_bad_parameters_stop_start_up(ros_context, name, value):
     with pytest.raises(NodeParameterError, match=name.split('.')[-1]):
         SimNode(context=ros_context, parameter_overrides=[Parameter(name, value=value)])

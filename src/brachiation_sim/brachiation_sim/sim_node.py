@@ -3,13 +3,18 @@
 Topics
 ------
 sub ``effort_controller/commands`` (std_msgs/Float64MultiArray): [T1, T2] N·m, the
-    JointGroupEffortController contract; clipped to the limits and held.
+    JointGroupEffortController contract; clipped to the limits and held. A command of the wrong
+    length, non-finite or beyond ``max_command`` is rejected (logged, rate-limited, counted in
+    ``/diagnostics`` as ``rejected_commands``); the held torque is kept.
 pub ``joint_states`` (sensor_msgs/JointState): joint1..joint3 positions only [rad] (velocity and
     effort empty), with optional Gaussian noise; stamped with simulated time.
 pub ``ground_truth/joint_states`` (sensor_msgs/JointState): true positions [rad], velocities
     [rad/s] and applied efforts [N·m] (joint3: 0). For evaluation only.
 pub ``/clock`` (rosgraph_msgs/Clock): simulated time.
-pub ``/diagnostics`` (diagnostic_msgs/DiagnosticArray): command health, once per second.
+pub ``/diagnostics`` (diagnostic_msgs/DiagnosticArray): command health and, in real time, the
+    achieved real-time factor (simulated over wall time while stepping), once per second; a factor
+    below ``realtime_warn_factor`` is also logged as a warning. A step that would give a
+    non-finite state stops the simulation (ERROR, logged): no non-finite number is published.
 pub ``robot_markers`` (visualization_msgs/MarkerArray): the robot in frame ``world``
     (:mod:`brachiation_sim.markers`), ``markers.rate`` times per second of simulated time
     (lockstep: on the step that reaches the next 1/rate; real time: on a wall timer of its own).
@@ -45,8 +50,8 @@ from brachiation_common.qos import LATCHED_QOS, LOOP_PUBLISHER_QOS, LOOP_QOS
 from brachiation_model.declaration import declared
 from brachiation_model.urdf import robot_urdf
 from brachiation_sim.markers import MarkerSampler
-from brachiation_sim.simulator import (JOINT_NAMES, RATE_SLICE, CommandError, SimConfig, Simulator,
-                                       TimeMode)
+from brachiation_sim.simulator import (JOINT_NAMES, RATE_SLICE, CommandError, PlantDivergedError,
+                                       SimConfig, Simulator, TimeMode)
 
 @dataclass(frozen=True)
 class SimNodeSettings:
@@ -63,6 +68,9 @@ class SimNodeSettings:
     lockstep_resend_period: float = declared(0.2, description='lockstep: re-send the last '
                                              'measurement while no command came', unit='s',
                                              low=0.01, high=10.0)
+    realtime_warn_factor: float = declared(0.9, description='real time: warn when the achieved '
+                                           'real-time factor over a second falls below this',
+                                           low=0.0, high=1.0)
     markers_enabled: bool = declared(True, description='publish the robot as a MarkerArray on '
                                      'robot_markers', ros_name='markers.enabled')
     markers_rate: float = declared(30.0, description='marker arrays per second of simulated time',
@@ -104,6 +112,10 @@ class SimNode(Node):
         self.running = settings.autostart
 
         self._last_command_wall: float | None = None
+        self._rtf_warn = settings.realtime_warn_factor
+        self._rtf_window: tuple | None = None  # (wall time, steps, stepped before) at its start
+        self.real_time_factor = float('nan')  # of the last complete window (real time)
+        self.diverged = ''
         self._stale = True
         self._awaiting_command = True
         # Preallocated messages, refilled every step (no message construction on the hot path).
@@ -159,7 +171,13 @@ class SimNode(Node):
                 self.get_logger().info(f'end time {self._end_time} s reached: stopped')
             self.running = False
             return
-        self.sim.step()
+        try:
+            self.sim.step()
+        except PlantDivergedError as error:
+            self.running = False
+            self.diverged = str(error)
+            self.get_logger().error(f'{error}: simulation stopped (reset to restart)')
+            return
         self._publish()
 
     def _realtime_step(self) -> None:
@@ -184,6 +202,9 @@ class SimNode(Node):
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         self.sim.reset()
+        if self.diverged:
+            self.diverged = ''
+            self.running = True
         if self._markers is not None:
             self._markers.reset()
         self._stale = True
@@ -240,15 +261,35 @@ class SimNode(Node):
         stamp = seconds_to_stamp(self._time_origin + self.sim.time)
         self._marker_pub.publish(self._markers.sample(self.sim.state[0::2], self.sim.time, stamp))
 
+    def _measure_real_time_factor(self) -> None:
+        """Real time: simulated over wall time since the last call, while the plant stepped."""
+        now, steps = self._now_wall(), self.sim.steps
+        window = self._rtf_window
+        stepping = window is not None and steps > window[1] and self.running
+        self._rtf_window = (now, steps, stepping)
+        if self.config.time_mode is not TimeMode.REALTIME or not (stepping and window[2]):
+            return   # not stepping the whole window (held on its stand, stopped, just released)
+        self.real_time_factor = (steps - window[1]) * self.config.step_size / (now - window[0])
+        if self.real_time_factor < self._rtf_warn:
+            self.get_logger().warning(
+                f'simulation runs at {self.real_time_factor:.2f} x real time (< '
+                f'{self._rtf_warn}): the machine cannot keep up with step_size '
+                f'{self.config.step_size} s', throttle_duration_sec=5.0)
+
     def _publish_diagnostics(self) -> None:
+        self._measure_real_time_factor()
         level = DiagnosticStatus.WARN if self._stale else DiagnosticStatus.OK
+        message = 'no fresh effort command: zero torque' if self._stale else 'running'
+        if self.diverged:
+            level, message = DiagnosticStatus.ERROR, f'stopped: {self.diverged}'
         status = DiagnosticStatus(
             level=level, name='brachiation_sim: plant', hardware_id='sim_node',
-            message='no fresh effort command: zero torque' if self._stale else 'running',
+            message=message,
             values=[KeyValue(key='sim_time_s', value=f'{self.sim.time:.6f}'),
                     KeyValue(key='applied_torque', value=str(self.sim.applied_torque.tolist())),
                     KeyValue(key='saturated', value=str(self.sim.saturated.tolist())),
-                    KeyValue(key='rejected_commands', value=str(self.sim.rejected_commands))])
+                    KeyValue(key='rejected_commands', value=str(self.sim.rejected_commands)),
+                    KeyValue(key='real_time_factor', value=f'{self.real_time_factor:.3f}')])
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()
         self._diag_pub.publish(array)

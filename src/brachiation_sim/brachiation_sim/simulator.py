@@ -28,7 +28,19 @@ class SimConfigError(ValueError):
 
 
 class CommandError(ValueError):
-    """An effort command that was rejected (wrong length, NaN/Inf); the applied torque is kept."""
+    """An effort command that was rejected (wrong length, NaN/Inf, beyond ``max_command``); the
+    applied torque is kept."""
+
+
+class PlantDivergedError(ArithmeticError):
+    """A step gave a non-finite state; the state is left at the last finite one."""
+
+
+MAX_ABS_STATE = 1e4
+"""Bound on every entry of ``initial_state`` [rad, rad/s]."""
+
+MAX_ABS_TORQUE = 1e4
+"""Bound on the disturbance torque and on ``max_command`` [N m]."""
 
 
 class TimeMode(str, enum.Enum):
@@ -67,7 +79,8 @@ class SimConfig:
     substeps: int = declared(1, description='RK4 sub-steps per step (zero-order hold)', low=1,
                              high=1000)
     initial_state: tuple = declared(_DEFAULT_X0, description='x(0) = [th1, th1_dot, th2, '
-                                    'th2_dot, th3, th3_dot]', unit='rad, rad/s', length=STATE_DIM)
+                                    'th2_dot, th3, th3_dot]', unit='rad, rad/s', length=STATE_DIM,
+                                    low=-MAX_ABS_STATE, high=MAX_ABS_STATE)
     command_timeout: float = declared(0.1, description='a command older than this is stale: the '
                                       'plant falls back to zero torque (real time)', unit='s',
                                       low=1e-4, high=60.0)
@@ -78,12 +91,17 @@ class SimConfig:
                          'sequence)', low=0, high=2**31 - 1)
     disturbance_torque: tuple = declared((0.0, 0.0), description='external torque added to [T1, '
                                          'T2] after the limits (a matched input disturbance)',
-                                         unit='N*m', length=INPUT_DIM,
-                                         ros_name='disturbance.torque')
+                                         unit='N*m', length=INPUT_DIM, low=-MAX_ABS_TORQUE,
+                                         high=MAX_ABS_TORQUE, ros_name='disturbance.torque')
     disturbance_start: float = declared(0.0, description='disturbance on from this simulated '
-                                        'time', unit='s', ros_name='disturbance.start')
+                                        'time', unit='s', low=0.0, high=1e9,
+                                        ros_name='disturbance.start')
     disturbance_end: float = declared(0.0, description='disturbance off from this simulated time',
-                                      unit='s', ros_name='disturbance.end')
+                                      unit='s', low=0.0, high=1e9, ros_name='disturbance.end')
+    max_command: float = declared(1000.0, description='a command with a larger |T_i| is '
+                                  'rejected as corrupt (up to it, commands are clipped to the '
+                                  'torque limits); >= the torque limits', unit='N*m', low=1.0,
+                                  high=MAX_ABS_TORQUE)
     model: RobotParams = declared(default_factory=RobotParams, description='the robot',
                                   ros_name='model')
     mass_scale: tuple = declared((1.0, 1.0, 1.0), description='true plant: factors on m1, m2, m3 '
@@ -113,6 +131,9 @@ class SimConfig:
         check_declared(self, lambda name, reason: SimConfigError(f'{name} {reason}'))
         if not isinstance(self.model, RobotParams):
             raise SimConfigError(f'model must be a RobotParams, got {type(self.model).__name__}')
+        if self.max_command < max(self.model.torque_limits):
+            raise SimConfigError(f'max_command must be >= the torque limits '
+                                 f'{self.model.torque_limits}, got {self.max_command}')
 
     @functools.cached_property
     def plant(self) -> RobotParams:
@@ -123,17 +144,19 @@ class SimConfig:
             raise SimConfigError(str(error)) from error
 
 
-def validate_command(values: Sequence[float]) -> np.ndarray:
+def validate_command(values: Sequence[float], max_command: float = math.inf) -> np.ndarray:
     """Return an effort command ``[T1, T2]`` as a float array, or raise :class:`CommandError`.
 
     A command must hold exactly 2 finite values (the JointGroupEffortController contract for the
-    two actuated joints).
+    two actuated joints) with ``|T_i| <= max_command`` [N m].
     """
     if len(values) != INPUT_DIM:
         raise CommandError(f'expected {INPUT_DIM} efforts [T1, T2], got {len(values)} values')
     command = np.array(values, dtype=float)
     if not np.all(np.isfinite(command)):
         raise CommandError(f'efforts must be finite, got {command.tolist()}')
+    if np.any(np.abs(command) > max_command):
+        raise CommandError(f'efforts beyond ±{max_command:g} N*m, got {command.tolist()}')
     return command
 
 
@@ -176,7 +199,7 @@ class Simulator:
             For a wrong-length or non-finite command; the held torque is then unchanged.
         """
         try:
-            command = validate_command(values)
+            command = validate_command(values, self.config.max_command)
         except CommandError:
             self.rejected_commands += 1
             raise
@@ -190,12 +213,21 @@ class Simulator:
         self.saturated = np.zeros(INPUT_DIM, dtype=bool)
 
     def step(self) -> np.ndarray:
-        """Integrate the plant over one ``step_size`` with the held torque; return the new state."""
+        """Integrate the plant over one ``step_size`` with the held torque; return the new state.
+
+        Raises
+        ------
+        PlantDivergedError
+            If the step gave a non-finite state (the state and time are left unchanged).
+        """
         torque = self.applied_torque
         if self.config.disturbance_start <= self.time < self.config.disturbance_end:
             torque = torque + self._disturbance
-        self.state = rk4_step(self.state, torque, self._dt, self.config.plant,
-                              self.config.substeps)
+        state = rk4_step(self.state, torque, self._dt, self.config.plant, self.config.substeps)
+        if not np.isfinite(state).all():
+            raise PlantDivergedError(f'the plant state became non-finite at t = {self.time} s '
+                                     f'from {self.state.tolist()} with torque {torque.tolist()}')
+        self.state = state
         self.steps += 1
         return self.state
 
@@ -207,5 +239,6 @@ class Simulator:
         return angles
 
 
-__all__ = ['ANGLE_SLICE', 'RATE_SLICE', 'CommandError', 'JOINT_NAMES', 'SimConfig',
+__all__ = ['ANGLE_SLICE', 'RATE_SLICE', 'CommandError', 'JOINT_NAMES', 'PlantDivergedError',
+           'SimConfig',
            'SimConfigError', 'Simulator', 'TimeMode', 'validate_command']
