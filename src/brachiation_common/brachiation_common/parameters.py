@@ -176,7 +176,19 @@ def config_from_values(config_cls: type[ConfigT], values: dict[str, Any], prefix
     try:
         return declaration.config_from_values(config_cls, values, prefix, **fixed)
     except (ValueError, TypeError) as error:
-        raise NodeParameterError(f'{prefix}{error}' if prefix else str(error)) from error
+        text = f'{prefix}{error}' if prefix else str(error)
+        raise NodeParameterError(_with_parameter_name(config_cls, text)) from error
+
+
+def _with_parameter_name(config_cls: type, text: str) -> str:
+    """``text`` (which starts with a field name) prefixed with the parameter's name when the two
+    differ (``disturbance_torque`` is set as ``disturbance.torque``): the user typed the latter."""
+    for field, decl in declared_fields(config_cls):
+        ros_name = decl.ros_name or field.name
+        if ros_name != field.name and text.startswith(field.name) \
+                and not dataclasses.is_dataclass(_field_default(field)):
+            return f'parameter {ros_name!r}: {text}'
+    return text
 
 
 def float_list(values: dict[str, Any], name: str, length: int) -> tuple[float, ...]:
