@@ -1,33 +1,127 @@
-"""The ``main()`` every node executable shares: init, construct, spin, clean shutdown."""
+"""The ``main()`` every node executable shares: help, params-file checks, init, construct, spin,
+clean shutdown.
+
+Before anything starts, the command line is checked:
+
+- ``-h``/``--help`` (before ``--ros-args``) prints the node's parameters from their declarations
+  (name, default, unit, description) and exits 0;
+- a ``--params-file`` that is missing or not valid YAML is a one-line error, exit code 2;
+- a params file with no section for this node (``<name>:``, ``/<name>:`` or ``/**:``; the name
+  after a ``-r __node:=`` remap) is reported on stderr: none of its values would be applied.
+"""
 from __future__ import annotations
 
 import signal
 import sys
-from typing import Callable
+from pathlib import Path
+from typing import Callable, Sequence
 
 import rclpy
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from brachiation_common.executors import make_executor
-from brachiation_common.parameters import NodeParameterError
+from brachiation_common.parameters import NodeParameterError, ParameterSpec
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 SPIN_PERIOD = 0.1  # s: the longest a stop request waits for the executor to return
 
 
-def run_node(make_node: Callable[[], Node], name: str, args: list[str] | None = None) -> int:
+EXIT_USAGE = 2
+
+
+class CommandLineError(ValueError):
+    """A node's command line that cannot be run (a missing or broken params file)."""
+
+
+def help_text(name: str, summary: str, specs: Sequence[ParameterSpec]) -> str:
+    """The ``--help`` of a node: usage, ``summary`` and one entry per declared parameter."""
+    lines = [f'usage: {name} [-h] [--ros-args [-p NAME:=VALUE] [--params-file FILE] ...]', '',
+             summary.strip(), '', 'parameters (NAME (default) description [unit]):']
+    for spec in specs:
+        lines.append(f'  {spec.name} ({spec.default!r})')
+        lines.append(f'      {spec.description}')
+    return '\n'.join(lines)
+
+
+def _ros_arguments(argv: Sequence[str]) -> list[str]:
+    return list(argv[argv.index('--ros-args') + 1:]) if '--ros-args' in argv else []
+
+
+def check_params_files(argv: Sequence[str], name: str) -> list[str]:
+    """Check every ``--params-file`` of ``argv``; return warnings (no section for the node).
+
+    Raises
+    ------
+    CommandLineError
+        A params file that is missing, unreadable or not a YAML mapping.
+    """
+    import yaml   # only on this path: a node without params files does not need it
+
+    ros_args = _ros_arguments(argv)
+    node_name = name
+    for i, arg in enumerate(ros_args):
+        value = ros_args[i + 1] if arg in ('-r', '--remap') and i + 1 < len(ros_args) else arg
+        if value.startswith('__node:='):
+            node_name = value.split(':=', 1)[1]
+    warnings = []
+    for i, arg in enumerate(ros_args):
+        if arg != '--params-file':
+            continue
+        if i + 1 >= len(ros_args):
+            raise CommandLineError('--params-file needs a file name')
+        path = Path(ros_args[i + 1])
+        try:
+            content = yaml.safe_load(path.read_text())
+        except OSError as error:
+            raise CommandLineError(f'params file {path}: {error.strerror or error}') from None
+        except yaml.YAMLError as error:
+            where = getattr(error, 'problem_mark', None)
+            line = f' (line {where.line + 1})' if where is not None else ''
+            raise CommandLineError(f'params file {path}: not valid YAML{line}: '
+                                   f'{getattr(error, "problem", None) or error}') from None
+        if not isinstance(content, dict):
+            raise CommandLineError(f'params file {path}: expected a mapping '
+                                   '"<node_name>: ros__parameters: ...", got '
+                                   f'{type(content).__name__}')
+        sections = [str(key) for key in content]
+        if not any(key.lstrip('/').split('/')[-1] in (node_name, '**') or key == '/**'
+                   for key in sections):
+            warnings.append(f'params file {path} has no section for node {node_name!r} '
+                            f'(sections: {sections}); none of its values are applied')
+    return warnings
+
+
+def run_node(make_node: Callable[[], Node], name: str, args: list[str] | None = None,
+             parameter_specs: Sequence[ParameterSpec] = (), summary: str = '') -> int:
     """Run one node until Ctrl-C / SIGTERM / shutdown; return the process exit code.
 
-    A :class:`NodeParameterError` raised while constructing the node (a bad parameter) is printed
-    as ``<name>: bad parameter: …`` and gives exit code 2; a clean stop gives 0.
+    ``-h``/``--help`` prints :func:`help_text` (``summary``, ``parameter_specs``) and returns 0. A
+    missing or broken params file, or one rcl cannot parse, is printed as one line
+    ``<name>: …`` with exit code 2 (see the module docstring). A :class:`NodeParameterError`
+    raised while constructing the node (a bad parameter) is printed as
+    ``<name>: bad parameter: …`` and gives exit code 2; a clean stop gives 0.
 
     rclpy's own signal handler shuts the context down asynchronously, which can cut a callback
     short in the middle of a publish or take (and end the process with a traceback). Here a
     signal only sets a flag; the executor finishes the callback it is in, and the node and the
     context are shut down in order.
     """
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    argv = list(sys.argv if args is None else args)
+    own = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
+    if '-h' in own or '--help' in own:
+        print(help_text(name, summary, parameter_specs))
+        return 0
+    try:
+        for warning in check_params_files(argv, name):
+            print(f'{name}: warning: {warning}', file=sys.stderr)
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    except CommandLineError as error:
+        print(f'{name}: {error}', file=sys.stderr)
+        return EXIT_USAGE
+    except RuntimeError as error:   # rclpy's RCLError: arguments rcl cannot parse
+        print(f'{name}: bad arguments: {str(error).splitlines()[0]}', file=sys.stderr)
+        return EXIT_USAGE
     stop_requested = []
     for sig in STOP_SIGNALS:
         signal.signal(sig, lambda *_: stop_requested.append(True))
@@ -36,7 +130,7 @@ def run_node(make_node: Callable[[], Node], name: str, args: list[str] | None = 
     except NodeParameterError as error:
         print(f'{name}: bad parameter: {error}', file=sys.stderr)
         rclpy.try_shutdown()
-        return 2
+        return EXIT_USAGE
     executor = make_executor()  # EventsExecutor: no wait set rebuilt per message (see its module)
     executor.add_node(node)
     try:

@@ -346,7 +346,7 @@ class ControllerNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``controller_node`` (``ros2 run brachiation_control controller_node``)."""
-    return run_node(ControllerNode, 'controller_node', args)
+    return run_node(ControllerNode, 'controller_node', args, PARAMETER_SPECS, __doc__)
 
 
 if __name__ == '__main__':

@@ -199,7 +199,7 @@ class EstimatorNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``estimator_node`` (``ros2 run brachiation_estimator estimator_node``)."""
-    return run_node(EstimatorNode, 'estimator_node', args)
+    return run_node(EstimatorNode, 'estimator_node', args, PARAMETER_SPECS, __doc__)
 
 
 if __name__ == '__main__':

@@ -80,7 +80,7 @@ class SetpointPlayer(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``setpoint_player``."""
-    return run_node(SetpointPlayer, 'setpoint_player', args)
+    return run_node(SetpointPlayer, 'setpoint_player', args, PARAMETER_SPECS, __doc__)
 
 
 if __name__ == '__main__':

@@ -302,7 +302,7 @@ class SimNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``sim_node`` (``ros2 run brachiation_sim sim_node``)."""
-    return run_node(SimNode, 'sim_node', args)
+    return run_node(SimNode, 'sim_node', args, PARAMETER_SPECS, __doc__)
 
 
 if __name__ == '__main__':
