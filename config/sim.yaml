@@ -16,6 +16,7 @@ sim_node:
       start: 0.0  # disturbance on from this simulated time [s]
       end: 0.0  # disturbance off from this simulated time [s]
       pulses: [0.0]  # Gaussian torque pulses, a flat list of [joint (1|2), centre, width (std. dev.), amplitude] per pulse, added after the limits; [0.0]: none [-, s, s, N*m]
+    max_command: 1000.0  # a command with a larger |T_i| is rejected as corrupt (up to it, commands are clipped to the torque limits); >= the torque limits [N*m]
     model:
       m1: 1.0  # mass of link 1 [kg]
       m2: 1.0  # mass of link 2 [kg]
@@ -48,6 +49,7 @@ sim_node:
     autostart: true  # start stepping at once (false: wait for the ~/start service) [-]
     end_time: 0.0  # stop stepping at this simulated time; 0: never [s]
     lockstep_resend_period: 0.2  # lockstep: re-send the last measurement while no command came [s]
+    realtime_warn_factor: 0.9  # real time: warn when the achieved real-time factor over a second falls below this [-]
     markers:
       enabled: true  # publish the robot as a MarkerArray on robot_markers [-]
       rate: 30.0  # marker arrays per second of simulated time [Hz]
