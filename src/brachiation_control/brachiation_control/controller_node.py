@@ -179,9 +179,6 @@ class ControllerNode(Node):
         # Preallocated messages of an active tick, refilled in place (see status_msg).
         self._command = Float64MultiArray()
         self._status = ControllerStatus()
-        self._idle_command = Float64MultiArray()
-        self._idle_status = ControllerStatus(mode=ControllerStatus.MODE_IDLE,
-                                             controller_type=self._type, effort=[0.0, 0.0])
         if settings.estimate_input == 'state_estimate':
             self.create_subscription(StateEstimate, topics.STATE_ESTIMATE, self._on_estimate, LOOP_QOS)
         else:
@@ -316,7 +313,7 @@ class ControllerNode(Node):
                             self.rejected_messages)
         if not finite:
             status.effort = u.tolist()
-        set_stamp(status.header.stamp, max(self._estimate_stamp, 0.0))
+        self._set_status_stamp(status)
         self._status_pub.publish(status)
 
     def _set_status_stamp(self, status: ControllerStatus) -> None:
@@ -345,7 +342,7 @@ class ControllerNode(Node):
         status = ControllerStatus(mode=mode, controller_type=self._type, tick=self.ticks,
                                   rejected_inputs=self.rejected_messages,
                                   effort=[float(v) for v in effort], message=message)
-        status.header.stamp = self._stamp()
+        self._set_status_stamp(status)
         self._status_pub.publish(status)
 
 
