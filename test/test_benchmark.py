@@ -139,7 +139,7 @@ def test_a_users_controller_plugs_in_through_the_factory_entry_point(tmp_path):
     from brachiation_benchmark.evaluate import run_case
 
     case = spec.Case('delay', 'delay', 0.0, 0, 'offset', 'mine', 'hinf',
-                     controller_factory='brachiation_control.controller_base:make_controller',
+                     controller_factory='brachiation_control.controller_factory:make_controller',
                      duration=0.3)
     ours = dataclasses.replace(case, controller='ours', controller_factory='')
     assert _without_wall_time([run_case(case.as_dict())]) == \

@@ -298,7 +298,7 @@ def test_max_angle_error_scales_the_angle_error_exactly_at_the_limit(ratio):
     max_angle_error (direction kept), rate errors untouched."""
     e_max = 0.05
     cfg = ControllerConfig(max_angle_error=e_max, integral_gain=(0.0, 0.0),
-                           torque_limits=(1e6, 1e6))
+                           model=RobotParams(torque_limits=(1e6, 1e6)))
     ctrl = HInfinityController(cfg)
     ctrl.set_setpoint(PAPER_1)
     out = ctrl.compute(_angle_error_state(PAPER_1, ratio * e_max))
@@ -319,7 +319,7 @@ def test_max_angle_error_scales_the_angle_error_exactly_at_the_limit(ratio):
                                                 ((20.0, 300.0), (0,)), ((20.0, 5.0), (0, 1))])
 def test_integral_is_frozen_while_any_torque_saturates(limits, saturating):
     """Anti-windup: K_I z does not move on a tick where either joint's torque was clipped."""
-    ctrl = HInfinityController(ControllerConfig(torque_limits=limits))
+    ctrl = HInfinityController(ControllerConfig(model=RobotParams(torque_limits=limits)))
     ctrl.set_setpoint(PAPER_1)
     near = _x(np.add(PAPER_1, [0.01, -0.01, 0.0]))      # inside max_angle_error
     for _ in range(5):
