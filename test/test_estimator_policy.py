@@ -168,7 +168,7 @@ def _state(estimator):
     return estimator.filter.x.copy(), estimator.filter.P.copy(), estimator.last_stamp
 
 
-@pytest.mark.parametrize('bad', [1e306, -1e306, 1000.0, 100.5])
+@pytest.mark.parametrize('bad', [1e306, -1e306, 1e200, 1.5e5])
 def test_out_of_range_angles_are_rejected_without_changing_anything(bad):
     estimator, xs = _running()
     before = _state(estimator)
@@ -185,16 +185,29 @@ def test_out_of_range_angles_are_rejected_without_changing_anything(bad):
     assert np.abs(step.x[1::2] - xs[51, 1::2]).max() < 0.05
 
 
-def test_a_wild_glitch_is_gated_and_leaves_the_estimate_alone():
+@pytest.mark.parametrize('glitch', [0.3, -1000.0])       # 0.3 rad in 1 ms is not physical either
+def test_a_wild_glitch_is_gated_and_leaves_the_estimate_alone(glitch):
     estimator, xs = _running()
     before = _state(estimator)
-    y = xs[50, 0::2] + [0.0, 0.3, 0.0]                   # 0.3 rad in 1 ms: not physical
+    y = xs[50, 0::2] + [0.0, glitch, 0.0]
     step = estimator.advance(50 * DT, y, U_HOLD)
     assert step.rejected is RejectReason.INNOVATION_GATE
     assert step.distance > estimator.config.gate
-    np.testing.assert_allclose(step.innovation[1], 0.3, atol=0.01)
+    np.testing.assert_allclose(step.innovation[1], glitch, atol=0.01)
     _unchanged(estimator, before)
-    assert estimator.advance(51 * DT, xs[51, 0::2], U_HOLD).health == FilterHealth.OK
+    step = estimator.advance(51 * DT, xs[51, 0::2], U_HOLD)
+    assert step.health == FilterHealth.OK and np.abs(step.x[1::2]).max() < 5.0
+
+
+def test_a_robot_that_has_wound_up_many_turns_is_still_tracked():
+    """Unwrapped angles of a link that spun 100 turns are valid (the model is 2 pi-periodic)."""
+    turns = 2.0 * math.pi * np.array([100.0, -100.0, 300.0])
+    xs = _trajectory(200)
+    estimator = StateEstimator()
+    for k in range(200):
+        step = estimator.advance(k * DT, xs[k, 0::2] + turns, U_HOLD)
+        assert step.accepted and step.health == FilterHealth.OK, (k, step.event)
+    np.testing.assert_allclose(step.x[1::2], xs[-1, 1::2], atol=1e-3)
 
 
 def test_consecutive_gated_measurements_restart_the_filter():

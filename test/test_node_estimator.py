@@ -165,14 +165,14 @@ def test_long_measurement_gap_restarts_the_filter(executor, ros_context):
 
 
 def test_hostile_measurements_are_refused_and_the_real_stream_goes_on(executor, ros_context):
-    """1e306 rad, 1000 rad and a stamp years ahead: none is adopted, control is not lost."""
+    """1e306 rad, a 1000 rad glitch and a stamp years ahead: none is adopted, control goes on."""
     estimator, peer = _started(executor, ros_context)
     _measure(peer, 0.002, [1e306, SETPOINT_1[1], SETPOINT_1[2]])
     _measure(peer, 0.003, [SETPOINT_1[0], 1000.0, SETPOINT_1[2]])
     assert spin_until(executor, lambda: len(peer.estimates) == 3), 'rejections not reported'
-    for estimate in peer.estimates[1:]:
+    for estimate, reason in zip(peer.estimates[1:], ('out of range', 'innovation gate')):
         assert estimate.health == StateEstimate.HEALTH_NO_MEASUREMENT and not estimate.healthy
-        assert 'out of range' in estimate.message
+        assert reason in estimate.message, estimate.message
         np.testing.assert_allclose(estimate.position, SETPOINT_1, atol=1e-3)
     _measure(peer, 0.004 + 3.0e8, SETPOINT_1)           # ~10 years ahead: ignored
     _measure(peer, 0.004, SETPOINT_1)

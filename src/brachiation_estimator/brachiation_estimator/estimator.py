@@ -11,7 +11,7 @@ to a measurement ``y`` stamped ``t`` (``t_last``: stamp of the last accepted mea
    ``reanchor_count`` such measurements in a row are valid and consistent with each other
    (increasing stamps, gaps of at most ``max_gap``), the stream really jumped (e.g. a simulator
    reset): the filter **re-anchors**, i.e. restarts at the last of them.
-3. **Value** ``|y_i| > max_abs_angle`` (e.g. 1e306 or 1000 rad, a corrupted message): rejected.
+3. **Value** ``|y_i| > max_abs_angle`` (e.g. 1e306 rad, a corrupted message): rejected.
    ``y = None`` or NaN/inf entries are a *missing* measurement (the sensor's "no value"): the
    estimate is predicted to ``t``, without update (``NO_MEASUREMENT``).
 4. **Start**: the first measurement (after construction or :meth:`~StateEstimator.reset`) starts
@@ -84,10 +84,14 @@ class EstimatorConfig:
         A measurement stamped more than this after the last accepted one is rejected (a wild
         stamp), not adopted [s], ``>= max_gap``. Default 10 s.
     max_abs_angle : float
-        Physical range of a measured or estimated angle, ``|theta_i| <= max_abs_angle`` [rad].
-        Default 100 rad: the angles are not wrapped, and 100 rad (16 turns) is far beyond what
-        the robot does in any experiment (``|theta| < 2 pi``) while any corrupted value that
-        would break the model's trigonometry or precision (1e306, 1e3 rad) is refused.
+        Range of a measured or estimated angle, ``|theta_i| <= max_abs_angle`` [rad]. Default
+        1e5 rad. The angles are not wrapped: a link that spins keeps adding 2 pi per turn, and
+        a robot that lost control in a real-time run reached -586 rad (test_standalone_nodes on
+        a machine at load 15), so a tight bound such as 100 rad would lock the estimator out of
+        a physically valid stream for good. 1e5 rad is more than a link turning at
+        ``max_abs_rate`` can wind up in three minutes, costs nothing in precision (the ulp at
+        1e5 is 1.5e-11 rad, far below the noise) and refuses the values that break the model
+        (1e306, 1e200). A glitch that is merely large (1000 rad) is the innovation gate's job.
     max_abs_rate : float
         Physical range of an estimated rate [rad/s]; an estimate beyond it is a divergence.
         Default 500 rad/s (80 turns/s; the experiments stay below 20 rad/s).
@@ -113,7 +117,7 @@ class EstimatorConfig:
     rate: float = 1000.0
     max_gap: float = 1.0
     max_stamp_jump: float = 10.0
-    max_abs_angle: float = 100.0
+    max_abs_angle: float = 1.0e5
     max_abs_rate: float = 500.0
     gate: float = 50.0
     gate_reset_count: int = 5
