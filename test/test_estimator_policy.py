@@ -185,7 +185,7 @@ def test_out_of_range_angles_are_rejected_without_changing_anything(bad):
     assert np.abs(step.x[1::2] - xs[51, 1::2]).max() < 0.05
 
 
-@pytest.mark.parametrize('glitch', [0.3, -1000.0])       # 0.3 rad in 1 ms is not physical either
+@pytest.mark.parametrize('glitch', [3.0, -1000.0])       # 3 rad in 1 ms is not physical either
 def test_a_wild_glitch_is_gated_and_leaves_the_estimate_alone(glitch):
     estimator, xs = _running()
     before = _state(estimator)
@@ -213,7 +213,7 @@ def test_a_robot_that_has_wound_up_many_turns_is_still_tracked():
 def test_consecutive_gated_measurements_restart_the_filter():
     estimator, xs = _running()
     count = estimator.config.gate_reset_count
-    moved = xs[50:50 + count, 0::2] + 0.5                # the robot really is somewhere else
+    moved = xs[50:50 + count, 0::2] + 3.0                # the robot really is somewhere else
     for k in range(count - 1):
         assert estimator.advance((50 + k) * DT, moved[k], U_HOLD).rejected is \
             RejectReason.INNOVATION_GATE
@@ -231,7 +231,7 @@ def test_a_gate_rejection_streak_is_broken_by_a_good_measurement():
     k = 50
     for _ in range(3):
         for _ in range(count - 1):
-            assert estimator.advance(k * DT, xs[k, 0::2] + 0.5, U_HOLD).accepted is False
+            assert estimator.advance(k * DT, xs[k, 0::2] + 3.0, U_HOLD).accepted is False
             k += 1
         assert estimator.advance(k * DT, xs[k, 0::2], U_HOLD).event is StepEvent.UPDATED
         k += 1
@@ -337,7 +337,7 @@ def test_hostile_stream_never_yields_non_finite_or_healthy_garbage():
         if kind == 0:
             y[rng.integers(3)] = rng.choice([math.nan, math.inf, 1e306, -1e3, 1e200])
         elif kind == 1:
-            y += rng.normal(0.0, 0.5, 3)
+            y += rng.normal(0.0, 20.0, 3)                # glitches of several rad
         elif kind == 2:
             t = rng.choice([t + 1e9, t - 5.0, t + 20.0, t])
         step = estimator.advance(t, y, U_HOLD)
@@ -358,5 +358,32 @@ def test_bad_safety_config_names_the_field(field, value):
 
 def test_no_gate_accepts_glitches():
     estimator, xs = _running(config=EstimatorConfig(gate=math.inf))
-    step = estimator.advance(50 * DT, xs[50, 0::2] + 0.3, U_HOLD)
+    step = estimator.advance(50 * DT, xs[50, 0::2] + 3.0, U_HOLD)
     assert step.event is StepEvent.UPDATED
+
+
+def _run_with_a_dead_actuator(config):
+    """PD on the estimate from setpoint 1; for 300 ms the plant gets zero torque (a stale command
+    zeroed by the actuator) while the estimator believes the commanded one. Returns the events."""
+    estimator = StateEstimator(config)
+    x = np.zeros(6)
+    x[0::2] = SETPOINT_1
+    events = []
+    u = U_HOLD
+    for k in range(1500):
+        step = estimator.advance(k * DT, x[0::2], u)
+        events.append(step.event)
+        u = np.clip(U_HOLD + 40.0 * (SETPOINT_1[:2] - step.x[[0, 2]]) - 10.0 * step.x[[1, 3]],
+                    [-200.0, -300.0], [200.0, 300.0])
+        applied = np.zeros(2) if 1000 <= k < 1300 else u
+        x = rk4_step(x, applied, DT, RobotParams(), substeps=4)
+    return events
+
+
+def test_an_unknown_torque_is_a_model_error_not_an_outlier():
+    """The innovations of a dead actuator reach d of about 28: the default gate uses them all
+    (a tight gate would reject the true robot and restart over and over)."""
+    events = _run_with_a_dead_actuator(EstimatorConfig())
+    assert set(events[1:]) == {StepEvent.UPDATED}
+    tight = _run_with_a_dead_actuator(EstimatorConfig(gate=10.0))
+    assert StepEvent.REJECTED in tight

@@ -96,10 +96,17 @@ class EstimatorConfig:
         Physical range of an estimated rate [rad/s]; an estimate beyond it is a divergence.
         Default 500 rad/s (80 turns/s; the experiments stay below 20 rad/s).
     gate : float
-        Innovation gate on the Mahalanobis distance ``d`` [-] (``inf``: no gate). Default 50:
-        along closed-loop runs ``d`` stays below 4.6 at the configured noise (sigma = 1e-3 rad),
-        below 9.2 at twice that noise and with a +30 % mass/inertia mismatch
-        (docs/estimator.md), while a 0.1 rad glitch gives ``d`` of about 70.
+        Innovation gate on the Mahalanobis distance ``d`` [-] (``inf``: no gate). Default 1000.
+        The gate must pass model errors the filter cannot see, or it locks the estimator out of
+        a robot that really moves: along closed-loop runs ``d`` stays below 4.6 at the
+        configured noise (sigma = 1e-3 rad) and below 9.2 at twice that noise or with a +30 %
+        mass/inertia mismatch; 100 N m of torque the estimator does not know about gives up to
+        11, and a dead actuator under PD (the simulator zeroes a stale command after 0.1 s)
+        about 28. A gate of 50 rejected and restarted over and over in the real-time loop of
+        test_standalone_nodes on a loaded machine (stale commands, lost samples). With the
+        default tuning ``sqrt(C P C^T + R)`` is about 1.4e-3 rad, so 1000 rejects a jump of
+        more than ~1.4 rad between two 1 kHz samples (1400 rad/s): a corrupted value (1000 rad),
+        not a motion.
     gate_reset_count : int
         This many gated measurements in a row restart the filter at the measurement. Default 5.
     reanchor_count : int
@@ -119,7 +126,7 @@ class EstimatorConfig:
     max_stamp_jump: float = 10.0
     max_abs_angle: float = 1.0e5
     max_abs_rate: float = 500.0
-    gate: float = 50.0
+    gate: float = 1000.0
     gate_reset_count: int = 5
     reanchor_count: int = 5
 
