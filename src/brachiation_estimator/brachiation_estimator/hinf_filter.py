@@ -795,7 +795,8 @@ class HInfinityKalmanFilter:
         innovation = y - x[self._measured]                           # rad
         distance = math.nan
         # S = C P^- C^T + R >= R, so d^2 <= |nu|^2 / lambda_min(R): the exact distance is only
-        # needed when that cheap bound exceeds the gate (rarely: |nu| > 0.05 rad by default)
+        # needed when that cheap bound exceeds the gate (|nu| > gate sqrt(lambda_min(R)): 1 rad
+        # with the defaults)
         if gate < math.inf and (innovation @ innovation) * self._R_inv_norm > gate * gate:
             distance = _mahalanobis(L[self._measured], self._R, innovation)
             if not distance <= gate:
