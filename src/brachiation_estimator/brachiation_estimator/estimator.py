@@ -11,7 +11,7 @@ to a measurement ``y`` stamped ``t`` (``t_last``: stamp of the last accepted mea
    ``reanchor_count`` such measurements in a row are valid and consistent with each other
    (increasing stamps, gaps of at most ``max_gap``), the stream really jumped (e.g. a simulator
    reset): the filter **re-anchors**, i.e. restarts at the last of them.
-3. **Value** ``|y_i| > max_abs_angle`` (e.g. 1e306 or 1000 rad, a corrupted message): rejected.
+3. **Value** ``|y_i| > max_abs_angle`` (e.g. 1e306 rad, a corrupted message): rejected.
    ``y = None`` or NaN/inf entries are a *missing* measurement (the sensor's "no value"): the
    estimate is predicted to ``t``, without update (``NO_MEASUREMENT``).
 4. **Start**: the first measurement (after construction or :meth:`~StateEstimator.reset`) starts
@@ -84,18 +84,29 @@ class EstimatorConfig:
         A measurement stamped more than this after the last accepted one is rejected (a wild
         stamp), not adopted [s], ``>= max_gap``. Default 10 s.
     max_abs_angle : float
-        Physical range of a measured or estimated angle, ``|theta_i| <= max_abs_angle`` [rad].
-        Default 100 rad: the angles are not wrapped, and 100 rad (16 turns) is far beyond what
-        the robot does in any experiment (``|theta| < 2 pi``) while any corrupted value that
-        would break the model's trigonometry or precision (1e306, 1e3 rad) is refused.
+        Range of a measured or estimated angle, ``|theta_i| <= max_abs_angle`` [rad]. Default
+        1e5 rad. The angles are not wrapped: a link that spins keeps adding 2 pi per turn, and
+        a robot that lost control in a real-time run reached -586 rad (test_standalone_nodes on
+        a machine at load 15), so a tight bound such as 100 rad would lock the estimator out of
+        a physically valid stream for good. 1e5 rad is more than a link turning at
+        ``max_abs_rate`` can wind up in three minutes, costs nothing in precision (the ulp at
+        1e5 is 1.5e-11 rad, far below the noise) and refuses the values that break the model
+        (1e306, 1e200). A glitch that is merely large (1000 rad) is the innovation gate's job.
     max_abs_rate : float
         Physical range of an estimated rate [rad/s]; an estimate beyond it is a divergence.
         Default 500 rad/s (80 turns/s; the experiments stay below 20 rad/s).
     gate : float
-        Innovation gate on the Mahalanobis distance ``d`` [-] (``0``: no gate). Default 50:
-        along closed-loop runs ``d`` stays below 4.6 at the configured noise (sigma = 1e-3 rad),
-        below 9.2 at twice that noise and with a +30 % mass/inertia mismatch
-        (docs/estimator.md), while a 0.1 rad glitch gives ``d`` of about 70.
+        Innovation gate on the Mahalanobis distance ``d`` [-] (``0``: no gate). Default 1000.
+        The gate must pass model errors the filter cannot see, or it locks the estimator out of
+        a robot that really moves: along closed-loop runs ``d`` stays below 4.6 at the
+        configured noise (sigma = 1e-3 rad) and below 9.2 at twice that noise or with a +30 %
+        mass/inertia mismatch; 100 N m of torque the estimator does not know about gives up to
+        11, and a dead actuator under PD (the simulator zeroes a stale command after 0.1 s)
+        about 28. A gate of 50 rejected and restarted over and over in the real-time loop of
+        test_standalone_nodes on a loaded machine (stale commands, lost samples). With the
+        default tuning ``sqrt(C P C^T + R)`` is about 1.4e-3 rad, so 1000 rejects a jump of
+        more than ~1.4 rad between two 1 kHz samples (1400 rad/s): a corrupted value (1000 rad),
+        not a motion.
     gate_reset_count : int
         This many gated measurements in a row restart the filter at the measurement. Default 5.
     reanchor_count : int
@@ -119,13 +130,13 @@ class EstimatorConfig:
     max_stamp_jump: float = declared(10.0, description='a measurement stamped further ahead of '
                                      'the last accepted one is refused (a wild stamp)',
                                      unit='s', low=1e-3, high=1e6)
-    max_abs_angle: float = declared(100.0, description='physical range |theta_i| of a measured '
-                                    'or estimated angle', unit='rad', low=0.0,
-                                    exclusive_low=True, high=1e4)
+    max_abs_angle: float = declared(1.0e5, description='physical range |theta_i| of a measured '
+                                    'or estimated angle (unwrapped)', unit='rad', low=0.0,
+                                    exclusive_low=True, high=1e9)
     max_abs_rate: float = declared(500.0, description='physical range of an estimated rate; '
                                    'beyond it the estimate has diverged', unit='rad/s', low=0.0,
                                    exclusive_low=True, high=1e6)
-    gate: float = declared(50.0, description='innovation gate on the Mahalanobis distance of '
+    gate: float = declared(1000.0, description='innovation gate on the Mahalanobis distance of '
                            'the innovation; 0: no gate', low=0.0, high=1e9)
     gate_reset_count: int = declared(5, description='this many gated measurements in a row '
                                      'restart the filter at the measurement', low=1, high=10000)
