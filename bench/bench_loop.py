@@ -145,7 +145,7 @@ def _cpu_seconds(pid: int) -> float:
 
 def realtime_trial(rate: float, window: float, settle: float) -> dict:
     """Three node processes + brachiation-record at a controller rate of ``rate`` Hz."""
-    from brachiation_experiments.bagio import read_messages
+    from brachiation_experiments.bagio import typestore
 
     env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN_ID))
     config = REPO / 'config'
@@ -190,9 +190,25 @@ def realtime_trial(rate: float, window: float, settle: float) -> dict:
                 log.close()
         cpu = {name: 100.0 * (cpu1[name] - cpu0[name]) / (wall1 - wall0) for name in procs}
 
+        undecodable = []
+
         def in_window(topic):
-            return [(t * 1e-9, m) for _, t, m in read_messages(bag, [topic])
-                    if wall0 <= t * 1e-9 <= wall1]
+            """(receive time, message) in the window; a message rosbags cannot decode is counted
+            (seen once at 500 Hz on a machine at load ~18, not reproduced) instead of ending
+            the benchmark."""
+            from rosbags.rosbag2 import Reader
+
+            store = typestore()
+            found = []
+            with Reader(bag) as reader:
+                connections = [c for c in reader.connections if c.topic == '/' + topic]
+                for connection, t, raw in reader.messages(connections=connections):
+                    if wall0 <= t * 1e-9 <= wall1:
+                        try:
+                            found.append((t * 1e-9, store.deserialize_cdr(raw, connection.msgtype)))
+                        except Exception:  # rosbags raises several types for a bad message
+                            undecodable.append(topic)
+            return found
 
         status = in_window('controller_status')
         truth = in_window('ground_truth/joint_states')
@@ -218,6 +234,7 @@ def realtime_trial(rate: float, window: float, settle: float) -> dict:
         'command_age_us_p50': float(np.percentile(ages, 50) * 1e6),
         'command_age_us_p99': float(np.percentile(ages, 99) * 1e6),
         'cpu_pct': {name: round(value, 1) for name, value in cpu.items()},
+        'undecodable_messages': len(undecodable),
     }
 
 
