@@ -1,6 +1,7 @@
 """The command line every node shares (brachiation_common.node_main): --help lists the declared
 parameters; missing, broken or misaddressed params files are reported."""
 import importlib
+import math
 import os
 import subprocess
 import sys
@@ -65,3 +66,15 @@ def test_params_file_for_another_node_is_reported(capsys, tmp_path, domain_id):
     assert _main('sim_node', '--ros-args', '-r', '__node:=other_sim', '--params-file',
                  str(path)) == EXIT_USAGE
     assert 'no section' not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize('values, field', [
+    ({'times': [0.0], 'thetas': [1e308, 0.0, 1e308]}, 'thetas'),
+    ({'times': [0.0], 'thetas': [math.nan, 0.0, 0.0]}, 'thetas'),
+    ({'times': [0.0, math.inf], 'thetas': [0.0] * 6}, 'times')])
+def test_setpoint_player_checks_its_schedule_as_the_controller_does(values, field):
+    from brachiation_common.parameters import NodeParameterError
+    from brachiation_experiments.setpoint_player import schedule_from_parameters
+
+    with pytest.raises(NodeParameterError, match=field):
+        schedule_from_parameters({'scenario': '', **values})

@@ -10,6 +10,7 @@ Parameters: ``times`` [s] (increasing, first 0), ``thetas`` [rad] (3 per setpoin
 """
 from __future__ import annotations
 
+import math
 import sys
 
 from rclpy.node import Node
@@ -22,7 +23,8 @@ from brachiation_common.parameters import NodeParameterError, ParameterSpec, dec
 from brachiation_common.qos import MAX_SETPOINT_SCHEDULE, SETPOINT_QOS
 from brachiation_model.paper import Setpoint
 from brachiation_experiments.scenario import ScenarioError, load_scenario
-from brachiation_model import JOINT_NAMES
+from brachiation_control.setpoint_queue import SetpointError, SetpointQueue
+from brachiation_model import JOINT_NAMES, RobotParams
 
 PARAMETER_SPECS = [
     ParameterSpec('scenario', '', 'scenario YAML to take the schedule from (overrides times/thetas)'),
@@ -48,6 +50,14 @@ def schedule_from_parameters(values: dict) -> list[Setpoint]:
         raise NodeParameterError(f'times: must start at 0 and increase, got {times}')
     if len(times) > MAX_SETPOINT_SCHEDULE:
         raise NodeParameterError(f'times: at most {MAX_SETPOINT_SCHEDULE} setpoints')
+    if not all(math.isfinite(t) for t in times):
+        raise NodeParameterError(f'times: must be finite, got {times}')
+    check = SetpointQueue(RobotParams()).check   # the controller's own check (policy warn)
+    for i in range(len(times)):
+        try:
+            check(thetas[3 * i:3 * i + 3])
+        except SetpointError as error:
+            raise NodeParameterError(f'thetas: setpoint {i}: {error}') from error
     return [Setpoint(t, tuple(thetas[3 * i:3 * i + 3])) for i, t in enumerate(times)]
 
 
