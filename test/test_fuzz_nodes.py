@@ -118,6 +118,12 @@ class Peer:
         self.node.create_subscription(msg_type, topic, self.received[topic].append, LOOP_QOS)
         return self.received[topic]
 
+    def send_all(self, messages, main, tagged=None):
+        """Send each message on ``main`` = (publisher, calls), or a ``(tag, msg)`` on ``tagged``."""
+        for msg in messages:
+            publisher, calls = tagged if isinstance(msg, tuple) else main
+            self.send(publisher, msg[1] if isinstance(msg, tuple) else msg, calls)
+
     def send(self, publisher, msg, calls):
         count = len(calls)
         publisher.publish(msg)
@@ -161,12 +167,8 @@ def test_fuzz_controller_node(executor, ros_context):
     @given(garbage=st.lists(st.one_of(estimates, st.tuples(st.just('setpoint'), joint_states)),
                             min_size=1, max_size=3))
     def example(garbage):
-        for msg in garbage:
-            if isinstance(msg, tuple):
-                peer.send(setpoint_pub, msg[1], setpoint_calls)
-            else:
-                peer.send(estimate_pub, msg, estimate_calls)
-        peer.send(estimate_pub, valid_estimate(), estimate_calls)
+        peer.send_all(garbage + [valid_estimate()], (estimate_pub, estimate_calls),
+                      (setpoint_pub, setpoint_calls))
         assert _commands_safe(commands), commands[-5:]
         assert all(_finite(s.effort) for s in statuses)
 
@@ -215,12 +217,8 @@ def test_fuzz_estimator_node(executor, ros_context):
                                       st.tuples(st.just('command'), commands)),
                             min_size=1, max_size=3))
     def example(garbage):
-        for msg in garbage:
-            if isinstance(msg, tuple):
-                peer.send(command_pub, msg[1], command_calls)
-            else:
-                peer.send(measurement_pub, msg, measurement_calls)
-        peer.send(measurement_pub, valid_measurement(), measurement_calls)
+        peer.send_all(garbage + [valid_measurement()], (measurement_pub, measurement_calls),
+                      (command_pub, command_calls))
         for estimate in outputs:
             assert _finite(estimate.position) and _finite(estimate.velocity)
             assert _finite(estimate.covariance) and _finite(estimate.innovation)
@@ -251,9 +249,7 @@ def test_fuzz_sim_node(executor, ros_context):
     @FUZZ
     @given(garbage=st.lists(commands, min_size=1, max_size=3))
     def example(garbage):
-        for msg in garbage:
-            peer.send(command_pub, msg, command_calls)
-        peer.send(command_pub, Float64MultiArray(data=[0.0, 0.0]), command_calls)
+        peer.send_all(garbage + [Float64MultiArray(data=[0.0, 0.0])], (command_pub, command_calls))
         assert all(_finite(m.position) for m in measured)
         for m in truth:
             assert _finite(m.position) and _finite(m.velocity) and _finite(m.effort)
