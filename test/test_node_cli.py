@@ -17,21 +17,29 @@ NODES = {'sim_node': 'brachiation_sim.sim_node',
          'setpoint_player': 'brachiation_experiments.setpoint_player'}
 
 
-@pytest.mark.parametrize('executable', sorted(NODES))
-def test_help_prints_every_parameter_and_exits_0(executable):
-    script = Path(sys.executable).parent / executable
+def _main(executable, *argv):
+    return importlib.import_module(NODES[executable]).main([executable, *argv])
+
+
+def _assert_help(executable, text):
+    for spec in importlib.import_module(NODES[executable]).PARAMETER_SPECS:
+        assert f'  {spec.name} ({spec.default!r})' in text, spec.name
+        assert spec.description in text, spec.name
+    assert 'usage: ' + executable in text
+
+
+def test_help_of_the_installed_executable_exits_0():
+    script = Path(sys.executable).parent / 'sim_node'
     result = subprocess.run([str(script), '--help'], capture_output=True, text=True, timeout=60,
                             env=dict(os.environ))
     assert result.returncode == 0, result.stderr
-    specs = importlib.import_module(NODES[executable]).PARAMETER_SPECS
-    for spec in specs:
-        assert f'  {spec.name} ({spec.default!r})' in result.stdout, spec.name
-        assert spec.description in result.stdout, spec.name
-    assert 'usage: ' + executable in result.stdout
+    _assert_help('sim_node', result.stdout)
 
 
-def _main(executable, *argv):
-    return importlib.import_module(NODES[executable]).main([executable, *argv])
+@pytest.mark.parametrize('executable', sorted(NODES))
+def test_help_prints_every_parameter_and_exits_0(executable, capsys):
+    assert _main(executable, '--help') == 0    # the executable's main(), before any ROS init
+    _assert_help(executable, capsys.readouterr().out)
 
 
 def test_missing_params_file_is_a_one_line_error(capsys, tmp_path):
