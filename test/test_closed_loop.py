@@ -42,7 +42,9 @@ def _assert_same_metrics(bag, live):
 
 
 @pytest.mark.slow
-def test_closed_loop_in_one_executor(tmp_path, domain_id, capsys):
+def test_closed_loop_in_one_executor(tmp_path, domain_id, capfd):
+    # capfd, not capsys: rclpy's EventsExecutor calls faulthandler.enable(), which needs a
+    # sys.stderr with a file descriptor (capsys's has none: io.UnsupportedOperation)
     scenario = validate_scenario(SHORT)
     result = run_scenario(scenario, tmp_path / 'run', progress=False, domain_id=domain_id,
                           collect=True)
@@ -52,9 +54,9 @@ def test_closed_loop_in_one_executor(tmp_path, domain_id, capsys):
     for name in ('metrics.json', 'report.md', 'states.png', 'estimation.png', 'animation.gif'):
         assert (tmp_path / 'run' / name).is_file(), name
     # the bag is readable by the stand-alone analysis, with the same numbers
-    capsys.readouterr()
+    capfd.readouterr()
     assert analyze_main([str(result.bag_path), '--json']) == 0
-    printed = json.loads(capsys.readouterr().out)
+    printed = json.loads(capfd.readouterr().out)
     assert printed['rmse'] == pytest.approx(result.metrics['rmse'], rel=1e-12)
 
 
