@@ -101,3 +101,12 @@ def test_effect_time_of_setpoints_on_either_time_base():
     assert effect_time(wall + 2.0, wall - 10.0, wall) == pytest.approx(wall - 8.0)
     # both on the wall clock in step: the stamp itself
     assert effect_time(wall + 2.0, wall + 0.5, wall) == wall + 2.0
+
+
+def test_the_controllers_clip_never_passes_nan():
+    from brachiation_control.controller_base import make_controller
+    from brachiation_control.controller_config import ControllerConfig
+
+    controller = make_controller(ControllerConfig())
+    u, saturated = controller._clip(np.array([math.nan, 500.0]))
+    assert u.tolist() == [0.0, 300.0] and saturated == (True, True)

@@ -218,6 +218,8 @@ class Controller(abc.ABC):
 
     def _clip(self, u_unc: np.ndarray):
         u = np.minimum(np.maximum(u_unc, self._umin), self._umax)
+        if u[0] != u[0] or u[1] != u[1]:   # NaN passes min/max: a NaN law commands no torque
+            u = np.where(np.isnan(u), 0.0, u)
         sat = (bool(u[0] != u_unc[0]), bool(u[1] != u_unc[1]))
         return u, sat
 
