@@ -224,10 +224,17 @@ class Controller(abc.ABC):
         return ef
 
     def _clip(self, u_unc: np.ndarray):
-        """``(u, saturated)``: ``u_unc`` clipped to the torque limits, and which joints clipped."""
+        """``(u, saturated)``: ``u_unc`` clipped to the torque limits, and which joints clipped.
+
+        NaN passes min/max: a NaN law commands no torque on that joint (flagged saturated).
+        """
         v0, v1 = u_unc.tolist()
         u0 = min(max(v0, self._umin0), self._umax0)
         u1 = min(max(v1, self._umin1), self._umax1)
+        if u0 != u0:
+            u0 = 0.0
+        if u1 != u1:
+            u1 = 0.0
         return np.array((u0, u1)), (u0 != v0, u1 != v1)
 
     def _bad_input_output(self, message: str, failures: int) -> ControlOutput:
