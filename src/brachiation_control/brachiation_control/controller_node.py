@@ -153,7 +153,7 @@ def status_msg(output: ControlOutput, tick: int, mode: int, controller_type: str
 
 
 class ControllerNode(Node):
-    """ROS wrapper of :mod:`brachiation_control.controllers` (no numerics here)."""
+    """ROS wrapper of the controllers of :mod:`brachiation_control` (no numerics here)."""
 
     def __init__(self, **kwargs) -> None:
         super().__init__('controller_node', **kwargs)
