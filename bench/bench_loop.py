@@ -65,7 +65,7 @@ class NumericsTimer:
     """Wall time spent inside the numeric calls of the nodes (patched in place, this process)."""
 
     def __init__(self) -> None:
-        from brachiation_control.controllers import HInfinityController
+        from brachiation_control.hinf_controller import HInfinityController
         from brachiation_estimator.hinf_filter import HInfinityKalmanFilter
         from brachiation_sim.simulator import Simulator
 

@@ -25,9 +25,10 @@ import math  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from brachiation_control.controllers import ControllerConfig, HInfinityController  # noqa: E402
+from brachiation_control.controller_config import ControllerConfig  # noqa: E402
+from brachiation_control.hinf_controller import HInfinityController  # noqa: E402
 from brachiation_estimator import FilterConfig  # noqa: E402
-from brachiation_estimator.evaluation import rmse, run_estimation  # noqa: E402
+from brachiation_experiments.estimation_study import rmse, run_estimation  # noqa: E402
 from brachiation_model import RobotParams, equilibrium_torque  # noqa: E402
 
 DT = 1e-3                    # s
@@ -66,7 +67,7 @@ def pd_feedback(theta_d):
 
 def open_loop_rmse(cfg, plant, sigma, seed, a):
     run = run_estimation(cfg, plant, HANGING, pd_feedback(setpoint(a)), DT, N_OPEN,
-                         noise_std=sigma, rng=np.random.default_rng(seed))
+                         noise_std=sigma, seed=seed)
     return rmse(run, 1.0)
 
 
@@ -77,7 +78,7 @@ def closed_loop(cfg, plant, sigma, a=5.0):
     controller.set_setpoint(theta_d)
     x0 = [theta_d[0] + 0.1, 0.0, theta_d[1] + 0.1, 0.0, theta_d[2] + 0.1, 0.0]
     run = run_estimation(cfg, plant, x0, lambda t, x: controller.compute(x).u, DT, N_CLOSED,
-                         noise_std=sigma, rng=np.random.default_rng(0))
+                         noise_std=sigma, seed=0)
     late = run.t >= 1.0
     tracking = float(np.sqrt(np.mean((run.x_true[late][:, 0::2] - theta_d) ** 2)))
     return tracking, rmse(run, 1.0)
