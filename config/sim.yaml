@@ -45,7 +45,7 @@ sim_node:
     sensor:
       delay: 0.0  # the sensor returns the angles of t - delay [s]
     publish_ground_truth: true  # publish ground_truth/joint_states [-]
-    hold_until_first_command: true  # realtime: keep the plant at its initial state (published, not integrated) until the first command arrives, like a robot on its stand [-]
+    hold_until_first_command: true  # realtime: keep the plant at its initial state (published with advancing stamps, not integrated) until the first command arrives, like a robot on its stand [-]
     autostart: true  # start stepping at once (false: wait for the ~/start service) [-]
     end_time: 0.0  # stop stepping at this simulated time; 0: never [s]
     lockstep_resend_period: 0.2  # lockstep: re-send the last measurement while no command came [s]

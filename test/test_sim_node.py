@@ -205,3 +205,16 @@ def test_reset_service_restores_the_initial_state(executor, ros_context):
     executor.spin_until_future_complete(future, timeout_sec=5.0)
     assert future.result().success and node.sim.time == 0.0
     assert node.sim.state.tolist() == DISPLACED
+
+
+def test_held_robot_publishes_fresh_stamps_until_commanded(executor, ros_context):
+    """On its stand (real time, before the first command) the state is held but every
+    measurement carries a new stamp, so the estimator takes each one and a controller that
+    connects late still gets estimates (and then commands, which release the robot)."""
+    make_sim(executor, ros_context, time_mode='realtime')
+    driver = Driver(executor, ros_context)
+    driver.connect()
+    assert spin_until(executor, lambda: len(driver.measured) >= 5), "no measurements"
+    stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in driver.measured]
+    assert all(b > a for a, b in zip(stamps, stamps[1:])), stamps
+    assert len({tuple(m.position) for m in driver.truth}) == 1, "the state is held"

@@ -60,8 +60,9 @@ class SimNodeSettings:
 
     publish_ground_truth: bool = declared(True, description='publish ground_truth/joint_states')
     hold_until_first_command: bool = declared(
-        True, description='realtime: keep the plant at its initial state (published, not '
-        'integrated) until the first command arrives, like a robot on its stand')
+        True, description='realtime: keep the plant at its initial state (published with '
+        'advancing stamps, not integrated) until the first command arrives, like a robot on its '
+        'stand')
     autostart: bool = declared(True, description='start stepping at once (false: wait for the '
                                '~/start service)')
     end_time: float = declared(0.0, description='stop stepping at this simulated time; 0: never',
@@ -185,7 +186,11 @@ class SimNode(Node):
         if not self.running:
             return
         if self._hold and self._last_command_wall is None:
-            self._publish(resend=True)  # on its stand: same state, same stamp, until commanded
+            # On its stand until commanded: the state is held (not integrated) but time passes,
+            # so every measurement is new to the estimator (a re-sent stamp would be dropped as a
+            # duplicate, and a controller that missed the first estimate would never start).
+            self._time_origin += self.config.step_size
+            self._publish()
             return
         if self._last_command_wall is not None and not self._stale and \
                 self._now_wall() - self._last_command_wall > self.config.command_timeout:
