@@ -200,6 +200,7 @@ class BagBuilder:
     def status(self, stamp_ns, mode, solve_time_us, riccati_ok, tick):
         msg = self.store.types['brachiation_msgs/msg/ControllerStatus'](
             header=self.header(stamp_ns), mode=mode, controller_type='hinf', tick=tick,
+            rejected_inputs=0,
             riccati_ok=riccati_ok, gain_reused=not riccati_ok, riccati_failures=0,
             riccati_residual=1e-12, solve_time_us=solve_time_us, solver_iterations=0,
             p_min_eigenvalue=1.0, rho=2.0, gain=np.zeros(12), gain_rows=2, gain_cols=6,
