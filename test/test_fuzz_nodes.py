@@ -73,6 +73,12 @@ estimates = st.builds(
     st.one_of(names, st.just(JOINTS)), float_arrays, float_arrays,
     st.lists(floats, max_size=36), st.one_of(stamps, st.tuples(st.integers(0, 20),
                                                                st.integers(0, 999_999_999))))
+# names that pass, three fuzzed values each, stamps near the stream: the control law's inputs
+named_estimates = st.builds(
+    lambda p, v, stamp: _stamped(StateEstimate(name=JOINTS, position=p, velocity=v,
+                                               healthy=True), stamp),
+    st.lists(floats, min_size=3, max_size=3), st.lists(floats, min_size=3, max_size=3),
+    st.one_of(stamps, st.tuples(st.integers(0, 20), st.integers(0, 999_999_999))))
 dimensions = st.lists(st.builds(MultiArrayDimension, label=st.text(max_size=4),
                                 size=st.integers(0, 2**32 - 1), stride=st.integers(0, 2**32 - 1)),
                       max_size=3)
@@ -164,7 +170,8 @@ def test_fuzz_controller_node(executor, ros_context):
         return joint_state_like(StateEstimate, clock[0], np.add(SETPOINT_1, 0.05))
 
     @FUZZ
-    @given(garbage=st.lists(st.one_of(estimates, st.tuples(st.just('setpoint'), joint_states)),
+    @given(garbage=st.lists(st.one_of(estimates, named_estimates,
+                                      st.tuples(st.just('setpoint'), joint_states)),
                             min_size=1, max_size=3))
     def example(garbage):
         peer.send_all(garbage + [valid_estimate()], (estimate_pub, estimate_calls),
