@@ -205,3 +205,30 @@ def test_reset_service_restores_the_initial_state(executor, ros_context):
     executor.spin_until_future_complete(future, timeout_sec=5.0)
     assert future.result().success and node.sim.time == 0.0
     assert node.sim.state.tolist() == DISPLACED
+
+
+def test_real_time_factor_is_measured_and_a_slow_simulation_warns(ros_context, monkeypatch):
+    """Against a controllable clock: 0.5 s of simulated time in 1 s of wall time is x0.5."""
+    node = SimNode(context=ros_context, parameter_overrides=[
+        Parameter('time_mode', value='realtime'), Parameter('markers.enabled', value=False)])
+    wall = [100.0]
+    monkeypatch.setattr(node, '_now_wall', lambda: wall[0])
+    warnings = []
+    monkeypatch.setattr(node.get_logger(), 'warning',
+                        lambda text, **_: warnings.append(text))
+
+    def second(steps):
+        node.sim.steps += steps
+        wall[0] += 1.0
+        node._publish_diagnostics()
+
+    node._publish_diagnostics()
+    second(0)                       # held on its stand: no factor
+    second(1000)                    # released mid-window: not a whole window of stepping
+    assert math.isnan(node.real_time_factor) and not warnings
+    second(1000)
+    assert node.real_time_factor == pytest.approx(1.0) and not warnings
+    second(500)
+    assert node.real_time_factor == pytest.approx(0.5)
+    assert warnings and '0.50 x real time' in warnings[-1]
+    node.destroy_node()
