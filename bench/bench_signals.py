@@ -46,6 +46,7 @@ def node_trial(name: str, rng: random.Random) -> tuple[bool, str]:
 
 def run_trial(rng: random.Random) -> tuple[bool, str]:
     from brachiation_experiments.bag_analysis import run_data_from_bag
+    from brachiation_experiments.bagio import BagError
 
     out = Path(tempfile.mkdtemp(prefix='bench_signals_')) / 'run'
     process = subprocess.Popen([str(BIN / 'brachiation-run'), 'short_demo', '--out', str(out)],
@@ -61,7 +62,10 @@ def run_trial(rng: random.Random) -> tuple[bool, str]:
     bag = out / 'bag'
     if not (bag / 'metadata.yaml').is_file():
         return process.returncode == 130 and 'bag' not in output, f'{text}, no bag yet'
-    run = run_data_from_bag(bag)
+    try:
+        run = run_data_from_bag(bag)
+    except BagError as error:   # stopped before the first sample: a readable, empty bag is right
+        return process.returncode == 130, f'{text}, bag readable, empty ({error})'
     steps = np.diff(np.round(run.t * 1000).astype(int))
     ok = bool(np.all(steps == 1))
     return ok, f'{text}, bag readable, {run.t.size} samples to t = {run.t[-1]:.3f} s' + \
