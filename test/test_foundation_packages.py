@@ -11,7 +11,8 @@ ALL_MODULES = ['brachiation_model', 'brachiation_common', 'brachiation_sim',
                'brachiation_estimator.estimator_node', 'brachiation_control.controller_node',
                'brachiation_experiments.run', 'brachiation_experiments.graph',
                'brachiation_experiments.scenario_parameters', 'brachiation_experiments.recorder',
-               'brachiation_experiments.reproduce', 'brachiation_experiments.setpoint_player']
+               'brachiation_experiments.reproduce', 'brachiation_experiments.setpoint_player',
+               'brachiation_benchmark.cli']
 
 # The numerics: they must never need ROS (so they can be tested, benchmarked and reused alone).
 ROS_FREE_MODULES = ['brachiation_model', 'brachiation_sim.simulator', 'brachiation_estimator',
@@ -21,7 +22,8 @@ ROS_FREE_MODULES = ['brachiation_model', 'brachiation_sim.simulator', 'brachiati
                     'brachiation_control.controller_base', 'brachiation_control.hinf_controller',
                     'brachiation_control.baselines', 'brachiation_control.metrics',
                     'brachiation_control.closed_loop', 'brachiation_experiments.analysis',
-                    'brachiation_experiments.scenario']
+                    'brachiation_experiments.scenario', 'brachiation_estimator.finite_difference',
+                    'brachiation_benchmark.spec']
 
 
 @pytest.mark.parametrize('module', ALL_MODULES)
@@ -45,7 +47,7 @@ def test_core_imports_without_rclpy(module):
 @pytest.mark.parametrize('executable', ['sim_node', 'estimator_node', 'controller_node',
                                         'setpoint_player', 'brachiation-run',
                                         'brachiation-record', 'brachiation-analyze',
-                                        'brachiation-reproduce'])
+                                        'brachiation-reproduce', 'brachiation-benchmark'])
 def test_node_executables_in_venv(executable):
     from pathlib import Path
 
