@@ -205,7 +205,7 @@ class BagBuilder:
             riccati_residual=1e-12, solve_time_us=solve_time_us, solver_iterations=0,
             p_min_eigenvalue=1.0, rho=2.0, gain=np.zeros(12), gain_rows=2, gain_cols=6,
             lyapunov_value=0.0, tracking_error=np.zeros(6), effort_unclipped=np.zeros(2),
-            effort=np.zeros(2), saturated=np.zeros(2, dtype=bool), rejected_inputs=0, message='')
+            effort=np.zeros(2), saturated=np.zeros(2, dtype=bool), message='')
         self.write('/controller_status', 'brachiation_msgs/msg/ControllerStatus', msg, stamp_ns)
 
     def close(self):
