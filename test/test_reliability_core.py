@@ -104,7 +104,7 @@ def test_effect_time_of_setpoints_on_either_time_base():
 
 
 def test_the_controllers_clip_never_passes_nan():
-    from brachiation_control.controller_base import make_controller
+    from brachiation_control.controller_factory import make_controller
     from brachiation_control.controller_config import ControllerConfig
 
     controller = make_controller(ControllerConfig())
