@@ -138,7 +138,7 @@ def riccati_outage(outage: float) -> dict:
     """The offline loop with every Riccati solve failing in [step, step + outage)."""
     import dataclasses
 
-    from brachiation_control.controller_base import make_controller
+    from brachiation_control.controller_factory import make_controller
     from brachiation_experiments.offline_loop import run_offline
     from brachiation_experiments.scenario import load_scenario
     from brachiation_model.paper import Setpoint
