@@ -140,6 +140,12 @@ def test_run_writes_the_animation(recorded_run):
             'something drawn'
     assert gif.stat().st_size < 200_000
     assert '![robot](animation.gif)' in (result.out_dir / 'report.md').read_text()
+    import imageio_ffmpeg   # pinned: the MP4 beside the GIF, the same frames at the same rate
+
+    mp4 = result.out_dir / 'animation.mp4'
+    assert mp4.read_bytes()[4:8] == b'ftyp', 'an MP4 container'
+    frames, seconds = imageio_ffmpeg.count_frames_and_secs(str(mp4))
+    assert frames == image.n_frames and abs(seconds - image.n_frames * 0.08) < 0.1
 
 
 def test_animate_command_on_the_bag(recorded_run, tmp_path, capsys):

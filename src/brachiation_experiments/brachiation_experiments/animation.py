@@ -12,7 +12,7 @@ real time (the default 12.5 frames/s: 80 ms per frame). They are rendered with m
 64-colour palette (no dithering), which keeps a 40 s run (501 frames) near 1 MB; Pillow (matplotlib's own image dependency) writes the GIF.
 
 ``brachiation-animate BAG [--out FILE] [--start T] [--end T] [--speed X] [--estimate]`` does the
-same from any recorded bag; ``brachiation-run`` writes ``animation.gif`` beside its plots.
+same from any recorded bag; ``brachiation-run`` writes ``animation.gif`` (and ``animation.mp4``) beside its plots.
 """
 from __future__ import annotations
 
@@ -20,6 +20,7 @@ import math
 import sys
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
@@ -267,7 +268,25 @@ def render_gif(run: RunData, params: RobotParams, path: Path,
         frames.append(image.quantize(palette=palette, dither=Image.Dither.NONE))
     frames[0].save(path, save_all=True, append_images=frames[1:], duration=10 * options.delay_cs,
                    loop=0)
+    write_mp4(frames, Path(path).with_suffix('.mp4'), 100.0 / options.delay_cs)
     return len(frames)
+
+
+def write_mp4(frames, path: Path, fps: float) -> Optional[Path]:
+    """Also write the frames as an H.264 MP4 when imageio-ffmpeg is installed (pinned in
+    requirements.txt; its wheel carries ffmpeg); return the path, or None without it."""
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        return None
+    writer = imageio_ffmpeg.write_frames(str(path), frames[0].size, fps=fps, codec='libx264',
+                                         pix_fmt_in='rgb24', macro_block_size=8,
+                                         ffmpeg_log_level='error')
+    writer.send(None)   # start ffmpeg
+    for frame in frames:
+        writer.send(frame.convert('RGB').tobytes())
+    writer.close()
+    return path
 
 
 def plant_params_from_bag(bag_path: Path) -> tuple[RobotParams, str]:
