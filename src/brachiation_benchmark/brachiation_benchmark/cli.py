@@ -44,8 +44,13 @@ def _names(text: Optional[str]) -> Optional[tuple]:
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog='brachiation-benchmark', description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog='brachiation-benchmark', description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter, epilog='\n'.join([
+            'examples:',
+            '  brachiation-benchmark --quick                      # ours+hinf, 22 runs',
+            '  brachiation-benchmark --scheduler tcp://host:8786  # on a running Dask cluster',
+            '  brachiation-benchmark --controller mine=my_pkg.my_mod:make --pairs mine+hinf']))
     parser.add_argument('--quick', action='store_true',
                         help='ours+hinf only, 2 values per sweep, 3 model parameters, 1 seed, '
                         '2 pulse profiles, task rest (22 runs)')

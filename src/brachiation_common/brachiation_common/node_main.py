@@ -41,7 +41,19 @@ def help_text(name: str, summary: str, specs: Sequence[ParameterSpec]) -> str:
     for spec in specs:
         lines.append(f'  {spec.name} ({spec.default!r})')
         lines.append(f'      {spec.description}')
+    package = _PACKAGES.get(name, 'brachiation_' + name.split('_')[0])
+    config = name.split('_')[0]
+    params_file = f'--params-file config/{config}.yaml ' if config in _CONFIG_FILES else ''
+    lines += ['', 'examples:', f'  {name}    # the defaults',
+              f'  {name} --ros-args {params_file}-p NAME:=VALUE',
+              f'  ros2 run {package} {name}    # on a ROS 2 install']
     return '\n'.join(lines)
+
+
+# Package of each node executable whose name does not tell it.
+_PACKAGES = {'setpoint_player': 'brachiation_experiments', 'controller_node': 'brachiation_control'}
+# Nodes with a generated params file config/<name>.yaml.
+_CONFIG_FILES = ('sim', 'estimator', 'controller')
 
 
 def _ros_arguments(argv: Sequence[str]) -> list[str]:

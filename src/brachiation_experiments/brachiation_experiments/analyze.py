@@ -7,12 +7,12 @@ lacks a required topic (the message names it).
 """
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys
 from pathlib import Path
 
+from brachiation_common.cli import command_parser
 from brachiation_experiments.analysis import compute_metrics
 from brachiation_experiments.bag_analysis import run_data_from_bag
 from brachiation_experiments.bagio import BagError
@@ -88,8 +88,9 @@ def _json_safe(value):
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``brachiation-analyze``."""
-    parser = argparse.ArgumentParser(prog='brachiation-analyze',
-                                     description=__doc__.splitlines()[0])
+    parser = command_parser('brachiation-analyze', __doc__, [
+        ('brachiation-analyze out/demo/bag', 'the metrics table of a recorded run'),
+        ('brachiation-analyze out/demo/bag --json', 'the same as JSON')])
     parser.add_argument('bag', type=Path, help='rosbag2 bag directory (MCAP or sqlite3)')
     parser.add_argument('--json', action='store_true', help='print the metrics as JSON')
     parser.add_argument('--torque-limits', type=float, nargs=2, default=(200.0, 300.0),

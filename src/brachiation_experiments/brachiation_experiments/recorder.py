@@ -12,7 +12,6 @@ A topic given by name is subscribed once it has a publisher.
 """
 from __future__ import annotations
 
-import argparse
 import copy
 import importlib
 import signal
@@ -24,6 +23,7 @@ import rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from brachiation_common.cli import command_parser
 from brachiation_common.executors import make_executor
 from brachiation_experiments.bagio import BagError, open_writer, typestore
 
@@ -123,7 +123,10 @@ class BagRecorder(Node):
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``brachiation-record``."""
-    parser = argparse.ArgumentParser(prog='brachiation-record', description=__doc__.splitlines()[0])
+    parser = command_parser('brachiation-record', __doc__, [
+        ('brachiation-record joint_states ground_truth/joint_states --out /tmp/bag',
+         'record two topics'),
+        ('brachiation-record controller_status --out /tmp/bag --storage sqlite3', 'sqlite3')])
     parser.add_argument('topics', nargs='+', help='topics to record (types are discovered)')
     parser.add_argument('--out', required=True, type=Path, help='new bag directory')
     parser.add_argument('--storage', choices=['mcap', 'sqlite3'], default='mcap')

@@ -8,12 +8,12 @@ the paper's and the figures of every run (``DIR/<scenario>/states.png``, ``estim
 """
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
 from pathlib import Path
 
+from brachiation_common.cli import command_parser
 from brachiation_common.executors import EXECUTOR_KINDS
 from brachiation_model.paper import STATES, TABLE_1, TABLE_2, TABLE_3
 from brachiation_experiments.run import RunError, find_scenario, run_scenario
@@ -93,8 +93,9 @@ def write_report(out_dir: Path, results: dict[str, dict], elapsed: float) -> Pat
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``brachiation-reproduce``."""
-    parser = argparse.ArgumentParser(prog='brachiation-reproduce',
-                                     description=__doc__.splitlines()[0])
+    parser = command_parser('brachiation-reproduce', __doc__, [
+        ('brachiation-reproduce --out out/reproduce', 'all paper experiments (make reproduce)'),
+        ('brachiation-reproduce --out out/reproduce --only inertia', 'Table 2 only')])
     parser.add_argument('--out', required=True, type=Path, help='output directory')
     parser.add_argument('--only', choices=['setpoints', 'inertia', 'robustness'],
                         help='run one study only')
