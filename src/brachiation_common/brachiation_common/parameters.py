@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Iterable, Sequence, TypeVar
+from typing import Any, Iterable, TypeVar
 
 from brachiation_model import declaration
 from brachiation_model.declaration import ros_default
@@ -135,7 +135,7 @@ def parameter_specs(config_cls: type, prefix: str = '') -> list[ParameterSpec]:
     specs: list[ParameterSpec] = []
     for field, decl, name, nested in declaration.parameter_fields(config_cls, prefix):
         if nested is not None:
-            specs += parameter_specs(nested, prefix if decl.ros_name == '' else name + '.')
+            specs += parameter_specs(nested, declaration.group_prefix(name, decl, prefix))
             continue
         value = ros_default(field, decl)
         text = decl.description
@@ -176,21 +176,5 @@ def _with_parameter_name(config_cls: type, text: str) -> str:
     return text
 
 
-def float_list(values: dict[str, Any], name: str, length: int) -> tuple[float, ...]:
-    """Return ``values[name]`` as a tuple of ``length`` finite floats, or raise naming ``name``."""
-    raw: Sequence[Any] = values[name]
-    if len(raw) != length:
-        raise NodeParameterError(f'parameter {name!r}: expected {length} values, got {len(raw)}')
-    result = tuple(float(v) for v in raw)
-    if not all(math.isfinite(v) for v in result):
-        raise NodeParameterError(f'parameter {name!r}: values must be finite, got {result}')
-    return result
-
-
-def use_sim_time_parameter(node: Node) -> bool:
-    """Value of the standard ``use_sim_time`` parameter (declared by rclpy itself)."""
-    return bool(node.get_parameter('use_sim_time').value)
-
-
 __all__ = ['NodeParameterError', 'ParameterSpec', 'config_from_values', 'declare_parameters',
-           'float_list', 'parameter_specs', 'use_sim_time_parameter', 'Parameter']
+           'parameter_specs', 'Parameter']

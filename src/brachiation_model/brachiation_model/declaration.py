@@ -24,7 +24,8 @@ import numbers
 from typing import Any, Callable, Iterator, Optional, Sequence
 
 __all__ = ['Declaration', 'declared', 'declaration_of', 'declared_fields', 'check_declared',
-           'ros_default', 'parameter_fields', 'parameter_defaults', 'config_from_values', 'config_from_mapping',
+           'ros_default', 'parameter_fields', 'group_prefix', 'parameter_defaults',
+           'config_from_values', 'config_from_mapping',
            'checked_replace']
 
 _KEY = 'brachiation_declaration'
@@ -175,7 +176,9 @@ def parameter_fields(cls, prefix: str = ''):
         yield field, decl, prefix + (decl.ros_name or field.name), nested
 
 
-def _group_prefix(name: str, decl: Declaration, prefix: str) -> str:
+def group_prefix(name: str, decl: Declaration, prefix: str) -> str:
+    """Parameter-name prefix of the fields of a nested group: ``name.``, or ``prefix`` when the
+    group is flat (``ros_name=''``)."""
     return prefix if decl.ros_name == '' else name + '.'
 
 
@@ -184,7 +187,7 @@ def parameter_defaults(cls, prefix: str = '') -> dict:
     values = {}
     for field, decl, name, nested in parameter_fields(cls, prefix):
         if nested is not None:
-            values.update(parameter_defaults(nested, _group_prefix(name, decl, prefix)))
+            values.update(parameter_defaults(nested, group_prefix(name, decl, prefix)))
         else:
             values[name] = ros_default(field, decl)
     return values
@@ -203,7 +206,7 @@ def config_from_values(cls, values: dict, prefix: str = '', **fixed: Any):
             continue
         if nested is not None:
             kwargs[field.name] = config_from_values(nested, values,
-                                                    _group_prefix(name, decl, prefix))
+                                                    group_prefix(name, decl, prefix))
             continue
         if name not in values:
             continue
