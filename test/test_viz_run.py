@@ -148,6 +148,28 @@ def test_run_writes_the_animation(recorded_run):
     assert frames == image.n_frames and abs(seconds - image.n_frames * 0.08) < 0.1
 
 
+def test_animation_worker_writes_what_the_parent_writes(recorded_run, tmp_path, monkeypatch):
+    """The GIF/MP4 rendered in the worker process (a free core) are byte for byte the ones
+    rendered in the parent, and a failing worker raises with its error."""
+    from brachiation_experiments import report
+
+    scenario, result = recorded_run
+    outputs = {}
+    for free in (True, False):
+        monkeypatch.setattr(report, 'a_core_is_free', lambda free=free: free)
+        out = tmp_path / f'free_{free}'
+        out.mkdir()
+        metrics = report.write_run_outputs(scenario, result.bag_path, out)
+        outputs[free] = ({name: (out / name).read_bytes() for name in
+                          ('animation.gif', 'animation.mp4', 'report.md')}, metrics)
+        assert not list(out.glob('*.pickle')), 'the job file is removed'
+    assert outputs[True] == outputs[False]
+    worker = report.AnimationWorker(tmp_path)
+    worker.submit('not', 'a', 'run', 'title')
+    with pytest.raises(RuntimeError, match='animation worker failed'):
+        worker.wait()
+
+
 def test_animate_command_on_the_bag(recorded_run, tmp_path, capsys):
     from brachiation_experiments.animation import main
 

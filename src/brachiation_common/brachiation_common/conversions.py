@@ -5,6 +5,7 @@ nodes reject the message, log the reason, count it in their status and keep thei
 """
 from __future__ import annotations
 
+import math
 from typing import Sequence
 
 import numpy as np
@@ -100,10 +101,10 @@ def efforts_from_msg(msg: Float64MultiArray, length: int) -> np.ndarray:
     """The ``length`` finite values of an effort command, or :class:`MessageError`."""
     if len(msg.data) != length:
         raise MessageError(f'expected {length} efforts, got {len(msg.data)}')
-    values = np.array(msg.data, dtype=float)
-    if not np.isfinite(values).all():
-        raise MessageError(f'non-finite efforts {values.tolist()}')
-    return values
+    floats = [float(v) for v in msg.data]
+    if not all(map(math.isfinite, floats)):  # cheaper than numpy on a few values
+        raise MessageError(f'non-finite efforts {floats}')
+    return np.array(floats)
 
 
 def efforts_msg(values: Sequence[float]) -> Float64MultiArray:

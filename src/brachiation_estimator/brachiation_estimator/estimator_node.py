@@ -95,7 +95,7 @@ class EstimatorNode(Node):
         self.estimator = StateEstimator(configs_from_values(values))
         self.config = self.estimator.config.filter
         self.filter = self.estimator.filter
-        self._limits = np.array(self.config.params.torque_limits)
+        self._limit_list = [float(v) for v in self.config.params.torque_limits]  # [N m]
         self.rejected_messages = 0
         self.reset()
         # The command subscription is created first: within one executor wake-up it is served
@@ -128,9 +128,13 @@ class EstimatorNode(Node):
 
     def _on_command(self, msg: Float64MultiArray) -> None:
         try:
-            self._u = np.clip(efforts_from_msg(msg, INPUT_DIM), -self._limits, self._limits)
+            u = efforts_from_msg(msg, INPUT_DIM)
         except MessageError as error:
             self._reject('effort command', error)
+            return
+        # Clipped to the actuator limits like np.clip, in Python (np.clip: ~5 us on 2 values).
+        self._u = np.array([min(max(v, -limit), limit)
+                            for v, limit in zip(u.tolist(), self._limit_list)])
 
     def _on_joint_states(self, msg: JointState) -> None:
         try:

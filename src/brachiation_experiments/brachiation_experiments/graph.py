@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import signal
+import struct
 import subprocess
 import sys
 import threading
@@ -168,8 +169,24 @@ def call_start(node, executor) -> None:
     node.destroy_client(client)
 
 
+def header_stamp_seconds(raw: bytes) -> float:
+    """The ``header.stamp`` [s] of a serialized message that begins with a ``std_msgs/Header``.
+
+    CDR (the rmw's serialization): a 4-byte encapsulation header whose second byte is 1 for little
+    endian, then ``stamp.sec`` (int32) and ``stamp.nanosec`` (uint32), 4-byte aligned.
+    """
+    sec, nanosec = struct.unpack_from('<iI' if raw[1] == 1 else '>iI', raw, 4)
+    return sec + nanosec * 1e-9
+
+
 class SimClock:
-    """The simulated time of a run, from ``/clock``; futures for the end and for wall-time slices.
+    """The simulated time of a run, from the recorded ground truth; futures for the end and for
+    wall-time slices.
+
+    The time is the stamp of the latest ``ground_truth/joint_states`` message, read from the raw
+    bytes the recorder receives anyway (:meth:`BagRecorder.add_listener`): the simulator publishes
+    it with every step, as it publishes ``/clock``, so the runner needs no ``/clock`` subscription
+    of its own (which would cost the simulator a publish, and the executor a delivery, per tick).
 
     Spinning until a future is done lets the executor serve every message of the loop without
     returning to Python in between (with the EventsExecutor, the whole lockstep loop runs in C++
@@ -180,20 +197,16 @@ class SimClock:
     control back to check for a stop request, a stall and progress.
     """
 
-    def __init__(self, node, end: float) -> None:
-        from rosgraph_msgs.msg import Clock as ClockMsg
+    def __init__(self, recorder, end: float, topic: str = topics.GROUND_TRUTH) -> None:
         from rclpy.task import Future
-
-        from brachiation_common.conversions import stamp_to_seconds
 
         self.time = 0.0  # [s]
         self.end = end   # [s]
         self.reached = Future()
         self._future = Future
-        self._to_seconds = stamp_to_seconds
         self._slice = Future()
         self._slice_end = 0.0  # [s] monotonic wall time
-        node.create_subscription(ClockMsg, topics.CLOCK, self._on_clock, 10)
+        recorder.add_listener(topic, self._on_stamped)
 
     def slice(self, seconds: float):
         """A future done at the first clock message after ``seconds`` of wall time, or at the end."""
@@ -203,8 +216,8 @@ class SimClock:
             self._slice.set_result(self.time)
         return self._slice
 
-    def _on_clock(self, msg) -> None:
-        self.time = self._to_seconds(msg.clock)
+    def _on_stamped(self, raw: bytes) -> None:
+        self.time = header_stamp_seconds(raw)
         if self.time >= self.end and not self.reached.done():
             self.reached.set_result(self.time)
             if not self._slice.done():

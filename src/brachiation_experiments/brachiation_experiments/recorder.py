@@ -67,6 +67,7 @@ class BagRecorder(Node):
         self._qos = qos
         self._latched = {self.resolve_topic_name(topic) for topic in latched}
         self._connections = {}
+        self._listeners: dict[str, tuple] = {}
         self.counts: dict[str, int] = {}
         self.bag_path = Path(bag_path)
         self._pending = list(topics) if not isinstance(topics, dict) else []
@@ -108,11 +109,22 @@ class BagRecorder(Node):
                     self._pending.remove(topic)
         return list(self._pending)
 
+    def add_listener(self, topic: str, callback) -> None:
+        """Also call ``callback(raw)`` with every message of ``topic`` once it is written.
+
+        For a component of the same process that needs a recorded topic too (the runner's
+        simulated clock): no second subscription, so no second delivery per message.
+        """
+        name = self.resolve_topic_name(topic)
+        self._listeners[name] = (*self._listeners.get(name, ()), callback)
+
     def _write(self, topic: str, raw: bytes) -> None:
         if self._writer is None:
             return  # closed: a callback still spinning in someone's executor
         self._writer.write(self._connections[topic], time.time_ns(), raw)
         self.counts[topic] += 1
+        for listener in self._listeners.get(topic, ()):
+            listener(raw)
 
     def close(self) -> None:
         """Close the bag (writes its metadata); safe to call twice."""

@@ -2,6 +2,10 @@
 from __future__ import annotations
 
 import json
+import os
+import pickle
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -75,34 +79,112 @@ def plot_estimation(run: RunData, title: str, path: Path) -> Path | None:
     return path
 
 
+def _render_animation(run: RunData, params, path: Path, title: str) -> int:
+    """:func:`~brachiation_experiments.animation.render_gif` (+ MP4) with the run's title."""
+    from brachiation_experiments.animation import AnimationOptions, render_gif
+
+    return render_gif(run, params, path, AnimationOptions(title=title))
+
+
+class AnimationWorker:
+    """The animation rendered in a child process, beside the plots (two cores or more).
+
+    The GIF and MP4 take longer to render than the metrics and both plots together (docs/
+    performance.md, ``make run``); used when :func:`a_core_is_free`. The child starts at once and loads the renderer while the
+    parent reads the bag; :meth:`submit` hands it the run through a pickle file (a pipe would block
+    the parent until the child reads), :meth:`wait` waits and raises its error. A plain child
+    interpreter (``python -c``), not ``multiprocessing``: the parent has run DDS threads (no fork)
+    and may be any script (``spawn`` re-imports the caller's main module).
+    """
+
+    def __init__(self, scratch: Path) -> None:
+        self._scratch = scratch
+        self._process = subprocess.Popen(
+            [sys.executable, '-c', 'from brachiation_experiments.report import '
+             'animation_worker_main; animation_worker_main()'],
+            stdin=subprocess.PIPE, stderr=subprocess.PIPE)
+
+    def submit(self, *render_args) -> None:
+        """Start rendering ``_render_animation(*render_args)`` in the child."""
+        job = self._scratch / 'animation_job.pickle'
+        job.write_bytes(pickle.dumps(render_args, protocol=pickle.HIGHEST_PROTOCOL))
+        try:
+            self._process.stdin.write(f'{job}\n'.encode())
+        finally:
+            self._process.stdin.close()
+            self._process.stdin = None   # so that communicate() does not flush it again
+
+    def wait(self) -> None:
+        """Wait for the child; raise :class:`RuntimeError` with its stderr if it failed."""
+        _, error = self._process.communicate()
+        (self._scratch / 'animation_job.pickle').unlink(missing_ok=True)
+        if self._process.returncode != 0:
+            raise RuntimeError(f'animation worker failed (exit {self._process.returncode}): '
+                               f'{error.decode(errors="replace").strip()}')
+
+    def cancel(self) -> None:
+        if self._process.poll() is None:
+            self._process.kill()
+        self._process.communicate()
+        (self._scratch / 'animation_job.pickle').unlink(missing_ok=True)
+
+
+def a_core_is_free() -> bool:
+    """Two cores or more and a 1-minute load average below their number (the run's own loop
+    counts about one): a worker process then renders beside the parent instead of competing with
+    other work for the same cores (measured slower at load 6-7 on two cores)."""
+    cores = os.cpu_count() or 1
+    return cores >= 2 and os.getloadavg()[0] < cores
+
+
+def animation_worker_main() -> None:
+    """The child of :class:`AnimationWorker`: import, read the job's path on stdin, render."""
+    import brachiation_experiments.animation  # noqa: F401  (while the parent reads the bag)
+    _pyplot()
+    line = sys.stdin.readline().strip()
+    if line:  # empty: the parent gave up before submitting
+        _render_animation(*pickle.loads(Path(line).read_bytes()))
+
+
 def write_run_outputs(scenario: Scenario, bag_path: Path, out_dir: Path,
                       wall_time_s: float | None = None, animate: bool = True) -> dict:
     """Analyse the bag of a run; write ``metrics.json``, ``report.md``, the plots and (with
-    ``animate``) ``animation.gif`` (:mod:`brachiation_experiments.animation`)."""
+    ``animate``) ``animation.gif`` (:mod:`brachiation_experiments.animation`; rendered in a worker
+    process beside the plots when there are two cores or more)."""
     from brachiation_experiments.analyze import format_metrics_table
     from brachiation_experiments.bag_analysis import run_data_from_bag
 
-    run = run_data_from_bag(bag_path)
-    metrics = compute_metrics(run)
-    metrics['scenario'] = scenario.name
-    if wall_time_s is not None:
-        metrics['wall_time_s'] = wall_time_s
-    (out_dir / 'metrics.json').write_text(json.dumps(metrics, indent=2))
-    figure = plot_run(run, f'{scenario.name}: {scenario.description}', out_dir / 'states.png')
-    estimation = plot_estimation(run, f'{scenario.name}: estimation error',
-                                 out_dir / 'estimation.png')
-    lines = [f'# Run {scenario.name}', '', scenario.description, '',
-             f'Bag: `{bag_path.name}/`. Regenerate: `brachiation-run {scenario.name} --out DIR`.',
-             '', '```', format_metrics_table(metrics), '```', '', f'![states]({figure.name})']
-    if estimation is not None:
-        lines += ['', f'![estimation]({estimation.name})']
-    if animate:
-        from brachiation_experiments.animation import AnimationOptions, render_gif
-
+    worker = AnimationWorker(out_dir) if animate and a_core_is_free() else None
+    try:
+        run = run_data_from_bag(bag_path)
+        metrics = compute_metrics(run)
+        metrics['scenario'] = scenario.name
+        if wall_time_s is not None:
+            metrics['wall_time_s'] = wall_time_s
+        (out_dir / 'metrics.json').write_text(json.dumps(metrics, indent=2))
         animation = out_dir / 'animation.gif'
-        render_gif(run, scenario.plant_params(), animation,
-                   AnimationOptions(title=f'{scenario.name}: {scenario.description}'[:70]))
-        first_plot = lines.index(f'![states]({figure.name})')
-        lines[first_plot:first_plot] = [f'![robot]({animation.name})', '']
-    (out_dir / 'report.md').write_text('\n'.join(lines) + '\n')
+        render_args = (run, scenario.plant_params(), animation,
+                       f'{scenario.name}: {scenario.description}'[:70])
+        if worker is not None:
+            worker.submit(*render_args)
+        figure = plot_run(run, f'{scenario.name}: {scenario.description}', out_dir / 'states.png')
+        estimation = plot_estimation(run, f'{scenario.name}: estimation error',
+                                     out_dir / 'estimation.png')
+        lines = [f'# Run {scenario.name}', '', scenario.description, '',
+                 f'Bag: `{bag_path.name}/`. Regenerate: `brachiation-run {scenario.name} --out DIR`.',
+                 '', '```', format_metrics_table(metrics), '```', '', f'![states]({figure.name})']
+        if estimation is not None:
+            lines += ['', f'![estimation]({estimation.name})']
+        if animate:
+            if worker is not None:
+                worker.wait()
+                worker = None
+            else:
+                _render_animation(*render_args)
+            first_plot = lines.index(f'![states]({figure.name})')
+            lines[first_plot:first_plot] = [f'![robot]({animation.name})', '']
+        (out_dir / 'report.md').write_text('\n'.join(lines) + '\n')
+    finally:
+        if worker is not None:  # an error before the animation was waited for
+            worker.cancel()
     return metrics

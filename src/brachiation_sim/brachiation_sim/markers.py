@@ -141,11 +141,19 @@ class MarkerSampler:
         # Half a microsecond of slack: t is a sum of float steps (0.001 * 33 != 0.033).
         return t >= self._next - 5e-7
 
-    def sample(self, theta, t: float, stamp: Time) -> MarkerArray:
-        """The marker array at ``t`` [s] (adds the gripper to the trail); next due ``t + period``."""
+    def advance(self, theta, t: float) -> None:
+        """Take the sample due at ``t`` [s] without building it (nobody is listening).
+
+        The gripper is added to the trail and the next sample is due at ``t + period``, so a
+        viewer that connects later sees the same trail as one that listened all along.
+        """
         if self._keep_trail:
             self._trail.append(free_gripper_position(theta, self.params))
         self._next = (math.floor(t / self.period + 5e-7) + 1) * self.period
+
+    def sample(self, theta, t: float, stamp: Time) -> MarkerArray:
+        """The marker array at ``t`` [s] (adds the gripper to the trail); next due ``t + period``."""
+        self.advance(theta, t)
         return robot_markers(theta, self.params, stamp, self._trail)
 
     def reset(self) -> None:

@@ -269,8 +269,14 @@ class SimNode(Node):
             self._publish_markers()  # after the loop's messages: off the critical path
 
     def _publish_markers(self) -> None:
+        theta = self.sim.state[0::2]
+        if not self._marker_pub.get_subscription_count():
+            # Building a MarkerArray costs milliseconds in Python: none when nobody listens
+            # (volatile topic); the trail is kept, so a late viewer sees the same markers.
+            self._markers.advance(theta, self.sim.time)
+            return
         stamp = seconds_to_stamp(self._time_origin + self.sim.time)
-        self._marker_pub.publish(self._markers.sample(self.sim.state[0::2], self.sim.time, stamp))
+        self._marker_pub.publish(self._markers.sample(theta, self.sim.time, stamp))
 
     def _measure_real_time_factor(self) -> None:
         """Real time: simulated over wall time since the last call, while the plant stepped."""

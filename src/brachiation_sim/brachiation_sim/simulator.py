@@ -236,10 +236,12 @@ def validate_command(values: Sequence[float], max_command: float = math.inf) -> 
     if len(values) != INPUT_DIM:
         raise CommandError(f'expected {INPUT_DIM} efforts [T1, T2], got {len(values)} values')
     command = np.array(values, dtype=float)
-    if not np.all(np.isfinite(command)):
-        raise CommandError(f'efforts must be finite, got {command.tolist()}')
-    if np.any(np.abs(command) > max_command):
-        raise CommandError(f'efforts beyond ±{max_command:g} N*m, got {command.tolist()}')
+    # Python's math on the two floats: numpy's all/any/abs cost ~10 us per command here.
+    floats = command.tolist()
+    if not all(map(math.isfinite, floats)):
+        raise CommandError(f'efforts must be finite, got {floats}')
+    if max(map(abs, floats)) > max_command:
+        raise CommandError(f'efforts beyond ±{max_command:g} N*m, got {floats}')
     return command
 
 
