@@ -67,7 +67,8 @@ def _marker(marker_id: int, kind: int, stamp: Time, scale: float) -> Marker:
     return marker
 
 
-def robot_markers(theta, params: RobotParams, stamp: Time, trail=()) -> MarkerArray:
+def robot_markers(theta, params: RobotParams, stamp: Time, trail=(),
+                  trail_points=None) -> MarkerArray:
     """Markers of the robot at joint angles ``theta`` (see the module docstring for the ids).
 
     Parameters
@@ -81,6 +82,10 @@ def robot_markers(theta, params: RobotParams, stamp: Time, trail=()) -> MarkerAr
     trail : sequence of (x, y)
         Past free-gripper positions in the model plane [m], oldest first; drawn with an opacity
         that grows linearly from 0 (oldest) to 0.8 (newest).
+    trail_points : sequence of geometry_msgs/Point, optional
+        The same trail already in frame ``world`` (used instead of ``trail``): a sampler that
+        keeps its trail converts each position once, not once per array (60 ``Point`` objects a
+        marker array at the defaults, most of its cost).
     """
     pivot, elbow, gripper, tail = planar_to_world(link_points(theta, params))
     span = 1.5 * (params.l1 + params.l2)
@@ -102,11 +107,16 @@ def robot_markers(theta, params: RobotParams, stamp: Time, trail=()) -> MarkerAr
     grip.color = _colour_cached(LINK_COLOURS[1], 1.0)
 
     markers = [bar, links, joints, grip]
-    trail = list(trail)
-    if trail:
+    if trail_points is None:
+        trail = list(trail)
+        trail_points = [_point(p) for p in planar_to_world(np.asarray(trail, dtype=float))] \
+            if trail else []
+    else:
+        trail_points = list(trail_points)
+    if trail_points:
         path = _marker(TRAIL_ID, Marker.LINE_STRIP, stamp, 0.015)
-        path.points = [_point(p) for p in planar_to_world(np.asarray(trail, dtype=float))]
-        path.colors = list(_trail_colours(len(trail)))
+        path.points = trail_points
+        path.colors = list(_trail_colours(len(trail_points)))
         path.color = _colour_cached(LINK_COLOURS[1], 0.8)
         markers.append(path)
     return MarkerArray(markers=markers)
@@ -148,13 +158,14 @@ class MarkerSampler:
         viewer that connects later sees the same trail as one that listened all along.
         """
         if self._keep_trail:
-            self._trail.append(free_gripper_position(theta, self.params))
+            # Kept in frame world: each position becomes a Point once, not once per array.
+            self._trail.append(_point(planar_to_world(free_gripper_position(theta, self.params))))
         self._next = (math.floor(t / self.period + 5e-7) + 1) * self.period
 
     def sample(self, theta, t: float, stamp: Time) -> MarkerArray:
         """The marker array at ``t`` [s] (adds the gripper to the trail); next due ``t + period``."""
         self.advance(theta, t)
-        return robot_markers(theta, self.params, stamp, self._trail)
+        return robot_markers(theta, self.params, stamp, trail_points=self._trail)
 
     def reset(self) -> None:
         """Forget the trail and publish at the next call (after a simulation reset)."""
