@@ -47,8 +47,10 @@ os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 import numpy as np  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from results_io import merge_results  # noqa: E402
+
 REPO = Path(__file__).resolve().parents[1]
-RESULTS = REPO / 'bench' / 'results.json'
 BIN = Path(sys.executable).parent
 # Outside the tests' domains (10-209) and the demo's (230).
 DOMAIN_ID = int(os.environ.get('BENCH_ROS_DOMAIN_ID', '231'))
@@ -249,21 +251,19 @@ def machine() -> dict:
             'load_average_1min_at_start': os.getloadavg()[0]}
 
 
-def merge_results(figures: dict) -> None:
-    """Read-modify-write ``bench/results.json``: other benchmarks own the other keys."""
-    results = json.loads(RESULTS.read_text()) if RESULTS.is_file() else {}
-    results.update(figures)
-    RESULTS.write_text(json.dumps(results, indent=2, sort_keys=True) + '\n')
-
-
-def make_run_seconds() -> float:
-    """Wall time of the demo ``make run`` runs (``brachiation-run setpoint_4``, analysis too)."""
+def make_run_seconds() -> dict:
+    """Wall time of the demo ``make run`` runs (``brachiation-run setpoint_4``, analysis too):
+    ``{'total': s, 'loop': s, 'rest': s}``, the loop's share from ``metrics.json``
+    (``wall_time_s``: start of the nodes to the end of the loop), the rest being the start-up
+    of the interpreter and the analysis (bag reading, metrics, plots, animation)."""
     with tempfile.TemporaryDirectory(prefix='bench_make_run_') as out:
         start = time.monotonic()
         subprocess.run([str(BIN / 'brachiation-run'), 'setpoint_4', '--out', f'{out}/demo',
                         '--quiet'], check=True, stdout=subprocess.DEVNULL,
                        stderr=subprocess.DEVNULL, env=dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN_ID)))
-        return time.monotonic() - start
+        total = time.monotonic() - start
+        loop = json.loads((Path(out) / 'demo' / 'metrics.json').read_text())['wall_time_s']
+        return {'total': total, 'loop': loop, 'rest': total - loop}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -296,6 +296,12 @@ def main(argv: list[str] | None = None) -> int:
         'lockstep_numerics_us_per_tick': round(events['numerics_us_per_tick'], 1),
         'lockstep_ros_overhead_us_per_tick': round(events['ros_overhead_us_per_tick'], 1),
         'lockstep_ros_overhead_us_per_tick_baseline': round(single['ros_overhead_us_per_tick'], 1),
+        # Wall time per tick in units of the numerics' time per tick of the same run: both are
+        # stretched alike by a loaded machine, so this ratio compares runs taken at other loads.
+        'lockstep_wall_per_numerics': round(events['wall_us_per_tick'] /
+                                            events['numerics_us_per_tick'], 2),
+        'lockstep_wall_per_numerics_baseline': round(single['wall_us_per_tick'] /
+                                                     single['numerics_us_per_tick'], 2),
     })
 
     print('cost per tick against the simulator substeps (lockstep, one process, events):')
@@ -328,8 +334,12 @@ def main(argv: list[str] | None = None) -> int:
         'realtime_by_rate': {f'{rate:g}': trial for rate, trial in trials.items()},
     })
     if not args.skip_make_run:
-        figures['make_run_s'] = round(make_run_seconds(), 1)
-        print(f'make run (brachiation-run setpoint_4, 40 s simulated): {figures["make_run_s"]} s')
+        make_run = make_run_seconds()
+        figures['make_run_s'] = round(make_run['total'], 1)
+        figures['make_run_loop_s'] = round(make_run['loop'], 1)
+        figures['make_run_startup_and_analysis_s'] = round(make_run['rest'], 1)
+        print(f'make run (brachiation-run setpoint_4, 40 s simulated): {figures["make_run_s"]} s '
+              f'(loop {make_run["loop"]:.1f} s, start-up and analysis {make_run["rest"]:.1f} s)')
     info['load_average_1min_at_end'] = os.getloadavg()[0]
     figures['machine'] = {'cores': info['cores'], 'cpu_model': info['cpu_model']}
     figures['date'] = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds')
@@ -337,7 +347,7 @@ def main(argv: list[str] | None = None) -> int:
                                          info['load_average_1min_at_end']]
     if not args.quick:
         merge_results(figures)
-        print(f'wrote {RESULTS}')
+        print(f'wrote {merge_results.__defaults__[0]}')
     return 0
 
 

@@ -38,7 +38,6 @@ benches own other keys).
 
 import argparse
 import datetime
-import json
 import os
 import platform
 import sys
@@ -55,6 +54,9 @@ from brachiation_control.riccati_solver import HInfRiccatiSolver
 from brachiation_experiments.offline_loop import run_offline
 from brachiation_experiments.scenario import validate_scenario
 from brachiation_model import equilibrium_torque, linearize, paper
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from results_io import merge_results  # noqa: E402
 
 RESULTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'results.json')
 SCHEDULE = 4          # the paper's setpoint schedule with a step (a = 3 -> 3.8 at T/2)
@@ -166,20 +168,6 @@ def stats(us):
             'max': float(np.max(us))}
 
 
-def merge_results(path, updates):
-    """Read ``path`` (if any), set ``updates``' keys, write it back atomically."""
-    data = {}
-    if os.path.exists(path):
-        with open(path, encoding='utf-8') as fh:
-            data = json.load(fh)
-    data.update(updates)
-    tmp = f'{path}.{os.getpid()}.tmp'
-    with open(tmp, 'w', encoding='utf-8') as fh:
-        json.dump(data, fh, indent=2, sort_keys=True)
-        fh.write('\n')
-    os.replace(tmp, path)
-
-
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--quick', action='store_true',
@@ -258,7 +246,7 @@ def main(argv=None):
         },
     }
     if not args.no_json:
-        merge_results(RESULTS, updates)
+        merge_results(updates, RESULTS)
         print(f'wrote {len(updates)} keys to {os.path.relpath(RESULTS)}')
     return 0
 
