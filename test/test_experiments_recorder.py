@@ -246,3 +246,38 @@ def test_recorder_buffers_a_burst_while_not_spinning(tmp_path, ros_context, exec
     finally:
         recorder.close()
     assert [m.data for _, _, m in read_messages(tmp_path / 'bag')] == list(range(300))
+
+
+def test_listener_sees_the_recorded_bytes_and_the_runner_reads_their_stamp(tmp_path, ros_context,
+                                                                           executor):
+    """``add_listener`` gets every recorded message's raw bytes; ``header_stamp_seconds`` reads
+    the header stamp from them (how the runner's clock follows the ground truth)."""
+    from brachiation_experiments.graph import header_stamp_seconds
+
+    recorder = BagRecorder(tmp_path / 'bag', {'/joint_states': 'sensor_msgs/msg/JointState'},
+                           context=ros_context)
+    heard = []
+    recorder.add_listener('joint_states', heard.append)
+    executor.add_node(recorder)
+    node = rclpy.create_node('stamp_source', context=ros_context)
+    executor.add_node(node)
+    publisher = node.create_publisher(JointState, 'joint_states', LOOP_QOS)
+    assert spin_until(executor, lambda: publisher.get_subscription_count() >= 1, timeout=10.0), \
+        'the recorder did not subscribe'
+    stamps = [(0, 0), (12, 345_000_000), (2_000_000_000, 999_999_999)]
+    for sec, nanosec in stamps:
+        msg = JointState(name=['joint1'], position=[0.5])
+        msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+        msg.header.frame_id = 'a frame id of some length'
+        publisher.publish(msg)
+    assert spin_until(executor, lambda: len(heard) == len(stamps), timeout=10.0), \
+        f'listener heard {len(heard)} of {len(stamps)} messages'
+    recorder.close()
+    assert [header_stamp_seconds(raw) for raw in heard] == \
+        [pytest.approx(sec + nanosec * 1e-9, abs=1e-9) for sec, nanosec in stamps]
+    from rosbags.rosbag2 import Reader
+
+    with Reader(tmp_path / 'bag') as reader:
+        assert [bytes(raw) for _, _, raw in reader.messages()] == heard, 'the bytes written'
+    executor.remove_node(node)
+    node.destroy_node()
