@@ -90,11 +90,12 @@ class AnimationWorker:
     """The animation rendered in a child process, beside the plots (two cores or more).
 
     The GIF and MP4 take longer to render than the metrics and both plots together (docs/
-    performance.md, ``make run``); used when :func:`a_core_is_free`. The child starts at once and loads the renderer while the
-    parent reads the bag; :meth:`submit` hands it the run through a pickle file (a pipe would block
-    the parent until the child reads), :meth:`wait` waits and raises its error. A plain child
-    interpreter (``python -c``), not ``multiprocessing``: the parent has run DDS threads (no fork)
-    and may be any script (``spawn`` re-imports the caller's main module).
+    performance.md, ``make run``); used when :func:`a_core_is_free`. The child starts at once and
+    loads the renderer while the parent reads the bag; :meth:`submit` hands it the run through a
+    pickle file (a pipe would block the parent until the child reads), :meth:`wait` waits and
+    raises its error. A plain child interpreter (``python -c``), not ``multiprocessing``: the
+    parent has run DDS threads (no fork) and may be any script (``spawn`` re-imports the caller's
+    main module).
     """
 
     def __init__(self, scratch: Path) -> None:
@@ -110,6 +111,8 @@ class AnimationWorker:
         job.write_bytes(pickle.dumps(render_args, protocol=pickle.HIGHEST_PROTOCOL))
         try:
             self._process.stdin.write(f'{job}\n'.encode())
+        except BrokenPipeError:
+            pass  # the child died starting up: wait() raises with its stderr
         finally:
             self._process.stdin.close()
             self._process.stdin = None   # so that communicate() does not flush it again
@@ -123,6 +126,7 @@ class AnimationWorker:
                                f'{error.decode(errors="replace").strip()}')
 
     def cancel(self) -> None:
+        """Stop the child (an error in the parent before :meth:`wait`); remove the job file."""
         if self._process.poll() is None:
             self._process.kill()
         self._process.communicate()
@@ -150,7 +154,7 @@ def write_run_outputs(scenario: Scenario, bag_path: Path, out_dir: Path,
                       wall_time_s: float | None = None, animate: bool = True) -> dict:
     """Analyse the bag of a run; write ``metrics.json``, ``report.md``, the plots and (with
     ``animate``) ``animation.gif`` (:mod:`brachiation_experiments.animation`; rendered in a worker
-    process beside the plots when there are two cores or more)."""
+    process beside the plots when :func:`a_core_is_free`)."""
     from brachiation_experiments.analyze import format_metrics_table
     from brachiation_experiments.bag_analysis import run_data_from_bag
 
