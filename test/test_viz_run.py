@@ -149,21 +149,23 @@ def test_run_writes_the_animation(recorded_run):
 
 
 def test_animation_worker_writes_what_the_parent_writes(recorded_run, tmp_path, monkeypatch):
-    """The GIF/MP4 rendered in the worker process (a free core) are byte for byte the ones
-    rendered in the parent, and a failing worker raises with its error."""
+    """The GIF/MP4 that write_run_outputs gets from its worker process (a free core) are byte
+    for byte the ones rendered in the parent, and a failing worker raises with its error."""
     from brachiation_experiments import report
+    from brachiation_experiments.bag_analysis import run_data_from_bag
 
     scenario, result = recorded_run
-    outputs = {}
-    for free in (True, False):
-        monkeypatch.setattr(report, 'a_core_is_free', lambda free=free: free)
-        out = tmp_path / f'free_{free}'
-        out.mkdir()
-        metrics = report.write_run_outputs(scenario, result.bag_path, out)
-        outputs[free] = ({name: (out / name).read_bytes() for name in
-                          ('animation.gif', 'animation.mp4', 'report.md')}, metrics)
-        assert not list(out.glob('*.pickle')), 'the job file is removed'
-    assert outputs[True] == outputs[False]
+    monkeypatch.setattr(report, 'a_core_is_free', lambda: True)
+    out = tmp_path / 'worker'
+    out.mkdir()
+    report.write_run_outputs(scenario, result.bag_path, out)
+    assert not list(out.glob('*.pickle')), 'the job file is removed'
+    assert '![robot](animation.gif)' in (out / 'report.md').read_text()
+    parent = tmp_path / 'parent.gif'
+    report._render_animation(run_data_from_bag(result.bag_path), scenario.plant_params(), parent,
+                             f'{scenario.name}: {scenario.description}'[:70])
+    assert (out / 'animation.gif').read_bytes() == parent.read_bytes()
+    assert (out / 'animation.mp4').read_bytes() == parent.with_suffix('.mp4').read_bytes()
     worker = report.AnimationWorker(tmp_path)
     worker.submit('not', 'a', 'run', 'title')
     with pytest.raises(RuntimeError, match='animation worker failed'):
