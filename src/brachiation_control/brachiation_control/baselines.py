@@ -61,7 +61,7 @@ class LqrController(Controller):
         self._error = ''
 
     def compute(self, x_hat, t: Optional[float] = None) -> ControlOutput:
-        x, msg = self._check_tick_input(x_hat)
+        x, msg = self._check_tick_input(x_hat, t)
         if x is None:
             return self._bad_input_output(msg, 0)
         e = self._tracking_error(x)
@@ -103,7 +103,7 @@ class PdGravityController(Controller):
         """Stateless."""
 
     def compute(self, x_hat, t: Optional[float] = None) -> ControlOutput:
-        x, msg = self._check_tick_input(x_hat)
+        x, msg = self._check_tick_input(x_hat, t)
         if x is None:
             return self._bad_input_output(msg, 0)
         e = self._tracking_error(x)

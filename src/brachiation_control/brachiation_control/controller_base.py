@@ -6,11 +6,19 @@ All controllers share one interface (:class:`Controller`)::
     ctrl.set_setpoint([th1_d, th2_d, th3_d])      # rad
     out = ctrl.compute(x_hat)                      # x_hat = [th1, dth1, th2, dth2, th3, dth3]
     out.u                                          # [T1, T2] N m, clipped to the torque limits
+    ctrl.set_reference(ReferenceTrajectory(...))   # track x_d(t), u_d(t) instead
+    out = ctrl.compute(x_hat, t)                   # t: the estimate's stamp [s]
 
 Every controller applies :math:`u = u_d - K(\\hat x - x_d)` (eqs. 53, 62 of the paper for the
 H-infinity controller) clipped to the torque limits, with the tracking error
 :math:`e = \\hat x - x_d` (eq. 51) and the rest setpoint ``x_d`` of :func:`setpoint_state`.
 ``compute`` never raises: numerical trouble is reported in the returned :class:`ControlOutput`.
+
+**Setpoint or reference: the latest wins.** :meth:`Controller.set_reference` makes every tick
+sample ``x_d(t), u_d(t)`` of a :class:`~brachiation_control.reference.ReferenceTrajectory` at
+the estimate's time ``t`` (held at its ends); :meth:`Controller.set_setpoint` drops the
+reference; ``set_reference(None)`` returns to the last setpoint. Without a reference a tick does
+exactly what it did before references existed (same operations, bit-identical outputs).
 
 Core module: imports numpy and ``brachiation_model`` only; no I/O.
 """
@@ -26,6 +34,7 @@ from brachiation_model import equilibrium_torque
 
 from .controller_config import ControllerConfig, ControllerConfigError, ControllerInputError
 from .hinf_are import RiccatiStatus, SolveMethod
+from .reference import ReferenceTrajectory
 from .setpoint_queue import passive_equilibrium_warning
 
 __all__ = ['ControlOutput', 'Controller', 'setpoint_state']
@@ -130,6 +139,10 @@ class Controller(abc.ABC):
         self._u_eq = np.zeros(2)        # equilibrium torque of the setpoint [N m]
         self._u_ff = np.zeros(2)        # feedforward actually added (u_eq or 0) [N m]
         self._setpoint_warning = ''
+        self._setpoint_theta: Optional[np.ndarray] = None   # the last setpoint [rad]
+        self._reference: Optional[ReferenceTrajectory] = None
+        self._u_ref = np.zeros(2)       # u_d(t) of the reference at the last tick [N m]
+        self._reference_t: Optional[float] = None   # [s] time of the last reference sample
 
     @property
     def config(self) -> ControllerConfig:
@@ -137,8 +150,14 @@ class Controller(abc.ABC):
 
     @property
     def setpoint(self) -> Optional[np.ndarray]:
-        """Setpoint state ``x_d`` (None before :meth:`set_setpoint`)."""
+        """Setpoint state ``x_d`` (None before :meth:`set_setpoint`); with a reference, its
+        ``x_d(t)`` at the last tick."""
         return None if self._x_d is None else self._x_d.copy()
+
+    @property
+    def reference(self) -> Optional[ReferenceTrajectory]:
+        """The reference being tracked (None: the setpoint)."""
+        return self._reference
 
     @property
     def u_d(self) -> np.ndarray:
@@ -172,6 +191,8 @@ class Controller(abc.ABC):
             raise ControllerInputError(f'setpoint must be 3 numbers: {exc}') from None
         if th.shape != (3,) or not np.all(np.isfinite(th)):
             raise ControllerInputError(f'setpoint must be 3 finite numbers, got {theta_d!r}')
+        self._reference = None
+        self._setpoint_theta = th
         self._x_d = setpoint_state(th)
         self._u_eq = equilibrium_torque(th, self._params)
         self._u_ff = self._u_eq.copy() if self._cfg.use_feedforward else np.zeros(2)
@@ -180,6 +201,55 @@ class Controller(abc.ABC):
 
     def _on_setpoint(self) -> None:
         """Hook for subclasses (called after a new setpoint)."""
+
+    def set_reference(self, reference: Optional[ReferenceTrajectory]) -> None:
+        """Track ``reference`` from now on; ``None``: back to the last setpoint (if any).
+
+        A reference without torques gets its feedforward from the inverse dynamics of this
+        controller's model (:meth:`ReferenceTrajectory.with_params`). Until the first tick the
+        setpoint is the reference's start.
+
+        Raises
+        ------
+        ControllerInputError
+            ``reference`` is neither a :class:`ReferenceTrajectory` nor None.
+        """
+        if reference is None:
+            if self._reference is not None:
+                self._reference = None
+                if self._setpoint_theta is not None:
+                    self.set_setpoint(self._setpoint_theta)
+                else:
+                    self._x_d = None
+                    self._u_ff = np.zeros(2)
+            return
+        if not isinstance(reference, ReferenceTrajectory):
+            raise ControllerInputError(
+                f'reference must be a ReferenceTrajectory, got {type(reference).__name__}')
+        if reference.torques is None:
+            reference = reference.with_params(self._params)
+        self._reference = reference
+        self._setpoint_warning = ''
+        self._reference_t = None
+        self._follow_reference(reference.start_time)
+        self._on_reference()
+
+    def _on_reference(self) -> None:
+        """Hook for subclasses (called after a new reference)."""
+
+    def _follow_reference(self, t: Optional[float]) -> None:
+        """Set ``x_d``, ``u_d`` to the reference at ``t`` [s].
+
+        Without ``t``: one ``control_period`` after the last sample (the start before any).
+        """
+        if t is None:
+            last = self._reference_t
+            t = self._reference.start_time if last is None else last + self._cfg.control_period
+        self._reference_t = t
+        x_d, u_d = self._reference.sample(t)
+        self._x_d = x_d
+        self._u_ref = u_d
+        self._u_ff = u_d if self._cfg.use_feedforward else np.zeros(2)
 
     @abc.abstractmethod
     def reset(self) -> None:
@@ -253,8 +323,16 @@ class Controller(abc.ABC):
                              nk_iterations=0, rho=_nan, V=_nan, e=e, message=message,
                              status=status, method=SolveMethod.NONE)
 
-    def _check_tick_input(self, x_hat):
-        """Return (x, message): x is a (6,) float array or None when the tick cannot run."""
+    def _check_tick_input(self, x_hat, t: Optional[float] = None):
+        """Return (x, message): x is a (6,) float array or None when the tick cannot run.
+
+        With a reference, first moves ``x_d``, ``u_d`` to its sample at ``t`` [s].
+        """
+        if self._reference is not None:
+            try:
+                self._follow_reference(t)
+            except (ArithmeticError, ValueError) as exc:
+                return None, f'reference sample at t = {t} failed: {exc}; output zero torque'
         if self._x_d is None:
             return None, 'no setpoint: call set_setpoint() first; output zero torque'
         try:

@@ -9,6 +9,12 @@ applies
 (eqs. 53, 62), with the feedforward ``u_d = [G_1(\\theta_d), G_2(\\theta_d)]`` that holds the
 setpoint at rest, clipped to the torque limits.  ``V = e^T P e / 2`` (eq. 56) is reported.
 
+Tracking a reference (:meth:`~brachiation_control.controller_base.Controller.set_reference`):
+``x_d = x_d(t)`` and ``u_d = u_d(t)`` at the estimate's stamp ``t``, and the linearization is taken
+along the reference, at ``(x_d(t), u_d(t))`` (the time-varying linearization a TVLQR uses, here
+with the H-infinity Riccati equation re-solved every tick). Everything else -- warm start, rho
+raises, gain reuse, limits, integral action -- is the same.
+
 Core module: imports numpy, scipy and ``brachiation_model`` only; no I/O.
 """
 from __future__ import annotations
@@ -43,7 +49,7 @@ class HInfinityController(Controller):
     1. linearize :math:`\\dot x = f(x) + g(x) u` at :math:`(\\hat x, u^*)` (eqs. 20-22), with
        ``u*`` the last applied control (``linearize_at='last_control'``, the paper; the setpoint's
        equilibrium torque before the first tick) or the setpoint's equilibrium torque
-       (``'setpoint_torque'``);
+       (``'setpoint_torque'``); with a reference, at :math:`(x_d(t), u_d(t))` instead;
     2. solve :math:`A^T P + P A + Q - P(\\frac{2}{r} B B^T - \\frac{1}{\\rho^2} I) P = 0` (eq. 54):
        Newton-Kleinman warm-started from the previous tick, ordered Schur as fallback, every
        solution verified (symmetric, positive definite, relative residual <= 1e-8,
@@ -125,6 +131,10 @@ class HInfinityController(Controller):
             except (ArithmeticError, ValueError):
                 pass
 
+    def _on_reference(self) -> None:
+        """A new reference has its own offset: restart the integral action."""
+        self._integral = (0.0, 0.0)
+
     def _linearization_input(self) -> np.ndarray:
         if self._use_last and self._u_last is not None:
             return self._u_last
@@ -137,7 +147,7 @@ class HInfinityController(Controller):
         actual time since the last tick, bounded to ``[0, MAX_INTEGRAL_STEPS * control_period]``
         (``control_period`` without ``t``, or on the first tick).
         """
-        x, msg = self._check_tick_input(x_hat)
+        x, msg = self._check_tick_input(x_hat, t)
         if x is None:
             return self._bad_input_output(msg, self._failures)
         ts = self._ts
@@ -157,7 +167,10 @@ class HInfinityController(Controller):
         msg = ''
         t0 = _perf_ns()
         try:
-            A, B = linearize(x, self._linearization_input(), self._params)
+            if self._reference is None:
+                A, B = linearize(x, self._linearization_input(), self._params)
+            else:
+                A, B = linearize(self._x_d, self._u_ref, self._params)
         except (ArithmeticError, ValueError) as exc:   # singular M etc.: a failed solve
             A = B = None
             lin_error = f'linearization failed: {exc}'

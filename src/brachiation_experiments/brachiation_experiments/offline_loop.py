@@ -32,6 +32,7 @@ from brachiation_common.parameters import config_from_values
 from brachiation_control.controller_base import Controller, ControlOutput
 from brachiation_control.controller_factory import make_controller
 from brachiation_control.controller_config import ControllerConfig
+from brachiation_control.reference import ReferenceTrajectory
 from brachiation_control.setpoint_queue import SetpointQueue
 from brachiation_estimator.estimator import EstimatorConfig, StateEstimator
 from brachiation_experiments.analysis import RunData
@@ -94,7 +95,8 @@ def _stamp_ns(seconds: float) -> int:
 
 def run_offline(scenario: Scenario,
                 make: Optional[Callable[[ControllerConfig], Controller]] = None,
-                estimator: Optional[Callable[[EstimatorConfig], object]] = None) -> OfflineRun:
+                estimator: Optional[Callable[[EstimatorConfig], object]] = None,
+                reference: Optional[ReferenceTrajectory] = None) -> OfflineRun:
     """Run ``scenario`` in this process through the nodes' cores (see the module docstring).
 
     Parameters
@@ -109,6 +111,11 @@ def run_offline(scenario: Scenario,
         (``advance(t, y, u)`` returning an ``EstimateStep``), e.g. a
         :class:`~brachiation_estimator.finite_difference.FiniteDifferenceEstimator`
         (default :class:`StateEstimator`, what the estimator node runs).
+    reference : ReferenceTrajectory, optional
+        A reference the controller tracks from the first tick on (times on the loop's clock,
+        which starts at 0), as the controller node does with one received on
+        ``reference_trajectory`` before the first estimate: it replaces the setpoint due at
+        ``t = 0``; a later setpoint replaces it in turn (the latest wins).
     """
     configs = loop_configs(scenario)
     sim = Simulator(configs.sim)
@@ -136,6 +143,8 @@ def run_offline(scenario: Scenario,
         due = setpoints.pop_due(t)
         if due is not None:
             controller.set_setpoint(due)
+        if k == 0 and reference is not None:
+            controller.set_reference(reference)
         if controller.setpoint is None:
             command = np.zeros(2)
         else:
