@@ -5,12 +5,13 @@ nodes reject the message, log the reason, count it in their status and keep thei
 """
 from __future__ import annotations
 
-from typing import Sequence
+from typing import NamedTuple, Optional, Sequence
 
 import numpy as np
-from builtin_interfaces.msg import Time
+from builtin_interfaces.msg import Duration, Time
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 
 class MessageError(ValueError):
@@ -110,3 +111,88 @@ def efforts_msg(values: Sequence[float]) -> Float64MultiArray:
     """A Float64MultiArray carrying ``values`` (the JointGroupEffortController command)."""
     return Float64MultiArray(data=[float(v) for v in values])
 
+
+
+class TrajectoryPoints(NamedTuple):
+    """The points of a ``trajectory_msgs/JointTrajectory``, as arrays in our joint order.
+
+    ``start`` [s] is the header stamp; ``times`` [s] the points' ``time_from_start`` (N,);
+    ``positions``, ``velocities`` (N, J) [rad, rad/s]; ``accelerations`` (N, J) [rad/s^2] and
+    ``efforts`` (N, J) [N m] are None when the message carries none.
+    """
+
+    start: float
+    times: np.ndarray
+    positions: np.ndarray
+    velocities: np.ndarray
+    accelerations: Optional[np.ndarray]
+    efforts: Optional[np.ndarray]
+
+
+def trajectory_points(msg: JointTrajectory, joint_names: Sequence[str]) -> TrajectoryPoints:
+    """The points of ``msg`` by joint name, checked: finite values, strictly increasing times.
+
+    Every point must carry positions and velocities for every joint; accelerations and efforts
+    are optional, but all points or none (an empty field is "not given"). A message without
+    points gives ``times`` of length 0 (the trajectory convention for "stop").
+
+    Raises
+    ------
+    MessageError
+        Unknown, missing or duplicate joint names, a field of the wrong length, a non-finite
+        value, negative or non-increasing ``time_from_start``.
+    """
+    names = list(msg.joint_names)
+    points = msg.points
+    count = len(points)
+    start = stamp_to_seconds(msg.header.stamp)
+    times = np.array([p.time_from_start.sec + p.time_from_start.nanosec * 1e-9 for p in points])
+    if count and times[0] < 0.0:
+        raise MessageError(f'time_from_start must be >= 0, got {times[0]}')
+    if count > 1 and not np.all(np.diff(times) > 0.0):
+        raise MessageError('time_from_start must be strictly increasing')
+    fields = {}
+    for field, required in (('positions', True), ('velocities', True),
+                            ('accelerations', False), ('effort', False)):
+        given = [len(getattr(p, field)) > 0 for p in points]
+        if not required and not any(given):
+            fields[field] = None
+            continue
+        if not all(given):
+            raise MessageError(f'{field} must be given for every point' if not required else
+                               f'every point needs {field}')
+        fields[field] = np.array([_values_by_name(names, getattr(p, field), joint_names, field)
+                                  for p in points]).reshape(count, len(joint_names))
+    if not names and count:
+        raise MessageError('joint_names is empty')
+    return TrajectoryPoints(start, times, fields['positions'], fields['velocities'],
+                            fields['accelerations'], fields['effort'])
+
+
+def seconds_to_duration(seconds: float) -> Duration:
+    """``builtin_interfaces/Duration`` for a time span in seconds (>= 0)."""
+    nanoseconds = int(round(seconds * 1e9))
+    return Duration(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
+
+
+def trajectory_msg(joint_names: Sequence[str], start: float, times: Sequence[float],
+                   positions, velocities, accelerations=None, efforts=None) -> JointTrajectory:
+    """A JointTrajectory: header stamp ``start`` [s], point ``k`` at ``times[k]`` after it.
+
+    ``positions``, ``velocities`` (N, J); ``accelerations``, ``efforts`` (N, J) or None (left
+    empty).
+    """
+    msg = JointTrajectory()
+    msg.header.stamp = seconds_to_stamp(start)
+    msg.joint_names = list(joint_names)
+    for k, t in enumerate(times):
+        point = JointTrajectoryPoint()
+        point.positions = [float(v) for v in positions[k]]
+        point.velocities = [float(v) for v in velocities[k]]
+        if accelerations is not None:
+            point.accelerations = [float(v) for v in accelerations[k]]
+        if efforts is not None:
+            point.effort = [float(v) for v in efforts[k]]
+        point.time_from_start = seconds_to_duration(float(t))
+        msg.points.append(point)
+    return msg

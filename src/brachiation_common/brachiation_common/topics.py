@@ -12,7 +12,8 @@ from dataclasses import dataclass
 
 __all__ = ['Topic', 'TOPICS', 'JOINT_STATES', 'GROUND_TRUTH', 'STATE_ESTIMATE',
            'ESTIMATED_JOINT_STATES', 'EFFORT_COMMANDS', 'CONTROLLER_STATUS', 'SETPOINT',
-           'ROBOT_MARKERS', 'ROBOT_DESCRIPTION', 'CLOCK', 'DIAGNOSTICS', 'by_name',
+           'ROBOT_MARKERS', 'ROBOT_DESCRIPTION', 'CLOCK', 'DIAGNOSTICS', 'REFERENCE_TRAJECTORY',
+           'by_name',
            'recorded_types', 'latched_topics', 'required_subscribers']
 
 
@@ -56,6 +57,7 @@ ROBOT_MARKERS = 'robot_markers'
 ROBOT_DESCRIPTION = 'robot_description'
 CLOCK = '/clock'
 DIAGNOSTICS = '/diagnostics'
+REFERENCE_TRAJECTORY = 'reference_trajectory'
 
 _SIM, _EST, _CTRL = 'sim_node', 'estimator_node', 'controller_node'
 
@@ -74,6 +76,9 @@ TOPICS = (
           'every tick: mode, Riccati solve, gain, errors, torques'),
     Topic(SETPOINT, 'sensor_msgs/msg/JointState', ('setpoint_player',), (_CTRL,), True, True,
           'joint-angle setpoints [rad], stamped with the time they take effect'),
+    Topic(REFERENCE_TRAJECTORY, 'trajectory_msgs/msg/JointTrajectory', ('planner_node',),
+          (_CTRL,), True, True, 'a reference x_d(t) to track: positions [rad], velocities '
+          '[rad/s], accelerations [rad/s^2], efforts [N*m] per point; stamp = start time'),
     Topic(ROBOT_MARKERS, 'visualization_msgs/msg/MarkerArray', (_SIM,), (), True, False,
           'the robot in frame world, for Foxglove / RViz'),
     Topic(ROBOT_DESCRIPTION, 'std_msgs/msg/String', (_SIM,), (), True, True,

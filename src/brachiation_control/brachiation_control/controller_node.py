@@ -16,6 +16,18 @@ sub ``setpoint`` (sensor_msgs/JointState): joint angles [rad] by name. A setpoin
     :func:`~brachiation_control.setpoint_queue.effect_time` (the same delay from now on the
     estimates' clock). A setpoint that is not an equilibrium of the passive joint
     (θ1 + θ3 ≠ π/2) is accepted with a warning (``setpoint_policy: warn``) or rejected (``reject``).
+sub ``reference_trajectory`` (trajectory_msgs/JointTrajectory, transient local): a reference
+    ``x_d(t)`` to track (:mod:`~brachiation_control.reference`): per point positions and
+    velocities of joint1..3 (by name, any order), optional accelerations, optional efforts (T1, T2;
+    joint3's must be 0; without efforts ``u_d`` is the model's inverse dynamics);
+    ``time_from_start`` strictly increasing. The header stamp is the start time on the estimates'
+    clock (0: the latest estimate's stamp, i.e. now; a wall-clock stamp is placed like a
+    setpoint's, see below). Checked at the edge: finite, angles and rates within the estimate
+    bounds, efforts within the torque limits, at most ``MAX_REFERENCE_POINTS`` points; a bad one
+    is rejected (logged, counted) and changes nothing. A message without points stops tracking:
+    back to the last setpoint. **The latest of setpoint and reference wins**: a reference takes
+    effect on receipt and drops the setpoints still queued (sent before it); a setpoint takes
+    effect at its stamp and ends the reference.
 pub ``effort_controller/commands`` (std_msgs/Float64MultiArray): [T1, T2] N·m, always finite and
     within the torque limits.
 pub ``controller_status`` (brachiation_msgs/ControllerStatus): every tick.
@@ -37,18 +49,21 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory
 
 from brachiation_common import topics
 from brachiation_common.conversions import (MessageError, efforts_msg, joint_positions,
                                             joint_positions_velocities, set_stamp,
-                                            stamp_to_seconds)
+                                            stamp_to_seconds, trajectory_points)
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import (NodeParameterError, config_from_values,
                                            declare_parameters, parameter_specs)
-from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS, SETPOINT_QOS
+from brachiation_common.qos import LATCHED_QOS, LOOP_PUBLISHER_QOS, LOOP_QOS, SETPOINT_QOS
 from brachiation_control.controller_base import ControlOutput
 from brachiation_control.controller_factory import make_controller
 from brachiation_control.controller_config import ControllerConfig, ControllerInputError
+from brachiation_control.reference import (ReferenceTrajectory, TrajectoryError,
+                                           reference_from_points)
 from brachiation_control.input_guard import (EstimateGuard, EstimateLimits, FallbackMode,
                                              fallback_mode, fallback_torque, finite_command)
 from brachiation_control.setpoint_queue import (MAX_SETPOINT_ANGLE, SetpointError, SetpointPolicy,
@@ -168,6 +183,7 @@ class ControllerNode(Node):
         self._setpoints = SetpointQueue(self.config.model, settings.setpoint_policy)
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._system = Clock(clock_type=ClockType.SYSTEM_TIME)  # the clock of wall stamps
+        self._settings = settings
         self.rejected_messages = 0
         self.replaced_commands = 0
         self.reset()
@@ -185,6 +201,8 @@ class ControllerNode(Node):
             self.create_subscription(JointState, topics.ESTIMATED_JOINT_STATES, self._on_estimate,
                                      LOOP_QOS)
         self.create_subscription(JointState, topics.SETPOINT, self._on_setpoint, SETPOINT_QOS)
+        self.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY, self._on_reference,
+                                 LATCHED_QOS)
         if settings.use_default_setpoint:
             self._apply_setpoint(np.array(settings.default_setpoint, dtype=float))
         if not self._tick_on_estimate:
@@ -203,6 +221,7 @@ class ControllerNode(Node):
         self._guard.reset()
         self._setpoints.clear()
         self._unplaced: list = []            # wall-stamped setpoints before the first estimate
+        self._unplaced_reference = None      # (stamp, reference) received before any estimate
         self.ticks = 0
 
     # --- inputs ----------------------------------------------------------------------------
@@ -233,6 +252,9 @@ class ControllerNode(Node):
             for setpoint_stamp, theta in self._unplaced:
                 self._queue_setpoint(setpoint_stamp, theta)
             self._unplaced.clear()
+            if self._unplaced_reference is not None:
+                self._apply_reference(*self._unplaced_reference)
+                self._unplaced_reference = None
         if self._tick_on_estimate:
             self._tick()
 
@@ -265,6 +287,47 @@ class ControllerNode(Node):
             return
         if warning:
             self.get_logger().warning(warning, throttle_duration_sec=1.0)
+
+    def _on_reference(self, msg: JointTrajectory) -> None:
+        try:
+            points = trajectory_points(msg, JOINT_NAMES)
+            if points.times.size == 0:
+                reference = None
+            else:
+                # checked now, placed on the estimates' clock in _apply_reference
+                reference = reference_from_points(
+                    0.0, points.times, points.positions, points.velocities,
+                    points.accelerations, points.efforts,
+                    max_abs_angle=self._settings.max_abs_angle,
+                    max_abs_rate=self._settings.max_abs_rate,
+                    torque_limits=self.config.torque_limits)
+        except (MessageError, TrajectoryError) as error:
+            self._reject('reference trajectory', error)
+            return
+        if reference is None:
+            self._unplaced_reference = None
+            self.controller.set_reference(None)
+            self.get_logger().info('empty reference trajectory: back to the last setpoint')
+            return
+        if self._x_hat is None:
+            self._unplaced_reference = (points.start, reference)
+            return
+        self._apply_reference(points.start, reference)
+
+    def _apply_reference(self, stamp: float, reference: ReferenceTrajectory) -> None:
+        """Track ``reference`` (times from 0) from ``stamp`` on (0: from the latest estimate)."""
+        if stamp == 0.0:
+            start = self._estimate_stamp
+        elif on_wall_clock(stamp):
+            start = effect_time(stamp, self._estimate_stamp,
+                                self._system.now().nanoseconds * 1e-9)
+        else:
+            start = stamp
+        self._setpoints.clear()   # sent before this reference: superseded (the latest wins)
+        self.controller.set_reference(reference.shifted(start))
+        self.get_logger().info(f'tracking a reference of {reference.times.size} points, '
+                               f'{start:.3f} s to {start + reference.end_time:.3f} s',
+                               throttle_duration_sec=1.0)
 
     def _apply_setpoint(self, theta: np.ndarray) -> None:
         try:

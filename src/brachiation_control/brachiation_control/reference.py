@@ -30,7 +30,14 @@ from brachiation_model.params import RobotParams
 
 from .controller_config import ControllerInputError
 
-__all__ = ['ReferenceTrajectory', 'TrajectoryError', 'hermite']
+__all__ = ['MAX_REFERENCE_POINTS', 'PASSIVE_EFFORT_TOLERANCE', 'ReferenceTrajectory',
+           'TrajectoryError', 'hermite', 'reference_from_points']
+
+
+MAX_REFERENCE_POINTS = 100_000
+"""Most knots a received reference may have (100 s at 1 kHz)."""
+PASSIVE_EFFORT_TOLERANCE = 1e-9
+"""Largest |effort| accepted on the passive joint 3 of a received reference [N m]."""
 
 
 class TrajectoryError(ControllerInputError):
@@ -218,3 +225,66 @@ class ReferenceTrajectory:
         if len(self._time_list) == 1:
             return x, self._torques[0].copy()
         return x, (1.0 - s) * self._torques[i] + s * self._torques[i + 1]
+
+
+def reference_from_points(start: float, times, positions, velocities, accelerations=None,
+                          efforts=None, *, max_abs_angle: float = math.inf,
+                          max_abs_rate: float = math.inf, torque_limits=(0.0, 0.0),
+                          params: Optional[RobotParams] = None) -> ReferenceTrajectory:
+    """A :class:`ReferenceTrajectory` from trajectory points, checked like every input at the edge.
+
+    Parameters
+    ----------
+    start : float
+        Time of the first point's ``time_from_start = 0`` on the estimates' clock [s].
+    times : array_like (N,)
+        Times from ``start`` [s], strictly increasing, ``>= 0``.
+    positions, velocities : array_like (N, 3)
+        Joint angles [rad] and rates [rad/s], joints 1..3.
+    accelerations : array_like (N, 3), optional
+        [rad/s^2]; None: estimated from the rates.
+    efforts : array_like (N, 3), optional
+        [N m]; joint 3 is passive and must be 0 (``|T3| <= PASSIVE_EFFORT_TOLERANCE``); None: the
+        inverse dynamics.
+    max_abs_angle, max_abs_rate : float
+        Bounds on ``|angle|`` [rad] and ``|rate|`` [rad/s] (the controller's estimate bounds).
+    torque_limits : (2,) float
+        ``|T1|, |T2|`` bounds [N m] on the efforts (0: no limit).
+
+    Raises
+    ------
+    TrajectoryError
+        Wrong shapes, non-finite, out of range, too many points, non-increasing times, a torque
+        on the passive joint.
+    """
+    t = np.array(times, dtype=float).reshape(-1)
+    n = t.size
+    if n == 0:
+        raise TrajectoryError('a reference needs at least one point')
+    if n > MAX_REFERENCE_POINTS:
+        raise TrajectoryError(f'a reference has at most {MAX_REFERENCE_POINTS} points, got {n}')
+    if not math.isfinite(start):
+        raise TrajectoryError(f'start time must be finite, got {start!r}')
+    q = _array(positions, (3,), 'positions', n)
+    w = _array(velocities, (3,), 'velocities', n)
+    if t[0] < 0.0:
+        raise TrajectoryError(f'times from start must be >= 0, got {t[0]}')
+    if np.max(np.abs(q)) > max_abs_angle:
+        raise TrajectoryError(f'|angle| {np.max(np.abs(q)):.6g} rad > {max_abs_angle} rad')
+    if np.max(np.abs(w)) > max_abs_rate:
+        raise TrajectoryError(f'|rate| {np.max(np.abs(w)):.6g} rad/s > {max_abs_rate} rad/s')
+    torques = None
+    if efforts is not None:
+        e = _array(efforts, (3,), 'efforts', n)
+        if np.max(np.abs(e[:, 2])) > PASSIVE_EFFORT_TOLERANCE:
+            raise TrajectoryError(f'joint 3 is passive: its effort must be 0, got up to '
+                                  f'{np.max(np.abs(e[:, 2])):.6g} N*m')
+        for joint, limit in enumerate(torque_limits):
+            peak = float(np.max(np.abs(e[:, joint])))
+            if limit > 0.0 and peak > limit:
+                raise TrajectoryError(f'effort of joint {joint + 1} up to {peak:.6g} N*m exceeds '
+                                      f'its limit {limit} N*m')
+        torques = e[:, :2]
+    states = np.empty((n, 6))
+    states[:, 0::2], states[:, 1::2] = q, w
+    return ReferenceTrajectory(start + t, states, torques, accelerations, params)

@@ -1,0 +1,137 @@
+"""controller_node over real DDS: tracking a reference_trajectory, its checks at the edge, and the
+"latest of setpoint and reference wins" rule."""
+import math
+
+import numpy as np
+import pytest
+from trajectory_msgs.msg import JointTrajectory
+
+from brachiation_common import topics
+from brachiation_common.conversions import seconds_to_stamp, stamp_to_seconds, trajectory_msg
+from brachiation_common.qos import LATCHED_QOS
+from brachiation_control.controller_factory import make_controller
+from brachiation_control.reference import reference_from_points
+from brachiation_msgs.msg import ControllerStatus
+from conftest import spin_until
+from test_node_controller import JOINTS, _lockstep
+
+HANGING = (math.pi / 2, 0.0, 0.0)
+
+
+def _swing_points(n=21, duration=2.0):
+    """A smooth motion from hanging at rest (positions, velocities, accelerations per point)."""
+    t = np.linspace(0.0, duration, n)
+    w = 2.0 * math.pi / duration
+    amplitude = np.array((0.3, 0.5, -0.2))
+    s = (1.0 - np.cos(w * t))[:, None] / 2.0
+    positions = np.array(HANGING) + amplitude * s
+    velocities = amplitude * (w * np.sin(w * t))[:, None] / 2.0
+    accelerations = amplitude * (w * w * np.cos(w * t))[:, None] / 2.0
+    return t, positions, velocities, accelerations
+
+
+def _publisher(peer):
+    return peer.node.create_publisher(JointTrajectory, topics.REFERENCE_TRAJECTORY, LATCHED_QOS)
+
+
+def _states(positions, velocities):
+    x = np.empty((len(positions), 6))
+    x[:, 0::2], x[:, 1::2] = positions, velocities
+    return x
+
+
+def test_reference_is_tracked_exactly_as_the_core_does(executor, ros_context):
+    node, peer = _lockstep(executor, ros_context)
+    publisher = _publisher(peer)
+    assert spin_until(executor, lambda: publisher.get_subscription_count() > 0)
+    start = 1.0
+    t, q, w, a = _swing_points()
+    publisher.publish(trajectory_msg(JOINTS, start, t, q, w, a))
+    executor.spin_once(timeout_sec=0.1)
+    # the same reference and ticks in the core
+    core = make_controller(node.config)
+    t_wire = [stamp_to_seconds(seconds_to_stamp(v)) for v in t]   # as a Duration carries it
+    core.set_reference(reference_from_points(0.0, t_wire, q, w, a).shifted(start))
+    x_ref = _states(q, w)
+    rng = np.random.default_rng(5)
+    for k, tick_time in enumerate((1.0, 1.25, 1.5, 2.0, 2.9, 3.5)):
+        x_hat = x_ref[min(int(round((tick_time - start) / 0.1)), len(t) - 1)] + rng.normal(
+            0, 0.01, 6)
+        count = len(peer.statuses)
+        peer.estimate(tick_time, x_hat[0::2], x_hat[1::2])
+        assert spin_until(executor, lambda: len(peer.statuses) > count), f'no tick {k}'
+        status = peer.statuses[-1]
+        assert status.mode == ControllerStatus.MODE_ACTIVE, status.message
+        expected = core.compute(x_hat, stamp_to_seconds(seconds_to_stamp(tick_time)))
+        np.testing.assert_array_equal(status.effort, expected.u)
+        np.testing.assert_array_equal(status.tracking_error, expected.e)
+    # the last ticks are after the end: the reference is held at its last point
+    np.testing.assert_allclose(core.setpoint, x_ref[-1], atol=1e-12)
+    assert node.rejected_messages == 0
+
+
+@pytest.mark.parametrize('change, reason', [
+    (lambda m: setattr(m.points[3].time_from_start, 'nanosec', 0), 'increasing'),
+    (lambda m: m.points[2].positions.__setitem__(0, float('nan')), 'non-finite'),
+    (lambda m: setattr(m, 'joint_names', ['joint1', 'joint2', 'elbow']), 'unknown'),
+    (lambda m: [p.effort.__setitem__(2, 1.0) for p in m.points], 'passive'),
+    (lambda m: [p.effort.__setitem__(0, 1e4) for p in m.points], 'limit'),
+    (lambda m: m.points[4].velocities.__setitem__(1, 1e5), 'rate'),
+    (lambda m: setattr(m.points[1], 'velocities', []), 'velocities'),
+])
+def test_bad_references_are_rejected_and_change_nothing(executor, ros_context, change, reason,
+                                                        caplog):
+    node, peer = _lockstep(executor, ros_context)
+    publisher = _publisher(peer)
+    assert spin_until(executor, lambda: publisher.get_subscription_count() > 0)
+    t, q, w, a = _swing_points()
+    msg = trajectory_msg(JOINTS, 0.0, t, q, w, a, efforts=np.zeros((len(t), 3)))
+    change(msg)
+    publisher.publish(msg)
+    assert spin_until(executor, lambda: node.rejected_messages == 1), reason
+    assert node.controller.reference is None and node.controller.setpoint is None
+
+
+def test_latest_of_setpoint_and_reference_wins(executor, ros_context):
+    node, peer = _lockstep(executor, ros_context)
+    publisher = _publisher(peer)
+    assert spin_until(executor, lambda: publisher.get_subscription_count() > 0)
+    setpoint = (math.pi / 5, 2 * math.pi / 5, math.pi / 2 - math.pi / 5)
+    peer.setpoint(setpoint)
+    assert spin_until(executor, lambda: len(node._setpoints) == 1)   # queued, due at once
+    peer.estimate(0.5, HANGING)
+    assert spin_until(executor, lambda: peer.statuses), 'no tick'
+    np.testing.assert_allclose(peer.statuses[-1].tracking_error[0::2],
+                               np.subtract(HANGING, setpoint), atol=1e-12)
+    # a future setpoint queued, then a reference stamped 0 (= from the latest estimate): the
+    # reference wins and drops the queued setpoint
+    peer.setpoint(HANGING, t=0.8)
+    assert spin_until(executor, lambda: len(node._setpoints) == 1)
+    t, q, w, a = _swing_points()
+    publisher.publish(trajectory_msg(JOINTS, 0.0, t, q, w, a))
+    assert spin_until(executor, lambda: node.controller.reference is not None)
+    assert node.controller.reference.start_time == 0.5 and len(node._setpoints) == 0
+    for tick_time in (0.9, 1.5):
+        count = len(peer.statuses)
+        peer.estimate(tick_time, HANGING)
+        assert spin_until(executor, lambda: len(peer.statuses) > count)
+    x_d, _ = node.controller.reference.sample(1.5)
+    np.testing.assert_allclose(peer.statuses[-1].tracking_error,
+                               np.array((HANGING[0], 0, HANGING[1], 0, HANGING[2], 0)) - x_d,
+                               atol=1e-12)
+    # a setpoint after the reference ends it
+    peer.setpoint(setpoint)
+    assert spin_until(executor, lambda: len(node._setpoints) == 1)
+    count = len(peer.statuses)
+    peer.estimate(1.6, HANGING)
+    assert spin_until(executor, lambda: len(peer.statuses) > count)
+    assert node.controller.reference is None
+    np.testing.assert_allclose(peer.statuses[-1].tracking_error[0::2],
+                               np.subtract(HANGING, setpoint), atol=1e-12)
+    # an empty trajectory stops tracking: back to the last setpoint
+    publisher.publish(trajectory_msg(JOINTS, 0.0, t, q, w, a))
+    assert spin_until(executor, lambda: node.controller.reference is not None)
+    publisher.publish(JointTrajectory(joint_names=JOINTS))
+    assert spin_until(executor, lambda: node.controller.reference is None)
+    np.testing.assert_allclose(node.controller.setpoint[0::2], setpoint)
+    assert node.rejected_messages == 0
