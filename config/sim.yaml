@@ -44,6 +44,9 @@ sim_node:
       response_gain: 1.0  # k of u <- u_prev + k (u_cmd - u_prev) each step (1: the command at once) [-]
     sensor:
       delay: 0.0  # the sensor returns the angles of t - delay [s]
+    hybrid:
+      bars: [0.0]  # hybrid plant: world positions of the bars, a flat list [x0, y0, x1, y1, ...]; gripper A starts on bar 0, whose position is the model pivot; [0.0]: no bars (the one-pivot plant) [m]
+      capture_radius: 0.03  # hybrid plant: a closed free gripper catches a bar within this distance [m]
     publish_ground_truth: true  # publish ground_truth/joint_states [-]
     hold_until_first_command: true  # realtime: keep the plant at its initial state (published with advancing stamps, not integrated) until the first command arrives, like a robot on its stand [-]
     autostart: true  # start stepping at once (false: wait for the ~/start service) [-]

@@ -17,6 +17,16 @@ that a real robot brings (all off by default, each a node parameter):
 - torque pulses: ``sum_p a_p exp(-(t - c_p)^2 / (2 w_p^2))`` on joint ``j_p``, added after the
   limits.
 
+With ``bars`` set the plant is **hybrid** (docs/brachiation.md): gripper A starts on bar 0,
+gripper B is free; :meth:`Simulator.grip` opens/closes a gripper; the free gripper catches a bar
+when its grip is closed within ``capture_radius`` of it (the impact map of
+:func:`brachiation_model.hybrid.impact_state`, energy lost reported), after which both grippers
+hold and only the passive link moves; releasing the gripper the model hangs from while the other
+holds hands the model over to the other gripper's frame (:func:`~brachiation_model.hybrid.
+handover_state`, links 1 and 2 exchanged); releasing the last holding gripper is a fall, reported
+in :attr:`Simulator.status` and :attr:`Simulator.events` (never an exception), after which the
+plant is frozen. Without ``bars`` nothing of this runs and the plant is the one-pivot model.
+
 The node (:mod:`brachiation_sim.sim_node`) only converts messages and calls this class.
 """
 from __future__ import annotations
@@ -26,11 +36,12 @@ import enum
 import functools
 import math
 from dataclasses import dataclass
-from typing import Optional, Sequence
+from typing import NamedTuple, Optional, Sequence
 
 import numpy as np
 
 from brachiation_model import INPUT_DIM, JOINT_NAMES, STATE_DIM, RobotParams, rk4_step
+from brachiation_model import hybrid
 from brachiation_model.declaration import check_declared, declared
 from brachiation_model.paper import SETPOINT_1
 
@@ -153,6 +164,14 @@ class SimConfig:
     measurement_delay: float = declared(0.0, description='the sensor returns the angles of t - '
                                         'delay', unit='s', low=0.0, high=10.0,
                                         ros_name='sensor.delay')
+    bars: Optional[tuple] = declared(
+        None, description='hybrid plant: world positions of the bars, a flat list [x0, y0, x1, '
+        'y1, ...]; gripper A starts on bar 0, whose position is the model pivot; [0.0]: no bars '
+        '(the one-pivot plant)', unit='m', ros_name='hybrid.bars', ros_none=[0.0])
+    capture_radius: float = declared(0.03, description='hybrid plant: a closed free gripper '
+                                     'catches a bar within this distance', unit='m', low=0.0,
+                                     exclusive_low=True, high=0.5,
+                                     ros_name='hybrid.capture_radius')
 
     def __post_init__(self) -> None:
         """Coerce and check every field; raise :class:`SimConfigError` naming the first bad one."""
@@ -176,6 +195,7 @@ class SimConfig:
         if not isinstance(self.model, RobotParams):
             raise SimConfigError(f'model must be a RobotParams, got {type(self.model).__name__}')
         set_(self, 'torque_pulses', _checked_pulses(self.torque_pulses))
+        set_(self, 'bars', _checked_bars(self.bars))
         if self.max_command < max(self.model.torque_limits):
             raise SimConfigError(f'max_command must be >= the torque limits '
                                  f'{self.model.torque_limits}, got {self.max_command}')
@@ -227,6 +247,24 @@ def _checked_pulses(pulses) -> Optional[tuple]:
     return tuple(checked) or None
 
 
+def _checked_bars(bars) -> Optional[tuple]:
+    """``bars`` as a tuple of ``(x, y)`` pairs [m] (at least 2 bars), or None for no bars."""
+    if bars is None:
+        return None
+    if len(bars) and isinstance(bars[0], tuple):        # already checked (dataclasses.replace)
+        return tuple(bars)
+    try:
+        flat = [float(v) for v in bars]
+    except (TypeError, ValueError):
+        raise SimConfigError(f'bars must be a list of numbers, got {bars!r}') from None
+    if flat == [0.0]:
+        return None
+    if len(flat) % 2 or len(flat) < 4 or not all(math.isfinite(v) for v in flat):
+        raise SimConfigError(f'bars must be finite [x, y] pairs of at least 2 bars, got '
+                             f'{len(flat)} values')
+    return tuple((flat[i], flat[i + 1]) for i in range(0, len(flat), 2))
+
+
 def validate_command(values: Sequence[float], max_command: float = math.inf) -> np.ndarray:
     """Return an effort command ``[T1, T2]`` as a float array, or raise :class:`CommandError`.
 
@@ -243,6 +281,58 @@ def validate_command(values: Sequence[float], max_command: float = math.inf) -> 
     return command
 
 
+class GripError(ValueError):
+    """A grip command the plant cannot take (no bars configured, or an unknown gripper)."""
+
+
+class HybridStatus(str, enum.Enum):
+    """Contact status of the (hybrid) plant."""
+
+    HANGING = 'hanging'                # one gripper holds (always, without bars)
+    DOUBLE_SUPPORT = 'double_support'  # both hold: links 1, 2 fixed, link 3 swings
+    FALL = 'fall'                      # no gripper holds: the robot fell, the plant is frozen
+
+
+@dataclass(frozen=True)
+class HybridEvent:
+    """One discrete event of the hybrid plant.
+
+    Attributes
+    ----------
+    kind : str
+        ``'catch'`` (a gripper closed on a bar: impact), ``'release'`` (a holding gripper opened;
+        with the other holding, a hand-over) or ``'fall'`` (the last holding gripper opened).
+    time : float
+        Simulated time [s].
+    gripper : str
+        'A' or 'B'.
+    bar : int or None
+        The bar caught or released.
+    energy_lost_j : float
+        Kinetic energy dissipated by a catch [J] (0 for the other kinds).
+    """
+
+    kind: str
+    time: float
+    gripper: str
+    bar: Optional[int]
+    energy_lost_j: float = 0.0
+
+
+class HybridState(NamedTuple):
+    """What the grippers do now (published as the gripper state).
+
+    ``holding`` is the contact whose frame the state and :meth:`Simulator.measure` are in (the
+    model hangs from it); ``other`` the second contact in double support (else None);
+    ``closed`` the commanded grip of A and B.
+    """
+
+    status: HybridStatus
+    holding: Optional[hybrid.Contact]
+    other: Optional[hybrid.Contact]
+    closed: dict
+
+
 class Simulator:
     """The true plant: state, held torque, measurement noise, simulated time.
 
@@ -250,6 +340,13 @@ class Simulator:
     ----------
     config : SimConfig
         Validated settings; kept for :meth:`reset`.
+
+    Notes
+    -----
+    :attr:`state` is always in the frame of the gripper the model hangs from
+    (:attr:`contact`): ``[th1, dth1, th2, dth2, th3, dth3]`` with link 1 the holding link, and
+    :attr:`plant` the matching parameters (:func:`brachiation_model.hybrid.params_holding`).
+    Without ``bars`` that is gripper A and ``config.plant`` for ever.
     """
 
     def __init__(self, config: SimConfig) -> None:
@@ -259,6 +356,7 @@ class Simulator:
         self._disturbance = np.array(config.disturbance_torque)
         self._actuator_gain = config.actuator_gain
         self._delay_steps = config.measurement_delay / config.step_size
+        self._bars = None if config.bars is None else np.array(config.bars, dtype=float)
         self.reset()
 
     def reset(self) -> None:
@@ -276,6 +374,14 @@ class Simulator:
         if self._delay_steps > 0.0:
             self._angle_history = collections.deque(
                 [self.state[ANGLE_SLICE].copy()], maxlen=int(math.ceil(self._delay_steps)) + 2)
+        self.plant = self.config.plant
+        self.status = HybridStatus.HANGING
+        self.events: list[HybridEvent] = []
+        self.contact: Optional[hybrid.Contact] = None
+        self.second_contact: Optional[hybrid.Contact] = None
+        self.closed = {'A': True, 'B': False}
+        if self._bars is not None:
+            self.contact = hybrid.Contact('A', 0, tuple(self._bars[0]))
 
     @property
     def time(self) -> float:
@@ -336,21 +442,128 @@ class Simulator:
                 self.applied_torque + self._actuator_gain
                 * (self.commanded_torque - self.applied_torque), -self._limits, self._limits)
         torque = self.applied_torque
-        external = self.external_torque(self.time)
-        if external is not None:
-            torque = torque + external
-        if self.config.torque_noise_sigma > 0.0:
-            torque = torque + self._torque_rng.normal(0.0, self.config.torque_noise_sigma,
-                                                      size=INPUT_DIM)
-        state = rk4_step(self.state, torque, self._dt, self.config.plant, self.config.substeps)
+        if self.status is HybridStatus.HANGING:
+            external = self.external_torque(self.time)
+            if external is not None:
+                torque = torque + external
+            if self.config.torque_noise_sigma > 0.0:
+                torque = torque + self._torque_rng.normal(0.0, self.config.torque_noise_sigma,
+                                                          size=INPUT_DIM)
+            state = rk4_step(self.state, torque, self._dt, self.plant, self.config.substeps)
+        elif self.status is HybridStatus.DOUBLE_SUPPORT:   # the bars take the torques
+            state = hybrid.double_support_step(self.state, self._dt, self.plant,
+                                               self.config.substeps)
+        else:                                              # fallen: frozen where it let go
+            state = self.state
         if not np.isfinite(state).all():
             raise PlantDivergedError(f'the plant state became non-finite at t = {self.time} s '
                                      f'from {self.state.tolist()} with torque {torque.tolist()}')
         self.state = state
         self.steps += 1
+        if self._bars is not None and self.status is HybridStatus.HANGING:
+            self._try_catch()
         if self._angle_history is not None:
             self._angle_history.append(self.state[ANGLE_SLICE].copy())
         return self.state
+
+    # ------------------------------------------------------------------ hybrid plant
+    def free_gripper_position(self) -> np.ndarray:
+        """World position of the free gripper (tip of the model's link 2) [m].
+
+        Raises
+        ------
+        GripError
+            Without ``bars`` (there is no world placement of the pivot).
+        """
+        self._require_bars()
+        return hybrid.gripper_positions(self.state, self.plant, self.contact.pivot)[1]
+
+    def hybrid_state(self) -> HybridState:
+        """The contact status, the contacts and the commanded grips (see :class:`HybridState`)."""
+        return HybridState(self.status, self.contact, self.second_contact, dict(self.closed))
+
+    def _require_bars(self) -> None:
+        if self._bars is None:
+            raise GripError('the plant has no bars (set hybrid.bars for the hybrid plant)')
+
+    def grip(self, gripper: str, closed: bool) -> None:
+        """Command gripper ``gripper`` ('A' or 'B') closed or open; apply what follows at once.
+
+        Closing the free gripper within ``capture_radius`` of a bar catches it (impact). Opening
+        the gripper the model hangs from while the other holds hands over (the state switches to
+        the other gripper's frame); opening the other one in double support hangs from the
+        first again; opening the only holding gripper is a fall. Nothing here raises for a
+        physically possible command: the outcome is in :attr:`status` and :attr:`events`.
+
+        Raises
+        ------
+        GripError
+            Without ``bars``, or for a gripper name other than 'A' / 'B'.
+        """
+        self._require_bars()
+        if gripper not in hybrid.GRIPPERS:
+            raise GripError(f"gripper must be 'A' or 'B', got {gripper!r}")
+        self.closed[gripper] = bool(closed)
+        if closed:
+            if self.status is HybridStatus.HANGING:
+                self._try_catch()
+            return
+        if self.status is HybridStatus.FALL:
+            return
+        if gripper == self.contact.gripper:
+            released = self.contact
+            if self.second_contact is None:
+                self.status = HybridStatus.FALL
+                self.events.append(HybridEvent('release', self.time, gripper, released.bar))
+                self.events.append(HybridEvent('fall', self.time, gripper, released.bar))
+                return
+            self._hand_over()
+        elif self.second_contact is not None:          # let the just-caught bar go again
+            released = self.second_contact
+            self.second_contact = None
+            self.status = HybridStatus.HANGING
+        else:
+            return                                     # the free gripper opened: nothing to do
+        self.events.append(HybridEvent('release', self.time, gripper, released.bar))
+
+    def _hand_over(self) -> None:
+        """Switch the state, the plant and the delay line to the other gripper's frame."""
+        self.state = hybrid.handover_state(self.state)
+        self.plant = hybrid.params_holding(self.second_contact.gripper, self.config.plant)
+        self.contact, self.second_contact = self.second_contact, None
+        self.status = HybridStatus.HANGING
+        if self._angle_history is not None:
+            # Map each past reading to the new frame, unwrapped next to the current angles so
+            # the delayed interpolation never straddles a 2 pi jump.
+            now = self.state[ANGLE_SLICE]
+            mapped = []
+            for angles in self._angle_history:
+                x = np.zeros(STATE_DIM)
+                x[ANGLE_SLICE] = angles
+                new = hybrid.handover_state(x)[ANGLE_SLICE]
+                mapped.append(now + np.remainder(new - now + math.pi, 2.0 * math.pi) - math.pi)
+            self._angle_history = collections.deque(mapped, maxlen=self._angle_history.maxlen)
+
+    def _try_catch(self) -> None:
+        """Catch the nearest bar within ``capture_radius`` if the free gripper is closed."""
+        free = hybrid.other_gripper(self.contact.gripper)
+        if not self.closed[free]:
+            return
+        position = self.free_gripper_position()
+        distances = np.hypot(*(self._bars - position).T)
+        distances[self.contact.bar] = math.inf
+        bar = int(np.argmin(distances))
+        if distances[bar] > self.config.capture_radius:
+            return
+        try:
+            state, lost = hybrid.impact_state(self.state, self.plant)
+        except ValueError:           # links aligned at full reach: the impulse is not unique
+            return
+        self.state = state
+        # The jaws close where the gripper is (within the capture radius of the bar's axis).
+        self.second_contact = hybrid.Contact(free, bar, tuple(position))
+        self.status = HybridStatus.DOUBLE_SUPPORT
+        self.events.append(HybridEvent('catch', self.time, free, bar, lost))
 
     def true_angles_at_delay(self) -> np.ndarray:
         """The true angles of ``t - measurement_delay`` [rad] (linear between steps)."""
@@ -367,13 +580,17 @@ class Simulator:
         return newer + fraction * (older - newer)
 
     def measure(self) -> np.ndarray:
-        """Joint angles [θ1, θ2, θ3] [rad] as a sensor reads them (with the configured noise)."""
+        """Joint angles [θ1, θ2, θ3] [rad] as a sensor reads them (with the configured noise).
+
+        In the frame of the holding gripper (:attr:`contact`; see docs/model.md, "hybrid
+        plant"): after a hand-over the readings switch frames with the state.
+        """
         angles = self.true_angles_at_delay()
         if self.config.angle_noise_sigma > 0.0:
             angles += self._rng.normal(0.0, self.config.angle_noise_sigma, size=angles.shape)
         return angles
 
 
-__all__ = ['ANGLE_SLICE', 'PULSE_FIELDS', 'RATE_SLICE', 'CommandError', 'JOINT_NAMES',
-           'PlantDivergedError', 'SimConfig', 'SimConfigError', 'Simulator', 'TimeMode',
-           'validate_command']
+__all__ = ['ANGLE_SLICE', 'PULSE_FIELDS', 'RATE_SLICE', 'CommandError', 'GripError',
+           'HybridEvent', 'HybridState', 'HybridStatus', 'JOINT_NAMES', 'PlantDivergedError',
+           'SimConfig', 'SimConfigError', 'Simulator', 'TimeMode', 'validate_command']
