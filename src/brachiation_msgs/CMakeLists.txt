@@ -29,6 +29,8 @@ _brachiation_drop_foreign_includes()
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ControllerStatus.msg"
+  "msg/GripperCommand.msg"
+  "msg/GripperState.msg"
   "msg/StateEstimate.msg"
   DEPENDENCIES std_msgs
 )

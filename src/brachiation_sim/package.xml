@@ -17,6 +17,7 @@
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>brachiation_common</exec_depend>
   <exec_depend>brachiation_model</exec_depend>
+  <exec_depend>brachiation_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 __all__ = ['Topic', 'TOPICS', 'JOINT_STATES', 'GROUND_TRUTH', 'STATE_ESTIMATE',
            'ESTIMATED_JOINT_STATES', 'EFFORT_COMMANDS', 'CONTROLLER_STATUS', 'SETPOINT',
            'ROBOT_MARKERS', 'ROBOT_DESCRIPTION', 'CLOCK', 'DIAGNOSTICS', 'REFERENCE_TRAJECTORY',
-           'by_name',
+           'GRIPPER_STATES', 'GRIPPER_COMMANDS', 'GRIPPER_FRAMES', 'by_name',
            'recorded_types', 'latched_topics', 'required_subscribers']
 
 
@@ -58,6 +58,12 @@ ROBOT_DESCRIPTION = 'robot_description'
 CLOCK = '/clock'
 DIAGNOSTICS = '/diagnostics'
 REFERENCE_TRAJECTORY = 'reference_trajectory'
+GRIPPER_STATES = 'gripper_states'
+GRIPPER_COMMANDS = 'gripper_commands'
+GRIPPER_FRAMES = {'A': 'gripper_a', 'B': 'gripper_b'}
+"""``header.frame_id`` of ``joint_states`` (and of the estimates made from them) on the hybrid
+plant: the gripper the model hangs from, i.e. the frame the joint angles are in ('' without
+bars: gripper A, the paper's frame)."""
 
 _SIM, _EST, _CTRL = 'sim_node', 'estimator_node', 'controller_node'
 
@@ -79,6 +85,11 @@ TOPICS = (
     Topic(REFERENCE_TRAJECTORY, 'trajectory_msgs/msg/JointTrajectory', ('planner_node',),
           (_CTRL,), True, True, 'a reference x_d(t) to track: positions [rad], velocities '
           '[rad/s], accelerations [rad/s^2], efforts [N*m] per point; stamp = start time'),
+    Topic(GRIPPER_STATES, 'brachiation_msgs/msg/GripperState', (_SIM,), (_CTRL,), True, False,
+          'hybrid plant: which gripper holds which bar, commanded grips, fall, last event, '
+          'impact loss [J] (with every joint_states sample)'),
+    Topic(GRIPPER_COMMANDS, 'brachiation_msgs/msg/GripperCommand', ('state_machine_node',),
+          (_SIM,), True, False, 'open / close gripper A or B'),
     Topic(ROBOT_MARKERS, 'visualization_msgs/msg/MarkerArray', (_SIM,), (), True, False,
           'the robot in frame world, for Foxglove / RViz'),
     Topic(ROBOT_DESCRIPTION, 'std_msgs/msg/String', (_SIM,), (), True, True,

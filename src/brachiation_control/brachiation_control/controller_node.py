@@ -28,6 +28,13 @@ sub ``reference_trajectory`` (trajectory_msgs/JointTrajectory, transient local):
     back to the last setpoint. **The latest of setpoint and reference wins**: a reference takes
     effect on receipt and drops the setpoints still queued (sent before it); a setpoint takes
     effect at its stamp and ends the reference.
+sub ``gripper_states`` (brachiation_msgs/GripperState), hybrid plant: once it reports a fall
+    (both grippers open) every tick commands zero torque (``MODE_FAULT``, "the robot fell") until
+    a state without the fall arrives (a reset simulator). When the estimates' ``header.frame_id``
+    switches between ``gripper_a`` and ``gripper_b`` (a hand-over), the controller's current
+    target is mapped to the new frame (:func:`brachiation_model.hybrid.handover_state`) and held
+    as a setpoint (a reference in the old frame ends): the same physical pose, until the next
+    setpoint or reference arrives.
 pub ``effort_controller/commands`` (std_msgs/Float64MultiArray): [T1, T2] N·m, always finite and
     within the torque limits.
 pub ``controller_status`` (brachiation_msgs/ControllerStatus): every tick.
@@ -69,9 +76,12 @@ from brachiation_control.input_guard import (EstimateGuard, EstimateLimits, Fall
 from brachiation_control.setpoint_queue import (MAX_SETPOINT_ANGLE, SetpointError, SetpointPolicy,
                                                 SetpointQueue, effect_time, on_wall_clock)
 from brachiation_model import JOINT_NAMES
+from brachiation_model.hybrid import handover_state
 from brachiation_model.declaration import check_declared, declared
 from brachiation_model.paper import SETPOINT_1
-from brachiation_msgs.msg import ControllerStatus, StateEstimate
+from brachiation_msgs.msg import ControllerStatus, GripperState, StateEstimate
+
+_GRIPPER_FRAMES = frozenset(topics.GRIPPER_FRAMES.values())
 
 @dataclass(frozen=True)
 class ControllerNodeSettings:
@@ -203,6 +213,8 @@ class ControllerNode(Node):
         self.create_subscription(JointState, topics.SETPOINT, self._on_setpoint, SETPOINT_QOS)
         self.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY, self._on_reference,
                                  LATCHED_QOS)
+        self.create_subscription(GripperState, topics.GRIPPER_STATES, self._on_gripper_state,
+                                 LOOP_QOS)
         if settings.use_default_setpoint:
             self._apply_setpoint(np.array(settings.default_setpoint, dtype=float))
         if not self._tick_on_estimate:
@@ -222,6 +234,8 @@ class ControllerNode(Node):
         self._setpoints.clear()
         self._unplaced: list = []            # wall-stamped setpoints before the first estimate
         self._unplaced_reference = None      # (stamp, reference) received before any estimate
+        self._fallen = False                 # gripper_states reported a fall
+        self._frame = None                   # header.frame_id of the last estimate used
         self.ticks = 0
 
     # --- inputs ----------------------------------------------------------------------------
@@ -245,6 +259,11 @@ class ControllerNode(Node):
                              f'accepted {self._guard.last_stamp}, x {x_hat.tolist()})')
             return
         first = self._x_hat is None
+        frame = msg.header.frame_id
+        if frame != self._frame:
+            if self._frame in _GRIPPER_FRAMES and frame in _GRIPPER_FRAMES:
+                self._hand_over(frame)
+            self._frame = frame
         self._x_hat = x_hat
         self._estimate_stamp = stamp
         self._estimate_wall = time.monotonic()  # the timer's steady clock (CLOCK_MONOTONIC)
@@ -287,6 +306,22 @@ class ControllerNode(Node):
             return
         if warning:
             self.get_logger().warning(warning, throttle_duration_sec=1.0)
+
+    def _on_gripper_state(self, msg: GripperState) -> None:
+        if msg.fallen and not self._fallen:
+            self.get_logger().error('gripper_states: the robot fell (no gripper holds): zero '
+                                    'torque from now on')
+        self._fallen = bool(msg.fallen)
+
+    def _hand_over(self, frame: str) -> None:
+        """Hold the current target, mapped to the new gripper's frame (see the module doc)."""
+        x_d = self.controller.setpoint
+        if x_d is None:
+            return
+        self._setpoints.clear()   # queued in the old frame
+        self._apply_setpoint(handover_state(x_d)[0::2])
+        self.get_logger().info(f'hand-over to {frame}: holding the mapped target '
+                               f'{self.controller.setpoint[0::2].round(4).tolist()} rad')
 
     def _on_reference(self, msg: JointTrajectory) -> None:
         try:
@@ -347,6 +382,11 @@ class ControllerNode(Node):
             return
         if self.controller.setpoint is None:
             self._publish_idle('no setpoint yet: zero torque')
+            return
+        if self._fallen:
+            self._cmd_pub.publish(efforts_msg((0.0, 0.0)))
+            self._publish_status(ControllerStatus.MODE_FAULT, (0.0, 0.0),
+                                 'the robot fell (gripper_states): zero torque')
             return
         if not self._tick_on_estimate:
             age = time.monotonic() - self._estimate_wall

@@ -237,6 +237,19 @@ class EstimateStep(NamedTuple):
         return self.event is not StepEvent.REJECTED
 
 
+HANDOVER_JACOBIAN = np.array((
+    (1.0, 0.0, 1.0, 0.0, 0.0, 0.0),     # th1' = th1 + th2 + pi
+    (0.0, 1.0, 0.0, 1.0, 0.0, 0.0),     # dth1' = dth1 + dth2
+    (0.0, 0.0, -1.0, 0.0, 0.0, 0.0),    # th2' = -th2
+    (0.0, 0.0, 0.0, -1.0, 0.0, 0.0),    # dth2' = -dth2
+    (0.0, 0.0, -1.0, 0.0, 1.0, 0.0),    # th3' = th3 - th2 - pi
+    (0.0, 0.0, 0.0, -1.0, 0.0, 1.0),    # dth3' = dth3 - dth2
+))
+"""Jacobian of the hand-over map (:func:`brachiation_model.hybrid.handover_state`, affine up to
+the angle wrap): the covariance of the estimate maps as ``J P J^T`` (tested against the map)."""
+HANDOVER_JACOBIAN.setflags(write=False)
+
+
 class StateEstimator:
     """The H-infinity filter driven by a stream of time-stamped measurements (module docstring).
 
@@ -282,6 +295,21 @@ class StateEstimator:
         self._last_update_stamp = -math.inf
         self._gated_in_a_row = 0
         self._candidates: list = []         # stamps of stamp-rejected but valid measurements
+
+    def change_frame(self, state_map, jacobian) -> None:
+        """The measurements switched to another frame: ``x <- state_map(x)``, ``P <- J P J^T``.
+
+        For the hybrid plant's hand-over (the model hangs from the other gripper): ``state_map``
+        is :func:`brachiation_model.hybrid.handover_state`, ``J`` its (constant) Jacobian
+        :data:`HANDOVER_JACOBIAN`. The map is an isometry of the robot, so the estimate stays as
+        good as it was; the stream (stamps, counters) is kept. Before the start: nothing to map.
+        """
+        if self.last_stamp is None:
+            return
+        flt = self.filter
+        J = np.asarray(jacobian, dtype=float)
+        flt.x = np.asarray(state_map(flt.x), dtype=float)
+        flt.P = J @ flt.P @ J.T
 
     # --------------------------------------------------------------------------- helpers
     def _step(self, t, health, event, **fields) -> EstimateStep:

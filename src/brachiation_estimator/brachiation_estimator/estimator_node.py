@@ -12,6 +12,11 @@ sub ``joint_states`` (sensor_msgs/JointState): positions of joint1..joint3 [rad]
     is in ``message``.
 sub ``effort_controller/commands`` (std_msgs/Float64MultiArray): [T1, T2] N·m, held and used
     (clipped to ``torque_limits``, as the actuators do) in the prediction to the next measurement.
+    Hybrid plant: ``header.frame_id`` names the gripper the angles are measured from
+    (``gripper_a`` / ``gripper_b``); when it switches between the two (a hand-over), the estimate
+    is carried over to the new frame first (:meth:`StateEstimator.change_frame` with the
+    hand-over map: the same robot, exactly, so no restart and no lost rates). The estimate is
+    stamped with the measurement's header, frame_id included.
 pub ``state_estimate`` (brachiation_msgs/StateEstimate): estimate, covariance, innovation, health.
 pub ``estimated_joint_states`` (sensor_msgs/JointState): positions + velocities, for any ROS tool.
 srv ``~/reset`` (std_srvs/Trigger): restart the filter at the next measurement.
@@ -32,10 +37,11 @@ from brachiation_common.conversions import (MessageError, efforts_from_msg, join
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import config_from_values, declare_parameters, parameter_specs
 from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS
-from brachiation_estimator.estimator import (STAMP_REASONS, EstimatorConfig, RejectReason,
+from brachiation_estimator.estimator import (HANDOVER_JACOBIAN, STAMP_REASONS, EstimatorConfig, RejectReason,
                                              StateEstimator, StepEvent)
 from brachiation_estimator.hinf_filter import FilterHealth, HInfinityKalmanFilter
 from brachiation_model import INPUT_DIM, JOINT_NAMES
+from brachiation_model.hybrid import handover_state
 from brachiation_msgs.msg import StateEstimate
 
 _HEALTH_TEXT = {FilterHealth.OK: '', FilterHealth.NO_MEASUREMENT: 'no valid measurement: predicted',
@@ -85,6 +91,8 @@ class EstimateMessages:
         joints.position, joints.velocity = estimate.position, estimate.velocity
         return estimate, joints
 
+_GRIPPER_FRAMES = frozenset(topics.GRIPPER_FRAMES.values())
+
 
 class EstimatorNode(Node):
     """ROS wrapper of :class:`~brachiation_estimator.estimator.StateEstimator`."""
@@ -115,6 +123,7 @@ class EstimatorNode(Node):
         """Restart: the next measurement re-initialises the filter; the held torque is zero."""
         self.estimator.reset()
         self._u = np.zeros(INPUT_DIM)
+        self._frame = None   # header.frame_id of the last measurement (None before any)
 
     def _on_reset(self, request, response):
         self.reset()
@@ -138,6 +147,12 @@ class EstimatorNode(Node):
         except MessageError as error:
             self._reject('joint_states', error)
             return
+        frame = msg.header.frame_id
+        if frame != self._frame:
+            if self._frame in _GRIPPER_FRAMES and frame in _GRIPPER_FRAMES:
+                self.estimator.change_frame(handover_state, HANDOVER_JACOBIAN)
+                self.get_logger().info(f'hand-over: estimate carried from {self._frame} to {frame}')
+            self._frame = frame
         step = self.estimator.advance(stamp_to_seconds(msg.header.stamp), y, self._u)
         if step.rejected in STAMP_REASONS:
             if step.rejected is not RejectReason.DUPLICATE_STAMP:

@@ -20,6 +20,15 @@ pub ``robot_markers`` (visualization_msgs/MarkerArray): the robot in frame ``wor
     (lockstep: on the step that reaches the next 1/rate; real time: on a wall timer of its own).
 pub ``robot_description`` (std_msgs/String, transient local): the plant's URDF
     (:func:`brachiation_model.urdf.robot_urdf`), once at start-up.
+sub ``gripper_commands`` (brachiation_msgs/GripperCommand): open / close gripper A or B of the
+    hybrid plant (``hybrid.bars`` set), applied on receipt (:meth:`Simulator.grip`); without bars
+    a command is rejected (logged).
+pub ``gripper_states`` (brachiation_msgs/GripperState), hybrid plant only: which gripper holds
+    which bar, the commanded grips, the fall flag, the last event and the impact losses, published
+    before each ``joint_states`` sample with the same stamp. On the hybrid plant
+    ``joint_states`` (and ground truth) are in the frame of the holding gripper, named in their
+    ``header.frame_id`` (``gripper_a`` / ``gripper_b``, :data:`brachiation_common.topics.
+    GRIPPER_FRAMES`); without bars the frame_id stays empty (the paper's frame).
 srv ``~/reset`` (std_srvs/Trigger): back to the initial state at t = 0.
 srv ``~/start`` (std_srvs/Trigger): start stepping (with ``autostart: false``, so that a recorder
     and the other nodes can be connected before the first measurement goes out).
@@ -50,9 +59,11 @@ from brachiation_common.parameters import config_from_values, declare_parameters
 from brachiation_common.qos import LATCHED_QOS, LOOP_PUBLISHER_QOS, LOOP_QOS
 from brachiation_model.declaration import declared
 from brachiation_model.urdf import robot_urdf
+from brachiation_msgs.msg import GripperCommand, GripperState
+from brachiation_sim.gripper_messages import GripperStateMessage
 from brachiation_sim.markers import MarkerSampler
-from brachiation_sim.simulator import (JOINT_NAMES, RATE_SLICE, CommandError, PlantDivergedError,
-                                       SimConfig, Simulator, TimeMode)
+from brachiation_sim.simulator import (JOINT_NAMES, RATE_SLICE, CommandError, GripError,
+                                       PlantDivergedError, SimConfig, Simulator, TimeMode)
 
 @dataclass(frozen=True)
 class SimNodeSettings:
@@ -107,6 +118,14 @@ class SimNode(Node):
         self._diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         self.create_subscription(Float64MultiArray, topics.EFFORT_COMMANDS,
                                  self._on_command, LOOP_QOS)
+        # Subscribed with or without bars: the graph looks the same to a runner either way.
+        self.create_subscription(GripperCommand, topics.GRIPPER_COMMANDS, self._on_grip,
+                                 LOOP_QOS)
+        self._gripper_state = None
+        if self.config.bars is not None:
+            self._gripper_state = GripperStateMessage()
+            self._gripper_pub = self.create_publisher(GripperState, topics.GRIPPER_STATES,
+                                                      LOOP_PUBLISHER_QOS)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(Trigger, '~/start', self._on_start)
         self._end_time = settings.end_time if settings.end_time > 0 else float('inf')
@@ -166,6 +185,18 @@ class SimNode(Node):
             self._awaiting_command = False
             self._step()
 
+    def _on_grip(self, msg: GripperCommand) -> None:
+        try:
+            self.sim.grip(msg.gripper, bool(msg.closed))
+        except GripError as error:
+            self.get_logger().warning(f'rejected gripper command: {error}',
+                                      throttle_duration_sec=1.0)
+            return
+        event = self.sim.events[-1] if self.sim.events else None
+        if event is not None and event.time == self.sim.time:
+            self.get_logger().info(f'{event.kind} of gripper {event.gripper} at bar {event.bar}, '
+                                   f't = {event.time:.3f} s')
+
     def _step(self) -> None:
         """Advance one step and publish it, unless the end time has been reached."""
         if self.sim.time >= self._end_time - 0.5 * self.config.step_size:
@@ -208,6 +239,8 @@ class SimNode(Node):
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         self.sim.reset()
+        if self._gripper_state is not None:
+            self._gripper_state.reset()
         if self.diverged:
             self.diverged = ''
             self.running = True
@@ -246,6 +279,11 @@ class SimNode(Node):
         lockstep run does not depend on how often the first measurement had to be re-sent.
         """
         stamp_seconds = self._time_origin + self.sim.time
+        if self._gripper_state is not None:
+            # first: a consumer of both has the contact state before the angles in its frame
+            self._gripper_pub.publish(self._gripper_state.fill(self.sim, stamp_seconds))
+            frame = topics.GRIPPER_FRAMES[self.sim.contact.gripper]
+            self._measurement.header.frame_id = self._truth.header.frame_id = frame
         if not resend or not self._measured:
             set_stamp(self._measurement.header.stamp, stamp_seconds)
             self._measurement.position = self.sim.measure().tolist()
