@@ -11,7 +11,7 @@ VENV=$ROOT/.venv
 STAMPS=$VENV/.stamps
 PYTHON=${PYTHON:-python3}
 PY_PACKAGES=(brachiation_model brachiation_common brachiation_sim brachiation_estimator brachiation_control
-             brachiation_experiments brachiation_benchmark)
+             brachiation_experiments brachiation_benchmark brachiation_planner)
 
 log() { printf '[setup] %s\n' "$*"; }
 digest() { cat "$@" | sha256sum | cut -d' ' -f1; }

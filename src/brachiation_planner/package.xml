@@ -1,0 +1,16 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>brachiation_planner</name>
+  <version>0.1.0</version>
+  <description>Swing planner (direct collocation, quasi-static baseline) and the brachiation state machine of the 3-link robot.</description>
+  <maintainer email="dev@example.com">brachiation developers</maintainer>
+  <license>Apache-2.0</license>
+  <exec_depend>brachiation_model</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <test_depend>python3-pytest</test_depend>
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
