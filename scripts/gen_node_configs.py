@@ -14,6 +14,7 @@ NODES = {
     'sim_node': ('brachiation_sim.sim_node', 'brachiation_sim'),
     'estimator_node': ('brachiation_estimator.estimator_node', 'brachiation_estimator'),
     'controller_node': ('brachiation_control.controller_node', 'brachiation_control'),
+    'planner_node': ('brachiation_planner.planner_node', 'brachiation_planner'),
 }
 CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
 

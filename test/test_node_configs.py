@@ -10,7 +10,8 @@ NODES = [('sim_node', 'brachiation_sim.sim_node', 'SimNode', 'sim.yaml'),
          ('estimator_node', 'brachiation_estimator.estimator_node', 'EstimatorNode',
           'estimator.yaml'),
          ('controller_node', 'brachiation_control.controller_node', 'ControllerNode',
-          'controller.yaml')]
+          'controller.yaml'),
+         ('planner_node', 'brachiation_planner.planner_node', 'PlannerNode', 'planner.yaml')]
 
 
 def _flatten(tree, prefix=''):

@@ -6,7 +6,13 @@
   <description>Swing planner (direct collocation, quasi-static baseline) and the brachiation state machine of the 3-link robot.</description>
   <maintainer email="dev@example.com">brachiation developers</maintainer>
   <license>Apache-2.0</license>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>trajectory_msgs</exec_depend>
+  <exec_depend>brachiation_common</exec_depend>
   <exec_depend>brachiation_model</exec_depend>
+  <exec_depend>brachiation_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <test_depend>python3-pytest</test_depend>

@@ -17,4 +17,7 @@ setup(
     maintainer_email='dev@example.com',
     description='Swing planner (direct collocation, quasi-static baseline) and the brachiation state machine of the 3-link robot.',
     license='Apache-2.0',
+    entry_points={
+        'console_scripts': ['planner_node = brachiation_planner.planner_node:main'],
+    },
 )

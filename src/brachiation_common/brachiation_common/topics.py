@@ -13,7 +13,8 @@ from dataclasses import dataclass
 __all__ = ['Topic', 'TOPICS', 'JOINT_STATES', 'GROUND_TRUTH', 'STATE_ESTIMATE',
            'ESTIMATED_JOINT_STATES', 'EFFORT_COMMANDS', 'CONTROLLER_STATUS', 'SETPOINT',
            'ROBOT_MARKERS', 'ROBOT_DESCRIPTION', 'CLOCK', 'DIAGNOSTICS', 'REFERENCE_TRAJECTORY',
-           'GRIPPER_STATES', 'GRIPPER_COMMANDS', 'GRIPPER_FRAMES', 'by_name',
+           'GRIPPER_STATES', 'GRIPPER_COMMANDS', 'GRIPPER_FRAMES', 'SWING_REQUEST',
+           'PLANNER_STATUS', 'by_name',
            'recorded_types', 'latched_topics', 'required_subscribers']
 
 
@@ -60,6 +61,8 @@ DIAGNOSTICS = '/diagnostics'
 REFERENCE_TRAJECTORY = 'reference_trajectory'
 GRIPPER_STATES = 'gripper_states'
 GRIPPER_COMMANDS = 'gripper_commands'
+SWING_REQUEST = 'swing_request'
+PLANNER_STATUS = 'planner_status'
 GRIPPER_FRAMES = {'A': 'gripper_a', 'B': 'gripper_b'}
 """``header.frame_id`` of ``joint_states`` (and of the estimates made from them) on the hybrid
 plant: the gripper the model hangs from, i.e. the frame the joint angles are in ('' without
@@ -90,6 +93,11 @@ TOPICS = (
           'impact loss [J] (with every joint_states sample)'),
     Topic(GRIPPER_COMMANDS, 'brachiation_msgs/msg/GripperCommand', ('state_machine_node',),
           (_SIM,), True, False, 'open / close gripper A or B'),
+    # The planner and the state machine are not part of the default loop: no subscribers there.
+    Topic(SWING_REQUEST, 'geometry_msgs/msg/PointStamped', ('state_machine_node',), (), True,
+          False, 'plan a swing to the bar at (x, y) [m] relative to the holding bar'),
+    Topic(PLANNER_STATUS, 'diagnostic_msgs/msg/DiagnosticStatus', ('planner_node',), (), True,
+          False, 'one per swing request: planned (method, duration, defect) or why not'),
     Topic(ROBOT_MARKERS, 'visualization_msgs/msg/MarkerArray', (_SIM,), (), True, False,
           'the robot in frame world, for Foxglove / RViz'),
     Topic(ROBOT_DESCRIPTION, 'std_msgs/msg/String', (_SIM,), (), True, True,
