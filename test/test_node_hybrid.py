@@ -15,7 +15,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from brachiation_common import topics
-from brachiation_common.qos import LOOP_QOS
+from brachiation_common.qos import LOOP_QOS, SETPOINT_QOS
 from brachiation_control.controller_node import ControllerNode
 from brachiation_estimator.estimator import HANDOVER_JACOBIAN, StateEstimator
 from brachiation_estimator.estimator_node import EstimatorNode
@@ -60,6 +60,7 @@ class Peer:
         self.node = rclpy.create_node('hybrid_test_peer', context=context)
         executor.add_node(self.node)
         self.grips = self.node.create_publisher(GripperCommand, topics.GRIPPER_COMMANDS, LOOP_QOS)
+        self.setpoints = self.node.create_publisher(JointState, topics.SETPOINT, SETPOINT_QOS)
         self.states: list[GripperState] = []
         self.statuses: list[ControllerStatus] = []
         self.commands: list[Float64MultiArray] = []
@@ -107,6 +108,14 @@ def test_catch_handover_and_fall_through_the_nodes(executor, ros_context):
     assert state.status == GripperState.STATUS_DOUBLE_SUPPORT and state.bar_b == 1
     assert state.last_event == GripperState.EVENT_CATCH and state.last_impact_loss >= 0.0
 
+    # a setpoint for after the hand-over, in gripper B's frame: held until the estimates switch
+    mapped = handover_state(np.array(x0))[0::2]
+    after_handover = mapped + (0.01, 0.0, -0.01)        # still a passive equilibrium
+    setpoint = JointState(name=['joint1', 'joint2', 'joint3'], position=list(after_handover))
+    setpoint.header.frame_id = 'gripper_b'
+    peer.setpoints.publish(setpoint)
+    assert spin_until(executor, lambda: 'gripper_b' in controller._frame_pending)
+    np.testing.assert_allclose(controller.controller.setpoint[0::2], POSE)
     peer.grip('A', False)
     assert spin_until(executor, lambda: peer.states[-1].handovers == 1, timeout=30.0)
     handover_time = _stamp(peer.states[-1])
@@ -117,7 +126,7 @@ def test_catch_handover_and_fall_through_the_nodes(executor, ros_context):
     # and the controller holds the same physical pose (mapped to the new frame)
     after = [m for m in peer.truth if _stamp(m) > handover_time + 0.1]
     assert after and all(m.header.frame_id == 'gripper_b' for m in after)
-    mapped = handover_state(np.array(x0))[0::2]
+    np.testing.assert_allclose(controller.controller.setpoint[0::2], after_handover)
     for m in after:
         error = [wrap_angle(v) for v in np.subtract(m.position, mapped)]
         assert np.max(np.abs(error)) < 0.05, (m.position, mapped)

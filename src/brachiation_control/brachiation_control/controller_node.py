@@ -34,7 +34,10 @@ sub ``gripper_states`` (brachiation_msgs/GripperState), hybrid plant: once it re
     switches between ``gripper_a`` and ``gripper_b`` (a hand-over), the controller's current
     target is mapped to the new frame (:func:`brachiation_model.hybrid.handover_state`) and held
     as a setpoint (a reference in the old frame ends): the same physical pose, until the next
-    setpoint or reference arrives.
+    setpoint or reference arrives. A setpoint or reference whose ``header.frame_id`` names the
+    *other* gripper's frame (sent for after the hand-over, e.g. by the state machine) is held
+    until the estimates switch to that frame and then applied instead of the mapped target; an
+    empty frame_id means the estimates' current frame.
 pub ``effort_controller/commands`` (std_msgs/Float64MultiArray): [T1, T2] N·m, always finite and
     within the torque limits.
 pub ``controller_status`` (brachiation_msgs/ControllerStatus): every tick.
@@ -236,6 +239,7 @@ class ControllerNode(Node):
         self._unplaced_reference = None      # (stamp, reference) received before any estimate
         self._fallen = False                 # gripper_states reported a fall
         self._frame = None                   # header.frame_id of the last estimate used
+        self._frame_pending: dict = {}       # frame -> target sent for it, before the switch
         self.ticks = 0
 
     # --- inputs ----------------------------------------------------------------------------
@@ -261,9 +265,14 @@ class ControllerNode(Node):
         first = self._x_hat is None
         frame = msg.header.frame_id
         if frame != self._frame:
-            if self._frame in _GRIPPER_FRAMES and frame in _GRIPPER_FRAMES:
-                self._hand_over(frame)
-            self._frame = frame
+            previous, self._frame = self._frame, frame
+            if previous in _GRIPPER_FRAMES and frame in _GRIPPER_FRAMES:
+                pending = self._frame_pending.pop(frame, None)
+                self._frame_pending.clear()
+                if pending is None:
+                    self._hand_over(frame)
+                else:
+                    pending()
         self._x_hat = x_hat
         self._estimate_stamp = stamp
         self._estimate_wall = time.monotonic()  # the timer's steady clock (CLOCK_MONOTONIC)
@@ -285,10 +294,22 @@ class ControllerNode(Node):
         except (MessageError, SetpointError) as error:
             self._reject('setpoint', error)
             return
+        if self._for_other_frame(msg.header.frame_id):
+            self._frame_pending[msg.header.frame_id] = lambda: self._switch_setpoint(theta)
+            return
         if self._x_hat is None and on_wall_clock(stamp):
             self._unplaced.append((stamp, theta))  # placed on the estimates' clock later
             return
         self._queue_setpoint(stamp, theta)
+
+    def _for_other_frame(self, frame: str) -> bool:
+        """Whether a target in ``frame`` is for after a hand-over the estimates have not made."""
+        return frame in _GRIPPER_FRAMES and self._frame in _GRIPPER_FRAMES and frame != self._frame
+
+    def _switch_setpoint(self, theta: np.ndarray) -> None:
+        """At a hand-over: the setpoint sent for the new frame replaces everything queued."""
+        self._setpoints.clear()
+        self._apply_setpoint(theta)
 
     def _queue_setpoint(self, stamp: float, theta: np.ndarray) -> None:
         """Queue a checked setpoint at its time on the estimates' clock (see effect_time)."""
@@ -343,6 +364,11 @@ class ControllerNode(Node):
             self._unplaced_reference = None
             self.controller.set_reference(None)
             self.get_logger().info('empty reference trajectory: back to the last setpoint')
+            return
+        if self._for_other_frame(msg.header.frame_id):
+            start = points.start
+            self._frame_pending[msg.header.frame_id] = \
+                lambda: self._apply_reference(start, reference)
             return
         if self._x_hat is None:
             self._unplaced_reference = (points.start, reference)
