@@ -6,9 +6,10 @@ puts the free gripper on the next bar (:func:`brachiation_model.hybrid.double_su
 timed by the minimum-jerk profile :math:`s(\tau) = 10\tau^3 - 15\tau^4 + 6\tau^5`,
 :math:`\tau = t/T`; the passive link is kept vertical, :math:`\theta_3 = \pi/2 - \theta_1`, so
 every point of the path is an equilibrium of the passive joint (:math:`G_3 = 0`). The torques are
-the actuated rows of the inverse dynamics along the path,
-:math:`[T_1, T_2] = (M\ddot\theta + C + G + F_v)_{1,2}`; the passive row is violated only by the
-path's accelerations, which vanish as ``T`` grows (quasi-static), see :func:`passive_residual`.
+the underactuated inverse dynamics along the path
+(:func:`~brachiation_model.inverse_dynamics.underactuated_inverse_dynamics`); the passive link
+follows the vertical only as well as the path's accelerations allow, which vanish as ``T`` grows
+(quasi-static): :func:`passive_residual` is the torque the passive joint would need.
 It is also the collocation planner's initial guess.
 """
 from __future__ import annotations
@@ -17,32 +18,12 @@ import math
 
 import numpy as np
 
-from brachiation_model import coriolis, friction, gravity, mass_matrix
+from brachiation_model.inverse_dynamics import underactuated_inverse_dynamics
 from brachiation_model.hybrid import double_support_configuration, wrap_angle
 
-from .swing_plan import SwingPlan
+from .swing_plan import SwingPlan, minimum_jerk
 
-__all__ = ['minimum_jerk', 'quasi_static_swing', 'inverse_dynamics', 'passive_residual']
-
-
-def minimum_jerk(tau):
-    """Minimum-jerk profile ``(s, ds/dtau, d2s/dtau2)`` at ``tau`` in [0, 1] (arrays)."""
-    tau = np.clip(np.asarray(tau, dtype=float), 0.0, 1.0)
-    s = tau ** 3 * (10.0 - 15.0 * tau + 6.0 * tau * tau)
-    ds = 30.0 * tau ** 2 * (1.0 - tau) ** 2
-    dds = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau)
-    return s, ds, dds
-
-
-def inverse_dynamics(state, accel, params) -> np.ndarray:
-    """Generalised forces ``M(th) th'' + C + G + F_v`` [N m] of a state and its accelerations.
-
-    Rows 1, 2 are the actuator torques that produce ``accel``; row 3 is the passive joint's
-    residual (zero iff ``accel`` is what the passive link does by itself).
-    """
-    theta, rates = state[0::2], state[1::2]
-    return (mass_matrix(theta, params) @ accel + coriolis(theta, rates, params)
-            + gravity(theta, params) + friction(rates, params))
+__all__ = ['quasi_static_swing', 'passive_residual', 'passive_residual_of']
 
 
 def quasi_static_swing(theta_start, target_offset, params, duration: float = 6.0,
@@ -89,15 +70,22 @@ def quasi_static_swing(theta_start, target_offset, params, duration: float = 6.0
     states[:, 1], states[:, 3] = rates[:, 0], rates[:, 1]
     states[:, 4] = 0.5 * math.pi - angles[:, 0]
     states[:, 5] = -rates[:, 0]
-    full_accel = np.stack((accels[:, 0], accels[:, 1], -accels[:, 0]), axis=1)
-    torques = np.array([inverse_dynamics(x, a, params)[:2] for x, a in zip(states, full_accel)])
+    torques = np.array([underactuated_inverse_dynamics(x, a, params)[0]
+                        for x, a in zip(states, accels)])
+    path_accel = np.stack((accels[:, 0], accels[:, 1], -accels[:, 0]), axis=1)
     return SwingPlan(times=times, states=states, torques=torques, method='quasi_static',
-                     converged=True, max_defect=passive_residual_of(states, full_accel, params))
+                     converged=True, max_defect=passive_residual_of(states, path_accel, params))
 
 
 def passive_residual_of(states, accels, params) -> float:
-    """Largest ``|row 3|`` of the inverse dynamics along a sampled path [N m]."""
-    return float(max(abs(inverse_dynamics(x, a, params)[2]) for x, a in zip(states, accels)))
+    """Largest passive-joint torque a sampled path needs, ``max |M33 (a3 - a3_free)|`` [N m].
+
+    ``a3`` is the path's passive acceleration, ``a3_free`` what the passive joint does by itself
+    with the path's actuated accelerations (:func:`underactuated_inverse_dynamics`).
+    """
+    m33 = params._dyn[6]
+    return float(max(abs(m33 * (a[2] - underactuated_inverse_dynamics(x, a[:2], params)[1][2]))
+                     for x, a in zip(states, accels)))
 
 
 def passive_residual(plan: SwingPlan, params) -> float:
