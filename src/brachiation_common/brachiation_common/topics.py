@@ -14,7 +14,7 @@ __all__ = ['Topic', 'TOPICS', 'JOINT_STATES', 'GROUND_TRUTH', 'STATE_ESTIMATE',
            'ESTIMATED_JOINT_STATES', 'EFFORT_COMMANDS', 'CONTROLLER_STATUS', 'SETPOINT',
            'ROBOT_MARKERS', 'ROBOT_DESCRIPTION', 'CLOCK', 'DIAGNOSTICS', 'REFERENCE_TRAJECTORY',
            'GRIPPER_STATES', 'GRIPPER_COMMANDS', 'GRIPPER_FRAMES', 'SWING_REQUEST',
-           'PLANNER_STATUS', 'by_name',
+           'PLANNER_STATUS', 'BRACHIATION_STATE', 'by_name',
            'recorded_types', 'latched_topics', 'required_subscribers']
 
 
@@ -63,6 +63,7 @@ GRIPPER_STATES = 'gripper_states'
 GRIPPER_COMMANDS = 'gripper_commands'
 SWING_REQUEST = 'swing_request'
 PLANNER_STATUS = 'planner_status'
+BRACHIATION_STATE = 'brachiation_state'
 GRIPPER_FRAMES = {'A': 'gripper_a', 'B': 'gripper_b'}
 """``header.frame_id`` of ``joint_states`` (and of the estimates made from them) on the hybrid
 plant: the gripper the model hangs from, i.e. the frame the joint angles are in ('' without
@@ -98,6 +99,8 @@ TOPICS = (
           False, 'plan a swing to the bar at (x, y) [m] relative to the holding bar'),
     Topic(PLANNER_STATUS, 'diagnostic_msgs/msg/DiagnosticStatus', ('planner_node',), (), True,
           False, 'one per swing request: planned (method, duration, defect) or why not'),
+    Topic(BRACHIATION_STATE, 'diagnostic_msgs/msg/DiagnosticStatus', ('state_machine_node',), (),
+          True, True, 'the state machine: phase, bar held, swings attempted / completed'),
     Topic(ROBOT_MARKERS, 'visualization_msgs/msg/MarkerArray', (_SIM,), (), True, False,
           'the robot in frame world, for Foxglove / RViz'),
     Topic(ROBOT_DESCRIPTION, 'std_msgs/msg/String', (_SIM,), (), True, True,

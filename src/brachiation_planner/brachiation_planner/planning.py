@@ -44,7 +44,7 @@ class PlannerConfig:
     nodes: int = declared(31, description='collocation nodes N', low=3, high=1000)
     approach_speed: float = declared(0.05, description='largest free-gripper speed at the bar',
                                      unit='m/s', low=1e-4, high=10.0)
-    rate_limit: float = declared(8.0, description='|joint rate| bound at every node',
+    rate_limit: float = declared(4.0, description='|joint rate| bound at every node',
                                  unit='rad/s', low=0.1, high=100.0)
     torque_fraction: float = declared(0.8, description='|T_j| <= this fraction of the torque '
                                       'limit (headroom for the feedback)', low=0.05, high=1.0)
@@ -75,7 +75,9 @@ def plan_request(config: PlannerConfig, start, target, cache_dir: Optional[Path]
     ValueError
         A target out of reach, a bad start.
     """
-    start = np.asarray(start, dtype=float)
+    # rounded to 1e-12: the same geometry computed along another path hits the plan cache
+    start = np.round(np.asarray(start, dtype=float), 12)
+    target = tuple(round(float(v), 12) for v in target)
     if config.method == 'quasi_static':
         return quasi_static_swing(start[0::2], target, config.model,
                                   duration=config.quasi_static_duration,
