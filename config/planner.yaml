@@ -8,7 +8,7 @@ planner_node:
     duration: 1.6  # swing time T (collocation) [s]
     nodes: 31  # collocation nodes N [-]
     approach_speed: 0.05  # largest free-gripper speed at the bar [m/s]
-    rate_limit: 8.0  # |joint rate| bound at every node [rad/s]
+    rate_limit: 4.0  # |joint rate| bound at every node [rad/s]
     torque_fraction: 0.8  # |T_j| <= this fraction of the torque limit (headroom for the feedback) [-]
     quasi_static_duration: 6.0  # swing time of the quasi-static path [s]
     quasi_static_nodes: 121  # samples of the quasi-static path [-]
