@@ -71,3 +71,35 @@ def test_two_bar_traverse_through_the_nodes(executor, ros_context):
     # the controller ran throughout, with a solved Riccati equation every tick
     assert statuses and all(s.mode == ControllerStatus.MODE_ACTIVE for s in statuses[1:])
     assert all(s.riccati_ok for s in statuses[1:])
+
+
+@pytest.mark.slow
+def test_ladder_scenario_is_recorded_and_its_swings_analysed(tmp_path, domain_id):
+    """brachiation-run of a ladder scenario: the state machine joins the graph, the bag holds the
+    hybrid topics, metrics.json gains swings / swings_completed, traverse.png is drawn."""
+    import json
+
+    from brachiation_experiments.bagio import read_messages
+    from brachiation_experiments.run import run_scenario
+    from brachiation_experiments.scenario import validate_scenario
+
+    scenario = validate_scenario({
+        'name': 'ladder_1', 'duration': 2.5, 'control_period': 0.001,
+        'initial_state': [HANGING[0], 0.0, 0.0, 0.0, 0.0, 0.0],
+        'setpoints': [{'t': 0.0, 'theta': HANGING}], 'ladder': {'swings': 1, 'spacing': 1.4}})
+    result = run_scenario(scenario, tmp_path / 'run', progress=False, domain_id=domain_id,
+                          animate=False)
+    metrics = json.loads((tmp_path / 'run' / 'metrics.json').read_text())
+    assert metrics['swings_completed'] == 1 and metrics['success']
+    swing = metrics['swings'][0]
+    assert swing['success'] and swing['from_bar'] == 0 and swing['to_bar'] == 1
+    assert 0.5 < swing['duration_s'] <= 2.5
+    assert swing['energy_j'] > 0 and swing['cost_of_transport'] > 0
+    assert swing['impact_loss_j'] >= 0 and swing['peak_torque'] <= 200.0
+    assert swing['tracking_rmse'] < 0.05
+    assert (tmp_path / 'run' / 'traverse.png').is_file()
+    seen = {topic.lstrip('/') for topic, _, _ in read_messages(
+        result.bag_path, [topics.GRIPPER_STATES, topics.REFERENCE_TRAJECTORY,
+                          topics.GRIPPER_COMMANDS, topics.BRACHIATION_STATE])}
+    assert seen == {topics.GRIPPER_STATES, topics.REFERENCE_TRAJECTORY,
+                    topics.GRIPPER_COMMANDS, topics.BRACHIATION_STATE}

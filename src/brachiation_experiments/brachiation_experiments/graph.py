@@ -28,6 +28,7 @@ NODE_MODULES = {
     'sim_node': 'brachiation_sim.sim_node',
     'estimator_node': 'brachiation_estimator.estimator_node',
     'controller_node': 'brachiation_control.controller_node',
+    'state_machine_node': 'brachiation_planner.state_machine_node',   # ladder scenarios only
 }
 # What a run records (topic -> type), and what must be connected before it starts.
 TOPIC_TYPES = topics.recorded_types()
@@ -98,6 +99,8 @@ class Loop:
             param_dir = out_dir / 'params'
             param_dir.mkdir(parents=True, exist_ok=True)
             for name, module in NODE_MODULES.items():
+                if name not in params:
+                    continue
                 path = param_dir / f'{name}.yaml'
                 path.write_text(yaml.safe_dump({name: {'ros__parameters': nested_parameters(params[name])}}))
                 log = open(out_dir / f'{name}.log', 'w')
@@ -109,8 +112,13 @@ class Loop:
             from brachiation_estimator.estimator_node import EstimatorNode
             from brachiation_sim.sim_node import SimNode
 
-            for cls, name in ((EstimatorNode, 'estimator_node'),
-                              (ControllerNode, 'controller_node'), (SimNode, 'sim_node')):
+            classes = [(EstimatorNode, 'estimator_node'), (ControllerNode, 'controller_node'),
+                       (SimNode, 'sim_node')]
+            if 'state_machine_node' in params:
+                from brachiation_planner.state_machine_node import StateMachineNode
+
+                classes.insert(0, (StateMachineNode, 'state_machine_node'))
+            for cls, name in classes:
                 node = cls(context=context,
                            parameter_overrides=parameter_overrides(params[name]))
                 executor.add_node(node)

@@ -87,6 +87,14 @@ def write_run_outputs(scenario: Scenario, bag_path: Path, out_dir: Path,
     metrics['scenario'] = scenario.name
     if wall_time_s is not None:
         metrics['wall_time_s'] = wall_time_s
+    traverse = None
+    if scenario.ladder:
+        from brachiation_experiments.traverse_analysis import (plot_traverse, swing_summary,
+                                                               traverse_from_bag)
+
+        traverse = traverse_from_bag(bag_path, scenario.bars(), scenario.plant_params())
+        if traverse is not None:
+            metrics.update(swing_summary(traverse))
     (out_dir / 'metrics.json').write_text(json.dumps(metrics, indent=2))
     figure = plot_run(run, f'{scenario.name}: {scenario.description}', out_dir / 'states.png')
     estimation = plot_estimation(run, f'{scenario.name}: estimation error',
@@ -96,6 +104,14 @@ def write_run_outputs(scenario: Scenario, bag_path: Path, out_dir: Path,
              '', '```', format_metrics_table(metrics), '```', '', f'![states]({figure.name})']
     if estimation is not None:
         lines += ['', f'![estimation]({estimation.name})']
+    if traverse is not None:
+        strobe = plot_traverse(traverse, scenario.plant_params(), out_dir / 'traverse.png',
+                               f'{scenario.name}: {traverse.swings_completed} of '
+                               f'{len(traverse.bars) - 1} swings')
+        lines += ['', f"swings completed: {metrics['swings_completed']} of "
+                  f'{len(traverse.bars) - 1}; cost of transport {metrics["cost_of_transport"]:.3f}'
+                  f" (RicMonk: {metrics['ricmonk_cost_of_transport']})", '',
+                  f'![traverse]({strobe.name})']
     if animate:
         from brachiation_experiments.animation import AnimationOptions, render_gif
 

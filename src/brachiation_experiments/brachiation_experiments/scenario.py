@@ -23,6 +23,11 @@ Schema (``config/scenarios/*.yaml``; every key but ``name`` and ``setpoints`` is
     disturbance: {torque: [d1, d2], start: 10.0, end: 12.0}   # added to T1, T2 [N·m], [s]
     pulses:                          # Gaussian torque pulses added to T1 or T2
       - {joint: 1, t: 2.0, width: 0.05, amplitude: 30.0}     # [-], centre [s], std [s], [N·m]
+    ladder:                          # brachiation along a line of bars (the hybrid plant and
+      swings: 10                     # the state machine node): bar 0 at the pivot (0, l1 + l2),
+      spacing: 1.4                   # then `swings` bars `spacing` [m] apart at its height, or
+      irregular: false               # irregular: spacing 1.1-1.7 m, ±0.2 m steps (seeded);
+      seed: 0                        # gripper A starts on bar 0 (traverse.ladder_bars)
     controller: {...}                # controller_node parameter overrides (name: value)
     estimator: {...}                 # estimator_node parameter overrides (name: value)
 
@@ -100,6 +105,17 @@ class Scenario:
     actuator_response_gain: float = 1.0
     measurement_delay: float = 0.0
     pulses: tuple = ()
+    ladder: Mapping[str, Any] = field(default_factory=dict)
+
+    def bars(self):
+        """Bar positions ``(K, 2)`` [m] of the ``ladder`` (None without one)."""
+        if not self.ladder:
+            return None
+        from brachiation_experiments.traverse import ladder_bars
+
+        return ladder_bars(self.ladder['swings'], self.ladder['spacing'],
+                           height=self.plant_params().l1 + self.plant_params().l2,
+                           irregular=self.ladder['irregular'], seed=self.ladder['seed'])
 
     def plant_params(self) -> RobotParams:
         """The true plant's :class:`RobotParams` (overrides and scales applied)."""
@@ -263,6 +279,22 @@ def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
                                   end=number(d.get('end', duration), 'disturbance.end'))
     for key in ('controller', 'estimator'):
         _check_keys(raw.get(key, {}), set(raw.get(key, {}) or {}), key)
+    ladder = {}
+    if raw.get('ladder'):
+        section = _check_keys(raw['ladder'], {'swings', 'spacing', 'irregular', 'seed'}, 'ladder')
+        swings, ladder_seed = section.get('swings', 10), section.get('seed', 0)
+        for key, value in (('swings', swings), ('seed', ladder_seed)):
+            if not isinstance(value, int) or isinstance(value, bool) or value < 0:
+                raise ScenarioError(f'ladder.{key}: a non-negative integer, got {value!r}')
+        if swings < 1:
+            raise ScenarioError(f'ladder.swings: at least 1, got {swings}')
+        spacing = number(section.get('spacing', 1.4), 'ladder.spacing')
+        if not 0.0 < spacing < 2.0:
+            raise ScenarioError(f'ladder.spacing: in (0, 2) m (below l1 + l2), got {spacing}')
+        if not isinstance(section.get('irregular', False), bool):
+            raise ScenarioError(f"ladder.irregular: true or false, got {section['irregular']!r}")
+        ladder = {'swings': swings, 'spacing': spacing,
+                  'irregular': section.get('irregular', False), 'seed': ladder_seed}
 
     scenario = Scenario(
         name=raw['name'], description=str(raw.get('description', '')), duration=duration,
@@ -271,7 +303,7 @@ def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
         disturbance=disturbance, controller=dict(raw.get('controller', {})),
         estimator=dict(raw.get('estimator', {})), torque_sigma=torque_sigma,
         actuator_time_constant=time_constant, actuator_response_gain=response_gain,
-        measurement_delay=delay, pulses=pulses)
+        measurement_delay=delay, pulses=pulses, ladder=ladder)
     try:
         scenario.plant_params()
     except ModelParameterError as error:

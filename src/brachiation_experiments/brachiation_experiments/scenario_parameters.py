@@ -52,7 +52,15 @@ def node_parameters(scenario: Scenario) -> dict[str, dict]:
             default = declared[key].default
             target[key] = float(value) if isinstance(default, float) else \
                 ([float(v) for v in value] if isinstance(default, list) else value)
-    return {'sim_node': sim, 'estimator_node': estimator, 'controller_node': controller}
+    nodes = {'sim_node': sim, 'estimator_node': estimator, 'controller_node': controller}
+    bars = scenario.bars()
+    if bars is not None:   # the hybrid plant, traversed by the state machine
+        sim['hybrid.bars'] = [float(v) for v in bars.ravel()]
+        nodes['state_machine_node'] = {'hybrid.bars': sim['hybrid.bars']}
+        for key, value in scenario.plant.items():
+            if not key.endswith('_scale'):   # the machine plans on the nominal model too
+                nodes['state_machine_node'][f'planner.model.{key}'] = float(value)
+    return nodes
 
 
 def parameter_overrides(values: dict) -> list[Parameter]:
