@@ -112,7 +112,15 @@ def write_run_outputs(scenario: Scenario, bag_path: Path, out_dir: Path,
                   f'{len(traverse.bars) - 1}; cost of transport {metrics["cost_of_transport"]:.3f}'
                   f" (RicMonk: {metrics['ricmonk_cost_of_transport']})", '',
                   f'![traverse]({strobe.name})']
-    if animate:
+    if animate and traverse is not None:   # the robot changes frames and pivots: drawn so
+        from brachiation_experiments.traverse_analysis import render_traverse_gif
+
+        animation = out_dir / 'animation.gif'
+        render_traverse_gif(traverse, scenario.plant_params(), animation,
+                            f'{scenario.name}: {scenario.description}'[:70])
+        first_plot = lines.index(f'![states]({figure.name})')
+        lines[first_plot:first_plot] = [f'![robot]({animation.name})', '']
+    elif animate:
         from brachiation_experiments.animation import AnimationOptions, render_gif
 
         animation = out_dir / 'animation.gif'

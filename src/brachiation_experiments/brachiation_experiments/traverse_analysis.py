@@ -17,7 +17,8 @@ same function, :func:`~brachiation_experiments.traverse.swing_metrics`:
   (``controller_status``), i.e. the target the controller had.
 
 :func:`plot_traverse` draws the robot in world coordinates at the bars (a stroboscopic plot:
-every ``spacing`` seconds, and at each catch) over the ladder.
+every ``every`` seconds, and at each catch) over the ladder; :func:`render_traverse_gif` animates
+it (GIF, the bars drawn, the frame of each sample from its holding gripper and pivot).
 """
 from __future__ import annotations
 
@@ -34,7 +35,7 @@ from brachiation_experiments.traverse import TraverseResult, swing_metrics
 from brachiation_model import RobotParams
 from brachiation_model.hybrid import params_holding
 
-__all__ = ['traverse_from_bag', 'swing_summary', 'plot_traverse']
+__all__ = ['traverse_from_bag', 'swing_summary', 'plot_traverse', 'render_traverse_gif']
 
 _ns = 1_000_000_000
 
@@ -126,39 +127,86 @@ def swing_summary(result: TraverseResult) -> dict:
     return summary
 
 
-def plot_traverse(result: TraverseResult, params: RobotParams, path: Path, title: str = '',
-                  every: float = 0.25) -> Path:
-    """A stroboscopic plot of the traverse: the robot every ``every`` s and at each catch, in
-    world coordinates, over the bars; links 1, 2 dark, the passive link 3 light."""
+def robot_points(result: TraverseResult, params: RobotParams, i: int) -> tuple:
+    """World points ``(pivot, elbow, free gripper, end of link 3)`` of sample ``i`` [m], from its
+    holding gripper's frame and pivot."""
+    model = params_holding(result.holding[i], params)
+    pivot = np.asarray(result.pivot[i], dtype=float)
+    th1, th2, th3 = result.x[i, 0], result.x[i, 2], result.x[i, 4]
+    elbow = pivot + model.l1 * np.array((math.cos(th1), -math.sin(th1)))
+    tip = elbow + model.l2 * np.array((math.cos(th1 + th2), -math.sin(th1 + th2)))
+    tail = elbow + model.l3 * np.array((math.cos(th1 + th3), -math.sin(th1 + th3)))
+    return pivot, elbow, tip, tail
+
+
+def _pyplot():
     import matplotlib
 
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
+    return plt
+
+
+def _ladder_axes(plt, result: TraverseResult, title: str):
+    fig, ax = plt.subplots(figsize=(max(6.0, 1.1 * np.ptp(result.bars[:, 0]) + 3.0), 4.2))
+    ax.plot(result.bars[:, 0], result.bars[:, 1], 'o', color='black', markersize=7)
+    ax.set_title(title)
+    ax.set_aspect('equal')
+    ax.set_xlim(result.bars[:, 0].min() - 1.2, result.bars[:, 0].max() + 1.2)
+    ax.set_ylim(result.bars[:, 1].min() - 2.2, result.bars[:, 1].max() + 0.5)
+    ax.set_xlabel('x [m]')
+    ax.set_ylabel('y [m]')
+    ax.grid(alpha=0.3)
+    return fig, ax
+
+
+def plot_traverse(result: TraverseResult, params: RobotParams, path: Path, title: str = '',
+                  every: float = 0.25) -> Path:
+    """A stroboscopic plot of the traverse: the robot every ``every`` s and at each catch, in
+    world coordinates, over the bars; links 1, 2 dark, the passive link 3 light."""
+    plt = _pyplot()
     t = result.t
     picks = set(np.searchsorted(t, np.arange(t[0], t[-1], every)).tolist())
     picks |= {int(np.searchsorted(t, e.time)) for e in result.events}
     picks = sorted(i for i in picks if i < len(t))
-    fig, ax = plt.subplots(figsize=(max(6.0, 1.1 * np.ptp(result.bars[:, 0]) + 3.0), 4.2))
+    done = sum(1 for s in result.swings if s['success'])
+    fig, ax = _ladder_axes(plt, result, title or
+                           f'traverse: {done} of {len(result.bars) - 1} swings')
     colours = plt.cm.viridis(np.linspace(0.0, 0.9, len(picks)))
     for colour, i in zip(colours, picks):
-        model = params_holding(result.holding[i], params)
-        pivot = result.pivot[i]
-        th1, th2, th3 = result.x[i, 0], result.x[i, 2], result.x[i, 4]
-        elbow = pivot + model.l1 * np.array((math.cos(th1), -math.sin(th1)))
-        tip = elbow + model.l2 * np.array((math.cos(th1 + th2), -math.sin(th1 + th2)))
-        tail = elbow + model.l3 * np.array((math.cos(th1 + th3), -math.sin(th1 + th3)))
+        pivot, elbow, tip, tail = robot_points(result, params, i)
         ax.plot(*np.array((pivot, elbow, tip)).T, '-', color=colour, linewidth=1.6, alpha=0.8)
         ax.plot(*np.array((elbow, tail)).T, '-', color=colour, linewidth=1.0, alpha=0.45)
-    ax.plot(result.bars[:, 0], result.bars[:, 1], 'o', color='black', markersize=7,
-            label='bars')
-    done = sum(1 for s in result.swings if s['success'])
-    ax.set_title(title or f'traverse: {done} of {len(result.bars) - 1} swings')
-    ax.set_aspect('equal')
-    ax.set_xlabel('x [m]')
-    ax.set_ylabel('y [m]')
-    ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def render_traverse_gif(result: TraverseResult, params: RobotParams, path: Path,
+                        title: str = '', frame_period: float = 0.08) -> int:
+    """An animated GIF of the traverse in real time (one frame per ``frame_period`` [s] of the
+    run, shown that long), the bars drawn; returns the number of frames."""
+    from PIL import Image
+
+    plt = _pyplot()
+    fig, ax = _ladder_axes(plt, result, title)
+    links, = ax.plot([], [], '-o', color='#3366cc', linewidth=2.5, markersize=3)
+    passive, = ax.plot([], [], '-', color='#339955', linewidth=2.0)
+    clock = ax.text(0.01, 0.02, '', transform=ax.transAxes)
+    fig.tight_layout()
+    frames = []
+    for i in np.searchsorted(result.t, np.arange(result.t[0], result.t[-1], frame_period)):
+        pivot, elbow, tip, tail = robot_points(result, params, min(int(i), len(result.t) - 1))
+        links.set_data(*np.array((pivot, elbow, tip)).T)
+        passive.set_data(*np.array((elbow, tail)).T)
+        clock.set_text(f't = {result.t[min(int(i), len(result.t) - 1)]:.2f} s')
+        fig.canvas.draw()
+        frames.append(Image.fromarray(np.asarray(fig.canvas.buffer_rgba())[..., :3]))
+    plt.close(fig)
+    palette = frames[0].quantize(colors=64, method=Image.Quantize.MEDIANCUT)
+    frames = [f.quantize(palette=palette, dither=Image.Dither.NONE) for f in frames]
+    frames[0].save(path, save_all=True, append_images=frames[1:],
+                   duration=int(round(1000 * frame_period)), loop=0)
+    return len(frames)
