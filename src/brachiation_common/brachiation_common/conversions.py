@@ -85,6 +85,15 @@ def joint_positions_velocities(msg: JointState, joint_names: Sequence[str]
     return positions, velocities
 
 
+def state_vector(msg, joint_names: Sequence[str]) -> np.ndarray:
+    """``x = [q1, w1, q2, w2, q3, w3]`` (6,) from a message with positions and velocities by
+    name (a StateEstimate or JointState; checks as :func:`joint_positions_velocities`)."""
+    positions, velocities = joint_positions_velocities(msg, joint_names)
+    x = np.empty(2 * len(joint_names))
+    x[0::2], x[1::2] = positions, velocities
+    return x
+
+
 def joint_state_msg(joint_names: Sequence[str], stamp: Time, positions: Sequence[float],
                     velocities: Sequence[float] = (), efforts: Sequence[float] = ()) -> JointState:
     """A JointState with the given fields (empty sequences stay empty)."""

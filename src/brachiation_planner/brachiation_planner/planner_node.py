@@ -31,7 +31,7 @@ from rclpy.node import Node
 from trajectory_msgs.msg import JointTrajectory
 
 from brachiation_common import topics
-from brachiation_common.conversions import (MessageError, joint_positions_velocities,
+from brachiation_common.conversions import (MessageError, state_vector,
                                             stamp_to_seconds, trajectory_msg)
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import (NodeParameterError, config_from_values,
@@ -92,13 +92,11 @@ class PlannerNode(Node):
 
     def _on_estimate(self, msg: StateEstimate) -> None:
         try:
-            positions, velocities = joint_positions_velocities(msg, JOINT_NAMES)
+            x = state_vector(msg, JOINT_NAMES)
         except MessageError as error:
             self.get_logger().warning(f'rejected state estimate: {error}',
                                       throttle_duration_sec=1.0)
             return
-        x = np.empty(6)
-        x[0::2], x[1::2] = positions, velocities
         self._estimate = (stamp_to_seconds(msg.header.stamp), x, msg.header.frame_id)
 
     def _status(self, level: bytes, message: str, values: dict) -> None:

@@ -35,7 +35,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from brachiation_common import topics
-from brachiation_common.conversions import (MessageError, joint_positions_velocities,
+from brachiation_common.conversions import (MessageError, state_vector,
                                             joint_state_msg, seconds_to_stamp, stamp_to_seconds)
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import (NodeParameterError, config_from_values,
@@ -123,13 +123,11 @@ class StateMachineNode(Node):
         if gripper is None:
             return
         try:
-            positions, velocities = joint_positions_velocities(msg, JOINT_NAMES)
+            x_hat = state_vector(msg, JOINT_NAMES)
         except MessageError as error:
             self.get_logger().warning(f'rejected state estimate: {error}',
                                       throttle_duration_sec=1.0)
             return
-        x_hat = np.empty(6)
-        x_hat[0::2], x_hat[1::2] = positions, velocities
         t = stamp_to_seconds(msg.header.stamp)
         holding = gripper.holding or 'A'
         status = PlantStatus(_STATUS[gripper.status], holding, tuple(gripper.pivot), x_hat)
