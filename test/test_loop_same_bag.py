@@ -9,6 +9,7 @@ from the two bags must be equal.
 import numpy as np
 import pytest
 
+from brachiation_common.topics import BRACHIATION_TOPICS
 from brachiation_experiments.bagio import read_messages
 from brachiation_experiments.run import TOPIC_TYPES, run_scenario
 from brachiation_experiments.scenario import validate_scenario
@@ -52,7 +53,8 @@ def _same_field(a, b) -> bool:
 
 def _assert_same_bags(reference, candidate) -> None:
     ref_raw, new_raw = _raw_messages(reference), _raw_messages(candidate)
-    assert sorted(ref_raw) == sorted('/' + t for t in TOPIC_TYPES), sorted(ref_raw)
+    published = [t for t in TOPIC_TYPES if t not in BRACHIATION_TOPICS]   # a regulation run
+    assert sorted(ref_raw) == sorted('/' + t for t in published), sorted(ref_raw)
     assert sorted(new_raw) == sorted(ref_raw)
     for topic, ref in ref_raw.items():
         new = new_raw[topic]

@@ -14,7 +14,7 @@ __all__ = ['Topic', 'TOPICS', 'JOINT_STATES', 'GROUND_TRUTH', 'STATE_ESTIMATE',
            'ESTIMATED_JOINT_STATES', 'EFFORT_COMMANDS', 'CONTROLLER_STATUS', 'SETPOINT',
            'ROBOT_MARKERS', 'ROBOT_DESCRIPTION', 'CLOCK', 'DIAGNOSTICS', 'REFERENCE_TRAJECTORY',
            'GRIPPER_STATES', 'GRIPPER_COMMANDS', 'GRIPPER_FRAMES', 'SWING_REQUEST',
-           'PLANNER_STATUS', 'BRACHIATION_STATE', 'by_name',
+           'PLANNER_STATUS', 'BRACHIATION_STATE', 'BRACHIATION_TOPICS', 'by_name',
            'recorded_types', 'latched_topics', 'required_subscribers']
 
 
@@ -109,6 +109,11 @@ TOPICS = (
     Topic(DIAGNOSTICS, 'diagnostic_msgs/msg/DiagnosticArray', (_SIM,), (), False, False,
           'node health, once per second'),
 )
+
+BRACHIATION_TOPICS = (REFERENCE_TRAJECTORY, GRIPPER_STATES, GRIPPER_COMMANDS, SWING_REQUEST,
+                      PLANNER_STATUS, BRACHIATION_STATE)
+"""Recorded topics that carry messages only in a brachiation run (the hybrid plant, the state
+machine, the planner, a reference): silent in the paper's regulation runs."""
 
 
 def by_name(name: str) -> Topic:
