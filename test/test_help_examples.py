@@ -8,7 +8,7 @@ import pytest
 COMMANDS = ['sim_node', 'estimator_node', 'controller_node', 'setpoint_player', 'brachiation-run',
             'brachiation-record', 'brachiation-analyze', 'brachiation-reproduce',
             'brachiation-animate', 'brachiation-setpoint', 'brachiation-urdf',
-            'brachiation-benchmark']
+            'brachiation-benchmark', 'brachiation-traverse']
 
 
 @pytest.mark.parametrize('command', COMMANDS)

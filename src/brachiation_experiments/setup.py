@@ -29,6 +29,7 @@ setup(
             'setpoint_player = brachiation_experiments.setpoint_player:main',
             'brachiation-animate = brachiation_experiments.animation:main',
             'brachiation-setpoint = brachiation_experiments.setpoint_cli:main',
+            'brachiation-traverse = brachiation_experiments.traverse:main',
         ],
     },
 )

@@ -251,8 +251,8 @@ def swing_metrics(result: TraverseResult, records, events) -> list:
 def _study_case(base: TraverseConfig, seed: int) -> TraverseConfig:
     rng = np.random.default_rng(seed)
     return dataclasses.replace(base, seed=seed,
-                               mass_scale=tuple(rng.uniform(0.8, 1.2, 3)),
-                               inertia_scale=tuple(rng.uniform(0.8, 1.2, 3)),
+                               mass_scale=tuple(float(v) for v in rng.uniform(0.8, 1.2, 3)),
+                               inertia_scale=tuple(float(v) for v in rng.uniform(0.8, 1.2, 3)),
                                angle_noise_sigma=1e-3, measurement_delay=0.005)
 
 
@@ -266,8 +266,8 @@ def run_study(base: TraverseConfig, runs: int = 100, first_seed: int = 0,
         config = _study_case(base, first_seed + i)
         result = run_traverse(config)
         summary = result.summary()
-        cases.append({'seed': config.seed, 'mass_scale': list(config.mass_scale),
-                      'inertia_scale': list(config.inertia_scale),
+        cases.append({'seed': config.seed, 'mass_scale': [float(v) for v in config.mass_scale],
+                      'inertia_scale': [float(v) for v in config.inertia_scale],
                       'success': summary['success'],
                       'swings_completed': summary['swings_completed'],
                       'cost_of_transport': summary['cost_of_transport'],
