@@ -12,7 +12,7 @@ ALL_MODULES = ['brachiation_model', 'brachiation_common', 'brachiation_sim',
                'brachiation_experiments.run', 'brachiation_experiments.graph',
                'brachiation_experiments.scenario_parameters', 'brachiation_experiments.recorder',
                'brachiation_experiments.reproduce', 'brachiation_experiments.setpoint_player',
-               'brachiation_benchmark.cli']
+               'brachiation_benchmark.cli', 'brachiation_planner']
 
 # The numerics: they must never need ROS (so they can be tested, benchmarked and reused alone).
 ROS_FREE_MODULES = ['brachiation_model', 'brachiation_sim.simulator', 'brachiation_estimator',
@@ -26,7 +26,9 @@ ROS_FREE_MODULES = ['brachiation_model', 'brachiation_sim.simulator', 'brachiati
                     'brachiation_model.declaration', 'brachiation_common.topics',
                     'brachiation_experiments.analysis',
                     'brachiation_experiments.scenario', 'brachiation_estimator.finite_difference',
-                    'brachiation_benchmark.spec']
+                    'brachiation_benchmark.spec', 'brachiation_model.hybrid',
+                    'brachiation_planner.collocation', 'brachiation_planner.quasi_static',
+                    'brachiation_planner.state_machine', 'brachiation_experiments.traverse']
 
 
 @pytest.mark.parametrize('module', ALL_MODULES)

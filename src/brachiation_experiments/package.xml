@@ -15,6 +15,7 @@
   <exec_depend>brachiation_estimator</exec_depend>
   <exec_depend>brachiation_model</exec_depend>
   <exec_depend>brachiation_msgs</exec_depend>
+  <exec_depend>brachiation_planner</exec_depend>
   <exec_depend>brachiation_sim</exec_depend>
   <exec_depend>python3-imageio-ffmpeg-pip</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>

@@ -127,6 +127,8 @@ class TraverseResult:
                 'simulated_s': float(self.t[-1]), 'wall_s': self.wall_s}
 
     total_weight: float = 0.0
+    final_contact: tuple = ()
+    """``(gripper, bar, pivot)`` holding at the end of the run."""
 
 
 def _planner(config: TraverseConfig):
@@ -195,10 +197,10 @@ def run_traverse(config: TraverseConfig = TraverseConfig()) -> TraverseResult:
         pivot_log.append(contact.pivot)
         phase_log.append(machine.phase.value)
         held = np.clip(command, -limits, limits)
-        if k == steps or machine.phase in (Phase.DONE, Phase.FAILED):
-            break
-        sim.set_command(command)
-        sim.step()
+        last = k == steps or machine.phase in (Phase.DONE, Phase.FAILED)
+        if not last:
+            sim.set_command(command)
+            sim.step()
         for gripper, closed in actions.grips:
             sim.grip(gripper, closed)
         if actions.handover:
@@ -206,12 +208,15 @@ def run_traverse(config: TraverseConfig = TraverseConfig()) -> TraverseResult:
             estimator, controller = _loop_parts(config, params)
             controller.set_setpoint(actions.setpoint)
             held = np.zeros(2)
+        if last:
+            break
     result = TraverseResult(
         t=np.array(t_log), x=np.array(x_log), u=np.array(u_log), theta_d=np.array(d_log),
         holding=hold_log, pivot=np.array(pivot_log), phase=phase_log, bars=bars, swings=[],
         events=[dataclasses.asdict(e) for e in sim.events],
         swings_completed=sum(1 for s in machine.swings if s.success),
         success=machine.phase is Phase.DONE, wall_s=time.perf_counter() - wall,
+        final_contact=(sim.contact.gripper, sim.contact.bar, sim.contact.pivot),
         total_weight=(model.m1 + model.m2 + model.m3) * model.g)
     result.swings = swing_metrics(result, machine.swings, sim.events)
     return result
