@@ -40,6 +40,7 @@ from brachiation_estimator.estimator import EstimatorConfig, StateEstimator
 from brachiation_model import RobotParams
 from brachiation_model.hybrid import params_holding
 from brachiation_planner.collocation import SwingProblem, plan_swing
+from brachiation_planner.quasi_static import quasi_static_swing
 from brachiation_planner.state_machine import (BrachiationMachine, MachineConfig, Phase,
                                                PlantStatus)
 from brachiation_sim.simulator import HybridStatus, SimConfig, Simulator
@@ -90,7 +91,9 @@ class TraverseConfig:
     machine: MachineConfig = dataclasses.field(default_factory=MachineConfig)
     controller: ControllerConfig = dataclasses.field(default_factory=ControllerConfig)
     plan_cache: Optional[str] = None
-    time_limit: float = 0.0     # simulated seconds; 0: 6 s per swing
+    planner: str = 'collocation'   # or 'quasi_static' (the baseline, quasi_static_duration long)
+    quasi_static_duration: float = 6.0
+    time_limit: float = 0.0     # simulated seconds; 0: (longest swing + 4 s) per swing
 
 
 @dataclass
@@ -132,6 +135,13 @@ class TraverseResult:
 
 
 def _planner(config: TraverseConfig):
+    if config.planner == 'quasi_static':
+        return lambda start, target, params: quasi_static_swing(
+            start[0::2], target, params, config.quasi_static_duration, 121)
+    if config.planner != 'collocation':
+        raise ValueError(f"planner must be 'collocation' or 'quasi_static', got "
+                         f"{config.planner!r}")
+
     def plan(start, target, params):
         first = abs(start[0] - 0.5 * math.pi) < 1e-12 and not any(start[1:])
         problem = SwingProblem(start=tuple(round(v, 12) for v in start),
@@ -166,7 +176,9 @@ def run_traverse(config: TraverseConfig = TraverseConfig()) -> TraverseResult:
     machine = BrachiationMachine(bars, model, _planner(config), config.machine)
     estimator, controller = _loop_parts(config, model)
     limits = np.array(model.torque_limits)
-    limit = config.time_limit or 6.0 * config.swings
+    longest = (config.quasi_static_duration if config.planner == 'quasi_static'
+               else max(config.swing_duration, config.first_swing_duration))
+    limit = config.time_limit or (longest + 4.0) * config.swings
     steps = int(round(limit / config.step_size))
     t_log, x_log, u_log, d_log, hold_log, pivot_log, phase_log = [], [], [], [], [], [], []
     held = np.zeros(2)
@@ -218,6 +230,9 @@ def run_traverse(config: TraverseConfig = TraverseConfig()) -> TraverseResult:
         success=machine.phase is Phase.DONE, wall_s=time.perf_counter() - wall,
         final_contact=(sim.contact.gripper, sim.contact.bar, sim.contact.pivot),
         total_weight=(model.m1 + model.m2 + model.m3) * model.g)
+    for record in machine.swings:
+        if not record.success and not record.failure:
+            record.failure = 'time limit'
     result.swings = swing_metrics(result, machine.swings, sim.events)
     return result
 
@@ -292,6 +307,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog='examples:\n  brachiation-traverse --swings 10 --out out/traverse.json\n'
                '  brachiation-traverse --irregular --swings 10\n'
+               '  brachiation-traverse --planner quasi_static --swings 3\n'
                '  brachiation-traverse --study 100 --out out/study.json')
     parser.add_argument('--swings', type=int, default=10, help='bars to swing to (default 10)')
     parser.add_argument('--spacing', type=float, default=1.4, help='bar spacing [m]')
@@ -299,11 +315,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                         help='spacing 1.1-1.7 m and ±0.2 m height steps (seeded)')
     parser.add_argument('--study', type=int, default=0, metavar='N',
                         help='run the randomised study of N traverses instead')
+    parser.add_argument('--planner', choices=('collocation', 'quasi_static'),
+                        default='collocation', help='swing planner (default collocation)')
     parser.add_argument('--plan-cache', default='out/plan_cache', help='disk cache of plans')
     parser.add_argument('--out', help='write the JSON result here')
     args = parser.parse_args(argv)
     base = TraverseConfig(swings=args.swings, spacing=args.spacing, irregular=args.irregular,
-                          plan_cache=args.plan_cache)
+                          plan_cache=args.plan_cache, planner=args.planner)
     if args.study:
         def progress(i, case):
             print(f'[{i + 1}/{args.study}] seed {case["seed"]}: '
