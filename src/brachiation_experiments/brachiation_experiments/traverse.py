@@ -40,6 +40,7 @@ from brachiation_estimator.estimator import EstimatorConfig, StateEstimator
 from brachiation_model import RobotParams
 from brachiation_model.hybrid import params_holding
 from brachiation_planner.collocation import SwingProblem, plan_swing
+from brachiation_planner.quasi_static import quasi_static_swing
 from brachiation_planner.state_machine import (BrachiationMachine, MachineConfig, Phase,
                                                PlantStatus)
 from brachiation_sim.simulator import HybridStatus, SimConfig, Simulator
@@ -90,7 +91,9 @@ class TraverseConfig:
     machine: MachineConfig = dataclasses.field(default_factory=MachineConfig)
     controller: ControllerConfig = dataclasses.field(default_factory=ControllerConfig)
     plan_cache: Optional[str] = None
-    time_limit: float = 0.0     # simulated seconds; 0: 6 s per swing
+    planner: str = 'collocation'   # or 'quasi_static' (the baseline, quasi_static_duration long)
+    quasi_static_duration: float = 6.0
+    time_limit: float = 0.0     # simulated seconds; 0: (longest swing + 4 s) per swing
 
 
 @dataclass
@@ -127,9 +130,18 @@ class TraverseResult:
                 'simulated_s': float(self.t[-1]), 'wall_s': self.wall_s}
 
     total_weight: float = 0.0
+    final_contact: tuple = ()
+    """``(gripper, bar, pivot)`` holding at the end of the run."""
 
 
 def _planner(config: TraverseConfig):
+    if config.planner == 'quasi_static':
+        return lambda start, target, params: quasi_static_swing(
+            start[0::2], target, params, config.quasi_static_duration, 121)
+    if config.planner != 'collocation':
+        raise ValueError(f"planner must be 'collocation' or 'quasi_static', got "
+                         f"{config.planner!r}")
+
     def plan(start, target, params):
         first = abs(start[0] - 0.5 * math.pi) < 1e-12 and not any(start[1:])
         problem = SwingProblem(start=tuple(round(v, 12) for v in start),
@@ -164,7 +176,9 @@ def run_traverse(config: TraverseConfig = TraverseConfig()) -> TraverseResult:
     machine = BrachiationMachine(bars, model, _planner(config), config.machine)
     estimator, controller = _loop_parts(config, model)
     limits = np.array(model.torque_limits)
-    limit = config.time_limit or 6.0 * config.swings
+    longest = (config.quasi_static_duration if config.planner == 'quasi_static'
+               else max(config.swing_duration, config.first_swing_duration))
+    limit = config.time_limit or (longest + 4.0) * config.swings
     steps = int(round(limit / config.step_size))
     t_log, x_log, u_log, d_log, hold_log, pivot_log, phase_log = [], [], [], [], [], [], []
     held = np.zeros(2)
@@ -195,10 +209,10 @@ def run_traverse(config: TraverseConfig = TraverseConfig()) -> TraverseResult:
         pivot_log.append(contact.pivot)
         phase_log.append(machine.phase.value)
         held = np.clip(command, -limits, limits)
-        if k == steps or machine.phase in (Phase.DONE, Phase.FAILED):
-            break
-        sim.set_command(command)
-        sim.step()
+        last = k == steps or machine.phase in (Phase.DONE, Phase.FAILED)
+        if not last:
+            sim.set_command(command)
+            sim.step()
         for gripper, closed in actions.grips:
             sim.grip(gripper, closed)
         if actions.handover:
@@ -206,13 +220,19 @@ def run_traverse(config: TraverseConfig = TraverseConfig()) -> TraverseResult:
             estimator, controller = _loop_parts(config, params)
             controller.set_setpoint(actions.setpoint)
             held = np.zeros(2)
+        if last:
+            break
     result = TraverseResult(
         t=np.array(t_log), x=np.array(x_log), u=np.array(u_log), theta_d=np.array(d_log),
         holding=hold_log, pivot=np.array(pivot_log), phase=phase_log, bars=bars, swings=[],
         events=[dataclasses.asdict(e) for e in sim.events],
         swings_completed=sum(1 for s in machine.swings if s.success),
         success=machine.phase is Phase.DONE, wall_s=time.perf_counter() - wall,
+        final_contact=(sim.contact.gripper, sim.contact.bar, sim.contact.pivot),
         total_weight=(model.m1 + model.m2 + model.m3) * model.g)
+    for record in machine.swings:
+        if not record.success and not record.failure:
+            record.failure = 'time limit'
     result.swings = swing_metrics(result, machine.swings, sim.events)
     return result
 
@@ -251,8 +271,8 @@ def swing_metrics(result: TraverseResult, records, events) -> list:
 def _study_case(base: TraverseConfig, seed: int) -> TraverseConfig:
     rng = np.random.default_rng(seed)
     return dataclasses.replace(base, seed=seed,
-                               mass_scale=tuple(rng.uniform(0.8, 1.2, 3)),
-                               inertia_scale=tuple(rng.uniform(0.8, 1.2, 3)),
+                               mass_scale=tuple(float(v) for v in rng.uniform(0.8, 1.2, 3)),
+                               inertia_scale=tuple(float(v) for v in rng.uniform(0.8, 1.2, 3)),
                                angle_noise_sigma=1e-3, measurement_delay=0.005)
 
 
@@ -266,8 +286,8 @@ def run_study(base: TraverseConfig, runs: int = 100, first_seed: int = 0,
         config = _study_case(base, first_seed + i)
         result = run_traverse(config)
         summary = result.summary()
-        cases.append({'seed': config.seed, 'mass_scale': list(config.mass_scale),
-                      'inertia_scale': list(config.inertia_scale),
+        cases.append({'seed': config.seed, 'mass_scale': [float(v) for v in config.mass_scale],
+                      'inertia_scale': [float(v) for v in config.inertia_scale],
                       'success': summary['success'],
                       'swings_completed': summary['swings_completed'],
                       'cost_of_transport': summary['cost_of_transport'],
@@ -287,6 +307,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog='examples:\n  brachiation-traverse --swings 10 --out out/traverse.json\n'
                '  brachiation-traverse --irregular --swings 10\n'
+               '  brachiation-traverse --planner quasi_static --swings 3\n'
                '  brachiation-traverse --study 100 --out out/study.json')
     parser.add_argument('--swings', type=int, default=10, help='bars to swing to (default 10)')
     parser.add_argument('--spacing', type=float, default=1.4, help='bar spacing [m]')
@@ -294,11 +315,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                         help='spacing 1.1-1.7 m and ±0.2 m height steps (seeded)')
     parser.add_argument('--study', type=int, default=0, metavar='N',
                         help='run the randomised study of N traverses instead')
+    parser.add_argument('--planner', choices=('collocation', 'quasi_static'),
+                        default='collocation', help='swing planner (default collocation)')
     parser.add_argument('--plan-cache', default='out/plan_cache', help='disk cache of plans')
     parser.add_argument('--out', help='write the JSON result here')
     args = parser.parse_args(argv)
     base = TraverseConfig(swings=args.swings, spacing=args.spacing, irregular=args.irregular,
-                          plan_cache=args.plan_cache)
+                          plan_cache=args.plan_cache, planner=args.planner)
     if args.study:
         def progress(i, case):
             print(f'[{i + 1}/{args.study}] seed {case["seed"]}: '
