@@ -15,6 +15,7 @@ NODES = {
     'estimator_node': ('brachiation_estimator.estimator_node', 'brachiation_estimator'),
     'controller_node': ('brachiation_control.controller_node', 'brachiation_control'),
     'planner_node': ('brachiation_planner.planner_node', 'brachiation_planner'),
+    'state_machine_node': ('brachiation_planner.state_machine_node', 'brachiation_planner'),
 }
 CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
 
@@ -39,7 +40,7 @@ def render(node_name: str, specs) -> str:
     module, package = NODES[node_name]
     lines = [f'# Parameters of {node_name} ({package}), generated from its declared defaults by',
              '# scripts/gen_node_configs.py. Usage:',
-             f'#   {node_name} --ros-args --params-file config/{node_name.split("_")[0]}.yaml',
+             f'#   {node_name} --ros-args --params-file config/{node_name.removesuffix("_node")}.yaml',
              '# Edit a copy to change values; bad values stop the node with a message naming them.',
              f'{node_name}:', '  ros__parameters:']
     open_groups: list[str] = []
@@ -83,7 +84,7 @@ def main() -> None:
     for node_name, (module, _) in NODES.items():
         specs = importlib.import_module(module).PARAMETER_SPECS
         all_specs[node_name] = specs
-        path = CONFIG_DIR / f'{node_name.split("_")[0]}.yaml'
+        path = CONFIG_DIR / f'{node_name.removesuffix("_node")}.yaml'
         path.write_text(render(node_name, specs))
         print(f'wrote {path}')
     docs = CONFIG_DIR.parent / 'docs' / 'parameters.md'

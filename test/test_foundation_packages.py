@@ -52,7 +52,8 @@ def test_core_imports_without_rclpy(module):
 @pytest.mark.parametrize('executable', ['sim_node', 'estimator_node', 'controller_node',
                                         'setpoint_player', 'brachiation-run',
                                         'brachiation-record', 'brachiation-analyze',
-                                        'brachiation-reproduce', 'brachiation-benchmark'])
+                                        'brachiation-reproduce', 'brachiation-benchmark',
+                                        'planner_node', 'state_machine_node'])
 def test_node_executables_in_venv(executable):
     from pathlib import Path
 

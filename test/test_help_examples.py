@@ -8,7 +8,8 @@ import pytest
 COMMANDS = ['sim_node', 'estimator_node', 'controller_node', 'setpoint_player', 'brachiation-run',
             'brachiation-record', 'brachiation-analyze', 'brachiation-reproduce',
             'brachiation-animate', 'brachiation-setpoint', 'brachiation-urdf',
-            'brachiation-benchmark', 'brachiation-traverse']
+            'brachiation-benchmark', 'brachiation-traverse', 'planner_node',
+            'state_machine_node']
 
 
 @pytest.mark.parametrize('command', COMMANDS)

@@ -11,7 +11,9 @@ NODES = [('sim_node', 'brachiation_sim.sim_node', 'SimNode', 'sim.yaml'),
           'estimator.yaml'),
          ('controller_node', 'brachiation_control.controller_node', 'ControllerNode',
           'controller.yaml'),
-         ('planner_node', 'brachiation_planner.planner_node', 'PlannerNode', 'planner.yaml')]
+         ('planner_node', 'brachiation_planner.planner_node', 'PlannerNode', 'planner.yaml'),
+         ('state_machine_node', 'brachiation_planner.state_machine_node', 'StateMachineNode',
+          'state_machine.yaml')]
 
 
 def _flatten(tree, prefix=''):

@@ -61,7 +61,8 @@ class StateMachineNodeSettings:
 
     bars: Optional[tuple] = declared(
         None, description='world positions of the bars, a flat list [x0, y0, x1, y1, ...] '
-        '(the simulator\'s hybrid.bars); gripper A starts on bar 0', unit='m',
+        '(the simulator\'s hybrid.bars); gripper A starts on bar 0; [0.0]: none, the node '
+        'idles', unit='m',
         ros_name='hybrid.bars', ros_none=[0.0])
     cache_dir: str = declared('', description='directory of the disk cache of collocation '
                               "plans; '': in memory only")
@@ -85,8 +86,6 @@ class StateMachineNode(Node):
         values = declare_parameters(self, PARAMETER_SPECS)
         settings = config_from_values(StateMachineNodeSettings, values)
         self.planner_config = config_from_values(PlannerConfig, values, prefix='planner')
-        if settings.bars is None:
-            raise NodeParameterError('hybrid.bars: the state machine needs the bars')
         cache_dir = Path(settings.cache_dir) if settings.cache_dir else None
         config = self.planner_config
 
@@ -94,8 +93,10 @@ class StateMachineNode(Node):
             return plan_request(dataclasses.replace(config, model=params), start, target,
                                 cache_dir)
 
-        self.machine = BrachiationMachine(np.reshape(settings.bars, (-1, 2)), config.model,
-                                          planner)
+        self.machine = None    # without bars: nothing to traverse, the node idles
+        if settings.bars is not None:
+            self.machine = BrachiationMachine(np.reshape(settings.bars, (-1, 2)), config.model,
+                                              planner)
         self._gripper: Optional[GripperState] = None
         self._phase: Optional[Phase] = None
         self._trajectory_pub = self.create_publisher(JointTrajectory,
@@ -109,18 +110,22 @@ class StateMachineNode(Node):
                                  LOOP_QOS)
         self.create_subscription(StateEstimate, topics.STATE_ESTIMATE, self._on_estimate,
                                  LOOP_QOS)
-        self.get_logger().info(f'{len(self.machine.bars)} bars, {config.method} swings')
+        if self.machine is None:
+            self.get_logger().warning('no hybrid.bars: nothing to traverse, idle')
+        else:
+            self.get_logger().info(f'{len(self.machine.bars)} bars, {config.method} swings')
 
     @property
-    def phase(self) -> Phase:
-        return self.machine.phase
+    def phase(self) -> Optional[Phase]:
+        """The machine's phase (None without bars)."""
+        return None if self.machine is None else self.machine.phase
 
     def _on_gripper_state(self, msg: GripperState) -> None:
         self._gripper = msg
 
     def _on_estimate(self, msg: StateEstimate) -> None:
         gripper = self._gripper
-        if gripper is None:
+        if gripper is None or self.machine is None:
             return
         try:
             x_hat = state_vector(msg, JOINT_NAMES)
