@@ -12,7 +12,9 @@ from dataclasses import dataclass
 
 __all__ = ['Topic', 'TOPICS', 'JOINT_STATES', 'GROUND_TRUTH', 'STATE_ESTIMATE',
            'ESTIMATED_JOINT_STATES', 'EFFORT_COMMANDS', 'CONTROLLER_STATUS', 'SETPOINT',
-           'ROBOT_MARKERS', 'ROBOT_DESCRIPTION', 'CLOCK', 'DIAGNOSTICS', 'by_name',
+           'ROBOT_MARKERS', 'ROBOT_DESCRIPTION', 'CLOCK', 'DIAGNOSTICS', 'REFERENCE_TRAJECTORY',
+           'GRIPPER_STATES', 'GRIPPER_COMMANDS', 'GRIPPER_FRAMES', 'SWING_REQUEST',
+           'PLANNER_STATUS', 'BRACHIATION_STATE', 'BRACHIATION_TOPICS', 'by_name',
            'recorded_types', 'latched_topics', 'required_subscribers']
 
 
@@ -56,6 +58,16 @@ ROBOT_MARKERS = 'robot_markers'
 ROBOT_DESCRIPTION = 'robot_description'
 CLOCK = '/clock'
 DIAGNOSTICS = '/diagnostics'
+REFERENCE_TRAJECTORY = 'reference_trajectory'
+GRIPPER_STATES = 'gripper_states'
+GRIPPER_COMMANDS = 'gripper_commands'
+SWING_REQUEST = 'swing_request'
+PLANNER_STATUS = 'planner_status'
+BRACHIATION_STATE = 'brachiation_state'
+GRIPPER_FRAMES = {'A': 'gripper_a', 'B': 'gripper_b'}
+"""``header.frame_id`` of ``joint_states`` (and of the estimates made from them) on the hybrid
+plant: the gripper the model hangs from, i.e. the frame the joint angles are in ('' without
+bars: gripper A, the paper's frame)."""
 
 _SIM, _EST, _CTRL = 'sim_node', 'estimator_node', 'controller_node'
 
@@ -74,6 +86,21 @@ TOPICS = (
           'every tick: mode, Riccati solve, gain, errors, torques'),
     Topic(SETPOINT, 'sensor_msgs/msg/JointState', ('setpoint_player',), (_CTRL,), True, True,
           'joint-angle setpoints [rad], stamped with the time they take effect'),
+    Topic(REFERENCE_TRAJECTORY, 'trajectory_msgs/msg/JointTrajectory', ('planner_node',),
+          (_CTRL,), True, True, 'a reference x_d(t) to track: positions [rad], velocities '
+          '[rad/s], accelerations [rad/s^2], efforts [N*m] per point; stamp = start time'),
+    Topic(GRIPPER_STATES, 'brachiation_msgs/msg/GripperState', (_SIM,), (_CTRL,), True, False,
+          'hybrid plant: which gripper holds which bar, commanded grips, fall, last event, '
+          'impact loss [J] (with every joint_states sample)'),
+    Topic(GRIPPER_COMMANDS, 'brachiation_msgs/msg/GripperCommand', ('state_machine_node',),
+          (_SIM,), True, False, 'open / close gripper A or B'),
+    # The planner and the state machine are not part of the default loop: no subscribers there.
+    Topic(SWING_REQUEST, 'geometry_msgs/msg/PointStamped', ('state_machine_node',), (), True,
+          False, 'plan a swing to the bar at (x, y) [m] relative to the holding bar'),
+    Topic(PLANNER_STATUS, 'diagnostic_msgs/msg/DiagnosticStatus', ('planner_node',), (), True,
+          False, 'one per swing request: planned (method, duration, defect) or why not'),
+    Topic(BRACHIATION_STATE, 'diagnostic_msgs/msg/DiagnosticStatus', ('state_machine_node',), (),
+          True, True, 'the state machine: phase, bar held, swings attempted / completed'),
     Topic(ROBOT_MARKERS, 'visualization_msgs/msg/MarkerArray', (_SIM,), (), True, False,
           'the robot in frame world, for Foxglove / RViz'),
     Topic(ROBOT_DESCRIPTION, 'std_msgs/msg/String', (_SIM,), (), True, True,
@@ -82,6 +109,11 @@ TOPICS = (
     Topic(DIAGNOSTICS, 'diagnostic_msgs/msg/DiagnosticArray', (_SIM,), (), False, False,
           'node health, once per second'),
 )
+
+BRACHIATION_TOPICS = (REFERENCE_TRAJECTORY, GRIPPER_STATES, GRIPPER_COMMANDS, SWING_REQUEST,
+                      PLANNER_STATUS, BRACHIATION_STATE)
+"""Recorded topics that carry messages only in a brachiation run (the hybrid plant, the state
+machine, the planner, a reference): silent in the paper's regulation runs."""
 
 
 def by_name(name: str) -> Topic:

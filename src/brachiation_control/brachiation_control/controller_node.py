@@ -16,6 +16,28 @@ sub ``setpoint`` (sensor_msgs/JointState): joint angles [rad] by name. A setpoin
     :func:`~brachiation_control.setpoint_queue.effect_time` (the same delay from now on the
     estimates' clock). A setpoint that is not an equilibrium of the passive joint
     (θ1 + θ3 ≠ π/2) is accepted with a warning (``setpoint_policy: warn``) or rejected (``reject``).
+sub ``reference_trajectory`` (trajectory_msgs/JointTrajectory, transient local): a reference
+    ``x_d(t)`` to track (:mod:`~brachiation_control.reference`): per point positions and
+    velocities of joint1..3 (by name, any order), optional accelerations, optional efforts (T1, T2;
+    joint3's must be 0; without efforts ``u_d`` is the model's inverse dynamics);
+    ``time_from_start`` strictly increasing. The header stamp is the start time on the estimates'
+    clock (0: the latest estimate's stamp, i.e. now; a wall-clock stamp is placed like a
+    setpoint's, see below). Checked at the edge: finite, angles and rates within the estimate
+    bounds, efforts within the torque limits, at most ``MAX_REFERENCE_POINTS`` points; a bad one
+    is rejected (logged, counted) and changes nothing. A message without points stops tracking:
+    back to the last setpoint. **The latest of setpoint and reference wins**: a reference takes
+    effect on receipt and drops the setpoints still queued (sent before it); a setpoint takes
+    effect at its stamp and ends the reference.
+sub ``gripper_states`` (brachiation_msgs/GripperState), hybrid plant: once it reports a fall
+    (both grippers open) every tick commands zero torque (``MODE_FAULT``, "the robot fell") until
+    a state without the fall arrives (a reset simulator). When the estimates' ``header.frame_id``
+    switches between ``gripper_a`` and ``gripper_b`` (a hand-over), the controller's current
+    target is mapped to the new frame (:func:`brachiation_model.hybrid.handover_state`) and held
+    as a setpoint (a reference in the old frame ends): the same physical pose, until the next
+    setpoint or reference arrives. A setpoint or reference whose ``header.frame_id`` names the
+    *other* gripper's frame (sent for after the hand-over, e.g. by the state machine) is held
+    until the estimates switch to that frame and then applied instead of the mapped target; an
+    empty frame_id means the estimates' current frame.
 pub ``effort_controller/commands`` (std_msgs/Float64MultiArray): [T1, T2] N·m, always finite and
     within the torque limits.
 pub ``controller_status`` (brachiation_msgs/ControllerStatus): every tick.
@@ -37,26 +59,32 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory
 
 from brachiation_common import topics
 from brachiation_common.conversions import (MessageError, efforts_msg, joint_positions,
                                             joint_positions_velocities, set_stamp,
-                                            stamp_to_seconds)
+                                            stamp_to_seconds, trajectory_points)
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import (NodeParameterError, config_from_values,
                                            declare_parameters, parameter_specs)
-from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS, SETPOINT_QOS
+from brachiation_common.qos import LATCHED_QOS, LOOP_PUBLISHER_QOS, LOOP_QOS, SETPOINT_QOS
 from brachiation_control.controller_base import ControlOutput
 from brachiation_control.controller_factory import make_controller
 from brachiation_control.controller_config import ControllerConfig, ControllerInputError
+from brachiation_control.reference import (ReferenceTrajectory, TrajectoryError,
+                                           reference_from_points)
 from brachiation_control.input_guard import (EstimateGuard, EstimateLimits, FallbackMode,
                                              fallback_mode, fallback_torque, finite_command)
 from brachiation_control.setpoint_queue import (MAX_SETPOINT_ANGLE, SetpointError, SetpointPolicy,
                                                 SetpointQueue, effect_time, on_wall_clock)
 from brachiation_model import JOINT_NAMES
+from brachiation_model.hybrid import handover_state
 from brachiation_model.declaration import check_declared, declared
 from brachiation_model.paper import SETPOINT_1
-from brachiation_msgs.msg import ControllerStatus, StateEstimate
+from brachiation_msgs.msg import ControllerStatus, GripperState, StateEstimate
+
+_GRIPPER_FRAMES = frozenset(topics.GRIPPER_FRAMES.values())
 
 @dataclass(frozen=True)
 class ControllerNodeSettings:
@@ -168,6 +196,7 @@ class ControllerNode(Node):
         self._setpoints = SetpointQueue(self.config.model, settings.setpoint_policy)
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._system = Clock(clock_type=ClockType.SYSTEM_TIME)  # the clock of wall stamps
+        self._settings = settings
         self.rejected_messages = 0
         self.replaced_commands = 0
         self.reset()
@@ -185,6 +214,10 @@ class ControllerNode(Node):
             self.create_subscription(JointState, topics.ESTIMATED_JOINT_STATES, self._on_estimate,
                                      LOOP_QOS)
         self.create_subscription(JointState, topics.SETPOINT, self._on_setpoint, SETPOINT_QOS)
+        self.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY, self._on_reference,
+                                 LATCHED_QOS)
+        self.create_subscription(GripperState, topics.GRIPPER_STATES, self._on_gripper_state,
+                                 LOOP_QOS)
         if settings.use_default_setpoint:
             self._apply_setpoint(np.array(settings.default_setpoint, dtype=float))
         if not self._tick_on_estimate:
@@ -203,6 +236,10 @@ class ControllerNode(Node):
         self._guard.reset()
         self._setpoints.clear()
         self._unplaced: list = []            # wall-stamped setpoints before the first estimate
+        self._unplaced_reference = None      # (stamp, reference) received before any estimate
+        self._fallen = False                 # gripper_states reported a fall
+        self._frame = None                   # header.frame_id of the last estimate used
+        self._frame_pending: dict = {}       # frame -> target sent for it, before the switch
         self.ticks = 0
 
     # --- inputs ----------------------------------------------------------------------------
@@ -226,6 +263,16 @@ class ControllerNode(Node):
                              f'accepted {self._guard.last_stamp}, x {x_hat.tolist()})')
             return
         first = self._x_hat is None
+        frame = msg.header.frame_id
+        if frame != self._frame:
+            previous, self._frame = self._frame, frame
+            if previous in _GRIPPER_FRAMES and frame in _GRIPPER_FRAMES:
+                pending = self._frame_pending.pop(frame, None)
+                self._frame_pending.clear()
+                if pending is None:
+                    self._hand_over(frame)
+                else:
+                    pending()
         self._x_hat = x_hat
         self._estimate_stamp = stamp
         self._estimate_wall = time.monotonic()  # the timer's steady clock (CLOCK_MONOTONIC)
@@ -233,6 +280,9 @@ class ControllerNode(Node):
             for setpoint_stamp, theta in self._unplaced:
                 self._queue_setpoint(setpoint_stamp, theta)
             self._unplaced.clear()
+            if self._unplaced_reference is not None:
+                self._apply_reference(*self._unplaced_reference)
+                self._unplaced_reference = None
         if self._tick_on_estimate:
             self._tick()
 
@@ -244,10 +294,22 @@ class ControllerNode(Node):
         except (MessageError, SetpointError) as error:
             self._reject('setpoint', error)
             return
+        if self._for_other_frame(msg.header.frame_id):
+            self._frame_pending[msg.header.frame_id] = lambda: self._switch_setpoint(theta)
+            return
         if self._x_hat is None and on_wall_clock(stamp):
             self._unplaced.append((stamp, theta))  # placed on the estimates' clock later
             return
         self._queue_setpoint(stamp, theta)
+
+    def _for_other_frame(self, frame: str) -> bool:
+        """Whether a target in ``frame`` is for after a hand-over the estimates have not made."""
+        return frame in _GRIPPER_FRAMES and self._frame in _GRIPPER_FRAMES and frame != self._frame
+
+    def _switch_setpoint(self, theta: np.ndarray) -> None:
+        """At a hand-over: the setpoint sent for the new frame replaces everything queued."""
+        self._setpoints.clear()
+        self._apply_setpoint(theta)
 
     def _queue_setpoint(self, stamp: float, theta: np.ndarray) -> None:
         """Queue a checked setpoint at its time on the estimates' clock (see effect_time)."""
@@ -265,6 +327,68 @@ class ControllerNode(Node):
             return
         if warning:
             self.get_logger().warning(warning, throttle_duration_sec=1.0)
+
+    def _on_gripper_state(self, msg: GripperState) -> None:
+        if msg.fallen and not self._fallen:
+            self.get_logger().error('gripper_states: the robot fell (no gripper holds): zero '
+                                    'torque from now on')
+        self._fallen = bool(msg.fallen)
+
+    def _hand_over(self, frame: str) -> None:
+        """Hold the current target, mapped to the new gripper's frame (see the module doc)."""
+        x_d = self.controller.setpoint
+        if x_d is None:
+            return
+        self._setpoints.clear()   # queued in the old frame
+        self._apply_setpoint(handover_state(x_d)[0::2])
+        self.get_logger().info(f'hand-over to {frame}: holding the mapped target '
+                               f'{self.controller.setpoint[0::2].round(4).tolist()} rad')
+
+    def _on_reference(self, msg: JointTrajectory) -> None:
+        try:
+            points = trajectory_points(msg, JOINT_NAMES)
+            if points.times.size == 0:
+                reference = None
+            else:
+                # checked now, placed on the estimates' clock in _apply_reference
+                reference = reference_from_points(
+                    0.0, points.times, points.positions, points.velocities,
+                    points.accelerations, points.efforts,
+                    max_abs_angle=self._settings.max_abs_angle,
+                    max_abs_rate=self._settings.max_abs_rate,
+                    torque_limits=self.config.torque_limits)
+        except (MessageError, TrajectoryError) as error:
+            self._reject('reference trajectory', error)
+            return
+        if reference is None:
+            self._unplaced_reference = None
+            self.controller.set_reference(None)
+            self.get_logger().info('empty reference trajectory: back to the last setpoint')
+            return
+        if self._for_other_frame(msg.header.frame_id):
+            start = points.start
+            self._frame_pending[msg.header.frame_id] = \
+                lambda: self._apply_reference(start, reference)
+            return
+        if self._x_hat is None:
+            self._unplaced_reference = (points.start, reference)
+            return
+        self._apply_reference(points.start, reference)
+
+    def _apply_reference(self, stamp: float, reference: ReferenceTrajectory) -> None:
+        """Track ``reference`` (times from 0) from ``stamp`` on (0: from the latest estimate)."""
+        if stamp == 0.0:
+            start = self._estimate_stamp
+        elif on_wall_clock(stamp):
+            start = effect_time(stamp, self._estimate_stamp,
+                                self._system.now().nanoseconds * 1e-9)
+        else:
+            start = stamp
+        self._setpoints.clear()   # sent before this reference: superseded (the latest wins)
+        self.controller.set_reference(reference.shifted(start))
+        self.get_logger().info(f'tracking a reference of {reference.times.size} points, '
+                               f'{start:.3f} s to {start + reference.end_time:.3f} s',
+                               throttle_duration_sec=1.0)
 
     def _apply_setpoint(self, theta: np.ndarray) -> None:
         try:
@@ -284,6 +408,11 @@ class ControllerNode(Node):
             return
         if self.controller.setpoint is None:
             self._publish_idle('no setpoint yet: zero torque')
+            return
+        if self._fallen:
+            self._cmd_pub.publish(efforts_msg((0.0, 0.0)))
+            self._publish_status(ControllerStatus.MODE_FAULT, (0.0, 0.0),
+                                 'the robot fell (gripper_states): zero torque')
             return
         if not self._tick_on_estimate:
             age = time.monotonic() - self._estimate_wall

@@ -158,13 +158,22 @@ def write_run_outputs(scenario: Scenario, bag_path: Path, out_dir: Path,
     from brachiation_experiments.analyze import format_metrics_table
     from brachiation_experiments.bag_analysis import run_data_from_bag
 
-    worker = AnimationWorker(out_dir) if animate and a_core_is_free() else None
+    worker = (AnimationWorker(out_dir)
+              if animate and not scenario.ladder and a_core_is_free() else None)
     try:
         run = run_data_from_bag(bag_path)
         metrics = compute_metrics(run)
         metrics['scenario'] = scenario.name
         if wall_time_s is not None:
             metrics['wall_time_s'] = wall_time_s
+        traverse = None
+        if scenario.ladder:
+            from brachiation_experiments.traverse_analysis import (plot_traverse, swing_summary,
+                                                                   traverse_from_bag)
+
+            traverse = traverse_from_bag(bag_path, scenario.bars(), scenario.plant_params())
+            if traverse is not None:
+                metrics.update(swing_summary(traverse))
         (out_dir / 'metrics.json').write_text(json.dumps(metrics, indent=2))
         animation = out_dir / 'animation.gif'
         render_args = (run, scenario.plant_params(), animation,
@@ -179,8 +188,21 @@ def write_run_outputs(scenario: Scenario, bag_path: Path, out_dir: Path,
                  '', '```', format_metrics_table(metrics), '```', '', f'![states]({figure.name})']
         if estimation is not None:
             lines += ['', f'![estimation]({estimation.name})']
+        if traverse is not None:
+            strobe = plot_traverse(traverse, scenario.plant_params(), out_dir / 'traverse.png',
+                                   f'{scenario.name}: {traverse.swings_completed} of '
+                                   f'{len(traverse.bars) - 1} swings')
+            lines += ['', f"swings completed: {metrics['swings_completed']} of "
+                      f'{len(traverse.bars) - 1}; cost of transport '
+                      f'{metrics["cost_of_transport"]:.3f}'
+                      f" (RicMonk: {metrics['ricmonk_cost_of_transport']})", '',
+                      f'![traverse]({strobe.name})']
         if animate:
-            if worker is not None:
+            if traverse is not None:  # the robot changes frames and pivots: drawn so
+                from brachiation_experiments.traverse_analysis import render_traverse_gif
+
+                render_traverse_gif(traverse, scenario.plant_params(), animation, render_args[3])
+            elif worker is not None:
                 worker.wait()
                 worker = None
             else:
