@@ -8,7 +8,7 @@ sim_node:
     step_size: 0.001  # simulation / control period Ts: each step integrates the plant over Ts with the held torque [s]
     substeps: 1  # RK4 sub-steps per step (zero-order hold) [-]
     initial_state: [0.7283185307179586, 0.0, 1.3566370614359173, 0.0, 1.042477796076938, 0.0]  # x(0) = [th1, th1_dot, th2, th2_dot, th3, th3_dot] [rad, rad/s]
-    command_timeout: 0.1  # a command older than this is stale: the plant falls back to zero torque (real time) [s]
+    command_timeout: 0.1  # a command older than this is stale: the actuators fall back to the damping-only torque of stale_damping (real time) [s]
     angle_noise_sigma: 0.0  # standard deviation of the Gaussian noise on the published angles [rad]
     seed: 0  # seed of the measurement noise (reset restarts the same sequence) [-]
     disturbance:
@@ -44,6 +44,12 @@ sim_node:
       response_gain: 1.0  # k of u <- u_prev + k (u_cmd - u_prev) each step (1: the command at once) [-]
     sensor:
       delay: 0.0  # the sensor returns the angles of t - delay [s]
+    stale_damping: [20.0, 20.0]  # stale command (real time, older than command_timeout): the actuators apply T_i = -c_i dth_i (clipped to the limits); 0: zero torque [N*m*s/rad]
+    fault:
+      dropout: [0.0, 0.0]  # fault: [start, duration] of a measurement dropout (the sensor has no value: empty positions published) [s]
+      stuck_sensor: [0.0, 0.0]  # fault: [start, duration] of a stuck sensor (it repeats the window's first sample) [s]
+      noise_spikes: [0.0, 0.0, 0.1, 0.0]  # fault: [start, duration, period, amplitude]: every period one sample off by +-amplitude on every angle (alternating sign) [s, s, s, rad]
+      actuator2_zero: [0.0, 0.0]  # fault: [start, duration] of actuator 2 stuck at zero torque [s]
     publish_ground_truth: true  # publish ground_truth/joint_states [-]
     hold_until_first_command: true  # realtime: keep the plant at its initial state (published with advancing stamps, not integrated) until the first command arrives, like a robot on its stand [-]
     autostart: true  # start stepping at once (false: wait for the ~/start service) [-]

@@ -211,6 +211,9 @@ class ControllerNode(Node):
         self.get_logger().warning(f'rejected {what}: {error}', throttle_duration_sec=1.0)
 
     def _on_estimate(self, msg) -> None:
+        if getattr(msg, 'health', None) == StateEstimate.HEALTH_GATED:
+            self._on_gated_estimate()
+            return
         try:
             positions, velocities = joint_positions_velocities(msg, JOINT_NAMES)
         except MessageError as error:
@@ -235,6 +238,18 @@ class ControllerNode(Node):
             self._unplaced.clear()
         if self._tick_on_estimate:
             self._tick()
+
+    def _on_gated_estimate(self) -> None:
+        """The estimator gated its measurement: its held estimate is suspect and is not used.
+
+        On-estimate ticks hold the last command (``MODE_HOLD``: the loop goes on, lockstep never
+        stalls); timer ticks go on with the last accepted estimate, whose age the stale rules
+        watch. The estimator restarts from the measurements after ``gate_reset_count`` of these.
+        """
+        if self._tick_on_estimate and self._x_hat is not None \
+                and self.controller.setpoint is not None:
+            self._publish_fallback(FallbackMode.HOLD, 'state estimate gated by the estimator '
+                                   '(innovation gate)')
 
     def _on_setpoint(self, msg: JointState) -> None:
         try:
@@ -289,7 +304,8 @@ class ControllerNode(Node):
             age = time.monotonic() - self._estimate_wall
             fallback = fallback_mode(age, self._timeout, self._hold_timeout)
             if fallback is not FallbackMode.ACTIVE:
-                self._publish_fallback(fallback, age)
+                self._publish_fallback(fallback, f'state estimate stale ({age:.3f} s > '
+                                       f'{self._timeout} s)')
                 return
         output = self.controller.compute(self._x_hat, self._estimate_stamp)
         self.ticks += 1
@@ -325,15 +341,15 @@ class ControllerNode(Node):
             self._cmd_pub.publish(efforts_msg((0.0, 0.0)))
         self._publish_status(ControllerStatus.MODE_IDLE, (0.0, 0.0), message)
 
-    def _publish_fallback(self, fallback: FallbackMode, age: float) -> None:
-        """Command the stale-estimate torque of ``fallback`` (input_guard) and say so."""
+    def _publish_fallback(self, fallback: FallbackMode, why: str) -> None:
+        """Command the torque of ``fallback`` (input_guard) and say ``why``."""
         u = fallback_torque(fallback, self._last_command, self.controller.u_d)
         u, _ = finite_command(u, self._limits, np.zeros(2))
         if fallback is FallbackMode.HOLD:
             mode, what = ControllerStatus.MODE_HOLD, 'last command held'
         else:
             mode, what = ControllerStatus.MODE_FALLBACK, "setpoint's equilibrium torque only"
-        message = f'state estimate stale ({age:.3f} s > {self._timeout} s): {what}'
+        message = f'{why}: {what}'
         self.get_logger().warning(message, throttle_duration_sec=1.0)
         self._cmd_pub.publish(efforts_msg(u))
         self._publish_status(mode, u, message)

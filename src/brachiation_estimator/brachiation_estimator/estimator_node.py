@@ -3,12 +3,15 @@
 Topics
 ------
 sub ``joint_states`` (sensor_msgs/JointState): positions of joint1..joint3 [rad], any order.
-    Unknown or missing names are rejected (logged, counted in ``rejected_messages``). Everything
+    Unknown or missing names are rejected (logged, counted in ``rejected_messages``). Empty
+    positions are the sensor's "no value" (sensor_msgs convention; the simulator's dropout fault):
+    a missing measurement, predicted through like NaN positions. Everything
     else is the policy of :class:`~brachiation_estimator.estimator.StateEstimator`: NaN/Inf
     positions are a missing measurement (predicted through, ``HEALTH_NO_MEASUREMENT``); a re-sent,
     out-of-order or wildly future stamp is ignored (nothing published); an angle out of range or
     an innovation beyond the gate is rejected: the unchanged estimate is published with
-    ``HEALTH_NO_MEASUREMENT`` and the reason in ``message``. Restarts are logged and their reason
+    ``HEALTH_NO_MEASUREMENT`` (``HEALTH_GATED`` for the gate: the estimate is suspect) and the
+    reason in ``message``. Restarts are logged and their reason
     is in ``message``.
 sub ``effort_controller/commands`` (std_msgs/Float64MultiArray): [T1, T2] N·m, held and used
     (clipped to ``torque_limits``, as the actuators do) in the prediction to the next measurement.
@@ -133,11 +136,13 @@ class EstimatorNode(Node):
             self._reject('effort command', error)
 
     def _on_joint_states(self, msg: JointState) -> None:
-        try:
-            y = joint_positions(msg, JOINT_NAMES, allow_nonfinite=True)
-        except MessageError as error:
-            self._reject('joint_states', error)
-            return
+        y = None                     # empty positions: no value, predicted through
+        if len(msg.position):
+            try:
+                y = joint_positions(msg, JOINT_NAMES, allow_nonfinite=True)
+            except MessageError as error:
+                self._reject('joint_states', error)
+                return
         step = self.estimator.advance(stamp_to_seconds(msg.header.stamp), y, self._u)
         if step.rejected in STAMP_REASONS:
             if step.rejected is not RejectReason.DUPLICATE_STAMP:
@@ -149,7 +154,9 @@ class EstimatorNode(Node):
             text = f'measurement rejected ({step.rejected.value}): estimate held'
         if text:
             self.get_logger().warning(text, throttle_duration_sec=1.0)
-        estimate, joints = self._messages.fill(self.filter, msg.header, step.health,
+        health = StateEstimate.HEALTH_GATED if step.rejected is RejectReason.INNOVATION_GATE \
+            else step.health
+        estimate, joints = self._messages.fill(self.filter, msg.header, health,
                                                step.innovation, text)
         self._estimate_pub.publish(estimate)
         if self._joint_pub.get_subscription_count():  # volatile: unheard, it makes no difference

@@ -15,6 +15,20 @@ as a message carries it) is exactly what the three nodes do in a lockstep run:
 4. the simulator clips and holds ``u_k`` and steps the plant to ``t_{k+1}``; it stops after
    ``duration`` (``N = round(duration / Ts)`` steps, ``N + 1`` samples).
 
+A measurement the simulator does not have (a dropout fault) is a missing one: the estimator
+predicts through it, as the node does with the empty positions the simulator node publishes. A
+measurement the estimator gates is answered with the last command held (``MODE_HOLD``), as the
+controller node does with a ``HEALTH_GATED`` estimate. The scenario's offline-only faults
+(:data:`~.scenario.OFFLINE_FAULTS`) are injected here, each into the core it concerns:
+
+- ``estimator_divergence (t, offset)``: after the tick at ``t`` the estimate jumps by ``offset``
+  (as a corrupted filter state would);
+- ``riccati_failure (start, duration)``: every Riccati solve in the window is made at
+  ``rho = 1e-3``, far below the attainable level, so it really fails (the controller then raises
+  rho, and reuses the last good gain);
+- ``stale_commands (start, count, torque)``: ``count`` ticks from ``start`` whose command is
+  overtaken by a stale ``torque`` (it arrives last: the simulator and the estimator hold it).
+
 The result is the :class:`~.analysis.RunData` a bag of the same run gives, so one
 :func:`~.analysis.compute_metrics` serves both (a test proves the two loops equal to 1e-12). It
 runs about as fast as the numerics allow, with no ROS in the loop: this is what the tuning
@@ -33,14 +47,17 @@ from brachiation_control.controller_base import Controller, ControlOutput
 from brachiation_control.controller_factory import make_controller
 from brachiation_control.controller_config import ControllerConfig
 from brachiation_control.setpoint_queue import SetpointQueue
-from brachiation_estimator.estimator import EstimatorConfig, StateEstimator
+from brachiation_estimator.estimator import EstimatorConfig, RejectReason, StateEstimator
 from brachiation_experiments.analysis import RunData
-from brachiation_experiments.scenario import Scenario
+from brachiation_experiments.scenario import Faults, Scenario, ScenarioError
 from brachiation_experiments.scenario_parameters import node_parameters
 from brachiation_model.paper import Setpoint
 from brachiation_sim.simulator import SimConfig, Simulator
 
 __all__ = ['LoopConfigs', 'OfflineRun', 'loop_configs', 'run_offline']
+
+FAILING_RHO = 1e-3
+"""Attenuation level of the solves of a ``riccati_failure`` fault: far below the attainable one."""
 
 
 @dataclass(frozen=True)
@@ -92,6 +109,30 @@ def _stamp_ns(seconds: float) -> int:
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
+def _inject_riccati_failure(controller: Controller, window: tuple, clock: dict) -> None:
+    """Make every Riccati solve of ``controller`` fail while ``clock['t']`` is in ``window``."""
+    solver = getattr(controller, '_solver', None)
+    if solver is None:
+        raise ScenarioError('faults.riccati_failure: the controller has no Riccati solver')
+    solve = solver.solve
+    start, duration = window
+
+    def solve_or_fail(A, B, *args, rho=None, **kwargs):
+        failing = start <= clock['t'] < start + duration
+        return solve(A, B, *args, rho=FAILING_RHO if failing else rho, **kwargs)
+    solver.solve = solve_or_fail
+
+
+def _stale_torque(faults: Faults, t: float, period: float):
+    """The stale command overtaking the controller's at ``t``, or None."""
+    if faults.stale_commands is None:
+        return None
+    start, count, torque = faults.stale_commands
+    if start - 0.5 * period <= t < start + (count - 0.5) * period:
+        return np.array(torque, dtype=float)
+    return None
+
+
 def run_offline(scenario: Scenario,
                 make: Optional[Callable[[ControllerConfig], Controller]] = None,
                 estimator: Optional[Callable[[EstimatorConfig], object]] = None) -> OfflineRun:
@@ -115,6 +156,12 @@ def run_offline(scenario: Scenario,
     estimator = (estimator or StateEstimator)(configs.estimator)
     controller = (make or make_controller)(configs.controller)
     setpoints = SetpointQueue(configs.controller.model, configs.setpoint_policy)
+    faults = scenario.faults
+    clock = {'t': 0.0}
+    if faults.riccati_failure is not None:
+        _inject_riccati_failure(controller, faults.riccati_failure, clock)
+    divergence = faults.estimator_divergence
+    period = configs.sim.step_size
     for setpoint in scenario.setpoints:
         ns = _stamp_ns(setpoint.t)
         setpoints.push(ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9, setpoint.theta)
@@ -126,6 +173,7 @@ def run_offline(scenario: Scenario,
     x_est = np.empty((steps + 1, 6))
     outputs: list[ControlOutput] = []
     held = np.zeros(2)          # the estimator's copy of the last command
+    last_command = np.zeros(2)  # the controller's last command
     for k in range(steps + 1):
         ns = _stamp_ns(sim.time)
         t = ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9   # as stamp_to_seconds reads it
@@ -133,15 +181,23 @@ def run_offline(scenario: Scenario,
         truth_ns[k], x[k], u[k] = ns, sim.state, sim.applied_torque
         step = estimator.advance(t, y, held)
         x_est[k] = step.x
+        clock['t'] = t
         due = setpoints.pop_due(t)
         if due is not None:
             controller.set_setpoint(due)
         if controller.setpoint is None:
             command = np.zeros(2)
+        elif step.rejected is RejectReason.INNOVATION_GATE:
+            command = last_command      # a suspect estimate: the last command held
         else:
             output = controller.compute(step.x.copy(), t)
             outputs.append(output)
-            command = np.asarray(output.u, dtype=float)
+            command = last_command = np.asarray(output.u, dtype=float)
+        stale = _stale_torque(faults, t, period)
+        if stale is not None:
+            command = stale
+        if divergence is not None and abs(t - divergence[0]) < 0.5 * period:
+            estimator.filter.x = estimator.filter.x + np.array(divergence[1])
         held = np.clip(command, -limits, limits)
         if k < steps:
             sim.set_command(command)

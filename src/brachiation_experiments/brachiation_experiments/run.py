@@ -114,6 +114,11 @@ def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
     from brachiation_experiments.recorder import BagRecorder
     from brachiation_experiments.setpoint_player import SetpointPlayer
 
+    offline_only = scenario.faults.offline_only
+    if offline_only:
+        raise ScenarioError(f'faults.{offline_only[0]}: injected by the offline loop only '
+                            '(brachiation_experiments.offline_loop.run_offline), not in a run of '
+                            'the nodes')
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     bag_path = out_dir / 'bag'

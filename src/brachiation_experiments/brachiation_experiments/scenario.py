@@ -23,8 +23,21 @@ Schema (``config/scenarios/*.yaml``; every key but ``name`` and ``setpoints`` is
     disturbance: {torque: [d1, d2], start: 10.0, end: 12.0}   # added to T1, T2 [N·m], [s]
     pulses:                          # Gaussian torque pulses added to T1 or T2
       - {joint: 1, t: 2.0, width: 0.05, amplitude: 30.0}     # [-], centre [s], std [s], [N·m]
+    faults:                          # each over [start, start + duration) of simulated time [s]
+      dropout: {start: 2.0, duration: 0.2}            # the sensor has no value
+      stuck_sensor: {start: 2.0, duration: 0.2}       # repeats the window's first sample
+      noise_spikes: {start: 2.0, duration: 1.0, period: 0.1, amplitude: 2.0}  # [s], [rad]
+      actuator2_zero: {start: 2.0, duration: 0.5}     # actuator 2 gives no torque
+      estimator_divergence: {t: 2.0, offset: [2, 0, 0, 0, 0, 0]}   # x_hat += offset (offline)
+      riccati_failure: {start: 2.0, duration: 1.0}    # every Riccati solve fails (offline)
+      stale_commands: {start: 2.0, count: 200, torque: [0.0, 0.0]}  # one per tick (offline)
     controller: {...}                # controller_node parameter overrides (name: value)
     estimator: {...}                 # estimator_node parameter overrides (name: value)
+
+The first four faults are the simulator's (node parameters ``fault.*``, so every run has them);
+the last three act inside the estimator, the controller and the command path and are injected
+by the offline loop only (:func:`~brachiation_experiments.offline_loop.run_offline`);
+``brachiation-run`` refuses a scenario with them. docs/reliability.md: behaviour and recovery.
 
 Angles can be written as numbers or as expressions of ``pi`` (``"pi/5"``, ``"pi/2 - pi/5"``).
 Unknown keys and bad values raise :class:`ScenarioError` naming the key.
@@ -78,6 +91,41 @@ class TorquePulse:
 
 
 @dataclass(frozen=True)
+class Faults:
+    """Faults of a scenario (module docstring): windows ``(start, duration)`` [s], or None (off).
+
+    ``noise_spikes`` is ``(start, duration, period, amplitude)`` [s, s, s, rad];
+    ``estimator_divergence`` is ``(t, offset)`` with ``offset`` (6,) added to the estimate at
+    ``t`` [rad, rad/s]; ``stale_commands`` is ``(start, count, torque)``: ``count`` ticks from
+    ``start`` whose command is replaced by the stale ``torque`` [N m].
+    """
+
+    dropout: tuple | None = None
+    stuck_sensor: tuple | None = None
+    noise_spikes: tuple | None = None
+    actuator2_zero: tuple | None = None
+    estimator_divergence: tuple | None = None
+    riccati_failure: tuple | None = None
+    stale_commands: tuple | None = None
+
+    @property
+    def offline_only(self) -> list[str]:
+        """The faults set here that only the offline loop injects."""
+        return [name for name in OFFLINE_FAULTS if getattr(self, name) is not None]
+
+
+SIM_FAULTS = ('dropout', 'stuck_sensor', 'noise_spikes', 'actuator2_zero')
+"""Faults of the simulator (its ``fault.*`` parameters)."""
+OFFLINE_FAULTS = ('estimator_divergence', 'riccati_failure', 'stale_commands')
+"""Faults injected by the offline loop only."""
+_FAULT_KEYS = {'dropout': ('start', 'duration'), 'stuck_sensor': ('start', 'duration'),
+               'noise_spikes': ('start', 'duration', 'period', 'amplitude'),
+               'actuator2_zero': ('start', 'duration'), 'riccati_failure': ('start', 'duration'),
+               'estimator_divergence': ('t', 'offset'),
+               'stale_commands': ('start', 'count', 'torque')}
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A validated scenario (see the module docstring for the meaning of each field)."""
 
@@ -100,6 +148,7 @@ class Scenario:
     actuator_response_gain: float = 1.0
     measurement_delay: float = 0.0
     pulses: tuple = ()
+    faults: Faults = field(default_factory=Faults)
 
     def plant_params(self) -> RobotParams:
         """The true plant's :class:`RobotParams` (overrides and scales applied)."""
@@ -193,6 +242,36 @@ def _pulses(raw: Any) -> tuple:
     return tuple(pulses)
 
 
+def _faults(raw: Any) -> Faults:
+    """The ``faults`` section: every window ``start >= 0``, ``duration > 0`` (module docstring)."""
+    section = _check_keys(raw, set(_FAULT_KEYS), 'faults')
+    faults = {}
+    for name, item in section.items():
+        key = f'faults.{name}'
+        _check_keys(item, set(_FAULT_KEYS[name]), key)
+        missing = [k for k in _FAULT_KEYS[name] if k not in item]
+        if missing:
+            raise ScenarioError(f'{key}.{missing[0]}: required (keys: {list(_FAULT_KEYS[name])})')
+        if name == 'estimator_divergence':
+            faults[name] = (_non_negative(item, 't', key), _vector(item['offset'], 6,
+                                                                  f'{key}.offset'))
+            continue
+        start = _non_negative(item, 'start', key)
+        if name == 'stale_commands':
+            count = item['count']
+            if not isinstance(count, int) or isinstance(count, bool) or count < 1:
+                raise ScenarioError(f'{key}.count: an integer >= 1, got {count!r}')
+            faults[name] = (start, count, _vector(item['torque'], 2, f'{key}.torque'))
+            continue
+        values = [start] + [_non_negative(item, k, key) for k in _FAULT_KEYS[name][1:]]
+        if values[1] <= 0.0:
+            raise ScenarioError(f'{key}.duration: must be > 0 s, got {values[1]}')
+        if name == 'noise_spikes' and values[2] <= 0.0:
+            raise ScenarioError(f'{key}.period: must be > 0 s, got {values[2]}')
+        faults[name] = tuple(values)
+    return Faults(**faults)
+
+
 def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
     """Check a scenario mapping against the schema and return the :class:`Scenario`."""
     raw = _check_keys(raw, _TOP_KEYS, 'scenario')
@@ -251,6 +330,7 @@ def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
     sensor = _check_keys(raw.get('sensor', {}), {'delay'}, 'sensor')
     delay = _non_negative(sensor, 'delay', 'sensor')
     pulses = _pulses(raw.get('pulses', []))
+    faults = _faults(raw.get('faults', {}))
     seed = noise.get('seed', 0)
     if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
         raise ScenarioError(f'noise.seed: a non-negative integer, got {seed!r}')
@@ -271,7 +351,7 @@ def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
         disturbance=disturbance, controller=dict(raw.get('controller', {})),
         estimator=dict(raw.get('estimator', {})), torque_sigma=torque_sigma,
         actuator_time_constant=time_constant, actuator_response_gain=response_gain,
-        measurement_delay=delay, pulses=pulses)
+        measurement_delay=delay, pulses=pulses, faults=faults)
     try:
         scenario.plant_params()
     except ModelParameterError as error:
@@ -281,7 +361,10 @@ def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
 
 def _as_mapping(scenario: Scenario) -> dict:
     raw = {k: v for k, v in dataclasses.asdict(scenario).items()
-           if k not in _NESTED_FIELDS and k != 'disturbance'}
+           if k not in _NESTED_FIELDS and k not in ('disturbance', 'faults')}
+    raw['faults'] = {name: dict(zip(_FAULT_KEYS[name], value))
+                     for name, value in dataclasses.asdict(scenario.faults).items()
+                     if value is not None}
     raw['setpoints'] = [{'t': s.t, 'theta': list(s.theta)} for s in scenario.setpoints]
     raw['pulses'] = [dataclasses.asdict(p) for p in scenario.pulses]
     raw['noise'] = {'angle_sigma': scenario.angle_sigma, 'torque_sigma': scenario.torque_sigma,

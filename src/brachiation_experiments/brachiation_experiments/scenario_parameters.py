@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from rclpy.parameter import Parameter
 
-from brachiation_experiments.scenario import Scenario, ScenarioError
+from brachiation_experiments.scenario import SIM_FAULTS, Scenario, ScenarioError
 
 
 def node_parameters(scenario: Scenario) -> dict[str, dict]:
@@ -39,6 +39,10 @@ def node_parameters(scenario: Scenario) -> dict[str, dict]:
     if scenario.pulses:
         sim['disturbance.pulses'] = [float(v) for p in scenario.pulses
                                      for v in (p.joint, p.t, p.width, p.amplitude)]
+    for name in SIM_FAULTS:
+        window = getattr(scenario.faults, name)
+        if window is not None:
+            sim[f'fault.{name}'] = [float(v) for v in window]
     estimator = {'rate': 1.0 / scenario.control_period}
     controller = {'tick_mode': 'on_estimate' if lockstep else 'timer',
                   'rate': 1.0 / scenario.control_period, 'use_default_setpoint': False}

@@ -14,6 +14,9 @@ uint8 HEALTH_OK=0                   # measurement used, existence condition held
 uint8 HEALTH_NO_MEASUREMENT=1       # measurement missing or invalid: prediction only
 uint8 HEALTH_THETA_FALLBACK=2       # existence condition failed: this step used theta = 0
 uint8 HEALTH_DIVERGED=3             # estimate non-finite: filter reset to its initial state
+uint8 HEALTH_GATED=4                # measurement rejected by the innovation gate: the estimate
+                                    # is the last one, held, and suspect (the controller holds
+                                    # its last command; docs/reliability.md)
 uint8 health                        # one of HEALTH_*
 bool healthy                        # true when health == HEALTH_OK
 float64 theta                       # configured H-infinity level theta (units of W^-1 * P^-1;

@@ -7,7 +7,9 @@ sub ``effort_controller/commands`` (std_msgs/Float64MultiArray): [T1, T2] N·m, 
     length, non-finite or beyond ``max_command`` is rejected (logged, rate-limited, counted in
     ``/diagnostics`` as ``rejected_commands``); the held torque is kept.
 pub ``joint_states`` (sensor_msgs/JointState): joint1..joint3 positions only [rad] (velocity and
-    effort empty), with optional Gaussian noise; stamped with simulated time.
+    effort empty), with optional Gaussian noise; stamped with simulated time. During a dropout
+    fault (``fault.dropout``) the positions are empty: the sensor has no value (the sensor_msgs
+    convention), and the estimator predicts through it.
 pub ``ground_truth/joint_states`` (sensor_msgs/JointState): true positions [rad], velocities
     [rad/s] and applied efforts [N·m] (joint3: 0). For evaluation only.
 pub ``/clock`` (rosgraph_msgs/Clock): simulated time.
@@ -196,9 +198,10 @@ class SimNode(Node):
                 self._now_wall() - self._last_command_wall > self.config.command_timeout:
             self._stale = True
             self.get_logger().warning(
-                f'effort command stale (> {self.config.command_timeout} s): zero torque')
+                f'effort command stale (> {self.config.command_timeout} s): damping-only '
+                f'torque -{self.config.stale_damping} * rates')
         if self._stale:
-            self.sim.hold_zero_torque()
+            self.sim.hold_stale_torque()
         self._step()
 
     def _resend(self) -> None:
@@ -248,7 +251,8 @@ class SimNode(Node):
         stamp_seconds = self._time_origin + self.sim.time
         if not resend or not self._measured:
             set_stamp(self._measurement.header.stamp, stamp_seconds)
-            self._measurement.position = self.sim.measure().tolist()
+            angles = self.sim.measure()
+            self._measurement.position = [] if angles is None else angles.tolist()
             self._measured = True
         self._state_pub.publish(self._measurement)
         # Topics nobody subscribes to are not published: nothing can tell the difference (they
@@ -290,7 +294,7 @@ class SimNode(Node):
     def _publish_diagnostics(self) -> None:
         self._measure_real_time_factor()
         level = DiagnosticStatus.WARN if self._stale else DiagnosticStatus.OK
-        message = 'no fresh effort command: zero torque' if self._stale else 'running'
+        message = 'no fresh effort command: damping-only torque' if self._stale else 'running'
         if self.diverged:
             level, message = DiagnosticStatus.ERROR, f'stopped: {self.diverged}'
         status = DiagnosticStatus(
@@ -307,7 +311,7 @@ class SimNode(Node):
 
     @property
     def command_stale(self) -> bool:
-        """True while the plant runs on the zero-torque fallback."""
+        """True while the plant runs on the stale-command fallback (damping-only torque)."""
         return self._stale
 
 

@@ -15,7 +15,16 @@ that a real robot brings (all off by default, each a node parameter):
 - measurement delay ``d``: the sensor returns the angles of ``t - d`` (linear interpolation
   between steps; the initial angles before ``t = d``), then the angle noise is added;
 - torque pulses: ``sum_p a_p exp(-(t - c_p)^2 / (2 w_p^2))`` on joint ``j_p``, added after the
-  limits.
+  limits;
+- faults, each over a window ``[start, start + duration)`` of simulated time (``duration 0``:
+  off; docs/reliability.md): a measurement *dropout* (the sensor has no value:
+  :meth:`Simulator.measure` returns None), a *stuck sensor* (it keeps returning the angles of the
+  window's first sample, noise included), *noise spikes* (every ``period`` s of the window one
+  sample is off by ``±amplitude`` rad on every angle, the sign alternating), and *actuator 2
+  stuck at zero torque* (the second actuator gives no torque whatever it is commanded);
+- a stale command (real time, older than ``command_timeout``): the actuators fall back to a
+  damping-only torque ``T_i = -c_i dth_i`` (clipped to the limits; ``c = 0``: zero torque), which
+  takes energy out of a robot that lost its controller instead of letting it swing up freely.
 
 The node (:mod:`brachiation_sim.sim_node`) only converts messages and calls this class.
 """
@@ -97,7 +106,8 @@ class SimConfig:
                                     'th2_dot, th3, th3_dot]', unit='rad, rad/s', length=STATE_DIM,
                                     low=-MAX_ABS_STATE, high=MAX_ABS_STATE)
     command_timeout: float = declared(0.1, description='a command older than this is stale: the '
-                                      'plant falls back to zero torque (real time)', unit='s',
+                                      'actuators fall back to the damping-only torque of '
+                                      'stale_damping (real time)', unit='s',
                                       low=1e-4, high=60.0)
     angle_noise_sigma: float = declared(0.0, description='standard deviation of the Gaussian '
                                         'noise on the published angles', unit='rad', low=0.0,
@@ -153,12 +163,31 @@ class SimConfig:
     measurement_delay: float = declared(0.0, description='the sensor returns the angles of t - '
                                         'delay', unit='s', low=0.0, high=10.0,
                                         ros_name='sensor.delay')
+    stale_damping: tuple = declared((20.0, 20.0), description='stale command (real time, older '
+                                    'than command_timeout): the actuators apply T_i = -c_i '
+                                    'dth_i (clipped to the limits); 0: zero torque',
+                                    unit='N*m*s/rad', length=INPUT_DIM, low=0.0, high=1e4)
+    dropout: tuple = declared((0.0, 0.0), description='fault: [start, duration] of a measurement '
+                              'dropout (the sensor has no value: empty positions published)',
+                              unit='s', length=2, low=0.0, high=1e9, ros_name='fault.dropout')
+    stuck_sensor: tuple = declared((0.0, 0.0), description='fault: [start, duration] of a stuck '
+                                   'sensor (it repeats the window\'s first sample)', unit='s',
+                                   length=2, low=0.0, high=1e9, ros_name='fault.stuck_sensor')
+    noise_spikes: tuple = declared((0.0, 0.0, 0.1, 0.0), description='fault: [start, duration, '
+                                   'period, amplitude]: every period one sample off by '
+                                   '+-amplitude on every angle (alternating sign)',
+                                   unit='s, s, s, rad', length=4, low=0.0, high=1e9,
+                                   ros_name='fault.noise_spikes')
+    actuator2_zero: tuple = declared((0.0, 0.0), description='fault: [start, duration] of '
+                                     'actuator 2 stuck at zero torque', unit='s', length=2,
+                                     low=0.0, high=1e9, ros_name='fault.actuator2_zero')
 
     def __post_init__(self) -> None:
         """Coerce and check every field; raise :class:`SimConfigError` naming the first bad one."""
         set_ = object.__setattr__
         for name in ('initial_state', 'disturbance_torque', 'mass_scale', 'inertia_scale',
-                     'length_scale', 'friction_scale', 'torque_limit_scale'):
+                     'length_scale', 'friction_scale', 'torque_limit_scale', 'stale_damping',
+                     'dropout', 'stuck_sensor', 'noise_spikes', 'actuator2_zero'):
             try:
                 set_(self, name, tuple(float(v) for v in getattr(self, name)))
             except (TypeError, ValueError):
@@ -176,6 +205,9 @@ class SimConfig:
         if not isinstance(self.model, RobotParams):
             raise SimConfigError(f'model must be a RobotParams, got {type(self.model).__name__}')
         set_(self, 'torque_pulses', _checked_pulses(self.torque_pulses))
+        if self.noise_spikes[1] > 0.0 and self.noise_spikes[2] <= 0.0:
+            raise SimConfigError(f'noise_spikes: the period must be > 0 s, got '
+                                 f'{self.noise_spikes[2]}')
         if self.max_command < max(self.model.torque_limits):
             raise SimConfigError(f'max_command must be >= the torque limits '
                                  f'{self.model.torque_limits}, got {self.max_command}')
@@ -197,6 +229,11 @@ class SimConfig:
         lag = 1.0 if self.actuator_time_constant == 0.0 else \
             -math.expm1(-self.step_size / self.actuator_time_constant)
         return self.actuator_response_gain * lag
+
+
+def in_window(window: Sequence[float], t: float) -> bool:
+    """Whether ``t`` lies in ``[start, start + duration)`` of ``window = (start, duration, ...)``."""
+    return window[1] > 0.0 and window[0] <= t < window[0] + window[1]
 
 
 PULSE_FIELDS = 4
@@ -259,6 +296,7 @@ class Simulator:
         self._disturbance = np.array(config.disturbance_torque)
         self._actuator_gain = config.actuator_gain
         self._delay_steps = config.measurement_delay / config.step_size
+        self._damping = np.array(config.stale_damping)
         self.reset()
 
     def reset(self) -> None:
@@ -272,6 +310,7 @@ class Simulator:
         self._rng = np.random.default_rng(self.config.seed)
         # Its own stream, so switching torque noise on leaves the angle-noise draws unchanged.
         self._torque_rng = np.random.default_rng((self.config.seed, 1))
+        self._stuck_angles: Optional[np.ndarray] = None
         self._angle_history = None
         if self._delay_steps > 0.0:
             self._angle_history = collections.deque(
@@ -302,8 +341,21 @@ class Simulator:
         return self.commanded_torque
 
     def hold_zero_torque(self) -> None:
-        """Fall back to zero torque (used when the command is stale)."""
-        self.commanded_torque = np.zeros(INPUT_DIM)
+        """Fall back to zero torque."""
+        self._hold_torque(np.zeros(INPUT_DIM))
+
+    def hold_stale_torque(self) -> np.ndarray:
+        """The stale-command fallback: ``T_i = -c_i dth_i`` (``stale_damping``), clipped; returned.
+
+        Called every step while the command is stale, so the torque follows the rates.
+        """
+        torque = np.clip(-self._damping * self.state[RATE_SLICE][:INPUT_DIM], -self._limits,
+                         self._limits)
+        self._hold_torque(torque)
+        return torque
+
+    def _hold_torque(self, torque: np.ndarray) -> None:
+        self.commanded_torque = torque
         if self._actuator_gain == 1.0:
             self.applied_torque = self.commanded_torque
         self.saturated = np.zeros(INPUT_DIM, dtype=bool)
@@ -335,6 +387,8 @@ class Simulator:
             self.applied_torque = np.clip(
                 self.applied_torque + self._actuator_gain
                 * (self.commanded_torque - self.applied_torque), -self._limits, self._limits)
+        if in_window(self.config.actuator2_zero, self.time):
+            self.applied_torque = np.array((self.applied_torque[0], 0.0))
         torque = self.applied_torque
         external = self.external_torque(self.time)
         if external is not None:
@@ -366,8 +420,32 @@ class Simulator:
         older = history[-2 - whole]
         return newer + fraction * (older - newer)
 
-    def measure(self) -> np.ndarray:
-        """Joint angles [θ1, θ2, θ3] [rad] as a sensor reads them (with the configured noise)."""
+    def measure(self) -> Optional[np.ndarray]:
+        """Joint angles [θ1, θ2, θ3] [rad] as a sensor reads them (with the configured noise).
+
+        ``None`` during a dropout (the sensor has no value). Call once per step: the noise draws
+        and the faults' sample counting advance with each call.
+        """
+        config = self.config
+        t = self.time
+        if in_window(config.dropout, t):
+            return None
+        if in_window(config.stuck_sensor, t):
+            if self._stuck_angles is None:
+                self._stuck_angles = self._sensed_angles()
+            return self._stuck_angles.copy()
+        self._stuck_angles = None
+        angles = self._sensed_angles()
+        spikes = config.noise_spikes
+        if in_window(spikes, t):
+            # the sample of each period closest to its start: index = round((t - start) / period)
+            phase = (t - spikes[0]) / spikes[2]
+            index = round(phase)
+            if abs(phase - index) * spikes[2] < 0.5 * self._dt:
+                angles += spikes[3] if index % 2 == 0 else -spikes[3]
+        return angles
+
+    def _sensed_angles(self) -> np.ndarray:
         angles = self.true_angles_at_delay()
         if self.config.angle_noise_sigma > 0.0:
             angles += self._rng.normal(0.0, self.config.angle_noise_sigma, size=angles.shape)
@@ -376,4 +454,4 @@ class Simulator:
 
 __all__ = ['ANGLE_SLICE', 'PULSE_FIELDS', 'RATE_SLICE', 'CommandError', 'JOINT_NAMES',
            'PlantDivergedError', 'SimConfig', 'SimConfigError', 'Simulator', 'TimeMode',
-           'validate_command']
+           'in_window', 'validate_command']
