@@ -10,10 +10,11 @@ The loop first settles on the default setpoint (the paper's setpoint 1). Then, o
 - ``controller_restart``: ``controller_node`` stopped for ``--outage`` s, then started again;
 - ``stale_command_burst``: 200 stale commands (zero torque, as an old recording would replay) sent
   at once on ``effort_controller/commands``;
-- ``riccati_outage`` (``--only riccati``: no ROS, the offline loop of the nodes' cores, so it does
-  not depend on the load): every Riccati solve fails (solved at rho = 1e-3, far below the attainable
-  level) for ``--outage`` s from the setpoint step of a short setpoint-4 schedule (a = 3 -> 3.8 at
-  2 s); compared with the same run without the outage.
+
+``--only offline``: no ROS; every fault of the catalogue (dropout, delay, stuck sensor, noise spikes,
+estimator divergence, actuator 2 stuck at zero, Riccati failure, stale commands) injected from its
+scenario into the offline loop of the nodes' cores (:mod:`brachiation_experiments.fault_study`:
+deterministic, independent of the load), merged under ``faults_offline``.
 
 For each: the controller modes seen during the fault, the largest angle error [rad] from the
 setpoint (ground truth), and the recapture time [s]: from the end of the fault (restart, or the
@@ -125,70 +126,30 @@ def burst_fault(observer: Observer) -> dict:
     return {'peak_angle_error_rad': round(observer.peak, 4), 'recapture_s': _seconds(recapture)}
 
 
-def _settle_time(t: np.ndarray, x: np.ndarray, target, after: float) -> float:
-    """First time >= after from which every angle stays within TOLERANCE of target [s]."""
-    outside = np.max(np.abs(x[:, 0::2] - np.asarray(target)), axis=1) >= TOLERANCE
-    late = np.nonzero(outside & (t >= after))[0]
-    if late.size == 0:
-        return after
-    return float(t[late[-1] + 1]) if late[-1] + 1 < t.size else float('inf')
-
-
-def riccati_outage(outage: float) -> dict:
-    """The offline loop with every Riccati solve failing in [step, step + outage)."""
+def offline_faults() -> dict:
+    """Every fault of the catalogue through the offline loop (brachiation_experiments.fault_study)."""
     import dataclasses
 
-    from brachiation_control.controller_factory import make_controller
-    from brachiation_experiments.offline_loop import run_offline
-    from brachiation_experiments.scenario import load_scenario
-    from brachiation_model.paper import Setpoint
+    from brachiation_experiments.fault_study import FAULT_CASES, TOLERANCE, run_fault
 
-    base = load_scenario(Path(__file__).resolve().parents[1] / 'config/scenarios/setpoint_4.yaml')
-    step = 2.0
-    scenario = dataclasses.replace(base, duration=step + outage + 6.0, setpoints=(
-        base.setpoints[0], Setpoint(step, base.setpoints[1].theta)))
-    ticks = {'k': 0}
-
-    def failing(config):
-        controller = make_controller(config)
-        solve = controller._solver.solve
-        period = config.control_period
-
-        def solve_or_fail(A, B, *args, rho=None, **kwargs):
-            failing_now = step <= ticks['k'] * period < step + outage
-            return solve(A, B, *args, rho=1e-3 if failing_now else rho, **kwargs)
-        controller._solver.solve = solve_or_fail
-        compute = controller.compute
-
-        def counted(x):
-            out = compute(x)
-            ticks['k'] += 1
-            return out
-        controller.compute = counted
-        return controller
-
-    result = {}
-    target = scenario.setpoints[1].theta
-    for name, make in (('nominal', None), ('outage', failing)):
-        run = run_offline(scenario, make)
-        data = run.run
-        result[name] = {
-            'settle_after_step_s': _seconds(_settle_time(data.t, data.x, target, step) - step),
-            'reused_gain_ticks': sum(o.riccati_reused for o in run.outputs),
-            'failures': run.outputs[-1].failures, 'u_peak': np.abs(data.u).max(0).round(1).tolist()}
-    return result
+    results = {'tolerance_rad': TOLERANCE}
+    for name, case in FAULT_CASES.items():
+        started = time.perf_counter()
+        results[name] = dataclasses.asdict(run_fault(case))
+        print(f'{name:<22} {results[name]}  ({time.perf_counter() - started:.1f} s)', flush=True)
+    return results
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--outage', type=float, default=1.0, help='seconds a node is down')
-    parser.add_argument('--only', choices=['riccati'], help='only the offline Riccati outage')
+    parser.add_argument('--only', choices=['offline', 'dds'],
+                        help='only the offline catalogue, or only the real-time node faults')
     args = parser.parse_args()
-    if args.only == 'riccati':
-        result = riccati_outage(args.outage)
-        print(result)
-        merge_results({'faults_riccati_outage': {'outage_s': args.outage, **result}})
-        return 0
+    if args.only != 'dds':
+        merge_results({'faults_offline': offline_faults()})
+        if args.only == 'offline':
+            return 0
     rclpy.init()
     observer = Observer()
     processes = {name: start(name) for name in ('sim_node', 'estimator_node', 'controller_node')}
@@ -202,7 +163,6 @@ def main() -> int:
         results['controller_restart'] = restart_fault(observer, processes, 'controller_node',
                                                       args.outage)
         results['stale_command_burst'] = burst_fault(observer)
-        results['riccati_outage'] = riccati_outage(args.outage)
     finally:
         for process in processes.values():
             if process.poll() is None:

@@ -51,3 +51,31 @@ def test_offline_loop_equals_the_dds_lockstep_loop(tmp_path, domain_id):
         assert a[key] == pytest.approx(b[key], rel=1e-12, abs=1e-15), key
     assert a['settling_time_s'] == b['settling_time_s']
     assert a['chatter_fraction'] == b['chatter_fraction']
+
+
+SIM_FAULTS = {
+    'name': 'offline_equivalence_faults', 'duration': 2.0, 'control_period': 0.002,
+    'time_mode': 'lockstep',
+    'setpoints': [{'t': 0.0, 'theta': ['pi/5', '2*pi/5', 'pi/2 - pi/5']}],
+    'noise': {'angle_sigma': 1e-3, 'seed': 3},
+    'faults': {'dropout': {'start': 0.3, 'duration': 0.2},
+               'stuck_sensor': {'start': 0.7, 'duration': 0.1},
+               'noise_spikes': {'start': 1.0, 'duration': 0.5, 'period': 0.1, 'amplitude': 2.0},
+               'actuator2_zero': {'start': 1.2, 'duration': 0.3}},
+}
+
+
+@pytest.mark.slow
+def test_simulator_faults_over_dds_equal_the_offline_loop(tmp_path, domain_id):
+    """Dropout (empty positions over DDS, predicted through), stuck sensor, gated spikes
+    (HEALTH_GATED: the controller holds its last command) and actuator 2 at zero: the lockstep
+    loop over DDS neither stalls nor differs from the offline loop."""
+    scenario = validate_scenario(SIM_FAULTS)
+    result = run_scenario(scenario, tmp_path / 'run', progress=False, domain_id=domain_id)
+    dds = run_data_from_bag(result.bag_path)
+    offline = run_offline(scenario).run
+    assert len(dds.t) == len(offline.t) == 1001
+    np.testing.assert_allclose(offline.x, dds.x, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(offline.u, dds.u, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(offline.x_est, dds.x_est, rtol=1e-12, atol=1e-12)
+    assert np.all(dds.u[(dds.t > 1.201) & (dds.t < 1.5), 1] == 0.0)   # actuator 2 gave nothing
