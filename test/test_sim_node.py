@@ -121,17 +121,35 @@ def test_torque_limits_are_applied(executor, ros_context):
     assert list(state.effort) == [10.0, -20.0, 0.0]
 
 
-def test_stale_command_falls_back_to_zero_torque(executor, ros_context):
-    node = make_sim(executor, ros_context, time_mode='realtime', command_timeout=0.05)
+@pytest.mark.parametrize('damping', [(0.0, 0.0), (20.0, 30.0)])
+def test_stale_command_falls_back_to_the_damping_only_torque(executor, ros_context, damping):
+    """After command_timeout the actuators apply T_i = -c_i dth_i, computed each step from the
+    rates at its start (the previous sample's), so c = 0 is zero torque."""
+    node = make_sim(executor, ros_context, time_mode='realtime', command_timeout=0.05,
+                    stale_damping=list(damping))
     driver = Driver(executor, ros_context)
     driver.connect()
-    assert node.command_stale, 'no command yet: the plant must run on zero torque'
+    assert node.command_stale, 'no command yet: the plant must run on the fallback'
     driver.command((5.0, 6.0))
     assert spin_until(executor, lambda: list(driver.truth[-1].effort) == [5.0, 6.0, 0.0]), \
         'command not applied'
     assert not node.command_stale
     assert spin_until(executor, lambda: node.command_stale, timeout=2.0), 'staleness not detected'
-    assert spin_until(executor, lambda: list(driver.truth[-1].effort) == [0.0, 0.0, 0.0])
+    start = len(driver.truth)
+
+    def consecutive_pair():
+        for before, after in zip(driver.truth[start:], driver.truth[start + 1:]):
+            gap = (after.header.stamp.sec - before.header.stamp.sec) * 1_000_000_000 + \
+                (after.header.stamp.nanosec - before.header.stamp.nanosec)   # int: exact
+            if abs(gap - 1_000_000) < 1000:   # one 1 ms step apart (float stamps: ±256 ns)
+                return before, after
+        return None
+    assert spin_until(executor, lambda: consecutive_pair() is not None, timeout=5.0)
+    before, after = consecutive_pair()
+    expected = [-damping[i] * before.velocity[i] for i in range(2)]
+    assert list(after.effort[:2]) == pytest.approx(expected, rel=1e-12, abs=1e-12)
+    if damping[0] > 0.0:
+        assert any(abs(v) > 1e-6 for v in expected), 'the robot should be moving'
 
 
 @pytest.mark.parametrize('bad', [[1.0], [1.0, 2.0, 3.0], [math.nan, 1.0], [1.0, math.inf], [],
