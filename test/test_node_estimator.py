@@ -129,15 +129,21 @@ def test_nan_measurement_predicts_and_reports(executor, ros_context, bad):
     assert peer.estimates[-1].health == StateEstimate.HEALTH_OK
 
 
-def test_resent_and_old_measurements_are_ignored(executor, ros_context):
+def test_resent_and_old_measurements_are_not_used(executor, ros_context):
+    """A re-sent stamp is ignored; an older one is answered with the held estimate at its stamp
+    (so a lockstep loop does not stall on it) and changes nothing."""
     estimator, peer = _started(executor, ros_context)
     _measure(peer, 0.001, SETPOINT_1)        # re-sent (same stamp)
-    _measure(peer, 0.0005, SETPOINT_1)       # older
+    _measure(peer, 0.0005, np.add(SETPOINT_1, 0.01))   # older
     _measure(peer, 0.002, SETPOINT_1)
-    assert spin_until(executor, lambda: len(peer.estimates) == 2)
+    assert spin_until(executor, lambda: len(peer.estimates) == 3)
     executor.spin_once(timeout_sec=0.05)
-    assert len(peer.estimates) == 2
-    assert peer.estimates[-1].header.stamp.nanosec == 2_000_000
+    assert len(peer.estimates) == 3
+    first, old, last = peer.estimates
+    assert old.header.stamp.nanosec == 500_000 and 'stamp before the last' in old.message
+    assert old.health == StateEstimate.HEALTH_NO_MEASUREMENT
+    assert list(old.position) == list(first.position), 'the held estimate'
+    assert last.header.stamp.nanosec == 2_000_000 and last.health == StateEstimate.HEALTH_OK
 
 
 def test_bad_command_is_rejected(executor, ros_context):
@@ -170,16 +176,19 @@ def test_hostile_measurements_are_refused_and_the_real_stream_goes_on(executor, 
     _measure(peer, 0.002, [1e306, SETPOINT_1[1], SETPOINT_1[2]])
     _measure(peer, 0.003, [SETPOINT_1[0], 1000.0, SETPOINT_1[2]])
     assert spin_until(executor, lambda: len(peer.estimates) == 3), 'rejections not reported'
-    for estimate, reason in zip(peer.estimates[1:], ('out of range', 'innovation gate')):
-        assert estimate.health == StateEstimate.HEALTH_NO_MEASUREMENT and not estimate.healthy
+    for estimate, reason, health in zip(
+            peer.estimates[1:], ('out of range', 'innovation gate'),
+            (StateEstimate.HEALTH_NO_MEASUREMENT, StateEstimate.HEALTH_GATED)):
+        assert estimate.health == health and not estimate.healthy
         assert reason in estimate.message, estimate.message
         np.testing.assert_allclose(estimate.position, SETPOINT_1, atol=1e-3)
-    _measure(peer, 0.004 + 3.0e8, SETPOINT_1)           # ~10 years ahead: ignored
+    _measure(peer, 0.004 + 3.0e8, SETPOINT_1)           # ~10 years ahead: not used
     _measure(peer, 0.004, SETPOINT_1)
-    assert spin_until(executor, lambda: len(peer.estimates) == 4)
+    assert spin_until(executor, lambda: len(peer.estimates) == 5)
     executor.spin_once(timeout_sec=0.05)
-    last = peer.estimates[-1]
-    assert len(peer.estimates) == 4 and last.header.stamp.sec == 0
+    wild, last = peer.estimates[-2:]
+    assert 'stamp too far ahead' in wild.message and wild.position == peer.estimates[2].position
+    assert len(peer.estimates) == 5 and last.header.stamp.sec == 0
     assert last.health == StateEstimate.HEALTH_OK and last.healthy
     assert all(math.isfinite(v) for v in [*last.position, *last.velocity, *last.covariance])
     rejections = estimator.estimator.rejections

@@ -25,14 +25,27 @@ def _tick(executor, peer, t, theta, rates=(0.0, 0.0, 0.0)):
     return peer.statuses[-1]
 
 
+def _held(executor, peer, node, count):
+    """Wait for ``count`` rejected estimates, each answered by a held command (on-estimate ticks:
+    a lockstep loop must not stall on a rejected estimate); return those statuses."""
+    before = len(peer.statuses)
+    assert spin_until(executor, lambda: node.rejected_messages >= count
+                      and len(peer.statuses) >= before + count), 'rejected estimate unanswered'
+    held = peer.statuses[before:]
+    assert all(s.mode == ControllerStatus.MODE_HOLD for s in held), [s.message for s in held]
+    return held
+
+
 def test_a_single_wild_stamp_does_not_latch_the_controller_off(executor, ros_context):
     node, peer = _lockstep(executor, ros_context)
     peer.setpoint(_theta(5))
     executor.spin_once(timeout_sec=0.1)
     for k in range(1, 4):
         _tick(executor, peer, 0.001 * k, np.add(_theta(5), 0.05))
+    last = list(peer.commands[-1].data)
     peer.estimate(3e8, _theta(5))                    # stamped ten years ahead
-    assert spin_until(executor, lambda: node.rejected_messages == 1)
+    _held(executor, peer, node, 1)
+    assert list(peer.commands[-1].data) == last, 'the last command, held'
     for k in range(4, 8):
         status = _tick(executor, peer, 0.001 * k, np.add(_theta(5), 0.05))
         assert status.mode == ControllerStatus.MODE_ACTIVE, status.message
@@ -47,7 +60,7 @@ def test_a_stream_that_went_back_is_reanchored(executor, ros_context):
     _tick(executor, peer, 40.0, _theta(5))
     for k in (1, 2):                                 # a simulator reset: back to 0
         peer.estimate(0.001 * k, _theta(5))
-    assert spin_until(executor, lambda: node.rejected_messages == 2)
+    _held(executor, peer, node, 2)
     status = _tick(executor, peer, 0.003, _theta(5))
     assert status.header.stamp.sec == 0 and status.mode == ControllerStatus.MODE_ACTIVE
 
@@ -60,9 +73,9 @@ def test_huge_finite_estimates_are_rejected_and_never_give_nan(executor, ros_con
     peer.estimate(0.002, _theta(5), rates=(1e308, 1e308, 1e308))
     peer.estimate(0.003, [1e306, 0.0, 0.0])
     peer.estimate(0.004, [1000.0, 0.0, 0.0])
-    assert spin_until(executor, lambda: node.rejected_messages == 3)
+    _held(executor, peer, node, 3)
     status = _tick(executor, peer, 0.005, _theta(5))
-    assert status.mode == ControllerStatus.MODE_ACTIVE and len(peer.statuses) == 2
+    assert status.mode == ControllerStatus.MODE_ACTIVE and len(peer.statuses) == 5
     assert _all_commands_safe(peer) and all(math.isfinite(v) for v in status.effort)
 
 

@@ -218,6 +218,7 @@ class ControllerNode(Node):
             positions, velocities = joint_positions_velocities(msg, JOINT_NAMES)
         except MessageError as error:
             self._reject('state estimate', error)
+            self._hold_tick('state estimate rejected')
             return
         x_hat = np.empty(6)
         x_hat[0::2], x_hat[1::2] = positions, velocities
@@ -227,6 +228,7 @@ class ControllerNode(Node):
             if reason is not None:  # None: re-sent, nothing new
                 self._reject('state estimate', f'{reason.value} (stamp {stamp:.9g} s, last '
                              f'accepted {self._guard.last_stamp}, x {x_hat.tolist()})')
+                self._hold_tick(f'state estimate rejected ({reason.value})')
             return
         first = self._x_hat is None
         self._x_hat = x_hat
@@ -242,14 +244,20 @@ class ControllerNode(Node):
     def _on_gated_estimate(self) -> None:
         """The estimator gated its measurement: its held estimate is suspect and is not used.
 
-        On-estimate ticks hold the last command (``MODE_HOLD``: the loop goes on, lockstep never
-        stalls); timer ticks go on with the last accepted estimate, whose age the stale rules
-        watch. The estimator restarts from the measurements after ``gate_reset_count`` of these.
+        Timer ticks go on with the last accepted estimate, whose age the stale rules watch; the
+        estimator restarts from the measurements after ``gate_reset_count`` of these.
+        """
+        self._hold_tick('state estimate gated by the estimator (innovation gate)')
+
+    def _hold_tick(self, why: str) -> None:
+        """On-estimate ticks: answer an estimate that is not used with the last command held.
+
+        ``MODE_HOLD``, so that a lockstep loop never stalls on one bad message (the simulator
+        steps once per command). Nothing before the first accepted estimate or setpoint.
         """
         if self._tick_on_estimate and self._x_hat is not None \
                 and self.controller.setpoint is not None:
-            self._publish_fallback(FallbackMode.HOLD, 'state estimate gated by the estimator '
-                                   '(innovation gate)')
+            self._publish_fallback(FallbackMode.HOLD, why)
 
     def _on_setpoint(self, msg: JointState) -> None:
         try:

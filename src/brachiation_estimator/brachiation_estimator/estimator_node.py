@@ -7,9 +7,10 @@ sub ``joint_states`` (sensor_msgs/JointState): positions of joint1..joint3 [rad]
     positions are the sensor's "no value" (sensor_msgs convention; the simulator's dropout fault):
     a missing measurement, predicted through like NaN positions. Everything
     else is the policy of :class:`~brachiation_estimator.estimator.StateEstimator`: NaN/Inf
-    positions are a missing measurement (predicted through, ``HEALTH_NO_MEASUREMENT``); a re-sent,
-    out-of-order or wildly future stamp is ignored (nothing published); an angle out of range or
-    an innovation beyond the gate is rejected: the unchanged estimate is published with
+    positions are a missing measurement (predicted through, ``HEALTH_NO_MEASUREMENT``); a re-sent
+    stamp is ignored (nothing published); an out-of-order or wildly future stamp is not used: the
+    held estimate is published at that stamp (so a lockstep loop goes on; the controller rejects
+    it for its stamp and holds its last command); an angle out of range or an innovation beyond the gate is rejected: the unchanged estimate is published with
     ``HEALTH_NO_MEASUREMENT`` (``HEALTH_GATED`` for the gate: the estimate is suspect) and the
     reason in ``message``. Restarts are logged and their reason
     is in ``message``.
@@ -35,7 +36,7 @@ from brachiation_common.conversions import (MessageError, efforts_from_msg, join
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import config_from_values, declare_parameters, parameter_specs
 from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS
-from brachiation_estimator.estimator import (STAMP_REASONS, EstimatorConfig, RejectReason,
+from brachiation_estimator.estimator import (EstimatorConfig, RejectReason,
                                              StateEstimator, StepEvent)
 from brachiation_estimator.hinf_filter import FilterHealth, HInfinityKalmanFilter
 from brachiation_model import INPUT_DIM, JOINT_NAMES
@@ -144,11 +145,11 @@ class EstimatorNode(Node):
                 self._reject('joint_states', error)
                 return
         step = self.estimator.advance(stamp_to_seconds(msg.header.stamp), y, self._u)
-        if step.rejected in STAMP_REASONS:
-            if step.rejected is not RejectReason.DUPLICATE_STAMP:
-                self.get_logger().warning(f'rejected joint_states: {step.rejected.value}',
-                                          throttle_duration_sec=1.0)
-            return  # nothing to publish at a stamp that does not fit the stream
+        if step.rejected is RejectReason.DUPLICATE_STAMP:
+            return  # a re-sent measurement: nothing new
+        # Any other stamp rejection is answered too (the held estimate, at the rejected stamp,
+        # HEALTH_NO_MEASUREMENT): a lockstep loop steps once per command, so a measurement
+        # left unanswered would stall it for good (the controller holds its last command).
         text = _EVENT_TEXT.get(step.event) or _HEALTH_TEXT[step.health]
         if step.rejected is not None:
             text = f'measurement rejected ({step.rejected.value}): estimate held'
