@@ -3,6 +3,10 @@
 A short scenario (setpoint 1, then a step to the paper's a = 4 at t = 6 s) runs in one executor
 and as separate processes; the loop converges, and the metrics computed from the recorded bag
 equal those computed from the messages a live subscriber received.
+
+No wall-clock bound on the runs (pytest-timeout off): ``run_scenario`` bounds every wait by
+progress (the graph wait by the nodes' CPU use and a CPU budget, the run by its simulated clock,
+which must not stop for 10 s), so a loaded machine makes these tests slower, not red.
 """
 import json
 
@@ -42,6 +46,7 @@ def _assert_same_metrics(bag, live):
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(0)
 def test_closed_loop_in_one_executor(tmp_path, domain_id, capfd):
     # capfd, not capsys: rclpy's EventsExecutor calls faulthandler.enable(), which needs a
     # sys.stderr with a file descriptor (capsys's has none: io.UnsupportedOperation)
@@ -61,6 +66,7 @@ def test_closed_loop_in_one_executor(tmp_path, domain_id, capfd):
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(0)
 def test_closed_loop_as_processes(tmp_path, domain_id):
     scenario = validate_scenario(SHORT)
     result = run_scenario(scenario, tmp_path / 'run', processes=True, progress=False,

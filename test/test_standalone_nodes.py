@@ -1,11 +1,15 @@
 """The three executables started with no arguments (as `ros2 run` users would, each in its own
-process) form a working real-time loop, and a setpoint published on `setpoint` is tracked."""
+process) form a working real-time loop, and a setpoint published on `setpoint` is tracked.
+
+No wall-clock timeout: the start-up wait is bounded by progress (the processes using CPU, the
+loop's milestones) and a CPU budget, the tracking by simulated time (``TRACK_SIM_S`` of it, and a
+simulator clock that stops for ``PATIENCE`` s fails), so a loaded machine makes the test slower,
+not red. (pytest-timeout is off for it: every wait here is bounded without it.)"""
 import math
 import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -14,14 +18,18 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 
-from brachiation_common.conversions import joint_state_msg, seconds_to_stamp
+from brachiation_common.conversions import joint_state_msg, seconds_to_stamp, stamp_to_seconds
 from brachiation_common.qos import LOOP_QOS, SETPOINT_QOS
+from brachiation_experiments.progress import ProgressWatch
 from brachiation_msgs.msg import ControllerStatus
-from conftest import spin_until
 
 EXECUTABLES = ('sim_node', 'estimator_node', 'controller_node')
 REAL_TIME_FACTOR_NEEDED = 0.9   # below it, sim_node warns that the machine cannot keep up
 TARGET = [math.pi / 4, 2 * math.pi / 4, math.pi / 2 - math.pi / 4]   # the paper's a = 4
+PATIENCE = 30.0       # [s] wall without any progress
+CPU_BUDGET = 300.0    # [s] CPU of the three nodes until the loop is active
+TRACK_SIM_S = 30.0    # [s] simulated time the setpoint has to be tracked in
+SETTLED_SIM_S = 1.0   # [s] simulated time within 0.01 rad that counts as tracked
 
 
 def _wrapped(error):
@@ -29,6 +37,7 @@ def _wrapped(error):
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(0)
 def test_nodes_without_arguments_track_a_published_setpoint(executor, ros_context, tmp_path):
     bin_dir = Path(sys.executable).parent
     processes = [subprocess.Popen([str(bin_dir / name)], env=dict(os.environ),
@@ -45,26 +54,38 @@ def test_nodes_without_arguments_track_a_published_setpoint(executor, ros_contex
             float(v.value) for s in msg.status for v in s.values
             if v.key == 'real_time_factor' and v.value != 'nan'), 10)
         setpoints = node.create_publisher(JointState, 'setpoint', SETPOINT_QOS)
-        assert spin_until(executor, lambda: any(s.mode == ControllerStatus.MODE_ACTIVE
-                                                for s in statuses[-10:]), timeout=30.0), \
-            'the loop did not become active (see the node logs in ' + str(tmp_path) + ')'
+        def active():
+            return any(s.mode == ControllerStatus.MODE_ACTIVE for s in statuses[-10:])
+        watch = ProgressWatch(PATIENCE, [p.pid for p in processes], CPU_BUDGET)
+        while not active():
+            watch.update((bool(truth), bool(statuses), active()))
+            failure = watch.failure()
+            assert failure is None, f'the loop did not become active ({failure}; see the node ' \
+                f'logs in {tmp_path})'
+            assert all(p.poll() is None for p in processes), 'a node exited'
+            executor.spin_once(timeout_sec=0.05)
         setpoints.publish(joint_state_msg(['joint1', 'joint2', 'joint3'], seconds_to_stamp(0.0),
                                           TARGET))
         sent = len(truth)
-        deadline = time.monotonic() + 40.0
+        start = stamp_to_seconds(truth[-1].header.stamp)
+        clock = ProgressWatch(PATIENCE)     # the simulator's clock must keep moving
         settled_since = None
-        while time.monotonic() < deadline:
+        tracked = False
+        while not tracked:
             executor.spin_once(timeout_sec=0.05)
+            now = stamp_to_seconds(truth[-1].header.stamp)
+            clock.update(now)
+            assert clock.failure() is None, f'the simulated time stopped at {now} s'
+            if now - start > TRACK_SIM_S:
+                break
             if len(truth) <= sent:
                 continue
             error = _wrapped(np.subtract(truth[-1].position, TARGET))
             if np.max(np.abs(error)) < 0.01:
-                settled_since = settled_since or time.monotonic()
-                if time.monotonic() - settled_since > 1.0:
-                    break
+                settled_since = now if settled_since is None else settled_since
+                tracked = now - settled_since >= SETTLED_SIM_S
             else:
                 settled_since = None
-        tracked = settled_since is not None and time.monotonic() - settled_since > 1.0
         if not tracked and factors and min(factors) < REAL_TIME_FACTOR_NEEDED:
             # Measured, not assumed: the machine did not give the loop real time (the simulator
             # reports its achieved factor); what this test checks cannot be checked on it now.

@@ -20,7 +20,7 @@ import yaml
 from std_srvs.srv import Trigger
 
 from brachiation_common import topics
-from brachiation_experiments.progress import Progress
+from brachiation_experiments.progress import Progress, ProgressWatch
 from brachiation_experiments.scenario import Scenario
 from brachiation_experiments.scenario_parameters import nested_parameters, parameter_overrides
 
@@ -137,8 +137,21 @@ class Loop:
             node.destroy_node()
 
 
-def wait_for_graph(recorder, executor, loop: Loop, timeout: float, stop: StopRequest) -> None:
-    deadline = time.monotonic() + timeout
+GRAPH_PATIENCE = 30.0      # [s] wall without any progress of the graph or the starting nodes
+GRAPH_CPU_BUDGET = 120.0   # [s] CPU the node processes may use before the graph must be up
+
+
+def wait_for_graph(recorder, executor, loop: Loop, stop: StopRequest,
+                   patience: float = GRAPH_PATIENCE,
+                   cpu_budget: float = GRAPH_CPU_BUDGET) -> None:
+    """Wait until every node of the loop is connected; bounded by progress, not wall time.
+
+    Progress: the set of missing connections changes, or the node processes use CPU (starting
+    up: a loaded machine gives them less of it, and the wait lasts longer, without failing).
+    Fails (:class:`RunError`) after ``patience`` s without any progress or ``cpu_budget`` s of
+    CPU used by the node processes (:class:`~.progress.ProgressWatch`).
+    """
+    watch = ProgressWatch(patience, [p.pid for p in loop.processes], cpu_budget)
     while True:
         stop.check('while the nodes were connecting')
         loop.check_alive()
@@ -147,10 +160,13 @@ def wait_for_graph(recorder, executor, loop: Loop, timeout: float, stop: StopReq
         if not any(info.node_name == 'controller_node'
                    for info in recorder.get_subscriptions_info_by_topic('/setpoint')):
             missing['setpoint (controller_node)'] = 1
-        if not missing and recorder.count_publishers('joint_states') >= 1:
+        publishers = recorder.count_publishers('joint_states')
+        if not missing and publishers >= 1:
             break
-        if time.monotonic() > deadline:
-            raise RunError(f'the nodes did not connect within {timeout} s: {missing}')
+        watch.update((tuple(sorted(missing)), publishers))
+        failure = watch.failure()
+        if failure is not None:
+            raise RunError(f'the nodes did not connect ({failure}): {missing}')
         executor.spin_once(timeout_sec=0.05)
     settle = time.monotonic() + 0.3  # discovery seen → let the matching finish
     while time.monotonic() < settle:

@@ -37,7 +37,7 @@ studies and the robustness benchmark use.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Optional
+from typing import Callable, NamedTuple, Optional
 
 import numpy as np
 
@@ -54,7 +54,7 @@ from brachiation_experiments.scenario_parameters import node_parameters
 from brachiation_model.paper import Setpoint
 from brachiation_sim.simulator import SimConfig, Simulator
 
-__all__ = ['LoopConfigs', 'OfflineRun', 'loop_configs', 'run_offline']
+__all__ = ['LoopConfigs', 'OfflineLoop', 'OfflineRun', 'Tick', 'loop_configs', 'run_offline']
 
 FAILING_RHO = 1e-3
 """Attenuation level of the solves of a ``riccati_failure`` fault: far below the attainable one."""
@@ -133,6 +133,79 @@ def _stale_torque(faults: Faults, t: float, period: float):
     return None
 
 
+class Tick(NamedTuple):
+    """One tick of :class:`OfflineLoop`: the sample at ``t_k`` and what the loop did with it."""
+
+    ns: int                            # stamp of t_k [ns]
+    x: np.ndarray                      # true state x_k (a copy)
+    u: np.ndarray                      # torque applied over the last period [N m]
+    x_est: np.ndarray                  # the estimate after the measurement y_k (a copy)
+    output: Optional[ControlOutput]    # the controller's output (None: no compute this tick)
+
+
+class OfflineLoop:
+    """The loop of the module docstring, one :meth:`tick` at a time (no storage of its own).
+
+    :func:`run_offline` runs it for a scenario and keeps every tick; a long-run benchmark can tick
+    it for as long as it likes at constant memory. Parameters as :func:`run_offline`.
+    """
+
+    def __init__(self, scenario: Scenario,
+                 make: Optional[Callable[[ControllerConfig], Controller]] = None,
+                 estimator: Optional[Callable[[EstimatorConfig], object]] = None) -> None:
+        configs = self.configs = loop_configs(scenario)
+        self.sim = Simulator(configs.sim)
+        self.estimator = (estimator or StateEstimator)(configs.estimator)
+        self.controller = (make or make_controller)(configs.controller)
+        self.setpoints = SetpointQueue(configs.controller.model, configs.setpoint_policy)
+        self._faults = scenario.faults
+        self._clock = {'t': 0.0}
+        if self._faults.riccati_failure is not None:
+            _inject_riccati_failure(self.controller, self._faults.riccati_failure, self._clock)
+        self._period = configs.sim.step_size
+        for setpoint in scenario.setpoints:
+            ns = _stamp_ns(setpoint.t)
+            self.setpoints.push(ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9,
+                                setpoint.theta)
+        self._limits = np.array(configs.estimator.filter.params.torque_limits)
+        self._held = np.zeros(2)          # the estimator's copy of the last command
+        self._last_command = np.zeros(2)  # the controller's last command
+
+    def tick(self, step_plant: bool = True) -> Tick:
+        """Steps 1-3 of the module docstring at the current ``t_k``, then (``step_plant``) 4."""
+        sim, estimator, controller = self.sim, self.estimator, self.controller
+        faults, period = self._faults, self._period
+        ns = _stamp_ns(sim.time)
+        t = ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9   # as stamp_to_seconds reads it
+        y = sim.measure()
+        x, u = sim.state.copy(), sim.applied_torque.copy()
+        step = estimator.advance(t, y, self._held)
+        x_est = step.x.copy()
+        self._clock['t'] = t
+        due = self.setpoints.pop_due(t)
+        if due is not None:
+            controller.set_setpoint(due)
+        output = None
+        if controller.setpoint is None:
+            command = np.zeros(2)
+        elif step.rejected is RejectReason.INNOVATION_GATE:
+            command = self._last_command      # a suspect estimate: the last command held
+        else:
+            output = controller.compute(step.x.copy(), t)
+            command = self._last_command = np.asarray(output.u, dtype=float)
+        stale = _stale_torque(faults, t, period)
+        if stale is not None:
+            command = stale
+        divergence = faults.estimator_divergence
+        if divergence is not None and abs(t - divergence[0]) < 0.5 * period:
+            estimator.filter.x = estimator.filter.x + np.array(divergence[1])
+        self._held = np.clip(command, -self._limits, self._limits)
+        if step_plant:
+            sim.set_command(command)
+            sim.step()
+        return Tick(ns, x, u, x_est, output)
+
+
 def run_offline(scenario: Scenario,
                 make: Optional[Callable[[ControllerConfig], Controller]] = None,
                 estimator: Optional[Callable[[EstimatorConfig], object]] = None) -> OfflineRun:
@@ -151,57 +224,19 @@ def run_offline(scenario: Scenario,
         :class:`~brachiation_estimator.finite_difference.FiniteDifferenceEstimator`
         (default :class:`StateEstimator`, what the estimator node runs).
     """
-    configs = loop_configs(scenario)
-    sim = Simulator(configs.sim)
-    estimator = (estimator or StateEstimator)(configs.estimator)
-    controller = (make or make_controller)(configs.controller)
-    setpoints = SetpointQueue(configs.controller.model, configs.setpoint_policy)
-    faults = scenario.faults
-    clock = {'t': 0.0}
-    if faults.riccati_failure is not None:
-        _inject_riccati_failure(controller, faults.riccati_failure, clock)
-    divergence = faults.estimator_divergence
-    period = configs.sim.step_size
-    for setpoint in scenario.setpoints:
-        ns = _stamp_ns(setpoint.t)
-        setpoints.push(ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9, setpoint.theta)
-    limits = np.array(configs.estimator.filter.params.torque_limits)
+    loop = OfflineLoop(scenario, make, estimator)
+    configs = loop.configs
     steps = int(round(scenario.duration / configs.sim.step_size))
     truth_ns = np.empty(steps + 1, dtype=np.int64)
     x = np.empty((steps + 1, 6))
     u = np.empty((steps + 1, 2))
     x_est = np.empty((steps + 1, 6))
     outputs: list[ControlOutput] = []
-    held = np.zeros(2)          # the estimator's copy of the last command
-    last_command = np.zeros(2)  # the controller's last command
     for k in range(steps + 1):
-        ns = _stamp_ns(sim.time)
-        t = ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9   # as stamp_to_seconds reads it
-        y = sim.measure()
-        truth_ns[k], x[k], u[k] = ns, sim.state, sim.applied_torque
-        step = estimator.advance(t, y, held)
-        x_est[k] = step.x
-        clock['t'] = t
-        due = setpoints.pop_due(t)
-        if due is not None:
-            controller.set_setpoint(due)
-        if controller.setpoint is None:
-            command = np.zeros(2)
-        elif step.rejected is RejectReason.INNOVATION_GATE:
-            command = last_command      # a suspect estimate: the last command held
-        else:
-            output = controller.compute(step.x.copy(), t)
-            outputs.append(output)
-            command = last_command = np.asarray(output.u, dtype=float)
-        stale = _stale_torque(faults, t, period)
-        if stale is not None:
-            command = stale
-        if divergence is not None and abs(t - divergence[0]) < 0.5 * period:
-            estimator.filter.x = estimator.filter.x + np.array(divergence[1])
-        held = np.clip(command, -limits, limits)
-        if k < steps:
-            sim.set_command(command)
-            sim.step()
+        tick = loop.tick(step_plant=k < steps)
+        truth_ns[k], x[k], u[k], x_est[k] = tick.ns, tick.x, tick.u, tick.x_est
+        if tick.output is not None:
+            outputs.append(tick.output)
     t_rel = (truth_ns - truth_ns[0]) * 1e-9
     schedule = [Setpoint(max(_stamp_ns(s.t) - int(truth_ns[0]), 0) * 1e-9, tuple(s.theta))
                 for s in scenario.setpoints]

@@ -146,7 +146,7 @@ def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
                                     sim_time_origin=scenario.time_mode == 'lockstep')
             executor.add_node(player)
             sim_clock = SimClock(player, end=scenario.duration - 0.5 * scenario.control_period)
-            wait_for_graph(recorder, executor, loop, timeout=30.0, stop=stop)
+            wait_for_graph(recorder, executor, loop, stop=stop)
             # The controller must hold the schedule before the first measurement goes out
             # (otherwise it commands zero torque until the transient-local delivery lands).
             if not player.wait_delivered(timeout=10.0):
