@@ -115,3 +115,23 @@ def test_timer_mode_no_command_before_the_first_estimate(executor, ros_context):
     assert spin_until(executor, lambda: len(peer.statuses) >= 20)
     assert peer.commands == []
     assert {s.mode for s in peer.statuses} == {ControllerStatus.MODE_IDLE}
+
+
+def test_out_of_order_estimates_are_not_used_and_the_status_never_goes_back(executor,
+                                                                             ros_context):
+    """Estimates stamped 1, 3, 2, 4 ms: the late one (2 ms) is rejected, answered with the held
+    command, and never used; the status stamps (the estimate each tick used) only increase."""
+    node, peer = _lockstep(executor, ros_context)
+    peer.setpoint(_theta(5))
+    executor.spin_once(timeout_sec=0.1)
+    _tick(executor, peer, 0.001, np.add(_theta(5), 0.05))
+    active = _tick(executor, peer, 0.003, np.add(_theta(5), 0.05))
+    peer.estimate(0.002, np.add(_theta(5), -0.3))          # late, and far off
+    held = _held(executor, peer, node, 1)[0]
+    assert list(held.effort) == list(active.effort), 'the last command, not the late estimate'
+    status = _tick(executor, peer, 0.004, np.add(_theta(5), 0.05))
+    assert status.mode == ControllerStatus.MODE_ACTIVE
+    assert abs(status.tracking_error[0] - 0.05) < 1e-12
+    stamps = [s.header.stamp.nanosec for s in peer.statuses]
+    assert stamps == sorted(stamps) and stamps[-1] == 4_000_000
+    assert _all_commands_safe(peer)
