@@ -292,10 +292,11 @@ def _angle_error_state(theta_d, norm, rates=(0.3, -0.2, 0.1)):
     return _x(np.add(theta_d, norm * direction), rates)
 
 
-@pytest.mark.parametrize('ratio', [0.5, 1.0, 1.5, 4.0])
+@pytest.mark.parametrize('ratio', [0.5, 1.0, 1.0 + 1e-6, 1.02, 1.5, 4.0])
 def test_max_angle_error_scales_the_angle_error_exactly_at_the_limit(ratio):
     """Inside the limit the gain sees e itself; outside, the angle part of e scaled to norm
-    max_angle_error (direction kept), rate errors untouched."""
+    max_angle_error (direction kept), rate errors untouched. The ratios just above 1 pin the
+    threshold itself (a limit applied 5 % late fails at 1.02)."""
     e_max = 0.05
     cfg = ControllerConfig(max_angle_error=e_max, integral_gain=(0.0, 0.0),
                            model=RobotParams(torque_limits=(1e6, 1e6)))
@@ -311,7 +312,7 @@ def test_max_angle_error_scales_the_angle_error_exactly_at_the_limit(ratio):
         assert math.sqrt(np.sum(fed[0::2] ** 2)) == pytest.approx(e_max, rel=1e-12)
     expected = ctrl.u_d - out.K @ fed
     np.testing.assert_allclose(out.u_unclipped, expected, rtol=1e-12, atol=1e-9)
-    if ratio > 1.0:   # and it really is different from the unscaled law
+    if ratio >= 1.5:   # and it really is different from the unscaled law
         assert np.max(np.abs(out.u_unclipped - (ctrl.u_d - out.K @ e))) > 1.0
 
 

@@ -234,6 +234,21 @@ def _are_solution_from_subspace(A, B, rho, flip_slowest):
     return P, np.sort_complex(w[chosen])
 
 
+def test_verification_rejects_a_candidate_whose_closed_loop_of_eq_62_is_unstable():
+    """P > 0 within a (loose) residual tolerance, but A - (1/r) B B^T P has an eigenvalue at
+    +1: rejected as CLOSED_LOOP_UNSTABLE, with and without the stabilizing test. (With a zero
+    residual the Lyapunov identity implies the closed loop is stable, so only an inexact
+    candidate reaches this check.)"""
+    A = np.array([[1.0, 0.0], [0.0, -1.0]])
+    B = np.array([[1.0], [0.0]])
+    P = 1e-9 * np.eye(2)
+    for check_stabilizing in (True, False):
+        chk = verify_hinf_solution(A, B, np.eye(2), 2.0, 10.0, P, residual_tol=2.0,
+                                   check_stabilizing=check_stabilizing)
+        assert chk.status is RiccatiStatus.CLOSED_LOOP_UNSTABLE and not chk.ok
+        assert chk.cl_max_real == pytest.approx(1.0, abs=1e-8)
+
+
 def test_verification_rejects_other_are_solutions_non_and_anti_stabilizing():
     """Every choice of n Hamiltonian eigenvalues closed under conjugation gives an ARE solution;
     only the stable half gives the stabilizing one.  The verification (and the per-tick solver's
