@@ -109,7 +109,10 @@ def stop(process: subprocess.Popen) -> None:
 def restart_fault(observer: Observer, processes: dict, name: str, outage: float) -> dict:
     observer.modes.clear()
     observer.peak = observer.error
-    stop(processes[name])
+    process = processes[name]
+    process.send_signal(signal.SIGTERM)
+    while process.poll() is None:       # spinning: the statuses of the outage are all seen
+        observer.spin_for(0.01)
     observer.spin_for(outage)
     processes[name] = start(name)
     recapture = observer.settle()
