@@ -1,15 +1,17 @@
 #!/usr/bin/env python3
 """A 10-minute simulated lockstep run: no growth of memory or tick time (a figure, not a test).
 
-Usage: ``.venv/bin/python bench/bench_long_run.py [--minutes 10] [--tracemalloc-minutes 1]``
+Usage: ``.venv/bin/python bench/bench_long_run.py [--minutes 10] [--tracemalloc-minutes 0.5]``
 
 The offline loop of the nodes' cores (:class:`brachiation_experiments.offline_loop.OfflineLoop`,
 the lockstep loop of the three nodes without DDS; it keeps nothing per tick) runs the paper's
 setpoint 4 pair alternating every 10 s, with the filter's angle noise, for ``--minutes`` of
 simulated time. Every 10 s of simulated time: the process's resident memory (RSS, /proc) and the
-mean wall time per tick over those 10 s. Growth is read as the slope of a least-squares line
-over the second half of the run (the first minutes include warm-up: caches, LAPACK workspaces),
-and as the ratio of the last minute's tick time to the second minute's. Then a shorter run
+mean CPU time (``time.process_time``: this process only, so other jobs on the machine hardly
+change it) and wall time per tick over those 10 s. Growth is read as the slope of a
+least-squares line over the second half of the run (the first minutes include warm-up: caches,
+LAPACK workspaces), and as the ratio of the last minute's CPU time per tick to the second
+minute's (the wall time follows the machine's load and is reported beside it). Then a shorter run
 under ``tracemalloc`` gives the Python-level allocations that survive (net growth between its
 first and last snapshot, the largest sites). Merged into ``bench/results.json`` under
 ``long_run``.
@@ -45,12 +47,13 @@ def _rss_mb() -> float:
         return int(statm.read().split()[1]) * os.sysconf('SC_PAGE_SIZE') / 2**20
 
 
-def _ticks(loop: OfflineLoop, count: int) -> float:
-    """Run ``count`` ticks; the mean wall time per tick [us]."""
-    started = time.perf_counter()
+def _ticks(loop: OfflineLoop, count: int) -> tuple[float, float]:
+    """Run ``count`` ticks; the mean CPU and wall time per tick [us]."""
+    cpu, wall = time.process_time(), time.perf_counter()
     for _ in range(count):
         loop.tick()
-    return (time.perf_counter() - started) / count * 1e6
+    return ((time.process_time() - cpu) / count * 1e6,
+            (time.perf_counter() - wall) / count * 1e6)
 
 
 def long_run(minutes: float) -> dict:
@@ -58,13 +61,15 @@ def long_run(minutes: float) -> dict:
     loop = OfflineLoop(scenario)
     per_window = int(round(WINDOW / scenario.control_period))
     windows = int(round(scenario.duration / WINDOW))
-    t, rss, tick_us = [], [], []
+    t, rss, tick_us, wall_us = [], [], [], []
     for k in range(windows):
-        tick_us.append(_ticks(loop, per_window))
+        cpu, wall = _ticks(loop, per_window)
+        tick_us.append(cpu)
+        wall_us.append(wall)
         t.append((k + 1) * WINDOW)
         rss.append(_rss_mb())
-        print(f't = {t[-1]:5.0f} s  RSS {rss[-1]:7.2f} MB  tick {tick_us[-1]:6.1f} us',
-              flush=True)
+        print(f't = {t[-1]:5.0f} s  RSS {rss[-1]:7.2f} MB  tick {cpu:6.1f} us CPU, '
+              f'{wall:6.1f} us wall', flush=True)
     half = len(t) // 2
     slope = float(np.polyfit(t[half:], rss[half:], 1)[0]) * 60.0   # MB per simulated minute
     per_minute = int(60.0 / WINDOW)
@@ -75,12 +80,16 @@ def long_run(minutes: float) -> dict:
             'rss_mb_first_window': round(rss[0], 2), 'rss_mb_last': round(rss[-1], 2),
             'rss_mb_max': round(max(rss), 2),
             'rss_slope_second_half_mb_per_min': round(slope, 4),
-            'tick_us_second_minute': round(second, 1), 'tick_us_last_minute': round(last, 1),
-            'tick_time_ratio_last_to_second_minute': round(last / second, 3),
+            'tick_cpu_us_second_minute': round(second, 1),
+            'tick_cpu_us_last_minute': round(last, 1),
+            'tick_cpu_ratio_last_to_second_minute': round(last / second, 3),
+            'tick_cpu_slope_second_half_us_per_min': round(
+                float(np.polyfit(t[half:], tick_us[half:], 1)[0]) * 60.0, 3),
             'finite_and_bounded_state': bool(np.all(np.isfinite(state))
                                               and np.all(np.abs(state) < 100.0)),
             'rss_mb_series': [round(v, 2) for v in rss],
-            'tick_us_series': [round(v, 1) for v in tick_us]}
+            'tick_cpu_us_series': [round(v, 1) for v in tick_us],
+            'tick_wall_us_series': [round(v, 1) for v in wall_us]}
 
 
 def traced_run(minutes: float) -> dict:
@@ -88,7 +97,7 @@ def traced_run(minutes: float) -> dict:
     loop = OfflineLoop(scenario)
     per_window = int(round(WINDOW / scenario.control_period))
     _ticks(loop, per_window)              # warm-up outside the trace
-    tracemalloc.start(10)
+    tracemalloc.start(1)   # one frame: the allocation site (deeper stacks multiply the cost)
     first = tracemalloc.take_snapshot()
     for _ in range(int(round(scenario.duration / WINDOW)) - 1):
         _ticks(loop, per_window)
@@ -105,7 +114,7 @@ def traced_run(minutes: float) -> dict:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--minutes', type=float, default=10.0, help='simulated minutes')
-    parser.add_argument('--tracemalloc-minutes', type=float, default=1.0,
+    parser.add_argument('--tracemalloc-minutes', type=float, default=0.5,
                         help='simulated minutes under tracemalloc (0: skip)')
     args = parser.parse_args()
     started = time.perf_counter()

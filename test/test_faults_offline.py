@@ -64,10 +64,14 @@ def test_estimator_divergence_is_gated_then_restarted_from_the_measurements():
     assert max(outcome.u_peak) < 50.0
 
 
-def test_actuator_2_stuck_at_zero_recovers_within_three_seconds():
-    outcome = run_fault(FAULT_CASES['actuator2_zero_500ms'], after=3.0)
+@pytest.mark.parametrize('name, bound', [('actuator2_zero_500ms', 3.0),
+                                         ('stale_commands_200', 4.0)])
+def test_actuator_2_at_zero_and_a_burst_of_stale_commands_are_felt_and_recovered(name, bound):
+    """Nothing detects either (no torque sensing; a stale command looks like any other): the
+    robot leaves the band and the feedback brings it back within ``bound`` s."""
+    outcome = run_fault(FAULT_CASES[name], after=bound)
     assert outcome.peak_angle_error_rad > 0.1
-    assert outcome.recovery_s is not None and outcome.recovery_s < 3.0
+    assert outcome.recovery_s is not None and outcome.recovery_s < bound
 
 
 def test_riccati_failure_reuses_the_last_good_gain_and_settles_as_without_it():
@@ -76,12 +80,6 @@ def test_riccati_failure_reuses_the_last_good_gain_and_settles_as_without_it():
     assert outcome.reused_gain_ticks == 1000
     assert nominal.recovery_s is not None and outcome.recovery_s is not None
     assert abs(outcome.recovery_s - nominal.recovery_s) < 0.05
-
-
-def test_a_burst_of_stale_commands_is_recovered_within_four_seconds():
-    outcome = run_fault(FAULT_CASES['stale_commands_200'], after=4.0)
-    assert outcome.peak_angle_error_rad > 0.1
-    assert outcome.recovery_s is not None and outcome.recovery_s < 4.0
 
 
 def test_a_measurement_delay_of_20_ms_stays_bounded():
