@@ -11,10 +11,11 @@ The loop first settles on the default setpoint (the paper's setpoint 1). Then, o
 - ``stale_command_burst``: 200 stale commands (zero torque, as an old recording would replay) sent
   at once on ``effort_controller/commands``;
 
-``--only offline``: no ROS; every fault of the catalogue (dropout, delay, stuck sensor, noise spikes,
-estimator divergence, actuator 2 stuck at zero, Riccati failure, stale commands) injected from its
-scenario into the offline loop of the nodes' cores (:mod:`brachiation_experiments.fault_study`:
-deterministic, independent of the load), merged under ``faults_offline``.
+``--only offline``: no ROS; every fault of the catalogue (dropout, delay, stuck sensor, noise
+spikes, estimator divergence, actuator 2 stuck at zero, Riccati failure, stale commands)
+injected from its scenario into the offline loop of the nodes' cores
+(:mod:`brachiation_experiments.fault_study`: deterministic, independent of the load), merged
+under ``faults_offline``; ``--only dds``: the node restarts and the burst only.
 
 For each: the controller modes seen during the fault, the largest angle error [rad] from the
 setpoint (ground truth), and the recapture time [s]: from the end of the fault (restart, or the
@@ -130,7 +131,7 @@ def burst_fault(observer: Observer) -> dict:
 
 
 def offline_faults() -> dict:
-    """Every fault of the catalogue through the offline loop (brachiation_experiments.fault_study)."""
+    """Every fault of the catalogue through the offline loop (``fault_study``)."""
     import dataclasses
 
     from brachiation_experiments.fault_study import FAULT_CASES, TOLERANCE, run_fault

@@ -57,7 +57,7 @@ def test_nodes_without_arguments_track_a_published_setpoint(executor, ros_contex
         def active():
             return any(s.mode == ControllerStatus.MODE_ACTIVE for s in statuses[-10:])
         watch = ProgressWatch(PATIENCE, [p.pid for p in processes], CPU_BUDGET)
-        while not active():
+        while not (active() and truth):     # and the ground truth reaches this watcher
             watch.update((bool(truth), bool(statuses), active()))
             failure = watch.failure()
             assert failure is None, f'the loop did not become active ({failure}; see the node ' \

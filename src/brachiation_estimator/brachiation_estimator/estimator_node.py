@@ -5,15 +5,15 @@ Topics
 sub ``joint_states`` (sensor_msgs/JointState): positions of joint1..joint3 [rad], any order.
     Unknown or missing names are rejected (logged, counted in ``rejected_messages``). Empty
     positions are the sensor's "no value" (sensor_msgs convention; the simulator's dropout fault):
-    a missing measurement, predicted through like NaN positions. Everything
-    else is the policy of :class:`~brachiation_estimator.estimator.StateEstimator`: NaN/Inf
-    positions are a missing measurement (predicted through, ``HEALTH_NO_MEASUREMENT``); a re-sent
-    stamp is ignored (nothing published); an out-of-order or wildly future stamp is not used: the
-    held estimate is published at that stamp (so a lockstep loop goes on; the controller rejects
-    it for its stamp and holds its last command); an angle out of range or an innovation beyond the gate is rejected: the unchanged estimate is published with
-    ``HEALTH_NO_MEASUREMENT`` (``HEALTH_GATED`` for the gate: the estimate is suspect) and the
-    reason in ``message``. Restarts are logged and their reason
-    is in ``message``.
+    a missing measurement, predicted through like NaN positions. Everything else is the policy of
+    :class:`~brachiation_estimator.estimator.StateEstimator`: NaN/Inf positions are a missing
+    measurement (predicted through, ``HEALTH_NO_MEASUREMENT``); a re-sent stamp is ignored
+    (nothing published); an out-of-order or wildly future stamp is not used: the held estimate is
+    published at that stamp (so a lockstep loop goes on; the controller rejects it for its stamp
+    and holds its last command); an angle out of range or an innovation beyond the gate is
+    rejected: the unchanged estimate is published with ``HEALTH_NO_MEASUREMENT``
+    (``HEALTH_GATED`` for the gate: the estimate is suspect) and the reason in ``message``.
+    Restarts are logged and their reason is in ``message``.
 sub ``effort_controller/commands`` (std_msgs/Float64MultiArray): [T1, T2] N·m, held and used
     (clipped to ``torque_limits``, as the actuators do) in the prediction to the next measurement.
 pub ``state_estimate`` (brachiation_msgs/StateEstimate): estimate, covariance, innovation, health.

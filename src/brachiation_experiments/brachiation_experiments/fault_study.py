@@ -1,4 +1,4 @@
-"""The fault catalogue of docs/reliability.md: each fault in a scenario, its behaviour, its recovery.
+"""The fault catalogue of docs/reliability.md: each fault in a scenario, its behaviour, recovery.
 
 Every fault is run through the offline loop of the nodes' cores
 (:func:`~brachiation_experiments.offline_loop.run_offline`: deterministic, independent of the

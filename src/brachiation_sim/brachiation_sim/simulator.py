@@ -232,7 +232,7 @@ class SimConfig:
 
 
 def in_window(window: Sequence[float], t: float) -> bool:
-    """Whether ``t`` lies in ``[start, start + duration)`` of ``window = (start, duration, ...)``."""
+    """Whether ``t`` [s] is in ``[start, start + duration)`` of ``window = (start, duration, ...)``."""
     return window[1] > 0.0 and window[0] <= t < window[0] + window[1]
 
 
