@@ -253,10 +253,14 @@ class ControllerNode(Node):
         """On-estimate ticks: answer an estimate that is not used with the last command held.
 
         ``MODE_HOLD``, so that a lockstep loop never stalls on one bad message (the simulator
-        steps once per command). Nothing before the first accepted estimate or setpoint.
+        steps once per command); with no setpoint yet, the idle zero torque of a normal tick.
+        Nothing before the first accepted estimate (as a normal tick).
         """
-        if self._tick_on_estimate and self._x_hat is not None \
-                and self.controller.setpoint is not None:
+        if not self._tick_on_estimate or self._x_hat is None:
+            return
+        if self.controller.setpoint is None:
+            self._publish_idle('no setpoint yet: zero torque')
+        else:
             self._publish_fallback(FallbackMode.HOLD, why)
 
     def _on_setpoint(self, msg: JointState) -> None:
