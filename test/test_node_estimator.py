@@ -130,20 +130,24 @@ def test_nan_measurement_predicts_and_reports(executor, ros_context, bad):
 
 
 def test_resent_and_old_measurements_are_not_used(executor, ros_context):
-    """A re-sent stamp is ignored; an older one is answered with the held estimate at its stamp
-    (so a lockstep loop does not stall on it) and changes nothing."""
+    """A re-sent stamp gets the same estimate again (it may have been lost on its way to the
+    controller, which ignores one it has); an older one is answered with the held estimate at
+    its stamp (so a lockstep loop does not stall on it); neither changes the filter."""
     estimator, peer = _started(executor, ros_context)
-    _measure(peer, 0.001, SETPOINT_1)        # re-sent (same stamp)
-    _measure(peer, 0.0005, np.add(SETPOINT_1, 0.01))   # older
+    _measure(peer, 0.001, np.add(SETPOINT_1, 0.02))   # re-sent stamp (other values: ignored)
+    _measure(peer, 0.0005, np.add(SETPOINT_1, 0.01))  # older
     _measure(peer, 0.002, SETPOINT_1)
-    assert spin_until(executor, lambda: len(peer.estimates) == 3)
+    assert spin_until(executor, lambda: len(peer.estimates) == 4)
     executor.spin_once(timeout_sec=0.05)
-    assert len(peer.estimates) == 3
-    first, old, last = peer.estimates
+    assert len(peer.estimates) == 4
+    first, again, old, last = peer.estimates
+    assert again.header.stamp == first.header.stamp and again.position == first.position
+    assert again.health == first.health and again.step == first.step
     assert old.header.stamp.nanosec == 500_000 and 'stamp before the last' in old.message
     assert old.health == StateEstimate.HEALTH_NO_MEASUREMENT
     assert list(old.position) == list(first.position), 'the held estimate'
     assert last.header.stamp.nanosec == 2_000_000 and last.health == StateEstimate.HEALTH_OK
+    assert last.step == first.step + 1
 
 
 def test_bad_command_is_rejected(executor, ros_context):

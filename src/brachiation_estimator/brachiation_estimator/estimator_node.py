@@ -7,8 +7,8 @@ sub ``joint_states`` (sensor_msgs/JointState): positions of joint1..joint3 [rad]
     positions are the sensor's "no value" (sensor_msgs convention; the simulator's dropout fault):
     a missing measurement, predicted through like NaN positions. Everything else is the policy of
     :class:`~brachiation_estimator.estimator.StateEstimator`: NaN/Inf positions are a missing
-    measurement (predicted through, ``HEALTH_NO_MEASUREMENT``); a re-sent stamp is ignored
-    (nothing published); an out-of-order or wildly future stamp is not used: the held estimate is
+    measurement (predicted through, ``HEALTH_NO_MEASUREMENT``); a re-sent stamp gets the same
+    estimate again (nothing new; it may have been lost on its way); an out-of-order or wildly future stamp is not used: the held estimate is
     published at that stamp (so a lockstep loop goes on; the controller rejects it for its stamp
     and holds its last command); an angle out of range or an innovation beyond the gate is
     rejected: the unchanged estimate is published with ``HEALTH_NO_MEASUREMENT``
@@ -112,6 +112,7 @@ class EstimatorNode(Node):
         self._joint_pub = self.create_publisher(JointState, topics.ESTIMATED_JOINT_STATES,
                                                 LOOP_PUBLISHER_QOS)
         self._messages = EstimateMessages()
+        self._published = False     # _messages.estimate holds a published estimate
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.get_logger().info(f'H-infinity Kalman filter, theta={self.config.theta}')
 
@@ -146,7 +147,14 @@ class EstimatorNode(Node):
                 return
         step = self.estimator.advance(stamp_to_seconds(msg.header.stamp), y, self._u)
         if step.rejected is RejectReason.DUPLICATE_STAMP:
-            return  # a re-sent measurement: nothing new
+            # A re-sent measurement (the lockstep simulator re-sends when no command came): the
+            # same estimate again, in case it was lost on its way to the controller (a node still
+            # being discovered). The controller ignores an estimate it already has, so this never
+            # makes the plant step twice.
+            last = self._messages.estimate
+            if last.header.stamp == msg.header.stamp and self._published:
+                self._estimate_pub.publish(last)
+            return
         # Any other stamp rejection is answered too (the held estimate, at the rejected stamp,
         # HEALTH_NO_MEASUREMENT): a lockstep loop steps once per command, so a measurement
         # left unanswered would stall it for good (the controller holds its last command).
@@ -160,6 +168,7 @@ class EstimatorNode(Node):
         estimate, joints = self._messages.fill(self.filter, msg.header, health,
                                                step.innovation, text)
         self._estimate_pub.publish(estimate)
+        self._published = True
         if self._joint_pub.get_subscription_count():  # volatile: unheard, it makes no difference
             self._joint_pub.publish(joints)
 
