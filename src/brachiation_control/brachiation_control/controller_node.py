@@ -248,10 +248,14 @@ class ControllerNode(Node):
         self.get_logger().warning(f'rejected {what}: {error}', throttle_duration_sec=1.0)
 
     def _on_estimate(self, msg) -> None:
+        if getattr(msg, 'health', None) == StateEstimate.HEALTH_GATED:
+            self._on_gated_estimate()
+            return
         try:
             positions, velocities = joint_positions_velocities(msg, JOINT_NAMES)
         except MessageError as error:
             self._reject('state estimate', error)
+            self._hold_tick('state estimate rejected')
             return
         x_hat = np.empty(6)
         x_hat[0::2], x_hat[1::2] = positions, velocities
@@ -261,6 +265,7 @@ class ControllerNode(Node):
             if reason is not None:  # None: re-sent, nothing new
                 self._reject('state estimate', f'{reason.value} (stamp {stamp:.9g} s, last '
                              f'accepted {self._guard.last_stamp}, x {x_hat.tolist()})')
+                self._hold_tick(f'state estimate rejected ({reason.value})')
             return
         first = self._x_hat is None
         frame = msg.header.frame_id
@@ -285,6 +290,28 @@ class ControllerNode(Node):
                 self._unplaced_reference = None
         if self._tick_on_estimate:
             self._tick()
+
+    def _on_gated_estimate(self) -> None:
+        """The estimator gated its measurement: its held estimate is suspect and is not used.
+
+        Timer ticks go on with the last accepted estimate, whose age the stale rules watch; the
+        estimator restarts from the measurements after ``gate_reset_count`` of these.
+        """
+        self._hold_tick('state estimate gated by the estimator (innovation gate)')
+
+    def _hold_tick(self, why: str) -> None:
+        """On-estimate ticks: answer an estimate that is not used with the last command held.
+
+        ``MODE_HOLD``, so that a lockstep loop never stalls on one bad message (the simulator
+        steps once per command); with no setpoint yet, the idle zero torque of a normal tick.
+        Nothing before the first accepted estimate (as a normal tick).
+        """
+        if not self._tick_on_estimate or self._x_hat is None:
+            return
+        if self.controller.setpoint is None:
+            self._publish_idle('no setpoint yet: zero torque')
+        else:
+            self._publish_fallback(FallbackMode.HOLD, why)
 
     def _on_setpoint(self, msg: JointState) -> None:
         try:
@@ -418,7 +445,8 @@ class ControllerNode(Node):
             age = time.monotonic() - self._estimate_wall
             fallback = fallback_mode(age, self._timeout, self._hold_timeout)
             if fallback is not FallbackMode.ACTIVE:
-                self._publish_fallback(fallback, age)
+                self._publish_fallback(fallback, f'state estimate stale ({age:.3f} s > '
+                                       f'{self._timeout} s)')
                 return
         output = self.controller.compute(self._x_hat, self._estimate_stamp)
         self.ticks += 1
@@ -454,15 +482,15 @@ class ControllerNode(Node):
             self._cmd_pub.publish(efforts_msg((0.0, 0.0)))
         self._publish_status(ControllerStatus.MODE_IDLE, (0.0, 0.0), message)
 
-    def _publish_fallback(self, fallback: FallbackMode, age: float) -> None:
-        """Command the stale-estimate torque of ``fallback`` (input_guard) and say so."""
+    def _publish_fallback(self, fallback: FallbackMode, why: str) -> None:
+        """Command the torque of ``fallback`` (input_guard) and say ``why``."""
         u = fallback_torque(fallback, self._last_command, self.controller.u_d)
         u, _ = finite_command(u, self._limits, np.zeros(2))
         if fallback is FallbackMode.HOLD:
             mode, what = ControllerStatus.MODE_HOLD, 'last command held'
         else:
             mode, what = ControllerStatus.MODE_FALLBACK, "setpoint's equilibrium torque only"
-        message = f'state estimate stale ({age:.3f} s > {self._timeout} s): {what}'
+        message = f'{why}: {what}'
         self.get_logger().warning(message, throttle_duration_sec=1.0)
         self._cmd_pub.publish(efforts_msg(u))
         self._publish_status(mode, u, message)

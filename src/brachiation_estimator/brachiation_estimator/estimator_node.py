@@ -3,13 +3,17 @@
 Topics
 ------
 sub ``joint_states`` (sensor_msgs/JointState): positions of joint1..joint3 [rad], any order.
-    Unknown or missing names are rejected (logged, counted in ``rejected_messages``). Everything
-    else is the policy of :class:`~brachiation_estimator.estimator.StateEstimator`: NaN/Inf
-    positions are a missing measurement (predicted through, ``HEALTH_NO_MEASUREMENT``); a re-sent,
-    out-of-order or wildly future stamp is ignored (nothing published); an angle out of range or
-    an innovation beyond the gate is rejected: the unchanged estimate is published with
-    ``HEALTH_NO_MEASUREMENT`` and the reason in ``message``. Restarts are logged and their reason
-    is in ``message``.
+    Unknown or missing names are rejected (logged, counted in ``rejected_messages``). Empty
+    positions are the sensor's "no value" (sensor_msgs convention; the simulator's dropout fault):
+    a missing measurement, predicted through like NaN positions. Everything else is the policy of
+    :class:`~brachiation_estimator.estimator.StateEstimator`: NaN/Inf positions are a missing
+    measurement (predicted through, ``HEALTH_NO_MEASUREMENT``); a re-sent stamp gets the same
+    estimate again (nothing new; it may have been lost on its way); an out-of-order or wildly future stamp is not used: the held estimate is
+    published at that stamp (so a lockstep loop goes on; the controller rejects it for its stamp
+    and holds its last command); an angle out of range or an innovation beyond the gate is
+    rejected: the unchanged estimate is published with ``HEALTH_NO_MEASUREMENT``
+    (``HEALTH_GATED`` for the gate: the estimate is suspect) and the reason in ``message``.
+    Restarts are logged and their reason is in ``message``.
 sub ``effort_controller/commands`` (std_msgs/Float64MultiArray): [T1, T2] N·m, held and used
     (clipped to ``torque_limits``, as the actuators do) in the prediction to the next measurement.
     Hybrid plant: ``header.frame_id`` names the gripper the angles are measured from
@@ -37,7 +41,7 @@ from brachiation_common.conversions import (MessageError, efforts_from_msg, join
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import config_from_values, declare_parameters, parameter_specs
 from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS
-from brachiation_estimator.estimator import (HANDOVER_JACOBIAN, STAMP_REASONS, EstimatorConfig, RejectReason,
+from brachiation_estimator.estimator import (HANDOVER_JACOBIAN, EstimatorConfig, RejectReason,
                                              StateEstimator, StepEvent)
 from brachiation_estimator.hinf_filter import FilterHealth, HInfinityKalmanFilter
 from brachiation_model import INPUT_DIM, JOINT_NAMES
@@ -116,6 +120,7 @@ class EstimatorNode(Node):
         self._joint_pub = self.create_publisher(JointState, topics.ESTIMATED_JOINT_STATES,
                                                 LOOP_PUBLISHER_QOS)
         self._messages = EstimateMessages()
+        self._published = False     # _messages.estimate holds a published estimate
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.get_logger().info(f'H-infinity Kalman filter, theta={self.config.theta}')
 
@@ -146,11 +151,13 @@ class EstimatorNode(Node):
                             for v, limit in zip(u.tolist(), self._limit_list)])
 
     def _on_joint_states(self, msg: JointState) -> None:
-        try:
-            y = joint_positions(msg, JOINT_NAMES, allow_nonfinite=True)
-        except MessageError as error:
-            self._reject('joint_states', error)
-            return
+        y = None                     # empty positions: no value, predicted through
+        if len(msg.position):
+            try:
+                y = joint_positions(msg, JOINT_NAMES, allow_nonfinite=True)
+            except MessageError as error:
+                self._reject('joint_states', error)
+                return
         frame = msg.header.frame_id
         if frame != self._frame:
             if self._frame in _GRIPPER_FRAMES and frame in _GRIPPER_FRAMES:
@@ -158,19 +165,29 @@ class EstimatorNode(Node):
                 self.get_logger().info(f'hand-over: estimate carried from {self._frame} to {frame}')
             self._frame = frame
         step = self.estimator.advance(stamp_to_seconds(msg.header.stamp), y, self._u)
-        if step.rejected in STAMP_REASONS:
-            if step.rejected is not RejectReason.DUPLICATE_STAMP:
-                self.get_logger().warning(f'rejected joint_states: {step.rejected.value}',
-                                          throttle_duration_sec=1.0)
-            return  # nothing to publish at a stamp that does not fit the stream
+        if step.rejected is RejectReason.DUPLICATE_STAMP:
+            # A re-sent measurement (the lockstep simulator re-sends when no command came): the
+            # same estimate again, in case it was lost on its way to the controller (a node still
+            # being discovered). The controller ignores an estimate it already has, so this never
+            # makes the plant step twice.
+            last = self._messages.estimate
+            if last.header.stamp == msg.header.stamp and self._published:
+                self._estimate_pub.publish(last)
+            return
+        # Any other stamp rejection is answered too (the held estimate, at the rejected stamp,
+        # HEALTH_NO_MEASUREMENT): a lockstep loop steps once per command, so a measurement
+        # left unanswered would stall it for good (the controller holds its last command).
         text = _EVENT_TEXT.get(step.event) or _HEALTH_TEXT[step.health]
         if step.rejected is not None:
             text = f'measurement rejected ({step.rejected.value}): estimate held'
         if text:
             self.get_logger().warning(text, throttle_duration_sec=1.0)
-        estimate, joints = self._messages.fill(self.filter, msg.header, step.health,
+        health = StateEstimate.HEALTH_GATED if step.rejected is RejectReason.INNOVATION_GATE \
+            else step.health
+        estimate, joints = self._messages.fill(self.filter, msg.header, health,
                                                step.innovation, text)
         self._estimate_pub.publish(estimate)
+        self._published = True
         if self._joint_pub.get_subscription_count():  # volatile: unheard, it makes no difference
             self._joint_pub.publish(joints)
 

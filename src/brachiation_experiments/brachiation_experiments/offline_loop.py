@@ -15,6 +15,20 @@ as a message carries it) is exactly what the three nodes do in a lockstep run:
 4. the simulator clips and holds ``u_k`` and steps the plant to ``t_{k+1}``; it stops after
    ``duration`` (``N = round(duration / Ts)`` steps, ``N + 1`` samples).
 
+A measurement the simulator does not have (a dropout fault) is a missing one: the estimator
+predicts through it, as the node does with the empty positions the simulator node publishes. A
+measurement the estimator gates is answered with the last command held (``MODE_HOLD``), as the
+controller node does with a ``HEALTH_GATED`` estimate. The scenario's offline-only faults
+(:data:`~.scenario.OFFLINE_FAULTS`) are injected here, each into the core it concerns:
+
+- ``estimator_divergence (t, offset)``: after the tick at ``t`` the estimate jumps by ``offset``
+  (as a corrupted filter state would);
+- ``riccati_failure (start, duration)``: every Riccati solve in the window is made at
+  ``rho = 1e-3``, far below the attainable level, so it really fails (the controller then raises
+  rho, and reuses the last good gain);
+- ``stale_commands (start, count, torque)``: ``count`` ticks from ``start`` whose command is
+  overtaken by a stale ``torque`` (it arrives last: the simulator and the estimator hold it).
+
 The result is the :class:`~.analysis.RunData` a bag of the same run gives, so one
 :func:`~.analysis.compute_metrics` serves both (a test proves the two loops equal to 1e-12). It
 runs about as fast as the numerics allow, with no ROS in the loop: this is what the tuning
@@ -23,7 +37,7 @@ studies and the robustness benchmark use.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Optional
+from typing import Callable, NamedTuple, Optional
 
 import numpy as np
 
@@ -34,14 +48,17 @@ from brachiation_control.controller_factory import make_controller
 from brachiation_control.controller_config import ControllerConfig
 from brachiation_control.reference import ReferenceTrajectory
 from brachiation_control.setpoint_queue import SetpointQueue
-from brachiation_estimator.estimator import EstimatorConfig, StateEstimator
+from brachiation_estimator.estimator import EstimatorConfig, RejectReason, StateEstimator
 from brachiation_experiments.analysis import RunData
-from brachiation_experiments.scenario import Scenario
+from brachiation_experiments.scenario import Faults, Scenario, ScenarioError
 from brachiation_experiments.scenario_parameters import node_parameters
 from brachiation_model.paper import Setpoint
 from brachiation_sim.simulator import SimConfig, Simulator
 
-__all__ = ['LoopConfigs', 'OfflineRun', 'loop_configs', 'run_offline']
+__all__ = ['LoopConfigs', 'OfflineLoop', 'OfflineRun', 'Tick', 'loop_configs', 'run_offline']
+
+FAILING_RHO = 1e-3
+"""Attenuation level of the solves of a ``riccati_failure`` fault: far below the attainable one."""
 
 
 @dataclass(frozen=True)
@@ -93,6 +110,108 @@ def _stamp_ns(seconds: float) -> int:
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
+def _inject_riccati_failure(controller: Controller, window: tuple, clock: dict) -> None:
+    """Make every Riccati solve of ``controller`` fail while ``clock['t']`` is in ``window``."""
+    solver = getattr(controller, '_solver', None)
+    if solver is None:
+        raise ScenarioError('faults.riccati_failure: the controller has no Riccati solver')
+    solve = solver.solve
+    start, duration = window
+
+    def solve_or_fail(A, B, *args, rho=None, **kwargs):
+        failing = start <= clock['t'] < start + duration
+        return solve(A, B, *args, rho=FAILING_RHO if failing else rho, **kwargs)
+    solver.solve = solve_or_fail
+
+
+def _stale_torque(faults: Faults, t: float, period: float):
+    """The stale command overtaking the controller's at ``t``, or None."""
+    if faults.stale_commands is None:
+        return None
+    start, count, torque = faults.stale_commands
+    if start - 0.5 * period <= t < start + (count - 0.5) * period:
+        return np.array(torque, dtype=float)
+    return None
+
+
+class Tick(NamedTuple):
+    """One tick of :class:`OfflineLoop`: the sample at ``t_k`` and what the loop did with it."""
+
+    ns: int                            # stamp of t_k [ns]
+    x: np.ndarray                      # true state x_k (a copy)
+    u: np.ndarray                      # torque applied over the last period [N m]
+    x_est: np.ndarray                  # the estimate after the measurement y_k (a copy)
+    output: Optional[ControlOutput]    # the controller's output (None: no compute this tick)
+
+
+class OfflineLoop:
+    """The loop of the module docstring, one :meth:`tick` at a time (no storage of its own).
+
+    :func:`run_offline` runs it for a scenario and keeps every tick; a long-run benchmark can tick
+    it for as long as it likes at constant memory. Parameters as :func:`run_offline`.
+    """
+
+    def __init__(self, scenario: Scenario,
+                 make: Optional[Callable[[ControllerConfig], Controller]] = None,
+                 estimator: Optional[Callable[[EstimatorConfig], object]] = None,
+                 reference: Optional[ReferenceTrajectory] = None) -> None:
+        configs = self.configs = loop_configs(scenario)
+        self._reference = reference       # set at the first tick (see run_offline)
+        self.sim = Simulator(configs.sim)
+        self.estimator = (estimator or StateEstimator)(configs.estimator)
+        self.controller = (make or make_controller)(configs.controller)
+        self.setpoints = SetpointQueue(configs.controller.model, configs.setpoint_policy)
+        self._faults = scenario.faults
+        self._clock = {'t': 0.0}
+        if self._faults.riccati_failure is not None:
+            _inject_riccati_failure(self.controller, self._faults.riccati_failure, self._clock)
+        self._period = configs.sim.step_size
+        for setpoint in scenario.setpoints:
+            ns = _stamp_ns(setpoint.t)
+            self.setpoints.push(ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9,
+                                setpoint.theta)
+        self._limits = np.array(configs.estimator.filter.params.torque_limits)
+        self._held = np.zeros(2)          # the estimator's copy of the last command
+        self._last_command = np.zeros(2)  # the controller's last command
+
+    def tick(self, step_plant: bool = True) -> Tick:
+        """Steps 1-3 of the module docstring at the current ``t_k``, then (``step_plant``) 4."""
+        sim, estimator, controller = self.sim, self.estimator, self.controller
+        faults, period = self._faults, self._period
+        ns = _stamp_ns(sim.time)
+        t = ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9   # as stamp_to_seconds reads it
+        y = sim.measure()
+        x, u = sim.state.copy(), sim.applied_torque.copy()
+        step = estimator.advance(t, y, self._held)
+        x_est = step.x.copy()
+        self._clock['t'] = t
+        due = self.setpoints.pop_due(t)
+        if due is not None:
+            controller.set_setpoint(due)
+        if self._reference is not None:
+            controller.set_reference(self._reference)
+            self._reference = None
+        output = None
+        if controller.setpoint is None:
+            command = np.zeros(2)
+        elif step.rejected is RejectReason.INNOVATION_GATE:
+            command = self._last_command      # a suspect estimate: the last command held
+        else:
+            output = controller.compute(step.x.copy(), t)
+            command = self._last_command = np.asarray(output.u, dtype=float)
+        stale = _stale_torque(faults, t, period)
+        if stale is not None:
+            command = stale
+        divergence = faults.estimator_divergence
+        if divergence is not None and abs(t - divergence[0]) < 0.5 * period:
+            estimator.filter.x = estimator.filter.x + np.array(divergence[1])
+        self._held = np.clip(command, -self._limits, self._limits)
+        if step_plant:
+            sim.set_command(command)
+            sim.step()
+        return Tick(ns, x, u, x_est, output)
+
+
 def run_offline(scenario: Scenario,
                 make: Optional[Callable[[ControllerConfig], Controller]] = None,
                 estimator: Optional[Callable[[EstimatorConfig], object]] = None,
@@ -117,44 +236,19 @@ def run_offline(scenario: Scenario,
         ``reference_trajectory`` before the first estimate: it replaces the setpoint due at
         ``t = 0``; a later setpoint replaces it in turn (the latest wins).
     """
-    configs = loop_configs(scenario)
-    sim = Simulator(configs.sim)
-    estimator = (estimator or StateEstimator)(configs.estimator)
-    controller = (make or make_controller)(configs.controller)
-    setpoints = SetpointQueue(configs.controller.model, configs.setpoint_policy)
-    for setpoint in scenario.setpoints:
-        ns = _stamp_ns(setpoint.t)
-        setpoints.push(ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9, setpoint.theta)
-    limits = np.array(configs.estimator.filter.params.torque_limits)
+    loop = OfflineLoop(scenario, make, estimator, reference)
+    configs = loop.configs
     steps = int(round(scenario.duration / configs.sim.step_size))
     truth_ns = np.empty(steps + 1, dtype=np.int64)
     x = np.empty((steps + 1, 6))
     u = np.empty((steps + 1, 2))
     x_est = np.empty((steps + 1, 6))
     outputs: list[ControlOutput] = []
-    held = np.zeros(2)          # the estimator's copy of the last command
     for k in range(steps + 1):
-        ns = _stamp_ns(sim.time)
-        t = ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9   # as stamp_to_seconds reads it
-        y = sim.measure()
-        truth_ns[k], x[k], u[k] = ns, sim.state, sim.applied_torque
-        step = estimator.advance(t, y, held)
-        x_est[k] = step.x
-        due = setpoints.pop_due(t)
-        if due is not None:
-            controller.set_setpoint(due)
-        if k == 0 and reference is not None:
-            controller.set_reference(reference)
-        if controller.setpoint is None:
-            command = np.zeros(2)
-        else:
-            output = controller.compute(step.x.copy(), t)
-            outputs.append(output)
-            command = np.asarray(output.u, dtype=float)
-        held = np.clip(command, -limits, limits)
-        if k < steps:
-            sim.set_command(command)
-            sim.step()
+        tick = loop.tick(step_plant=k < steps)
+        truth_ns[k], x[k], u[k], x_est[k] = tick.ns, tick.x, tick.u, tick.x_est
+        if tick.output is not None:
+            outputs.append(tick.output)
     t_rel = (truth_ns - truth_ns[0]) * 1e-9
     schedule = [Setpoint(max(_stamp_ns(s.t) - int(truth_ns[0]), 0) * 1e-9, tuple(s.theta))
                 for s in scenario.setpoints]
