@@ -37,3 +37,4 @@ estimator_node:
     gate: 1000.0  # innovation gate on the Mahalanobis distance of the innovation; 0: no gate [-]
     gate_reset_count: 5  # this many gated measurements in a row restart the filter at the measurement [-]
     reanchor_count: 5  # this many consistent measurements in a row whose stamps disagree with the last accepted one re-anchor the filter on them [-]
+    bias_time_constant: 0.0  # time constant of the angle-bias correction of the estimate (low-passed post-update residuals added to the angles); 0: off [s]

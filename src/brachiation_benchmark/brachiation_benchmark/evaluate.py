@@ -13,7 +13,9 @@ lockstep DDS graph) and :func:`judge` scores the run.
 - the Riccati equation solved on every tick (a failure earlier in the run is allowed when it was
   recovered from);
 - no divergence: the true state and the estimate finite over the whole run, every rate below
-  ``DIVERGED_RATE`` = 100 rad/s.
+  ``DIVERGED_RATE`` = 100 rad/s. A run stops at the first tick that breaks this (its outcome is
+  known; integrating a spinning robot to the end cost up to 4x a normal run, with a Riccati
+  failure every tick): its only reason is then ``diverged`` and its quality figures are None.
 
 **Quality figures** (besides success): steady RMSE of the angles over the window
 :math:`\sqrt{\frac{1}{3N}\sum_k \lVert\theta_k - \theta_d\rVert^2}` [rad]; settling time [s] (the
@@ -33,7 +35,7 @@ import numpy as np
 from .spec import Case
 
 __all__ = ['WINDOW', 'ANGLE_TOLERANCE', 'RATE_TOLERANCE', 'DIVERGED_RATE', 'run_case', 'judge',
-           'load_factory']
+           'has_diverged', 'load_factory']
 
 WINDOW = 2.0
 """Final window of the success criterion [s] (the whole run when shorter)."""
@@ -69,10 +71,22 @@ def _finite_or_none(value) -> Optional[float]:
     return float(value) if value is not None and math.isfinite(value) else None
 
 
+def has_diverged(x: np.ndarray, x_hat: np.ndarray) -> bool:
+    """The divergence condition on one tick: a state or estimate not finite, or a true rate
+    above ``DIVERGED_RATE`` (``x``, ``x_hat``: 6-vectors [rad, rad/s])."""
+    return not (np.isfinite(x).all() and np.isfinite(x_hat).all()
+                and np.abs(x[_RATES]).max() <= DIVERGED_RATE)
+
+
 def judge(offline, setpoint) -> dict:
     """Success and quality figures of an ``OfflineRun`` (see :mod:`.evaluate`)."""
     from brachiation_experiments.analysis import compute_metrics
 
+    if offline.stopped:
+        return {'success': False, 'reasons': ['diverged'], 'max_angle_error': None,
+                'max_rate': None, 'steady_rmse': None, 'settling_time': None,
+                'peak_torque': None, 'energy': None, 'chatter': None,
+                'diverged_at': float(offline.run.t[-1])}
     run = offline.run
     limits = np.array(offline.configs.sim.plant.torque_limits)
     in_window = run.t >= run.t[-1] - WINDOW
@@ -127,7 +141,7 @@ def run_case(case: dict) -> dict:
         if spec.filter == 'fd' else None
     start = time.perf_counter()
     with np.errstate(all='ignore'):        # a diverging plant overflows; judged as 'diverged'
-        offline = run_offline(scenario, make=make, estimator=estimator)
+        offline = run_offline(scenario, make=make, estimator=estimator, stop_when=has_diverged)
     result = judge(offline, scenario.setpoints[0].theta)
     result['wall_s'] = time.perf_counter() - start
     return result

@@ -37,6 +37,7 @@ import numpy as np
 
 __all__ = ['DURATION', 'CONTROL_PERIOD', 'SETPOINT_A', 'SETPOINT', 'TASKS', 'CATEGORIES',
            'MODEL_PARAMETERS', 'LEVELS', 'SEEDS_PER_LEVEL', 'PROFILES', 'CONTROLLERS', 'FILTERS',
+           'NOISE_TUNING', 'ISSUE_PAIRS',
            'Case', 'BenchmarkSpec', 'QUICK', 'FULL', 'task_state', 'pulse_profile', 'levels',
            'cases', 'BenchmarkSpecError']
 
@@ -79,13 +80,27 @@ the paper's law exactly (``u = -K e``: no feedforward, no integral, linearised a
 control, no error limit, no angle wrapping); ``lqr``: fixed LQR gain at the setpoint; ``pd``:
 PD + gravity. Their other settings are our defaults."""
 
+NOISE_TUNING = {'Q': [1e-8, 1e-2, 1e-8, 1e-2, 1e-8, 1e-2], 'R': [1e-3, 1e-3, 1e-3],
+                'bias_time_constant': 1.0}
+"""The estimator tuned for angle noise and plant mismatch together (docs/benchmark.md, "Tuning
+for noise"): process-noise intensity 1e-2 rad^2/s^3 on the rates (100x below the default),
+``R`` for sigma ~ 0.03 rad, and the angle-bias correction (tau_b = 1 s) that keeps a wrong
+model from biasing the low-bandwidth filter's angles. Not the suite's default (the paper
+reproduction keeps its tuning)."""
+
 FILTERS = {
     'hinf': {},
     'ekf': {'theta': 0.0},
     'fd': None,
+    'tuned': NOISE_TUNING,
 }
 """Built-in filters: estimator-node overrides; ``fd`` (None) is
-:class:`~brachiation_estimator.finite_difference.FiniteDifferenceEstimator`."""
+:class:`~brachiation_estimator.finite_difference.FiniteDifferenceEstimator`; ``tuned`` is our
+H-infinity filter with :data:`NOISE_TUNING`."""
+
+ISSUE_PAIRS = tuple(f'{c}+{f}' for c in CONTROLLERS for f in ('hinf', 'ekf', 'fd'))
+"""The issue's table: every built-in controller with our filter, the EKF and finite
+differences."""
 
 
 class BenchmarkSpecError(ValueError):
@@ -240,7 +255,7 @@ class BenchmarkSpec:
     profiles; ``pairs`` ``'<controller>+<filter>'`` names.
     """
 
-    pairs: tuple = tuple(f'{c}+{f}' for c in CONTROLLERS for f in FILTERS)
+    pairs: tuple = ISSUE_PAIRS + ('ours+tuned',)
     tasks: tuple = TASKS
     categories: tuple = CATEGORIES
     indices: Optional[tuple] = None
@@ -283,7 +298,7 @@ class BenchmarkSpec:
 
 
 FULL = BenchmarkSpec()
-"""The whole benchmark: 12 pairs x 2 tasks x 827 runs."""
+"""The whole benchmark: 13 pairs (the issue's 12 and ``ours+tuned``) x 2 tasks x 827 runs."""
 QUICK = BenchmarkSpec(pairs=('ours+hinf',), tasks=('rest',), indices=(5, 15),
                       model_parameters=('m1', 'I3', 'l2'), seeds=1, profiles=2)
 """``--quick``: two values per sweep, three model parameters, one seed, two profiles, one pair."""

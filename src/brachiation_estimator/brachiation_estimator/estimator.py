@@ -29,6 +29,18 @@ to a measurement ``y`` stamped ``t`` (``t_last``: stamp of the last accepted mea
    (``|angle| > max_abs_angle`` or ``|rate| > max_abs_rate``), the filter restarts at ``y``
    (``DIVERGED``).
 
+9. **Angle-bias correction** (``bias_time_constant`` :math:`\tau_b > 0`; off by default): a
+   plant the nominal model does not describe (a wrong mass or length, an unknown constant
+   torque) biases the filter's angles at rest by the model's acceleration error over the
+   filter's bandwidth squared, and a low process-noise intensity (wanted against angle noise)
+   makes that bias large (0.02-0.2 rad at ``Q_rate = 1e-3``, ``R = 1e-3`` with l1 x1.5). The
+   mean post-update residual is that bias, so the returned estimate adds to the filter's
+   angles :math:`c`, low-passed residuals:
+   :math:`c \leftarrow c + \frac{\Delta t}{\tau_b + \Delta t}(y - C\hat x^+ - c)` on every
+   update, reset with the filter. The filter's own state is not changed (its covariance stays
+   consistent); the correction only shifts what the controller sees, and its noise is the
+   measurement noise times :math:`\sqrt{\Delta t / 2\tau_b}`.
+
 A rejected measurement changes nothing but the rejection counters
 (:attr:`StateEstimator.rejections`). Every estimate returned is finite.
 
@@ -112,6 +124,10 @@ class EstimatorConfig:
     reanchor_count : int
         This many consistent measurements in a row whose stamps disagree with the last accepted
         one re-anchor the filter on them. Default 5.
+    bias_time_constant : float
+        Time constant :math:`\tau_b` of the angle-bias correction of the returned estimate
+        (rule 9 of the module docstring) [s]; 0 (default): no correction, the estimate is the
+        filter's.
 
     Raises
     ------
@@ -143,6 +159,10 @@ class EstimatorConfig:
     reanchor_count: int = declared(5, description='this many consistent measurements in a row '
                                    'whose stamps disagree with the last accepted one re-anchor '
                                    'the filter on them', low=1, high=10000)
+    bias_time_constant: float = declared(0.0, description='time constant of the angle-bias '
+                                         'correction of the estimate (low-passed post-update '
+                                         'residuals added to the angles); 0: off', unit='s',
+                                         low=0.0, high=1e6)
 
     def __post_init__(self) -> None:
         """Validate every field."""
@@ -154,7 +174,7 @@ class EstimatorConfig:
             raise FilterConfigError('init_from_first_measurement',
                                     f'must be a bool, got {self.init_from_first_measurement!r}')
         for name in ('rate', 'max_gap', 'max_stamp_jump', 'max_abs_angle', 'max_abs_rate',
-                     'gate'):
+                     'gate', 'bias_time_constant'):
             set_(self, name, _number(name, getattr(self, name)))
         for name in ('gate_reset_count', 'reanchor_count'):
             set_(self, name, _count(name, getattr(self, name)))
@@ -282,11 +302,27 @@ class StateEstimator:
         self._last_update_stamp = -math.inf
         self._gated_in_a_row = 0
         self._candidates: list = []         # stamps of stamp-rejected but valid measurements
+        self.angle_bias = np.zeros(len(self._angles))   # rad, rule 9 (stays 0 when off)
 
     # --------------------------------------------------------------------------- helpers
+    def _output(self) -> np.ndarray:
+        """The estimate returned: the filter's, its angles shifted by the bias (rule 9)."""
+        if self.config.bias_time_constant == 0.0:
+            return self.filter.x
+        x = self.filter.x.copy()
+        x[self._angles] += self.angle_bias
+        return x
+
+    def _track_bias(self, y: np.ndarray, dt: float) -> None:
+        """Low-pass the post-update residual ``y - C x^+`` into the angle bias (rule 9)."""
+        tau = self.config.bias_time_constant
+        if tau > 0.0:
+            residual = y - self.filter.x[self._angles]
+            self.angle_bias += dt / (tau + dt) * (residual - self.angle_bias)
+
     def _step(self, t, health, event, **fields) -> EstimateStep:
         self.events[event] += 1
-        return EstimateStep(t, self.filter.x, self.filter.P, health, event, **fields)
+        return EstimateStep(t, self._output(), self.filter.P, health, event, **fields)
 
     def _reject(self, t: float, reason: RejectReason, **fields) -> EstimateStep:
         self.rejections[reason] += 1
@@ -306,6 +342,7 @@ class StateEstimator:
         """(Re)start at ``y`` (angles measured, rates 0; or ``x0``), P0, and update with ``y``."""
         flt = self.filter
         flt.reset()
+        self.angle_bias = np.zeros(len(self._angles))
         if self.config.init_from_first_measurement:
             x0 = np.zeros(N_STATES)
             x0[self._angles] = y
@@ -429,7 +466,8 @@ class StateEstimator:
         if missing:
             return self._step(t, health, event, predictions=predictions)
         self._last_update_stamp = t
+        self._track_bias(y, gap)
         info = flt.last_info
         self.events[event] += 1
-        return EstimateStep(t, flt.x, flt.P, health, event, info.innovation, info.distance,
-                            predictions)
+        return EstimateStep(t, self._output(), flt.P, health, event, info.innovation,
+                            info.distance, predictions)

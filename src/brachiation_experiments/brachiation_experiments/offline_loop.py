@@ -27,7 +27,6 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from brachiation_common.conversions import seconds_to_stamp
 from brachiation_common.parameters import config_from_values
 from brachiation_control.controller_base import Controller, ControlOutput
 from brachiation_control.controller_factory import make_controller
@@ -60,6 +59,8 @@ class OfflineRun:
     run: RunData
     outputs: list[ControlOutput]
     configs: LoopConfigs
+    stopped: bool = False
+    """True when ``stop_when`` ended the run before ``duration`` (``run`` is then shorter)."""
 
 
 def _full_values(specs, overrides: dict) -> dict:
@@ -88,13 +89,15 @@ def loop_configs(scenario: Scenario) -> LoopConfigs:
 
 
 def _stamp_ns(seconds: float) -> int:
-    stamp = seconds_to_stamp(seconds)
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
+    """The whole nanoseconds a stamp of ``seconds`` carries (as ``seconds_to_stamp`` rounds)."""
+    return int(round(seconds * 1e9))
 
 
 def run_offline(scenario: Scenario,
                 make: Optional[Callable[[ControllerConfig], Controller]] = None,
-                estimator: Optional[Callable[[EstimatorConfig], object]] = None) -> OfflineRun:
+                estimator: Optional[Callable[[EstimatorConfig], object]] = None,
+                stop_when: Optional[Callable[[np.ndarray, np.ndarray], bool]] = None
+                ) -> OfflineRun:
     """Run ``scenario`` in this process through the nodes' cores (see the module docstring).
 
     Parameters
@@ -109,6 +112,11 @@ def run_offline(scenario: Scenario,
         (``advance(t, y, u)`` returning an ``EstimateStep``), e.g. a
         :class:`~brachiation_estimator.finite_difference.FiniteDifferenceEstimator`
         (default :class:`StateEstimator`, what the estimator node runs).
+    stop_when : callable, optional
+        ``stop_when(x, x_hat) -> bool`` on the true state and the estimate of every tick: True
+        ends the run after that tick's sample (the benchmark stops a run that has diverged,
+        whose outcome is then known, instead of integrating a spinning robot to the end). The
+        ticks before the stop are exactly those of the full run.
     """
     configs = loop_configs(scenario)
     sim = Simulator(configs.sim)
@@ -126,6 +134,7 @@ def run_offline(scenario: Scenario,
     x_est = np.empty((steps + 1, 6))
     outputs: list[ControlOutput] = []
     held = np.zeros(2)          # the estimator's copy of the last command
+    stopped = False
     for k in range(steps + 1):
         ns = _stamp_ns(sim.time)
         t = ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9   # as stamp_to_seconds reads it
@@ -143,6 +152,10 @@ def run_offline(scenario: Scenario,
             outputs.append(output)
             command = np.asarray(output.u, dtype=float)
         held = np.clip(command, -limits, limits)
+        if k < steps and stop_when is not None and stop_when(x[k], x_est[k]):
+            stopped = True
+            truth_ns, x, u, x_est = truth_ns[:k + 1], x[:k + 1], u[:k + 1], x_est[:k + 1]
+            break
         if k < steps:
             sim.set_command(command)
             sim.step()
@@ -155,4 +168,4 @@ def run_offline(scenario: Scenario,
                   x_est=x_est,
                   solve_time_us=np.array([o.solve_time_us for o in active], dtype=float),
                   riccati_ok=np.array([bool(o.riccati_ok) for o in active], dtype=bool))
-    return OfflineRun(run, outputs, configs)
+    return OfflineRun(run, outputs, configs, stopped)
