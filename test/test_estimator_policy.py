@@ -387,3 +387,42 @@ def test_an_unknown_torque_is_a_model_error_not_an_outlier():
     assert set(events[1:]) == {StepEvent.UPDATED}
     tight = _run_with_a_dead_actuator(EstimatorConfig(gate=10.0))
     assert StepEvent.REJECTED in tight
+
+
+def _held_with_a_torque_error(config, seconds=6.0, error=(5.0, 0.0)):
+    """Estimates of a robot held at rest at setpoint 1 while the estimator is told a torque
+    ``error`` [N m] off the one that holds it (an unmodelled constant torque)."""
+    estimator = StateEstimator(config)
+    told = U_HOLD + np.array(error)
+    steps = [estimator.advance(k * DT, SETPOINT_1, told) for k in range(int(seconds / DT))]
+    return estimator, steps[-1]
+
+
+def test_angle_bias_correction_removes_the_bias_of_an_unmodelled_torque():
+    low_q = dict(Q=(1e-8, 1e-2) * 3, R=(1e-3,) * 3, theta=0.0)
+    from brachiation_estimator import FilterConfig
+    _, biased = _held_with_a_torque_error(EstimatorConfig(filter=FilterConfig(**low_q)))
+    estimator, corrected = _held_with_a_torque_error(EstimatorConfig(
+        filter=FilterConfig(**low_q), bias_time_constant=0.2))
+    bias = np.abs(biased.x[0::2] - SETPOINT_1).max()
+    assert bias > 1e-2, f'the low-Q filter should be biased by 5 N m, got {bias:.3g} rad'
+    np.testing.assert_allclose(corrected.x[0::2], SETPOINT_1, atol=1e-3 * bias)
+    # the filter's own state is the uncorrected one; only the returned estimate moves
+    np.testing.assert_array_equal(estimator.filter.x, biased.x)
+    np.testing.assert_allclose(estimator.angle_bias, SETPOINT_1 - biased.x[0::2], rtol=1e-3)
+
+
+def test_angle_bias_correction_off_returns_the_filters_own_estimate():
+    estimator, step = _held_with_a_torque_error(EstimatorConfig(), seconds=0.05)
+    assert step.x is estimator.filter.x
+    np.testing.assert_array_equal(estimator.angle_bias, 0.0)
+
+
+def test_angle_bias_correction_restarts_with_the_filter():
+    estimator, _ = _held_with_a_torque_error(EstimatorConfig(bias_time_constant=0.2),
+                                             seconds=0.5)
+    assert np.abs(estimator.angle_bias).max() > 0.0
+    step = estimator.advance(10.0, SETPOINT_1, U_HOLD)        # a gap > max_gap: restart
+    assert step.event is StepEvent.RESTARTED
+    np.testing.assert_array_equal(estimator.angle_bias, 0.0)
+    np.testing.assert_array_equal(step.x[0::2], estimator.filter.x[0::2])

@@ -81,12 +81,14 @@ control, no error limit, no angle wrapping); ``lqr``: fixed LQR gain at the setp
 PD + gravity. Their other settings are our defaults."""
 
 NOISE_TUNING = {'Q': [1e-8, 1e-2, 1e-8, 1e-2, 1e-8, 1e-2], 'R': [1e-3, 1e-3, 1e-3],
-                'bias_time_constant': 1.0}
+                'theta': 0.0, 'bias_time_constant': 1.0}
 """The estimator tuned for angle noise and plant mismatch together (docs/benchmark.md, "Tuning
 for noise"): process-noise intensity 1e-2 rad^2/s^3 on the rates (100x below the default),
-``R`` for sigma ~ 0.03 rad, and the angle-bias correction (tau_b = 1 s) that keeps a wrong
-model from biasing the low-bandwidth filter's angles. Not the suite's default (the paper
-reproduction keeps its tuning)."""
+``R`` for sigma ~ 0.03 rad, ``theta = 0`` (with this low ``Q`` the H-infinity term at theta = 10
+makes the estimation error grow ten-fold every 3 ms on the paper's setpoint 1, noise-free) and
+the angle-bias correction (tau_b = 1 s) that keeps a wrong model from biasing the
+low-bandwidth filter's angles. Not the suite's default (the paper reproduction keeps its
+tuning)."""
 
 FILTERS = {
     'hinf': {},

@@ -33,7 +33,8 @@ to a measurement ``y`` stamped ``t`` (``t_last``: stamp of the last accepted mea
    plant the nominal model does not describe (a wrong mass or length, an unknown constant
    torque) biases the filter's angles at rest by the model's acceleration error over the
    filter's bandwidth squared, and a low process-noise intensity (wanted against angle noise)
-   makes that bias large (0.02-0.2 rad at ``Q_rate = 1e-3``, ``R = 1e-3`` with l1 x1.5). The
+   makes that bias large (0.06 rad at ``Q_rate = 1e-2``, 0.2 rad at ``1e-3``, with
+   ``R = 1e-3`` and l1 x1.5 in the benchmark; 5e-6 rad with the correction at ``1e-2``). The
    mean post-update residual is that bias, so the returned estimate adds to the filter's
    angles :math:`c`, low-passed residuals:
    :math:`c \leftarrow c + \frac{\Delta t}{\tau_b + \Delta t}(y - C\hat x^+ - c)` on every
