@@ -144,3 +144,18 @@ def test_a_users_controller_plugs_in_through_the_factory_entry_point(tmp_path):
     ours = dataclasses.replace(case, controller='ours', controller_factory='')
     assert _without_wall_time([run_case(case.as_dict())]) == \
         _without_wall_time([run_case(ours.as_dict())])
+
+
+def test_judge_takes_a_link_a_whole_turn_away_as_at_the_setpoint():
+    from brachiation_benchmark.evaluate import judge
+    from brachiation_experiments.offline_loop import run_offline
+    from brachiation_experiments.scenario import validate_scenario
+
+    case = spec.Case('model', 'm1', 1.0, 0, 'offset', 'ours', 'hinf', duration=0.3)
+    offline = run_offline(validate_scenario(case.scenario()))
+    at_setpoint = judge(offline, spec.SETPOINT)
+    turned = judge(offline, np.array(spec.SETPOINT) + [0.0, -2 * np.pi, 2 * np.pi])
+    assert turned['max_angle_error'] == pytest.approx(at_setpoint['max_angle_error'], abs=1e-12)
+    assert 0.05 < at_setpoint['max_angle_error'] < 0.3       # 0.2 rad off at the start
+    off_by_one = judge(offline, np.array(spec.SETPOINT) + [0.0, 0.0, 1.0])
+    assert off_by_one['max_angle_error'] > 0.7

@@ -6,7 +6,8 @@ lockstep DDS graph) and :func:`judge` scores the run.
 
 **Success** (over the last ``WINDOW`` = 2 s of the run, every condition):
 
-- every angle within ``ANGLE_TOLERANCE`` = 0.01 rad of the setpoint;
+- every angle within ``ANGLE_TOLERANCE`` = 0.01 rad of the setpoint, the error wrapped to
+  [-pi, pi) (a link that settled a whole turn away, after a pulse spun it, holds the setpoint);
 - every rate below ``RATE_TOLERANCE`` = 0.05 rad/s;
 - the controller's commands within the plant's torque limits (no saturation: a torque held at
   the limit is not control);
@@ -95,7 +96,9 @@ def judge(offline, setpoint) -> dict:
     if not finite or np.abs(run.x[:, _RATES]).max() > DIVERGED_RATE:
         reasons.append('diverged')
     with np.errstate(invalid='ignore'):
-        angle_error = np.abs(run.x[in_window][:, _ANGLES] - np.asarray(setpoint))
+        # a link a whole turn away is at the setpoint (the controller wraps its error too)
+        offset = run.x[in_window][:, _ANGLES] - np.asarray(setpoint)
+        angle_error = np.abs((offset + np.pi) % (2.0 * np.pi) - np.pi)
         rate = np.abs(run.x[in_window][:, _RATES])
     max_angle_error = float(np.max(angle_error)) if finite else math.inf
     max_rate = float(np.max(rate)) if finite else math.inf
