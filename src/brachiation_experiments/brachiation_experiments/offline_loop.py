@@ -41,7 +41,6 @@ from typing import Callable, NamedTuple, Optional
 
 import numpy as np
 
-from brachiation_common.conversions import seconds_to_stamp
 from brachiation_common.parameters import config_from_values
 from brachiation_control.controller_base import Controller, ControlOutput
 from brachiation_control.controller_factory import make_controller
@@ -78,6 +77,8 @@ class OfflineRun:
     run: RunData
     outputs: list[ControlOutput]
     configs: LoopConfigs
+    stopped: bool = False
+    """True when ``stop_when`` ended the run before ``duration`` (``run`` is then shorter)."""
 
 
 def _full_values(specs, overrides: dict) -> dict:
@@ -106,8 +107,8 @@ def loop_configs(scenario: Scenario) -> LoopConfigs:
 
 
 def _stamp_ns(seconds: float) -> int:
-    stamp = seconds_to_stamp(seconds)
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
+    """The whole nanoseconds a stamp of ``seconds`` carries (as ``seconds_to_stamp`` rounds)."""
+    return int(round(seconds * 1e9))
 
 
 def _inject_riccati_failure(controller: Controller, window: tuple, clock: dict) -> None:
@@ -173,6 +174,7 @@ class OfflineLoop:
         self._limits = np.array(configs.estimator.filter.params.torque_limits)
         self._held = np.zeros(2)          # the estimator's copy of the last command
         self._last_command = np.zeros(2)  # the controller's last command
+        self._command = np.zeros(2)       # what the last tick commands (step_plant applies it)
 
     def tick(self, step_plant: bool = True) -> Tick:
         """Steps 1-3 of the module docstring at the current ``t_k``, then (``step_plant``) 4."""
@@ -206,16 +208,23 @@ class OfflineLoop:
         if divergence is not None and abs(t - divergence[0]) < 0.5 * period:
             estimator.filter.x = estimator.filter.x + np.array(divergence[1])
         self._held = np.clip(command, -self._limits, self._limits)
+        self._command = command
         if step_plant:
-            sim.set_command(command)
-            sim.step()
+            self.step_plant()
         return Tick(ns, x, u, x_est, output)
+
+    def step_plant(self) -> None:
+        """Step 4 of the module docstring: the last tick's command applied over one period."""
+        self.sim.set_command(self._command)
+        self.sim.step()
 
 
 def run_offline(scenario: Scenario,
                 make: Optional[Callable[[ControllerConfig], Controller]] = None,
                 estimator: Optional[Callable[[EstimatorConfig], object]] = None,
-                reference: Optional[ReferenceTrajectory] = None) -> OfflineRun:
+                reference: Optional[ReferenceTrajectory] = None,
+                stop_when: Optional[Callable[[np.ndarray, np.ndarray], bool]] = None
+                ) -> OfflineRun:
     """Run ``scenario`` in this process through the nodes' cores (see the module docstring).
 
     Parameters
@@ -235,6 +244,11 @@ def run_offline(scenario: Scenario,
         which starts at 0), as the controller node does with one received on
         ``reference_trajectory`` before the first estimate: it replaces the setpoint due at
         ``t = 0``; a later setpoint replaces it in turn (the latest wins).
+    stop_when : callable, optional
+        ``stop_when(x, x_hat) -> bool`` on the true state and the estimate of every tick: True
+        ends the run after that tick's sample (the benchmark stops a run that has diverged,
+        whose outcome is then known, instead of integrating a spinning robot to the end). The
+        ticks before the stop are exactly those of the full run.
     """
     loop = OfflineLoop(scenario, make, estimator, reference)
     configs = loop.configs
@@ -244,11 +258,18 @@ def run_offline(scenario: Scenario,
     u = np.empty((steps + 1, 2))
     x_est = np.empty((steps + 1, 6))
     outputs: list[ControlOutput] = []
+    stopped = False
     for k in range(steps + 1):
-        tick = loop.tick(step_plant=k < steps)
+        tick = loop.tick(step_plant=False)
         truth_ns[k], x[k], u[k], x_est[k] = tick.ns, tick.x, tick.u, tick.x_est
         if tick.output is not None:
             outputs.append(tick.output)
+        if k < steps and stop_when is not None and stop_when(x[k], x_est[k]):
+            stopped = True
+            truth_ns, x, u, x_est = truth_ns[:k + 1], x[:k + 1], u[:k + 1], x_est[:k + 1]
+            break
+        if k < steps:
+            loop.step_plant()
     t_rel = (truth_ns - truth_ns[0]) * 1e-9
     schedule = [Setpoint(max(_stamp_ns(s.t) - int(truth_ns[0]), 0) * 1e-9, tuple(s.theta))
                 for s in scenario.setpoints]
@@ -258,4 +279,4 @@ def run_offline(scenario: Scenario,
                   x_est=x_est,
                   solve_time_us=np.array([o.solve_time_us for o in active], dtype=float),
                   riccati_ok=np.array([bool(o.riccati_ok) for o in active], dtype=bool))
-    return OfflineRun(run, outputs, configs)
+    return OfflineRun(run, outputs, configs, stopped)
