@@ -15,7 +15,7 @@ venv:
 	@scripts/setup_env.sh
 
 # The main demo: the paper's setpoint 4 (step at T/2), 40 s through the three nodes over DDS,
-# recorded and analysed (out/demo/: bag, metrics.json, report.md, plots, animation.gif). About 3 minutes.
+# recorded and analysed (out/demo/: bag, metrics.json, report.md, plots, animation.gif). About 1 minute (plus the venv set-up on a fresh clone).
 run: venv
 	rm -rf out/demo
 	ROS_DOMAIN_ID=$(DEMO_DOMAIN) .venv/bin/brachiation-run setpoint_4 --out out/demo
