@@ -1,4 +1,5 @@
-"""Shared fixtures: isolated DDS traffic, one rclpy Context per test, bounded spinning."""
+"""Shared fixtures: isolated DDS traffic, one rclpy Context per test, bounded spinning, the test's
+own peer node, and the round-off bound for comparing two algorithms."""
 from __future__ import annotations
 
 import fcntl
@@ -8,6 +9,7 @@ import time
 from pathlib import Path
 from typing import Callable
 
+import numpy as np
 import pytest
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
@@ -22,6 +24,63 @@ os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
 _FIRST_DOMAIN, _DOMAIN_COUNT = 10, 200
 _LOCK_DIR = Path(os.environ.get('BRACHIATION_DOMAIN_LOCK_DIR', '/tmp/brachiation-ros-domains'))
+
+EPS = float(np.finfo(float).eps)   # 2.2e-16, double-precision unit round-off (x 2)
+
+
+def roundoff_bound(condition: float, n: int = 6) -> float:
+    r"""Relative difference allowed between two *different* algorithms for the same problem.
+
+    A backward-stable algorithm returns the exact answer of a problem perturbed by
+    :math:`O(n \varepsilon)`, so its relative forward error is at most about
+    :math:`n \varepsilon \kappa` for a problem of condition number :math:`\kappa` (Higham,
+    *Accuracy and Stability of Numerical Algorithms*, 2002, ch. 1.6, 7, 10); two of them differ by
+    at most twice that. The bound is ``10 n eps kappa`` (a factor 5 over the two errors), which
+    holds whatever the BLAS kernel's summation order or use of FMA: on this AMD EPYC the four
+    OpenBLAS kernels (``OPENBLAS_CORETYPE`` = Haswell, Sandybridge, Nehalem, Prescott) stay
+    100-4000x below it in the tests that use it, where the former fixed 1e-12 failed.
+
+    Tests comparing one algorithm with itself (the offline loop with the DDS loop, a node with
+    its core) do not use this: they are equal to 1e-12 or bit for bit.
+
+    Parameters
+    ----------
+    condition : float
+        Condition number of the problem (or of the worse-conditioned of the two algorithms'
+        intermediate systems, e.g. the matrix one of them inverts), >= 1.
+    n : int
+        Problem size (the number of terms in the inner products).
+    """
+    return 10.0 * n * EPS * max(float(condition), 1.0)
+
+
+def hinf_update_condition(P, R, C=None, W=None, theta=0.0) -> float:
+    """Condition number of the update's systems: the filter's ``N = L^T M L`` (``P = L L^T``)
+    and the printed form's ``I - theta W P + C^T R^-1 C P``; the larger one.
+
+    ``N = I + (CL)^T R^-1 (CL) - theta L^T W L`` has eigenvalues up to ``|P| / lambda_min(R)``
+    (1e4..1e6 in these tests), so comparing the congruence form with an explicit-inverse or
+    textbook form at a fixed 1e-12 asks for less than the round-off of either (it failed by
+    3.5e-12 on one OpenBLAS kernel); :func:`roundoff_bound` of this is the honest tolerance.
+    ``C`` defaults to the measured angles (rows 0, 2, 4 of I_6), ``W`` to zero.
+    """
+    C = np.eye(6)[[0, 2, 4]] if C is None else np.asarray(C, dtype=float)
+    W = np.zeros_like(P) if W is None else np.asarray(W, dtype=float)
+    R = np.atleast_2d(np.asarray(R, dtype=float))
+    L = np.linalg.cholesky(P)
+    CL = C @ L
+    N = np.eye(P.shape[0]) + CL.T @ np.linalg.solve(R, CL) - theta * L.T @ W @ L
+    M = np.eye(P.shape[0]) - theta * W @ P + C.T @ np.linalg.solve(R, C) @ P
+    return max(np.linalg.cond(N), np.linalg.cond(M))
+
+
+def pytest_collection_modifyitems(config, items):
+    """Run the tests marked ``slow`` first, the rest in their usual order.
+
+    Under pytest-xdist (``make test``) the long DDS, build and closed-loop tests then start at
+    once and overlap with the many short ones, instead of one of them ending the run alone.
+    """
+    items.sort(key=lambda item: item.get_closest_marker('slow') is None)   # a stable sort
 
 
 class DomainsExhaustedError(RuntimeError):

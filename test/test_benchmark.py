@@ -80,6 +80,7 @@ def serial_quick():
     return cases, run_serial(cases, ResultCache(None), progress=None)
 
 
+@pytest.mark.slow
 def test_dask_equals_serial_and_a_killed_worker_loses_no_result(serial_quick, tmp_path):
     cases, serial = serial_quick
     client = make_client(None, 2)

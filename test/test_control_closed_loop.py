@@ -53,6 +53,7 @@ def test_settling_time_edges():
     assert settling_time(t, err, 0.0, 4.5, 0.01) is None, 'outside the band at the end: never'
 
 
+@pytest.mark.slow
 def test_from_hanging_at_rest_to_setpoint_1_within_10_s():
     result, m = _run(_setpoints(paper.paper_schedule(1)), 12.0, HANGING)
     assert m['settling_time_s'][0] <= 10.0, m
@@ -65,6 +66,7 @@ def test_from_hanging_at_rest_to_setpoint_1_within_10_s():
     assert m['chatter_fraction'] < 0.01
 
 
+@pytest.mark.slow
 def test_feedforward_removes_the_steady_state_offset():
     """The paper's law (no integral action): without u_d gravity leaves an offset ~ G/K."""
     theta = paper.SETPOINT_1
@@ -80,6 +82,7 @@ def test_feedforward_removes_the_steady_state_offset():
     assert offsets[False] > 1e-3            # gravity not compensated -> offset ~ G/K
 
 
+@pytest.mark.slow
 def test_paper_schedule_8_step_settles_within_5_s():
     schedule = paper.paper_schedule(8, duration=16.0)        # a = 3 -> 5 at t = 8 s
     theta = schedule[0].theta
@@ -102,6 +105,7 @@ def test_robust_500hz_heavier_plant_settles_within_8_s():
     assert m['chatter_fraction'] < 0.01 and m['riccati']['failures'] == 0
 
 
+@pytest.mark.slow
 def test_integral_action_removes_the_offset_of_a_heavier_plant():
     """+30 % mass in the plant only: without integral action the nominal u_d leaves an offset
     ΔG/K of a few mrad; the integral action (the default) drives it below 1e-4 rad."""

@@ -12,6 +12,7 @@ from brachiation_control.hinf_are import (
 from brachiation_control.lyapunov import LyapunovError, solve_lyapunov_sym
 from brachiation_control.riccati_solver import HInfRiccatiSolver, solve_hinf_are
 from brachiation_model import RobotParams, equilibrium_torque, linearize
+from conftest import roundoff_bound
 
 PARAMS = RobotParams()
 Q = np.diag([3.0e4, 1.0, 1.0e4, 0.3, 100.0, 1.0])
@@ -95,7 +96,12 @@ def test_lyapunov_kronecker_matches_scipy():
     C = rng.standard_normal((6, 6))
     C = C @ C.T
     X = solve_lyapunov_sym(F, C)
-    assert np.allclose(X, sla.solve_continuous_lyapunov(F.T, -C), rtol=1e-11, atol=1e-12)
+    # two algorithms (21-unknown Kronecker LU vs Bartels-Stewart): equal up to the round-off of
+    # the Lyapunov operator I (x) F^T + F^T (x) I (condition 16; 2e-15 seen, bound 7e-13)
+    operator = np.kron(np.eye(6), F.T) + np.kron(F.T, np.eye(6))
+    X_ref = sla.solve_continuous_lyapunov(F.T, -C)
+    assert (np.linalg.norm(X - X_ref) / np.linalg.norm(X_ref)
+            < roundoff_bound(np.linalg.cond(operator), n=21))
     assert np.allclose(F.T @ X + X @ F + C, 0, atol=1e-10)
     with pytest.raises(LyapunovError):
         solve_lyapunov_sym(np.diag([1.0, -1.0, 2.0, 3.0, 4.0, 5.0]), np.eye(6))   # l1 + l2 = 0

@@ -6,6 +6,7 @@ Printed numbers (run with ``-s``) are the ones quoted in docs/estimator.md.
 import math
 
 import numpy as np
+import pytest
 
 from brachiation_model import ANGLE_INDICES, RATE_INDICES, RobotParams, equilibrium_torque
 from brachiation_estimator import FilterConfig, FilterHealth
@@ -89,6 +90,7 @@ def test_rate_rmse_with_angle_noise():
     assert np.all(run.health[sel] == FilterHealth.OK)
 
 
+@pytest.mark.slow
 def test_larger_theta_is_more_robust_to_inertia_mismatch():
     """Plant +30 % inertia, filter nominal; closed-loop-like PD run, noise-free angles.
 
@@ -112,6 +114,7 @@ def test_larger_theta_is_more_robust_to_inertia_mismatch():
     assert np.all(runs[theta_big, 'heavy'].health[100:] == FilterHealth.OK)
 
 
+@pytest.mark.slow
 def test_theta_versus_q_inflation_tradeoff():
     """Not an assertion of benefit: noise cost and mismatch error of theta vs a larger Q.
 

@@ -8,6 +8,7 @@ from brachiation_estimator import (EstimatorConfig, FilterConfigError, FilterHea
                                    HInfinityKalmanFilter, RejectReason, StateEstimator,
                                    StepEvent)
 from brachiation_model import RobotParams, equilibrium_torque, rk4_step
+from conftest import hinf_update_condition, roundoff_bound
 
 SETPOINT_1 = np.array([math.pi / 5, 2 * math.pi / 5, math.pi / 2 - math.pi / 5])
 U_HOLD = equilibrium_torque(SETPOINT_1, RobotParams())
@@ -23,6 +24,17 @@ def _trajectory(n, dt=DT, kick=0.2):
         x = rk4_step(x, U_HOLD, dt, RobotParams(), substeps=4)
         xs.append(x)
     return np.array(xs)
+
+
+def _rel(a, b):
+    """Relative Frobenius difference."""
+    return np.linalg.norm(np.subtract(a, b)) / np.linalg.norm(b)
+
+
+def _update_tolerance(filt):
+    """Round-off bound for two factorizations of the same recursion at ``filt``'s prior P."""
+    cfg = filt.config
+    return roundoff_bound(hinf_update_condition(filt.P, cfg.R, W=cfg.W, theta=cfg.theta))
 
 
 def test_first_measurement_starts_at_the_measured_angles_and_updates():
@@ -80,11 +92,11 @@ def test_gap_of_k_periods_is_k_single_predictions(k):
     assert step.event is StepEvent.UPDATED and step.predictions == k
     for _ in range(k):
         reference.predict(u, (t_next - 2 * DT) / k)
+    tol = _update_tolerance(reference)
     reference.update(xs[2 + k, 0::2])
     # equal up to rounding: the estimator predicts from its cached factor of P, the reference
-    # (reset from P) from a Cholesky factor of it
-    np.testing.assert_allclose(step.x, reference.x, rtol=1e-13, atol=1e-15)
-    np.testing.assert_allclose(step.P, reference.P, rtol=1e-10, atol=1e-18)
+    # (reset from P) from a Cholesky factor of it: two factorizations, so the round-off bound
+    assert _rel(step.x, reference.x) < tol and _rel(step.P, reference.P) < tol
     assert step.health == FilterHealth.OK
 
 
@@ -97,9 +109,9 @@ def test_split_gap_equals_k_single_period_steps():
     step = a.advance(3 * DT, xs[3, 0::2], U_HOLD)
     for _ in range(3):
         b.predict(U_HOLD, DT)
+    tol = _update_tolerance(b)
     b.update(xs[3, 0::2])
-    np.testing.assert_allclose(step.x, b.x, rtol=1e-12, atol=1e-15)
-    np.testing.assert_allclose(step.P, b.P, rtol=1e-10, atol=1e-18)
+    assert _rel(step.x, b.x) < tol and _rel(step.P, b.P) < tol   # two factorizations of P
 
 
 def test_duplicate_and_older_stamps_are_ignored_and_counted():

@@ -41,6 +41,7 @@ class Peer:
         self.measurements = self.node.create_publisher(JointState, 'joint_states', LOOP_QOS)
 
 
+@pytest.mark.slow
 def test_estimate_fed_by_the_simulator_converges(executor, ros_context):
     """Lockstep loop sim -> estimator -> peer (constant holding torque) -> sim, 1.5 s."""
     initial = [SETPOINT_1[0] + 0.1, 0.0, SETPOINT_1[1] + 0.1, 0.0, SETPOINT_1[2] + 0.1, 0.0]

@@ -2,6 +2,7 @@
 its stamp, and a simulator reset (stamps back to 0) is re-anchored on by the estimator and the
 controller, which then control the robot again."""
 import numpy as np
+import pytest
 import rclpy
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
@@ -35,6 +36,7 @@ def _sim_time(msg: JointState) -> float:
     return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
 
+@pytest.mark.slow
 def test_a_simulator_reset_does_not_stall_the_lockstep_loop_and_is_reanchored(executor,
                                                                               ros_context):
     sim, controller, peer, truth, statuses = _lockstep_loop(executor, ros_context)
