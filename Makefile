@@ -30,10 +30,14 @@ smoke: venv
 # The suite over both cores (pytest-xdist): two worker processes, each test on a DDS domain of its
 # own (conftest.py locks them). The tests marked slow are collected first and handed out one at a
 # time to whichever worker is free (--maxschedchunk 1), so the long DDS/build tests overlap each
-# other and the short ones fill in at the end. TEST_WORKERS=0: serially, in one process.
+# other and the short ones fill in at the end. The few tests marked realtime (they need wall-clock
+# progress) run after that, alone. TEST_WORKERS=0: all of it serially, in one process.
 TEST_WORKERS ?= 2
 test: venv
-	$(PY) -m pytest test -n $(TEST_WORKERS) --dist load --maxschedchunk 1
+	@rc=0; \
+	$(PY) -m pytest test -n $(TEST_WORKERS) --dist load --maxschedchunk 1 -m 'not realtime' || rc=$$?; \
+	$(PY) -m pytest test -m realtime || rc=$$?; \
+	exit $$rc
 
 bench: venv
 	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done

@@ -158,3 +158,67 @@ def spin_until(executor, predicate: Callable[[], bool], timeout: float = 10.0,
             return False
         executor.spin_once(timeout_sec=step)
     return True
+
+
+class Peer:
+    """The test's own node: it publishes to the nodes under test and records what they publish.
+
+    Topic names come from :mod:`brachiation_common.topics`. Publishers default to the loop's
+    publisher QoS and recordings to the loop's subscription QoS (reliable, volatile); pass
+    ``SETPOINT_QOS`` / ``LATCHED_QOS`` for the transient-local topics.
+
+    Attributes
+    ----------
+    node : rclpy.node.Node
+        Added to ``executor``; destroyed with the other nodes by the ``executor`` fixture.
+    received : dict
+        ``{topic: [messages in arrival order]}`` of every :meth:`record`.
+    """
+
+    def __init__(self, executor, context, name: str = 'test_peer'):
+        import rclpy
+
+        self.node = rclpy.create_node(name, context=context)
+        executor.add_node(self.node)
+        self.executor = executor
+        self.received: dict[str, list] = {}
+
+    def publisher(self, msg_type, topic: str, qos=None):
+        """A publisher of ``msg_type`` on ``topic`` (default QoS: ``LOOP_PUBLISHER_QOS``)."""
+        from brachiation_common.qos import LOOP_PUBLISHER_QOS
+
+        return self.node.create_publisher(msg_type, topic,
+                                          LOOP_PUBLISHER_QOS if qos is None else qos)
+
+    def record(self, msg_type, topic: str, qos=None) -> list:
+        """Subscribe to ``topic``; return the list its messages are appended to (also
+        ``received[topic]``). Default QoS: ``LOOP_QOS``."""
+        from brachiation_common.qos import LOOP_QOS
+
+        messages = self.received.setdefault(topic, [])
+        self.node.create_subscription(msg_type, topic, messages.append,
+                                      LOOP_QOS if qos is None else qos)
+        return messages
+
+    def spin_until(self, predicate: Callable[[], bool], timeout: float = 10.0) -> bool:
+        """:func:`spin_until` on the peer's executor."""
+        return spin_until(self.executor, predicate, timeout)
+
+    def wait_for_subscribers(self, *publishers, timeout: float = 10.0) -> bool:
+        """Spin until each of ``publishers`` is matched by at least one subscription."""
+        return self.spin_until(lambda: all(p.get_subscription_count() > 0 for p in publishers),
+                               timeout)
+
+    def send(self, publisher, msg, processed: list) -> None:
+        """Publish ``msg`` and spin until ``processed`` (a callback count of the node under
+        test) has grown, i.e. the node has handled it."""
+        count = len(processed)
+        publisher.publish(msg)
+        assert self.spin_until(lambda: len(processed) > count), \
+            f'the node did not process {msg!r}'
+
+
+@pytest.fixture
+def peer(executor, ros_context) -> Peer:
+    """A :class:`Peer` on the test's context and executor, created before the test body."""
+    return Peer(executor, ros_context)

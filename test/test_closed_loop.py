@@ -67,6 +67,7 @@ def test_closed_loop_in_one_executor(tmp_path, domain_id, capfd):
 
 @pytest.mark.slow
 @pytest.mark.timeout(0)
+@pytest.mark.realtime
 def test_closed_loop_as_processes(tmp_path, domain_id):
     scenario = validate_scenario(SHORT)
     result = run_scenario(scenario, tmp_path / 'run', processes=True, progress=False,
@@ -79,6 +80,7 @@ def test_closed_loop_as_processes(tmp_path, domain_id):
 
 @pytest.mark.slow
 @pytest.mark.parametrize('processes', [False, True])
+@pytest.mark.realtime
 def test_ctrl_c_during_a_run_stops_the_nodes_and_closes_the_bag(tmp_path, domain_id, processes):
     import os
     import signal

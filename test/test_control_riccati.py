@@ -297,3 +297,47 @@ def test_verification_rejects_other_are_solutions_non_and_anti_stabilizing():
         np.testing.assert_allclose(res.P, P_stab, rtol=1e-9, atol=1e-9 * np.abs(P_stab).max())
     res = solver.solve(A, B, P0=P_stab, store=False)
     assert res.ok and res.method is SolveMethod.NEWTON_KLEINMAN and not res.fallback
+
+
+def _riccati_condition(A, S, Q, P):
+    """First-order condition number of ``A^T P + P A + Q - P S P = 0`` at its solution ``P``:
+    the residual's scale over ``sep = sigma_min`` of the closed-loop Lyapunov operator
+    ``X -> F^T X + X F`` (``F = A - S P``) times ``|P|`` (the Frechet derivative's inverse)."""
+    F = A - S @ P
+    operator = np.kron(np.eye(6), F.T) + np.kron(F.T, np.eye(6))
+    sep = np.linalg.svd(operator, compute_uv=False).min()
+    scale = 2 * np.linalg.norm(A.T @ P) + np.linalg.norm(Q) + np.linalg.norm(P @ S @ P)
+    return scale / (sep * np.linalg.norm(P))
+
+
+def test_the_controllers_warm_started_ticks_are_scipys_riccati_solution():
+    """The per-tick fast path (Newton-Kleinman warm-started from the previous tick), checked
+    against an independent solver: scipy's solve_continuous_are on the augmented form
+    B_a = [B, L], R_a = diag(r/2, r/2, -rho^2 I) of eq. 54 (B_a R_a^-1 B_a^T = 2/r B B^T -
+    L L^T / rho^2), at the controller's own linearization (x_hat, u* = setpoint torque), and
+    K = B^T P / r. The tolerance is the round-off bound of the Riccati problem's condition."""
+    from brachiation_control.controller_config import ControllerConfig
+    from brachiation_control.controller_factory import make_controller
+
+    cfg = ControllerConfig()
+    theta_d = np.array([math.pi / 5, 2 * math.pi / 5, math.pi / 2 - math.pi / 5])
+    u_star = equilibrium_torque(theta_d, cfg.model)
+    ctrl = make_controller(cfg)
+    ctrl.set_setpoint(theta_d)
+    methods = []
+    for k in range(20):                      # an estimate drifting away from the setpoint
+        x = np.zeros(6)
+        x[0::2] = theta_d + 0.004 * k * np.array([1.0, -0.7, 0.4])
+        x[1::2] = 0.02 * k * np.array([0.5, 1.0, -1.0])
+        out = ctrl.compute(x)
+        assert out.riccati_ok and out.rho == cfg.rho, out.message
+        methods.append(out.method)
+        A, B = linearize(x, u_star, cfg.model)
+        B_aug = np.hstack([B, np.eye(6)])
+        R_aug = np.diag([cfg.r / 2] * 2 + [-cfg.rho ** 2] * 6)
+        P = sla.solve_continuous_are(A, B_aug, cfg.Q, R_aug)
+        K = B.T @ P / cfg.r
+        S = hinf_quadratic_term(B, cfg.r, cfg.rho)
+        tol = roundoff_bound(_riccati_condition(A, S, cfg.Q, P))    # ~1e-10 (condition ~1e4)
+        assert np.linalg.norm(out.K - K) / np.linalg.norm(K) < tol, k
+    assert methods[1:] == [SolveMethod.NEWTON_KLEINMAN] * 19, 'the fast path was not used'

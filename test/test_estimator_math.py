@@ -342,3 +342,53 @@ def test_tuning_assignment_refreshes_the_cached_matrices():
         flt.update(y)
     np.testing.assert_array_equal(a.x, b.x)
     np.testing.assert_array_equal(a.P, b.P)
+
+
+def printed_predict(x, P, u, dt, params, Q):
+    """Eq. 75 with the module's two documented choices, written out here from the equations:
+    x^- = RK4(x, u, dt), P^- = Phi P Phi^T + Q_d, Phi = I + A dt + (A dt)^2 / 2,
+    Q_d = dt (I + A dt / 2) Q (I + A dt / 2)^T, A = df/dx at (x, u)."""
+    A, _ = linearize(x, u, params)
+    half = np.eye(6) + 0.5 * A * dt
+    Phi = np.eye(6) + A * dt + 0.5 * (A * dt) @ (A * dt)
+    return rk4_step(x, u, dt, params), Phi @ P @ Phi.T + dt * half @ Q @ half.T
+
+
+@pytest.mark.parametrize('theta', [FilterConfig().theta, 60.0])
+def test_the_filter_class_is_the_printed_recursion_step_by_step(theta):
+    """An independent check of the class's fast path (cached H, stacked existence check, Gram-
+    form prediction; otherwise it is compared only with hinf_update / hinf_predict, its own
+    reference copy): at every step of a run, its update equals eq. 74 with explicit inverses at
+    the theta the existence condition P^-1 - theta/(1 - margin) W + C^T R^-1 C > 0, evaluated
+    here by its eigenvalues, allows (theta = 60 starts above the limit: fallbacks, then OK), and
+    its prediction equals eq. 75 written out (:func:`printed_predict`)."""
+    params = RobotParams()
+    cfg = FilterConfig(theta=theta)
+    filt = HInfinityKalmanFilter(cfg)
+    u = equilibrium_torque(SETPOINT_1, params) + [2.0, -1.0]
+    x_plant = setpoint_state(0.1, (0.5, -0.5, 0.3))
+    filt.reset(setpoint_state(0.1))
+    rng = np.random.default_rng(11)
+    healths = []
+    for k in range(150):
+        y = x_plant[[0, 2, 4]] + 1e-3 * rng.standard_normal(3)
+        x_prior, P_prior = filt.x.copy(), filt.P.copy()
+        healths.append(filt.update(y))
+        check = (np.linalg.inv(P_prior) - theta / (1 - cfg.existence_margin) * cfg.W
+                 + C.T @ np.linalg.inv(cfg.R) @ C)
+        eigs = np.linalg.eigvalsh(check)
+        if abs(eigs[0]) > 1e-9 * np.abs(eigs).max():    # not on the boundary itself
+            expected = FilterHealth.OK if eigs[0] > 0 else FilterHealth.THETA_FALLBACK
+            assert healths[-1] == expected, (k, eigs[0])
+        theta_used = theta if healths[-1] == FilterHealth.OK else 0.0
+        x_p, P_p, _ = paper_update(x_prior, P_prior, y, cfg.R, cfg.W, theta_used)
+        tol = roundoff_bound(update_condition(P_prior, cfg.R, W=cfg.W, theta=theta_used))
+        assert rel(filt.x, x_p) < tol and rel(filt.P, P_p) < tol, k
+        x_post, P_post = filt.x.copy(), filt.P.copy()
+        filt.predict(u, DT)
+        x_m, P_m = printed_predict(x_post, P_post, u, DT, params, cfg.Q)
+        assert rel(filt.x, x_m) < tol and rel(filt.P, P_m) < tol, k
+        x_plant = rk4_step(x_plant, u, DT, params)
+    assert FilterHealth.OK in healths
+    if theta == 60.0:
+        assert healths[0] == FilterHealth.THETA_FALLBACK, 'theta = 60 starts above the limit'

@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 
+from brachiation_common import topics
 from brachiation_experiments import analyze
 from brachiation_experiments.analysis import (RunData, Setpoint, chatter_fraction,
                                               compute_metrics, setpoint_states)
@@ -321,8 +322,8 @@ def test_missing_optional_topics_give_none_fields(tmp_path):
 @pytest.mark.parametrize('missing', REQUIRED_TOPICS)
 def test_missing_required_topic_exits_2_naming_it(tmp_path, missing, capsys):
     bag = tmp_path / 'run'
-    write_run_bag(bag, 'sqlite3', with_setpoint=missing != 'setpoint',
-                  with_truth=missing != 'ground_truth/joint_states')
+    write_run_bag(bag, 'sqlite3', with_setpoint=missing != topics.SETPOINT,
+                  with_truth=missing != topics.GROUND_TRUTH)
     with pytest.raises(BagError, match=f'/{missing}'):
         run_data_from_bag(bag)
     assert analyze.main([str(bag), '--json']) == 2
@@ -341,10 +342,10 @@ def test_unreadable_bag_exits_2(tmp_path, capsys):
 
 def test_topics_constant_and_read_messages_filtering(tmp_path):
     assert set(REQUIRED_TOPICS) <= set(TOPICS)
-    assert {'joint_states', 'state_estimate', 'estimated_joint_states', 'controller_status',
-            'effort_controller/commands', 'robot_markers'} <= set(TOPICS)
+    assert {topics.JOINT_STATES, topics.STATE_ESTIMATE, topics.ESTIMATED_JOINT_STATES,
+            topics.CONTROLLER_STATUS, topics.EFFORT_COMMANDS, topics.ROBOT_MARKERS} <= set(TOPICS)
     bag = tmp_path / 'run'
     write_run_bag(bag, 'mcap', with_optional=False)
     assert list(read_messages(bag, ['no_such_topic'])) == []
-    setpoints = list(read_messages(bag, ['setpoint']))  # relative name: from the root
-    assert [topic for topic, _, _ in setpoints] == ['/setpoint'] * 4
+    setpoints = list(read_messages(bag, [topics.SETPOINT]))  # relative name: from the root
+    assert [topic for topic, _, _ in setpoints] == ['/' + topics.SETPOINT] * 4

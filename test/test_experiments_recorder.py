@@ -13,13 +13,14 @@ from brachiation_msgs.msg import ControllerStatus
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Int64
 
+from brachiation_common import topics
 from brachiation_common.qos import LOOP_QOS
 from brachiation_experiments.bagio import read_messages
 from brachiation_experiments.recorder import BagRecorder
 from conftest import spin_until
 
-TOPIC_TYPES = {'joint_states': 'sensor_msgs/msg/JointState',
-               'controller_status': 'brachiation_msgs/msg/ControllerStatus'}
+TOPIC_TYPES = {topics.JOINT_STATES: 'sensor_msgs/msg/JointState',
+               topics.CONTROLLER_STATUS: 'brachiation_msgs/msg/ControllerStatus'}
 N_JOINT_STATES, N_STATUS = 40, 15
 
 
@@ -78,9 +79,10 @@ def test_recorder_writes_every_message_with_its_fields(tmp_path, ros_context, ex
     bag = tmp_path / 'bag'
     peer = rclpy.create_node('recorder_test_peer', context=ros_context)
     executor.add_node(peer)
-    publishers = {'joint_states': peer.create_publisher(JointState, 'joint_states', LOOP_QOS),
-                  'controller_status': peer.create_publisher(ControllerStatus,
-                                                             'controller_status', LOOP_QOS)}
+    publishers = {topics.JOINT_STATES: peer.create_publisher(JointState, topics.JOINT_STATES,
+                                                             LOOP_QOS),
+                  topics.CONTROLLER_STATUS: peer.create_publisher(
+                      ControllerStatus, topics.CONTROLLER_STATUS, LOOP_QOS)}
     recorder = BagRecorder(bag, list(TOPIC_TYPES) if discover else dict(TOPIC_TYPES), storage,
                            context=ros_context)
     executor.add_node(recorder)
@@ -91,8 +93,8 @@ def test_recorder_writes_every_message_with_its_fields(tmp_path, ros_context, ex
             p.get_subscription_count() > 0 for p in publishers.values()) and len(
             list(recorder.subscriptions)) == 2 and all(
             s.get_publisher_count() > 0 for s in recorder.subscriptions)), 'no match'
-        sent = {'joint_states': [joint_state(k) for k in range(N_JOINT_STATES)],
-                'controller_status': [controller_status(m) for m in range(N_STATUS)]}
+        sent = {topics.JOINT_STATES: [joint_state(k) for k in range(N_JOINT_STATES)],
+                topics.CONTROLLER_STATUS: [controller_status(m) for m in range(N_STATUS)]}
         for topic, messages in sent.items():
             name = '/' + topic
             for k, msg in enumerate(messages):
@@ -201,12 +203,12 @@ def test_recorder_adapts_qos_to_latched_and_best_effort_publishers(tmp_path, ros
 
     peer = rclpy.create_node('recorder_test_peer', context=ros_context)
     executor.add_node(peer)
-    latched = peer.create_publisher(JointState, 'setpoint', SETPOINT_QOS)
+    latched = peer.create_publisher(JointState, topics.SETPOINT, SETPOINT_QOS)
     schedule = [joint_state(k) for k in range(3)]
     for msg in schedule:  # published before any subscriber exists
         latched.publish(msg)
     best_effort = peer.create_publisher(Int64, 'sensor', qos_profile_sensor_data)
-    recorder = BagRecorder(tmp_path / 'bag', ['setpoint', 'sensor'], context=ros_context)
+    recorder = BagRecorder(tmp_path / 'bag', [topics.SETPOINT, 'sensor'], context=ros_context)
     executor.add_node(recorder)
     try:
         assert spin_until(executor, lambda: not recorder.discover()), 'topics not discovered'
@@ -218,7 +220,7 @@ def test_recorder_adapts_qos_to_latched_and_best_effort_publishers(tmp_path, ros
             assert spin_until(executor, lambda: recorder.counts['/sensor'] > number, 5.0)
     finally:
         recorder.close()
-    read = list(read_messages(tmp_path / 'bag', ['setpoint']))
+    read = list(read_messages(tmp_path / 'bag', [topics.SETPOINT]))
     for k, (expected, (_, _, actual)) in enumerate(zip(schedule, read)):
         assert_same(expected, actual, f'setpoint[{k}]')
     assert len(read) == len(schedule)
@@ -257,11 +259,11 @@ def test_listener_sees_the_recorded_bytes_and_the_runner_reads_their_stamp(tmp_p
     recorder = BagRecorder(tmp_path / 'bag', {'/joint_states': 'sensor_msgs/msg/JointState'},
                            context=ros_context)
     heard = []
-    recorder.add_listener('joint_states', heard.append)
+    recorder.add_listener(topics.JOINT_STATES, heard.append)
     executor.add_node(recorder)
     node = rclpy.create_node('stamp_source', context=ros_context)
     executor.add_node(node)
-    publisher = node.create_publisher(JointState, 'joint_states', LOOP_QOS)
+    publisher = node.create_publisher(JointState, topics.JOINT_STATES, LOOP_QOS)
     assert spin_until(executor, lambda: publisher.get_subscription_count() >= 1, timeout=10.0), \
         'the recorder did not subscribe'
     stamps = [(0, 0), (12, 345_000_000), (2_000_000_000, 999_999_999)]

@@ -3,6 +3,7 @@ import math
 
 import rclpy
 
+from brachiation_common import topics
 from brachiation_common.qos import LOOP_QOS
 from conftest import spin_until
 
@@ -34,7 +35,7 @@ def test_controller_status_round_trip(executor, ros_context):
         riccati_residual=1e-12, solve_time_us=95.0, p_min_eigenvalue=0.5, rho=2.0,
         gain=[float(i) for i in range(12)], gain_rows=2, gain_cols=6, lyapunov_value=0.25,
         effort=[1.0, -2.0], saturated=[False, True], message='ok')
-    got = _round_trip(executor, ros_context, ControllerStatus, 'controller_status', sent)
+    got = _round_trip(executor, ros_context, ControllerStatus, topics.CONTROLLER_STATUS, sent)
     assert got.tick == 42 and got.riccati_ok and got.controller_type == 'hinf'
     assert list(got.gain) == [float(i) for i in range(12)]
     assert (got.gain_rows, got.gain_cols) == (2, 6)
@@ -50,7 +51,7 @@ def test_state_estimate_round_trip(executor, ros_context):
         health=StateEstimate.HEALTH_OK, healthy=True, theta=0.01, step=7)
     sent.covariance[0] = 1e-6
     sent.innovation[2] = -3e-4
-    got = _round_trip(executor, ros_context, StateEstimate, 'state_estimate', sent)
+    got = _round_trip(executor, ros_context, StateEstimate, topics.STATE_ESTIMATE, sent)
     assert list(got.name) == ['joint1', 'joint2', 'joint3']
     assert list(got.velocity) == [1.0, 2.0, 3.0]
     assert got.covariance[0] == 1e-6 and len(got.covariance) == 36

@@ -18,21 +18,21 @@ import os
 
 import numpy as np
 import pytest
-import rclpy
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
+from brachiation_common import topics
 from brachiation_common.conversions import joint_state_msg, seconds_to_stamp
-from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS, SETPOINT_QOS
+from brachiation_common.qos import SETPOINT_QOS
 from brachiation_control.controller_node import ControllerNode
 from brachiation_estimator.estimator_node import EstimatorNode
 from brachiation_model.paper import SETPOINT_1
 from brachiation_msgs.msg import ControllerStatus, StateEstimate
 from brachiation_sim.sim_node import SimNode
-from conftest import spin_until
+from conftest import Peer, spin_until
 
 EXAMPLES = int(os.environ.get('BRACHIATION_FUZZ_EXAMPLES', '15'))
 FUZZ = settings(max_examples=EXAMPLES, deadline=None, database=None,
@@ -109,32 +109,11 @@ def count_callbacks(node, topic):
     raise AssertionError(f'{node.get_name()} does not subscribe to {topic}')
 
 
-class Peer:
-    def __init__(self, executor, context):
-        self.node = rclpy.create_node('fuzz_peer', context=context)
-        executor.add_node(self.node)
-        self.executor = executor
-        self.received = {}
-
-    def publisher(self, msg_type, topic, qos=LOOP_PUBLISHER_QOS):
-        return self.node.create_publisher(msg_type, topic, qos)
-
-    def record(self, msg_type, topic):
-        self.received[topic] = []
-        self.node.create_subscription(msg_type, topic, self.received[topic].append, LOOP_QOS)
-        return self.received[topic]
-
-    def send_all(self, messages, main, tagged=None):
-        """Send each message on ``main`` = (publisher, calls), or a ``(tag, msg)`` on ``tagged``."""
-        for msg in messages:
-            publisher, calls = tagged if isinstance(msg, tuple) else main
-            self.send(publisher, msg[1] if isinstance(msg, tuple) else msg, calls)
-
-    def send(self, publisher, msg, calls):
-        count = len(calls)
-        publisher.publish(msg)
-        assert spin_until(self.executor, lambda: len(calls) > count), \
-            f'the node did not process {msg!r}'
+def send_all(peer, messages, main, tagged=None):
+    """Send each message on ``main`` = (publisher, calls), or a ``(tag, msg)`` on ``tagged``."""
+    for msg in messages:
+        publisher, calls = tagged if isinstance(msg, tuple) else main
+        peer.send(publisher, msg[1] if isinstance(msg, tuple) else msg, calls)
 
 
 def _finite(values):
@@ -146,23 +125,19 @@ def _commands_safe(commands):
                for c in commands)
 
 
-def _connected(executor, *publishers):
-    assert spin_until(executor, lambda: all(p.get_subscription_count() > 0 for p in publishers))
-
-
 # --- controller_node ------------------------------------------------------------------------
 def test_fuzz_controller_node(executor, ros_context):
     node = ControllerNode(context=ros_context, parameter_overrides=[
         Parameter('tick_mode', value='on_estimate')])
     executor.add_node(node)
-    estimate_calls = count_callbacks(node, 'state_estimate')
-    setpoint_calls = count_callbacks(node, 'setpoint')
-    peer = Peer(executor, ros_context)
-    estimate_pub = peer.publisher(StateEstimate, 'state_estimate')
-    setpoint_pub = peer.publisher(JointState, 'setpoint', SETPOINT_QOS)
-    commands = peer.record(Float64MultiArray, 'effort_controller/commands')
-    statuses = peer.record(ControllerStatus, 'controller_status')
-    _connected(executor, estimate_pub, setpoint_pub)
+    estimate_calls = count_callbacks(node, topics.STATE_ESTIMATE)
+    setpoint_calls = count_callbacks(node, topics.SETPOINT)
+    peer = Peer(executor, ros_context, 'fuzz_peer')
+    estimate_pub = peer.publisher(StateEstimate, topics.STATE_ESTIMATE)
+    setpoint_pub = peer.publisher(JointState, topics.SETPOINT, SETPOINT_QOS)
+    commands = peer.record(Float64MultiArray, topics.EFFORT_COMMANDS)
+    statuses = peer.record(ControllerStatus, topics.CONTROLLER_STATUS)
+    assert peer.wait_for_subscribers(estimate_pub, setpoint_pub)
     clock = [0.0]
 
     def valid_estimate():
@@ -174,7 +149,7 @@ def test_fuzz_controller_node(executor, ros_context):
                                       st.tuples(st.just('setpoint'), joint_states)),
                             min_size=1, max_size=3))
     def example(garbage):
-        peer.send_all(garbage + [valid_estimate()], (estimate_pub, estimate_calls),
+        send_all(peer, garbage + [valid_estimate()], (estimate_pub, estimate_calls),
                       (setpoint_pub, setpoint_calls))
         assert _commands_safe(commands), commands[-5:]
         assert all(_finite(s.effort) for s in statuses)
@@ -205,14 +180,14 @@ def joint_state_like(msg_type, t, positions, velocities=(0.0, 0.0, 0.0)):
 def test_fuzz_estimator_node(executor, ros_context):
     node = EstimatorNode(context=ros_context)
     executor.add_node(node)
-    measurement_calls = count_callbacks(node, 'joint_states')
-    command_calls = count_callbacks(node, 'effort_controller/commands')
-    peer = Peer(executor, ros_context)
-    measurement_pub = peer.publisher(JointState, 'joint_states')
-    command_pub = peer.publisher(Float64MultiArray, 'effort_controller/commands')
-    outputs = peer.record(StateEstimate, 'state_estimate')
-    joints = peer.record(JointState, 'estimated_joint_states')
-    _connected(executor, measurement_pub, command_pub)
+    measurement_calls = count_callbacks(node, topics.JOINT_STATES)
+    command_calls = count_callbacks(node, topics.EFFORT_COMMANDS)
+    peer = Peer(executor, ros_context, 'fuzz_peer')
+    measurement_pub = peer.publisher(JointState, topics.JOINT_STATES)
+    command_pub = peer.publisher(Float64MultiArray, topics.EFFORT_COMMANDS)
+    outputs = peer.record(StateEstimate, topics.STATE_ESTIMATE)
+    joints = peer.record(JointState, topics.ESTIMATED_JOINT_STATES)
+    assert peer.wait_for_subscribers(measurement_pub, command_pub)
     clock = [0.0]
 
     def valid_measurement():
@@ -224,7 +199,7 @@ def test_fuzz_estimator_node(executor, ros_context):
                                       st.tuples(st.just('command'), commands)),
                             min_size=1, max_size=3))
     def example(garbage):
-        peer.send_all(garbage + [valid_measurement()], (measurement_pub, measurement_calls),
+        send_all(peer, garbage + [valid_measurement()], (measurement_pub, measurement_calls),
                       (command_pub, command_calls))
         for estimate in outputs:
             assert _finite(estimate.position) and _finite(estimate.velocity)
@@ -246,17 +221,18 @@ def test_fuzz_sim_node(executor, ros_context):
     node = SimNode(context=ros_context, parameter_overrides=[
         Parameter('time_mode', value='lockstep'), Parameter('markers.enabled', value=False)])
     executor.add_node(node)
-    command_calls = count_callbacks(node, 'effort_controller/commands')
-    peer = Peer(executor, ros_context)
-    command_pub = peer.publisher(Float64MultiArray, 'effort_controller/commands')
-    measured = peer.record(JointState, 'joint_states')
-    truth = peer.record(JointState, 'ground_truth/joint_states')
-    _connected(executor, command_pub)
+    command_calls = count_callbacks(node, topics.EFFORT_COMMANDS)
+    peer = Peer(executor, ros_context, 'fuzz_peer')
+    command_pub = peer.publisher(Float64MultiArray, topics.EFFORT_COMMANDS)
+    measured = peer.record(JointState, topics.JOINT_STATES)
+    truth = peer.record(JointState, topics.GROUND_TRUTH)
+    assert peer.wait_for_subscribers(command_pub)
 
     @FUZZ
     @given(garbage=st.lists(commands, min_size=1, max_size=3))
     def example(garbage):
-        peer.send_all(garbage + [Float64MultiArray(data=[0.0, 0.0])], (command_pub, command_calls))
+        send_all(peer, garbage + [Float64MultiArray(data=[0.0, 0.0])],
+                 (command_pub, command_calls))
         assert all(_finite(m.position) for m in measured)
         for m in truth:
             assert _finite(m.position) and _finite(m.velocity) and _finite(m.effort)

@@ -9,6 +9,7 @@ from the two bags must be equal.
 import numpy as np
 import pytest
 
+from brachiation_common import topics
 from brachiation_common.topics import BRACHIATION_TOPICS
 from brachiation_experiments.bagio import read_messages
 from brachiation_experiments.run import TOPIC_TYPES, run_scenario
@@ -105,11 +106,11 @@ def test_the_comparison_sees_a_changed_message(tmp_path):
         for topic, type_name in types.items():
             connection = writer.add_connection('/' + topic, type_name, typestore=store)
             message = store.types[type_name]
-            if topic == 'effort_controller/commands':
+            if topic == topics.EFFORT_COMMANDS:
                 msg = message(layout=store.types['std_msgs/msg/MultiArrayLayout'](
                     dim=[], data_offset=0), data=np.array([value, 0.0]))
                 writer.write(connection, 1, store.serialize_cdr(msg, type_name))
         writer.close()
         bags.append(tmp_path / name)
-    with pytest.raises(AssertionError, match='effort_controller/commands'):
+    with pytest.raises(AssertionError, match=topics.EFFORT_COMMANDS):
         _assert_same_bags(*bags)

@@ -3,17 +3,17 @@ import math
 
 import numpy as np
 import pytest
-import rclpy
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+from brachiation_common import topics
 from brachiation_common.conversions import joint_state_msg, seconds_to_stamp
 from brachiation_common.parameters import NodeParameterError
-from brachiation_common.qos import LOOP_QOS, SETPOINT_QOS
+from brachiation_common.qos import SETPOINT_QOS
 from brachiation_control.controller_node import ControllerNode
 from brachiation_msgs.msg import ControllerStatus, StateEstimate
-from conftest import spin_until
+from conftest import Peer, spin_until
 
 JOINTS = ['joint1', 'joint2', 'joint3']
 
@@ -22,30 +22,25 @@ def _theta(a):
     return [math.pi / a, 2 * math.pi / a, math.pi / 2 - math.pi / a]
 
 
-class Peer:
-    """Publishes estimates and setpoints; records commands and statuses."""
+def _peer(executor, context):
+    """The test peer: publishes estimates and setpoints; records commands and statuses."""
+    peer = Peer(executor, context, 'controller_test_peer')
+    peer.commands = peer.record(Float64MultiArray, topics.EFFORT_COMMANDS)
+    peer.statuses = peer.record(ControllerStatus, topics.CONTROLLER_STATUS)
+    peer.estimates = peer.publisher(StateEstimate, topics.STATE_ESTIMATE)
+    peer.setpoints = peer.publisher(JointState, topics.SETPOINT, SETPOINT_QOS)
+    return peer
 
-    def __init__(self, executor, context):
-        self.node = rclpy.create_node('controller_test_peer', context=context)
-        executor.add_node(self.node)
-        self.executor = executor
-        self.commands: list[Float64MultiArray] = []
-        self.statuses: list[ControllerStatus] = []
-        self.node.create_subscription(Float64MultiArray, 'effort_controller/commands',
-                                      self.commands.append, LOOP_QOS)
-        self.node.create_subscription(ControllerStatus, 'controller_status', self.statuses.append,
-                                      LOOP_QOS)
-        self.estimates = self.node.create_publisher(StateEstimate, 'state_estimate', LOOP_QOS)
-        self.setpoints = self.node.create_publisher(JointState, 'setpoint', SETPOINT_QOS)
 
-    def estimate(self, t, theta, rates=(0.0, 0.0, 0.0), names=JOINTS):
-        msg = StateEstimate(name=list(names), position=[float(v) for v in theta],
-                            velocity=[float(v) for v in rates], healthy=True)
-        msg.header.stamp = seconds_to_stamp(t)
-        self.estimates.publish(msg)
+def publish_estimate(peer, t, theta, rates=(0.0, 0.0, 0.0), names=JOINTS):
+    msg = StateEstimate(name=list(names), position=[float(v) for v in theta],
+                        velocity=[float(v) for v in rates], healthy=True)
+    msg.header.stamp = seconds_to_stamp(t)
+    peer.estimates.publish(msg)
 
-    def setpoint(self, theta, t=0.0, names=JOINTS):
-        self.setpoints.publish(joint_state_msg(names, seconds_to_stamp(t), theta))
+
+def publish_setpoint(peer, theta, t=0.0, names=JOINTS):
+    peer.setpoints.publish(joint_state_msg(names, seconds_to_stamp(t), theta))
 
 
 def _lockstep(executor, ros_context, **params):
@@ -54,9 +49,9 @@ def _lockstep(executor, ros_context, **params):
     overrides += [Parameter(k, value=v) for k, v in params.items()]
     node = ControllerNode(context=ros_context, parameter_overrides=overrides)
     executor.add_node(node)
-    peer = Peer(executor, ros_context)
+    peer = _peer(executor, ros_context)
     assert spin_until(executor, lambda: peer.estimates.get_subscription_count() > 0
-                      and node.count_subscribers('controller_status') > 0
+                      and node.count_subscribers(topics.CONTROLLER_STATUS) > 0
                       and peer.setpoints.get_subscription_count() > 0)
     return node, peer
 
@@ -64,9 +59,9 @@ def _lockstep(executor, ros_context, **params):
 def test_setpoint_gives_status_with_verified_riccati_gain(executor, ros_context):
     node, peer = _lockstep(executor, ros_context)
     setpoint = _theta(5)
-    peer.setpoint(setpoint)
+    publish_setpoint(peer, setpoint)
     executor.spin_once(timeout_sec=0.1)
-    peer.estimate(0.001, np.add(setpoint, 0.05))
+    publish_estimate(peer, 0.001, np.add(setpoint, 0.05))
     assert spin_until(executor, lambda: peer.statuses and peer.commands), 'no tick'
     status = peer.statuses[-1]
     assert status.mode == ControllerStatus.MODE_ACTIVE, status.message
@@ -88,14 +83,14 @@ def test_no_estimate_no_command_then_stale_estimate_holds_then_feedforward(execu
         Parameter('rate', value=200.0), Parameter('estimate_timeout', value=0.05),
         Parameter('hold_timeout', value=0.2)])
     executor.add_node(node)
-    peer = Peer(executor, ros_context)
+    peer = _peer(executor, ros_context)
     assert spin_until(executor, lambda: len(peer.statuses) >= 3)
     # idle zero torque would release a simulator waiting for its first command
     assert peer.commands == [], 'a command before any estimate'
     assert peer.statuses[-1].mode == ControllerStatus.MODE_IDLE
     assert 'no state estimate' in peer.statuses[-1].message
     # one estimate, then silence: active, then the last command held, then u_d only
-    peer.estimate(1.0, np.add(_theta(5), 0.02))
+    publish_estimate(peer, 1.0, np.add(_theta(5), 0.02))
     assert spin_until(executor, lambda: peer.statuses[-1].mode == ControllerStatus.MODE_ACTIVE)
     assert peer.commands[-1].data[0] != 0.0
     assert spin_until(executor, lambda: peer.statuses[-1].mode == ControllerStatus.MODE_HOLD,
@@ -118,11 +113,11 @@ def test_no_estimate_no_command_then_stale_estimate_holds_then_feedforward(execu
 
 def test_future_setpoint_switches_at_its_stamp(executor, ros_context):
     node, peer = _lockstep(executor, ros_context)
-    peer.setpoint(_theta(5), t=0.0)
-    peer.setpoint(_theta(4), t=0.010)
+    publish_setpoint(peer, _theta(5), t=0.0)
+    publish_setpoint(peer, _theta(4), t=0.010)
     executor.spin_once(timeout_sec=0.1)
     for k in range(1, 15):
-        peer.estimate(0.001 * k, _theta(5))
+        publish_estimate(peer, 0.001 * k, _theta(5))
         assert spin_until(executor, lambda: len(peer.statuses) == k)
     errors = [s.tracking_error[0] for s in peer.statuses]
     assert all(abs(e) < 1e-12 for e in errors[:9]), 'switched too early'
@@ -132,11 +127,11 @@ def test_future_setpoint_switches_at_its_stamp(executor, ros_context):
 
 def test_bad_setpoints_are_rejected(executor, ros_context):
     node, peer = _lockstep(executor, ros_context, setpoint_policy='reject')
-    peer.setpoint([0.1, 0.2, 0.3], names=['joint1', 'joint2', 'wrist'])
-    peer.setpoint([math.nan, 0.2, 0.3])
-    peer.setpoint([0.5, 0.5, 0.5])   # theta1 + theta3 != pi/2: not an equilibrium
+    publish_setpoint(peer, [0.1, 0.2, 0.3], names=['joint1', 'joint2', 'wrist'])
+    publish_setpoint(peer, [math.nan, 0.2, 0.3])
+    publish_setpoint(peer, [0.5, 0.5, 0.5])   # theta1 + theta3 != pi/2: not an equilibrium
     assert spin_until(executor, lambda: node.rejected_messages == 3)
-    peer.estimate(0.001, _theta(5))
+    publish_estimate(peer, 0.001, _theta(5))
     assert spin_until(executor, lambda: peer.statuses)
     assert peer.statuses[-1].mode == ControllerStatus.MODE_IDLE
     assert 'no setpoint' in peer.statuses[-1].message
@@ -145,9 +140,9 @@ def test_bad_setpoints_are_rejected(executor, ros_context):
 
 def test_off_equilibrium_setpoint_is_accepted_with_policy_warn(executor, ros_context):
     node, peer = _lockstep(executor, ros_context, setpoint_policy='warn')
-    peer.setpoint([0.5, 0.5, 0.5])
+    publish_setpoint(peer, [0.5, 0.5, 0.5])
     executor.spin_once(timeout_sec=0.1)
-    peer.estimate(0.001, [0.5, 0.5, 0.5])
+    publish_estimate(peer, 0.001, [0.5, 0.5, 0.5])
     assert spin_until(executor, lambda: peer.statuses)
     assert node.rejected_messages == 0
     assert 'equilibrium' in peer.statuses[-1].message
@@ -155,10 +150,10 @@ def test_off_equilibrium_setpoint_is_accepted_with_policy_warn(executor, ros_con
 
 def test_bad_estimates_are_rejected(executor, ros_context):
     node, peer = _lockstep(executor, ros_context)
-    peer.setpoint(_theta(5))
+    publish_setpoint(peer, _theta(5))
     executor.spin_once(timeout_sec=0.1)
-    peer.estimate(0.001, [math.nan, 0.0, 0.0])
-    peer.estimate(0.002, [0.1, 0.2], names=['joint1', 'joint2'])
+    publish_estimate(peer, 0.001, [math.nan, 0.0, 0.0])
+    publish_estimate(peer, 0.002, [0.1, 0.2], names=['joint1', 'joint2'])
     assert spin_until(executor, lambda: node.rejected_messages == 2)
     assert not peer.statuses, 'a rejected estimate must not tick the controller'
 
@@ -175,10 +170,10 @@ def test_bad_parameters_stop_start_up(ros_context, name, value):
 def test_riccati_failure_is_reported_and_safe(executor, ros_context):
     """rho far below rho_min, no rho raise: every solve fails; the node keeps ticking safely."""
     node, peer = _lockstep(executor, ros_context, rho=1e-3, rho_max_raises=0)
-    peer.setpoint(_theta(5))
+    publish_setpoint(peer, _theta(5))
     executor.spin_once(timeout_sec=0.1)
     for k in range(1, 4):
-        peer.estimate(0.001 * k, np.add(_theta(5), 0.1))
+        publish_estimate(peer, 0.001 * k, np.add(_theta(5), 0.1))
         assert spin_until(executor, lambda: len(peer.statuses) == k)
     status = peer.statuses[-1]
     assert not status.riccati_ok and status.riccati_failures == 3

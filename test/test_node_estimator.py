@@ -3,11 +3,11 @@ import math
 
 import numpy as np
 import pytest
-import rclpy
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+from brachiation_common import topics
 from brachiation_common.conversions import joint_state_msg, seconds_to_stamp
 from brachiation_common.parameters import NodeParameterError
 from brachiation_common.qos import LOOP_QOS
@@ -15,30 +15,21 @@ from brachiation_estimator.estimator_node import EstimatorNode
 from brachiation_model import paper, RobotParams, equilibrium_torque
 from brachiation_msgs.msg import StateEstimate
 from brachiation_sim.sim_node import SimNode
-from conftest import spin_until
+from conftest import Peer, spin_until
 
 SETPOINT_1 = np.array(paper.SETPOINT_1)
 JOINTS = ['joint1', 'joint2', 'joint3']
 
 
-class Peer:
-    """Test node: records estimates and ground truth, can publish joint_states and commands."""
-
-    def __init__(self, executor, context):
-        self.node = rclpy.create_node('estimator_test_peer', context=context)
-        executor.add_node(self.node)
-        self.estimates: list[StateEstimate] = []
-        self.joint_estimates: list[JointState] = []
-        self.truth: list[JointState] = []
-        self.node.create_subscription(StateEstimate, 'state_estimate', self.estimates.append,
-                                      LOOP_QOS)
-        self.node.create_subscription(JointState, 'estimated_joint_states',
-                                      self.joint_estimates.append, LOOP_QOS)
-        self.node.create_subscription(JointState, 'ground_truth/joint_states', self.truth.append,
-                                      LOOP_QOS)
-        self.commands = self.node.create_publisher(Float64MultiArray,
-                                                   'effort_controller/commands', LOOP_QOS)
-        self.measurements = self.node.create_publisher(JointState, 'joint_states', LOOP_QOS)
+def _peer(executor, context):
+    """The test peer: records estimates and ground truth, can publish joint_states and commands."""
+    peer = Peer(executor, context, 'estimator_test_peer')
+    peer.estimates = peer.record(StateEstimate, topics.STATE_ESTIMATE)
+    peer.joint_estimates = peer.record(JointState, topics.ESTIMATED_JOINT_STATES)
+    peer.truth = peer.record(JointState, topics.GROUND_TRUTH)
+    peer.commands = peer.publisher(Float64MultiArray, topics.EFFORT_COMMANDS)
+    peer.measurements = peer.publisher(JointState, topics.JOINT_STATES)
+    return peer
 
 
 @pytest.mark.slow
@@ -47,10 +38,10 @@ def test_estimate_fed_by_the_simulator_converges(executor, ros_context):
     initial = [SETPOINT_1[0] + 0.1, 0.0, SETPOINT_1[1] + 0.1, 0.0, SETPOINT_1[2] + 0.1, 0.0]
     estimator = EstimatorNode(context=ros_context)
     executor.add_node(estimator)
-    peer = Peer(executor, ros_context)
+    peer = _peer(executor, ros_context)
     torque = equilibrium_torque(SETPOINT_1, RobotParams()).tolist()
     peer.node.create_subscription(
-        StateEstimate, 'state_estimate',
+        StateEstimate, topics.STATE_ESTIMATE,
         lambda msg: peer.commands.publish(Float64MultiArray(data=torque)), LOOP_QOS)
     sim = SimNode(context=ros_context, parameter_overrides=[
         Parameter('time_mode', value='lockstep'), Parameter('initial_state', value=initial)])
@@ -86,9 +77,9 @@ def _measure(peer, t, positions, names=JOINTS):
 def _started(executor, ros_context):
     estimator = EstimatorNode(context=ros_context)
     executor.add_node(estimator)
-    peer = Peer(executor, ros_context)
+    peer = _peer(executor, ros_context)
     assert spin_until(executor, lambda: peer.measurements.get_subscription_count() > 0
-                      and estimator.count_subscribers('state_estimate') > 0)
+                      and estimator.count_subscribers(topics.STATE_ESTIMATE) > 0)
     _measure(peer, 0.001, SETPOINT_1)
     assert spin_until(executor, lambda: len(peer.estimates) == 1)
     return estimator, peer

@@ -9,7 +9,6 @@ as well is a fall: reported on gripper_states, and the controller commands zero 
 import math
 
 import numpy as np
-import rclpy
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -22,7 +21,7 @@ from brachiation_estimator.estimator_node import EstimatorNode
 from brachiation_model.hybrid import handover_state, wrap_angle
 from brachiation_msgs.msg import ControllerStatus, GripperCommand, GripperState, StateEstimate
 from brachiation_sim.sim_node import SimNode
-from conftest import spin_until
+from conftest import Peer, spin_until
 
 POSE = (math.pi / 4, -math.pi / 2, math.pi / 4)      # tip of link 2 level with the pivot
 BARS = [0.0, 2.0, math.sqrt(2.0), 2.0]               # bar 0 = pivot (0, l1 + l2), bar 1 at B
@@ -55,26 +54,21 @@ def test_change_frame_maps_the_estimate_and_its_covariance():
     assert estimator.last_stamp == 0.001
 
 
-class Peer:
-    def __init__(self, executor, context):
-        self.node = rclpy.create_node('hybrid_test_peer', context=context)
-        executor.add_node(self.node)
-        self.grips = self.node.create_publisher(GripperCommand, topics.GRIPPER_COMMANDS, LOOP_QOS)
-        self.setpoints = self.node.create_publisher(JointState, topics.SETPOINT, SETPOINT_QOS)
-        self.states: list[GripperState] = []
-        self.statuses: list[ControllerStatus] = []
-        self.commands: list[Float64MultiArray] = []
-        self.truth: list[JointState] = []
-        self.estimates: list[StateEstimate] = []
-        for cls, topic, sink in ((GripperState, topics.GRIPPER_STATES, self.states),
-                                 (ControllerStatus, topics.CONTROLLER_STATUS, self.statuses),
-                                 (Float64MultiArray, topics.EFFORT_COMMANDS, self.commands),
-                                 (JointState, topics.GROUND_TRUTH, self.truth),
-                                 (StateEstimate, topics.STATE_ESTIMATE, self.estimates)):
-            self.node.create_subscription(cls, topic, sink.append, LOOP_QOS)
+def _peer(executor, context):
+    """The test peer: sends grips and setpoints; records the graph's outputs."""
+    peer = Peer(executor, context, 'hybrid_test_peer')
+    peer.grips = peer.publisher(GripperCommand, topics.GRIPPER_COMMANDS, LOOP_QOS)
+    peer.setpoints = peer.publisher(JointState, topics.SETPOINT, SETPOINT_QOS)
+    peer.states = peer.record(GripperState, topics.GRIPPER_STATES)
+    peer.statuses = peer.record(ControllerStatus, topics.CONTROLLER_STATUS)
+    peer.commands = peer.record(Float64MultiArray, topics.EFFORT_COMMANDS)
+    peer.truth = peer.record(JointState, topics.GROUND_TRUTH)
+    peer.estimates = peer.record(StateEstimate, topics.STATE_ESTIMATE)
+    return peer
 
-    def grip(self, gripper, closed):
-        self.grips.publish(GripperCommand(gripper=gripper, closed=closed))
+
+def grip(peer, gripper, closed):
+    peer.grips.publish(GripperCommand(gripper=gripper, closed=closed))
 
 
 def _stamp(msg):
@@ -83,7 +77,7 @@ def _stamp(msg):
 
 def test_catch_handover_and_fall_through_the_nodes(executor, ros_context):
     x0 = [POSE[0], 0.0, POSE[1], 0.0, POSE[2], 0.0]
-    peer = Peer(executor, ros_context)
+    peer = _peer(executor, ros_context)
     controller = ControllerNode(context=ros_context, parameter_overrides=[
         Parameter('tick_mode', value='on_estimate'),
         Parameter('default_setpoint', value=list(POSE))])
@@ -101,7 +95,7 @@ def test_catch_handover_and_fall_through_the_nodes(executor, ros_context):
     assert peer.states and peer.states[-1].holding == 'A' and peer.states[-1].bar_a == 0
     assert peer.states[-1].bar_b == GripperState.NO_BAR and not peer.states[-1].fallen
 
-    peer.grip('B', True)
+    grip(peer, 'B', True)
     assert spin_until(executor, lambda: peer.states[-1].catches == 1, timeout=30.0), \
         f'no catch: free gripper at {list(peer.states[-1].free_gripper)}'
     state = peer.states[-1]
@@ -116,7 +110,7 @@ def test_catch_handover_and_fall_through_the_nodes(executor, ros_context):
     peer.setpoints.publish(setpoint)
     assert spin_until(executor, lambda: 'gripper_b' in controller._frame_pending)
     np.testing.assert_allclose(controller.controller.setpoint[0::2], POSE)
-    peer.grip('A', False)
+    grip(peer, 'A', False)
     assert spin_until(executor, lambda: peer.states[-1].handovers == 1, timeout=30.0)
     handover_time = _stamp(peer.states[-1])
     assert peer.states[-1].holding == 'B' and peer.states[-1].bar_a == GripperState.NO_BAR
@@ -141,7 +135,7 @@ def test_catch_handover_and_fall_through_the_nodes(executor, ros_context):
     assert not peer.states[-1].fallen
 
     # both grippers open: a fall, and zero torque from the controller
-    peer.grip('B', False)
+    grip(peer, 'B', False)
     assert spin_until(executor, lambda: peer.states[-1].fallen, timeout=30.0)
     fall_time = _stamp(peer.states[-1])
     assert peer.states[-1].last_event == GripperState.EVENT_FALL

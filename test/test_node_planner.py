@@ -4,7 +4,6 @@ import math
 
 import numpy as np
 import pytest
-import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PointStamped
 from rclpy.parameter import Parameter
@@ -17,43 +16,40 @@ from brachiation_model import JOINT_NAMES
 from brachiation_msgs.msg import StateEstimate
 from brachiation_planner.planner_node import PlannerNode
 from brachiation_planner.planning import PlannerConfig, plan_request
-from conftest import spin_until
+from conftest import Peer, spin_until
 
 HANGING = (math.pi / 2, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
-class Peer:
-    def __init__(self, executor, context):
-        self.node = rclpy.create_node('planner_test_peer', context=context)
-        executor.add_node(self.node)
-        self.trajectories: list[JointTrajectory] = []
-        self.statuses: list[DiagnosticStatus] = []
-        self.node.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY,
-                                      self.trajectories.append, LATCHED_QOS)
-        self.node.create_subscription(DiagnosticStatus, topics.PLANNER_STATUS,
-                                      self.statuses.append, 10)
-        self.estimates = self.node.create_publisher(StateEstimate, topics.STATE_ESTIMATE,
-                                                    LOOP_QOS)
-        self.requests = self.node.create_publisher(PointStamped, topics.SWING_REQUEST, 10)
+def _peer(executor, context):
+    """The test peer: sends estimates and swing requests; records plans and statuses."""
+    peer = Peer(executor, context, 'planner_test_peer')
+    peer.trajectories = peer.record(JointTrajectory, topics.REFERENCE_TRAJECTORY, LATCHED_QOS)
+    peer.statuses = peer.record(DiagnosticStatus, topics.PLANNER_STATUS, 10)
+    peer.estimates = peer.publisher(StateEstimate, topics.STATE_ESTIMATE, LOOP_QOS)
+    peer.requests = peer.publisher(PointStamped, topics.SWING_REQUEST, 10)
+    return peer
 
-    def estimate(self, t, x, frame='gripper_a'):
-        msg = StateEstimate(name=list(JOINT_NAMES), position=list(x[0::2]),
-                            velocity=list(x[1::2]), healthy=True)
-        msg.header.stamp = seconds_to_stamp(t)
-        msg.header.frame_id = frame
-        self.estimates.publish(msg)
 
-    def request(self, dx, dy):
-        msg = PointStamped()
-        msg.point.x, msg.point.y = float(dx), float(dy)
-        self.requests.publish(msg)
+def publish_estimate(peer, t, x, frame='gripper_a'):
+    msg = StateEstimate(name=list(JOINT_NAMES), position=list(x[0::2]),
+                        velocity=list(x[1::2]), healthy=True)
+    msg.header.stamp = seconds_to_stamp(t)
+    msg.header.frame_id = frame
+    peer.estimates.publish(msg)
+
+
+def request(peer, dx, dy):
+    msg = PointStamped()
+    msg.point.x, msg.point.y = float(dx), float(dy)
+    peer.requests.publish(msg)
 
 
 def _started(executor, ros_context, method):
     node = PlannerNode(context=ros_context, parameter_overrides=[
         Parameter('method', value=method)])
     executor.add_node(node)
-    peer = Peer(executor, ros_context)
+    peer = _peer(executor, ros_context)
     assert spin_until(executor, lambda: peer.requests.get_subscription_count() > 0
                       and peer.estimates.get_subscription_count() > 0
                       and node.count_subscribers(topics.PLANNER_STATUS) > 0
@@ -63,7 +59,7 @@ def _started(executor, ros_context, method):
 
 def test_request_before_any_estimate_is_reported(executor, ros_context):
     node, peer = _started(executor, ros_context, 'quasi_static')
-    peer.request(1.4, 0.0)
+    request(peer, 1.4, 0.0)
     assert spin_until(executor, lambda: peer.statuses), 'no status'
     assert peer.statuses[-1].level == DiagnosticStatus.ERROR
     assert 'no state estimate' in peer.statuses[-1].message
@@ -73,9 +69,9 @@ def test_request_before_any_estimate_is_reported(executor, ros_context):
 @pytest.mark.parametrize('method', ['quasi_static', 'collocation'])
 def test_swing_request_publishes_the_cores_plan(executor, ros_context, method):
     node, peer = _started(executor, ros_context, method)
-    peer.estimate(2.5, np.array(HANGING))
+    publish_estimate(peer, 2.5, np.array(HANGING))
     assert spin_until(executor, lambda: node._estimate is not None)
-    peer.request(1.4, 0.0)
+    request(peer, 1.4, 0.0)
     assert spin_until(executor, lambda: peer.trajectories and peer.statuses, timeout=120.0), \
         'no trajectory'
     assert peer.statuses[-1].level == DiagnosticStatus.OK, peer.statuses[-1].message
@@ -94,9 +90,9 @@ def test_swing_request_publishes_the_cores_plan(executor, ros_context, method):
 
 def test_unreachable_bar_is_reported(executor, ros_context):
     node, peer = _started(executor, ros_context, 'quasi_static')
-    peer.estimate(0.1, np.array(HANGING))
+    publish_estimate(peer, 0.1, np.array(HANGING))
     assert spin_until(executor, lambda: node._estimate is not None)
-    peer.request(5.0, 0.0)   # beyond l1 + l2 = 2 m
+    request(peer, 5.0, 0.0)   # beyond l1 + l2 = 2 m
     assert spin_until(executor, lambda: peer.statuses)
     assert peer.statuses[-1].level == DiagnosticStatus.ERROR
     assert not peer.trajectories and node.failures == 1

@@ -8,6 +8,7 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
+from brachiation_common import topics
 from brachiation_common.qos import LOOP_QOS
 from brachiation_control.controller_node import ControllerNode
 from brachiation_estimator.estimator_node import EstimatorNode
@@ -25,8 +26,9 @@ def _lockstep_loop(executor, context):
                                 parameter_overrides=[Parameter('tick_mode', value='on_estimate')])
     peer = rclpy.create_node('loop_observer', context=context)
     truth, statuses = [], []
-    peer.create_subscription(JointState, 'ground_truth/joint_states', truth.append, LOOP_QOS)
-    peer.create_subscription(ControllerStatus, 'controller_status', statuses.append, LOOP_QOS)
+    peer.create_subscription(JointState, topics.GROUND_TRUTH, truth.append, LOOP_QOS)
+    peer.create_subscription(ControllerStatus, topics.CONTROLLER_STATUS, statuses.append,
+                             LOOP_QOS)
     for node in (sim, estimator, controller, peer):
         executor.add_node(node)
     return sim, controller, peer, truth, statuses

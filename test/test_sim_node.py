@@ -4,50 +4,46 @@ import math
 
 import numpy as np
 import pytest
-import rclpy
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+from brachiation_common import topics
 from brachiation_common.parameters import NodeParameterError
 from brachiation_common.qos import LOOP_QOS
 from brachiation_model import RobotParams, integrate
 from brachiation_sim.sim_node import SimNode
-from conftest import CONFIG_DIR, spin_until
+from conftest import CONFIG_DIR, Peer, spin_until
 
 DISPLACED = [1.2, 0.0, 0.3, 0.0, 0.1, 0.0]
 
 
-class Driver:
-    """Test peer: publishes effort commands, records joint_states and ground truth."""
+def _driver(executor, context):
+    """The test peer: publishes effort commands, records joint_states and ground truth."""
+    driver = Peer(executor, context, 'sim_test_driver')
+    driver.pub = driver.publisher(Float64MultiArray, topics.EFFORT_COMMANDS, LOOP_QOS)
+    driver.measured = driver.record(JointState, topics.JOINT_STATES)
+    driver.truth = driver.record(JointState, topics.GROUND_TRUTH)
+    return driver
 
-    def __init__(self, executor, context):
-        self.node = rclpy.create_node('sim_test_driver', context=context)
-        executor.add_node(self.node)
-        self.executor = executor
-        self.measured: list[JointState] = []
-        self.truth: list[JointState] = []
-        self.pub = self.node.create_publisher(Float64MultiArray, 'effort_controller/commands',
-                                              LOOP_QOS)
-        self.node.create_subscription(JointState, 'joint_states', self.measured.append, LOOP_QOS)
-        self.node.create_subscription(JointState, 'ground_truth/joint_states', self.truth.append,
-                                      LOOP_QOS)
 
-    def connect(self):
-        assert spin_until(self.executor, lambda: self.pub.get_subscription_count() > 0
-                          and self.measured and self.truth), 'sim_node not discovered'
+def connect(driver):
+    assert driver.spin_until(lambda: driver.pub.get_subscription_count() > 0
+                             and driver.measured and driver.truth), 'sim_node not discovered'
 
-    def command(self, values):
-        self.pub.publish(Float64MultiArray(data=[float(v) for v in values]))
 
-    def lockstep(self, steps, values=(0.0, 0.0)):
-        """Send one command per received measurement, ``steps`` times; return the truth states."""
-        start = len(self.truth)
-        for k in range(steps):
-            self.command(values)
-            assert spin_until(self.executor, lambda: len(self.truth) >= start + k + 1), \
-                f'lockstep step {k} timed out'
-        return self.truth[start:start + steps]
+def command(driver, values):
+    driver.pub.publish(Float64MultiArray(data=[float(v) for v in values]))
+
+
+def lockstep(driver, steps, values=(0.0, 0.0)):
+    """Send one command per received measurement, ``steps`` times; return the truth states."""
+    start = len(driver.truth)
+    for k in range(steps):
+        command(driver, values)
+        assert driver.spin_until(lambda: len(driver.truth) >= start + k + 1), \
+            f'lockstep step {k} timed out'
+    return driver.truth[start:start + steps]
 
 
 def make_sim(executor, context, **overrides):
@@ -59,8 +55,8 @@ def make_sim(executor, context, **overrides):
 
 def test_joint_states_carry_angles_only(executor, ros_context):
     make_sim(executor, ros_context, time_mode='lockstep')
-    driver = Driver(executor, ros_context)
-    driver.connect()
+    driver = _driver(executor, ros_context)
+    connect(driver)
     msg = driver.measured[-1]
     assert list(msg.name) == ['joint1', 'joint2', 'joint3']
     assert len(msg.position) == 3 and all(math.isfinite(p) for p in msg.position)
@@ -71,10 +67,10 @@ def test_joint_states_carry_angles_only(executor, ros_context):
 
 def test_free_fall_matches_pure_integrator(executor, ros_context):
     make_sim(executor, ros_context, time_mode='lockstep', initial_state=DISPLACED, substeps=2)
-    driver = Driver(executor, ros_context)
-    driver.connect()
+    driver = _driver(executor, ros_context)
+    connect(driver)
     steps = 300
-    states = driver.lockstep(steps)
+    states = lockstep(driver, steps)
     reference = integrate(np.array(DISPLACED), np.zeros(2), 0.001, steps, RobotParams(), substeps=2)
     got = np.array([[m.position[0], m.velocity[0], m.position[1], m.velocity[1],
                      m.position[2], m.velocity[2]] for m in states])
@@ -86,9 +82,9 @@ def test_free_fall_matches_pure_integrator(executor, ros_context):
 
 def _noisy_lockstep_run(executor, context):
     node = make_sim(executor, context, time_mode='lockstep', angle_noise_sigma=1e-3, seed=7)
-    driver = Driver(executor, context)
-    driver.connect()
-    states = driver.lockstep(50, values=(1.0, -2.0))
+    driver = _driver(executor, context)
+    connect(driver)
+    states = lockstep(driver, 50, values=(1.0, -2.0))
     # Keyed by stamp: the first measurement may be re-sent (lockstep_resend_period) any number of
     # times before the first command, depending on the machine's load; a re-send is identical.
     stamps = [(m.header.stamp.sec, m.header.stamp.nanosec) for m in states]
@@ -113,11 +109,11 @@ def test_lockstep_is_deterministic_run_to_run(executor, ros_context):
 
 def test_torque_limits_are_applied(executor, ros_context):
     make_sim(executor, ros_context, time_mode='lockstep', **{'model.torque_limits': [50.0, 80.0]})
-    driver = Driver(executor, ros_context)
-    driver.connect()
-    state = driver.lockstep(1, values=(500.0, -500.0))[0]
+    driver = _driver(executor, ros_context)
+    connect(driver)
+    state = lockstep(driver, 1, values=(500.0, -500.0))[0]
     assert list(state.effort) == [50.0, -80.0, 0.0]
-    state = driver.lockstep(1, values=(10.0, -20.0))[0]
+    state = lockstep(driver, 1, values=(10.0, -20.0))[0]
     assert list(state.effort) == [10.0, -20.0, 0.0]
 
 
@@ -127,10 +123,10 @@ def test_stale_command_falls_back_to_the_damping_only_torque(executor, ros_conte
     rates at its start (the previous sample's), so c = 0 is zero torque."""
     node = make_sim(executor, ros_context, time_mode='realtime', command_timeout=0.05,
                     stale_damping=list(damping))
-    driver = Driver(executor, ros_context)
-    driver.connect()
+    driver = _driver(executor, ros_context)
+    connect(driver)
     assert node.command_stale, 'no command yet: the plant must run on the fallback'
-    driver.command((5.0, 6.0))
+    command(driver, (5.0, 6.0))
     assert spin_until(executor, lambda: list(driver.truth[-1].effort) == [5.0, 6.0, 0.0]), \
         'command not applied'
     assert not node.command_stale
@@ -156,16 +152,16 @@ def test_stale_command_falls_back_to_the_damping_only_torque(executor, ros_conte
                                  [1e308, 0.0], [0.0, -1001.0]])
 def test_bad_commands_are_rejected_and_keep_the_torque(executor, ros_context, bad):
     node = make_sim(executor, ros_context, time_mode='lockstep')
-    driver = Driver(executor, ros_context)
-    driver.connect()
-    driver.lockstep(1, values=(3.0, 4.0))
+    driver = _driver(executor, ros_context)
+    connect(driver)
+    lockstep(driver, 1, values=(3.0, 4.0))
     count = len(driver.truth)
-    driver.command(bad)
+    command(driver, bad)
     assert spin_until(executor, lambda: node.sim.rejected_commands == 1), 'bad command not seen'
     executor.spin_once(timeout_sec=0.05)
     assert len(driver.truth) == count, 'a rejected command must not advance the lockstep plant'
     assert node.sim.applied_torque.tolist() == [3.0, 4.0]
-    state = driver.lockstep(1, values=(3.0, 4.0))[0]
+    state = lockstep(driver, 1, values=(3.0, 4.0))[0]
     assert list(state.effort) == [3.0, 4.0, 0.0]
 
 
@@ -192,7 +188,7 @@ def test_autostart_false_waits_for_start_service_and_stops_at_end_time(executor,
     from std_srvs.srv import Trigger
 
     node = make_sim(executor, ros_context, time_mode='lockstep', autostart=False, end_time=0.005)
-    driver = Driver(executor, ros_context)
+    driver = _driver(executor, ros_context)
     assert spin_until(executor, lambda: driver.pub.get_subscription_count() > 0)
     executor.spin_once(timeout_sec=0.3)
     assert not driver.measured, 'nothing may be published before ~/start'
@@ -202,8 +198,8 @@ def test_autostart_false_waits_for_start_service_and_stops_at_end_time(executor,
     executor.spin_until_future_complete(future, timeout_sec=5.0)
     assert future.result().success
     assert spin_until(executor, lambda: driver.truth), 'no measurement after ~/start'
-    driver.lockstep(5)
-    driver.command((0.0, 0.0))
+    lockstep(driver, 5)
+    command(driver, (0.0, 0.0))
     executor.spin_once(timeout_sec=0.1)
     assert node.sim.steps == 5 and not node.running, 'must stop at end_time = 5 steps'
     assert len(driver.truth) == 6
@@ -213,9 +209,9 @@ def test_reset_service_restores_the_initial_state(executor, ros_context):
     from std_srvs.srv import Trigger
 
     node = make_sim(executor, ros_context, time_mode='lockstep', initial_state=DISPLACED)
-    driver = Driver(executor, ros_context)
-    driver.connect()
-    driver.lockstep(20)
+    driver = _driver(executor, ros_context)
+    connect(driver)
+    lockstep(driver, 20)
     assert node.sim.time > 0
     client = driver.node.create_client(Trigger, '/sim_node/reset')
     assert client.wait_for_service(timeout_sec=5.0)
@@ -230,8 +226,8 @@ def test_held_robot_publishes_fresh_stamps_until_commanded(executor, ros_context
     measurement carries a new stamp, so the estimator takes each one and a controller that
     connects late still gets estimates (and then commands, which release the robot)."""
     make_sim(executor, ros_context, time_mode='realtime')
-    driver = Driver(executor, ros_context)
-    driver.connect()
+    driver = _driver(executor, ros_context)
+    connect(driver)
     assert spin_until(executor, lambda: len(driver.measured) >= 5), "no measurements"
     stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in driver.measured]
     assert all(b > a for a, b in zip(stamps, stamps[1:])), stamps

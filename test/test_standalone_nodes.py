@@ -18,6 +18,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 
+from brachiation_common import topics
 from brachiation_common.conversions import joint_state_msg, seconds_to_stamp, stamp_to_seconds
 from brachiation_common.qos import LOOP_QOS, SETPOINT_QOS
 from brachiation_experiments.progress import ProgressWatch
@@ -38,6 +39,7 @@ def _wrapped(error):
 
 @pytest.mark.slow
 @pytest.mark.timeout(0)
+@pytest.mark.realtime
 def test_nodes_without_arguments_track_a_published_setpoint(executor, ros_context, tmp_path):
     bin_dir = Path(sys.executable).parent
     processes = [subprocess.Popen([str(bin_dir / name)], env=dict(os.environ),
@@ -47,13 +49,14 @@ def test_nodes_without_arguments_track_a_published_setpoint(executor, ros_contex
         node = rclpy.create_node('standalone_watcher', context=ros_context)
         executor.add_node(node)
         truth, statuses = [], []
-        node.create_subscription(JointState, 'ground_truth/joint_states', truth.append, LOOP_QOS)
-        node.create_subscription(ControllerStatus, 'controller_status', statuses.append, LOOP_QOS)
+        node.create_subscription(JointState, topics.GROUND_TRUTH, truth.append, LOOP_QOS)
+        node.create_subscription(ControllerStatus, topics.CONTROLLER_STATUS, statuses.append,
+                                 LOOP_QOS)
         factors = []   # the simulator's achieved real-time factor, once per second
-        node.create_subscription(DiagnosticArray, '/diagnostics', lambda msg: factors.extend(
+        node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, lambda msg: factors.extend(
             float(v.value) for s in msg.status for v in s.values
             if v.key == 'real_time_factor' and v.value != 'nan'), 10)
-        setpoints = node.create_publisher(JointState, 'setpoint', SETPOINT_QOS)
+        setpoints = node.create_publisher(JointState, topics.SETPOINT, SETPOINT_QOS)
         def active():
             return any(s.mode == ControllerStatus.MODE_ACTIVE for s in statuses[-10:])
         watch = ProgressWatch(PATIENCE, [p.pid for p in processes], CPU_BUDGET)

@@ -1,6 +1,7 @@
 """The brachiation state machine core, driven tick by tick with scripted plant statuses."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -83,6 +84,32 @@ def test_settle_gives_up_waiting_after_settle_max():
     restless = (2.3, 0.0, 1.6, 0.0, -0.2, 2.0)
     assert tick(machine, 0.5, holding='B', pivot=(1.4, 2.0), x=restless).phase is Phase.SETTLE
     assert tick(machine, 1.45, holding='B', pivot=(1.4, 2.0), x=restless).phase is Phase.SWING
+
+
+@pytest.mark.parametrize('settle_max', [0.6, 1.0])
+def test_settle_waits_the_whole_settle_max_for_a_robot_that_never_settles(settle_max):
+    """A restless robot is given ``settle_max`` s after the hand-over, tick by tick: still
+    settling at every tick before it, the next swing within a tick after it (a timeout halved or
+    doubled fails)."""
+    plan, calls = planner_log()
+    machine = BrachiationMachine(BARS, PARAMS, plan, replace(CONFIG, settle_max=settle_max))
+    tick(machine, 0.0)
+    tick(machine, 0.2)
+    tick(machine, 0.3, status='double_support')
+    release = tick(machine, 0.4, status='double_support', x=(0.8, 0, -1.6, 0, 0.77, 0))
+    assert release.phase is Phase.SETTLE and release.handover
+    restless = (2.3, 0.0, 1.6, 0.0, -0.2, 2.0)       # neither hanging nor quiet
+    phases = {}
+    for k in range(1, int(round(1.5 * settle_max / DT))):
+        t = round(0.4 + k * DT, 10)
+        phases[t] = tick(machine, t, holding='B', pivot=(1.4, 2.0), x=restless).phase
+        if phases[t] is not Phase.SETTLE:
+            break
+    first_swing = min(t for t, phase in phases.items() if phase is Phase.SWING)
+    # the tick at settle_max, or the next one when t - 0.4 rounds just below it
+    assert 0.4 + settle_max - 1e-9 <= first_swing <= 0.4 + settle_max + DT + 1e-9, first_swing
+    assert all(phase is Phase.SETTLE for t, phase in phases.items() if t < first_swing)
+    assert len(calls) == 2, 'the second swing is planned once, at the timeout'
 
 
 def test_last_bar_is_done():

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from brachiation_common import topics
 from brachiation_experiments import setpoint_cli
 
 BIN = Path(sys.executable).parent
@@ -30,6 +31,7 @@ def _run_cli(executor, args, timeout=60.0):
 
 
 @pytest.mark.slow
+@pytest.mark.realtime
 def test_setpoint_command_waits_until_the_controller_applies_it(executor, ros_context):
     """The three nodes in real time (their defaults); also: sim_node's markers on a wall timer."""
     import rclpy
@@ -49,8 +51,9 @@ def test_setpoint_command_waits_until_the_controller_applies_it(executor, ros_co
     watcher = rclpy.create_node('viz_watcher', context=ros_context)
     executor.add_node(watcher)
     markers, descriptions = [], []
-    watcher.create_subscription(MarkerArray, 'robot_markers', markers.append, 10)
-    watcher.create_subscription(String, 'robot_description', descriptions.append, LATCHED_QOS)
+    watcher.create_subscription(MarkerArray, topics.ROBOT_MARKERS, markers.append, 10)
+    watcher.create_subscription(String, topics.ROBOT_DESCRIPTION, descriptions.append,
+                                LATCHED_QOS)
     code, out, err = _run_cli(executor, ['0.63', '1.26', '0.94', '--timeout', '30'])
     assert code == setpoint_cli.EXIT_OK, out + err
     assert 'applied by controller_node' in out, out
