@@ -183,7 +183,7 @@ def test_fuzz_controller_node(executor, ros_context):
     # the garbage stops: a valid stream (and setpoint) is tracked again within a bounded count
     peer.send(setpoint_pub, joint_state_msg(JOINTS, seconds_to_stamp(0.0), SETPOINT_1),
               setpoint_calls)
-    for _ in range(2 * node._guard.limits.reanchor_count):
+    for _ in range(2 * node.loop.guard.limits.reanchor_count):
         peer.send(estimate_pub, valid_estimate(), estimate_calls)
     assert spin_until(executor, lambda: statuses and abs(
         statuses[-1].header.stamp.sec + statuses[-1].header.stamp.nanosec * 1e-9 - clock[0])

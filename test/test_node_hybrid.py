@@ -17,7 +17,6 @@ from std_msgs.msg import Float64MultiArray
 from brachiation_common import topics
 from brachiation_common.qos import LOOP_QOS, SETPOINT_QOS
 from brachiation_control.controller_node import ControllerNode
-from brachiation_estimator.estimator import HANDOVER_JACOBIAN, StateEstimator
 from brachiation_estimator.estimator_node import EstimatorNode
 from brachiation_model.hybrid import handover_state, wrap_angle
 from brachiation_msgs.msg import ControllerStatus, GripperCommand, GripperState, StateEstimate
@@ -26,33 +25,6 @@ from conftest import spin_until
 
 POSE = (math.pi / 4, -math.pi / 2, math.pi / 4)      # tip of link 2 level with the pivot
 BARS = [0.0, 2.0, math.sqrt(2.0), 2.0]               # bar 0 = pivot (0, l1 + l2), bar 1 at B
-
-
-def test_handover_jacobian_is_the_derivative_of_the_map():
-    rng = np.random.default_rng(1)
-    for _ in range(20):
-        x = rng.uniform(-1.0, 1.0, 6)
-        for j in range(6):
-            step = np.zeros(6)
-            step[j] = 1e-6
-            column = handover_state(x + step) - handover_state(x - step)
-            column[0::2] = [wrap_angle(v) for v in column[0::2]]
-            np.testing.assert_allclose(column / 2e-6, HANDOVER_JACOBIAN[:, j], atol=1e-8)
-
-
-def test_change_frame_maps_the_estimate_and_its_covariance():
-    estimator = StateEstimator()
-    estimator.change_frame(handover_state, HANDOVER_JACOBIAN)    # before the start: nothing
-    estimator.advance(0.0, np.array(POSE), np.zeros(2))
-    estimator.advance(0.001, np.array(POSE) + 1e-4, np.zeros(2))
-    x, P = estimator.filter.x.copy(), estimator.filter.P.copy()
-    estimator.change_frame(handover_state, HANDOVER_JACOBIAN)
-    np.testing.assert_allclose(estimator.filter.x, handover_state(x), atol=1e-15)
-    np.testing.assert_allclose(estimator.filter.P, HANDOVER_JACOBIAN @ P @ HANDOVER_JACOBIAN.T,
-                               atol=1e-15)
-    estimator.change_frame(handover_state, HANDOVER_JACOBIAN)    # an involution
-    np.testing.assert_allclose(estimator.filter.x, x, atol=1e-12)
-    assert estimator.last_stamp == 0.001
 
 
 class Peer:
@@ -114,7 +86,7 @@ def test_catch_handover_and_fall_through_the_nodes(executor, ros_context):
     setpoint = JointState(name=['joint1', 'joint2', 'joint3'], position=list(after_handover))
     setpoint.header.frame_id = 'gripper_b'
     peer.setpoints.publish(setpoint)
-    assert spin_until(executor, lambda: 'gripper_b' in controller._frame_pending)
+    assert spin_until(executor, lambda: 'gripper_b' in controller.loop.frame_pending)
     np.testing.assert_allclose(controller.controller.setpoint[0::2], POSE)
     peer.grip('A', False)
     assert spin_until(executor, lambda: peer.states[-1].handovers == 1, timeout=30.0)

@@ -98,7 +98,7 @@ def test_latest_of_setpoint_and_reference_wins(executor, ros_context):
     assert spin_until(executor, lambda: publisher.get_subscription_count() > 0)
     setpoint = (math.pi / 5, 2 * math.pi / 5, math.pi / 2 - math.pi / 5)
     peer.setpoint(setpoint)
-    assert spin_until(executor, lambda: len(node._setpoints) == 1)   # queued, due at once
+    assert spin_until(executor, lambda: len(node.loop.setpoints) == 1)   # queued, due at once
     peer.estimate(0.5, HANGING)
     assert spin_until(executor, lambda: peer.statuses), 'no tick'
     np.testing.assert_allclose(peer.statuses[-1].tracking_error[0::2],
@@ -106,11 +106,11 @@ def test_latest_of_setpoint_and_reference_wins(executor, ros_context):
     # a future setpoint queued, then a reference stamped 0 (= from the latest estimate): the
     # reference wins and drops the queued setpoint
     peer.setpoint(HANGING, t=0.8)
-    assert spin_until(executor, lambda: len(node._setpoints) == 1)
+    assert spin_until(executor, lambda: len(node.loop.setpoints) == 1)
     t, q, w, a = _swing_points()
     publisher.publish(trajectory_msg(JOINTS, 0.0, t, q, w, a))
     assert spin_until(executor, lambda: node.controller.reference is not None)
-    assert node.controller.reference.start_time == 0.5 and len(node._setpoints) == 0
+    assert node.controller.reference.start_time == 0.5 and len(node.loop.setpoints) == 0
     for tick_time in (0.9, 1.5):
         count = len(peer.statuses)
         peer.estimate(tick_time, HANGING)
@@ -121,7 +121,7 @@ def test_latest_of_setpoint_and_reference_wins(executor, ros_context):
                                atol=1e-12)
     # a setpoint after the reference ends it
     peer.setpoint(setpoint)
-    assert spin_until(executor, lambda: len(node._setpoints) == 1)
+    assert spin_until(executor, lambda: len(node.loop.setpoints) == 1)
     count = len(peer.statuses)
     peer.estimate(1.6, HANGING)
     assert spin_until(executor, lambda: len(peer.statuses) > count)

@@ -56,7 +56,7 @@ def test_a_simulator_reset_does_not_stall_the_lockstep_loop_and_is_reanchored(ex
     assert held, 'the stamp-rejected measurements were answered by held commands'
     assert len(held) <= 2 * 5, 'estimator and controller re-anchor within reanchor_count'
     assert after[-1].mode == ControllerStatus.MODE_ACTIVE and after[-1].header.stamp.sec == 0
-    assert controller._guard.reanchors == 1
+    assert controller.loop.guard.reanchors == 1
     # and the robot is controlled again: back on the setpoint after the reset's 0.1 rad offset
     assert spin_until(executor, lambda: _sim_time(truth[-1]) >= 3.0, timeout=300.0)
     np.testing.assert_allclose(truth[-1].position, SETPOINT_1, atol=0.02)

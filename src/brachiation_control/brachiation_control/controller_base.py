@@ -31,6 +31,7 @@ from typing import NamedTuple, Optional, Tuple
 import numpy as np
 
 from brachiation_model import equilibrium_torque
+from brachiation_model.hybrid import handover_setpoint, other_gripper, params_holding
 
 from .controller_config import ControllerConfig, ControllerConfigError, ControllerInputError
 from .hinf_are import RiccatiStatus, SolveMethod
@@ -145,6 +146,7 @@ class Controller(abc.ABC):
         self._reference: Optional[ReferenceTrajectory] = None
         self._u_ref = np.zeros(2)       # u_d(t) of the reference at the last tick [N m]
         self._reference_t: Optional[float] = None   # [s] time of the last reference sample
+        self._gripper = 'A'             # the frame of the estimates (see hand_over)
 
     @property
     def config(self) -> ControllerConfig:
@@ -203,6 +205,28 @@ class Controller(abc.ABC):
 
     def _on_setpoint(self) -> None:
         """Hook for subclasses (called after a new setpoint)."""
+
+    @property
+    def gripper(self) -> str:
+        """The gripper the model hangs from ('A': the paper's frame)."""
+        return self._gripper
+
+    def hand_over(self, gripper: str, map_target: bool = True) -> None:
+        """The estimates are now in the frame of ``gripper`` ('A' or 'B'): the hand-over.
+
+        The model becomes ``params_holding(gripper, config.model)`` (links 1 and 2 exchanged for
+        B: :func:`~brachiation_model.hybrid.params_holding`) and, with ``map_target``, the target
+        is held as the same pose in the new frame
+        (:func:`~brachiation_model.hybrid.handover_setpoint`; a reference in the old frame
+        ends). The same gripper again: nothing changes.
+        """
+        other_gripper(gripper)              # checks the name
+        if gripper == self._gripper:
+            return
+        self._gripper = gripper
+        self._params = params_holding(gripper, self._cfg.model)
+        if map_target and self._x_d is not None:
+            self.set_setpoint(handover_setpoint(self._x_d[0::2]))
 
     def set_reference(self, reference: Optional[ReferenceTrajectory]) -> None:
         """Track ``reference`` from now on; ``None``: back to the last setpoint (if any).

@@ -28,7 +28,6 @@ to a measurement ``y`` stamped ``t`` (``t_last``: stamp of the last accepted mea
 8. **Update**; if the filter diverged (non-finite) or the estimate left the physical range
    (``|angle| > max_abs_angle`` or ``|rate| > max_abs_rate``), the filter restarts at ``y``
    (``DIVERGED``).
-
 9. **Angle-bias correction** (``bias_time_constant`` :math:`\tau_b > 0`; off by default): a
    plant the nominal model does not describe (a wrong mass or length, an unknown constant
    torque) biases the filter's angles at rest by the model's acceleration error over the
@@ -59,11 +58,14 @@ from typing import NamedTuple, Optional
 import numpy as np
 
 from brachiation_model.declaration import check_declared, declared
+from brachiation_model.hybrid import (HANDOVER_JACOBIAN, handover_covariance, handover_state,
+                                      other_gripper, params_holding)
 
 from .filter_config import N_INPUTS, N_STATES, FilterConfig, FilterConfigError
 from .hinf_filter import FilterHealth, FilterInputError, HInfinityKalmanFilter
 
-__all__ = ['EstimatorConfig', 'StepEvent', 'RejectReason', 'EstimateStep', 'StateEstimator']
+__all__ = ['EstimatorConfig', 'StepEvent', 'RejectReason', 'EstimateStep', 'StateEstimator',
+           'HANDOVER_JACOBIAN']
 
 
 def _number(field: str, value) -> float:
@@ -258,19 +260,6 @@ class EstimateStep(NamedTuple):
         return self.event is not StepEvent.REJECTED
 
 
-HANDOVER_JACOBIAN = np.array((
-    (1.0, 0.0, 1.0, 0.0, 0.0, 0.0),     # th1' = th1 + th2 + pi
-    (0.0, 1.0, 0.0, 1.0, 0.0, 0.0),     # dth1' = dth1 + dth2
-    (0.0, 0.0, -1.0, 0.0, 0.0, 0.0),    # th2' = -th2
-    (0.0, 0.0, 0.0, -1.0, 0.0, 0.0),    # dth2' = -dth2
-    (0.0, 0.0, -1.0, 0.0, 1.0, 0.0),    # th3' = th3 - th2 - pi
-    (0.0, 0.0, 0.0, -1.0, 0.0, 1.0),    # dth3' = dth3 - dth2
-))
-"""Jacobian of the hand-over map (:func:`brachiation_model.hybrid.handover_state`, affine up to
-the angle wrap): the covariance of the estimate maps as ``J P J^T`` (tested against the map)."""
-HANDOVER_JACOBIAN.setflags(write=False)
-
-
 class StateEstimator:
     """The H-infinity filter driven by a stream of time-stamped measurements (module docstring).
 
@@ -307,6 +296,7 @@ class StateEstimator:
                               for i in range(N_STATES)]
         self.rejections = {reason: 0 for reason in RejectReason}
         self.events = {event: 0 for event in StepEvent}
+        self.gripper = 'A'                  # the frame of the measurements (see hand_over)
         self.reset()
 
     def reset(self) -> None:
@@ -318,20 +308,26 @@ class StateEstimator:
         self._candidates: list = []         # stamps of stamp-rejected but valid measurements
         self.angle_bias = np.zeros(len(self._angles))   # rad, rule 9 (stays 0 when off)
 
-    def change_frame(self, state_map, jacobian) -> None:
-        """The measurements switched to another frame: ``x <- state_map(x)``, ``P <- J P J^T``.
+    def hand_over(self, gripper: str) -> None:
+        """The measurements are now taken hanging from ``gripper`` ('A' or 'B'): the hand-over.
 
-        For the hybrid plant's hand-over (the model hangs from the other gripper): ``state_map``
-        is :func:`brachiation_model.hybrid.handover_state`, ``J`` its (constant) Jacobian
-        :data:`HANDOVER_JACOBIAN`. The map is an isometry of the robot, so the estimate stays as
-        good as it was; the stream (stamps, counters) is kept. Before the start: nothing to map.
+        The filter's model becomes ``params_holding(gripper, nominal)`` (links 1, 2 exchanged
+        for B) and, once started, the estimate moves to the new frame (``x <- handover_state(x)``,
+        ``P <- J P J^T``, the angle bias by J's angle part: :mod:`brachiation_model.hybrid`), an
+        isometry of the robot: no restart, no lost rates. The same gripper again: no change.
         """
-        if self.last_stamp is None:
+        other_gripper(gripper)                      # checks the name
+        if gripper == self.gripper:
             return
+        self.gripper = gripper
         flt = self.filter
-        J = np.asarray(jacobian, dtype=float)
-        flt.x = np.asarray(state_map(flt.x), dtype=float)
-        flt.P = J @ flt.P @ J.T
+        flt.params = params_holding(gripper, self.config.filter.params)
+        if self.last_stamp is None:
+            return                                  # nothing to map before the start
+        flt.x = handover_state(flt.x)
+        flt.P = handover_covariance(flt.P)
+        if self._angles == [0, 2, 4]:
+            self.angle_bias = HANDOVER_JACOBIAN[0::2, 0::2] @ self.angle_bias
 
     # --------------------------------------------------------------------------- helpers
     def _output(self) -> np.ndarray:

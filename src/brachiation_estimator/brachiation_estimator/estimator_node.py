@@ -18,8 +18,9 @@ sub ``effort_controller/commands`` (std_msgs/Float64MultiArray): [T1, T2] N·m, 
     (clipped to ``torque_limits``, as the actuators do) in the prediction to the next measurement.
     Hybrid plant: ``header.frame_id`` names the gripper the angles are measured from
     (``gripper_a`` / ``gripper_b``); when it switches between the two (a hand-over), the estimate
-    is carried over to the new frame first (:meth:`StateEstimator.change_frame` with the
-    hand-over map: the same robot, exactly, so no restart and no lost rates). The estimate is
+    is carried over to the new frame first, and the filter's model becomes the one hanging from
+    that gripper (:meth:`StateEstimator.hand_over`: the same robot, exactly, so no restart and
+    no lost rates). The estimate is
     stamped with the measurement's header, frame_id included.
 pub ``state_estimate`` (brachiation_msgs/StateEstimate): estimate, covariance, innovation, health.
 pub ``estimated_joint_states`` (sensor_msgs/JointState): positions + velocities, for any ROS tool.
@@ -39,13 +40,12 @@ from brachiation_common import topics
 from brachiation_common.conversions import (MessageError, efforts_from_msg, joint_positions,
                                             stamp_to_seconds)
 from brachiation_common.node_main import run_node
-from brachiation_common.parameters import config_from_values, declare_parameters, parameter_specs
+from brachiation_common.parameters import declare_parameters
 from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS
-from brachiation_estimator.estimator import (HANDOVER_JACOBIAN, EstimatorConfig, RejectReason,
-                                             StateEstimator, StepEvent)
+from brachiation_estimator.estimator import RejectReason, StateEstimator, StepEvent
+from brachiation_estimator.estimator_settings import PARAMETER_SPECS, configs_from_values
 from brachiation_estimator.hinf_filter import FilterHealth, HInfinityKalmanFilter
 from brachiation_model import INPUT_DIM, JOINT_NAMES
-from brachiation_model.hybrid import handover_state
 from brachiation_msgs.msg import StateEstimate
 
 _HEALTH_TEXT = {FilterHealth.OK: '', FilterHealth.NO_MEASUREMENT: 'no valid measurement: predicted',
@@ -55,14 +55,6 @@ _EVENT_TEXT = {StepEvent.RESTARTED: 'measurement gap too long: filter restarted'
                StepEvent.REANCHORED: 'measurement stamps jumped: filter restarted on the new stream',
                StepEvent.RECOVERED: 'estimate diverged: filter restarted at the measurement',
                StepEvent.DIVERGED: 'estimate diverged: waiting for a valid measurement'}
-
-PARAMETER_SPECS = parameter_specs(EstimatorConfig)
-
-
-def configs_from_values(values: dict) -> EstimatorConfig:
-    """The estimator's configuration from declared parameter values."""
-    return config_from_values(EstimatorConfig, values)
-
 
 class EstimateMessages:
     """The StateEstimate and JointState of the filter's estimate, preallocated and refilled.
@@ -95,7 +87,7 @@ class EstimateMessages:
         joints.position, joints.velocity = estimate.position, estimate.velocity
         return estimate, joints
 
-_GRIPPER_FRAMES = frozenset(topics.GRIPPER_FRAMES.values())
+_GRIPPER_OF_FRAME = {frame: gripper for gripper, frame in topics.GRIPPER_FRAMES.items()}
 
 
 class EstimatorNode(Node):
@@ -160,8 +152,9 @@ class EstimatorNode(Node):
                 return
         frame = msg.header.frame_id
         if frame != self._frame:
-            if self._frame in _GRIPPER_FRAMES and frame in _GRIPPER_FRAMES:
-                self.estimator.change_frame(handover_state, HANDOVER_JACOBIAN)
+            gripper = _GRIPPER_OF_FRAME.get(frame)
+            if gripper is not None and gripper != self.estimator.gripper:
+                self.estimator.hand_over(gripper)
                 self.get_logger().info(f'hand-over: estimate carried from {self._frame} to {frame}')
             self._frame = frame
         step = self.estimator.advance(stamp_to_seconds(msg.header.stamp), y, self._u)

@@ -1,24 +1,29 @@
 """One in-process closed loop: the nodes' own cores, wired the way the lockstep graph wires them.
 
-The simulator core (:class:`~brachiation_sim.simulator.Simulator`), the estimator core
-(:class:`~brachiation_estimator.estimator.StateEstimator`), the controller
-(:func:`~brachiation_control.controller_base.make_controller`) and the setpoint rule
-(:class:`~brachiation_control.setpoint_queue.SetpointQueue`) are built from the same parameter
-values the nodes get for a scenario (:func:`~.scenario_parameters.node_parameters`), through the
-same functions the nodes use. One tick ``k`` (time ``t_k = k Ts``, a stamp rounded to whole ns
+The simulator core and its loop policy (:class:`~brachiation_sim.simulator.Simulator` driven by
+:class:`~brachiation_sim.sim_loop.SimLoop`), the estimator core
+(:class:`~brachiation_estimator.estimator.StateEstimator`) and the controller with its loop
+policy (:class:`~brachiation_control.controller_loop.ControllerLoop`: setpoints, references,
+estimate checks, hold ticks) are built from the same parameter values the nodes get for a
+scenario (:func:`~.scenario_parameters.node_parameters`), through the same functions the nodes
+use; the nodes drive the same policy objects, so this loop calls the policy instead of copying
+it. It imports no rclpy. One tick ``k`` (time ``t_k = k Ts``, a stamp rounded to whole ns
 as a message carries it) is exactly what the three nodes do in a lockstep run:
 
 1. the simulator publishes the measurement ``y_k`` (and the ground truth ``x_k`` with the torque
    applied over the last period);
 2. the estimator advances to ``t_k`` with the last command it received (clipped to the limits);
-3. the controller applies a setpoint due at ``t_k`` and computes ``u_k`` from the estimate;
-4. the simulator clips and holds ``u_k`` and steps the plant to ``t_{k+1}``; it stops after
-   ``duration`` (``N = round(duration / Ts)`` steps, ``N + 1`` samples).
+3. the controller loop takes the estimate (:meth:`ControllerLoop.on_estimate`): it applies a
+   setpoint due at ``t_k`` and computes ``u_k``;
+4. the simulator loop takes ``u_k`` (:meth:`SimLoop.on_command`: clipped, held, one step to
+   ``t_{k+1}``); :func:`run_offline` stops after ``duration`` (``N = round(duration / Ts)``
+   steps, ``N + 1`` samples).
 
 A measurement the simulator does not have (a dropout fault) is a missing one: the estimator
 predicts through it, as the node does with the empty positions the simulator node publishes. A
-measurement the estimator gates is answered with the last command held (``MODE_HOLD``), as the
-controller node does with a ``HEALTH_GATED`` estimate. The scenario's offline-only faults
+measurement the estimator gates is answered with the last command held (``MODE_HOLD``):
+:meth:`ControllerLoop.on_gated_estimate`, what the controller node calls for a ``HEALTH_GATED``
+estimate. The scenario's offline-only faults
 (:data:`~.scenario.OFFLINE_FAULTS`) are injected here, each into the core it concerns:
 
 - ``estimator_divergence (t, offset)``: after the tick at ``t`` the estimate jumps by ``offset``
@@ -36,23 +41,30 @@ studies and the robustness benchmark use.
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Callable, NamedTuple, Optional
 
 import numpy as np
 
-from brachiation_common.parameters import config_from_values
+from brachiation_common.parameter_specs import full_values
+from brachiation_control import controller_settings
 from brachiation_control.controller_base import Controller, ControlOutput
-from brachiation_control.controller_factory import make_controller
 from brachiation_control.controller_config import ControllerConfig
+from brachiation_control.controller_factory import make_controller
+from brachiation_control.controller_loop import ControllerLoop
+from brachiation_control.controller_settings import ControllerNodeSettings
 from brachiation_control.reference import ReferenceTrajectory
-from brachiation_control.setpoint_queue import SetpointQueue
+from brachiation_estimator import estimator_settings
 from brachiation_estimator.estimator import EstimatorConfig, RejectReason, StateEstimator
 from brachiation_experiments.analysis import RunData
 from brachiation_experiments.scenario import Faults, Scenario, ScenarioError
 from brachiation_experiments.scenario_parameters import node_parameters
 from brachiation_model.paper import Setpoint
-from brachiation_sim.simulator import SimConfig, Simulator
+from brachiation_sim import sim_settings
+from brachiation_sim.sim_loop import SimLoop
+from brachiation_sim.sim_settings import SimNodeSettings
+from brachiation_sim.simulator import PlantDivergedError, SimConfig, Simulator, TimeMode
 
 __all__ = ['LoopConfigs', 'OfflineLoop', 'OfflineRun', 'Tick', 'loop_configs', 'run_offline']
 
@@ -67,7 +79,13 @@ class LoopConfigs:
     sim: SimConfig
     estimator: EstimatorConfig
     controller: ControllerConfig
-    setpoint_policy: str
+    controller_settings: ControllerNodeSettings
+    sim_settings: SimNodeSettings
+
+    @property
+    def setpoint_policy(self) -> str:
+        """The controller's rule for a setpoint off the passive equilibrium."""
+        return self.controller_settings.setpoint_policy
 
 
 @dataclass
@@ -81,29 +99,19 @@ class OfflineRun:
     """True when ``stop_when`` ended the run before ``duration`` (``run`` is then shorter)."""
 
 
-def _full_values(specs, overrides: dict) -> dict:
-    values = {spec.name: spec.default for spec in specs}
-    values.update(overrides)
-    return values
-
-
 def loop_configs(scenario: Scenario) -> LoopConfigs:
     """The configurations of the sim, estimator and controller nodes for ``scenario``.
 
     Built from the parameter values the runner gives the nodes, by the nodes' own functions.
     """
-    from brachiation_control import controller_node
-    from brachiation_estimator import estimator_node
-    from brachiation_sim import sim_node
-
     params = node_parameters(scenario)
-    sim = config_from_values(SimConfig, _full_values(sim_node.PARAMETER_SPECS,
-                                                     params['sim_node']))
-    estimator = estimator_node.configs_from_values(
-        _full_values(estimator_node.PARAMETER_SPECS, params['estimator_node']))
-    controller, settings = controller_node.configs_from_values(
-        _full_values(controller_node.PARAMETER_SPECS, params['controller_node']))
-    return LoopConfigs(sim, estimator, controller, settings.setpoint_policy)
+    sim, sim_loop = sim_settings.configs_from_values(
+        full_values(sim_settings.PARAMETER_SPECS, params['sim_node']))
+    estimator = estimator_settings.configs_from_values(
+        full_values(estimator_settings.PARAMETER_SPECS, params['estimator_node']))
+    controller, settings = controller_settings.configs_from_values(
+        full_values(controller_settings.PARAMETER_SPECS, params['controller_node']))
+    return LoopConfigs(sim, estimator, controller, settings, sim_loop)
 
 
 def _stamp_ns(seconds: float) -> int:
@@ -157,28 +165,39 @@ class OfflineLoop:
                  estimator: Optional[Callable[[EstimatorConfig], object]] = None,
                  reference: Optional[ReferenceTrajectory] = None) -> None:
         configs = self.configs = loop_configs(scenario)
-        self._reference = reference       # set at the first tick (see run_offline)
-        self.sim = Simulator(configs.sim)
+        # The lockstep loop, whatever the scenario's time_mode; run_offline ends the run itself.
+        self.sim = Simulator(dataclasses.replace(configs.sim, time_mode=TimeMode.LOCKSTEP))
+        self.sim_loop = SimLoop(self.sim, dataclasses.replace(
+            configs.sim_settings, autostart=True, end_time=0.0))
         self.estimator = (estimator or StateEstimator)(configs.estimator)
         self.controller = (make or make_controller)(configs.controller)
-        self.setpoints = SetpointQueue(configs.controller.model, configs.setpoint_policy)
+        self.controller_loop = ControllerLoop(
+            configs.controller, dataclasses.replace(configs.controller_settings,
+                                                    tick_mode='on_estimate'),
+            controller=self.controller)
         self._faults = scenario.faults
         self._clock = {'t': 0.0}
         if self._faults.riccati_failure is not None:
             _inject_riccati_failure(self.controller, self._faults.riccati_failure, self._clock)
         self._period = configs.sim.step_size
-        for setpoint in scenario.setpoints:
+        for setpoint in scenario.setpoints:   # as the runner sends them: stamped, at the start
             ns = _stamp_ns(setpoint.t)
-            self.setpoints.push(ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9,
-                                setpoint.theta)
+            self.controller_loop.on_setpoint(ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9,
+                                             setpoint.theta)
+        if reference is not None:             # received before the first estimate
+            self.controller_loop.on_reference(0.0, reference)
         self._limits = np.array(configs.estimator.filter.params.torque_limits)
         self._held = np.zeros(2)          # the estimator's copy of the last command
-        self._last_command = np.zeros(2)  # the controller's last command
         self._command = np.zeros(2)       # what the last tick commands (step_plant applies it)
+
+    @property
+    def setpoints(self):
+        """The controller loop's setpoint queue."""
+        return self.controller_loop.setpoints
 
     def tick(self, step_plant: bool = True) -> Tick:
         """Steps 1-3 of the module docstring at the current ``t_k``, then (``step_plant``) 4."""
-        sim, estimator, controller = self.sim, self.estimator, self.controller
+        sim, estimator = self.sim, self.estimator
         faults, period = self._faults, self._period
         ns = _stamp_ns(sim.time)
         t = ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9   # as stamp_to_seconds reads it
@@ -187,20 +206,11 @@ class OfflineLoop:
         step = estimator.advance(t, y, self._held)
         x_est = step.x.copy()
         self._clock['t'] = t
-        due = self.setpoints.pop_due(t)
-        if due is not None:
-            controller.set_setpoint(due)
-        if self._reference is not None:
-            controller.set_reference(self._reference)
-            self._reference = None
-        output = None
-        if controller.setpoint is None:
-            command = np.zeros(2)
-        elif step.rejected is RejectReason.INNOVATION_GATE:
-            command = self._last_command      # a suspect estimate: the last command held
+        if step.rejected is RejectReason.INNOVATION_GATE:
+            result = self.controller_loop.on_gated_estimate()
         else:
-            output = controller.compute(step.x.copy(), t)
-            command = self._last_command = np.asarray(output.u, dtype=float)
+            result = self.controller_loop.on_estimate(t, step.x.copy())
+        command = np.zeros(2) if result is None or result.command is None else result.command
         stale = _stale_torque(faults, t, period)
         if stale is not None:
             command = stale
@@ -211,12 +221,19 @@ class OfflineLoop:
         self._command = command
         if step_plant:
             self.step_plant()
-        return Tick(ns, x, u, x_est, output)
+        return Tick(ns, x, u, x_est, None if result is None else result.output)
 
     def step_plant(self) -> None:
-        """Step 4 of the module docstring: the last tick's command applied over one period."""
-        self.sim.set_command(self._command)
-        self.sim.step()
+        """Step 4 of the module docstring: the last tick's command applied over one period.
+
+        Raises
+        ------
+        PlantDivergedError
+            The step would give a non-finite state (the simulator node stops there).
+        """
+        self.sim_loop.on_command(self._command)
+        if self.sim_loop.diverged:
+            raise PlantDivergedError(self.sim_loop.diverged)
 
 
 def run_offline(scenario: Scenario,
@@ -241,9 +258,9 @@ def run_offline(scenario: Scenario,
         (default :class:`StateEstimator`, what the estimator node runs).
     reference : ReferenceTrajectory, optional
         A reference the controller tracks from the first tick on (times on the loop's clock,
-        which starts at 0), as the controller node does with one received on
-        ``reference_trajectory`` before the first estimate: it replaces the setpoint due at
-        ``t = 0``; a later setpoint replaces it in turn (the latest wins).
+        which starts at 0): received by the controller loop after the scenario's setpoints and
+        before the first estimate, as by the node on ``reference_trajectory``: it takes effect
+        at the first estimate and drops the setpoints queued before it (the latest wins).
     stop_when : callable, optional
         ``stop_when(x, x_hat) -> bool`` on the true state and the estimate of every tick: True
         ends the run after that tick's sample (the benchmark stops a run that has diverged,

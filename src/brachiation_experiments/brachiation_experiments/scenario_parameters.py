@@ -1,19 +1,18 @@
 """Scenario → parameters: the parameter values of every node for one scenario.
 
-The same values go to the nodes of a run in this process (``parameter_overrides``) and, through
-a params file per node, to the nodes started as processes.
+The same values go to the nodes of a run in this process (``parameter_overrides``), through a
+params file per node to the nodes started as processes, and to the offline loop. ROS-free but for
+:func:`parameter_overrides` (which imports rclpy when called).
 """
 from __future__ import annotations
-
-from rclpy.parameter import Parameter
 
 from brachiation_experiments.scenario import SIM_FAULTS, Scenario, ScenarioError
 
 
 def node_parameters(scenario: Scenario) -> dict[str, dict]:
     """Parameter values of every node for ``scenario`` (validated against their declarations)."""
-    from brachiation_control.controller_node import PARAMETER_SPECS as CONTROLLER_SPECS
-    from brachiation_estimator.estimator_node import PARAMETER_SPECS as ESTIMATOR_SPECS
+    from brachiation_control.controller_settings import PARAMETER_SPECS as CONTROLLER_SPECS
+    from brachiation_estimator.estimator_settings import PARAMETER_SPECS as ESTIMATOR_SPECS
 
     lockstep = scenario.time_mode == 'lockstep'
     sim = {
@@ -67,8 +66,10 @@ def node_parameters(scenario: Scenario) -> dict[str, dict]:
     return nodes
 
 
-def parameter_overrides(values: dict) -> list[Parameter]:
+def parameter_overrides(values: dict) -> list:
     """``{name: value}`` → rclpy ``Parameter`` overrides for a node's constructor."""
+    from rclpy.parameter import Parameter   # the one rclpy use here: the DDS runner's
+
     return [Parameter(name, value=value) for name, value in values.items()]
 
 

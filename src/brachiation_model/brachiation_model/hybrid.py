@@ -55,7 +55,8 @@ from .errors import ModelInputError
 from .params import RobotParams
 
 __all__ = ['GRIPPERS', 'Contact', 'swapped_params', 'params_holding', 'wrap_angle',
-           'handover_state', 'free_gripper_jacobian', 'free_gripper_velocity',
+           'handover_state', 'HANDOVER_JACOBIAN', 'handover_covariance', 'handover_setpoint',
+           'free_gripper_jacobian', 'free_gripper_velocity',
            'gripper_positions', 'impact_state', 'double_support_step',
            'double_support_configuration', 'other_gripper']
 
@@ -155,6 +156,35 @@ def handover_state(x, params: Optional[RobotParams] = None) -> np.ndarray:
     t1, w1, t2, w2, t3, w3 = _floats(x)
     return np.array((wrap_angle(t1 + t2 + math.pi), w1 + w2, wrap_angle(-t2), -w2,
                      wrap_angle(t3 - t2 - math.pi), w3 - w2))
+
+
+HANDOVER_JACOBIAN = np.array((
+    (1.0, 0.0, 1.0, 0.0, 0.0, 0.0),     # th1' = th1 + th2 + pi
+    (0.0, 1.0, 0.0, 1.0, 0.0, 0.0),     # dth1' = dth1 + dth2
+    (0.0, 0.0, -1.0, 0.0, 0.0, 0.0),    # th2' = -th2
+    (0.0, 0.0, 0.0, -1.0, 0.0, 0.0),    # dth2' = -dth2
+    (0.0, 0.0, -1.0, 0.0, 1.0, 0.0),    # th3' = th3 - th2 - pi
+    (0.0, 0.0, 0.0, -1.0, 0.0, 1.0),    # dth3' = dth3 - dth2
+))
+r"""Jacobian :math:`J = \partial x'/\partial x` of :func:`handover_state` (affine up to the angle
+wrap, so constant); an involution like the map, ``J @ J = I`` (tested against the map)."""
+HANDOVER_JACOBIAN.setflags(write=False)
+
+
+def handover_covariance(P) -> np.ndarray:
+    r"""A covariance of the state carried through the hand-over: :math:`J P J^T` (6, 6)."""
+    J = HANDOVER_JACOBIAN
+    return J @ np.asarray(P, dtype=float) @ J.T
+
+
+def handover_setpoint(theta) -> np.ndarray:
+    """A rest target ``[th1, th2, th3]`` [rad] in the other gripper's frame (the same pose).
+
+    The angle part of :func:`handover_state` at zero rates: the controller's target across a
+    hand-over (rates of a rest pose stay zero).
+    """
+    th = _floats(theta)
+    return handover_state((th[0], 0.0, th[1], 0.0, th[2], 0.0))[0::2]
 
 
 def free_gripper_jacobian(theta, params: RobotParams) -> np.ndarray:

@@ -43,7 +43,6 @@ from __future__ import annotations
 
 import sys
 import time
-from dataclasses import dataclass
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
@@ -56,46 +55,19 @@ from visualization_msgs.msg import MarkerArray
 
 from brachiation_common import topics
 from brachiation_common.conversions import seconds_to_stamp, set_stamp
+from brachiation_common.node_log import NodeLog
 from brachiation_common.node_main import run_node
-from brachiation_common.parameters import config_from_values, declare_parameters, parameter_specs
+from brachiation_common.parameters import declare_parameters
 from brachiation_common.qos import LATCHED_QOS, LOOP_PUBLISHER_QOS, LOOP_QOS
-from brachiation_model.declaration import declared
 from brachiation_model.urdf import robot_urdf
 from brachiation_msgs.msg import GripperCommand, GripperState
 from brachiation_sim.gripper_messages import GripperStateMessage
 from brachiation_sim.markers import MarkerSampler
-from brachiation_sim.simulator import (JOINT_NAMES, RATE_SLICE, CommandError, GripError,
-                                       PlantDivergedError, SimConfig, Simulator, TimeMode)
+from brachiation_sim.sim_loop import SimLoop
+from brachiation_sim.sim_settings import PARAMETER_SPECS, SimNodeSettings, configs_from_values
+from brachiation_sim.simulator import JOINT_NAMES, RATE_SLICE, GripError, Simulator, TimeMode
 
-@dataclass(frozen=True)
-class SimNodeSettings:
-    """Settings of the node itself (the plant's are :class:`SimConfig`)."""
-
-    publish_ground_truth: bool = declared(True, description='publish ground_truth/joint_states')
-    hold_until_first_command: bool = declared(
-        True, description='realtime: keep the plant at its initial state (published with '
-        'advancing stamps, not integrated) until the first command arrives, like a robot on its '
-        'stand')
-    autostart: bool = declared(True, description='start stepping at once (false: wait for the '
-                               '~/start service)')
-    end_time: float = declared(0.0, description='stop stepping at this simulated time; 0: never',
-                               unit='s', low=0.0, high=1e9)
-    lockstep_resend_period: float = declared(0.2, description='lockstep: re-send the last '
-                                             'measurement while no command came', unit='s',
-                                             low=0.01, high=10.0)
-    realtime_warn_factor: float = declared(0.9, description='real time: warn when the achieved '
-                                           'real-time factor over a second falls below this',
-                                           low=0.0, high=1.0)
-    markers_enabled: bool = declared(True, description='publish the robot as a MarkerArray on '
-                                     'robot_markers', ros_name='markers.enabled')
-    markers_rate: float = declared(30.0, description='marker arrays per second of simulated time',
-                                   unit='Hz', low=0.1, high=1000.0, ros_name='markers.rate')
-    markers_trail_duration: float = declared(2.0, description="length of the free gripper's "
-                                             'trail in the markers; 0: none', unit='s', low=0.0,
-                                             high=60.0, ros_name='markers.trail_duration')
-
-
-PARAMETER_SPECS = parameter_specs(SimConfig) + parameter_specs(SimNodeSettings)
+__all__ = ['SimNode', 'SimNodeSettings', 'PARAMETER_SPECS', 'configs_from_values', 'main']
 
 
 class SimNode(Node):
@@ -103,15 +75,15 @@ class SimNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__('sim_node', **kwargs)
-        values = declare_parameters(self, PARAMETER_SPECS)
-        self.config = config_from_values(SimConfig, values)
-        settings = config_from_values(SimNodeSettings, values)
+        self.config, settings = configs_from_values(declare_parameters(self, PARAMETER_SPECS))
         self.sim = Simulator(self.config)
         self._publish_truth = settings.publish_ground_truth
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         lockstep = self.config.time_mode is TimeMode.LOCKSTEP
         # Stamps: lockstep runs on its own time from 0; real time starts at the node's clock.
-        self._time_origin = 0.0 if lockstep else self.get_clock().now().nanoseconds * 1e-9
+        self.loop = SimLoop(self.sim, settings,
+                            0.0 if lockstep else self.get_clock().now().nanoseconds * 1e-9,
+                            log=NodeLog(self.get_logger()), monotonic=lambda: self._now_wall())
 
         self._state_pub = self.create_publisher(JointState, topics.JOINT_STATES, LOOP_PUBLISHER_QOS)
         self._truth_pub = self.create_publisher(JointState, topics.GROUND_TRUTH,
@@ -130,17 +102,9 @@ class SimNode(Node):
                                                       LOOP_PUBLISHER_QOS)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(Trigger, '~/start', self._on_start)
-        self._end_time = settings.end_time if settings.end_time > 0 else float('inf')
-        self._hold = settings.hold_until_first_command
-        self.running = settings.autostart
-
-        self._last_command_wall: float | None = None
         self._rtf_warn = settings.realtime_warn_factor
         self._rtf_window: tuple | None = None  # (wall time, steps, stepped before) at its start
         self.real_time_factor = float('nan')  # of the last complete window (real time)
-        self.diverged = ''
-        self._stale = True
-        self._awaiting_command = True
         # Preallocated messages, refilled every step (no message construction on the hot path).
         self._measurement = JointState(name=list(JOINT_NAMES))
         self._measured = False  # _measurement holds a measurement of the current run
@@ -168,24 +132,26 @@ class SimNode(Node):
             f'{self.config.substeps} RK4 substeps, limits {self.config.plant.torque_limits} N*m, '
             f'noise {self.config.angle_noise_sigma} rad')
 
-    # --- callbacks -------------------------------------------------------------------------
+    # --- state of the loop -------------------------------------------------------------------
+    @property
+    def running(self) -> bool:
+        """Stepping (see :class:`~brachiation_sim.sim_loop.SimLoop`)."""
+        return self.loop.running
+
+    @property
+    def diverged(self) -> str:
+        """Why the plant stopped ('' while it has not diverged)."""
+        return self.loop.diverged
+
+    @property
+    def command_stale(self) -> bool:
+        """True while the plant runs on the stale-command fallback (damping-only torque)."""
+        return self.loop.stale
+
+    # --- callbacks: convert, call the loop, publish ------------------------------------------
     def _on_command(self, msg: Float64MultiArray) -> None:
-        try:
-            self.sim.set_command(msg.data)
-        except CommandError as error:
-            self.get_logger().warning(
-                f'rejected effort command: {error}; keeping {self.sim.applied_torque.tolist()}',
-                throttle_duration_sec=1.0)
-            return
-        self._last_command_wall = self._now_wall()
-        if not self.running:
-            return
-        if self._stale:
-            self.get_logger().info('receiving effort commands')
-        self._stale = False
-        if self.config.time_mode is TimeMode.LOCKSTEP:
-            self._awaiting_command = False
-            self._step()
+        if self.loop.on_command(msg.data):
+            self._publish()
 
     def _on_grip(self, msg: GripperCommand) -> None:
         try:
@@ -199,59 +165,21 @@ class SimNode(Node):
             self.get_logger().info(f'{event.kind} of gripper {event.gripper} at bar {event.bar}, '
                                    f't = {event.time:.3f} s')
 
-    def _step(self) -> None:
-        """Advance one step and publish it, unless the end time has been reached."""
-        if self.sim.time >= self._end_time - 0.5 * self.config.step_size:
-            if self.running:
-                self.get_logger().info(f'end time {self._end_time} s reached: stopped')
-            self.running = False
-            return
-        try:
-            self.sim.step()
-        except PlantDivergedError as error:
-            self.running = False
-            self.diverged = str(error)
-            self.get_logger().error(f'{error}: simulation stopped (reset to restart)')
-            return
-        self._publish()
-
     def _realtime_step(self) -> None:
-        if not self.running:
-            return
-        if self._hold and self._last_command_wall is None:
-            # On its stand until commanded: the state is held (not integrated) but time passes,
-            # so every measurement is new to the estimator (a re-sent stamp would be dropped as a
-            # duplicate, and a controller that missed the first estimate would never start).
-            self._time_origin += self.config.step_size
+        if self.loop.realtime_tick():
             self._publish()
-            return
-        if self._last_command_wall is not None and not self._stale and \
-                self._now_wall() - self._last_command_wall > self.config.command_timeout:
-            self._stale = True
-            self.get_logger().warning(
-                f'effort command stale (> {self.config.command_timeout} s): damping-only '
-                f'torque -{self.config.stale_damping} * rates')
-        if self._stale:
-            self.sim.hold_stale_torque()
-        self._step()
 
     def _resend(self) -> None:
-        if self._awaiting_command and self.running:
+        if self.loop.resend_due():
             self._publish(resend=True)
-        self._awaiting_command = True
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        self.sim.reset()
+        publish = self.loop.reset()
         if self._gripper_state is not None:
             self._gripper_state.reset()
-        if self.diverged:
-            self.diverged = ''
-            self.running = True
         if self._markers is not None:
             self._markers.reset()
-        self._stale = True
-        self._last_command_wall = None
-        if self.running:
+        if publish:
             self._publish()
         response.success = True
         response.message = 'simulation reset to the initial state at t = 0'
@@ -259,8 +187,7 @@ class SimNode(Node):
 
     def start(self) -> None:
         """Start stepping (and publish the current measurement)."""
-        if not self.running:
-            self.running = True
+        if self.loop.start():
             self._publish()
 
     def _on_start(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
@@ -281,7 +208,7 @@ class SimNode(Node):
         ``resend`` re-publishes the last measurement unchanged (same noise draw, same stamp), so a
         lockstep run does not depend on how often the first measurement had to be re-sent.
         """
-        stamp_seconds = self._time_origin + self.sim.time
+        stamp_seconds = self.loop.stamp
         if self._gripper_state is not None:
             # first: a consumer of both has the contact state before the angles in its frame
             self._gripper_pub.publish(self._gripper_state.fill(self.sim, stamp_seconds))
@@ -317,7 +244,7 @@ class SimNode(Node):
             # (volatile topic); the trail is kept, so a late viewer sees the same markers.
             self._markers.advance(theta, self.sim.time)
             return
-        stamp = seconds_to_stamp(self._time_origin + self.sim.time)
+        stamp = seconds_to_stamp(self.loop.stamp)
         self._marker_pub.publish(self._markers.sample(theta, self.sim.time, stamp))
 
     def _measure_real_time_factor(self) -> None:
@@ -337,8 +264,9 @@ class SimNode(Node):
 
     def _publish_diagnostics(self) -> None:
         self._measure_real_time_factor()
-        level = DiagnosticStatus.WARN if self._stale else DiagnosticStatus.OK
-        message = 'no fresh effort command: damping-only torque' if self._stale else 'running'
+        stale = self.loop.stale
+        level = DiagnosticStatus.WARN if stale else DiagnosticStatus.OK
+        message = 'no fresh effort command: damping-only torque' if stale else 'running'
         if self.diverged:
             level, message = DiagnosticStatus.ERROR, f'stopped: {self.diverged}'
         status = DiagnosticStatus(
@@ -352,11 +280,6 @@ class SimNode(Node):
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()
         self._diag_pub.publish(array)
-
-    @property
-    def command_stale(self) -> bool:
-        """True while the plant runs on the stale-command fallback (damping-only torque)."""
-        return self._stale
 
 
 def main(args: list[str] | None = None) -> int:

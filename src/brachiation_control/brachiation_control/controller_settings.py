@@ -1,0 +1,88 @@
+"""Settings of the controller's loop (:class:`ControllerNodeSettings`) and their parameters.
+
+ROS-free: the node declares :data:`PARAMETER_SPECS` and builds its configurations with
+:func:`configs_from_values`; the offline loop builds the same ones from the same values without
+ROS. The controller's own settings are :class:`~brachiation_control.controller_config.
+ControllerConfig`; these are the loop's (:class:`~brachiation_control.controller_loop.
+ControllerLoop`): how it ticks, when an estimate is too old, which estimates it accepts.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from brachiation_common.parameter_specs import (NodeParameterError, config_from_values,
+                                                parameter_specs)
+from brachiation_control.controller_config import ControllerConfig
+from brachiation_control.input_guard import EstimateLimits
+from brachiation_control.setpoint_queue import MAX_SETPOINT_ANGLE, SetpointPolicy
+from brachiation_model.declaration import check_declared, declared
+from brachiation_model.paper import SETPOINT_1
+
+__all__ = ['ControllerNodeSettings', 'PARAMETER_SPECS', 'configs_from_values']
+
+
+@dataclass(frozen=True)
+class ControllerNodeSettings:
+    """Settings of the controller's loop (the controller's are :class:`ControllerConfig`)."""
+
+    tick_mode: str = declared('timer', description="'timer' (real time at rate) or "
+                              "'on_estimate' (one tick per new estimate: lockstep)",
+                              choices=('timer', 'on_estimate'))
+    # 1 kHz, the paper's Ts = 1 ms, in real time too (docs/performance.md: CPU per node and late
+    # ticks at 1 kHz and 500 Hz, measured).
+    rate: float = declared(1000.0, description='tick rate in timer mode, and 1/Ts of the integral '
+                           'action (set it to the estimate rate in on_estimate mode)', unit='Hz',
+                           low=1.0, high=10000.0)
+    estimate_timeout: float = declared(0.05, description='older estimate: hold the last command '
+                                       '(timer mode)', unit='s', low=1e-4, high=60.0)
+    hold_timeout: float = declared(0.25, description='older estimate: the setpoint\'s '
+                                   'equilibrium torque only (timer mode; >= estimate_timeout)',
+                                   unit='s', low=1e-4, high=60.0)
+    max_abs_angle: float = declared(100.0, description='estimates with a larger |angle| are '
+                                    'rejected', unit='rad', low=1.0, high=1e6)
+    max_abs_rate: float = declared(500.0, description='estimates with a larger |rate| are '
+                                   'rejected', unit='rad/s', low=1.0, high=1e6)
+    max_stamp_jump: float = declared(10.0, description='estimates stamped further ahead of the '
+                                     'last accepted one are rejected', unit='s', low=1e-3,
+                                     high=1e6)
+    reanchor_count: int = declared(5, description='this many consistent estimates in a row off '
+                                   'the last accepted stamp re-anchor on the new stream', low=1,
+                                   high=1000)
+    estimate_input: str = declared('state_estimate', description="'state_estimate' "
+                                   "(brachiation_msgs) or 'joint_state' (sensor_msgs)",
+                                   choices=('state_estimate', 'joint_state'))
+    setpoint_policy: str = declared('warn', description="setpoint off the passive equilibrium: "
+                                    "'warn' (accept) or 'reject'",
+                                    choices=tuple(p.value for p in SetpointPolicy))
+    use_default_setpoint: bool = declared(True, description='track default_setpoint until a '
+                                          'setpoint is received (false: zero torque)')
+    default_setpoint: tuple = declared(SETPOINT_1, description='setpoint until one is received '
+                                       "(default: the paper's setpoint 1)", unit='rad', length=3,
+                                       low=-MAX_SETPOINT_ANGLE, high=MAX_SETPOINT_ANGLE)
+
+    def __post_init__(self) -> None:
+        check_declared(self, lambda name, reason: NodeParameterError(f'{name} {reason}'))
+        if self.hold_timeout < self.estimate_timeout:
+            raise NodeParameterError(f'hold_timeout must be >= estimate_timeout '
+                                     f'({self.estimate_timeout} s), got {self.hold_timeout}')
+
+    @property
+    def estimate_limits(self) -> EstimateLimits:
+        """The ranges of an acceptable estimate."""
+        return EstimateLimits(self.max_abs_angle, self.max_abs_rate, self.max_stamp_jump,
+                              self.reanchor_count)
+
+    @property
+    def tick_on_estimate(self) -> bool:
+        """One tick per new estimate (lockstep), rather than on a timer."""
+        return self.tick_mode == 'on_estimate'
+
+
+PARAMETER_SPECS = parameter_specs(ControllerConfig) + parameter_specs(ControllerNodeSettings)
+
+
+def configs_from_values(values: dict) -> tuple[ControllerConfig, ControllerNodeSettings]:
+    """The controller's and the loop's settings from declared parameter values."""
+    settings = config_from_values(ControllerNodeSettings, values)
+    config = config_from_values(ControllerConfig, values, control_period=1.0 / settings.rate)
+    return config, settings

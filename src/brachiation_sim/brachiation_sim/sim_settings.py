@@ -1,0 +1,52 @@
+"""Settings of the simulator's loop (:class:`SimNodeSettings`) and their parameters (ROS-free).
+
+The node declares :data:`PARAMETER_SPECS` and builds its configurations with
+:func:`configs_from_values`; the offline loop builds the same ones from the same values without
+ROS. The plant's settings are :class:`~brachiation_sim.simulator.SimConfig`; these are the loop's
+(:class:`~brachiation_sim.sim_loop.SimLoop`) and the node's publishing.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from brachiation_common.parameter_specs import config_from_values, parameter_specs
+from brachiation_model.declaration import declared
+from brachiation_sim.simulator import SimConfig
+
+__all__ = ['SimNodeSettings', 'PARAMETER_SPECS', 'configs_from_values']
+
+
+@dataclass(frozen=True)
+class SimNodeSettings:
+    """Settings of the simulator's loop and node (the plant's are :class:`SimConfig`)."""
+
+    publish_ground_truth: bool = declared(True, description='publish ground_truth/joint_states')
+    hold_until_first_command: bool = declared(
+        True, description='realtime: keep the plant at its initial state (published with '
+        'advancing stamps, not integrated) until the first command arrives, like a robot on its '
+        'stand')
+    autostart: bool = declared(True, description='start stepping at once (false: wait for the '
+                               '~/start service)')
+    end_time: float = declared(0.0, description='stop stepping at this simulated time; 0: never',
+                               unit='s', low=0.0, high=1e9)
+    lockstep_resend_period: float = declared(0.2, description='lockstep: re-send the last '
+                                             'measurement while no command came', unit='s',
+                                             low=0.01, high=10.0)
+    realtime_warn_factor: float = declared(0.9, description='real time: warn when the achieved '
+                                           'real-time factor over a second falls below this',
+                                           low=0.0, high=1.0)
+    markers_enabled: bool = declared(True, description='publish the robot as a MarkerArray on '
+                                     'robot_markers', ros_name='markers.enabled')
+    markers_rate: float = declared(30.0, description='marker arrays per second of simulated time',
+                                   unit='Hz', low=0.1, high=1000.0, ros_name='markers.rate')
+    markers_trail_duration: float = declared(2.0, description="length of the free gripper's "
+                                             'trail in the markers; 0: none', unit='s', low=0.0,
+                                             high=60.0, ros_name='markers.trail_duration')
+
+
+PARAMETER_SPECS = parameter_specs(SimConfig) + parameter_specs(SimNodeSettings)
+
+
+def configs_from_values(values: dict) -> tuple[SimConfig, SimNodeSettings]:
+    """The plant's and the loop's settings from declared parameter values."""
+    return config_from_values(SimConfig, values), config_from_values(SimNodeSettings, values)
