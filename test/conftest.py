@@ -216,9 +216,3 @@ class Peer:
         publisher.publish(msg)
         assert self.spin_until(lambda: len(processed) > count), \
             f'the node did not process {msg!r}'
-
-
-@pytest.fixture
-def peer(executor, ros_context) -> Peer:
-    """A :class:`Peer` on the test's context and executor, created before the test body."""
-    return Peer(executor, ros_context)

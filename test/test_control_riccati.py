@@ -338,6 +338,7 @@ def test_the_controllers_warm_started_ticks_are_scipys_riccati_solution():
         P = sla.solve_continuous_are(A, B_aug, cfg.Q, R_aug)
         K = B.T @ P / cfg.r
         S = hinf_quadratic_term(B, cfg.r, cfg.rho)
-        tol = roundoff_bound(_riccati_condition(A, S, cfg.Q, P))    # ~1e-10 (condition ~1e4)
+        # condition ~5e3: bound ~7e-11; up to 1.5e-12 seen on four OpenBLAS kernels
+        tol = roundoff_bound(_riccati_condition(A, S, cfg.Q, P))
         assert np.linalg.norm(out.K - K) / np.linalg.norm(K) < tol, k
     assert methods[1:] == [SolveMethod.NEWTON_KLEINMAN] * 19, 'the fast path was not used'
