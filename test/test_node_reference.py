@@ -13,7 +13,7 @@ from brachiation_control.controller_factory import make_controller
 from brachiation_control.reference import reference_from_points
 from brachiation_msgs.msg import ControllerStatus
 from conftest import spin_until
-from test_node_controller import JOINTS, _lockstep
+from test_node_controller import JOINTS, _lockstep, publish_estimate, publish_setpoint
 
 HANGING = (math.pi / 2, 0.0, 0.0)
 
@@ -58,7 +58,7 @@ def test_reference_is_tracked_exactly_as_the_core_does(executor, ros_context):
         x_hat = x_ref[min(int(round((tick_time - start) / 0.1)), len(t) - 1)] + rng.normal(
             0, 0.01, 6)
         count = len(peer.statuses)
-        peer.estimate(tick_time, x_hat[0::2], x_hat[1::2])
+        publish_estimate(peer, tick_time, x_hat[0::2], x_hat[1::2])
         assert spin_until(executor, lambda: len(peer.statuses) > count), f'no tick {k}'
         status = peer.statuses[-1]
         assert status.mode == ControllerStatus.MODE_ACTIVE, status.message
@@ -97,15 +97,15 @@ def test_latest_of_setpoint_and_reference_wins(executor, ros_context):
     publisher = _publisher(peer)
     assert spin_until(executor, lambda: publisher.get_subscription_count() > 0)
     setpoint = (math.pi / 5, 2 * math.pi / 5, math.pi / 2 - math.pi / 5)
-    peer.setpoint(setpoint)
+    publish_setpoint(peer, setpoint)
     assert spin_until(executor, lambda: len(node.loop.setpoints) == 1)   # queued, due at once
-    peer.estimate(0.5, HANGING)
+    publish_estimate(peer, 0.5, HANGING)
     assert spin_until(executor, lambda: peer.statuses), 'no tick'
     np.testing.assert_allclose(peer.statuses[-1].tracking_error[0::2],
                                np.subtract(HANGING, setpoint), atol=1e-12)
     # a future setpoint queued, then a reference stamped 0 (= from the latest estimate): the
     # reference wins and drops the queued setpoint
-    peer.setpoint(HANGING, t=0.8)
+    publish_setpoint(peer, HANGING, t=0.8)
     assert spin_until(executor, lambda: len(node.loop.setpoints) == 1)
     t, q, w, a = _swing_points()
     publisher.publish(trajectory_msg(JOINTS, 0.0, t, q, w, a))
@@ -113,17 +113,17 @@ def test_latest_of_setpoint_and_reference_wins(executor, ros_context):
     assert node.controller.reference.start_time == 0.5 and len(node.loop.setpoints) == 0
     for tick_time in (0.9, 1.5):
         count = len(peer.statuses)
-        peer.estimate(tick_time, HANGING)
+        publish_estimate(peer, tick_time, HANGING)
         assert spin_until(executor, lambda: len(peer.statuses) > count)
     x_d, _ = node.controller.reference.sample(1.5)
     np.testing.assert_allclose(peer.statuses[-1].tracking_error,
                                np.array((HANGING[0], 0, HANGING[1], 0, HANGING[2], 0)) - x_d,
                                atol=1e-12)
     # a setpoint after the reference ends it
-    peer.setpoint(setpoint)
+    publish_setpoint(peer, setpoint)
     assert spin_until(executor, lambda: len(node.loop.setpoints) == 1)
     count = len(peer.statuses)
-    peer.estimate(1.6, HANGING)
+    publish_estimate(peer, 1.6, HANGING)
     assert spin_until(executor, lambda: len(peer.statuses) > count)
     assert node.controller.reference is None
     np.testing.assert_allclose(peer.statuses[-1].tracking_error[0::2],
