@@ -14,15 +14,14 @@ from __future__ import annotations
 
 import enum
 import math
-import numbers
 from dataclasses import dataclass
 from typing import Any, Mapping, Tuple
 
 import numpy as np
 
 from brachiation_model import RobotParams
-from brachiation_model.declaration import (check_declared, checked_replace, config_from_mapping,
-                                           declared)
+from brachiation_model.declaration import (checked_replace, config_from_mapping, declared,
+                                           validate_declared)
 
 __all__ = [
     'ControllerConfigError',
@@ -63,14 +62,6 @@ class LinearizeAt(str, enum.Enum):
 # ------------------------------------------------------------------------------------------
 def _fail(name: str, reason: str) -> ControllerConfigError:
     return ControllerConfigError(name, reason)
-
-
-def _enum(name: str, value: Any, cls):
-    try:
-        return cls(value)
-    except ValueError:
-        raise ControllerConfigError(
-            name, f'must be one of {[m.value for m in cls]}, got {value!r}') from None
 
 
 @dataclass(frozen=True)
@@ -150,33 +141,7 @@ class ControllerConfig:
                                   'plant may differ)', ros_name='model')
 
     def __post_init__(self) -> None:
-        set_ = object.__setattr__
-        for name in ('q_diag', 'pd_kp', 'pd_kd', 'integral_gain', 'integral_limit'):
-            value = getattr(self, name)
-            if isinstance(value, (str, bytes)) or not hasattr(value, '__len__'):
-                raise ControllerConfigError(name, f'must be a sequence of numbers, got {value!r}')
-            set_(self, name, tuple(value))
-        for name in ('use_feedforward', 'check_stabilizing', 'warm_start', 'wrap_angles'):
-            if not isinstance(getattr(self, name), (bool, np.bool_)):
-                raise ControllerConfigError(name, f'must be a bool, got {getattr(self, name)!r}')
-            set_(self, name, bool(getattr(self, name)))
-        for name in ('rho_max_raises', 'nk_max_iter'):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-                raise ControllerConfigError(name, f'must be an int, got {value!r}')
-            set_(self, name, int(value))
-        set_(self, 'linearize_at', _enum('linearize_at', self.linearize_at, LinearizeAt))
-        set_(self, 'controller_type',
-             _enum('controller_type', self.controller_type, ControllerType))
-        check_declared(self, _fail)
-        for name in ('q_diag', 'pd_kp', 'pd_kd', 'integral_gain', 'integral_limit', 'r', 'rho',
-                     'rho_raise_factor', 'max_angle_error', 'control_period'):
-            value = getattr(self, name)
-            set_(self, name, tuple(float(v) for v in value) if isinstance(value, tuple)
-                 else float(value))
-        if not isinstance(self.model, RobotParams):
-            raise ControllerConfigError(
-                'model', f'must be a RobotParams, got {type(self.model).__name__}')
+        validate_declared(self, _fail)      # coerced to the annotations, checked against ranges
 
     @property
     def torque_limits(self) -> Tuple[float, float]:

@@ -52,30 +52,17 @@ from __future__ import annotations
 import dataclasses
 import enum
 import math
-import numbers
 import operator
 from typing import NamedTuple, Optional
 
 import numpy as np
 
-from brachiation_model.declaration import check_declared, declared
+from brachiation_model.declaration import declared, validate_declared
 
 from .filter_config import N_INPUTS, N_STATES, FilterConfig, FilterConfigError
 from .hinf_filter import FilterHealth, FilterInputError, HInfinityKalmanFilter
 
 __all__ = ['EstimatorConfig', 'StepEvent', 'RejectReason', 'EstimateStep', 'StateEstimator']
-
-
-def _number(field: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
-        raise FilterConfigError(field, f'must be a finite number, got {value!r}')
-    return float(value)
-
-
-def _count(field: str, value) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise FilterConfigError(field, f'must be an int, got {value!r}')
-    return int(value)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -167,19 +154,7 @@ class EstimatorConfig:
 
     def __post_init__(self) -> None:
         """Validate every field."""
-        set_ = object.__setattr__
-        if not isinstance(self.filter, FilterConfig):
-            raise FilterConfigError(
-                'filter', f'must be a FilterConfig, got {type(self.filter).__name__}')
-        if not isinstance(self.init_from_first_measurement, bool):
-            raise FilterConfigError('init_from_first_measurement',
-                                    f'must be a bool, got {self.init_from_first_measurement!r}')
-        for name in ('rate', 'max_gap', 'max_stamp_jump', 'max_abs_angle', 'max_abs_rate',
-                     'gate', 'bias_time_constant'):
-            set_(self, name, _number(name, getattr(self, name)))
-        for name in ('gate_reset_count', 'reanchor_count'):
-            set_(self, name, _count(name, getattr(self, name)))
-        check_declared(self, FilterConfigError)
+        validate_declared(self, FilterConfigError)
         if self.max_stamp_jump < self.max_gap:
             raise FilterConfigError('max_stamp_jump', f'must be >= max_gap ({self.max_gap}), '
                                                       f'got {self.max_stamp_jump}')

@@ -25,14 +25,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import numbers
 from typing import Any, Mapping, Tuple
 
 import numpy as np
 
 from brachiation_model import ANGLE_INDICES, RobotParams
-from brachiation_model.declaration import (check_declared, checked_replace, config_from_mapping,
-                                           declared)
+from brachiation_model.declaration import (check_declared, checked_replace, coerce_declared,
+                                           config_from_mapping, declared)
 
 __all__ = [
     'FilterConfig',
@@ -43,6 +42,7 @@ __all__ = [
     'DEFAULT_X0',
     'full_matrix',
     'check_definite',
+    'tuning_matrix',
 ]
 
 N_STATES = 6   # [th1, dth1, th2, dth2, th3, dth3]
@@ -124,13 +124,11 @@ def check_definite(field: str, arr: np.ndarray, strict: bool) -> None:
             field, f'must be positive semidefinite, smallest eigenvalue is {eig[0]:.3g}')
 
 
-def _real(field: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise FilterConfigError(field, f'must be a real number, got {value!r}')
-    value = float(value)
-    if not math.isfinite(value):
-        raise FilterConfigError(field, f'must be finite, got {value!r}')
-    return value
+def tuning_matrix(field: str, value: Any, n: int, strict: bool) -> np.ndarray:
+    """:func:`full_matrix` checked by :func:`check_definite`: a tuning matrix ``Q, R, W, P0``."""
+    arr = full_matrix(field, value, n)
+    check_definite(field, arr, strict)
+    return arr
 
 
 def _frozen(arr: np.ndarray) -> np.ndarray:
@@ -213,30 +211,16 @@ class FilterConfig:
         """Validate every field and store matrices as read-only full ``float64`` arrays."""
         set_ = object.__setattr__
         n = N_STATES
-
-        set_(self, 'theta', _real('theta', self.theta))
-
-        try:
-            raw = tuple(self.measured_indices)
-        except TypeError as error:
-            raise FilterConfigError(
-                'measured_indices', f'must be a sequence of ints, got {self.measured_indices!r}'
-            ) from error
-        if any(isinstance(i, bool) or not isinstance(i, numbers.Integral) for i in raw):
-            raise FilterConfigError(
-                'measured_indices', f'must contain only ints, got {self.measured_indices!r}')
-        idx = tuple(int(i) for i in raw)
+        coerce_declared(self, FilterConfigError)     # theta, substeps, params, measured_indices...
+        idx = self.measured_indices
         if not idx or len(set(idx)) != len(idx) or min(idx) < 0 or max(idx) >= n:
             raise FilterConfigError(
                 'measured_indices', f'must be distinct state indices in [0, {n}), got {idx!r}')
-        set_(self, 'measured_indices', idx)
         m = len(idx)
 
         for name, size, strict in (('W', n, False), ('Q', n, False),
                                    ('R', m, True), ('P0', n, True)):
-            arr = full_matrix(name, getattr(self, name), size)
-            check_definite(name, arr, strict)
-            set_(self, name, _frozen(arr))
+            set_(self, name, _frozen(tuning_matrix(name, getattr(self, name), size, strict)))
 
         try:
             x0 = np.array(self.x0, dtype=float)
@@ -247,14 +231,6 @@ class FilterConfig:
         if not np.all(np.isfinite(x0)):
             raise FilterConfigError('x0', 'must be finite')
         set_(self, 'x0', _frozen(x0))
-
-        if not isinstance(self.params, RobotParams):
-            raise FilterConfigError(
-                'params', f'must be a RobotParams, got {type(self.params).__name__}')
-        if isinstance(self.substeps, bool) or not isinstance(self.substeps, numbers.Integral):
-            raise FilterConfigError('substeps', f'must be an int, got {self.substeps!r}')
-        set_(self, 'substeps', int(self.substeps))
-        set_(self, 'existence_margin', _real('existence_margin', self.existence_margin))
         check_declared(self, FilterConfigError)   # the declared ranges of the scalars
 
     # ---------------------------------------------------------------------------- helpers

@@ -27,7 +27,7 @@ Schema (``config/scenarios/*.yaml``; every key but ``name`` and ``setpoints`` is
       swings: 10                     # the state machine node): bar 0 at the pivot (0, l1 + l2),
       spacing: 1.4                   # then `swings` bars `spacing` [m] apart at its height, or
       irregular: false               # irregular: spacing 1.1-1.7 m, ±0.2 m steps (seeded);
-      seed: 0                        # gripper A starts on bar 0 (traverse.ladder_bars)
+      seed: 0                        # gripper A starts on bar 0 (brachiation_model.ladder)
     faults:                          # each over [start, start + duration) of simulated time [s]
       dropout: {start: 2.0, duration: 0.2}            # the sensor has no value
       stuck_sensor: {start: 2.0, duration: 0.2}       # repeats the window's first sample
@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import ast
 import dataclasses
+import enum
 import math
 import operator
 from dataclasses import dataclass, field
@@ -60,9 +61,11 @@ from typing import Any, Mapping
 import yaml
 
 from brachiation_model import ModelParameterError, RobotParams
+from brachiation_model.declaration import check_field, check_known_keys
+from brachiation_model.ladder import ladder_bars
 from brachiation_model.paper import Setpoint
+from brachiation_sim.sim_config import SimConfig
 
-TIME_MODES = ('lockstep', 'realtime')
 _PLANT_SCALES = {'inertia_scale': 3, 'mass_scale': 3, 'length_scale': 3, 'friction_scale': 3,
                  'torque_limit_scale': 2}
 """Plant scale factors (:meth:`RobotParams.scaled`) and their lengths."""
@@ -159,8 +162,6 @@ class Scenario:
         """Bar positions ``(K, 2)`` [m] of the ``ladder`` (None without one)."""
         if not self.ladder:
             return None
-        from brachiation_experiments.traverse import ladder_bars
-
         return ladder_bars(self.ladder['swings'], self.ladder['spacing'],
                            height=self.plant_params().l1 + self.plant_params().l2,
                            irregular=self.ladder['irregular'], seed=self.ladder['seed'])
@@ -216,10 +217,8 @@ def _vector(value: Any, length: int, key: str) -> tuple:
 def _check_keys(mapping: Any, allowed: set, key: str) -> Mapping:
     if not isinstance(mapping, Mapping):
         raise ScenarioError(f'{key}: expected a mapping, got {mapping!r}')
-    unknown = sorted(set(mapping) - allowed)
-    if unknown:
-        where = f'{key}.' if key != 'scenario' else ''
-        raise ScenarioError(f'unknown key {where}{unknown[0]} (allowed: {sorted(allowed)})')
+    check_known_keys(mapping, allowed, lambda name, reason: ScenarioError(f'{name}: {reason}'),
+                     where=f'{key}.' if key != 'scenario' else '')
     return mapping
 
 
@@ -236,6 +235,21 @@ def _non_negative(section: Mapping, key: str, where: str, default: float = 0.0) 
     if value < 0:
         raise ScenarioError(f'{where}.{key}: must be >= 0, got {value}')
     return value
+
+
+def _sim_setting(section: Mapping, key: str, where: str, field_name: str, default: Any) -> Any:
+    """``section[key]`` checked as the simulator's declared ``field_name`` (its one range).
+
+    A float setting may be a ``pi`` expression (:func:`number`); ``ScenarioError`` names the
+    scenario key (``where.key``).
+    """
+    name = f'{where}.{key}' if where else key
+    value = section.get(key, default)
+    if isinstance(default, float):
+        value = number(value, name)
+    value = check_field(SimConfig, field_name, value,
+                        lambda _, reason: ScenarioError(f'{name}: {reason}'))
+    return value.value if isinstance(value, enum.Enum) else value
 
 
 def _pulses(raw: Any) -> tuple:
@@ -296,15 +310,10 @@ def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
     duration = number(raw.get('duration', 40.0), 'duration')
     if duration <= 0:
         raise ScenarioError(f'duration: must be > 0 s, got {duration}')
-    period = number(raw.get('control_period', 0.001), 'control_period')
-    if not 1e-5 <= period <= 0.1:
-        raise ScenarioError(f'control_period: must be in [1e-5, 0.1] s, got {period}')
-    substeps = raw.get('sim_substeps', 1)
-    if not isinstance(substeps, int) or isinstance(substeps, bool) or not 1 <= substeps <= 1000:
-        raise ScenarioError(f'sim_substeps: an integer in [1, 1000], got {substeps!r}')
-    mode = raw.get('time_mode', 'lockstep')
-    if mode not in TIME_MODES:
-        raise ScenarioError(f'time_mode: one of {TIME_MODES}, got {mode!r}')
+    # The keys that become simulator settings are checked by SimConfig's declarations.
+    period = _sim_setting(raw, 'control_period', '', 'step_size', 0.001)
+    substeps = _sim_setting(raw, 'sim_substeps', '', 'substeps', 1)
+    mode = _sim_setting(raw, 'time_mode', '', 'time_mode', 'lockstep')
 
     schedule = raw.get('setpoints')
     if not isinstance(schedule, list) or not schedule:
@@ -335,21 +344,19 @@ def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
         plant[key] = number(plant[key], f'plant.{key}')
 
     noise = _check_keys(raw.get('noise', {}), {'angle_sigma', 'torque_sigma', 'seed'}, 'noise')
-    sigma = _non_negative(noise, 'angle_sigma', 'noise')
-    torque_sigma = _non_negative(noise, 'torque_sigma', 'noise')
+    sigma = _sim_setting(noise, 'angle_sigma', 'noise', 'angle_noise_sigma', 0.0)
+    torque_sigma = _sim_setting(noise, 'torque_sigma', 'noise', 'torque_noise_sigma', 0.0)
+    seed = _sim_setting(noise, 'seed', 'noise', 'seed', 0)
     actuator = _check_keys(raw.get('actuator', {}), {'time_constant', 'response_gain'},
                            'actuator')
-    time_constant = _non_negative(actuator, 'time_constant', 'actuator')
-    response_gain = _non_negative(actuator, 'response_gain', 'actuator', 1.0)
-    if not 0.0 < response_gain <= 2.0:
-        raise ScenarioError(f'actuator.response_gain: must be in (0, 2], got {response_gain}')
+    time_constant = _sim_setting(actuator, 'time_constant', 'actuator',
+                                 'actuator_time_constant', 0.0)
+    response_gain = _sim_setting(actuator, 'response_gain', 'actuator', 'actuator_response_gain',
+                                 1.0)
     sensor = _check_keys(raw.get('sensor', {}), {'delay'}, 'sensor')
-    delay = _non_negative(sensor, 'delay', 'sensor')
+    delay = _sim_setting(sensor, 'delay', 'sensor', 'measurement_delay', 0.0)
     pulses = _pulses(raw.get('pulses', []))
     faults = _faults(raw.get('faults', {}))
-    seed = noise.get('seed', 0)
-    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
-        raise ScenarioError(f'noise.seed: a non-negative integer, got {seed!r}')
 
     disturbance = None
     if raw.get('disturbance') is not None:

@@ -8,6 +8,7 @@ from __future__ import annotations
 from rclpy.parameter import Parameter
 
 from brachiation_experiments.scenario import SIM_FAULTS, Scenario, ScenarioError
+from brachiation_model.declaration import check_known_keys
 
 
 def node_parameters(scenario: Scenario) -> dict[str, dict]:
@@ -49,10 +50,11 @@ def node_parameters(scenario: Scenario) -> dict[str, dict]:
     for section, target, specs in (('estimator', estimator, ESTIMATOR_SPECS),
                                    ('controller', controller, CONTROLLER_SPECS)):
         declared = {spec.name: spec for spec in specs}
+        check_known_keys(getattr(scenario, section), declared,
+                         lambda name, reason: ScenarioError(
+                             f'{name}: {reason} (not a parameter of the node; see the README)'),
+                         where=f'{section}.')
         for key, value in getattr(scenario, section).items():
-            if key not in declared:
-                raise ScenarioError(f'unknown key {section}.{key} (not a parameter of the '
-                                    f'{section} node; see the README)')
             default = declared[key].default
             target[key] = float(value) if isinstance(default, float) else \
                 ([float(v) for v in value] if isinstance(default, list) else value)

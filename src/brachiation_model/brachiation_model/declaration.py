@@ -7,8 +7,12 @@ whose fields are created with :func:`declared`. Everything else is derived from 
 - the ROS parameters of the nodes (``ParameterSpec`` s with descriptors and ranges,
   :mod:`brachiation_common.parameters`), and the mapping from parameter values back to the config;
 - the generated ``config/<node>.yaml`` and ``docs/parameters.md``;
-- the generic checks of :func:`check_declared` (finite, range, choices, length), so the range
-  written in the declaration is the range the core enforces.
+- the type coercion of :func:`coerce_declared` (from the field's annotation: ``bool``, ``int``,
+  ``float``, ``Tuple[float, ...]``, an ``enum``, a nested config) and the generic checks of
+  :func:`check_declared` (finite, range, choices, length), so the range written in the
+  declaration is the range the core enforces; :func:`validate_declared` runs both, and is the
+  one place a config's ``__post_init__`` validates its declared fields;
+- the one unknown-key check, :func:`check_known_keys`, of every mapping turned into a config.
 
 "No limit" has one spelling in the whole suite: ``0`` (e.g. ``max_angle_error: 0``,
 ``end_time: 0``), documented in the field's description.
@@ -19,11 +23,14 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import functools
 import math
 import numbers
-from typing import Any, Callable, Iterator, Optional, Sequence
+import typing
+from typing import Any, Callable, Iterable, Iterator, Optional, Sequence
 
 __all__ = ['Declaration', 'declared', 'declaration_of', 'declared_fields', 'check_declared',
+           'coerce_declared', 'validate_declared', 'check_field', 'check_known_keys',
            'ros_default', 'parameter_fields', 'group_prefix', 'parameter_defaults',
            'config_from_values', 'config_from_mapping',
            'checked_replace']
@@ -129,6 +136,25 @@ def _check_scalar(name: str, value: Any, decl: Declaration, fail: Callable) -> N
         raise fail(name, f'must be <= {decl.high:g} {decl.unit}, got {value!r}')
 
 
+def _check_value(name: str, value: Any, decl: Declaration, fail: Callable) -> None:
+    """One coerced value against its declaration (choices, length and range)."""
+    if decl.choices is not None:
+        raw = value.value if isinstance(value, enum.Enum) else value
+        if raw not in decl.choices:
+            raise fail(name, f'must be one of {list(decl.choices)}, got {raw!r}')
+        return
+    if decl.length is not None:
+        if isinstance(value, (str, bytes)) or not hasattr(value, '__len__'):
+            raise fail(name, f'must be a sequence of {decl.length} numbers, got {value!r}')
+        if len(value) != decl.length:
+            raise fail(name, f'must have {decl.length} entries, got {len(value)}')
+        for i, item in enumerate(value):
+            _check_scalar(f'{name}[{i}]', item, decl, fail)
+        return
+    if (decl.low is not None or decl.high is not None) and value is not None:
+        _check_scalar(name, value, decl, fail)
+
+
 def check_declared(obj, fail: Callable[[str, str], Exception]) -> None:
     """Check every declared scalar / vector / choice field of ``obj`` against its declaration.
 
@@ -140,23 +166,121 @@ def check_declared(obj, fail: Callable[[str, str], Exception]) -> None:
         Builds the caller's typed error (e.g. ``ControllerConfigError``), which is raised.
     """
     for field, decl in declared_fields(obj):
+        _check_value(field.name, getattr(obj, field.name), decl, fail)
+
+
+@functools.lru_cache(maxsize=None)
+def _field_types(cls) -> dict:
+    """``{field name: annotation}`` of the dataclass ``cls``, resolved (cached per class)."""
+    return typing.get_type_hints(cls)
+
+
+def _is_bool(value: Any) -> bool:
+    """A Python or a numpy bool (numpy is kept out of the imports: stdlib only)."""
+    return isinstance(value, bool) or type(value).__name__ == 'bool_'
+
+
+def _coerce_scalar(name: str, value: Any, kind: type, fail: Callable) -> Any:
+    if kind is bool:
+        if not _is_bool(value):
+            raise fail(name, f'must be a bool, got {value!r}')
+        return bool(value)
+    if kind is int:
+        if _is_bool(value) or not isinstance(value, numbers.Integral):
+            raise fail(name, f'must be an int, got {value!r}')
+        return int(value)
+    if _is_bool(value) or not isinstance(value, numbers.Real):
+        raise fail(name, f'must be a real number, got {value!r}')
+    return float(value)
+
+
+def _coerce(name: str, value: Any, kind: Any, fail: Callable) -> Any:
+    """``value`` as the annotation ``kind`` says, or ``fail(name, reason)`` raised."""
+    origin, args = typing.get_origin(kind), typing.get_args(kind)
+    if origin is typing.Union and type(None) in args:          # Optional[X]
+        if value is None:
+            return None
+        rest = [arg for arg in args if arg is not type(None)]
+        return _coerce(name, value, rest[0], fail) if len(rest) == 1 else value
+    if kind in (bool, int, float):
+        return _coerce_scalar(name, value, kind, fail)
+    if origin is tuple and args:                               # Tuple[float, ...], Tuple[int, int]
+        if isinstance(value, (str, bytes)) or not hasattr(value, '__len__'):
+            raise fail(name, f'must be a sequence of numbers, got {value!r}')
+        item = args[0]
+        if item not in (bool, int, float):
+            return tuple(value)
+        return tuple(_coerce_scalar(name, v, item, lambda key, reason, i=i: fail(
+            key, f'entry {i} {reason}')) for i, v in enumerate(value))
+    if isinstance(kind, type) and issubclass(kind, enum.Enum):
+        try:
+            return kind(value)
+        except ValueError:
+            raise fail(name, f'must be one of {[m.value for m in kind]}, '
+                             f'got {value!r}') from None
+    if isinstance(kind, type) and dataclasses.is_dataclass(kind):
+        if not isinstance(value, kind):
+            raise fail(name, f'must be a {kind.__name__}, got {type(value).__name__}')
+    return value                                               # Any, str, bare tuple: as given
+
+
+def coerce_declared(obj, fail: Callable[[str, str], Exception]) -> None:
+    """Coerce every declared field of the frozen dataclass ``obj`` to its annotation, in place.
+
+    ``bool`` takes a Python or numpy bool; ``int`` an integral number (not a bool); ``float`` a
+    real number (not a bool), stored as ``float``; ``Tuple[float, ...]`` / ``Tuple[int, ...]`` a
+    sequence of those, stored as a tuple; an ``enum.Enum`` its value; a nested dataclass must be
+    an instance of it; ``Optional[X]`` also takes ``None``. Other annotations (``Any``, ``str``)
+    are left to :func:`check_declared` and the config's own checks.
+
+    Raises
+    ------
+    Exception
+        ``fail(field_name, reason)`` for the first value of the wrong type.
+    """
+    kinds = _field_types(type(obj))
+    for field, _ in declared_fields(obj):
         value = getattr(obj, field.name)
-        if decl.choices is not None:
-            raw = value.value if isinstance(value, enum.Enum) else value
-            if raw not in decl.choices:
-                raise fail(field.name, f'must be one of {list(decl.choices)}, got {raw!r}')
-            continue
-        if decl.length is not None:
-            if isinstance(value, (str, bytes)) or not hasattr(value, '__len__'):
-                raise fail(field.name, f'must be a sequence of {decl.length} numbers, '
-                                       f'got {value!r}')
-            if len(value) != decl.length:
-                raise fail(field.name, f'must have {decl.length} entries, got {len(value)}')
-            for i, item in enumerate(value):
-                _check_scalar(f'{field.name}[{i}]', item, decl, fail)
-            continue
-        if (decl.low is not None or decl.high is not None) and value is not None:
-            _check_scalar(field.name, value, decl, fail)
+        coerced = _coerce(field.name, value, kinds.get(field.name, Any), fail)
+        if coerced is not value:
+            object.__setattr__(obj, field.name, coerced)
+
+
+def validate_declared(obj, fail: Callable[[str, str], Exception]) -> None:
+    """:func:`coerce_declared` then :func:`check_declared`: a config's whole declared validation."""
+    coerce_declared(obj, fail)
+    check_declared(obj, fail)
+
+
+def check_field(cls, name: str, value: Any, fail: Callable[[str, str], Exception]) -> Any:
+    """``value`` coerced and checked as the declared field ``name`` of the dataclass ``cls``.
+
+    For a value on its way into a config, e.g. a scenario key that becomes a simulator setting:
+    the same coercion (:func:`coerce_declared`) and checks (:func:`check_declared`) as the
+    config's own, so the range is written once, in the declaration.
+
+    Raises
+    ------
+    Exception
+        ``fail(name, reason)``.
+    """
+    decl = next(d for f, d in declared_fields(cls) if f.name == name)
+    value = _coerce(name, value, _field_types(cls).get(name, Any), fail)
+    _check_value(name, value, decl, fail)
+    return value
+
+
+def check_known_keys(keys: Iterable, known: Iterable, fail: Callable[[str, str], Exception],
+                     where: str = '') -> None:
+    """Raise ``fail(where + key, reason)`` for the first key (in sorted order) not in ``known``.
+
+    The one unknown-key check of the suite: config mappings, :meth:`replace`, robot parameters
+    and scenario sections all call it, so a typo reads the same everywhere.
+    """
+    known = set(known)
+    unknown = sorted(str(key) for key in keys if key not in known)
+    if unknown:
+        raise fail(f'{where}{unknown[0]}', f'unknown key; expected one of {sorted(known)}')
 
 
 def parameter_fields(cls, prefix: str = ''):
@@ -222,10 +346,7 @@ def config_from_values(cls, values: dict, prefix: str = '', **fixed: Any):
 
 def checked_replace(obj, changes: dict, fail: Callable[[str, str], Exception]):
     """A validated copy of the dataclass ``obj`` with ``changes``; unknown names raise ``fail``."""
-    known = {field.name for field in dataclasses.fields(obj)}
-    for key in changes:
-        if key not in known:
-            raise fail(str(key), f'unknown field; expected one of {sorted(known)}')
+    check_known_keys(changes, (field.name for field in dataclasses.fields(obj)), fail)
     return dataclasses.replace(obj, **changes)
 
 
@@ -243,10 +364,9 @@ def config_from_mapping(cls, mapping, fail: Callable[[str, str], Exception]):
     if not hasattr(mapping, 'items'):
         raise fail('<config>', f'expected a mapping, got {type(mapping).__name__}')
     fields = {field.name: field for field in dataclasses.fields(cls)}
+    check_known_keys(mapping, fields, fail)
     kwargs = {}
     for key, value in mapping.items():
-        if key not in fields:
-            raise fail(str(key), f'unknown field; expected one of {sorted(fields)}')
         default = _default(fields[key])
         if dataclasses.is_dataclass(default) and hasattr(value, 'items'):
             try:

@@ -18,7 +18,7 @@ import math
 import numbers
 from typing import Any, Mapping, Optional, Sequence
 
-from .declaration import check_declared, declared
+from .declaration import check_declared, check_known_keys, declared
 from .errors import ModelParameterError
 
 TORQUE_LIMITS = (200.0, 300.0)
@@ -61,6 +61,10 @@ def _scale_triple(name: str, scale: Sequence[float], count: int = 3) -> tuple:
         out.append(s)
     return tuple(out)
 
+
+
+def _unknown(key: str, reason: str) -> ModelParameterError:
+    return ModelParameterError(f'robot parameter {key!r}: {reason}')
 
 @dataclasses.dataclass(frozen=True)
 class RobotParams:
@@ -192,11 +196,7 @@ class RobotParams:
         if not isinstance(mapping, Mapping):
             raise ModelParameterError(
                 f'RobotParams.from_mapping expects a mapping, got {type(mapping).__name__}')
-        known = cls.field_names()
-        for key in mapping:
-            if key not in known:
-                raise ModelParameterError(
-                    f'unknown robot parameter {key!r}; expected one of {", ".join(known)}')
+        check_known_keys(mapping, cls.field_names(), _unknown)
         return cls(**dict(mapping))
 
     def replace(self, **fields: Any) -> 'RobotParams':
@@ -207,11 +207,7 @@ class RobotParams:
         ModelParameterError
             If a keyword is not a field (the message names it) or a value is invalid.
         """
-        known = self.field_names()
-        for key in fields:
-            if key not in known:
-                raise ModelParameterError(
-                    f'unknown robot parameter {key!r}; expected one of {", ".join(known)}')
+        check_known_keys(fields, self.field_names(), _unknown)
         return dataclasses.replace(self, **fields)
 
     def scaled(self, inertia_scale: Sequence[float] = (1.0, 1.0, 1.0),
