@@ -38,7 +38,7 @@ def _check_converged(metrics):
 
 
 def _assert_same_metrics(bag, live):
-    for key in ('rmse', 'rmse_steady', 'u_peak', 'u_energy', 'estimation_rmse'):
+    for key in ('rmse', 'rmse_steady', 'u_peak', 'u_effort', 'estimation_rmse'):
         assert bag[key] == pytest.approx(live[key], rel=1e-12, abs=1e-15), key
     assert bag['settling_time_s'] == live['settling_time_s']
     assert bag['samples'] == live['samples']

@@ -96,9 +96,9 @@ def test_torque_peak_and_energy():
     metrics = compute_metrics(run_with_error(np.zeros(6), t, u=u))
     assert metrics['u_peak'] == [3.0, 8.0]
     # sum of u^2 dt with dt[0] = 0: 1000 intervals of 1 ms
-    assert metrics['u_energy'][0] == pytest.approx(9.0, rel=1e-12)
+    assert metrics['u_effort'][0] == pytest.approx(9.0, rel=1e-12)
     n_low = np.count_nonzero(t[1:] < 0.5)
-    assert metrics['u_energy'][1] == pytest.approx((64.0 * n_low + 4.0 * (1000 - n_low)) * 1e-3,
+    assert metrics['u_effort'][1] == pytest.approx((64.0 * n_low + 4.0 * (1000 - n_low)) * 1e-3,
                                                    rel=1e-12)
 
 
@@ -263,7 +263,7 @@ def expected_checks(metrics):
         'solve_time_us_p99': pytest.approx(float(np.percentile(SOLVE_TIMES, 99)), abs=1e-12)}
     efforts = np.array([truth_effort(k)[:2] for k in range(N_TRUTH)])
     assert metrics['u_peak'] == pytest.approx(np.max(np.abs(efforts), axis=0).tolist(), abs=1e-12)
-    assert metrics['u_energy'] == pytest.approx(
+    assert metrics['u_effort'] == pytest.approx(
         (np.sum(efforts[1:] ** 2, axis=0) * 1e-3).tolist(), rel=1e-12)
     assert metrics['duration_s'] == pytest.approx(3.0, abs=1e-12)
 
@@ -301,7 +301,7 @@ def test_analyze_cli_prints_the_same_numbers_as_json(tmp_path, storage, capsys):
     assert analyze.main([str(bag)]) == 0
     table = capsys.readouterr().out
     for text in ('RMSE steady', 'estimation RMSE', 'segment 1:', 'segment 2:', 'u_peak',
-                 'u_energy', '200 solves, 4 failures', 'unactuated converged', 'chatter'):
+                 'u_effort', '200 solves, 4 failures', 'unactuated converged', 'chatter'):
         assert text in table, f'{text!r} missing from the table:\n{table}'
     assert f'{expected_rmse()[0]:.3e}' in table
 

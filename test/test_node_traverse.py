@@ -14,7 +14,7 @@ from brachiation_common import topics
 from brachiation_common.qos import LATCHED_QOS, LOOP_QOS
 from brachiation_control.controller_node import ControllerNode
 from brachiation_estimator.estimator_node import EstimatorNode
-from brachiation_experiments.traverse import ladder_bars
+from brachiation_model.ladder import ladder_bars
 from brachiation_msgs.msg import ControllerStatus, GripperState
 from brachiation_planner.state_machine import Phase
 from brachiation_planner.state_machine_node import StateMachineNode
@@ -94,7 +94,7 @@ def test_ladder_scenario_is_recorded_and_its_swings_analysed(tmp_path, domain_id
     swing = metrics['swings'][0]
     assert swing['success'] and swing['from_bar'] == 0 and swing['to_bar'] == 1
     assert 0.5 < swing['duration_s'] <= 2.5
-    assert swing['energy_j'] > 0 and swing['cost_of_transport'] > 0
+    assert swing['work_j'] > 0 and swing['cost_of_transport'] > 0
     assert swing['impact_loss_j'] >= 0 and swing['peak_torque'] <= 200.0
     assert swing['tracking_rmse'] < 0.05
     assert (tmp_path / 'run' / 'traverse.png').is_file()

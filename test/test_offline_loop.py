@@ -47,7 +47,7 @@ def test_offline_loop_equals_the_dds_lockstep_loop(tmp_path, domain_id):
     assert [s.t for s in offline.setpoints] == [s.t for s in dds.setpoints]
     assert len(offline.riccati_ok) == len(dds.riccati_ok)
     a, b = compute_metrics(offline), compute_metrics(dds)
-    for key in ('rmse', 'rmse_steady', 'u_peak', 'u_energy', 'estimation_rmse'):
+    for key in ('rmse', 'rmse_steady', 'u_peak', 'u_effort', 'estimation_rmse'):
         assert a[key] == pytest.approx(b[key], rel=1e-12, abs=1e-15), key
     assert a['settling_time_s'] == b['settling_time_s']
     assert a['chatter_fraction'] == b['chatter_fraction']

@@ -117,12 +117,12 @@ def _report(table: dict, quality: dict, cases: Sequence[Case], results: Sequence
     lines += ['', '![scores](scores.png)', '', '![success](success.png)', '',
               '## Quality of the successful runs (medians)', '',
               '| pair | successes | steady RMSE [rad] | settling [s] | peak torque [N·m] | '
-              'energy ∫uᵀu dt [N²m²s] | chatter |', '|---|---|---|---|---|---|---|']
+              'control effort ∫uᵀu dt [N²m²s] | chatter |', '|---|---|---|---|---|---|---|']
     for pair in pairs:
         q = quality[pair]
         lines.append(f'| {pair} | {q["successes"]}/{q["runs"]} | {_fmt(q["steady_rmse"])} | '
                      f'{_fmt(q["settling_time"])} | {_fmt(q["peak_torque"])} | '
-                     f'{_fmt(q["energy"])} | {_fmt(q["chatter"])} |')
+                     f'{_fmt(q["control_effort"])} | {_fmt(q["chatter"])} |')
     lines += ['', '## Where each pair breaks', '',
               'Per category, the swept values with failed runs (failed / run) and the failed '
               'conditions (counted over those runs).', '']

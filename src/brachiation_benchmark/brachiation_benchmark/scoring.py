@@ -85,7 +85,7 @@ def breaks(cases: Sequence[Case], results: Sequence[dict], pair: str) -> dict:
 
 def quality(cases: Sequence[Case], results: Sequence[dict]) -> dict:
     """Medians over a pair's successful runs of the quality figures (None when none succeeded)."""
-    figures = ('steady_rmse', 'settling_time', 'peak_torque', 'energy', 'chatter')
+    figures = ('steady_rmse', 'settling_time', 'peak_torque', 'control_effort', 'chatter')
     grouped = defaultdict(list)
     for case, result in zip(cases, results):
         if result['success']:

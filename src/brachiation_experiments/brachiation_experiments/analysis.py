@@ -14,8 +14,9 @@ Metrics (all in SI units; states ordered x = [θ1, θ̇1, θ2, θ̇2, θ3, θ̇3
     per segment: time from the segment's start until all three angles are within
     ``settling_band`` (0.01 rad) of the setpoint and stay there to the segment's end; ``None``
     when they never settle.
-``u_peak``, ``u_energy``
-    per input: max |u_i| [N·m] and ∫u_i² dt [N²·m²·s] of the applied torque.
+``u_peak``, ``u_effort``
+    per input: max |u_i| [N·m] and the control effort ∫u_i² dt [N²·m²·s] of the applied torque
+    (not an energy: the actuators' mechanical work ∫|τ·θ̇| dt [J] is the traverse's ``work_j``).
 ``estimation_rmse``
     per state, estimate vs ground truth (at the estimate's stamps); ``None`` without estimates.
 ``riccati``
@@ -164,7 +165,7 @@ def compute_metrics(run: RunData, steady_window: float = 10.0,
         'rmse_steady': _rmse(error[steady]),
         'settling_time_s': settling,
         'u_peak': np.max(np.abs(run.u), axis=0).tolist(),
-        'u_energy': np.sum(run.u ** 2 * dt[:, None], axis=0).tolist(),
+        'u_effort': np.sum(run.u ** 2 * dt[:, None], axis=0).tolist(),
         'unactuated_converged': bool(
             np.all(np.abs(error[last_second, 4]) < settling_band)
             and np.all(np.abs(run.x[last_second, 5]) < settling_band)),

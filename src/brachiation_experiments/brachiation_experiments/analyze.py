@@ -16,6 +16,7 @@ from brachiation_common.cli import command_parser
 from brachiation_experiments.analysis import compute_metrics
 from brachiation_experiments.bag_analysis import run_data_from_bag
 from brachiation_experiments.bagio import BagError
+from brachiation_model import TORQUE_LIMITS
 
 STATE_NAMES = ('th1', 'th1_dot', 'th2', 'th2_dot', 'th3', 'th3_dot')
 STATE_UNITS = ('rad', 'rad/s', 'rad', 'rad/s', 'rad', 'rad/s')
@@ -58,7 +59,7 @@ def format_metrics_table(metrics: dict) -> str:
     lines.append(f"{'inputs':<{_LABEL_WIDTH}}{'T1'.rjust(_COLUMN_WIDTH)}"
                  f"{'T2'.rjust(_COLUMN_WIDTH)}")
     lines.append(_row('u_peak [N*m]', metrics['u_peak'], '.4g'))
-    lines.append(_row('u_energy [N^2*m^2*s]', metrics['u_energy'], '.4g'))
+    lines.append(_row('u_effort [N^2*m^2*s]', metrics['u_effort'], '.4g'))
     lines.append(f"{'chatter fraction':<{_LABEL_WIDTH}}"
                  f"{_number(100.0 * metrics['chatter_fraction'], '.2f')} % of ticks")
     lines.append('')
@@ -93,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
         ('brachiation-analyze out/demo/bag --json', 'the same as JSON')])
     parser.add_argument('bag', type=Path, help='rosbag2 bag directory (MCAP or sqlite3)')
     parser.add_argument('--json', action='store_true', help='print the metrics as JSON')
-    parser.add_argument('--torque-limits', type=float, nargs=2, default=(200.0, 300.0),
+    parser.add_argument('--torque-limits', type=float, nargs=2, default=TORQUE_LIMITS,
                         metavar=('T1', 'T2'), help='actuator limits [N*m] (chatter metric)')
     parser.add_argument('--namespace', default='',
                         help="namespace the run's topics were recorded in")
