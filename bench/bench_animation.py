@@ -27,7 +27,7 @@ import numpy as np
 
 from brachiation_experiments.analysis import RunData, Setpoint
 from brachiation_experiments.animation import AnimationOptions, _at, frame_times, render_gif
-from brachiation_model import RobotParams
+from brachiation_model import TORQUE_LIMITS, RobotParams
 from brachiation_model.kinematics import link_points
 
 RESULTS = Path(__file__).resolve().parent / 'results.json'
@@ -83,8 +83,8 @@ def baseline_gif(run: RunData, params: RobotParams, path: Path, options: Animati
                 for line, (i, j) in zip(lines, ((0, 1), (1, 2), (1, 3))):
                     line.set_data(p[[i, j], 0], p[[i, j], 1])
             p = link_points(theta[k], params)
-            for arc, centre, value, limit in ((arcs[0], p[0], torque[k, 0], 200.0),
-                                              (arcs[1], p[1], torque[k, 1], 300.0)):
+            for arc, centre, value, limit in ((arcs[0], p[0], torque[k, 0], TORQUE_LIMITS[0]),
+                                              (arcs[1], p[1], torque[k, 1], TORQUE_LIMITS[1])):
                 sweep = np.linspace(0, -math.copysign(1.75 * math.pi * abs(value) / limit, value))
                 arc.set_data(centre[0] + 0.3 * np.cos(sweep), centre[1] + 0.3 * np.sin(sweep))
             clock.set_text(f't = {t:6.2f} s')

@@ -38,7 +38,7 @@ from brachiation_model import RobotParams, equilibrium_torque, linearize, rk4_st
 from brachiation_estimator import (  # noqa: E402
     FilterConfig, HInfinityKalmanFilter, StateEstimator, discretize_jacobian, discretize_process_noise,
     hinf_predict, hinf_update, measurement_matrix)
-from brachiation_estimator.hinf_filter import van_loan_discretization as van_loan  # noqa: E402
+from brachiation_estimator.hinf_recursion import van_loan_discretization as van_loan  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from results_io import merge_results  # noqa: E402

@@ -48,7 +48,7 @@ import scipy
 import scipy.linalg as sla
 
 from brachiation_control.controller_config import ControllerConfig
-from brachiation_control.hinf_are import solve_hinf_are_schur
+from brachiation_control.hinf_are_solvers import solve_hinf_are_schur
 from brachiation_control.hinf_controller import HInfinityController
 from brachiation_control.riccati_solver import HInfRiccatiSolver
 from brachiation_experiments.offline_loop import run_offline

@@ -29,7 +29,7 @@ from brachiation_control.controller_config import ControllerConfig  # noqa: E402
 from brachiation_control.hinf_controller import HInfinityController  # noqa: E402
 from brachiation_estimator import FilterConfig  # noqa: E402
 from brachiation_experiments.estimation_study import rmse, run_estimation  # noqa: E402
-from brachiation_model import RobotParams, equilibrium_torque  # noqa: E402
+from brachiation_model import TORQUE_LIMITS, RobotParams, equilibrium_torque  # noqa: E402
 
 DT = 1e-3                    # s
 N_OPEN, N_CLOSED = 3000, 4000
@@ -37,7 +37,7 @@ NOMINAL = RobotParams()
 HEAVY = NOMINAL.scaled(inertia_scale=(1.3,) * 3, mass_scale=(1.3,) * 3)
 PLANTS = (('nominal', NOMINAL), ('+30%', HEAVY))
 HANGING = (math.pi / 2, 0.0, 0.0, 0.0, 0.0, 0.0)
-LIMITS = np.array([200.0, 300.0])   # N m
+LIMITS = np.array(TORQUE_LIMITS)   # N m
 
 TUNE = [(plant, 1e-3, 0, 5.0) for _, plant in PLANTS]
 HELD_OUT = [(plant, sigma, seed, a) for _, plant in PLANTS for sigma in (5e-4, 2e-3)

@@ -10,7 +10,8 @@ from brachiation_control.controller_base import ControlOutput
 from brachiation_control.controller_factory import make_controller
 from brachiation_control.controller_config import (ControllerConfig, ControllerConfigError,
                                                    ControllerInputError, LinearizeAt)
-from brachiation_control.hinf_are import RiccatiStatus, SolveMethod, solve_hinf_are_schur
+from brachiation_control.hinf_are_solvers import solve_hinf_are_schur
+from brachiation_control.riccati_types import RiccatiStatus, SolveMethod
 from brachiation_control.hinf_controller import HInfinityController
 from brachiation_experiments.analysis import chatter_fraction
 from brachiation_control.riccati_solver import RiccatiResult

@@ -5,10 +5,12 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from brachiation_control.hinf_are import (
-    RiccatiNoSolutionError, RiccatiShapeError, RiccatiStatus, SolveMethod, hinf_are_residual,
-    hinf_gain, hinf_quadratic_term, is_feasible, newton_kleinman, rho_min, solve_hinf_are_schur,
-    solve_hinf_are_scipy, verify_hinf_solution)
+from brachiation_control.hinf_are import (hinf_are_residual, hinf_gain, hinf_quadratic_term,
+                                          verify_hinf_solution)
+from brachiation_control.hinf_are_solvers import (is_feasible, newton_kleinman, rho_min,
+                                                  solve_hinf_are_schur, solve_hinf_are_scipy)
+from brachiation_control.riccati_types import (RiccatiNoSolutionError, RiccatiShapeError,
+                                               RiccatiStatus, SolveMethod)
 from brachiation_control.lyapunov import LyapunovError, solve_lyapunov_sym
 from brachiation_control.riccati_solver import HInfRiccatiSolver, solve_hinf_are
 from brachiation_model import RobotParams, equilibrium_torque, linearize

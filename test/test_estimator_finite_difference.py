@@ -5,7 +5,7 @@ import pytest
 
 from brachiation_estimator.estimator import RejectReason, StepEvent
 from brachiation_estimator.finite_difference import FiniteDifferenceEstimator
-from brachiation_estimator.hinf_filter import FilterHealth
+from brachiation_estimator.hinf_recursion import FilterHealth
 
 
 def test_rates_are_backward_differences_and_the_first_is_zero():

@@ -10,7 +10,7 @@ from brachiation_model import paper, RobotParams, equilibrium_torque, linearize,
 from brachiation_estimator import (
     FilterConfig, FilterHealth, FilterInputError, HInfinityKalmanFilter, discretize_jacobian,
     discretize_process_noise, hinf_predict, hinf_update, measurement_matrix)
-from brachiation_estimator.hinf_filter import van_loan_discretization as van_loan
+from brachiation_estimator.hinf_recursion import van_loan_discretization as van_loan
 
 SETPOINT_1 = np.array(paper.SETPOINT_1)
 C = measurement_matrix()

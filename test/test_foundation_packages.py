@@ -15,9 +15,12 @@ ALL_MODULES = ['brachiation_model', 'brachiation_common', 'brachiation_sim',
                'brachiation_benchmark.cli', 'brachiation_planner']
 
 # The numerics: they must never need ROS (so they can be tested, benchmarked and reused alone).
-ROS_FREE_MODULES = ['brachiation_model', 'brachiation_sim.simulator', 'brachiation_estimator',
-                    'brachiation_estimator.hinf_filter', 'brachiation_control',
+ROS_FREE_MODULES = ['brachiation_model', 'brachiation_sim.simulator', 'brachiation_sim.sim_config',
+                    'brachiation_sim.contact', 'brachiation_estimator',
+                    'brachiation_estimator.hinf_filter', 'brachiation_estimator.hinf_recursion',
+                    'brachiation_control',
                     'brachiation_control.lyapunov', 'brachiation_control.hinf_are',
+                    'brachiation_control.hinf_are_solvers', 'brachiation_control.riccati_types',
                     'brachiation_control.riccati_solver', 'brachiation_control.controller_config',
                     'brachiation_control.controller_base', 'brachiation_control.hinf_controller',
                     'brachiation_control.baselines',

@@ -9,6 +9,7 @@ import pytest
 import brachiation_model as bm
 from brachiation_model import ModelInputError, RobotParams
 from brachiation_model import hybrid
+from brachiation_model.angles import wrap_angle
 
 ASYMMETRIC = RobotParams(m1=1.3, m2=0.8, l1=1.1, l2=0.9, l3=0.45, I1=0.12, I2=0.07, b1=0.2,
                          b2=0.1, b3=0.05)
@@ -106,9 +107,9 @@ def test_handover_is_an_involution_and_keeps_the_energy_when_the_new_pivot_rests
     y = hybrid.handover_state(x)
     back = hybrid.handover_state(y)
     wrapped = np.array(x, dtype=float)
-    wrapped[0::2] = [hybrid.wrap_angle(a) for a in wrapped[0::2]]
+    wrapped[0::2] = [wrap_angle(a) for a in wrapped[0::2]]
     diff = back - wrapped
-    diff[0::2] = [hybrid.wrap_angle(a) for a in diff[0::2]]
+    diff[0::2] = [wrap_angle(a) for a in diff[0::2]]
     np.testing.assert_allclose(diff, 0.0, atol=1e-12)
     assert hybrid.swapped_params(hybrid.swapped_params(params)) == params
     # the model's own energy (pivot at (0, H)) agrees with the independent world energy

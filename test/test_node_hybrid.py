@@ -19,7 +19,8 @@ from brachiation_common.qos import LOOP_QOS, SETPOINT_QOS
 from brachiation_control.controller_node import ControllerNode
 from brachiation_estimator.estimator import HANDOVER_JACOBIAN, StateEstimator
 from brachiation_estimator.estimator_node import EstimatorNode
-from brachiation_model.hybrid import handover_state, wrap_angle
+from brachiation_model.angles import wrap_angle
+from brachiation_model.hybrid import handover_state
 from brachiation_msgs.msg import ControllerStatus, GripperCommand, GripperState, StateEstimate
 from brachiation_sim.sim_node import SimNode
 from conftest import spin_until

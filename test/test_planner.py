@@ -8,6 +8,7 @@ import pytest
 
 import brachiation_model as bm
 from brachiation_model import RobotParams, hybrid
+from brachiation_model.angles import wrap_angle
 from brachiation_planner import collocation
 from brachiation_planner.collocation import SwingProblem, plan_swing, trapezoid_defects
 from brachiation_planner.quasi_static import passive_residual, quasi_static_swing
@@ -58,7 +59,7 @@ def test_plan_meets_start_goal_approach_and_limits(first_swing):
     assert plan.duration == pytest.approx(PROBLEM.duration)
     # the elbow arrives bent below the bars (the double-support pose)
     target = hybrid.double_support_configuration((1.4, 0.0), PARAMS)
-    np.testing.assert_allclose([hybrid.wrap_angle(end[0]), hybrid.wrap_angle(end[2])], target,
+    np.testing.assert_allclose([wrap_angle(end[0]), wrap_angle(end[2])], target,
                                atol=1e-5)
 
 

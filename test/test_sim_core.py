@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from brachiation_model import RobotParams, rk4_step
-from brachiation_sim.simulator import CommandError, SimConfig, SimConfigError, Simulator
+from brachiation_sim.sim_config import SimConfig, SimConfigError
+from brachiation_sim.simulator import CommandError, Simulator
 
 X0 = (1.2, 0.0, 0.3, 0.0, 0.1, 0.0)
 

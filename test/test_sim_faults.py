@@ -6,7 +6,8 @@ stale-command torque is the documented damping law ``T_i = -c_i dth_i``, clipped
 import numpy as np
 import pytest
 
-from brachiation_sim.simulator import SimConfig, SimConfigError, Simulator, in_window
+from brachiation_sim.sim_config import SimConfig, SimConfigError, in_window
+from brachiation_sim.simulator import Simulator
 
 TS = 0.001
 

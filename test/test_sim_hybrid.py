@@ -7,8 +7,9 @@ import pytest
 
 import brachiation_model as bm
 from brachiation_model import RobotParams, hybrid
-from brachiation_sim.simulator import (GripError, HybridStatus, SimConfig, SimConfigError,
-                                       Simulator)
+from brachiation_sim.contact import GripError, HybridStatus
+from brachiation_sim.sim_config import SimConfig, SimConfigError
+from brachiation_sim.simulator import Simulator
 
 PARAMS = RobotParams(m1=1.2, m2=0.9, l1=1.0, l2=0.9)
 PIVOT = (0.0, 2.5)

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from brachiation_model import ModelParameterError, RobotParams, rk4_step
-from brachiation_sim.simulator import SimConfig, SimConfigError, Simulator
+from brachiation_sim.sim_config import SimConfig, SimConfigError
+from brachiation_sim.simulator import Simulator
 
 X0 = (1.2, 0.0, 0.3, 0.0, 0.1, 0.0)
 TS = 0.002

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from brachiation_experiments.traverse import (TraverseConfig, ladder_bars, run_traverse,
-                                              _study_case)
+from brachiation_experiments.traverse import TraverseConfig, _study_case, run_traverse
+from brachiation_model.ladder import ladder_bars
 
-METRICS = {'success', 'duration_s', 'energy_j', 'cost_of_transport', 'peak_torque',
+METRICS = {'success', 'duration_s', 'work_j', 'cost_of_transport', 'peak_torque',
            'impact_loss_j', 'tracking_rmse'}
 
 

@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
   <exec_depend>brachiation_estimator</exec_depend>
   <exec_depend>brachiation_experiments</exec_depend>
+  <exec_depend>brachiation_model</exec_depend>
   <exec_depend>python3-distributed</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <test_depend>python3-pytest</test_depend>

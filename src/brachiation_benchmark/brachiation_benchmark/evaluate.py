@@ -21,7 +21,7 @@ lockstep DDS graph) and :func:`judge` scores the run.
 **Quality figures** (besides success): steady RMSE of the angles over the window
 :math:`\sqrt{\frac{1}{3N}\sum_k \lVert\theta_k - \theta_d\rVert^2}` [rad]; settling time [s] (the
 time after which every angle stays within 0.01 rad, ``None`` when never); peak torque
-:math:`\max_{k,i} |u_i|` [N m]; control energy :math:`\int u^T u\,dt` [N² m² s]; chatter (the
+:math:`\max_{k,i} |u_i|` [N m]; control effort :math:`\int u^T u\,dt` [N² m² s]; chatter (the
 fraction of ticks where a torque jumps by more than 10 % of its range).
 """
 from __future__ import annotations
@@ -32,6 +32,8 @@ import time
 from typing import Callable, Optional
 
 import numpy as np
+
+from brachiation_model import wrap_angle
 
 from .spec import Case
 
@@ -86,7 +88,7 @@ def judge(offline, setpoint) -> dict:
     if offline.stopped:
         return {'success': False, 'reasons': ['diverged'], 'max_angle_error': None,
                 'max_rate': None, 'steady_rmse': None, 'settling_time': None,
-                'peak_torque': None, 'energy': None, 'chatter': None,
+                'peak_torque': None, 'control_effort': None, 'chatter': None,
                 'diverged_at': float(offline.run.t[-1])}
     run = offline.run
     limits = np.array(offline.configs.sim.plant.torque_limits)
@@ -98,7 +100,7 @@ def judge(offline, setpoint) -> dict:
     with np.errstate(invalid='ignore'):
         # a link a whole turn away is at the setpoint (the controller wraps its error too)
         offset = run.x[in_window][:, _ANGLES] - np.asarray(setpoint)
-        angle_error = np.abs((offset + np.pi) % (2.0 * np.pi) - np.pi)
+        angle_error = np.abs(wrap_angle(offset))
         rate = np.abs(run.x[in_window][:, _RATES])
     max_angle_error = float(np.max(angle_error)) if finite else math.inf
     max_rate = float(np.max(rate)) if finite else math.inf
@@ -123,7 +125,7 @@ def judge(offline, setpoint) -> dict:
         'steady_rmse': steady_rmse,
         'settling_time': metrics['settling_time_s'][0] if metrics else None,
         'peak_torque': float(max(metrics['u_peak'])) if metrics else None,
-        'energy': float(sum(metrics['u_energy'])) if metrics else None,
+        'control_effort': float(sum(metrics['u_effort'])) if metrics else None,
         'chatter': float(metrics['chatter_fraction']) if metrics else None,
     }
 

@@ -4,8 +4,8 @@ from .controller_base import ControlOutput, Controller, setpoint_state
 from .controller_factory import make_controller
 from .controller_config import (ControllerConfig, ControllerConfigError, ControllerInputError,
                                 ControllerType, LinearizeAt)
-from .hinf_are import (RiccatiError, RiccatiNoSolutionError, RiccatiShapeError, RiccatiStatus,
-                       rho_min)
+from .hinf_are_solvers import rho_min
+from .riccati_types import RiccatiError, RiccatiNoSolutionError, RiccatiShapeError, RiccatiStatus
 from .hinf_controller import HInfinityController
 from .lyapunov import LyapunovError
 from .riccati_solver import HInfRiccatiSolver, RiccatiResult, solve_hinf_are

@@ -18,7 +18,7 @@ from brachiation_model import gravity, linearize
 
 from .controller_base import Controller, ControlOutput
 from .controller_config import ControllerConfig
-from .hinf_are import RiccatiStatus, SolveMethod
+from .riccati_types import RiccatiStatus, SolveMethod
 
 __all__ = ['LqrController', 'PdGravityController']
 

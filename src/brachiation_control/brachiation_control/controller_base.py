@@ -30,10 +30,10 @@ from typing import NamedTuple, Optional, Tuple
 
 import numpy as np
 
-from brachiation_model import equilibrium_torque
+from brachiation_model import equilibrium_torque, wrap_angle
 
 from .controller_config import ControllerConfig, ControllerConfigError, ControllerInputError
-from .hinf_are import RiccatiStatus, SolveMethod
+from .riccati_types import RiccatiStatus, SolveMethod
 from .reference import ReferenceTrajectory
 from .setpoint_queue import passive_equilibrium_warning
 
@@ -42,8 +42,6 @@ _isfinite = math.isfinite
 __all__ = ['ControlOutput', 'Controller', 'setpoint_state']
 
 _nan = math.nan
-_PI = math.pi
-_TWO_PI = 2.0 * math.pi
 
 
 # ------------------------------------------------------------------------------------------
@@ -273,11 +271,10 @@ class Controller(abc.ABC):
         e = x - self._x_d
         if self._wrap_angles:
             # Three scalar wraps: the same floating-point operations as the vectorised
-            # (e + pi) % 2pi - pi on e[0::2], without its four temporary arrays.
-            e0, e2, e4 = float(e[0]), float(e[2]), float(e[4])
-            e[0] = (e0 + _PI) % _TWO_PI - _PI
-            e[2] = (e2 + _PI) % _TWO_PI - _PI
-            e[4] = (e4 + _PI) % _TWO_PI - _PI
+            # wrap of e[0::2], without its four temporary arrays.
+            e[0] = wrap_angle(float(e[0]))
+            e[2] = wrap_angle(float(e[2]))
+            e[4] = wrap_angle(float(e[4]))
         return e
 
     def _feedback_error(self, e: np.ndarray) -> np.ndarray:

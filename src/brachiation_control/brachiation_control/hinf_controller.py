@@ -29,7 +29,7 @@ from brachiation_model import linearize
 
 from .controller_base import Controller, ControlOutput
 from .controller_config import ControllerConfig, LinearizeAt
-from .hinf_are import RiccatiStatus, SolveMethod
+from .riccati_types import RiccatiStatus, SolveMethod
 from .riccati_solver import HInfRiccatiSolver
 
 __all__ = ['HInfinityController']

@@ -10,7 +10,7 @@ Newton-Kleinman warm-started from the previous tick's solution (2 iterations whi
 0 at rest), falls back to the ordered Schur method, and verifies whatever it returns
 (:func:`~brachiation_control.hinf_are.verify_hinf_solution`).  Failures come back as a
 :class:`RiccatiResult` with ``ok=False`` and a typed
-:class:`~brachiation_control.hinf_are.RiccatiStatus`.
+:class:`~brachiation_control.riccati_types.RiccatiStatus`.
 
 This module imports only numpy and scipy and does no I/O.
 """
@@ -21,10 +21,10 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 
-from .hinf_are import (NK_MAX_ITER, NK_MIN_CONTRACTION, NK_TOL, RESIDUAL_TOL,
-                       RiccatiNoSolutionError, RiccatiStatus, SolveMethod, check_weights,
-                       fro_norm, hinf_quadratic_term, newton_kleinman_raw, schur_raw,
-                       verify_raw)
+from .hinf_are import check_weights, fro_norm, hinf_quadratic_term, verify_raw
+from .hinf_are_solvers import newton_kleinman_raw, schur_raw
+from .riccati_types import (NK_MAX_ITER, NK_MIN_CONTRACTION, NK_TOL, RESIDUAL_TOL,
+                            RiccatiNoSolutionError, RiccatiStatus, SolveMethod)
 from .lyapunov import sym_lyap_maps
 
 __all__ = ['RiccatiResult', 'HInfRiccatiSolver', 'solve_hinf_are']
@@ -279,7 +279,7 @@ def solve_hinf_are(A, B, Q, r: float, rho: float, L=None, P0=None) -> np.ndarray
     """Solve the paper's Riccati equation: Newton-Kleinman from ``P0`` if given, else Schur.
 
     Convenience wrapper that raises (the controller uses :class:`HInfRiccatiSolver`, which
-    does not).  See :func:`~brachiation_control.hinf_are.solve_hinf_are_schur` for the equation.
+    does not).  See :func:`~brachiation_control.hinf_are_solvers.solve_hinf_are_schur` for the equation.
 
     Raises
     ------

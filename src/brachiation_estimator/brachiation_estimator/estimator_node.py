@@ -43,7 +43,8 @@ from brachiation_common.parameters import config_from_values, declare_parameters
 from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS
 from brachiation_estimator.estimator import (HANDOVER_JACOBIAN, EstimatorConfig, RejectReason,
                                              StateEstimator, StepEvent)
-from brachiation_estimator.hinf_filter import FilterHealth, HInfinityKalmanFilter
+from brachiation_estimator.hinf_filter import HInfinityKalmanFilter
+from brachiation_estimator.hinf_recursion import FilterHealth
 from brachiation_model import INPUT_DIM, JOINT_NAMES
 from brachiation_model.hybrid import handover_state
 from brachiation_msgs.msg import StateEstimate

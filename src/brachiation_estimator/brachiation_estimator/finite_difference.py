@@ -25,7 +25,7 @@ from typing import Optional
 import numpy as np
 
 from .estimator import EstimateStep, RejectReason, StepEvent
-from .hinf_filter import FilterHealth
+from .hinf_recursion import FilterHealth
 
 __all__ = ['FiniteDifferenceEstimator']
 

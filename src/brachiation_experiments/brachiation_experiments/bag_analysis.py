@@ -36,7 +36,7 @@ from brachiation_common import topics
 from brachiation_common.topics import CONTROLLER_STATUS, GROUND_TRUTH, SETPOINT, STATE_ESTIMATE
 from brachiation_experiments.analysis import RunData
 from brachiation_experiments.bagio import BagError, typestore
-from brachiation_model import JOINT_NAMES
+from brachiation_model import JOINT_NAMES, TORQUE_LIMITS
 from brachiation_model.paper import Setpoint
 
 #: Topics a run records (:mod:`brachiation_common.topics`; relative names resolve in the
@@ -162,7 +162,7 @@ def _estimates(msgs: list, origin: int, t_end: float) -> tuple[np.ndarray, np.nd
     return t_est, x_est
 
 
-def run_data_from_bag(bag_path: Path, torque_limits: Sequence[float] = (200.0, 300.0),
+def run_data_from_bag(bag_path: Path, torque_limits: Sequence[float] = TORQUE_LIMITS,
                       namespace: str = '') -> RunData:
     """Build the :class:`~.analysis.RunData` of the run recorded in ``bag_path``.
 
@@ -184,7 +184,7 @@ def run_data_from_bag(bag_path: Path, torque_limits: Sequence[float] = (200.0, 3
     return run_data_from_messages(_read_topics(Path(bag_path), namespace), torque_limits)
 
 
-def run_data_from_messages(messages: dict[str, list], torque_limits: Sequence[float] = (200.0, 300.0)
+def run_data_from_messages(messages: dict[str, list], torque_limits: Sequence[float] = TORQUE_LIMITS
                            ) -> RunData:
     """Build the :class:`~.analysis.RunData` from messages keyed by short topic name.
 

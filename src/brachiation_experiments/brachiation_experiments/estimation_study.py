@@ -26,7 +26,8 @@ from brachiation_model import RATE_INDICES, RobotParams
 from brachiation_estimator.estimator import EstimatorConfig, StateEstimator
 from brachiation_estimator.filter_config import FilterConfig
 from brachiation_estimator.hinf_filter import HInfinityKalmanFilter
-from brachiation_sim.simulator import SimConfig, Simulator
+from brachiation_sim.sim_config import SimConfig
+from brachiation_sim.simulator import Simulator
 
 __all__ = ['EstimationRun', 'run_estimation', 'rmse']
 
@@ -48,7 +49,7 @@ class EstimationRun(NamedTuple):
     P_diag : ndarray (n, 6)
         Diagonal of the posterior covariance at each sample.
     health : ndarray (n,) of int
-        :class:`~.hinf_filter.FilterHealth` code of each update.
+        :class:`~brachiation_estimator.hinf_recursion.FilterHealth` code of each update.
     filter : HInfinityKalmanFilter
         The filter after the run (counters, final ``P``).
     """

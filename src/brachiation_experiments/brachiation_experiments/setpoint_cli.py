@@ -28,7 +28,7 @@ import time
 
 from brachiation_common import topics
 from brachiation_common.cli import command_parser
-from brachiation_model import JOINT_NAMES, RobotParams, is_passive_equilibrium
+from brachiation_model import JOINT_NAMES, RobotParams, is_passive_equilibrium, wrap_angle
 
 EXIT_OK, EXIT_USAGE, EXIT_NO_CONTROLLER, EXIT_NOT_APPLIED = 0, 2, 3, 4
 CONTROLLER_NODE = 'controller_node'
@@ -53,7 +53,7 @@ def tracks(theta, estimate_positions, tracking_error) -> bool:
         return False
     for k in range(3):
         difference = estimate_positions[k] - tracking_error[2 * k] - theta[k]
-        wrapped = (difference + math.pi) % (2 * math.pi) - math.pi
+        wrapped = wrap_angle(difference)
         if not abs(wrapped) <= MATCH_TOLERANCE:
             return False
     return True

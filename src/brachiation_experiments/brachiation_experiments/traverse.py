@@ -12,8 +12,8 @@ rebuilt on the swapped nominal model (:func:`brachiation_model.hybrid.params_hol
 state is in the new gripper's frame from the next measurement on.
 
 Per swing (:func:`swing_metrics`): ``success``, ``duration_s`` (reference start to catch),
-``cycle_s`` (to the next swing's start), ``energy_j`` :math:`= \int |\tau\cdot\dot\theta|\,dt`
-over the cycle, ``cost_of_transport`` = ``energy_j / (m_total g d)`` with ``d`` the bar spacing
+``cycle_s`` (to the next swing's start), ``work_j`` :math:`= \int |\tau\cdot\dot\theta|\,dt`
+over the cycle, ``cost_of_transport`` = ``work_j / (m_total g d)`` with ``d`` the bar spacing
 covered, ``peak_torque`` [N m], ``impact_loss_j`` (the catch's kinetic energy loss) and
 ``tracking_rmse`` (RMS over the swing of :math:`\|\theta - \theta_d\|` [rad]).
 
@@ -37,34 +37,20 @@ from brachiation_control.controller_config import ControllerConfig
 from brachiation_control.controller_factory import make_controller
 from brachiation_control.reference import ReferenceTrajectory
 from brachiation_estimator.estimator import EstimatorConfig, StateEstimator
-from brachiation_model import RobotParams
+from brachiation_model import RobotParams, wrap_angle
 from brachiation_model.hybrid import params_holding
+from brachiation_model.ladder import ladder_bars
 from brachiation_planner.collocation import SwingProblem, plan_swing
 from brachiation_planner.quasi_static import quasi_static_swing
 from brachiation_planner.state_machine import (BrachiationMachine, MachineConfig, Phase,
                                                PlantStatus)
 from brachiation_sim.simulator import HybridStatus, SimConfig, Simulator
 
-__all__ = ['TraverseConfig', 'TraverseResult', 'ladder_bars', 'run_traverse', 'swing_metrics',
+__all__ = ['TraverseConfig', 'TraverseResult', 'run_traverse', 'swing_metrics',
            'run_study', 'main', 'RICMONK_COST_OF_TRANSPORT']
 
 RICMONK_COST_OF_TRANSPORT = 0.28
 """RicMonk's reported cost of transport on hardware (ICRA 2024), for comparison."""
-
-
-def ladder_bars(swings: int, spacing: float = 1.4, height: float = 2.0, irregular: bool = False,
-                seed: int = 0) -> np.ndarray:
-    """Bar positions ``(swings + 1, 2)`` [m]: regular ``spacing`` apart at ``height``, or
-    irregular (spacing uniform in 1.1..1.7 m, each bar ±0.2 m from the previous, seeded)."""
-    if irregular:
-        rng = np.random.default_rng(seed)
-        dx = rng.uniform(1.1, 1.7, swings)
-        dy = rng.uniform(-0.2, 0.2, swings)
-    else:
-        dx, dy = np.full(swings, float(spacing)), np.zeros(swings)
-    x = np.concatenate(([0.0], np.cumsum(dx)))
-    y = height + np.concatenate(([0.0], np.cumsum(dy)))
-    return np.stack((x, y), axis=1)
 
 
 @dataclass(frozen=True)
@@ -117,12 +103,12 @@ class TraverseResult:
     def summary(self) -> dict:
         """JSON-ready summary: ``swings`` (per-swing metrics), ``swings_completed``, totals."""
         done = [s for s in self.swings if s['success']]
-        energy = sum(s['energy_j'] for s in self.swings)
+        work = sum(s['work_j'] for s in self.swings)
         distance = sum(s['distance_m'] for s in done)
         weight = self.total_weight
         return {'swings': self.swings, 'swings_completed': self.swings_completed,
-                'success': self.success, 'energy_j': energy,
-                'cost_of_transport': energy / (weight * distance) if distance else math.nan,
+                'success': self.success, 'work_j': work,
+                'cost_of_transport': work / (weight * distance) if distance else math.nan,
                 'ricmonk_cost_of_transport': RICMONK_COST_OF_TRANSPORT,
                 'mean_swing_s': float(np.mean([s['duration_s'] for s in done])) if done
                 else math.nan,
@@ -248,18 +234,18 @@ def swing_metrics(result: TraverseResult, records, events) -> list:
         end_swing = record.catch_time if record.catch_time is not None else end_cycle
         cycle = (t >= record.start_time) & (t <= end_cycle)
         swing = (t >= record.start_time) & (t <= end_swing)
-        energy = float(np.trapezoid(power[cycle], t[cycle])) if cycle.sum() > 1 else 0.0
+        work = float(np.trapezoid(power[cycle], t[cycle])) if cycle.sum() > 1 else 0.0
         distance = float(abs(result.bars[record.to_bar, 0] - result.bars[record.from_bar, 0]))
         err = result.x[swing][:, 0::2] - result.theta_d[swing]
-        err = (err + math.pi) % (2.0 * math.pi) - math.pi
+        err = wrap_angle(err)
         loss = next((e.energy_lost_j for e in catches if e.bar == record.to_bar), math.nan)
         out.append({
             'index': record.index, 'from_bar': record.from_bar, 'to_bar': record.to_bar,
             'success': bool(record.success), 'failure': record.failure,
             'duration_s': float(end_swing - record.start_time),
             'cycle_s': float(end_cycle - record.start_time),
-            'planned_s': float(record.plan_duration), 'energy_j': energy, 'distance_m': distance,
-            'cost_of_transport': energy / (result.total_weight * distance),
+            'planned_s': float(record.plan_duration), 'work_j': work, 'distance_m': distance,
+            'cost_of_transport': work / (result.total_weight * distance),
             'peak_torque': float(np.abs(result.u[cycle]).max()) if cycle.any() else 0.0,
             'impact_loss_j': float(loss),
             'tracking_rmse': float(np.sqrt(np.nanmean(np.sum(err ** 2, axis=1))))
@@ -334,7 +320,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         for s in output['swings']:
             print(f'swing {s["index"]}: {"ok" if s["success"] else "FAILED " + s["failure"]} '
                   f'{s["duration_s"]:.2f} s (cycle {s["cycle_s"]:.2f} s) '
-                  f'E {s["energy_j"]:.1f} J CoT {s["cost_of_transport"]:.3f} '
+                  f'W {s["work_j"]:.1f} J CoT {s["cost_of_transport"]:.3f} '
                   f'peak {s["peak_torque"]:.1f} N m impact {s["impact_loss_j"]:.4f} J '
                   f'rmse {s["tracking_rmse"]:.4f} rad')
         print(f'{output["swings_completed"]}/{args.swings} swings, cost of transport '

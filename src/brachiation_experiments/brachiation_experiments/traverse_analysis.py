@@ -34,6 +34,7 @@ from brachiation_experiments.bagio import read_messages
 from brachiation_experiments.traverse import TraverseResult, swing_metrics
 from brachiation_model import RobotParams
 from brachiation_model.hybrid import params_holding
+from brachiation_model.kinematics import link_points
 
 __all__ = ['traverse_from_bag', 'swing_summary', 'plot_traverse', 'render_traverse_gif']
 
@@ -129,14 +130,9 @@ def swing_summary(result: TraverseResult) -> dict:
 
 def robot_points(result: TraverseResult, params: RobotParams, i: int) -> tuple:
     """World points ``(pivot, elbow, free gripper, end of link 3)`` of sample ``i`` [m], from its
-    holding gripper's frame and pivot."""
+    holding gripper's frame and pivot (:func:`brachiation_model.kinematics.link_points`)."""
     model = params_holding(result.holding[i], params)
-    pivot = np.asarray(result.pivot[i], dtype=float)
-    th1, th2, th3 = result.x[i, 0], result.x[i, 2], result.x[i, 4]
-    elbow = pivot + model.l1 * np.array((math.cos(th1), -math.sin(th1)))
-    tip = elbow + model.l2 * np.array((math.cos(th1 + th2), -math.sin(th1 + th2)))
-    tail = elbow + model.l3 * np.array((math.cos(th1 + th3), -math.sin(th1 + th3)))
-    return pivot, elbow, tip, tail
+    return tuple(link_points(result.x[i, 0::2], model, result.pivot[i]))
 
 
 def _pyplot():

@@ -5,6 +5,7 @@ the state-space form ``x' = f(x) + g(x) u`` with exact Jacobians, equilibria, en
 RK4 integrator. Imports only numpy; see ``docs/model.md`` for conventions and the derivation.
 """
 
+from .angles import wrap_angle
 from .dynamics import (
     ANGLE_INDICES, INPUT_DIM, JOINT_NAMES, RATE_INDICES, STATE_DIM, com_positions, coriolis,
     energy, equilibrium_torque, f_g, friction, gravity, is_passive_equilibrium, kinetic_energy,
@@ -22,5 +23,5 @@ __all__ = [
     'mass_matrix', 'coriolis', 'gravity', 'friction', 'f_g', 'x_dot', 'linearize',
     'equilibrium_torque', 'passive_joint_residual', 'is_passive_equilibrium',
     'com_positions', 'kinetic_energy', 'potential_energy', 'energy',
-    'rk4_step', 'integrate',
+    'rk4_step', 'integrate', 'wrap_angle',
 ]

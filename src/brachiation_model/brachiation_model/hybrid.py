@@ -20,8 +20,8 @@ along :math:`\varphi_1 + \pi`; link 3 keeps its direction :math:`\varphi_3`. Hen
     \dot\theta_1' = \dot\theta_1 + \dot\theta_2, \qquad \dot\theta_2' = -\dot\theta_2, \qquad
     \dot\theta_3' = \dot\theta_3 - \dot\theta_2,
 
-angles wrapped to :math:`(-\pi, \pi]`. The map is an involution (applied twice it is the identity)
-and an isometry of the configuration: every point of the robot keeps its world position and
+angles wrapped to :math:`[-\pi, \pi)` (:func:`~brachiation_model.angles.wrap_angle`). The map is
+an involution (applied twice it is the identity) and an isometry of the configuration: every point of the robot keeps its world position and
 velocity, so the kinetic energy is unchanged (tested).
 
 Catch (rigid inelastic impact at the free gripper). The generalised momentum changes only by the
@@ -50,11 +50,13 @@ from typing import Optional
 
 import numpy as np
 
+from .angles import wrap_angle
 from .dynamics import _floats, kinetic_energy, mass_matrix
 from .errors import ModelInputError
+from .kinematics import link_points
 from .params import RobotParams
 
-__all__ = ['GRIPPERS', 'Contact', 'swapped_params', 'params_holding', 'wrap_angle',
+__all__ = ['GRIPPERS', 'Contact', 'swapped_params', 'params_holding',
            'handover_state', 'free_gripper_jacobian', 'free_gripper_velocity',
            'gripper_positions', 'impact_state', 'double_support_step',
            'double_support_configuration', 'other_gripper']
@@ -125,17 +127,11 @@ def params_holding(gripper: str, params: RobotParams) -> RobotParams:
     return params if other_gripper(gripper) == 'B' else swapped_params(params)
 
 
-def wrap_angle(angle: float) -> float:
-    """``angle`` wrapped to ``(-pi, pi]`` [rad]."""
-    wrapped = math.remainder(angle, 2.0 * math.pi)   # in [-pi, pi]
-    return math.pi if wrapped == -math.pi else wrapped
-
-
 def handover_state(x, params: Optional[RobotParams] = None) -> np.ndarray:
     r"""The state in the frame of the other gripper (the hand-over map, see the module docstring).
 
     :math:`\theta' = (\theta_1+\theta_2+\pi,\ -\theta_2,\ \theta_3-\theta_2-\pi)` (wrapped to
-    :math:`(-\pi, \pi]`), :math:`\dot\theta' = (\dot\theta_1+\dot\theta_2,\ -\dot\theta_2,\
+    :math:`[-\pi, \pi)`), :math:`\dot\theta' = (\dot\theta_1+\dot\theta_2,\ -\dot\theta_2,\
     \dot\theta_3-\dot\theta_2)`. Valid in both directions (A → B and B → A); use it with
     :func:`swapped_params` of the parameters the state was in.
 
@@ -197,13 +193,8 @@ def gripper_positions(x, params: RobotParams, pivot_xy=(0.0, None)) -> np.ndarra
     ndarray, shape (2, 2) or (N, 2, 2)
     """
     x = np.asarray(x, dtype=float)
-    t1, t12 = x[..., 0], x[..., 0] + x[..., 2]
-    px = float(pivot_xy[0])
-    py = params.l1 + params.l2 if pivot_xy[1] is None else float(pivot_xy[1])
-    pivot = np.stack(np.broadcast_arrays(np.full_like(t1, px), np.full_like(t1, py)), axis=-1)
-    free = pivot + np.stack((params.l1 * np.cos(t1) + params.l2 * np.cos(t12),
-                             -params.l1 * np.sin(t1) - params.l2 * np.sin(t12)), axis=-1)
-    return np.stack((pivot, free), axis=-2)
+    pivot = (pivot_xy[0], params.l1 + params.l2 if pivot_xy[1] is None else pivot_xy[1])
+    return link_points(x[..., 0::2], params, pivot)[..., 0::2, :]    # rows pivot, gripper
 
 
 def impact_state(x, params: RobotParams) -> tuple:

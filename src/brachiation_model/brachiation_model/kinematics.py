@@ -26,27 +26,35 @@ POINT_NAMES = ('pivot', 'elbow', 'gripper', 'tail')
 joints 2 and 3 are, the free gripper (tip of link 2) and the tip of link 3."""
 
 
-def link_points(theta, params: RobotParams) -> np.ndarray:
-    """Positions of :data:`POINT_NAMES` in the world plane [m].
+def link_points(theta, params: RobotParams, pivot=None) -> np.ndarray:
+    """Positions of :data:`POINT_NAMES` in the world plane [m]: the one forward kinematics.
 
     Parameters
     ----------
     theta : array_like, shape (3,) or (N, 3)
         Joint angles ``[th1, th2, th3]`` [rad] (``th2``, ``th3`` relative to link 1).
     params : RobotParams
-        Link lengths ``l1, l2, l3`` [m].
+        Link lengths ``l1, l2, l3`` [m] (of the holding frame, for the hybrid plant).
+    pivot : pair of float, optional
+        World ``(x, y)`` of the holding gripper's bar [m]; default the model's own ``(0, H)``,
+        ``H = l1 + l2``.
 
     Returns
     -------
     ndarray, shape (4, 2) or (N, 4, 2)
-        ``(x, y)`` of pivot, elbow, gripper and tail, in that order.
+        ``(x, y)`` of pivot, elbow, gripper and tail, in that order. The gripper is computed as
+        ``P + (l1 u(th1) + l2 u(th1 + th2))`` (the contact physics of
+        :func:`brachiation_model.hybrid.gripper_positions` uses exactly these numbers).
     """
     th = np.asarray(theta, dtype=float)
     t1, t2, t3 = th[..., 0], th[..., 1], th[..., 2]
-    height = params.l1 + params.l2
-    pivot = np.stack(np.broadcast_arrays(np.zeros_like(t1), np.full_like(t1, height)), axis=-1)
+    t12 = t1 + t2
+    px, py = (0.0, params.l1 + params.l2) if pivot is None else (float(pivot[0]),
+                                                                  float(pivot[1]))
+    pivot = np.stack(np.broadcast_arrays(np.full_like(t1, px), np.full_like(t1, py)), axis=-1)
     elbow = pivot + params.l1 * np.stack((np.cos(t1), -np.sin(t1)), axis=-1)
-    gripper = elbow + params.l2 * np.stack((np.cos(t1 + t2), -np.sin(t1 + t2)), axis=-1)
+    gripper = pivot + np.stack((params.l1 * np.cos(t1) + params.l2 * np.cos(t12),
+                                -params.l1 * np.sin(t1) - params.l2 * np.sin(t12)), axis=-1)
     tail = elbow + params.l3 * np.stack((np.cos(t1 + t3), -np.sin(t1 + t3)), axis=-1)
     return np.stack((pivot, elbow, gripper, tail), axis=-2)
 

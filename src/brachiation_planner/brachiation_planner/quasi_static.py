@@ -19,7 +19,8 @@ import math
 import numpy as np
 
 from brachiation_model.inverse_dynamics import underactuated_inverse_dynamics
-from brachiation_model.hybrid import double_support_configuration, wrap_angle
+from brachiation_model.angles import wrap_angle
+from brachiation_model.hybrid import double_support_configuration
 
 from .swing_plan import SwingPlan, minimum_jerk
 

@@ -11,7 +11,8 @@ import math
 from brachiation_msgs.msg import GripperState
 
 from brachiation_common.conversions import set_stamp
-from brachiation_sim.simulator import HybridStatus, Simulator
+from brachiation_sim.contact import HybridStatus
+from brachiation_sim.simulator import Simulator
 
 __all__ = ['GripperStateMessage']
 

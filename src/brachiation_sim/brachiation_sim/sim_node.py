@@ -64,8 +64,10 @@ from brachiation_model.urdf import robot_urdf
 from brachiation_msgs.msg import GripperCommand, GripperState
 from brachiation_sim.gripper_messages import GripperStateMessage
 from brachiation_sim.markers import MarkerSampler
-from brachiation_sim.simulator import (JOINT_NAMES, RATE_SLICE, CommandError, GripError,
-                                       PlantDivergedError, SimConfig, Simulator, TimeMode)
+from brachiation_sim.contact import GripError
+from brachiation_sim.sim_config import SimConfig, TimeMode
+from brachiation_sim.simulator import (JOINT_NAMES, RATE_SLICE, CommandError, PlantDivergedError,
+                                       Simulator)
 
 @dataclass(frozen=True)
 class SimNodeSettings:

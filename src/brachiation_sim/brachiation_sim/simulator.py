@@ -36,30 +36,26 @@ handover_state`, links 1 and 2 exchanged); releasing the last holding gripper is
 in :attr:`Simulator.status` and :attr:`Simulator.events` (never an exception), after which the
 plant is frozen. Without ``bars`` nothing of this runs and the plant is the one-pivot model.
 
-The node (:mod:`brachiation_sim.sim_node`) only converts messages and calls this class.
+The settings and their validators are :mod:`brachiation_sim.sim_config` (:class:`SimConfig`),
+the contact types :mod:`brachiation_sim.contact`. The node (:mod:`brachiation_sim.sim_node`)
+only converts messages and calls this class.
 """
 from __future__ import annotations
 
 import collections
-import enum
-import functools
 import math
-from dataclasses import dataclass
-from typing import NamedTuple, Optional, Sequence
+from typing import Optional, Sequence
 
 import numpy as np
 
-from brachiation_model import INPUT_DIM, JOINT_NAMES, STATE_DIM, RobotParams, rk4_step
+from brachiation_model import INPUT_DIM, JOINT_NAMES, STATE_DIM, rk4_step, wrap_angle
 from brachiation_model import hybrid
-from brachiation_model.declaration import check_declared, declared
-from brachiation_model.paper import SETPOINT_1
+
+from .contact import GripError, HybridEvent, HybridState, HybridStatus
+from .sim_config import SimConfig, in_window
 
 ANGLE_SLICE = slice(0, STATE_DIM, 2)  # x1, x3, x5: the joint angles
 RATE_SLICE = slice(1, STATE_DIM, 2)   # x2, x4, x6: the joint rates
-
-
-class SimConfigError(ValueError):
-    """A simulator setting that cannot be run; the message names the setting."""
 
 
 class CommandError(ValueError):
@@ -69,237 +65,6 @@ class CommandError(ValueError):
 
 class PlantDivergedError(ArithmeticError):
     """A step gave a non-finite state; the state is left at the last finite one."""
-
-
-MAX_ABS_STATE = 1e4
-"""Bound on every entry of ``initial_state`` [rad, rad/s]."""
-
-MAX_ABS_TORQUE = 1e4
-"""Bound on the disturbance torque and on ``max_command`` [N m]."""
-
-
-class TimeMode(str, enum.Enum):
-    """How simulated time advances."""
-
-    REALTIME = 'realtime'  # a timer steps the plant at ``1 / step_size`` Hz of wall time
-    LOCKSTEP = 'lockstep'  # exactly one step per received command (deterministic, fast)
-
-
-_DEFAULT_X0 = (SETPOINT_1[0] + 0.1, 0.0, SETPOINT_1[1] + 0.1, 0.0, SETPOINT_1[2] + 0.1,
-               0.0)  # 0.1 rad off the paper's setpoint 1 on every angle, at rest
-
-
-@dataclass(frozen=True)
-class SimConfig:
-    """Validated simulator settings (each field's declaration states its meaning, unit and range).
-
-    The true plant is :attr:`plant`: the robot ``model`` (``model.*`` parameters, shared with the
-    estimator and the controller, which keep it as their nominal model) with the link masses and
-    inertias scaled by ``plant.mass_scale`` and ``plant.inertia_scale`` (see
-    :meth:`RobotParams.scaled`), which is how the paper's Table 2 robustness study is run.
-
-    Raises
-    ------
-    SimConfigError
-        Naming the first bad setting.
-    """
-
-    time_mode: TimeMode = declared(TimeMode.REALTIME, description="how simulated time advances: "
-                                   "'realtime' (a wall timer steps the plant every step_size) or "
-                                   "'lockstep' (one step per received command)",
-                                   choices=('realtime', 'lockstep'))
-    step_size: float = declared(0.001, description='simulation / control period Ts: each step '
-                                'integrates the plant over Ts with the held torque', unit='s',
-                                low=1e-5, high=0.1)
-    substeps: int = declared(1, description='RK4 sub-steps per step (zero-order hold)', low=1,
-                             high=1000)
-    initial_state: tuple = declared(_DEFAULT_X0, description='x(0) = [th1, th1_dot, th2, '
-                                    'th2_dot, th3, th3_dot]', unit='rad, rad/s', length=STATE_DIM,
-                                    low=-MAX_ABS_STATE, high=MAX_ABS_STATE)
-    command_timeout: float = declared(0.1, description='a command older than this is stale: the '
-                                      'actuators fall back to the damping-only torque of '
-                                      'stale_damping (real time)', unit='s',
-                                      low=1e-4, high=60.0)
-    angle_noise_sigma: float = declared(0.0, description='standard deviation of the Gaussian '
-                                        'noise on the published angles', unit='rad', low=0.0,
-                                        high=1.0)
-    seed: int = declared(0, description='seed of the measurement noise (reset restarts the same '
-                         'sequence)', low=0, high=2**31 - 1)
-    disturbance_torque: tuple = declared((0.0, 0.0), description='external torque added to [T1, '
-                                         'T2] after the limits (a matched input disturbance)',
-                                         unit='N*m', length=INPUT_DIM, low=-MAX_ABS_TORQUE,
-                                         high=MAX_ABS_TORQUE, ros_name='disturbance.torque')
-    disturbance_start: float = declared(0.0, description='disturbance on from this simulated '
-                                        'time', unit='s', low=0.0, high=1e9,
-                                        ros_name='disturbance.start')
-    disturbance_end: float = declared(0.0, description='disturbance off from this simulated time',
-                                      unit='s', low=0.0, high=1e9, ros_name='disturbance.end')
-    torque_pulses: Optional[tuple] = declared(
-        None, description='Gaussian torque pulses, a flat list of [joint (1|2), centre, width '
-        '(std. dev.), amplitude] per pulse, added after the limits; [0.0]: none',
-        unit='-, s, s, N*m', ros_name='disturbance.pulses', ros_none=[0.0])
-    max_command: float = declared(1000.0, description='a command with a larger |T_i| is '
-                                  'rejected as corrupt (up to it, commands are clipped to the '
-                                  'torque limits); >= the torque limits', unit='N*m', low=1.0,
-                                  high=MAX_ABS_TORQUE)
-    model: RobotParams = declared(default_factory=RobotParams, description='the robot',
-                                  ros_name='model')
-    mass_scale: tuple = declared((1.0, 1.0, 1.0), description='true plant: factors on m1, m2, m3 '
-                                 '(the estimator and the controller keep the model)', length=3,
-                                 low=0.0, exclusive_low=True, ros_name='plant.mass_scale')
-    inertia_scale: tuple = declared((1.0, 1.0, 1.0), description='true plant: factors on I1, I2, '
-                                    'I3 (e.g. 1.6 = +60 %)', length=3, low=0.0,
-                                    exclusive_low=True, ros_name='plant.inertia_scale')
-    length_scale: tuple = declared((1.0, 1.0, 1.0), description='true plant: factors on l1, l2, '
-                                   'l3 (inertias scale by the square)', length=3, low=0.0,
-                                   exclusive_low=True, ros_name='plant.length_scale')
-    friction_scale: tuple = declared((1.0, 1.0, 1.0), description='true plant: factors on b1, b2, '
-                                     'b3', length=3, low=0.0, exclusive_low=True,
-                                     ros_name='plant.friction_scale')
-    torque_limit_scale: tuple = declared((1.0, 1.0), description='true plant: factors on the '
-                                         'actuator limits |T1|, |T2| (the nodes keep the model)',
-                                         length=2, low=0.0, exclusive_low=True,
-                                         ros_name='plant.torque_limit_scale')
-    torque_noise_sigma: float = declared(0.0, description='standard deviation of the Gaussian '
-                                         'torque noise on T1, T2, drawn each step (seeded by '
-                                         'seed)', unit='N*m', low=0.0, high=1e4,
-                                         ros_name='actuator.torque_noise_sigma')
-    actuator_time_constant: float = declared(0.0, description='first-order lag of the actuators '
-                                             'between command and torque; 0: none', unit='s',
-                                             low=0.0, high=10.0, ros_name='actuator.time_constant')
-    actuator_response_gain: float = declared(1.0, description='k of u <- u_prev + k (u_cmd - '
-                                             'u_prev) each step (1: the command at once)',
-                                             low=0.0, exclusive_low=True, high=2.0,
-                                             ros_name='actuator.response_gain')
-    measurement_delay: float = declared(0.0, description='the sensor returns the angles of t - '
-                                        'delay', unit='s', low=0.0, high=10.0,
-                                        ros_name='sensor.delay')
-    bars: Optional[tuple] = declared(
-        None, description='hybrid plant: world positions of the bars, a flat list [x0, y0, x1, '
-        'y1, ...]; gripper A starts on bar 0, whose position is the model pivot; [0.0]: no bars '
-        '(the one-pivot plant)', unit='m', ros_name='hybrid.bars', ros_none=[0.0])
-    capture_radius: float = declared(0.03, description='hybrid plant: a closed free gripper '
-                                     'catches a bar within this distance', unit='m', low=0.0,
-                                     exclusive_low=True, high=0.5,
-                                     ros_name='hybrid.capture_radius')
-    stale_damping: tuple = declared((20.0, 20.0), description='stale command (real time, older '
-                                    'than command_timeout): the actuators apply T_i = -c_i '
-                                    'dth_i (clipped to the limits); 0: zero torque',
-                                    unit='N*m*s/rad', length=INPUT_DIM, low=0.0, high=1e4)
-    dropout: tuple = declared((0.0, 0.0), description='fault: [start, duration] of a measurement '
-                              'dropout (the sensor has no value: empty positions published)',
-                              unit='s', length=2, low=0.0, high=1e9, ros_name='fault.dropout')
-    stuck_sensor: tuple = declared((0.0, 0.0), description='fault: [start, duration] of a stuck '
-                                   'sensor (it repeats the window\'s first sample)', unit='s',
-                                   length=2, low=0.0, high=1e9, ros_name='fault.stuck_sensor')
-    noise_spikes: tuple = declared((0.0, 0.0, 0.1, 0.0), description='fault: [start, duration, '
-                                   'period, amplitude]: every period one sample off by '
-                                   '+-amplitude on every angle (alternating sign)',
-                                   unit='s, s, s, rad', length=4, low=0.0, high=1e9,
-                                   ros_name='fault.noise_spikes')
-    actuator2_zero: tuple = declared((0.0, 0.0), description='fault: [start, duration] of '
-                                     'actuator 2 stuck at zero torque', unit='s', length=2,
-                                     low=0.0, high=1e9, ros_name='fault.actuator2_zero')
-
-    def __post_init__(self) -> None:
-        """Coerce and check every field; raise :class:`SimConfigError` naming the first bad one."""
-        set_ = object.__setattr__
-        for name in ('initial_state', 'disturbance_torque', 'mass_scale', 'inertia_scale',
-                     'length_scale', 'friction_scale', 'torque_limit_scale', 'stale_damping',
-                     'dropout', 'stuck_sensor', 'noise_spikes', 'actuator2_zero'):
-            try:
-                set_(self, name, tuple(float(v) for v in getattr(self, name)))
-            except (TypeError, ValueError):
-                raise SimConfigError(f'{name} must be a sequence of numbers, '
-                                     f'got {getattr(self, name)!r}') from None
-        try:
-            set_(self, 'time_mode', TimeMode(self.time_mode))
-        except ValueError:
-            raise SimConfigError(
-                f"time_mode must be 'realtime' or 'lockstep', got {self.time_mode!r}") from None
-        for name in ('substeps', 'seed'):
-            if isinstance(getattr(self, name), bool) or not isinstance(getattr(self, name), int):
-                raise SimConfigError(f'{name} must be an integer, got {getattr(self, name)!r}')
-        check_declared(self, lambda name, reason: SimConfigError(f'{name} {reason}'))
-        if not isinstance(self.model, RobotParams):
-            raise SimConfigError(f'model must be a RobotParams, got {type(self.model).__name__}')
-        set_(self, 'torque_pulses', _checked_pulses(self.torque_pulses))
-        set_(self, 'bars', _checked_bars(self.bars))
-        if self.noise_spikes[1] > 0.0 and self.noise_spikes[2] <= 0.0:
-            raise SimConfigError(f'noise_spikes: the period must be > 0 s, got '
-                                 f'{self.noise_spikes[2]}')
-        if self.max_command < max(self.model.torque_limits):
-            raise SimConfigError(f'max_command must be >= the torque limits '
-                                 f'{self.model.torque_limits}, got {self.max_command}')
-
-    @functools.cached_property
-    def plant(self) -> RobotParams:
-        """The true plant: ``model`` with masses, inertias, lengths, friction and limits scaled."""
-        try:
-            return self.model.scaled(inertia_scale=self.inertia_scale, mass_scale=self.mass_scale,
-                                     length_scale=self.length_scale,
-                                     friction_scale=self.friction_scale,
-                                     torque_limit_scale=self.torque_limit_scale)
-        except ValueError as error:
-            raise SimConfigError(str(error)) from error
-
-    @property
-    def actuator_gain(self) -> float:
-        """``k_eff = k (1 - exp(-Ts / tau))`` of the actuator response (``k`` for ``tau = 0``)."""
-        lag = 1.0 if self.actuator_time_constant == 0.0 else \
-            -math.expm1(-self.step_size / self.actuator_time_constant)
-        return self.actuator_response_gain * lag
-
-
-def in_window(window: Sequence[float], t: float) -> bool:
-    """Whether ``t`` [s] is in ``[start, start + duration)`` of ``window = (start, duration, ...)``."""
-    return window[1] > 0.0 and window[0] <= t < window[0] + window[1]
-
-
-PULSE_FIELDS = 4
-"""Entries per pulse in ``SimConfig.torque_pulses``: joint, centre [s], width [s], amplitude."""
-
-
-def _checked_pulses(pulses) -> Optional[tuple]:
-    """``torque_pulses`` as a tuple of ``(joint index 0|1, centre, width, amplitude)`` or None."""
-    if pulses is None:
-        return None
-    if len(pulses) and isinstance(pulses[0], tuple):    # already checked (dataclasses.replace)
-        return tuple(pulses)
-    try:
-        flat = [float(v) for v in pulses]
-    except (TypeError, ValueError):
-        raise SimConfigError(f'torque_pulses must be a list of numbers, got {pulses!r}') from None
-    if len(flat) % PULSE_FIELDS or not all(math.isfinite(v) for v in flat):
-        raise SimConfigError(f'torque_pulses must be finite [joint, centre, width, amplitude] '
-                             f'quadruples, got {len(flat)} values')
-    checked = []
-    for i in range(0, len(flat), PULSE_FIELDS):
-        joint, centre, width, amplitude = flat[i:i + PULSE_FIELDS]
-        if joint not in (1.0, 2.0):
-            raise SimConfigError(f'torque_pulses[{i}]: joint must be 1 or 2, got {joint:g}')
-        if width <= 0.0:
-            raise SimConfigError(f'torque_pulses[{i + 2}]: width must be > 0 s, got {width:g}')
-        checked.append((int(joint) - 1, centre, width, amplitude))
-    return tuple(checked) or None
-
-
-def _checked_bars(bars) -> Optional[tuple]:
-    """``bars`` as a tuple of ``(x, y)`` pairs [m] (at least 2 bars), or None for no bars."""
-    if bars is None:
-        return None
-    if len(bars) and isinstance(bars[0], tuple):        # already checked (dataclasses.replace)
-        return tuple(bars)
-    try:
-        flat = [float(v) for v in bars]
-    except (TypeError, ValueError):
-        raise SimConfigError(f'bars must be a list of numbers, got {bars!r}') from None
-    if flat == [0.0]:
-        return None
-    if len(flat) % 2 or len(flat) < 4 or not all(math.isfinite(v) for v in flat):
-        raise SimConfigError(f'bars must be finite [x, y] pairs of at least 2 bars, got '
-                             f'{len(flat)} values')
-    return tuple((flat[i], flat[i + 1]) for i in range(0, len(flat), 2))
 
 
 def validate_command(values: Sequence[float], max_command: float = math.inf) -> np.ndarray:
@@ -318,58 +83,6 @@ def validate_command(values: Sequence[float], max_command: float = math.inf) -> 
     if max(map(abs, floats)) > max_command:
         raise CommandError(f'efforts beyond ±{max_command:g} N*m, got {floats}')
     return command
-
-
-class GripError(ValueError):
-    """A grip command the plant cannot take (no bars configured, or an unknown gripper)."""
-
-
-class HybridStatus(str, enum.Enum):
-    """Contact status of the (hybrid) plant."""
-
-    HANGING = 'hanging'                # one gripper holds (always, without bars)
-    DOUBLE_SUPPORT = 'double_support'  # both hold: links 1, 2 fixed, link 3 swings
-    FALL = 'fall'                      # no gripper holds: the robot fell, the plant is frozen
-
-
-@dataclass(frozen=True)
-class HybridEvent:
-    """One discrete event of the hybrid plant.
-
-    Attributes
-    ----------
-    kind : str
-        ``'catch'`` (a gripper closed on a bar: impact), ``'release'`` (a holding gripper opened;
-        with the other holding, a hand-over) or ``'fall'`` (the last holding gripper opened).
-    time : float
-        Simulated time [s].
-    gripper : str
-        'A' or 'B'.
-    bar : int or None
-        The bar caught or released.
-    energy_lost_j : float
-        Kinetic energy dissipated by a catch [J] (0 for the other kinds).
-    """
-
-    kind: str
-    time: float
-    gripper: str
-    bar: Optional[int]
-    energy_lost_j: float = 0.0
-
-
-class HybridState(NamedTuple):
-    """What the grippers do now (published as the gripper state).
-
-    ``holding`` is the contact whose frame the state and :meth:`Simulator.measure` are in (the
-    model hangs from it); ``other`` the second contact in double support (else None);
-    ``closed`` the commanded grip of A and B.
-    """
-
-    status: HybridStatus
-    holding: Optional[hybrid.Contact]
-    other: Optional[hybrid.Contact]
-    closed: dict
 
 
 class Simulator:
@@ -597,7 +310,7 @@ class Simulator:
                 x = np.zeros(STATE_DIM)
                 x[ANGLE_SLICE] = angles
                 new = hybrid.handover_state(x)[ANGLE_SLICE]
-                mapped.append(now + np.remainder(new - now + math.pi, 2.0 * math.pi) - math.pi)
+                mapped.append(now + wrap_angle(new - now))
             self._angle_history = collections.deque(mapped, maxlen=self._angle_history.maxlen)
 
     def _try_catch(self) -> None:
@@ -669,7 +382,5 @@ class Simulator:
         return angles
 
 
-__all__ = ['ANGLE_SLICE', 'PULSE_FIELDS', 'RATE_SLICE', 'CommandError', 'GripError',
-           'HybridEvent', 'HybridState', 'HybridStatus', 'JOINT_NAMES', 'PlantDivergedError',
-           'SimConfig', 'SimConfigError', 'Simulator', 'TimeMode', 'in_window',
-           'validate_command']
+__all__ = ['ANGLE_SLICE', 'RATE_SLICE', 'CommandError', 'JOINT_NAMES', 'PlantDivergedError',
+           'Simulator', 'validate_command']

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from brachiation_common.cli import command_parser
 from brachiation_model.urdf import robot_urdf
-from brachiation_sim.simulator import SimConfig
+from brachiation_sim.sim_config import SimConfig
 
 
 def default_urdf() -> str:
