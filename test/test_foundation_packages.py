@@ -16,7 +16,7 @@ ALL_MODULES = ['brachiation_model', 'brachiation_common', 'brachiation_sim',
 
 # The numerics: they must never need ROS (so they can be tested, benchmarked and reused alone).
 ROS_FREE_MODULES = ['brachiation_model', 'brachiation_sim.simulator', 'brachiation_sim.sim_config',
-                    'brachiation_sim.contact', 'brachiation_estimator',
+                    'brachiation_sim.contact', 'brachiation_sim.sensor', 'brachiation_estimator',
                     'brachiation_estimator.hinf_filter', 'brachiation_estimator.hinf_recursion',
                     'brachiation_control',
                     'brachiation_control.lyapunov', 'brachiation_control.hinf_are',

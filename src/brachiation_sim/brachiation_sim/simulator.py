@@ -37,21 +37,21 @@ in :attr:`Simulator.status` and :attr:`Simulator.events` (never an exception), a
 plant is frozen. Without ``bars`` nothing of this runs and the plant is the one-pivot model.
 
 The settings and their validators are :mod:`brachiation_sim.sim_config` (:class:`SimConfig`),
-the contact types :mod:`brachiation_sim.contact`. The node (:mod:`brachiation_sim.sim_node`)
+the sensor model :mod:`brachiation_sim.sensor`, the contact types :mod:`brachiation_sim.contact`. The node (:mod:`brachiation_sim.sim_node`)
 only converts messages and calls this class.
 """
 from __future__ import annotations
 
-import collections
 import math
 from typing import Optional, Sequence
 
 import numpy as np
 
-from brachiation_model import INPUT_DIM, JOINT_NAMES, STATE_DIM, rk4_step, wrap_angle
+from brachiation_model import INPUT_DIM, JOINT_NAMES, STATE_DIM, rk4_step
 from brachiation_model import hybrid
 
 from .contact import GripError, HybridEvent, HybridState, HybridStatus
+from .sensor import AngleSensor
 from .sim_config import SimConfig, in_window
 
 ANGLE_SLICE = slice(0, STATE_DIM, 2)  # x1, x3, x5: the joint angles
@@ -107,7 +107,7 @@ class Simulator:
         self._dt = config.step_size
         self._disturbance = np.array(config.disturbance_torque)
         self._actuator_gain = config.actuator_gain
-        self._delay_steps = config.measurement_delay / config.step_size
+        self.sensor = AngleSensor(config)
         self._bars = None if config.bars is None else np.array(config.bars, dtype=float)
         self._damping = np.array(config.stale_damping)
         self.reset()
@@ -120,14 +120,9 @@ class Simulator:
         self.saturated = np.zeros(INPUT_DIM, dtype=bool)
         self.steps = 0
         self.rejected_commands = 0
-        self._rng = np.random.default_rng(self.config.seed)
+        self.sensor.reset(self.state[ANGLE_SLICE])
         # Its own stream, so switching torque noise on leaves the angle-noise draws unchanged.
         self._torque_rng = np.random.default_rng((self.config.seed, 1))
-        self._stuck_angles: Optional[np.ndarray] = None
-        self._angle_history = None
-        if self._delay_steps > 0.0:
-            self._angle_history = collections.deque(
-                [self.state[ANGLE_SLICE].copy()], maxlen=int(math.ceil(self._delay_steps)) + 2)
         self.plant = self.config.plant
         self.status = HybridStatus.HANGING
         self.events: list[HybridEvent] = []
@@ -231,8 +226,7 @@ class Simulator:
         self.steps += 1
         if self._bars is not None and self.status is HybridStatus.HANGING:
             self._try_catch()
-        if self._angle_history is not None:
-            self._angle_history.append(self.state[ANGLE_SLICE].copy())
+        self.sensor.record(self.state[ANGLE_SLICE])
         return self.state
 
     # ------------------------------------------------------------------ hybrid plant
@@ -301,17 +295,7 @@ class Simulator:
         self.plant = hybrid.params_holding(self.second_contact.gripper, self.config.plant)
         self.contact, self.second_contact = self.second_contact, None
         self.status = HybridStatus.HANGING
-        if self._angle_history is not None:
-            # Map each past reading to the new frame, unwrapped next to the current angles so
-            # the delayed interpolation never straddles a 2 pi jump.
-            now = self.state[ANGLE_SLICE]
-            mapped = []
-            for angles in self._angle_history:
-                x = np.zeros(STATE_DIM)
-                x[ANGLE_SLICE] = angles
-                new = hybrid.handover_state(x)[ANGLE_SLICE]
-                mapped.append(now + wrap_angle(new - now))
-            self._angle_history = collections.deque(mapped, maxlen=self._angle_history.maxlen)
+        self.sensor.hand_over(self.state[ANGLE_SLICE])
 
     def _try_catch(self) -> None:
         """Catch the nearest bar within ``capture_radius`` if the free gripper is closed."""
@@ -336,50 +320,18 @@ class Simulator:
 
     def true_angles_at_delay(self) -> np.ndarray:
         """The true angles of ``t - measurement_delay`` [rad] (linear between steps)."""
-        if self._angle_history is None:
-            return self.state[ANGLE_SLICE].copy()
-        back = min(self._delay_steps, float(self.steps))   # before t = d: the initial angles
-        history = self._angle_history
-        whole = int(math.floor(back))
-        newer = history[-1 - whole]
-        fraction = back - whole
-        if fraction == 0.0:
-            return newer.copy()
-        older = history[-2 - whole]
-        return newer + fraction * (older - newer)
+        return self.sensor.true_angles_at_delay(self.state[ANGLE_SLICE], self.steps)
 
     def measure(self) -> Optional[np.ndarray]:
-        """Joint angles [θ1, θ2, θ3] [rad] as a sensor reads them (with the configured noise).
+        """Joint angles [θ1, θ2, θ3] [rad] as a sensor reads them (:class:`~.sensor.AngleSensor`:
+        delay, noise, dropout, stuck sensor, noise spikes).
 
         ``None`` during a dropout (the sensor has no value). Call once per step: the noise draws
         and the faults' sample counting advance with each call. In the frame of the holding
         gripper (:attr:`contact`; see docs/model.md, "hybrid plant"): after a hand-over the
         readings switch frames with the state.
         """
-        config = self.config
-        t = self.time
-        if in_window(config.dropout, t):
-            return None
-        if in_window(config.stuck_sensor, t):
-            if self._stuck_angles is None:
-                self._stuck_angles = self._sensed_angles()
-            return self._stuck_angles.copy()
-        self._stuck_angles = None
-        angles = self._sensed_angles()
-        spikes = config.noise_spikes
-        if in_window(spikes, t):
-            # the sample of each period closest to its start: index = round((t - start) / period)
-            phase = (t - spikes[0]) / spikes[2]
-            index = round(phase)
-            if abs(phase - index) * spikes[2] < 0.5 * self._dt:
-                angles += spikes[3] if index % 2 == 0 else -spikes[3]
-        return angles
-
-    def _sensed_angles(self) -> np.ndarray:
-        angles = self.true_angles_at_delay()
-        if self.config.angle_noise_sigma > 0.0:
-            angles += self._rng.normal(0.0, self.config.angle_noise_sigma, size=angles.shape)
-        return angles
+        return self.sensor.measure(self.time, self.state[ANGLE_SLICE], self.steps)
 
 
 __all__ = ['ANGLE_SLICE', 'RATE_SLICE', 'CommandError', 'JOINT_NAMES', 'PlantDivergedError',
