@@ -44,7 +44,9 @@ from brachiation_planner.collocation import SwingProblem, plan_swing
 from brachiation_planner.quasi_static import quasi_static_swing
 from brachiation_planner.state_machine import (BrachiationMachine, MachineConfig, Phase,
                                                PlantStatus)
-from brachiation_sim.simulator import HybridStatus, SimConfig, Simulator
+from brachiation_sim.contact import HybridStatus
+from brachiation_sim.sim_config import SimConfig
+from brachiation_sim.simulator import Simulator
 
 __all__ = ['TraverseConfig', 'TraverseResult', 'run_traverse', 'swing_metrics',
            'run_study', 'main', 'RICMONK_COST_OF_TRANSPORT']
