@@ -11,8 +11,9 @@ from brachiation_control.controller_factory import make_controller
 from brachiation_estimator.estimator import EstimatorConfig, StateEstimator
 from brachiation_estimator.filter_config import FilterConfig
 from brachiation_model import RobotParams, equilibrium_torque
+from brachiation_model.angles import wrap_angle
 from brachiation_model.hybrid import (HANDOVER_JACOBIAN, handover_covariance, handover_setpoint,
-                                      handover_state, params_holding, swapped_params, wrap_angle)
+                                      handover_state, params_holding, swapped_params)
 
 POSE = (math.pi / 4, -math.pi / 2, math.pi / 4)
 ASYMMETRIC = RobotParams(m1=1.0, m2=1.3, l1=1.0, l2=1.3)   # links 1, 2 differ by 30 %
