@@ -15,7 +15,7 @@ from brachiation_common.parameter_specs import (NodeParameterError, config_from_
 from brachiation_control.controller_config import ControllerConfig
 from brachiation_control.input_guard import EstimateLimits
 from brachiation_control.setpoint_queue import MAX_SETPOINT_ANGLE, SetpointPolicy
-from brachiation_model.declaration import check_declared, declared
+from brachiation_model.declaration import check_declared, declared, declared_as
 from brachiation_model.paper import SETPOINT_1
 
 __all__ = ['ControllerNodeSettings', 'PARAMETER_SPECS', 'configs_from_values']
@@ -38,16 +38,11 @@ class ControllerNodeSettings:
     hold_timeout: float = declared(0.25, description='older estimate: the setpoint\'s '
                                    'equilibrium torque only (timer mode; >= estimate_timeout)',
                                    unit='s', low=1e-4, high=60.0)
-    max_abs_angle: float = declared(100.0, description='estimates with a larger |angle| are '
-                                    'rejected', unit='rad', low=1.0, high=1e6)
-    max_abs_rate: float = declared(500.0, description='estimates with a larger |rate| are '
-                                   'rejected', unit='rad/s', low=1.0, high=1e6)
-    max_stamp_jump: float = declared(10.0, description='estimates stamped further ahead of the '
-                                     'last accepted one are rejected', unit='s', low=1e-3,
-                                     high=1e6)
-    reanchor_count: int = declared(5, description='this many consistent estimates in a row off '
-                                   'the last accepted stamp re-anchor on the new stream', low=1,
-                                   high=1000)
+    # The estimate limits are declared once, on EstimateLimits.
+    max_abs_angle: float = declared_as(EstimateLimits, 'max_abs_angle')
+    max_abs_rate: float = declared_as(EstimateLimits, 'max_abs_rate')
+    max_stamp_jump: float = declared_as(EstimateLimits, 'max_stamp_jump')
+    reanchor_count: int = declared_as(EstimateLimits, 'reanchor_count')
     estimate_input: str = declared('state_estimate', description="'state_estimate' "
                                    "(brachiation_msgs) or 'joint_state' (sensor_msgs)",
                                    choices=('state_estimate', 'joint_state'))

@@ -47,6 +47,8 @@ from typing import Optional
 
 import numpy as np
 
+from brachiation_model.declaration import declared, validate_declared
+
 __all__ = ['EstimateLimits', 'EstimateRejection', 'EstimateGuard', 'FallbackMode',
            'fallback_mode', 'fallback_torque', 'finite_command']
 
@@ -76,21 +78,24 @@ class EstimateLimits:
         Largest accepted step of the stamp beyond the last accepted one [s].
     reanchor_count : int
         Consistent stamp-rejected estimates in a row that re-anchor the guard (>= 1).
+
+    Declared here once (default, range, description); the controller node exposes the four as
+    its parameters of the same names (:class:`~.controller_settings.ControllerNodeSettings`).
     """
 
-    max_abs_angle: float = 100.0
-    max_abs_rate: float = 500.0
-    max_stamp_jump: float = 10.0
-    reanchor_count: int = 5
+    max_abs_angle: float = declared(100.0, description='estimates with a larger |angle| are '
+                                    'rejected', unit='rad', low=1.0, high=1e6)
+    max_abs_rate: float = declared(500.0, description='estimates with a larger |rate| are '
+                                   'rejected', unit='rad/s', low=1.0, high=1e6)
+    max_stamp_jump: float = declared(10.0, description='estimates stamped further ahead of the '
+                                     'last accepted one are rejected', unit='s', low=1e-3,
+                                     high=1e6)
+    reanchor_count: int = declared(5, description='this many consistent estimates in a row off '
+                                   'the last accepted stamp re-anchor on the new stream', low=1,
+                                   high=1000)
 
     def __post_init__(self) -> None:
-        for name in ('max_abs_angle', 'max_abs_rate', 'max_stamp_jump'):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f'{name} must be a finite number > 0, got {value!r}')
-        if isinstance(self.reanchor_count, bool) or not isinstance(self.reanchor_count, int) \
-                or self.reanchor_count < 1:
-            raise ValueError(f'reanchor_count must be an int >= 1, got {self.reanchor_count!r}')
+        validate_declared(self, lambda name, reason: ValueError(f'{name} {reason}'))
 
 
 class EstimateGuard:

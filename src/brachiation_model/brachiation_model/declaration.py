@@ -29,7 +29,7 @@ import numbers
 import typing
 from typing import Any, Callable, Iterable, Iterator, Optional, Sequence
 
-__all__ = ['Declaration', 'declared', 'declaration_of', 'declared_fields', 'check_declared',
+__all__ = ['Declaration', 'declared', 'declared_as', 'declaration_of', 'declared_fields', 'check_declared',
            'coerce_declared', 'validate_declared', 'check_field', 'check_known_keys',
            'ros_default', 'parameter_fields', 'group_prefix', 'parameter_defaults',
            'config_from_values', 'config_from_mapping',
@@ -86,6 +86,15 @@ def declared(default: Any = dataclasses.MISSING, *, description: str, unit: str 
                               None if choices is None else tuple(choices), length,
                               exclusive_low, parameter, ros_name, ros_none)}
     return dataclasses.field(default=default, default_factory=default_factory, metadata=meta)
+
+
+def declared_as(cls, name: str) -> Any:
+    """A field declared exactly as the field ``name`` of the dataclass ``cls`` (default,
+    description, unit, range): for a setting a second config exposes under the same name, so it
+    is still declared once (e.g. the controller node's estimate limits, on ``EstimateLimits``)."""
+    field = next(f for f in dataclasses.fields(cls) if f.name == name)
+    return dataclasses.field(default=field.default, default_factory=field.default_factory,
+                             metadata=field.metadata)
 
 
 def declaration_of(field: dataclasses.Field) -> Optional[Declaration]:
