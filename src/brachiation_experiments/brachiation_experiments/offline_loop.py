@@ -19,6 +19,12 @@ as a message carries it) is exactly what the three nodes do in a lockstep run:
    ``t_{k+1}``); :func:`run_offline` stops after ``duration`` (``N = round(duration / Ts)``
    steps, ``N + 1`` samples).
 
+On the hybrid plant (``bars``) each sample carries the holding gripper's frame, as the simulator
+node's ``gripper_states`` and ``joint_states`` do: the estimator hands over to it
+(:meth:`StateEstimator.hand_over`) and the controller loop gets the frame and the fall flag
+(the one hand-over of :mod:`brachiation_model.hybrid`); a state machine and the grips are the
+caller's stage between the ticks (:func:`~.traverse.run_traverse`).
+
 A measurement the simulator does not have (a dropout fault) is a missing one: the estimator
 predicts through it, as the node does with the empty positions the simulator node publishes. A
 measurement the estimator gates is answered with the last command held (``MODE_HOLD``):
@@ -48,6 +54,7 @@ from typing import Callable, NamedTuple, Optional
 import numpy as np
 
 from brachiation_common.parameter_specs import full_values
+from brachiation_common.topics import GRIPPER_FRAMES
 from brachiation_control import controller_settings
 from brachiation_control.controller_base import Controller, ControlOutput
 from brachiation_control.controller_config import ControllerConfig
@@ -64,7 +71,8 @@ from brachiation_model.paper import Setpoint
 from brachiation_sim import sim_settings
 from brachiation_sim.sim_loop import SimLoop
 from brachiation_sim.sim_settings import SimNodeSettings
-from brachiation_sim.simulator import PlantDivergedError, SimConfig, Simulator, TimeMode
+from brachiation_sim.simulator import (HybridStatus, PlantDivergedError, SimConfig, Simulator,
+                                       TimeMode)
 
 __all__ = ['LoopConfigs', 'OfflineLoop', 'OfflineRun', 'Tick', 'loop_configs', 'run_offline']
 
@@ -160,11 +168,14 @@ class OfflineLoop:
     it for as long as it likes at constant memory. Parameters as :func:`run_offline`.
     """
 
-    def __init__(self, scenario: Scenario,
+    def __init__(self, scenario: Optional[Scenario],
                  make: Optional[Callable[[ControllerConfig], Controller]] = None,
                  estimator: Optional[Callable[[EstimatorConfig], object]] = None,
-                 reference: Optional[ReferenceTrajectory] = None) -> None:
-        configs = self.configs = loop_configs(scenario)
+                 reference: Optional[ReferenceTrajectory] = None,
+                 configs: Optional[LoopConfigs] = None) -> None:
+        if configs is None:
+            configs = loop_configs(scenario)
+        self.configs = configs
         # The lockstep loop, whatever the scenario's time_mode; run_offline ends the run itself.
         self.sim = Simulator(dataclasses.replace(configs.sim, time_mode=TimeMode.LOCKSTEP))
         self.sim_loop = SimLoop(self.sim, dataclasses.replace(
@@ -175,12 +186,13 @@ class OfflineLoop:
             configs.controller, dataclasses.replace(configs.controller_settings,
                                                     tick_mode='on_estimate'),
             controller=self.controller)
-        self._faults = scenario.faults
+        self._faults = Faults() if scenario is None else scenario.faults
+        self._hybrid = configs.sim.bars is not None
         self._clock = {'t': 0.0}
         if self._faults.riccati_failure is not None:
             _inject_riccati_failure(self.controller, self._faults.riccati_failure, self._clock)
         self._period = configs.sim.step_size
-        for setpoint in scenario.setpoints:   # as the runner sends them: stamped, at the start
+        for setpoint in () if scenario is None else scenario.setpoints:   # as the runner sends
             ns = _stamp_ns(setpoint.t)
             self.controller_loop.on_setpoint(ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9,
                                              setpoint.theta)
@@ -200,16 +212,21 @@ class OfflineLoop:
         sim, estimator = self.sim, self.estimator
         faults, period = self._faults, self._period
         ns = _stamp_ns(sim.time)
-        t = ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9   # as stamp_to_seconds reads it
+        t = self.stamp                                          # as stamp_to_seconds reads it
         y = sim.measure()
         x, u = sim.state.copy(), sim.applied_torque.copy()
+        frame = ''
+        if self._hybrid:   # gripper_states, then joint_states in the holding gripper's frame
+            self.controller_loop.on_gripper_state(sim.status is HybridStatus.FALL)
+            estimator.hand_over(sim.contact.gripper)    # as the estimator node on a new frame
+            frame = GRIPPER_FRAMES[sim.contact.gripper]
         step = estimator.advance(t, y, self._held)
         x_est = step.x.copy()
         self._clock['t'] = t
         if step.rejected is RejectReason.INNOVATION_GATE:
             result = self.controller_loop.on_gated_estimate()
         else:
-            result = self.controller_loop.on_estimate(t, step.x.copy())
+            result = self.controller_loop.on_estimate(t, step.x.copy(), frame)
         command = np.zeros(2) if result is None or result.command is None else result.command
         stale = _stale_torque(faults, t, period)
         if stale is not None:
@@ -222,6 +239,12 @@ class OfflineLoop:
         if step_plant:
             self.step_plant()
         return Tick(ns, x, u, x_est, None if result is None else result.output)
+
+    @property
+    def stamp(self) -> float:
+        """The stamp of the current sample ``t_k`` [s], as a message carries it (whole ns)."""
+        ns = _stamp_ns(self.sim.time)
+        return ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9
 
     def step_plant(self) -> None:
         """Step 4 of the module docstring: the last tick's command applied over one period.

@@ -1,15 +1,17 @@
 r"""In-process brachiation traverse: the nodes' cores ticked like the lockstep loop, along a ladder.
 
-The simulator core with the hybrid plant (:class:`~brachiation_sim.simulator.Simulator`,
-``bars``), the estimator core (:class:`~brachiation_estimator.estimator.StateEstimator`), the
-controller (:func:`~brachiation_control.controller_factory.make_controller`, the paper's
-H-infinity controller tracking a reference) and the state machine
-(:class:`~brachiation_planner.state_machine.BrachiationMachine`, plans by
-:func:`~brachiation_planner.collocation.plan_swing`) are ticked in the order of
-:mod:`.offline_loop`: measure → estimate (with the last command) → machine → control → the plant
-holds the command and steps → grip commands. At a hand-over the estimator and the controller are
-rebuilt on the swapped nominal model (:func:`brachiation_model.hybrid.params_holding`): their
-state is in the new gripper's frame from the next measurement on.
+The offline loop (:class:`~.offline_loop.OfflineLoop`: the simulator with the hybrid plant, the
+estimator, the controller and their loop policies, as the nodes run them) plus two stages the
+state machine node and the simulator's grip commands add to the graph: per tick, measure →
+estimate (with the last command) → control (:class:`~brachiation_control.controller_loop.
+ControllerLoop`) → the state machine (:class:`~brachiation_planner.state_machine.
+BrachiationMachine`, plans by :func:`~brachiation_planner.collocation.plan_swing`) on the same
+estimate, whose reference and setpoints go to the controller loop as the node's messages do (they
+take effect from the next tick) → the plant holds the command and steps → grip commands. At a
+hand-over the estimator and the controller switch to the holding gripper's model and frame
+(``hand_over``, :mod:`brachiation_model.hybrid`): the estimate, its covariance and the controller
+are carried over, nothing is rebuilt; the setpoint the machine sends for the new frame waits in
+the controller loop until the estimates switch.
 
 Per swing (:func:`swing_metrics`): ``success``, ``duration_s`` (reference start to catch),
 ``cycle_s`` (to the next swing's start), ``energy_j`` :math:`= \int |\tau\cdot\dot\theta|\,dt`
@@ -33,19 +35,22 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from brachiation_common.topics import GRIPPER_FRAMES
 from brachiation_control.controller_config import ControllerConfig
-from brachiation_control.controller_factory import make_controller
+from brachiation_control.controller_settings import ControllerNodeSettings
 from brachiation_control.reference import ReferenceTrajectory
-from brachiation_estimator.estimator import EstimatorConfig, StateEstimator
+from brachiation_estimator.estimator import EstimatorConfig
 from brachiation_model import RobotParams
-from brachiation_model.hybrid import params_holding
+from brachiation_model.hybrid import other_gripper
 from brachiation_planner.collocation import SwingProblem, plan_swing
 from brachiation_planner.quasi_static import quasi_static_swing
 from brachiation_planner.state_machine import (BrachiationMachine, MachineConfig, Phase,
                                                PlantStatus)
-from brachiation_sim.simulator import HybridStatus, SimConfig, Simulator
+from brachiation_sim.sim_settings import SimNodeSettings
+from brachiation_sim.simulator import SimConfig
 
 __all__ = ['TraverseConfig', 'TraverseResult', 'ladder_bars', 'run_traverse', 'swing_metrics',
+           'traverse_configs',
            'run_study', 'main', 'RICMONK_COST_OF_TRANSPORT']
 
 RICMONK_COST_OF_TRANSPORT = 0.28
@@ -154,72 +159,78 @@ def _planner(config: TraverseConfig):
     return plan
 
 
-def _loop_parts(config: TraverseConfig, params: RobotParams):
-    estimator = StateEstimator(dataclasses.replace(
-        EstimatorConfig(), filter=dataclasses.replace(EstimatorConfig().filter, params=params)))
-    controller = make_controller(dataclasses.replace(config.controller, model=params))
-    return estimator, controller
+def traverse_configs(config: TraverseConfig, bars: np.ndarray):
+    """The :class:`~.offline_loop.LoopConfigs` of a traverse: the hybrid plant on ``bars``, the
+    estimator and the controller with their declared defaults on the nominal model, lockstep."""
+    from brachiation_experiments.offline_loop import LoopConfigs
 
-
-def run_traverse(config: TraverseConfig = TraverseConfig()) -> TraverseResult:
-    """Traverse the ladder of ``config`` in this process (module docstring)."""
-    wall = time.perf_counter()
-    bars = ladder_bars(config.swings, config.spacing, irregular=config.irregular,
-                       seed=config.ladder_seed)
     model = config.model
-    sim = Simulator(SimConfig(
+    sim = SimConfig(
         model=model, time_mode='lockstep', step_size=config.step_size,
         initial_state=(0.5 * math.pi, 0.0, 0.0, 0.0, 0.0, 0.0), bars=tuple(bars.ravel()),
         capture_radius=config.capture_radius, angle_noise_sigma=config.angle_noise_sigma,
         measurement_delay=config.measurement_delay, seed=config.seed,
-        mass_scale=config.mass_scale, inertia_scale=config.inertia_scale))
+        mass_scale=config.mass_scale, inertia_scale=config.inertia_scale)
+    estimator = dataclasses.replace(
+        EstimatorConfig(), rate=1.0 / config.step_size,
+        filter=dataclasses.replace(EstimatorConfig().filter, params=model))
+    controller = dataclasses.replace(config.controller, model=model,
+                                     control_period=config.step_size)
+    settings = ControllerNodeSettings(tick_mode='on_estimate', rate=1.0 / config.step_size,
+                                      use_default_setpoint=False)
+    return LoopConfigs(sim, estimator, controller, settings, SimNodeSettings())
+
+
+def _send_actions(loop, actions, holding: str) -> None:
+    """The state machine's actions to the controller loop, as the node's messages carry them:
+    a reference stamped with its start in the holding frame, setpoints at once, in the frame they
+    are in (after a hand-over: the other gripper's)."""
+    frame = GRIPPER_FRAMES[holding]
+    if actions.reference is not None:
+        plan = actions.reference
+        start = float(plan.times[0])
+        loop.controller_loop.on_reference(
+            start, ReferenceTrajectory(plan.times - start, plan.states, plan.torques), frame)
+    if actions.setpoint is not None:
+        target = GRIPPER_FRAMES[other_gripper(holding)] if actions.handover else frame
+        loop.controller_loop.on_setpoint(0.0, actions.setpoint, target)
+
+
+def run_traverse(config: TraverseConfig = TraverseConfig()) -> TraverseResult:
+    """Traverse the ladder of ``config`` in this process (module docstring)."""
+    from brachiation_experiments.offline_loop import OfflineLoop
+
+    wall = time.perf_counter()
+    bars = ladder_bars(config.swings, config.spacing, irregular=config.irregular,
+                       seed=config.ladder_seed)
+    model = config.model
+    loop = OfflineLoop(None, configs=traverse_configs(config, bars))
+    sim = loop.sim
     machine = BrachiationMachine(bars, model, _planner(config), config.machine)
-    estimator, controller = _loop_parts(config, model)
-    limits = np.array(model.torque_limits)
     longest = (config.quasi_static_duration if config.planner == 'quasi_static'
                else max(config.swing_duration, config.first_swing_duration))
     limit = config.time_limit or (longest + 4.0) * config.swings
     steps = int(round(limit / config.step_size))
     t_log, x_log, u_log, d_log, hold_log, pivot_log, phase_log = [], [], [], [], [], [], []
-    held = np.zeros(2)
-    theta_d = np.full(3, np.nan)
     for k in range(steps + 1):
-        t = k * config.step_size
-        y = sim.measure()
-        x_hat = estimator.advance(t, y, held).x
-        contact = sim.contact
-        actions = machine.step(t, PlantStatus(sim.status.value, contact.gripper, contact.pivot,
-                                              x_hat))
-        if actions.reference is not None:
-            plan = actions.reference
-            controller.set_reference(ReferenceTrajectory(plan.times, plan.states, plan.torques))
-        if actions.setpoint is not None and not actions.handover:
-            controller.set_setpoint(actions.setpoint)
-        if sim.status is HybridStatus.FALL or controller.setpoint is None:
-            command = np.zeros(2)
-        else:
-            command = np.asarray(controller.compute(x_hat.copy(), t).u, dtype=float)
-        desired = controller.setpoint
-        theta_d = desired[0::2] if desired is not None else np.full(3, np.nan)
+        t = loop.stamp
+        contact, status = sim.contact, sim.status.value
+        tick = loop.tick(step_plant=False)
+        actions = machine.step(t, PlantStatus(status, contact.gripper, contact.pivot, tick.x_est))
+        _send_actions(loop, actions, contact.gripper)
+        desired = loop.controller.setpoint
         t_log.append(t)
-        x_log.append(sim.state.copy())
-        u_log.append(sim.applied_torque.copy())
-        d_log.append(theta_d)
+        x_log.append(tick.x)
+        u_log.append(tick.u)
+        d_log.append(desired[0::2] if desired is not None else np.full(3, np.nan))
         hold_log.append(contact.gripper)
         pivot_log.append(contact.pivot)
         phase_log.append(machine.phase.value)
-        held = np.clip(command, -limits, limits)
         last = k == steps or machine.phase in (Phase.DONE, Phase.FAILED)
         if not last:
-            sim.set_command(command)
-            sim.step()
+            loop.step_plant()
         for gripper, closed in actions.grips:
             sim.grip(gripper, closed)
-        if actions.handover:
-            params = params_holding(sim.contact.gripper, model)
-            estimator, controller = _loop_parts(config, params)
-            controller.set_setpoint(actions.setpoint)
-            held = np.zeros(2)
         if last:
             break
     result = TraverseResult(
