@@ -74,7 +74,8 @@ from brachiation_sim.sim_settings import SimNodeSettings
 from brachiation_sim.simulator import (HybridStatus, PlantDivergedError, SimConfig, Simulator,
                                        TimeMode)
 
-__all__ = ['LoopConfigs', 'OfflineLoop', 'OfflineRun', 'Tick', 'loop_configs', 'run_offline']
+__all__ = ['LoopConfigs', 'OfflineLoop', 'OfflineRun', 'Tick', 'loop_configs', 'message_time',
+           'run_offline']
 
 FAILING_RHO = 1e-3
 """Attenuation level of the solves of a ``riccati_failure`` fault: far below the attainable one."""
@@ -125,6 +126,13 @@ def loop_configs(scenario: Scenario) -> LoopConfigs:
 def _stamp_ns(seconds: float) -> int:
     """The whole nanoseconds a stamp of ``seconds`` carries (as ``seconds_to_stamp`` rounds)."""
     return int(round(seconds * 1e9))
+
+
+def message_time(seconds: float) -> float:
+    """``seconds`` as a message carries it: a stamp or duration of whole nanoseconds, read back
+    as ``sec + nanosec * 1e-9`` (``seconds_to_stamp`` then ``stamp_to_seconds``)."""
+    ns = _stamp_ns(seconds)
+    return ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9
 
 
 def _inject_riccati_failure(controller: Controller, window: tuple, clock: dict) -> None:
@@ -193,9 +201,7 @@ class OfflineLoop:
             _inject_riccati_failure(self.controller, self._faults.riccati_failure, self._clock)
         self._period = configs.sim.step_size
         for setpoint in () if scenario is None else scenario.setpoints:   # as the runner sends
-            ns = _stamp_ns(setpoint.t)
-            self.controller_loop.on_setpoint(ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9,
-                                             setpoint.theta)
+            self.controller_loop.on_setpoint(message_time(setpoint.t), setpoint.theta)
         if reference is not None:             # received before the first estimate
             self.controller_loop.on_reference(0.0, reference)
         self._limits = np.array(configs.estimator.filter.params.torque_limits)
@@ -243,8 +249,7 @@ class OfflineLoop:
     @property
     def stamp(self) -> float:
         """The stamp of the current sample ``t_k`` [s], as a message carries it (whole ns)."""
-        ns = _stamp_ns(self.sim.time)
-        return ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9
+        return message_time(self.sim.time)
 
     def step_plant(self) -> None:
         """Step 4 of the module docstring: the last tick's command applied over one period.

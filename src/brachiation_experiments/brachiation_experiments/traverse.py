@@ -7,7 +7,9 @@ estimate (with the last command) → control (:class:`~brachiation_control.contr
 ControllerLoop`) → the state machine (:class:`~brachiation_planner.state_machine.
 BrachiationMachine`, plans by :func:`~brachiation_planner.collocation.plan_swing`) on the same
 estimate, whose reference and setpoints go to the controller loop as the node's messages do (they
-take effect from the next tick) → the plant holds the command and steps → grip commands. At a
+take effect from the next tick) → grip commands (they reach the simulator before the controller's
+command in the graph) → the plant holds the command and steps. This is the graph's order: a test
+runs one traverse both ways and finds them equal tick for tick. At a
 hand-over the estimator and the controller switch to the holding gripper's model and frame
 (``hand_over``, :mod:`brachiation_model.hybrid`): the estimate, its covariance and the controller
 are carried over, nothing is rebuilt; the setpoint the machine sends for the new frame waits in
@@ -183,14 +185,17 @@ def traverse_configs(config: TraverseConfig, bars: np.ndarray):
 
 def _send_actions(loop, actions, holding: str) -> None:
     """The state machine's actions to the controller loop, as the node's messages carry them:
-    a reference stamped with its start in the holding frame, setpoints at once, in the frame they
-    are in (after a hand-over: the other gripper's)."""
+    a reference stamped with its start in the holding frame (stamp and times in whole ns),
+    setpoints at once, in the frame they are in (after a hand-over: the other gripper's)."""
+    from brachiation_experiments.offline_loop import message_time
+
     frame = GRIPPER_FRAMES[holding]
     if actions.reference is not None:
         plan = actions.reference
         start = float(plan.times[0])
+        times = [message_time(float(t)) for t in plan.times - start]   # time_from_start [ns]
         loop.controller_loop.on_reference(
-            start, ReferenceTrajectory(plan.times - start, plan.states, plan.torques), frame)
+            message_time(start), ReferenceTrajectory(times, plan.states, plan.torques), frame)
     if actions.setpoint is not None:
         target = GRIPPER_FRAMES[other_gripper(holding)] if actions.handover else frame
         loop.controller_loop.on_setpoint(0.0, actions.setpoint, target)
@@ -227,10 +232,10 @@ def run_traverse(config: TraverseConfig = TraverseConfig()) -> TraverseResult:
         pivot_log.append(contact.pivot)
         phase_log.append(machine.phase.value)
         last = k == steps or machine.phase in (Phase.DONE, Phase.FAILED)
-        if not last:
-            loop.step_plant()
         for gripper, closed in actions.grips:
             sim.grip(gripper, closed)
+        if not last:
+            loop.step_plant()
         if last:
             break
     result = TraverseResult(

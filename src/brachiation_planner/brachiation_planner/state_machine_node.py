@@ -75,7 +75,7 @@ class StateMachineNodeSettings:
 
 
 PARAMETER_SPECS = (parameter_specs(StateMachineNodeSettings)
-                   + parameter_specs(PlannerConfig, prefix='planner'))
+                   + parameter_specs(PlannerConfig, prefix='planner.'))
 
 
 class StateMachineNode(Node):
@@ -85,7 +85,7 @@ class StateMachineNode(Node):
         super().__init__('state_machine_node', **kwargs)
         values = declare_parameters(self, PARAMETER_SPECS)
         settings = config_from_values(StateMachineNodeSettings, values)
-        self.planner_config = config_from_values(PlannerConfig, values, prefix='planner')
+        self.planner_config = config_from_values(PlannerConfig, values, prefix='planner.')
         cache_dir = Path(settings.cache_dir) if settings.cache_dir else None
         config = self.planner_config
 
