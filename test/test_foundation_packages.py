@@ -28,7 +28,20 @@ ROS_FREE_MODULES = ['brachiation_model', 'brachiation_sim.simulator', 'brachiati
                     'brachiation_experiments.scenario', 'brachiation_estimator.finite_difference',
                     'brachiation_benchmark.spec', 'brachiation_model.hybrid',
                     'brachiation_planner.collocation', 'brachiation_planner.quasi_static',
-                    'brachiation_planner.state_machine', 'brachiation_experiments.traverse']
+                    'brachiation_planner.state_machine', 'brachiation_experiments.traverse',
+                    # the loop policies, the settings, the offline loop and what runs on it
+                    'brachiation_common.parameter_specs', 'brachiation_control.controller_loop',
+                    'brachiation_control.controller_settings', 'brachiation_sim.sim_loop',
+                    'brachiation_sim.sim_settings', 'brachiation_estimator.estimator_settings',
+                    'brachiation_experiments.scenario_parameters',
+                    'brachiation_experiments.offline_loop', 'brachiation_experiments.fault_study',
+                    'brachiation_experiments.estimation_study', 'brachiation_benchmark.execute',
+                    'brachiation_benchmark.evaluate']
+
+_NO_ROS = ("import sys\n"
+           "for name in ('rclpy', 'rosidl_runtime_py', 'rcl_interfaces', 'builtin_interfaces', "
+           "'std_msgs', 'sensor_msgs', 'brachiation_msgs'):\n"
+           "    sys.modules[name] = None  # makes `import name` raise ImportError\n")
 
 
 @pytest.mark.parametrize('module', ALL_MODULES)
@@ -39,13 +52,47 @@ def test_package_imports(module):
 @pytest.mark.parametrize('module', ROS_FREE_MODULES)
 def test_core_imports_without_rclpy(module):
     code = (
-        "import sys\n"
-        "for name in ('rclpy', 'rosidl_runtime_py', 'std_msgs', 'sensor_msgs', 'brachiation_msgs'):\n"
-        "    sys.modules[name] = None  # makes `import name` raise ImportError\n"
+        _NO_ROS +
         f"import {module}\n"
         "loaded = sorted(m for m in sys.modules if m.startswith('rcl') and sys.modules[m])\n"
         "assert not loaded, loaded\n")
     result = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+
+
+_RUNS = {
+    'offline_loop': (
+        "from brachiation_experiments.offline_loop import run_offline\n"
+        "from brachiation_experiments.scenario import validate_scenario\n"
+        "run = run_offline(validate_scenario({'name': 'no_ros', 'duration': 0.05,\n"
+        "    'setpoints': [{'t': 0.0, 'theta': [0.6, 1.2, 0.97]}]})).run\n"
+        "assert len(run.t) == 51\n"),
+    'benchmark_worker': (
+        "from brachiation_benchmark.evaluate import run_case\n"
+        "from brachiation_benchmark.spec import Case\n"
+        "result = run_case(Case('control_rate', 'control_rate', 50.0, 0, 'rest', 'ours', 'hinf',\n"
+        "                       duration=0.2).as_dict())\n"
+        "assert 'wall_s' in result\n"),
+    'traverse_loop': (
+        "from brachiation_experiments.traverse import TraverseConfig, traverse_configs, ladder_bars\n"
+        "from brachiation_experiments.offline_loop import OfflineLoop\n"
+        "loop = OfflineLoop(None, configs=traverse_configs(TraverseConfig(swings=1), "
+        "ladder_bars(1)))\n"
+        "for _ in range(5):\n"
+        "    loop.tick()\n"),
+}
+
+
+@pytest.mark.parametrize('what', sorted(_RUNS))
+def test_offline_loop_benchmark_and_traverse_run_without_ros(what):
+    """Not only imports: the offline loop, a benchmark worker's case and the traverse's loop run
+    with every ROS module unimportable (the Dask workers and the studies never load ROS)."""
+    code = _NO_ROS + _RUNS[what] + (
+        "loaded = sorted(m for m in sys.modules if m.startswith(('rcl', 'rosidl', 'rmw'))\n"
+        "                and sys.modules[m])\n"
+        "assert not loaded, loaded\n")
+    result = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                            timeout=300)
     assert result.returncode == 0, result.stderr
 
 
