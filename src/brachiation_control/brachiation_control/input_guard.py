@@ -13,7 +13,8 @@ A rejected estimate changes nothing but a counter (:attr:`EstimateGuard.rejectio
 stamp (years ahead) is never adopted, so it cannot latch the controller off. When the stream itself
 jumped (a simulator reset back to 0, an estimator restarted on another clock), ``reanchor_count``
 valid estimates in a row with increasing stamps, each within ``max_stamp_jump`` of the one before,
-*re-anchor* the guard on the new stream: it accepts the last of them.
+*re-anchor* the guard on the new stream: it accepts the last of them. The stamp rules are the
+one :class:`~brachiation_common.stamp_guard.StampGuard` the estimator uses too.
 
 **What torque is commanded when no fresh estimate is available** (:func:`fallback_torque`), in
 timer mode, as a function of the age ``a`` of the last accepted estimate (wall time since it
@@ -36,7 +37,7 @@ it does not have).
 :func:`finite_command` is the last check before a command is published: a non-finite torque is
 replaced (and counted by the caller), so no published command is ever NaN or infinite.
 
-Core module: imports numpy only.
+Core module: imports numpy and the ROS-free stamp guard only.
 """
 from __future__ import annotations
 
@@ -46,6 +47,8 @@ from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
+
+from brachiation_common.stamp_guard import StampGuard, StampProblem
 
 __all__ = ['EstimateLimits', 'EstimateRejection', 'EstimateGuard', 'FallbackMode',
            'fallback_mode', 'fallback_torque', 'finite_command']
@@ -110,13 +113,19 @@ class EstimateGuard:
         self.limits = limits
         self._bounds = [limits.max_abs_angle, limits.max_abs_rate] * 3
         self.rejections = {reason: 0 for reason in EstimateRejection}
-        self.reanchors = 0
+        self._stamps = StampGuard(limits.max_stamp_jump, limits.reanchor_count,
+                                  limits.max_stamp_jump)
         self.reset()
+
+    @property
+    def reanchors(self) -> int:
+        """Times the guard re-anchored on a new stream."""
+        return self._stamps.reanchors
 
     def reset(self) -> None:
         """Forget the stream (the counters are kept)."""
         self.last_stamp: Optional[float] = None
-        self._candidate_stamps: list[float] = []
+        self._stamps.clear()
 
     @property
     def rejected(self) -> int:
@@ -143,36 +152,26 @@ class EstimateGuard:
             ``(True, None)``: use it (``last_stamp`` is now ``t``); ``(False, None)``: a re-sent
             estimate (same stamp), nothing new; ``(False, reason)``: rejected and counted.
         """
-        reason = None if math.isfinite(t) else EstimateRejection.INVALID_STAMP
+        problem = self._stamps.problem(t, None)         # a non-finite stamp first
+        reason = None if problem is None else EstimateRejection.INVALID_STAMP
         if reason is None:
             reason = self.value_problem(x)
-        last = self.last_stamp
-        if reason is None and last is not None:
-            if t == last:
+        if reason is None:
+            problem = self._stamps.problem(t, self.last_stamp)
+            if problem is StampProblem.DUPLICATE:
                 return False, None
-            if t < last:
-                reason = EstimateRejection.STAMP_BEFORE_LAST
-            elif t - last > self.limits.max_stamp_jump:
-                reason = EstimateRejection.STAMP_JUMP
-            if reason is not None and self._reanchored(t):
-                reason = None
+            if problem is not None and not self._stamps.reanchored(t, True):
+                reason = _STAMP_REJECTIONS[problem]
         if reason is not None:
             self.rejections[reason] += 1
             return False, reason
         self.last_stamp = t
-        self._candidate_stamps.clear()
+        self._stamps.clear()
         return True, None
 
-    def _reanchored(self, t: float) -> bool:
-        """Whether ``t``, a valid estimate off the stream, completes a new consistent stream."""
-        stamps = self._candidate_stamps
-        if stamps and not 0.0 < t - stamps[-1] <= self.limits.max_stamp_jump:
-            stamps.clear()
-        stamps.append(t)
-        if len(stamps) < self.limits.reanchor_count:
-            return False
-        self.reanchors += 1
-        return True
+
+_STAMP_REJECTIONS = {StampProblem.BEFORE_LAST: EstimateRejection.STAMP_BEFORE_LAST,
+                     StampProblem.JUMP: EstimateRejection.STAMP_JUMP}
 
 
 class FallbackMode(enum.IntEnum):

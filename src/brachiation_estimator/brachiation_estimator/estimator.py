@@ -57,6 +57,7 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 
+from brachiation_common.stamp_guard import StampGuard, StampProblem
 from brachiation_model.declaration import check_declared, declared
 from brachiation_model.hybrid import (HANDOVER_JACOBIAN, handover_covariance, handover_state,
                                       other_gripper, params_holding)
@@ -217,6 +218,12 @@ STAMP_REASONS = frozenset((RejectReason.DUPLICATE_STAMP, RejectReason.STAMP_BEFO
                            RejectReason.STAMP_JUMP, RejectReason.INVALID_STAMP))
 
 
+_STAMP_REASON = {StampProblem.INVALID: RejectReason.INVALID_STAMP,
+                 StampProblem.DUPLICATE: RejectReason.DUPLICATE_STAMP,
+                 StampProblem.BEFORE_LAST: RejectReason.STAMP_BEFORE_LAST,
+                 StampProblem.JUMP: RejectReason.STAMP_JUMP}
+
+
 class EstimateStep(NamedTuple):
     """Result of one :meth:`StateEstimator.advance` call.
 
@@ -297,6 +304,7 @@ class StateEstimator:
         self.rejections = {reason: 0 for reason in RejectReason}
         self.events = {event: 0 for event in StepEvent}
         self.gripper = 'A'                  # the frame of the measurements (see hand_over)
+        self._stamps = StampGuard(cfg.max_stamp_jump, cfg.reanchor_count, cfg.max_gap)
         self.reset()
 
     def reset(self) -> None:
@@ -305,7 +313,7 @@ class StateEstimator:
         self.last_stamp: Optional[float] = None
         self._last_update_stamp = -math.inf
         self._gated_in_a_row = 0
-        self._candidates: list = []         # stamps of stamp-rejected but valid measurements
+        self._stamps.clear()                # stamp-rejected but valid measurements
         self.angle_bias = np.zeros(len(self._angles))   # rad, rule 9 (stays 0 when off)
 
     def hand_over(self, gripper: str) -> None:
@@ -375,20 +383,15 @@ class StateEstimator:
         update_health = flt.update(y)
         self.last_stamp = self._last_update_stamp = t
         self._gated_in_a_row = 0
-        self._candidates.clear()
+        self._stamps.clear()
         info = flt.last_info
         return self._step(t, update_health if health is None else health, event,
                           innovation=info.innovation)
 
     def _stamp_rejection(self, t: float, y, y_ok: bool, reason: RejectReason) -> EstimateStep:
-        """Reject a measurement whose stamp disagrees with the stream; re-anchor if it persists."""
-        candidates = self._candidates
-        if not y_ok:
-            return self._reject(t, reason)
-        if candidates and not (0.0 < t - candidates[-1] <= self.config.max_gap):
-            candidates.clear()
-        candidates.append(t)
-        if len(candidates) >= self.config.reanchor_count:
+        """Reject a measurement whose stamp disagrees with the stream; re-anchor if it persists
+        (the one :class:`~brachiation_common.stamp_guard.StampGuard`, gaps up to ``max_gap``)."""
+        if self._stamps.reanchored(t, y_ok):
             return self._start(t, y, StepEvent.REANCHORED)
         return self._reject(t, reason)
 
@@ -432,15 +435,11 @@ class StateEstimator:
         y_ok = not missing and self._in_range(y_list)
 
         last = self.last_stamp
-        if not math.isfinite(t):
-            return self._reject(t, RejectReason.INVALID_STAMP)
-        if last is not None:
-            if t == last:
-                return self._reject(t, RejectReason.DUPLICATE_STAMP)
-            if t < last:
-                return self._stamp_rejection(t, y, y_ok, RejectReason.STAMP_BEFORE_LAST)
-            if t - last > cfg.max_stamp_jump:
-                return self._stamp_rejection(t, y, y_ok, RejectReason.STAMP_JUMP)
+        problem = self._stamps.problem(t, last)
+        if problem is StampProblem.INVALID or problem is StampProblem.DUPLICATE:
+            return self._reject(t, _STAMP_REASON[problem])
+        if problem is not None:
+            return self._stamp_rejection(t, y, y_ok, _STAMP_REASON[problem])
         if not missing and not y_ok:
             return self._reject(t, RejectReason.OUT_OF_RANGE)
         if last is None:
@@ -487,7 +486,7 @@ class StateEstimator:
             return self._step(t, FilterHealth.DIVERGED, StepEvent.DIVERGED,
                               predictions=predictions)
         self.last_stamp = t
-        self._candidates.clear()
+        self._stamps.clear()
         if missing:
             return self._step(t, health, event, predictions=predictions)
         self._last_update_stamp = t
