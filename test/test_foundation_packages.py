@@ -15,9 +15,12 @@ ALL_MODULES = ['brachiation_model', 'brachiation_common', 'brachiation_sim',
                'brachiation_benchmark.cli', 'brachiation_planner']
 
 # The numerics: they must never need ROS (so they can be tested, benchmarked and reused alone).
-ROS_FREE_MODULES = ['brachiation_model', 'brachiation_sim.simulator', 'brachiation_estimator',
-                    'brachiation_estimator.hinf_filter', 'brachiation_control',
+ROS_FREE_MODULES = ['brachiation_model', 'brachiation_sim.simulator', 'brachiation_sim.sim_config',
+                    'brachiation_sim.contact', 'brachiation_sim.sensor', 'brachiation_estimator',
+                    'brachiation_estimator.hinf_filter', 'brachiation_estimator.hinf_recursion',
+                    'brachiation_control',
                     'brachiation_control.lyapunov', 'brachiation_control.hinf_are',
+                    'brachiation_control.hinf_are_solvers', 'brachiation_control.riccati_types',
                     'brachiation_control.riccati_solver', 'brachiation_control.controller_config',
                     'brachiation_control.controller_base', 'brachiation_control.hinf_controller',
                     'brachiation_control.baselines',
@@ -74,7 +77,8 @@ _RUNS = {
         "                       duration=0.2).as_dict())\n"
         "assert 'wall_s' in result\n"),
     'traverse_loop': (
-        "from brachiation_experiments.traverse import TraverseConfig, traverse_configs, ladder_bars\n"
+        "from brachiation_experiments.traverse import TraverseConfig, traverse_configs\n"
+        "from brachiation_model.ladder import ladder_bars\n"
         "from brachiation_experiments.offline_loop import OfflineLoop\n"
         "loop = OfflineLoop(None, configs=traverse_configs(TraverseConfig(swings=1), "
         "ladder_bars(1)))\n"

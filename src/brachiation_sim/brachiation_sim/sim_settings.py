@@ -2,7 +2,7 @@
 
 The node declares :data:`PARAMETER_SPECS` and builds its configurations with
 :func:`configs_from_values`; the offline loop builds the same ones from the same values without
-ROS. The plant's settings are :class:`~brachiation_sim.simulator.SimConfig`; these are the loop's
+ROS. The plant's settings are :class:`~brachiation_sim.sim_config.SimConfig`; these are the loop's
 (:class:`~brachiation_sim.sim_loop.SimLoop`) and the node's publishing.
 """
 from __future__ import annotations
@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 from brachiation_common.parameter_specs import config_from_values, parameter_specs
 from brachiation_model.declaration import declared
-from brachiation_sim.simulator import SimConfig
+from brachiation_sim.sim_config import SimConfig
 
 __all__ = ['SimNodeSettings', 'PARAMETER_SPECS', 'configs_from_values']
 
