@@ -5,9 +5,11 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export RMW_IMPLEMENTATION ?= rmw_fastrtps_cpp
 # 6x6 LAPACK calls are slower and erratic with threaded OpenBLAS on a loaded 2-core machine.
 export OPENBLAS_NUM_THREADS ?= 1
-# The demo and the reproduction run on a DDS domain of their own, outside the range the tests
-# use (10-209), so that they never cross-talk with tests or other ROS graphs on this machine.
-DEMO_DOMAIN ?= 230
+# The demo and the reproduction run on the DDS domain DEMO_DOMAIN: an exported ROS_DOMAIN_ID if
+# there is one (your own graph's domain), else 230, outside the range the tests use (10-209), so
+# that they never cross-talk with tests or other ROS graphs on this machine. Override with
+# `make run DEMO_DOMAIN=<id>`.
+DEMO_DOMAIN ?= $(or $(ROS_DOMAIN_ID),230)
 
 .PHONY: venv run test bench reproduce smoke clean
 
@@ -15,12 +17,13 @@ venv:
 	@scripts/setup_env.sh
 
 # The main demo: the paper's setpoint 4 (step at T/2), 40 s through the three nodes over DDS,
-# recorded and analysed (out/demo/: bag, metrics.json, report.md, plots, animation.gif). About 1 minute (plus the venv set-up on a fresh clone).
+# recorded and analysed (out/demo/: bag, metrics.json, report.md, plots, animation.gif and .mp4).
+# Timings: README.md, "The two commands".
 run: venv
 	rm -rf out/demo
 	ROS_DOMAIN_ID=$(DEMO_DOMAIN) .venv/bin/brachiation-run setpoint_4 --out out/demo
 
-# All paper experiments (Tables 1-3, figures): out/reproduce/report.md. About 40 minutes.
+# All paper experiments (Tables 1-3, figures): out/reproduce/report.md (timing: README.md, Results).
 reproduce: venv
 	ROS_DOMAIN_ID=$(DEMO_DOMAIN) .venv/bin/brachiation-reproduce --out out/reproduce --executor events
 
