@@ -13,7 +13,7 @@ import json
 import numpy as np
 import pytest
 
-from brachiation_experiments.analyze import main as analyze_main
+from brachiation_experiments.analyze_cli import main as analyze_main
 from brachiation_experiments.run import run_scenario
 from brachiation_experiments.scenario import validate_scenario
 

@@ -151,7 +151,7 @@ def test_run_writes_the_animation(recorded_run):
 def test_animation_worker_writes_what_the_parent_writes(recorded_run, tmp_path, monkeypatch):
     """The GIF/MP4 that write_run_outputs gets from its worker process (a free core) are byte
     for byte the ones rendered in the parent, and a failing worker raises with its error."""
-    from brachiation_experiments import report
+    from brachiation_experiments import run_outputs as report
     from brachiation_experiments.bag_analysis import run_data_from_bag
 
     scenario, result = recorded_run

@@ -2,7 +2,7 @@
 
 Examples::
 
-    brachiation-benchmark --quick                       # one pair, a few values: ~3 min on 2 cores
+    brachiation-benchmark --quick                       # one pair, a few values (22 runs)
     brachiation-benchmark                               # everything: 13 pairs x 2 tasks x 827 runs
     brachiation-benchmark --levels 5 --seeds 3 --profiles 5 --pairs ours+hinf,paper+hinf
     brachiation-benchmark --scheduler tcp://10.0.0.1:8786  # on an existing Dask cluster
@@ -31,6 +31,8 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from brachiation_common.cli import terminal_text
+
 from .execute import ResultCache, cached_runs, case_key, code_fingerprint, run_dask, run_serial
 from .report import write_outputs
 from .spec import (CATEGORIES, FILTERS, LEVELS, MODEL_PARAMETERS, PROFILES, QUICK,
@@ -45,7 +47,7 @@ def _names(text: Optional[str]) -> Optional[tuple]:
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog='brachiation-benchmark', description=__doc__,
+        prog='brachiation-benchmark', description=terminal_text(__doc__, drop_examples=True),
         formatter_class=argparse.RawDescriptionHelpFormatter, epilog='\n'.join([
             'examples:',
             '  brachiation-benchmark --quick                      # ours+hinf, 22 runs',

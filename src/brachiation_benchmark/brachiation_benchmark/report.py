@@ -16,7 +16,7 @@ from typing import Sequence
 
 import numpy as np
 
-from brachiation_experiments.report import _pyplot
+from brachiation_experiments.run_outputs import _pyplot
 
 from . import scoring
 from .evaluate import ANGLE_TOLERANCE, RATE_TOLERANCE, WINDOW

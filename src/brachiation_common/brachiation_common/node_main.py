@@ -20,6 +20,7 @@ import rclpy
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
+from brachiation_common.cli import terminal_text
 from brachiation_common.executors import make_executor
 from brachiation_common.parameters import NodeParameterError, ParameterSpec
 
@@ -37,10 +38,11 @@ class CommandLineError(ValueError):
 def help_text(name: str, summary: str, specs: Sequence[ParameterSpec]) -> str:
     """The ``--help`` of a node: usage, ``summary`` and one entry per declared parameter."""
     lines = [f'usage: {name} [-h] [--ros-args [-p NAME:=VALUE] [--params-file FILE] ...]', '',
-             summary.strip(), '', 'parameters (NAME (default) description [unit]):']
+             terminal_text(summary, drop_examples=True), '',
+             'parameters (NAME (default) description [unit]):']
     for spec in specs:
         lines.append(f'  {spec.name} ({spec.default!r})')
-        lines.append(f'      {spec.description}')
+        lines.append(f'      {terminal_text(spec.description)}')
     package = _PACKAGES.get(name, 'brachiation_' + name.split('_')[0])
     config = name.split('_')[0]
     params_file = f'--params-file config/{config}.yaml ' if config in _CONFIG_FILES else ''

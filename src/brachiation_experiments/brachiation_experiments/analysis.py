@@ -10,6 +10,9 @@ Metrics (all in SI units; states ordered x = [θ1, θ̇1, θ2, θ̇2, θ3, θ̇3
 ``rmse_steady``
     per state, over the last ``steady_window`` s (10 s) of every constant-setpoint segment
     (the whole segment when shorter), pooled over segments.
+``steady_window_s``
+    per segment, the length of the window ``rmse_steady`` used [s]: shorter than
+    ``steady_window`` when the segment is, and then no steady-state figure (the tables say so).
 ``settling_time_s``
     per segment: time from the segment's start until all three angles are within
     ``settling_band`` (0.01 rad) of the setpoint and stay there to the segment's end; ``None``
@@ -23,7 +26,14 @@ Metrics (all in SI units; states ordered x = [θ1, θ̇1, θ2, θ̇2, θ3, θ̇3
     status; ``None`` without status.
 ``unactuated_converged``
     True when over the last second of the run |θ3 − θ3d| < ``settling_band`` and
-    |θ̇3| < ``settling_band`` rad/s.
+    |θ̇3| < ``settling_band`` rad/s; ``unactuated_last_second`` holds the two maxima
+    (``angle_error_max`` [rad], ``rate_max`` [rad/s]).
+``judged_against``
+    ``'setpoints'`` (the schedule, above), or ``'reference'`` for a run that tracks a reference
+    trajectory (``RunData.reference``, a brachiation traverse): then ``rmse`` is the tracking
+    RMSE of the angles against that reference (rates: None, the reference's rates are not
+    recorded), and the regulation metrics (``rmse_steady``, ``settling_time_s``,
+    ``unactuated_converged``) are None / empty: they have no meaning for a traverse.
 ``chatter_fraction``
     fraction of ticks where some torque jumps by more than 10 % of its range (2·limit).
 """
@@ -51,6 +61,8 @@ class RunData:
     t_est, x_est : estimate times (M,) and estimates (M, 6), optional.
     solve_time_us : (K,) per-tick solve times; riccati_ok : (K,) bool, optional.
     torque_limits : (2,) actuator limits [N·m], for the chatter metric.
+    reference : (N, 3) target angles [rad] at the times ``t`` (NaN where unknown), optional:
+        the run is then judged against this reference instead of ``setpoints``.
     """
 
     t: np.ndarray
@@ -62,6 +74,7 @@ class RunData:
     x_est: Optional[np.ndarray] = None
     solve_time_us: Optional[np.ndarray] = None
     riccati_ok: Optional[np.ndarray] = None
+    reference: Optional[np.ndarray] = None
 
 
 def chatter_fraction(u, torque_limits: Sequence[float] = TORQUE_LIMITS,
@@ -106,6 +119,28 @@ def setpoint_states(t: np.ndarray, setpoints: Sequence[Setpoint]) -> np.ndarray:
 
 def _rmse(error: np.ndarray) -> list[float]:
     return np.sqrt(np.mean(error ** 2, axis=0)).tolist() if len(error) else [None] * 6
+
+
+def target_states(run: RunData) -> np.ndarray:
+    """x_d(t) the run is judged and drawn against, shape (N, 6): the reference's angles with
+    NaN rates when the run has a ``reference``, else :func:`setpoint_states`."""
+    if run.reference is None:
+        return setpoint_states(run.t, run.setpoints)
+    x_d = np.full((len(run.t), 6), np.nan)
+    x_d[:, ANGLES] = run.reference
+    return x_d
+
+
+def _tracking_metrics(run: RunData) -> dict:
+    """The metrics of a run judged against its ``reference`` (module docstring)."""
+    error = run.x - target_states(run)
+    rmse = []
+    for i in range(6):
+        known = np.isfinite(error[:, i])
+        rmse.append(float(np.sqrt(np.mean(error[known, i] ** 2))) if known.any() else None)
+    return {'judged_against': 'reference', 'rmse': rmse, 'rmse_steady': [None] * 6,
+            'steady_window_s': [], 'settling_time_s': [], 'unactuated_converged': None,
+            'unactuated_last_second': None}
 
 
 def _segments(run: RunData) -> list[tuple[float, float, Setpoint]]:
@@ -157,21 +192,27 @@ def compute_metrics(run: RunData, steady_window: float = 10.0,
                                       include_end=last))
     dt = np.diff(run.t, prepend=run.t[0])
     last_second = run.t >= run.t[-1] - 1.0
+    passive_error = float(np.max(np.abs(error[last_second, 4])))
+    passive_rate = float(np.max(np.abs(run.x[last_second, 5])))
     metrics = {
         'duration_s': float(run.t[-1] - run.t[0]),
         'samples': int(len(run.t)),
+        'judged_against': 'setpoints',
         'rmse': _rmse(error),
         'rmse_steady': _rmse(error[steady]),
+        'steady_window_s': [float(min(steady_window, end - start)) for start, end, _ in segments],
         'settling_time_s': settling,
         'u_peak': np.max(np.abs(run.u), axis=0).tolist(),
         'u_energy': np.sum(run.u ** 2 * dt[:, None], axis=0).tolist(),
-        'unactuated_converged': bool(
-            np.all(np.abs(error[last_second, 4]) < settling_band)
-            and np.all(np.abs(run.x[last_second, 5]) < settling_band)),
+        'unactuated_converged': bool(passive_error < settling_band
+                                     and passive_rate < settling_band),
+        'unactuated_last_second': {'angle_error_max': passive_error, 'rate_max': passive_rate},
         'chatter_fraction': chatter_fraction(run.u, run.torque_limits),
         'estimation_rmse': None,
         'riccati': None,
     }
+    if run.reference is not None:
+        metrics.update(_tracking_metrics(run))
     if run.t_est is not None and len(run.t_est):
         truth = np.column_stack([np.interp(run.t_est, run.t, run.x[:, i]) for i in range(6)])
         metrics['estimation_rmse'] = _rmse(run.x_est - truth)

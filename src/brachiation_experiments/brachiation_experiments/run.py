@@ -177,7 +177,7 @@ def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
             live_metrics = compute_metrics(run_data_from_messages(collector.messages))
         metrics = {}
         if analyse:
-            from brachiation_experiments.report import write_run_outputs
+            from brachiation_experiments.run_outputs import write_run_outputs
 
             metrics = write_run_outputs(scenario, bag_path, out_dir, wall_time_s=wall,
                                         animate=animate)
@@ -229,7 +229,7 @@ def main(argv: list[str] | None = None) -> int:
     except (ScenarioError, RunError) as error:
         print(f'brachiation-run: {error}', file=sys.stderr)
         return 2
-    from brachiation_experiments.analyze import format_metrics_table
+    from brachiation_experiments.analyze_cli import format_metrics_table
 
     print(format_metrics_table(result.metrics))
     print(f'wrote {result.out_dir}/ (bag/, metrics.json, report.md, plots'

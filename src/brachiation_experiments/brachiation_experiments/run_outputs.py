@@ -101,7 +101,7 @@ class AnimationWorker:
     def __init__(self, scratch: Path) -> None:
         self._scratch = scratch
         self._process = subprocess.Popen(
-            [sys.executable, '-c', 'from brachiation_experiments.report import '
+            [sys.executable, '-c', 'from brachiation_experiments.run_outputs import '
              'animation_worker_main; animation_worker_main()'],
             stdin=subprocess.PIPE, stderr=subprocess.PIPE)
 
@@ -155,7 +155,7 @@ def write_run_outputs(scenario: Scenario, bag_path: Path, out_dir: Path,
     """Analyse the bag of a run; write ``metrics.json``, ``report.md``, the plots and (with
     ``animate``) ``animation.gif`` (:mod:`brachiation_experiments.animation`; rendered in a worker
     process beside the plots when :func:`a_core_is_free`)."""
-    from brachiation_experiments.analyze import format_metrics_table
+    from brachiation_experiments.analyze_cli import format_metrics_table
     from brachiation_experiments.bag_analysis import run_data_from_bag
 
     worker = (AnimationWorker(out_dir)
