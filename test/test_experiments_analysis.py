@@ -301,7 +301,7 @@ def test_analyze_cli_prints_the_same_numbers_as_json(tmp_path, storage, capsys):
     assert analyze.main([str(bag)]) == 0
     table = capsys.readouterr().out
     for text in ('RMSE steady', 'estimation RMSE', 'segment 1:', 'segment 2:', 'u_peak',
-                 'u_energy', '200 solves, 4 failures', 'unactuated converged', 'chatter'):
+                 'u_energy', '200 solves, 4 failures', 'passive joint at rest', 'chatter'):
         assert text in table, f'{text!r} missing from the table:\n{table}'
     assert f'{expected_rmse()[0]:.3e}' in table
 

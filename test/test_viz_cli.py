@@ -68,6 +68,17 @@ def test_paper_a_gives_the_papers_setpoint():
     assert (timeout, ros_args) == (10.0, ['--ros-args', '-r', 'setpoint:=/robot1/setpoint'])
 
 
+def test_angles_as_pi_expressions_give_an_exact_equilibrium():
+    """The README's and --help's example: no warning (an exact passive equilibrium)."""
+    from brachiation_model import RobotParams, is_passive_equilibrium
+
+    theta, _, _ = setpoint_cli._parse(['pi/4', 'pi/2', 'pi/4'])
+    assert theta == (math.pi / 4, math.pi / 2, math.pi / 4)
+    assert is_passive_equilibrium(theta, RobotParams(), tol=1e-12)
+    assert setpoint_cli._parse(['pi/5', '2*pi/5', 'pi/2 - pi/5'])[0] == \
+        setpoint_cli.paper_setpoint(5.0)
+
+
 def test_setpoint_command_without_a_controller_says_what_to_start(domain_id):
     result = subprocess.run([str(BIN / 'brachiation-setpoint'), '--paper-a', '4', '--timeout',
                              '0.5'], capture_output=True, text=True, env=dict(os.environ),
@@ -80,7 +91,8 @@ def test_setpoint_command_without_a_controller_says_what_to_start(domain_id):
 @pytest.mark.parametrize('args, message', [
     (['1', '2'], 'expected 3 angles'), ([], 'give three angles'),
     (['1', '2', '3', '--paper-a', '4'], 'one of the two'), (['--paper-a', '1.5'], '>= 2'),
-    (['1', '2', 'nan'], 'finite'), (['--paper-a', '4', '--timeout', '0'], '--timeout')])
+    (['1', '2', 'nan'], 'finite'), (['--paper-a', '4', '--timeout', '0'], '--timeout'),
+    (['1', '2', 'pj/4'], 'THETA3: not a number')])
 def test_setpoint_command_rejects_bad_arguments(args, message, capsys):
     with pytest.raises(SystemExit) as stop:
         setpoint_cli.main(args)

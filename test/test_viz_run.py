@@ -163,7 +163,7 @@ def test_animation_worker_writes_what_the_parent_writes(recorded_run, tmp_path, 
     assert '![robot](animation.gif)' in (out / 'report.md').read_text()
     parent = tmp_path / 'parent.gif'
     report._render_animation(run_data_from_bag(result.bag_path), scenario.plant_params(), parent,
-                             f'{scenario.name}: {scenario.description}'[:70])
+                             report.run_title(scenario))
     assert (out / 'animation.gif').read_bytes() == parent.read_bytes()
     assert (out / 'animation.mp4').read_bytes() == parent.with_suffix('.mp4').read_bytes()
     worker = report.AnimationWorker(tmp_path)

@@ -48,6 +48,8 @@ from brachiation_model import TORQUE_LIMITS
 from brachiation_model.paper import Setpoint
 
 ANGLES = (0, 2, 4)
+STEADY_WINDOW_S = 10.0   # [s] default window of rmse_steady
+SETTLING_BAND = 0.01     # [rad, rad/s] default band of settling and of the passive joint's rest
 
 
 @dataclass
@@ -176,8 +178,8 @@ def settling_time(t: np.ndarray, angle_error: np.ndarray, start: float, end: flo
     return float(times[last_out + 1] - start)
 
 
-def compute_metrics(run: RunData, steady_window: float = 10.0,
-                    settling_band: float = 0.01) -> dict:
+def compute_metrics(run: RunData, steady_window: float = STEADY_WINDOW_S,
+                    settling_band: float = SETTLING_BAND) -> dict:
     """All metrics of :mod:`brachiation_experiments.analysis` for one run, as a JSON-able dict."""
     x_d = setpoint_states(run.t, run.setpoints)
     error = run.x - x_d

@@ -12,7 +12,10 @@ real time (the default 12.5 frames/s: 80 ms per frame). They are rendered with m
 64-colour palette (no dithering), which keeps a 40 s run (501 frames) near 1 MB; Pillow (matplotlib's own image dependency) writes the GIF.
 
 ``brachiation-animate BAG [--out FILE] [--start T] [--end T] [--speed X] [--estimate]`` does the
-same from any recorded bag; ``brachiation-run`` writes ``animation.gif`` (and ``animation.mp4``) beside its plots.
+same from any recorded bag (the GIF, and the MP4 of the same frames beside it); ``brachiation-run``
+writes ``animation.gif`` and ``animation.mp4`` beside its plots. A brachiation traverse is drawn
+the same way over its ladder of bars
+(:func:`brachiation_experiments.traverse_analysis.render_traverse_animation`).
 """
 from __future__ import annotations
 
@@ -114,15 +117,38 @@ def _arc(centre, radius: float, start: float, sweep: float):
     return points, head
 
 
+@dataclass(frozen=True)
+class SceneView:
+    """The part of the plane a scene shows [m], and the bars: ``bars`` None draws one horizontal
+    cable at ``bar_height`` (the robot hanging from one bar); an (n, 2) array draws those bars as
+    dots (a ladder)."""
+
+    xlim: tuple
+    ylim: tuple
+    bar_height: float = 0.0
+    bars: Optional[np.ndarray] = None
+
+    @classmethod
+    def hanging(cls, params: RobotParams) -> 'SceneView':
+        """The robot under its one bar, as :func:`brachiation_model.kinematics.link_points`
+        places it (pivot at height l1 + l2)."""
+        reach = params.l1 + max(params.l2, params.l3)
+        height = params.l1 + params.l2
+        return cls((-1.15 * reach, 1.15 * reach), (height - 1.08 * reach, height + 0.12 * reach),
+                   bar_height=height)
+
+
 class _Scene:
     """The matplotlib artists of one frame, updated in place frame after frame.
 
     The static part (bar, scale, title) is drawn once and restored for every frame (blitting);
     the changing texts are drawn by Pillow with matplotlib's own DejaVu fonts, because
     matplotlib's text layout takes most of a full redraw (about 45 ms of 60 ms per frame here).
+    Poses are given as world points ``(pivot, elbow, free gripper, end of link 3)`` [m].
     """
 
-    def __init__(self, params: RobotParams, torque_limits, options: AnimationOptions) -> None:
+    def __init__(self, params: RobotParams, torque_limits, options: AnimationOptions,
+                 view: Optional[SceneView] = None) -> None:
         import matplotlib
 
         matplotlib.use('Agg')
@@ -130,21 +156,25 @@ class _Scene:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.patches import Polygon
 
+        view = view or SceneView.hanging(params)
         self.params = params
         self.limits = tuple(float(v) for v in torque_limits)
         dpi = 80
         self.fig = Figure(figsize=(options.width / dpi, options.height / dpi), dpi=dpi)
         self.canvas = FigureCanvasAgg(self.fig)
         ax = self.fig.add_axes((0.02, 0.02, 0.96, 0.86))
-        reach = params.l1 + max(params.l2, params.l3)
-        height = params.l1 + params.l2
-        ax.set_xlim(-1.15 * reach, 1.15 * reach)
-        ax.set_ylim(height - 1.08 * reach, height + 0.12 * reach)
+        ax.set_xlim(*view.xlim)
+        ax.set_ylim(*view.ylim)
         ax.set_aspect('equal')
         ax.set_axis_off()
-        ax.plot([-2 * reach, 2 * reach], [height, height], color='#555555', lw=3,
-                solid_capstyle='butt')   # the bar (cable)
-        scale_x, scale_y = 0.95 * reach, height - 1.05 * reach
+        span = view.xlim[1] - view.xlim[0]
+        if view.bars is None:
+            ax.plot([view.xlim[0] - span, view.xlim[1] + span], [view.bar_height] * 2,
+                    color='#555555', lw=3, solid_capstyle='butt')   # the bar (cable)
+        else:
+            ax.plot(view.bars[:, 0], view.bars[:, 1], 'o', color='#555555', ms=7)
+        scale_x = view.xlim[1] - 0.05 * span - 0.5
+        scale_y = view.ylim[0] + 0.03 * (view.ylim[1] - view.ylim[0])
         ax.plot([scale_x, scale_x + 0.5], [scale_y, scale_y], color='k', lw=1.5)
         ax.text(scale_x + 0.25, scale_y + 0.04, '0.5 m', ha='center', va='bottom', fontsize=7)
         self.ghost = [ax.plot([], [], color='#999999', lw=5, alpha=0.3, solid_capstyle='round')[0]
@@ -174,28 +204,41 @@ class _Scene:
         self.font = ImageFont.truetype(font_manager.findfont('DejaVu Sans'), 11)
         self.mono = ImageFont.truetype(font_manager.findfont('DejaVu Sans Mono'), 11)
         self.speed = options.speed
+        self.legend = {'off': '', 'overlay': 'dashed: the state estimate',
+                       'only': 'solid: the state estimate, dashed: the ground truth'
+                       }[options.estimate]
 
     @staticmethod
     def _draw_pose(lines, points) -> None:
+        if points is None or not np.all(np.isfinite(points)):
+            for line in lines:
+                line.set_data([], [])
+            return
         pivot, elbow, gripper, tail = points
         for line, (a, b) in zip(lines, ((pivot, elbow), (elbow, gripper), (elbow, tail))):
             line.set_data([a[0], b[0]], [a[1], b[1]])
 
-    def draw(self, t: float, theta, theta_ghost, theta_estimate, torque, trail):
-        """Render one frame; return it as an RGB ``PIL.Image`` of the options' size."""
+    def draw(self, t: float, points, ghost_points, estimate_points, torque, trail,
+             caption: str):
+        """Render one frame; return it as an RGB ``PIL.Image`` of the options' size.
+
+        ``points``, ``ghost_points``, ``estimate_points``: (4, 2) world points of the pose shown,
+        the target pose (faint) and the dashed pose (None: none); ``torque``: [T1, T2] [N·m] at
+        the pivot and the elbow; ``trail``: (k, 2) recent free-gripper positions; ``caption``:
+        the line under the title (the target).
+        """
         from PIL import Image, ImageDraw
 
-        points = link_points(theta, self.params)
         self._draw_pose(self.links, points)
-        self._draw_pose(self.ghost, link_points(theta_ghost, self.params))
-        if theta_estimate is not None:
-            self._draw_pose(self.estimate, link_points(theta_estimate, self.params))
+        self._draw_pose(self.ghost, ghost_points)
+        self._draw_pose(self.estimate, estimate_points)
         self.joints.set_data(points[:2, 0], points[:2, 1])
         self.gripper.set_data([points[2, 0]], [points[2, 1]])
         self.trail.set_data(trail[:, 0], trail[:, 1])
-        for k, (centre, link_angle, radius) in enumerate((
-                (points[0], -theta[0], TORQUE_ARC_RADII[0]),
-                (points[1], -(theta[0] + theta[1]), TORQUE_ARC_RADII[1]))):
+        for k, (centre, tip, radius) in enumerate((
+                (points[0], points[1], TORQUE_ARC_RADII[0]),
+                (points[1], points[2], TORQUE_ARC_RADII[1]))):
+            link_angle = math.atan2(tip[1] - centre[1], tip[0] - centre[0])
             fraction = min(abs(torque[k]) / self.limits[k], 1.0)
             # positive torque drives its angle up: clockwise in this x-right / y-up view
             sweep = -math.copysign(fraction * FULL_SCALE_SWEEP, torque[k])
@@ -213,8 +256,9 @@ class _Scene:
         width, height = self.size
         clock = f't = {t:6.2f} s' + (f'  (x{self.speed:g})' if self.speed != 1 else '')
         pen.text((width - 8, 8), clock, font=self.mono, fill=(0, 0, 0), anchor='ra')
-        pen.text((8, 28), 'setpoint (ghost) θ = [' + ', '.join(f'{v:.3f}' for v in theta_ghost)
-                 + '] rad', font=self.font, fill=(85, 85, 85))
+        pen.text((8, 28), caption, font=self.font, fill=(85, 85, 85))
+        if self.legend:
+            pen.text((8, 44), self.legend, font=self.font, fill=(0, 0, 0))
         for row, (name, value, limit, colour) in enumerate((
                 ('T1', torque[0], self.limits[0], LINK_COLOURS[0]),
                 ('T2', torque[1], self.limits[1], LINK_COLOURS[1]))):
@@ -222,6 +266,21 @@ class _Scene:
                      f'{name} = {value:7.1f} N·m ({100 * abs(value) / limit:3.0f} % of {limit:g})',
                      font=self.mono, fill=colour)
         return image
+
+
+def setpoint_caption(theta) -> str:
+    """The line under the title: the active setpoint (drawn as the ghost)."""
+    return 'setpoint (ghost) θ = [' + ', '.join(f'{v:.3f}' for v in theta) + '] rad'
+
+
+def fitted_title(text: str, width_px: int, font_px: float = 12.0) -> str:
+    """``text`` shortened at a word boundary (with "…") to fit ``width_px`` in the title font
+    (9 pt bold at 80 dpi: about 0.62 em a character)."""
+    limit = max(10, int(width_px / (0.62 * font_px)))
+    if len(text) <= limit:
+        return text
+    cut = text[:limit - 1].rsplit(' ', 1)[0].rstrip(' ,;:(')
+    return cut + '…'
 
 
 def render_gif(run: RunData, params: RobotParams, path: Path,
@@ -243,9 +302,9 @@ def render_gif(run: RunData, params: RobotParams, path: Path,
     ------
     AnimationError
         Empty time window, or an estimate was asked for and the run has none.
-    """
-    from PIL import Image
 
+    The MP4 is written beside the GIF (:func:`save_animation`).
+    """
     if options.estimate != 'off' and (run.t_est is None or not len(run.t_est)):
         raise AnimationError('--estimate: the run has no state_estimate messages to draw')
     times = frame_times(run, options)
@@ -254,22 +313,37 @@ def render_gif(run: RunData, params: RobotParams, path: Path,
     ghost = setpoint_states(times, run.setpoints)[:, 0::2]
     estimate = run.x_est[_at(run.t_est, times)][:, 0::2] if options.estimate != 'off' else None
     shown = estimate if options.estimate == 'only' else truth
+    dashed = truth if options.estimate == 'only' else estimate
     gripper = link_points(run.x[:, 0::2], params)[:, 2]
     scene = _Scene(params, run.torque_limits, options)
-    frames, palette = [], None
-    for k, t in enumerate(times):
-        recent = (run.t >= t - TRAIL_SECONDS) & (run.t <= t + 1e-9)
-        trail = gripper[recent][::max(1, int(recent.sum() // 60))]
-        image = scene.draw(t, shown[k], ghost[k],
-                           truth[k] if options.estimate == 'only' else
-                           (estimate[k] if estimate is not None else None), torque[k], trail)
-        if palette is None:   # one palette for all frames: small files, no colour flicker
-            palette = image.quantize(colors=PALETTE_COLOURS, method=Image.Quantize.MEDIANCUT)
-        frames.append(image.quantize(palette=palette, dither=Image.Dither.NONE))
-    frames[0].save(path, save_all=True, append_images=frames[1:], duration=10 * options.delay_cs,
-                   loop=0)
-    write_mp4(frames, Path(path).with_suffix('.mp4'), 100.0 / options.delay_cs)
-    return len(frames)
+
+    def frames():
+        for k, t in enumerate(times):
+            recent = (run.t >= t - TRAIL_SECONDS) & (run.t <= t + 1e-9)
+            trail = gripper[recent][::max(1, int(recent.sum() // 60))]
+            yield scene.draw(t, link_points(shown[k], params), link_points(ghost[k], params),
+                             None if dashed is None else link_points(dashed[k], params),
+                             torque[k], trail, setpoint_caption(ghost[k]))
+
+    save_animation(frames(), Path(path), options.delay_cs)
+    return len(times)
+
+
+def save_animation(frames, path: Path, delay_cs: int) -> list[Path]:
+    """Write the RGB ``frames`` (any iterable) as the GIF ``path`` (one shared 64-colour palette, no dithering: small
+    files, no colour flicker; ``delay_cs`` hundredths of a second a frame) and, with
+    imageio-ffmpeg, the MP4 beside it (same name, ``.mp4``); return the files written."""
+    from PIL import Image
+
+    indexed, palette = [], None
+    for frame in frames:   # an iterable: only the small indexed frames are kept
+        if palette is None:
+            palette = frame.quantize(colors=PALETTE_COLOURS, method=Image.Quantize.MEDIANCUT)
+        indexed.append(frame.quantize(palette=palette, dither=Image.Dither.NONE))
+    indexed[0].save(path, save_all=True, append_images=indexed[1:], duration=10 * delay_cs,
+                    loop=0)
+    mp4 = write_mp4(indexed, Path(path).with_suffix('.mp4'), 100.0 / delay_cs)
+    return [Path(path)] + ([mp4] if mp4 is not None else [])
 
 
 def write_mp4(frames, path: Path, fps: float) -> Optional[Path]:
@@ -323,9 +397,11 @@ def main(argv: list[str] | None = None) -> int:
         ('brachiation-animate out/demo/bag --out step.gif --start 18 --end 26 --speed 0.5',
          'the step, slowed down'),
         ('brachiation-animate out/demo/bag --estimate', 'the estimate dashed over the truth')])
-    parser.add_argument('bag', type=Path, help='rosbag2 bag directory (MCAP or sqlite3)')
+    parser.add_argument('bag', type=Path, help='rosbag2 bag directory (MCAP or sqlite3), or the '
+                        'run directory that holds it as bag/')
     parser.add_argument('--out', type=Path,
-                        help='GIF to write (default: animation.gif beside the bag directory)')
+                        help='GIF to write (default: animation.gif beside the bag directory); '
+                        'the MP4 of the same frames is written beside it (same name, .mp4)')
     parser.add_argument('--start', type=float, help='first time shown [s] (default: run start)')
     parser.add_argument('--end', type=float, help='last time shown [s] (default: run end)')
     parser.add_argument('--speed', type=float, default=1.0,
@@ -339,8 +415,13 @@ def main(argv: list[str] | None = None) -> int:
                       help='draw the estimate (the truth dashed)')
     args = parser.parse_args(argv)
     from brachiation_experiments.bag_analysis import run_data_from_bag
-    from brachiation_experiments.bagio import BagError
+    from brachiation_experiments.bagio import BagError, bag_directory
 
+    try:
+        args.bag = bag_directory(args.bag)
+    except BagError as error:
+        print(f'brachiation-animate: {error}', file=sys.stderr)
+        return 2
     out = args.out or args.bag.resolve().parent / 'animation.gif'
     try:
         options = AnimationOptions(
@@ -361,8 +442,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f'brachiation-animate: cannot write {out}: {error.strerror}; check --out',
               file=sys.stderr)
         return 2
-    print(f'wrote {out} ({frames} frames, {out.stat().st_size / 1e6:.2f} MB; lengths from '
-          f'{source})')
+    mp4 = out.with_suffix('.mp4')
+    also = f' and {mp4} ({mp4.stat().st_size / 1e6:.2f} MB)' if mp4.is_file() else ''
+    print(f'wrote {out} ({frames} frames, {out.stat().st_size / 1e6:.2f} MB){also}; lengths from '
+          f'{source}')
     return 0
 
 

@@ -44,6 +44,24 @@ def typestore():
     return store
 
 
+def bag_directory(path: Path) -> Path:
+    """The bag directory meant by ``path``: ``path`` itself when it holds ``metadata.yaml``, or
+    the ``bag/`` of a run directory (``brachiation-run --out DIR`` writes ``DIR/bag``).
+
+    Raises
+    ------
+    BagError
+        Neither is a bag directory; the message says which directory to give.
+    """
+    path = Path(path)
+    if (path / 'metadata.yaml').is_file() or not path.is_dir():
+        return path   # a bag, or a path the reader's own error describes
+    if (path / 'bag' / 'metadata.yaml').is_file():
+        return path / 'bag'
+    raise BagError(f'{path} is not a bag directory (no metadata.yaml in it nor in {path / "bag"}); '
+                   'give the bag directory of a run, e.g. out/demo/bag')
+
+
 def open_writer(path: Path, storage: str = 'mcap') -> Writer:
     """An opened rosbags ``Writer`` for a new bag directory ``path`` (must not exist)."""
     if storage not in STORAGE_PLUGINS:

@@ -4,7 +4,7 @@ Starts the simulator, estimator and controller nodes (one process with a SingleT
 default; ``--processes`` runs each node as its own process, the way ``ros2 run`` would), plays the
 scenario's setpoint schedule, records every loop topic to ``DIR/bag`` (rosbag2, MCAP), stops at
 the scenario's end, then analyses the bag: ``DIR/metrics.json``, ``DIR/report.md``, ``DIR/*.png``
-and the animation of the robot ``DIR/animation.gif``.
+and the animation of the robot ``DIR/animation.gif`` and ``DIR/animation.mp4``.
 
 Examples::
 
@@ -104,7 +104,7 @@ def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
                  collect: bool = False, animate: bool = True) -> RunResult:
     """Run ``scenario`` end to end; write the bag and (``analyse``) the metrics and report.
 
-    ``animate`` (with ``analyse``) also writes ``animation.gif``. ``progress`` shows a progress
+    ``animate`` (with ``analyse``) also writes ``animation.gif`` and ``animation.mp4``. ``progress`` shows a progress
     bar on a terminal and plain lines otherwise.
 
     ``executor_kind`` is ``'events'`` (rclpy's experimental EventsExecutor: the default, several
@@ -198,7 +198,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--list', action='store_true',
                         help='list the scenarios found by name, with their descriptions, and exit')
     parser.add_argument('--no-animation', action='store_true',
-                        help='do not render animation.gif (saves about 10-20 s for 40 s runs)')
+                        help='do not render animation.gif / .mp4 (saves about 10-20 s for 40 s runs)')
     parser.add_argument('--processes', action='store_true',
                         help='run each node in its own process (as ros2 run would)')
     parser.add_argument('--executor', choices=EXECUTOR_KINDS, default='events',
@@ -232,8 +232,10 @@ def main(argv: list[str] | None = None) -> int:
     from brachiation_experiments.analyze_cli import format_metrics_table
 
     print(format_metrics_table(result.metrics))
-    print(f'wrote {result.out_dir}/ (bag/, metrics.json, report.md, plots'
-          f'{"" if args.no_animation else ", animation.gif"}) in {result.wall_time_s:.1f} s')
+    written = sorted(path.name + ('/' if path.is_dir() else '')
+                     for path in result.out_dir.iterdir() if not path.name.endswith('.pickle'))
+    print(f'wrote {result.out_dir}/: {", ".join(written)} (start-up and loop took '
+          f'{result.wall_time_s:.1f} s; report.md shows the plots)')
     return 0
 
 

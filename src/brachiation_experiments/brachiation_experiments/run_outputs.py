@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from brachiation_experiments.analysis import RunData, compute_metrics, setpoint_states
+from brachiation_experiments.analysis import RunData, compute_metrics, target_states
 from brachiation_experiments.scenario import Scenario
 
 ANGLE_LABELS = ('θ1', 'θ2', 'θ3')
@@ -27,25 +27,32 @@ def _pyplot():
 
 
 def plot_run(run: RunData, title: str, path: Path) -> Path:
-    """Figure like the paper's: angles and rates vs setpoints, angle errors, torques."""
+    """Figure like the paper's: angles and rates vs their targets, angle errors, torques.
+
+    The target is the setpoint schedule, or the reference trajectory of a run that tracks one
+    (``run.reference``: a brachiation traverse, whose angles are in the holding gripper's frame).
+    """
     plt = _pyplot()
-    x_d = setpoint_states(run.t, run.setpoints)
+    x_d = target_states(run)
+    target = 'reference' if run.reference is not None else 'setpoint'
     fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex=True)
     for k, (i, label) in enumerate(zip((0, 2, 4), ANGLE_LABELS)):
         line, = axes[0, 0].plot(run.t, run.x[:, i], label=label)
         axes[0, 0].plot(run.t, x_d[:, i], '--', color=line.get_color(), linewidth=0.8)
-        axes[1, 0].semilogy(run.t, np.maximum(np.abs(run.x[:, i] - x_d[:, i]), 1e-12),
-                            label=f'|e{i + 1}|')
+        error = np.abs(run.x[:, i] - x_d[:, i])
+        axes[1, 0].semilogy(run.t, np.where(np.isfinite(error), np.maximum(error, 1e-12), np.nan),
+                            label=label)
         axes[0, 1].plot(run.t, run.x[:, i + 1], label=RATE_LABELS[k])
-    axes[0, 0].set_ylabel('angle [rad] (dashed: setpoint)')
+    frame = ' (holding frame)' if run.reference is not None else ''
+    axes[0, 0].set_ylabel(f'angle [rad]{frame} (dashed: {target})')
     axes[0, 1].set_ylabel('rate [rad/s]')
-    axes[1, 0].set_ylabel('|angle error| [rad]')
+    axes[1, 0].set_ylabel(f'|angle − {target}| [rad]')
     axes[1, 1].plot(run.t, run.u[:, 0], label='T1')
     axes[1, 1].plot(run.t, run.u[:, 1], label='T2')
     axes[1, 1].set_ylabel('torque [N·m]')
     for ax in axes.ravel():
         ax.grid(True, alpha=0.3)
-        ax.legend(loc='upper right', fontsize=8)
+        ax.legend(loc='best', fontsize=8, framealpha=0.8)
     for ax in axes[1]:
         ax.set_xlabel('t [s]')
     fig.suptitle(title)
@@ -56,12 +63,13 @@ def plot_run(run: RunData, title: str, path: Path) -> Path:
 
 
 def plot_estimation(run: RunData, title: str, path: Path) -> Path | None:
-    """Estimation error (estimate − truth) of all six states."""
+    """Estimation error (estimate − truth) of all six states; the legends beside the axes, so
+    that they never cover the data."""
     if run.t_est is None or not len(run.t_est):
         return None
     plt = _pyplot()
     truth = np.column_stack([np.interp(run.t_est, run.t, run.x[:, i]) for i in range(6)])
-    fig, axes = plt.subplots(1, 2, figsize=(12, 3.5), sharex=True)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 3.8), sharex=True)
     error = np.maximum(np.abs(run.x_est - truth), 1e-16)
     for i in range(3):
         axes[0].semilogy(run.t_est, error[:, 2 * i], label=ANGLE_LABELS[i])
@@ -71,12 +79,20 @@ def plot_estimation(run: RunData, title: str, path: Path) -> Path | None:
     for ax in axes:
         ax.set_xlabel('t [s]')
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=8, loc='lower center', bbox_to_anchor=(0.5, 1.0), ncol=3,
+                  frameon=False)
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path
+
+
+def run_title(scenario: Scenario, width_px: int = 480) -> str:
+    """``name: description`` of a run, shortened at a word boundary to fit an animation's title."""
+    from brachiation_experiments.animation import fitted_title
+
+    return fitted_title(f'{scenario.name}: {" ".join(scenario.description.split())}', width_px)
 
 
 def _render_animation(run: RunData, params, path: Path, title: str) -> int:
@@ -153,8 +169,14 @@ def animation_worker_main() -> None:
 def write_run_outputs(scenario: Scenario, bag_path: Path, out_dir: Path,
                       wall_time_s: float | None = None, animate: bool = True) -> dict:
     """Analyse the bag of a run; write ``metrics.json``, ``report.md``, the plots and (with
-    ``animate``) ``animation.gif`` (:mod:`brachiation_experiments.animation`; rendered in a worker
-    process beside the plots when :func:`a_core_is_free`)."""
+    ``animate``) ``animation.gif`` and ``animation.mp4``
+    (:mod:`brachiation_experiments.animation`; rendered in a worker process beside the plots when
+    :func:`a_core_is_free`).
+
+    A ladder scenario is judged and drawn against the controller's reference trajectory and its
+    swings (:mod:`brachiation_experiments.traverse_analysis`): the tracking RMSE, one line per
+    swing, ``traverse.png`` and the animation over the bars.
+    """
     from brachiation_experiments.analyze_cli import format_metrics_table
     from brachiation_experiments.bag_analysis import run_data_from_bag
 
@@ -162,10 +184,6 @@ def write_run_outputs(scenario: Scenario, bag_path: Path, out_dir: Path,
               if animate and not scenario.ladder and a_core_is_free() else None)
     try:
         run = run_data_from_bag(bag_path)
-        metrics = compute_metrics(run)
-        metrics['scenario'] = scenario.name
-        if wall_time_s is not None:
-            metrics['wall_time_s'] = wall_time_s
         traverse = None
         if scenario.ladder:
             from brachiation_experiments.traverse_analysis import (plot_traverse, swing_summary,
@@ -173,44 +191,65 @@ def write_run_outputs(scenario: Scenario, bag_path: Path, out_dir: Path,
 
             traverse = traverse_from_bag(bag_path, scenario.bars(), scenario.plant_params())
             if traverse is not None:
-                metrics.update(swing_summary(traverse))
+                run.reference = _reference_at(run.t, traverse)
+        metrics = compute_metrics(run)
+        metrics['scenario'] = scenario.name
+        if wall_time_s is not None:
+            metrics['wall_time_s'] = wall_time_s
+        if traverse is not None:
+            metrics.update(swing_summary(traverse))
         (out_dir / 'metrics.json').write_text(json.dumps(metrics, indent=2))
         animation = out_dir / 'animation.gif'
-        render_args = (run, scenario.plant_params(), animation,
-                       f'{scenario.name}: {scenario.description}'[:70])
+        render_args = (run, scenario.plant_params(), animation, run_title(scenario))
         if worker is not None:
             worker.submit(*render_args)
-        figure = plot_run(run, f'{scenario.name}: {scenario.description}', out_dir / 'states.png')
+        full_title = f'{scenario.name}: {" ".join(scenario.description.split())}'
+        figure = plot_run(run, _wrapped(full_title), out_dir / 'states.png')
         estimation = plot_estimation(run, f'{scenario.name}: estimation error',
                                      out_dir / 'estimation.png')
         lines = [f'# Run {scenario.name}', '', scenario.description, '',
                  f'Bag: `{bag_path.name}/`. Regenerate: `brachiation-run {scenario.name} --out DIR`.',
-                 '', '```', format_metrics_table(metrics), '```', '', f'![states]({figure.name})']
-        if estimation is not None:
-            lines += ['', f'![estimation]({estimation.name})']
+                 '', '```', format_metrics_table(metrics), '```', '']
+        robot_at = len(lines)   # the animation goes first, after the table
         if traverse is not None:
             strobe = plot_traverse(traverse, scenario.plant_params(), out_dir / 'traverse.png',
                                    f'{scenario.name}: {traverse.swings_completed} of '
-                                   f'{len(traverse.bars) - 1} swings')
-            lines += ['', f"swings completed: {metrics['swings_completed']} of "
-                      f'{len(traverse.bars) - 1}; cost of transport '
-                      f'{metrics["cost_of_transport"]:.3f}'
-                      f" (RicMonk: {metrics['ricmonk_cost_of_transport']})", '',
-                      f'![traverse]({strobe.name})']
+                                   f'{len(traverse.bars) - 1} swings caught')
+            lines += [f'![traverse]({strobe.name})', '']
+        lines.append(f'![states]({figure.name})')
+        if estimation is not None:
+            lines += ['', f'![estimation]({estimation.name})']
         if animate:
             if traverse is not None:  # the robot changes frames and pivots: drawn so
-                from brachiation_experiments.traverse_analysis import render_traverse_gif
+                from brachiation_experiments.traverse_analysis import render_traverse_animation
 
-                render_traverse_gif(traverse, scenario.plant_params(), animation, render_args[3])
+                render_traverse_animation(traverse, scenario.plant_params(), animation,
+                                          full_title, run.torque_limits)
             elif worker is not None:
                 worker.wait()
                 worker = None
             else:
                 _render_animation(*render_args)
-            first_plot = lines.index(f'![states]({figure.name})')
-            lines[first_plot:first_plot] = [f'![robot]({animation.name})', '']
+            lines[robot_at:robot_at] = [f'![robot]({animation.name})', '']
         (out_dir / 'report.md').write_text('\n'.join(lines) + '\n')
     finally:
         if worker is not None:  # an error before the animation was waited for
             worker.cancel()
     return metrics
+
+
+def _reference_at(t: np.ndarray, traverse) -> np.ndarray:
+    """The traverse's target angles (the controller's, from its status) at the run's times."""
+    if len(traverse.t) == len(t) and np.allclose(traverse.t - traverse.t[0], t - t[0]):
+        return np.asarray(traverse.theta_d, dtype=float)
+    rows = np.clip(np.searchsorted(traverse.t - traverse.t[0], t - t[0] + 1e-9, side='right') - 1,
+                   0, len(traverse.t) - 1)
+    return np.asarray(traverse.theta_d, dtype=float)[rows]
+
+
+def _wrapped(title: str, width: int = 110) -> str:
+    """A figure title on at most two lines, broken at a word."""
+    import textwrap
+
+    lines = textwrap.wrap(title, width)
+    return '\n'.join(lines[:2]) + ('…' if len(lines) > 2 else '')

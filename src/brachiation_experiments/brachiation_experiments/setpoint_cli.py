@@ -16,7 +16,7 @@ Exit codes: 0 applied; 2 bad arguments; 3 no ``controller_node`` subscribes to `
 
 Examples::
 
-    brachiation-setpoint 0.63 1.26 0.94        # theta1 theta2 theta3 [rad]
+    brachiation-setpoint pi/4 pi/2 pi/4        # theta1 theta2 theta3 [rad], numbers or pi expressions
     brachiation-setpoint --paper-a 4.5         # the paper's [pi/a, 2 pi/a, pi/2 - pi/a]
 """
 from __future__ import annotations
@@ -61,11 +61,13 @@ def tracks(theta, estimate_positions, tracking_error) -> bool:
 
 def _parse(argv):
     parser = command_parser('brachiation-setpoint', __doc__, [
-        ('brachiation-setpoint 0.63 1.26 0.94', 'theta1 theta2 theta3 [rad]'),
+        ('brachiation-setpoint pi/4 pi/2 pi/4', 'theta1 theta2 theta3 [rad] (numbers or pi '
+         'expressions; a passive equilibrium: theta1 + theta3 = pi/2)'),
         ('brachiation-setpoint --paper-a 4.5', '[pi/a, 2 pi/a, pi/2 - pi/a]')],
         note='ROS arguments go after --ros-args (e.g. -r setpoint:=/robot1/setpoint).')
-    parser.add_argument('theta', nargs='*', type=float, metavar='THETA',
-                        help='three joint angles theta1 theta2 theta3 [rad]')
+    parser.add_argument('theta', nargs='*', metavar='THETA',
+                        help='three joint angles theta1 theta2 theta3 [rad]: numbers or '
+                        'expressions of pi such as pi/4 or "pi/2 - pi/5"')
     parser.add_argument('--paper-a', type=float, metavar='A',
                         help="the paper's setpoint for a: [pi/a, 2 pi/a, pi/2 - pi/a]")
     parser.add_argument('--timeout', type=float, default=10.0,
@@ -84,7 +86,12 @@ def _parse(argv):
     elif len(args.theta) != 3:
         parser.error(f'expected 3 angles THETA1 THETA2 THETA3 [rad], got {len(args.theta)}')
     else:
-        theta = tuple(args.theta)
+        from brachiation_experiments.scenario import ScenarioError, number
+
+        try:
+            theta = tuple(number(value, f'THETA{k}') for k, value in enumerate(args.theta, 1))
+        except ScenarioError as error:
+            parser.error(str(error))
     if not all(math.isfinite(v) for v in theta):
         parser.error(f'angles must be finite, got {list(theta)}')
     if not args.timeout > 0:

@@ -17,8 +17,9 @@ same function, :func:`~brachiation_experiments.traverse.swing_metrics`:
   (``controller_status``), i.e. the target the controller had.
 
 :func:`plot_traverse` draws the robot in world coordinates at the bars (a stroboscopic plot:
-every ``every`` seconds, and at each catch) over the ladder; :func:`render_traverse_gif` animates
-it (GIF, the bars drawn, the frame of each sample from its holding gripper and pivot).
+every ``every`` seconds, and at each catch) over the ladder; :func:`render_traverse_animation`
+animates it like every run (GIF and MP4, the bars drawn, the frame of each sample from its holding
+gripper and pivot).
 """
 from __future__ import annotations
 
@@ -35,7 +36,7 @@ from brachiation_experiments.traverse import TraverseResult, swing_metrics
 from brachiation_model import RobotParams
 from brachiation_model.hybrid import params_holding
 
-__all__ = ['traverse_from_bag', 'swing_summary', 'plot_traverse', 'render_traverse_gif']
+__all__ = ['traverse_from_bag', 'swing_summary', 'plot_traverse', 'render_traverse_animation']
 
 _ns = 1_000_000_000
 
@@ -127,16 +128,22 @@ def swing_summary(result: TraverseResult) -> dict:
     return summary
 
 
-def robot_points(result: TraverseResult, params: RobotParams, i: int) -> tuple:
-    """World points ``(pivot, elbow, free gripper, end of link 3)`` of sample ``i`` [m], from its
-    holding gripper's frame and pivot."""
-    model = params_holding(result.holding[i], params)
-    pivot = np.asarray(result.pivot[i], dtype=float)
-    th1, th2, th3 = result.x[i, 0], result.x[i, 2], result.x[i, 4]
+def world_points(holding: str, pivot, theta, params: RobotParams) -> np.ndarray:
+    """World points ``(pivot, elbow, free gripper, end of link 3)`` [m], shape (4, 2), of the
+    angles ``theta`` in the frame of gripper ``holding`` hanging at ``pivot``."""
+    model = params_holding(holding, params)
+    pivot = np.asarray(pivot, dtype=float)
+    th1, th2, th3 = theta
     elbow = pivot + model.l1 * np.array((math.cos(th1), -math.sin(th1)))
     tip = elbow + model.l2 * np.array((math.cos(th1 + th2), -math.sin(th1 + th2)))
     tail = elbow + model.l3 * np.array((math.cos(th1 + th3), -math.sin(th1 + th3)))
-    return pivot, elbow, tip, tail
+    return np.array((pivot, elbow, tip, tail))
+
+
+def robot_points(result: TraverseResult, params: RobotParams, i: int) -> np.ndarray:
+    """World points ``(pivot, elbow, free gripper, end of link 3)`` of sample ``i`` [m], from its
+    holding gripper's frame and pivot."""
+    return world_points(result.holding[i], result.pivot[i], result.x[i, 0::2], params)
 
 
 def _pyplot():
@@ -184,29 +191,46 @@ def plot_traverse(result: TraverseResult, params: RobotParams, path: Path, title
     return path
 
 
-def render_traverse_gif(result: TraverseResult, params: RobotParams, path: Path,
-                        title: str = '', frame_period: float = 0.08) -> int:
-    """An animated GIF of the traverse in real time (one frame per ``frame_period`` [s] of the
-    run, shown that long), the bars drawn; returns the number of frames."""
-    from PIL import Image
+def render_traverse_animation(result: TraverseResult, params: RobotParams, path: Path,
+                              title: str = '', torque_limits=None) -> int:
+    """The animation of the traverse, drawn like every run's
+    (:mod:`brachiation_experiments.animation`: links to scale in their colours, the controller's
+    target pose as a ghost, the free gripper's trail, torques as arc arrows with their readout)
+    over the ladder of bars, in real time; GIF at ``path`` and the MP4 beside it. Returns the
+    number of frames."""
+    from brachiation_experiments.animation import (TRAIL_SECONDS, AnimationOptions, SceneView,
+                                                   _Scene, fitted_title, save_animation)
+    from brachiation_model import TORQUE_LIMITS
 
-    plt = _pyplot()
-    fig, ax = _ladder_axes(plt, result, title)
-    links, = ax.plot([], [], '-o', color='#3366cc', linewidth=2.5, markersize=3)
-    passive, = ax.plot([], [], '-', color='#339955', linewidth=2.0)
-    clock = ax.text(0.01, 0.02, '', transform=ax.transAxes)
-    fig.tight_layout()
-    frames = []
-    for i in np.searchsorted(result.t, np.arange(result.t[0], result.t[-1], frame_period)):
-        pivot, elbow, tip, tail = robot_points(result, params, min(int(i), len(result.t) - 1))
-        links.set_data(*np.array((pivot, elbow, tip)).T)
-        passive.set_data(*np.array((elbow, tail)).T)
-        clock.set_text(f't = {result.t[min(int(i), len(result.t) - 1)]:.2f} s')
-        fig.canvas.draw()
-        frames.append(Image.fromarray(np.asarray(fig.canvas.buffer_rgba())[..., :3]))
-    plt.close(fig)
-    palette = frames[0].quantize(colors=64, method=Image.Quantize.MEDIANCUT)
-    frames = [f.quantize(palette=palette, dither=Image.Dither.NONE) for f in frames]
-    frames[0].save(path, save_all=True, append_images=frames[1:],
-                   duration=int(round(1000 * frame_period)), loop=0)
-    return len(frames)
+    width, height = 960, 320
+    options = AnimationOptions(width=width, height=height, title=fitted_title(title, width))
+    bars = np.asarray(result.bars, dtype=float)
+    view = SceneView((bars[:, 0].min() - 1.2, bars[:, 0].max() + 1.2),
+                     (bars[:, 1].min() - 2.2, bars[:, 1].max() + 0.5), bars=bars)
+    scene = _Scene(params, TORQUE_LIMITS if torque_limits is None else torque_limits, options,
+                   view)
+    step = options.delay_cs / 100.0
+    times = result.t[0] + step * np.arange(int(math.floor((result.t[-1] - result.t[0]) / step
+                                                          + 1e-9)) + 1)
+    rows = np.clip(np.searchsorted(result.t, times + 1e-9, side='right') - 1, 0, len(result.t) - 1)
+    points = np.array([robot_points(result, params, i) for i in range(len(result.t))])
+    catch_times = np.array([e.time for e in result.events if e.kind == 'catch'])
+    swings = len(bars) - 1
+
+    def frames():
+        for t, i in zip(times, rows):
+            recent = np.nonzero((result.t >= t - TRAIL_SECONDS) & (result.t <= t + 1e-9))[0]
+            trail = points[recent[::max(1, len(recent) // 60)], 2]
+            target = result.theta_d[i]
+            ghost = (world_points(result.holding[i], result.pivot[i], target, params)
+                     if np.all(np.isfinite(target)) else None)
+            bar = int(np.argmin(np.linalg.norm(bars - result.pivot[i], axis=1)))
+            caught = int(np.sum(catch_times <= t + 1e-9))
+            caption = (f'holding bar {bar} (gripper {result.holding[i]}), {caught} of {swings} '
+                       'swings caught; target (ghost) θ = ['
+                       + (', '.join(f'{v:.2f}' for v in target) if ghost is not None else '-')
+                       + '] rad')
+            yield scene.draw(t, points[i], ghost, None, result.u[i], trail, caption)
+
+    save_animation(frames(), Path(path), options.delay_cs)
+    return len(times)
