@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from brachiation_experiments import analyze
+from brachiation_experiments import analyze_cli as analyze
 from brachiation_experiments.analysis import (RunData, Setpoint, chatter_fraction,
                                               compute_metrics, setpoint_states)
 from brachiation_experiments.bag_analysis import (REQUIRED_TOPICS, TOPICS, BagError,
@@ -50,6 +50,50 @@ def test_rmse_of_each_state_and_steady_window_of_each_segment():
     assert metrics['rmse'][5] == pytest.approx(0.003, rel=1e-12)
     assert metrics['rmse_steady'][2] == pytest.approx(0.002, rel=1e-12)
     assert metrics['rmse_steady'][5] == pytest.approx(0.003, rel=1e-12)
+
+
+def test_segments_shorter_than_the_steady_window_are_named_and_not_called_steady():
+    t = np.arange(0, 6001) * 1e-3
+    setpoints = [Setpoint(0.0, THETA_A), Setpoint(3.0, THETA_B)]
+    metrics = compute_metrics(run_with_error([0.01, 0, 0, 0, 0, 0], t, setpoints))
+    assert metrics['steady_window_s'] == pytest.approx([3.0, 3.0])
+    assert metrics['rmse_steady'] == metrics['rmse'], 'the whole segments: no steady figure'
+    table = analyze.format_metrics_table(metrics)
+    assert 'RMSE steady           not measured: every setpoint segment (3.0, 3.0 s) is shorter ' \
+           'than the 10 s steady window' in table, table
+    long_run = compute_metrics(run_with_error([0.01, 0, 0, 0, 0, 0], np.arange(0, 12001) * 1e-3))
+    assert long_run['steady_window_s'] == [10.0]
+    assert '(last 10 s of each segment)' in analyze.format_metrics_table(long_run)
+
+
+def test_passive_joint_line_gives_the_figures_behind_yes_or_no():
+    metrics = compute_metrics(run_with_error([0, 0, 0, 0, 0.002, 0.03]))
+    assert metrics['unactuated_converged'] is False
+    assert metrics['unactuated_last_second'] == pytest.approx(
+        {'angle_error_max': 0.002, 'rate_max': 0.03})
+    assert 'passive joint at rest no: over the last 1 s |θ3 − θ3d| ≤ 2.0e-03 rad, |θ̇3| ≤ ' \
+           '3.0e-02 rad/s' in analyze.format_metrics_table(metrics)
+
+
+def test_a_run_with_a_reference_is_judged_against_it_not_the_setpoints():
+    t = np.arange(0, 2001) * 1e-3
+    run = run_with_error([0.5, 0, 0.5, 0, 0.5, 0], t)   # 0.5 rad off the (hang) setpoint
+    reference = run.x[:, 0::2] - [0.01, 0.02, 0.0]        # the target the controller had
+    reference[:100] = np.nan                              # no controller status yet
+    run.reference = reference
+    metrics = compute_metrics(run)
+    assert metrics['judged_against'] == 'reference'
+    assert metrics['rmse'] == pytest.approx([0.01, None, 0.02, None, 0.0, None])
+    assert metrics['rmse_steady'] == [None] * 6 and metrics['settling_time_s'] == []
+    assert metrics['unactuated_converged'] is None
+    metrics.update(swings_completed=1, cost_of_transport=0.4, swings=[
+        {'index': 0, 'from_bar': 0, 'to_bar': 1, 'success': True, 'failure': '',
+         'duration_s': 1.52, 'peak_torque': 37.5, 'impact_loss_j': 0.3, 'tracking_rmse': 0.02}])
+    table = analyze.format_metrics_table(metrics)
+    assert "judged against the controller's reference trajectory" in table
+    assert 'tracking RMSE' in table and 'RMSE steady' not in table and 'segment 1' not in table
+    assert 'swings completed: 1 of 1; cost of transport 0.400' in table
+    assert '0->1' in table and 'caught' in table and 'passive joint' not in table
 
 
 def test_settling_time_of_known_exponentials_per_segment():
@@ -300,6 +344,11 @@ def test_analyze_cli_prints_the_same_numbers_as_json(tmp_path, storage, capsys):
     assert json.loads(capsys.readouterr().out)['chatter_fraction'] == pytest.approx(expected)
     assert analyze.main([str(bag)]) == 0
     table = capsys.readouterr().out
+    assert analyze.main([str(bag.parent)]) == 2, 'tmp_path holds no bag/ directory'
+    assert 'is not a bag directory' in capsys.readouterr().err
+    write_run_bag(tmp_path / 'run_dir' / 'bag', storage)   # brachiation-run's layout
+    assert analyze.main([str(tmp_path / 'run_dir'), '--json']) == 0, 'the run directory works'
+    expected_checks(json.loads(capsys.readouterr().out))
     for text in ('RMSE steady', 'estimation RMSE', 'segment 1:', 'segment 2:', 'u_peak',
                  'u_energy', '200 solves, 4 failures', 'passive joint at rest', 'chatter'):
         assert text in table, f'{text!r} missing from the table:\n{table}'

@@ -1,4 +1,5 @@
-"""Every command's ``--help`` exits 0 and ends with worked examples."""
+"""Every command's ``--help`` exits 0, ends with worked examples and reads as plain text."""
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -20,3 +21,29 @@ def test_help_has_examples(command):
     assert 'examples:' in result.stdout, result.stdout[-500:]
     examples = result.stdout.split('examples:', 1)[1]
     assert command in examples, 'an example runs the command itself'
+    assert result.stdout.count('examples:') == 1, 'one examples section'
+    markup = re.findall(r'``|:(?:class|func|meth|mod|attr|data|math):`|::$', result.stdout,
+                        flags=re.M)
+    assert not markup, f'reST markup in --help: {sorted(set(markup))}'
+
+
+def test_terminal_text_renders_rest_for_a_terminal():
+    from brachiation_common.cli import terminal_text
+
+    doc = '''Title with ``code`` and :class:`~pkg.mod.Name`, :func:`pkg.f`, :mod:`.bag_analysis`.
+
+    A **strong** word and :meth:`text <Cls.m>`. A literal block::
+
+        indented
+
+    Examples::
+
+        cmd --flag   # comment
+
+    After.
+    '''
+    assert terminal_text(doc) == (
+        'Title with code and Name, pkg.f(), bag_analysis.\n\nA strong word and text. A literal '
+        'block:\n\n    indented\n\nExamples:\n\n    cmd --flag   # comment\n\nAfter.')
+    assert 'cmd --flag' not in terminal_text(doc, drop_examples=True)
+    assert terminal_text(doc, drop_examples=True).endswith('indented\n\nAfter.')

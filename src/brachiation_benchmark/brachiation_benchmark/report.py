@@ -37,7 +37,9 @@ _AXIS = {
 }
 
 
-def _plot_success(curves: dict, path: Path) -> Path:
+def _plot_success(curves: dict, path: Path, title: str = '') -> Path:
+    from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
+
     plt = _pyplot()
     keys = [key for key in _AXIS if any(key in series for series in curves.values())]
     cols = 3
@@ -50,6 +52,10 @@ def _plot_success(curves: dict, path: Path) -> Path:
                 values, fractions = zip(*series[key])
                 ax.plot(values, fractions, 'o-', markersize=3, label=pair)
         ax.set_xscale(scale)
+        if scale == 'log':   # plain numbers at 1, 2, 5 x 10^k; no crowded minor labels
+            ax.xaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+            ax.xaxis.set_major_formatter(ScalarFormatter())
+            ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_ylim(-0.05, 1.05)
         ax.set_xlabel(label)
         ax.set_ylabel('success fraction')
@@ -57,13 +63,14 @@ def _plot_success(curves: dict, path: Path) -> Path:
     for ax in axes.ravel()[len(keys):]:
         ax.axis('off')
     axes.ravel()[0].legend(fontsize=7, loc='lower left')
+    fig.suptitle(title or 'success fraction vs the swept value, per category')
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path
 
 
-def _plot_scores(table: dict, path: Path) -> Path:
+def _plot_scores(table: dict, path: Path, title: str = '') -> Path:
     plt = _pyplot()
     pairs = sorted(table['pairs'])
     categories = [c for c in CATEGORIES if any(c in table['pairs'][p]['categories']
@@ -75,10 +82,16 @@ def _plot_scores(table: dict, path: Path) -> Path:
         entry = table['pairs'][pair]
         values = [entry['categories'].get(c, np.nan) for c in categories[:-1]] + \
             [entry['overall']]
-        ax.bar(x + (k - (len(pairs) - 1) / 2) * width, values, width, label=pair)
+        centres = x + (k - (len(pairs) - 1) / 2) * width
+        ax.bar(centres, values, width, label=pair)
+        for centre, value in zip(centres, values):   # the value on every bar, 0.00 too
+            ax.text(centre, (0.0 if np.isnan(value) else value) + 0.01,
+                    '—' if np.isnan(value) else f'{value:.2f}', ha='center', va='bottom',
+                    fontsize=7 if len(pairs) < 4 else 5, rotation=0 if len(pairs) < 4 else 90)
     ax.set_xticks(x, categories, rotation=20)
-    ax.set_ylim(0, 1.05)
+    ax.set_ylim(0, 1.12)
     ax.set_ylabel('score')
+    ax.set_title(title or 'score per category (mean success fraction) and overall')
     ax.grid(True, axis='y', alpha=0.3)
     ax.legend(fontsize=7, ncol=3)
     fig.tight_layout()
@@ -150,7 +163,10 @@ def write_outputs(out: Path, cases: Sequence[Case], results: Sequence[dict], met
             handle.write(json.dumps({'case': case.as_dict(), 'result': result}) + '\n')
     (out / 'scores.json').write_text(json.dumps(
         {**table, 'quality': quality, 'runs': len(cases), 'meta': meta}, indent=2) + '\n')
-    _plot_success(scoring.curves(cases, results), out / 'success.png')
-    _plot_scores(table, out / 'scores.png')
+    runs = f'{len(cases)} runs, tasks {", ".join(meta.get("tasks", []))}'
+    _plot_success(scoring.curves(cases, results), out / 'success.png',
+                  f'success fraction vs the swept value, per category ({runs})')
+    _plot_scores(table, out / 'scores.png',
+                 f'score per category (mean success fraction) and overall ({runs})')
     (out / 'report.md').write_text(_report(table, quality, cases, results, meta) + '\n')
     return table

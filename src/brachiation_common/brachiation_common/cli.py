@@ -51,9 +51,64 @@ def terminal_text(doc: str, drop_examples: bool = False) -> str:
     text = _ROLE.sub(_role, text)
     text = _LITERAL.sub(lambda m: m.group('text'), text)
     text = _EMPHASIS.sub(lambda m: m.group('text'), text)
-    text = re.sub(r'(\S)::$', r'\1:', text, flags=re.MULTILINE)
+    literal = re.compile(r'(\S)::$', flags=re.MULTILINE)
+    text = _reflow(text, [m.start() for m in literal.finditer(text)])
+    text = literal.sub(r'\1:', text)
     text = re.sub(r'^\s*::$\n?', '', text, flags=re.MULTILINE)
     return re.sub(r'\n{3,}', '\n\n', text)
+
+
+def _indent(line: str) -> int:
+    return len(line) - len(line.lstrip())
+
+
+def _reflow(text: str, literal_starts: Sequence[int], width: int = 100) -> str:
+    """Paragraphs re-filled to ``width`` after the markup was removed (shorter, ragged lines),
+    keeping each paragraph's first-line and hanging indents; headings (a line above ``---``),
+    list items and the literal block after a ``::`` line are kept as they are."""
+    import textwrap
+
+    lines = text.split('\n')
+    offsets, position = [], 0
+    for line in lines:
+        offsets.append(position)
+        position += len(line) + 1
+    literal_lines = {k + 1 for k, start in enumerate(offsets)
+                     for s in literal_starts if start <= s < start + len(lines[k]) + 1}
+    out, paragraph, in_literal, literal_indent = [], [], False, 0
+
+    def flush() -> None:
+        if paragraph:
+            first = ' ' * _indent(paragraph[0])
+            rest = ' ' * (_indent(paragraph[1]) if len(paragraph) > 1 else _indent(paragraph[0]))
+            out.append(textwrap.fill(' '.join(line.strip() for line in paragraph), width,
+                                     initial_indent=first, subsequent_indent=rest,
+                                     break_on_hyphens=False, break_long_words=False))
+            paragraph.clear()
+
+    for k, line in enumerate(lines):
+        if k in literal_lines:
+            flush()
+            in_literal, literal_indent = True, _indent(lines[k - 1])
+        if in_literal and (not line.strip() or _indent(line) > literal_indent):
+            out.append(line)
+            continue
+        in_literal = False
+        following = lines[k + 1] if k + 1 < len(lines) else ''
+        if not line.strip() or re.fullmatch(r'\s*[-=~]{3,}\s*', following) or \
+                re.fullmatch(r'\s*[-=~]{3,}\s*', line):
+            flush()
+            out.append(line)
+            continue
+        starts_item = re.match(r'\s*([-*] |\d+\. )', line) is not None
+        if paragraph and (starts_item or _indent(line) < _indent(paragraph[-1])
+                          and len(paragraph) > 1 or _indent(line) < _indent(paragraph[0])):
+            flush()
+        paragraph.append(line)
+        if line.rstrip().endswith('::'):
+            flush()
+    flush()
+    return '\n'.join(out)
 
 
 def _dedent(doc: str) -> str:

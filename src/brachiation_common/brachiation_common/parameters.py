@@ -109,7 +109,7 @@ def declare_parameters(node: Node, specs: Iterable[ParameterSpec]) -> dict[str, 
         try:
             parameter = node.declare_parameter(spec.name, spec.default, spec.descriptor())
         except Exception as error:  # rclpy raises several unrelated types for bad overrides
-            raise NodeParameterError(f'parameter {spec.name!r}: {error}') from error
+            raise NodeParameterError(_rejection(spec, error)) from error
         value = parameter.value
         if isinstance(spec.default, list) and value is not None:
             value = list(value)
@@ -121,6 +121,27 @@ def declare_parameters(node: Node, specs: Iterable[ParameterSpec]) -> dict[str, 
             f'ignoring unknown parameter(s) {unknown} (a typo, or meant for another node?); '
             f'{node.get_name()} declares: ' + ', '.join(sorted(known - _RCLPY_PARAMETERS)))
     return values
+
+
+def _rejection(spec: ParameterSpec, error: Exception) -> str:
+    """One sentence for a value rclpy refused: the parameter, the value, what is allowed.
+
+    rclpy's own text (``Invalid parameter value (-1.0) for parameter. Reason: Parameter rho out
+    of range Min: ..., value: -1.0: rho``) names the parameter last and repeats the value.
+    """
+    from rclpy.exceptions import InvalidParameterValueException
+
+    text = str(error)
+    if isinstance(error, InvalidParameterValueException) and 'out of range' in text:
+        value = text.split('value: ', 1)[-1].rsplit(':', 1)[0].strip()
+        low = '-inf' if spec.low is None else f'{spec.low:g}'
+        high = 'inf' if spec.high is None else f'{spec.high:g}'
+        return (f'parameter {spec.name!r}: {value} is out of range, allowed {low} to {high} '
+                f'({spec.description})')
+    suffix = f': {spec.name}'
+    if text.endswith(suffix):   # rclpy's ParameterException appends the name
+        text = text[:-len(suffix)]
+    return f'parameter {spec.name!r}: {text}'
 
 
 ConfigT = TypeVar('ConfigT')

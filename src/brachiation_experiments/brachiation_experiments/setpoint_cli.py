@@ -88,8 +88,14 @@ def _parse(argv):
     else:
         from brachiation_experiments.scenario import ScenarioError, number
 
+        def angle(value: str, key: str) -> float:
+            try:
+                return float(value)   # also nan / inf: refused below as not finite
+            except ValueError:
+                return number(value, key)
+
         try:
-            theta = tuple(number(value, f'THETA{k}') for k, value in enumerate(args.theta, 1))
+            theta = tuple(angle(value, f'THETA{k}') for k, value in enumerate(args.theta, 1))
         except ScenarioError as error:
             parser.error(str(error))
     if not all(math.isfinite(v) for v in theta):
