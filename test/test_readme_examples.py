@@ -128,7 +128,7 @@ def _warnings(output: str) -> list[str]:
 
 @pytest.mark.parametrize('block', _block_params())
 def test_readme_block_runs_as_written_without_warnings(block, scratch_repo):
-    fd, domain = acquire_domain_id()
+    domain, fd = acquire_domain_id()
     try:
         env = {**os.environ, 'ROS_DOMAIN_ID': str(domain),
                'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST', 'PYTHONUNBUFFERED': '1'}
