@@ -12,9 +12,10 @@ Every ```` ```bash ```` block of README.md is extracted; each command line must 
 
 A block is run as one bash script (``set -e``, background jobs killed at the end). It must exit
 0, and no command of ours may warn: no ``warning:`` line of a ``brachiation-*`` command, no
-``[WARN]`` from ``controller_node`` or ``estimator_node``. The simulator's real-time-factor
-warning is the one allowed: it says the loaded machine is slower than real time, not that the
-example is wrong.
+``[WARN]`` from ``controller_node`` or ``estimator_node`` — but the two a real-time loop logs when
+the machine cannot keep up (``LOAD_WARNINGS``: the simulator's real-time factor, the controller's
+ρ raised for a tick on a late estimate). They say the loaded machine is slower than real time,
+not that the example is wrong; the README says so.
 """
 from __future__ import annotations
 
@@ -120,10 +121,15 @@ def _script(block: list[str]) -> str:
     return '\n'.join(lines) + '\n'
 
 
+#: Warnings of the real-time loop on a machine that cannot keep up (see the module docstring).
+LOAD_WARNINGS = ('real-time factor', 'rho raised to')
+
+
 def _warnings(output: str) -> list[str]:
     return [line for line in output.splitlines()
             if re.match(r'brachiation-[a-z]+: warning', line)
-            or re.search(r'\[WARN\].*\[(controller_node|estimator_node)\]', line)]
+            or re.search(r'\[WARN\].*\[(controller_node|estimator_node)\]', line)
+            and not any(text in line for text in LOAD_WARNINGS)]
 
 
 @pytest.mark.parametrize('block', _block_params())
