@@ -26,13 +26,13 @@ def _role(match: re.Match) -> str:
     return body
 
 
-def terminal_text(doc: str, drop_examples: bool = False) -> str:
+def terminal_text(doc: str, drop_examples: bool = False, width: int | None = 100) -> str:
     """``doc`` (a numpydoc/reST docstring) as plain text for a terminal.
 
     Removes the reST markup a reader would see raw: roles (``:class:`~pkg.mod.Name``` → ``Name``,
     ``:func:`f``` → ``f()``), inline literals (double back-quotes), ``*emphasis*`` / ``**strong**``
     marks and the ``::`` of literal blocks (``Examples::`` → ``Examples:``); the text is
-    dedented. ``drop_examples`` removes an ``Examples::`` section (its heading and the indented
+    dedented and its paragraphs re-filled to ``width`` columns (None: lines kept as they are). ``drop_examples`` removes an ``Examples::`` section (its heading and the indented
     block after it), for a ``--help`` that prints its own examples.
     """
     lines = _dedent(doc).splitlines()
@@ -52,7 +52,8 @@ def terminal_text(doc: str, drop_examples: bool = False) -> str:
     text = _LITERAL.sub(lambda m: m.group('text'), text)
     text = _EMPHASIS.sub(lambda m: m.group('text'), text)
     literal = re.compile(r'(\S)::$', flags=re.MULTILINE)
-    text = _reflow(text, [m.start() for m in literal.finditer(text)])
+    if width is not None:
+        text = _reflow(text, [m.start() for m in literal.finditer(text)], width)
     text = literal.sub(r'\1:', text)
     text = re.sub(r'^\s*::$\n?', '', text, flags=re.MULTILINE)
     return re.sub(r'\n{3,}', '\n\n', text)

@@ -42,7 +42,7 @@ def help_text(name: str, summary: str, specs: Sequence[ParameterSpec]) -> str:
              'parameters (NAME (default) description [unit]):']
     for spec in specs:
         lines.append(f'  {spec.name} ({spec.default!r})')
-        lines.append(f'      {terminal_text(spec.description)}')
+        lines.append(f'      {terminal_text(spec.description, width=None)}')
     package = _PACKAGES.get(name, 'brachiation_' + name.split('_')[0])
     config = name.split('_')[0]
     params_file = f'--params-file config/{config}.yaml ' if config in _CONFIG_FILES else ''
