@@ -44,7 +44,8 @@ from brachiation_common.parameters import declare_parameters
 from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS
 from brachiation_estimator.estimator import RejectReason, StateEstimator, StepEvent
 from brachiation_estimator.estimator_settings import PARAMETER_SPECS, configs_from_values
-from brachiation_estimator.hinf_filter import FilterHealth, HInfinityKalmanFilter
+from brachiation_estimator.hinf_filter import HInfinityKalmanFilter
+from brachiation_estimator.hinf_recursion import FilterHealth
 from brachiation_model import INPUT_DIM, JOINT_NAMES
 from brachiation_msgs.msg import StateEstimate
 

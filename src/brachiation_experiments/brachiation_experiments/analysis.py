@@ -17,8 +17,9 @@ Metrics (all in SI units; states ordered x = [θ1, θ̇1, θ2, θ̇2, θ3, θ̇3
     per segment: time from the segment's start until all three angles are within
     ``settling_band`` (0.01 rad) of the setpoint and stay there to the segment's end; ``None``
     when they never settle.
-``u_peak``, ``u_energy``
-    per input: max |u_i| [N·m] and ∫u_i² dt [N²·m²·s] of the applied torque.
+``u_peak``, ``u_effort``
+    per input: max |u_i| [N·m] and the control effort ∫u_i² dt [N²·m²·s] of the applied torque
+    (not an energy: the actuators' mechanical work ∫|τ·θ̇| dt [J] is the traverse's ``work_j``).
 ``estimation_rmse``
     per state, estimate vs ground truth (at the estimate's stamps); ``None`` without estimates.
 ``riccati``
@@ -205,7 +206,7 @@ def compute_metrics(run: RunData, steady_window: float = STEADY_WINDOW_S,
         'steady_window_s': [float(min(steady_window, end - start)) for start, end, _ in segments],
         'settling_time_s': settling,
         'u_peak': np.max(np.abs(run.u), axis=0).tolist(),
-        'u_energy': np.sum(run.u ** 2 * dt[:, None], axis=0).tolist(),
+        'u_effort': np.sum(run.u ** 2 * dt[:, None], axis=0).tolist(),
         'unactuated_converged': bool(passive_error < settling_band
                                      and passive_rate < settling_band),
         'unactuated_last_second': {'angle_error_max': passive_error, 'rate_max': passive_rate},

@@ -35,6 +35,7 @@ from brachiation_experiments.bagio import read_messages
 from brachiation_experiments.traverse import TraverseResult, swing_metrics
 from brachiation_model import RobotParams
 from brachiation_model.hybrid import params_holding
+from brachiation_model.kinematics import link_points
 
 __all__ = ['traverse_from_bag', 'swing_summary', 'plot_traverse', 'render_traverse_animation']
 
@@ -130,14 +131,9 @@ def swing_summary(result: TraverseResult) -> dict:
 
 def world_points(holding: str, pivot, theta, params: RobotParams) -> np.ndarray:
     """World points ``(pivot, elbow, free gripper, end of link 3)`` [m], shape (4, 2), of the
-    angles ``theta`` in the frame of gripper ``holding`` hanging at ``pivot``."""
-    model = params_holding(holding, params)
-    pivot = np.asarray(pivot, dtype=float)
-    th1, th2, th3 = theta
-    elbow = pivot + model.l1 * np.array((math.cos(th1), -math.sin(th1)))
-    tip = elbow + model.l2 * np.array((math.cos(th1 + th2), -math.sin(th1 + th2)))
-    tail = elbow + model.l3 * np.array((math.cos(th1 + th3), -math.sin(th1 + th3)))
-    return np.array((pivot, elbow, tip, tail))
+    angles ``theta`` in the frame of gripper ``holding`` hanging at ``pivot``
+    (:func:`brachiation_model.kinematics.link_points`)."""
+    return np.asarray(link_points(theta, params_holding(holding, params), pivot), dtype=float)
 
 
 def robot_points(result: TraverseResult, params: RobotParams, i: int) -> np.ndarray:

@@ -30,7 +30,8 @@ import time
 from typing import Callable, Optional, Sequence
 
 from brachiation_sim.sim_settings import SimNodeSettings
-from brachiation_sim.simulator import CommandError, PlantDivergedError, Simulator, TimeMode
+from brachiation_sim.sim_config import TimeMode
+from brachiation_sim.simulator import CommandError, PlantDivergedError, Simulator
 
 __all__ = ['SimLoop', 'LogFunction']
 

@@ -63,9 +63,11 @@ from brachiation_model.urdf import robot_urdf
 from brachiation_msgs.msg import GripperCommand, GripperState
 from brachiation_sim.gripper_messages import GripperStateMessage
 from brachiation_sim.markers import MarkerSampler
+from brachiation_sim.contact import GripError
+from brachiation_sim.sim_config import TimeMode
 from brachiation_sim.sim_loop import SimLoop
 from brachiation_sim.sim_settings import PARAMETER_SPECS, SimNodeSettings, configs_from_values
-from brachiation_sim.simulator import JOINT_NAMES, RATE_SLICE, GripError, Simulator, TimeMode
+from brachiation_sim.simulator import JOINT_NAMES, RATE_SLICE, Simulator
 
 __all__ = ['SimNode', 'SimNodeSettings', 'PARAMETER_SPECS', 'configs_from_values', 'main']
 
