@@ -96,7 +96,8 @@ def _block_params():
         modes = {COMMANDS.get(line, ('run', ''))[0] for line in block}
         if modes <= {'skip'}:
             continue
-        marks = [pytest.mark.slow] if 'slow' in modes else []
+        # a slow block is one or more full runs: on a loaded machine past the suite's 300 s
+        marks = [pytest.mark.slow, pytest.mark.timeout(900)] if 'slow' in modes else []
         params.append(pytest.param(block, id=f'block{k}-{block[0].split()[0].split("/")[-1]}',
                                    marks=marks))
     return params
