@@ -63,6 +63,7 @@ def test_generic_equals_hand_model(paper_models):
             u = rng.uniform(-50.0, 50.0, 2)
             q, dq = x[0::2], x[1::2]
             close(tree.x_dot(x, u), dynamics.x_dot(x, u, p))
+            close(tree.x_dot_array(x, u), dynamics.x_dot(x, u, p))
             f, g = tree.f_g(x)
             f_ref, g_ref = dynamics.f_g(x, p)
             close(f, f_ref)
@@ -94,7 +95,7 @@ def test_jacobians_against_complex_step(tree):
     for x in random_states(rng, tree.n, count=20):
         u = rng.uniform(-2.0, 2.0, tree.m)
         jac, b_mat = tree.linearize(x, u)
-        jac_cs = np.column_stack([tree.x_dot(x + 1j * h * np.eye(n2)[k], u).imag / h
+        jac_cs = np.column_stack([tree.x_dot_array(x + 1j * h * np.eye(n2)[k], u).imag / h
                                   for k in range(n2)])
         close(jac, jac_cs)
         b_fd = np.column_stack([(tree.x_dot(x, u + 1e-6 * e) - tree.x_dot(x, u - 1e-6 * e))
@@ -102,6 +103,7 @@ def test_jacobians_against_complex_step(tree):
         close(b_mat, b_fd, rel=1e-8)   # affine in u: central differences are exact but rounding
         f, g = tree.f_g(x)
         close(f + g @ u, tree.x_dot(x, u))
+        close(tree.x_dot_array(x, u), tree.x_dot(x, u))
 
 
 @pytest.mark.parametrize('tree', [branched_tree(), paper_tree(PARAM_SETS[1])],

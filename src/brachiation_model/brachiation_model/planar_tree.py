@@ -49,6 +49,7 @@ import numpy as np
 
 from .errors import ModelInputError, ModelParameterError
 from .params import RobotParams
+from .planar_codegen import compile_x_dot
 
 __all__ = ['PlanarLink', 'PlanarTree', 'paper_tree', 'serial_chain']
 
@@ -172,7 +173,7 @@ class PlanarTree:
         self._b = np.einsum('ikd,de,ile->kl', mv, _S, self._v)
         self._w = mv.sum(axis=0)                                           # (k, 2)
         self._pe0 = -self.gravity * float(self.masses @ self._c0[:, 1])
-        self._off_diag = ~np.eye(n, dtype=bool)
+        self._x_dot_fast = compile_x_dot(self)
 
     # ------------------------------------------------------------------ topology
     def _path(self, i: int) -> tuple:
@@ -285,7 +286,15 @@ class PlanarTree:
         return np.linalg.solve(m_q, r)
 
     def x_dot(self, x, u) -> np.ndarray:
-        r"""State derivative :math:`\dot x = f(x) + g(x) u`, shape ``(2N,)``; no validation."""
+        r"""State derivative :math:`\dot x = f(x) + g(x) u`, shape ``(2N,)``; no validation.
+
+        The hot path: straight-line float code generated for this tree
+        (:mod:`brachiation_model.planar_codegen`); real inputs only.
+        """
+        return self._x_dot_fast(x, u)
+
+    def x_dot_array(self, x, u) -> np.ndarray:
+        r""":meth:`x_dot` computed with numpy arrays; accepts complex ``x`` (complex step)."""
         x = _real_or_complex(x)
         out = np.empty(2 * self.n, dtype=x.dtype)
         out[0::2] = x[1::2]

@@ -1,0 +1,116 @@
+"""Shipped robot descriptions (``config/robots/*.yaml``) as :class:`PlanarTree` models.
+
+A description names a URDF (``urdf:``, relative to the YAML file) or a serial chain of uniform
+rods (``chain:``), plus what a URDF does not carry: gravity, the actuated joints, damping and
+torque-limit overrides, extra sites (e.g. a gripper at a link tip), the grippers and bars, the bar
+spacing and the robot's published figures. Each YAML states the source of every number.
+``load_robot('ricmonk')`` reads the shipped file; a path to a ``.yaml`` or a ``.urdf`` works too.
+PyYAML is imported only here (the model's dynamics need only numpy).
+"""
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Optional, Union
+
+from .errors import ModelParameterError
+from .planar_tree import PlanarTree, serial_chain
+from .planar_urdf import load_urdf
+
+__all__ = ['RobotDescription', 'ROBOTS_DIR', 'load_robot', 'shipped_robots']
+
+ROBOTS_DIR = Path(__file__).resolve().parents[3] / 'config' / 'robots'
+"""``config/robots`` of the source tree (the editable install's checkout)."""
+_KEYS = {'name', 'urdf', 'chain', 'gravity', 'actuated', 'effort_limits', 'damping', 'sites',
+         'grippers', 'bars', 'bar_spacing', 'published'}
+
+
+@dataclasses.dataclass(frozen=True)
+class RobotDescription:
+    """A robot: its model plus the facts a controller or planner needs beside it.
+
+    Attributes
+    ----------
+    name : str
+    tree : PlanarTree
+    grippers : dict
+        ``{'grasping': site, 'free': site}`` (site names of ``tree``).
+    bars : tuple of str
+        Sites of the ladder's bars fixed to the base (may be empty).
+    bar_spacing : float or None
+        [m].
+    published : dict
+        The robot's published figures (swing durations [s], energy [J], cost of transport).
+    source : Path
+        The YAML (or URDF) it was read from.
+    """
+
+    name: str
+    tree: PlanarTree
+    grippers: dict
+    bars: tuple
+    bar_spacing: Optional[float]
+    published: dict
+    source: Path
+
+
+def shipped_robots() -> tuple:
+    """Names of the descriptions in :data:`ROBOTS_DIR`."""
+    return tuple(sorted(p.stem for p in ROBOTS_DIR.glob('*.yaml')))
+
+
+def load_robot(robot: Union[str, Path]) -> RobotDescription:
+    """The robot named ``robot`` (a shipped name, a ``.yaml`` description or a ``.urdf``).
+
+    Raises
+    ------
+    ModelParameterError
+        If the name is unknown, the file unreadable, or a key unknown or malformed.
+    """
+    path = Path(robot)
+    if path.suffix == '.urdf':
+        tree = load_urdf(path)
+        return RobotDescription(tree.name, tree, {}, (), None, {}, path)
+    if path.suffix != '.yaml':
+        path = ROBOTS_DIR / f'{robot}.yaml'
+        if not path.is_file():
+            raise ModelParameterError(
+                f'unknown robot {robot!r}; shipped: {", ".join(shipped_robots())} '
+                '(or give a path to a .yaml description or a .urdf)')
+    import yaml
+
+    try:
+        spec = yaml.safe_load(path.read_text(encoding='utf-8'))
+    except (OSError, yaml.YAMLError) as error:
+        raise ModelParameterError(f'cannot read robot description {path}: {error}') from None
+    unknown = set(spec) - _KEYS
+    if unknown:
+        raise ModelParameterError(f'{path.name}: unknown key(s) {sorted(unknown)}')
+    gravity = float(spec.get('gravity', 9.81))
+    if ('urdf' in spec) == ('chain' in spec):
+        raise ModelParameterError(f'{path.name}: give exactly one of urdf: or chain:')
+    if 'urdf' in spec:
+        tree = load_urdf(path.parent / spec['urdf'], gravity=gravity,
+                         actuated=spec.get('actuated'), damping=spec.get('damping'),
+                         effort_limits=spec.get('effort_limits'))
+    else:
+        chain = dict(spec['chain'])
+        tree = serial_chain(chain.pop('lengths'), chain.pop('masses'), chain.pop('damping'),
+                            chain.pop('actuated'), chain.pop('effort_limits', None),
+                            gravity=gravity, inertias=chain.pop('inertias', None),
+                            name=spec.get('name', path.stem))
+        if chain:
+            raise ModelParameterError(f'{path.name}: unknown chain key(s) {sorted(chain)}')
+    for site, where in (spec.get('sites') or {}).items():
+        body, origin = tree.sites[where['link']]
+        dx, dy = where['offset']
+        tree.sites[site] = (body, (origin[0] + float(dx), origin[1] + float(dy)))
+    grippers = dict(spec.get('grippers') or {})
+    bars = tuple(spec.get('bars') or ())
+    for site in list(grippers.values()) + list(bars):
+        if site not in tree.sites:
+            raise ModelParameterError(f'{path.name}: no site {site!r} in the model')
+    spacing = spec.get('bar_spacing')
+    return RobotDescription(spec.get('name', path.stem), tree, grippers, bars,
+                            None if spacing is None else float(spacing),
+                            dict(spec.get('published') or {}), path)
