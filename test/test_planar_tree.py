@@ -68,10 +68,10 @@ def test_generic_equals_hand_model(paper_models):
             f_ref, g_ref = dynamics.f_g(x, p)
             close(f, f_ref)
             close(g, g_ref)
-            jac, b_mat = tree.linearize(x, u)
             jac_ref, b_ref = dynamics.linearize(x, u, p)
-            close(jac, jac_ref)
-            close(b_mat, b_ref)
+            for jac, b_mat in (tree.linearize(x, u), tree.linearize_array(x, u)):
+                close(jac, jac_ref)
+                close(b_mat, b_ref)
             close(tree.mass_matrix(q), dynamics.mass_matrix(q, p))
             close(tree.coriolis(q, dq), dynamics.coriolis(q, dq, p))
             close(tree.gravity_torque(q), dynamics.gravity(q, p))
@@ -95,6 +95,8 @@ def test_jacobians_against_complex_step(tree):
     for x in random_states(rng, tree.n, count=20):
         u = rng.uniform(-2.0, 2.0, tree.m)
         jac, b_mat = tree.linearize(x, u)
+        close(jac, tree.linearize_array(x, u)[0])
+        close(b_mat, tree.linearize_array(x, u)[1])
         jac_cs = np.column_stack([tree.x_dot_array(x + 1j * h * np.eye(n2)[k], u).imag / h
                                   for k in range(n2)])
         close(jac, jac_cs)

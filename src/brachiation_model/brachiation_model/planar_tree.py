@@ -49,7 +49,7 @@ import numpy as np
 
 from .errors import ModelInputError, ModelParameterError
 from .params import RobotParams
-from .planar_codegen import compile_x_dot
+from .planar_codegen import compile_jacobian_terms, compile_x_dot
 
 __all__ = ['PlanarLink', 'PlanarTree', 'paper_tree', 'serial_chain']
 
@@ -173,7 +173,11 @@ class PlanarTree:
         self._b = np.einsum('ikd,de,ile->kl', mv, _S, self._v)
         self._w = mv.sum(axis=0)                                           # (k, 2)
         self._pe0 = -self.gravity * float(self.masses @ self._c0[:, 1])
+        self._ainv = np.linalg.inv(self.A)      # signed, two entries per row: exact
+        self._ainv_t_s = self._ainv.T @ self.S
+        self._fric_phi = self._ainv.T @ np.diag(self.damping) @ self._ainv
         self._x_dot_fast = compile_x_dot(self)
+        self._jacobian_terms = compile_jacobian_terms(self)
 
     # ------------------------------------------------------------------ topology
     def _path(self, i: int) -> tuple:
@@ -316,6 +320,28 @@ class PlanarTree:
         return f, g
 
     def linearize(self, x, u):
+        r"""Exact Jacobians ``A = d(f + g u)/dx`` (2N, 2N) and ``B = g(x)`` (2N, M) at ``(x, u)``.
+
+        The hot path: the terms of :meth:`linearize_array` in absolute-angle coordinates,
+        generated as straight-line code (:func:`~brachiation_model.planar_codegen.
+        compile_jacobian_terms`), then one solve with :math:`M^\varphi`:
+        :math:`\partial\ddot q/\partial q = -A^{-1}(M^\varphi)^{-1}K^\varphi A`,
+        :math:`\partial\ddot q/\partial\dot q = -A^{-1}(M^\varphi)^{-1}(D^\varphi
+        + A^{-T}\operatorname{diag}(b)A^{-1})A`, :math:`B = A^{-1}(M^\varphi)^{-1}A^{-T}S`.
+        """
+        m_phi, k_phi, d_phi = self._jacobian_terms(x, u)
+        n = self.n
+        sol = np.linalg.solve(np.array(m_phi), np.hstack((k_phi, np.add(d_phi, self._fric_phi),
+                                                          self._ainv_t_s)))
+        jac = np.zeros((2 * n, 2 * n))
+        jac[0::2, 1::2] = np.eye(n)
+        jac[1::2, 0::2] = -self._ainv @ sol[:, :n] @ self.A
+        jac[1::2, 1::2] = -self._ainv @ sol[:, n:2 * n] @ self.A
+        b_mat = np.zeros((2 * n, self.m))
+        b_mat[1::2] = self._ainv @ sol[:, 2 * n:]
+        return jac, b_mat
+
+    def linearize_array(self, x, u):
         r"""Exact Jacobians ``A = d(f + g u)/dx`` (2N, 2N) and ``B = g(x)`` (2N, M) at ``(x, u)``.
 
         With :math:`\ddot\varphi = A\ddot q` and :math:`Z(X) = X_{\text{off}} -
