@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from brachiation_model.planar_tree import paper_tree, serial_chain
+from brachiation_model.planar_builders import paper_tree, serial_chain
 from brachiation_model.planar_urdf import load_urdf
 from brachiation_model import RobotParams
 from brachiation_model.robots import load_robot

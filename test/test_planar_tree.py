@@ -8,7 +8,8 @@ import pytest
 
 from brachiation_model import RobotParams, dynamics
 from brachiation_model.errors import ModelInputError, ModelParameterError
-from brachiation_model.planar_tree import PlanarLink, PlanarTree, paper_tree, serial_chain
+from brachiation_model.planar_builders import paper_tree, serial_chain
+from brachiation_model.planar_tree import PlanarLink, PlanarTree
 from brachiation_model.planar_urdf import URDFError, load_urdf, tree_from_urdf
 
 ROOT = Path(__file__).resolve().parents[1]

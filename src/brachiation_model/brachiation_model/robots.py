@@ -14,7 +14,8 @@ from pathlib import Path
 from typing import Optional, Union
 
 from .errors import ModelParameterError
-from .planar_tree import PlanarTree, serial_chain
+from .planar_builders import serial_chain
+from .planar_tree import PlanarTree
 from .planar_urdf import load_urdf
 
 __all__ = ['RobotDescription', 'ROBOTS_DIR', 'load_robot', 'shipped_robots']
