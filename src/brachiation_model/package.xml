@@ -7,6 +7,10 @@
   <maintainer email="dev@example.com">brachiation developers</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>python3-numpy</exec_depend>
+  <!-- config/robots descriptions (brachiation_model.robots) -->
+  <exec_depend>python3-yaml</exec_depend>
+  <!-- optional: only brachiation_model.mjcf.MujocoPlant imports it -->
+  <exec_depend>python3-mujoco-pip</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>
