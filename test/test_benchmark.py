@@ -68,10 +68,12 @@ def test_scores_count_a_noise_level_once_when_most_seeds_pass():
     passed = [True, True, True, False,      # sigma 0: 3/4 > 50 %  -> level passes
               True, True, False, False,     # sigma 0.01: 2/4, not > 50 % -> fails
               True, False, False]
-    table = scores(cases, [{'success': p} for p in passed])
+    table = scores(cases, [{'success': p, 'strict': False, 'realaigym': p} for p in passed])
     entry = table['pairs']['ours+hinf']
     assert entry['categories'] == {'angle_noise': 0.5, 'delay': pytest.approx(1 / 3)}
     assert entry['overall'] == pytest.approx((0.5 + 1 / 3) / 2)
+    assert entry['realaigym'] == {'overall': entry['overall'], 'categories': entry['categories']}
+    assert entry['strict']['overall'] == 0.0
 
 
 @pytest.fixture(scope='module')
@@ -123,6 +125,9 @@ def test_cli_writes_scores_json_and_report(tmp_path):
     for entry in table['pairs'].values():
         assert set(entry['categories']) == {'delay', 'torque_limit'}
         assert 0.0 <= entry['overall'] <= 1.0
+        for criterion in ('strict', 'realaigym'):
+            assert set(entry[criterion]['categories']) == {'delay', 'torque_limit'}
+            assert 0.0 <= entry[criterion]['overall'] <= 1.0
     assert (out / 'success.png').stat().st_size > 0 and (out / 'scores.png').stat().st_size > 0
     assert '| pair | overall |' in (out / 'report.md').read_text()
     assert len((out / 'results.jsonl').read_text().splitlines()) == 4

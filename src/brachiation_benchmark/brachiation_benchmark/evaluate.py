@@ -4,19 +4,34 @@ r"""One benchmark run and its judgement: success criterion and quality figures.
 :func:`brachiation_experiments.offline_loop.run_offline` (the nodes' own cores, ticking as the
 lockstep DDS graph) and :func:`judge` scores the run.
 
-**Success** (over the last ``WINDOW`` = 2 s of the run, every condition):
+**Three success criteria** (:func:`criteria`, on the true state; angle errors wrapped to
+[-pi, pi) by :func:`brachiation_model.angles.wrap_angle`, so a link that settled a whole turn away,
+after a pulse spun it, holds the setpoint, as the controller, which wraps its error too, sees it):
 
-- every angle within ``ANGLE_TOLERANCE`` = 0.01 rad of the setpoint, the error wrapped to
-  [-pi, pi) (a link that settled a whole turn away, after a pulse spun it, holds the setpoint);
-- every rate below ``RATE_TOLERANCE`` = 0.05 rad/s;
-- the controller's commands within the plant's torque limits (no saturation: a torque held at
-  the limit is not control);
-- the Riccati equation solved on every tick (a failure earlier in the run is allowed when it was
-  recovered from);
-- no divergence: the true state and the estimate finite over the whole run, every rate below
-  ``DIVERGED_RATE`` = 100 rad/s. A run stops at the first tick that breaks this (its outcome is
-  known; integrating a spinning robot to the end cost up to 4x a normal run, with a Riccati
-  failure every tick): its only reason is then ``diverged`` and its quality figures are None.
+- ``hold`` (the main criterion, ``success``), over the last ``WINDOW`` = 2 s of the run, every
+  condition: every angle within ``ANGLE_TOLERANCE`` = 0.01 rad of the setpoint at every sample;
+  the controller's commands within the plant's torque limits (no saturation: a torque held at the
+  limit is not control); the Riccati equation solved on every tick (a failure earlier in the run
+  is allowed when it was recovered from); no divergence: the true state and the estimate finite
+  over the whole run, every rate below ``DIVERGED_RATE`` = 100 rad/s. The rates are not judged:
+  under white torque noise the instantaneous rate is set by the plant, not by the controller
+  (docs/benchmark.md, "Torque noise"); what a hanging robot needs is the pose held.
+- ``strict``: ``hold`` and every rate in the window below ``RATE_TOLERANCE`` = 0.05 rad/s (the
+  benchmark's criterion before ``hold``).
+- ``realaigym``: as RealAIGym's robustness_v2 judges a run (dfki-ric-underactuated-lab/
+  double_pendulum, ``leaderboard/acrobot/robustness_v2/benchmark_controller.py``: ``eps = [0.35,
+  0.35, 1.0, 1.0]``, ``check_only_final_state = True``; the test in
+  ``src/python/double_pendulum/analysis/benchmark.py``, ``benchmarker.check_goal_success``: the
+  final state, angles wrapped, ``|x - goal| < eps`` elementwise): the final sample only, every
+  wrapped angle error below ``REALAIGYM_ANGLE_TOLERANCE`` = 0.35 rad and every rate below
+  ``REALAIGYM_RATE_TOLERANCE`` = 1.0 rad/s (strict inequalities, as theirs). Torques and Riccati
+  solves are not judged.
+
+``reasons`` names the failed conditions of ``hold`` (``angle error``, ``torque limit``,
+``riccati``, ``diverged``). A run stops at the first tick that breaks the divergence condition
+(its outcome is known; integrating a spinning robot to the end cost up to 4x a normal run, with a
+Riccati failure every tick): it fails all three criteria, its only reason is ``diverged`` and its
+quality figures are None.
 
 **Quality figures** (besides success): steady RMSE of the angles over the window
 :math:`\sqrt{\frac{1}{3N}\sum_k \lVert\theta_k - \theta_d\rVert^2}` [rad]; settling time [s] (the
@@ -33,21 +48,30 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from brachiation_model import wrap_angle
+from brachiation_model.angles import wrap_angle
 
 from .spec import Case
 
-__all__ = ['WINDOW', 'ANGLE_TOLERANCE', 'RATE_TOLERANCE', 'DIVERGED_RATE', 'run_case', 'judge',
-           'has_diverged', 'load_factory']
+__all__ = ['WINDOW', 'ANGLE_TOLERANCE', 'RATE_TOLERANCE', 'REALAIGYM_ANGLE_TOLERANCE',
+           'REALAIGYM_RATE_TOLERANCE', 'DIVERGED_RATE', 'CRITERIA', 'RESULT_KEYS', 'criteria',
+           'run_case', 'judge', 'has_diverged', 'load_factory']
 
 WINDOW = 2.0
-"""Final window of the success criterion [s] (the whole run when shorter)."""
+"""Final window of ``hold`` and ``strict`` [s] (the whole run when shorter)."""
 ANGLE_TOLERANCE = 0.01
-"""Largest angle error in the window [rad]."""
+"""``hold``: largest wrapped angle error in the window [rad]."""
 RATE_TOLERANCE = 0.05
-"""Largest joint rate in the window [rad/s]."""
+"""``strict``: largest joint rate in the window [rad/s]."""
+REALAIGYM_ANGLE_TOLERANCE = 0.35
+"""``realaigym``: wrapped angle error of the final state below this [rad] (RealAIGym's eps)."""
+REALAIGYM_RATE_TOLERANCE = 1.0
+"""``realaigym``: joint rates of the final state below this [rad/s] (RealAIGym's eps)."""
 DIVERGED_RATE = 100.0
 """A joint rate above this, anywhere in the run, is a divergence [rad/s]."""
+CRITERIA = ('hold', 'strict', 'realaigym')
+"""The success criteria."""
+RESULT_KEYS = {'hold': 'success', 'strict': 'strict', 'realaigym': 'realaigym'}
+"""The key under which a result (:func:`judge`) holds each criterion's pass/fail (a bool)."""
 
 _ANGLES = [0, 2, 4]
 _RATES = [1, 3, 5]
@@ -81,47 +105,107 @@ def has_diverged(x: np.ndarray, x_hat: np.ndarray) -> bool:
                 and np.abs(x[_RATES]).max() <= DIVERGED_RATE)
 
 
+def criteria(t: np.ndarray, x: np.ndarray, setpoint, commands: np.ndarray,
+             riccati_ok: np.ndarray, torque_limits, estimate_finite: bool = True) -> dict:
+    r"""The three success criteria of one run (see :mod:`.evaluate`), from its arrays.
+
+    Parameters
+    ----------
+    t : ndarray (N,)
+        Sample times [s].
+    x : ndarray (N, 6)
+        True state ``[θ1, θ̇1, θ2, θ̇2, θ3, θ̇3]`` at ``t`` [rad, rad/s].
+    setpoint : array_like (3,)
+        ``θd`` [rad].
+    commands : ndarray (M, 2)
+        The controller's unclipped torques [N m], one per tick, the last at the last sample; the
+        window's are the last ``n`` of them, ``n`` = the samples in the window.
+    riccati_ok : ndarray (M,) of bool
+        Per tick: the Riccati equation was solved (aligned with ``commands``).
+    torque_limits : array_like (2,)
+        The plant's limits [N m].
+    estimate_finite : bool
+        The estimate was finite over the whole run.
+
+    Returns
+    -------
+    dict
+        ``hold``, ``strict``, ``realaigym`` (bool); ``reasons`` (the failed conditions of
+        ``hold``); ``max_angle_error`` [rad] and ``max_rate`` [rad/s] over the window (inf when
+        the run is not finite); ``final_angle_error`` [rad] and ``final_rate`` [rad/s]: the largest
+        wrapped angle error and rate of the final sample.
+    """
+    t, x = np.asarray(t, dtype=float), np.asarray(x, dtype=float)
+    in_window = t >= t[-1] - WINDOW
+    reasons = []
+    finite = bool(np.isfinite(x).all() and estimate_finite)
+    if not finite or np.abs(x[:, _RATES]).max() > DIVERGED_RATE:
+        reasons.append('diverged')
+    with np.errstate(invalid='ignore'):
+        angle_error = np.abs(wrap_angle(x[:, _ANGLES] - np.asarray(setpoint, dtype=float)))
+        rate = np.abs(x[:, _RATES])
+    max_angle_error = float(np.max(angle_error[in_window])) if finite else math.inf
+    max_rate = float(np.max(rate[in_window])) if finite else math.inf
+    if not max_angle_error <= ANGLE_TOLERANCE:
+        reasons.append('angle error')
+    window_ticks = int(np.count_nonzero(in_window))
+    window_commands = np.asarray(commands, dtype=float).reshape(-1, 2)[-window_ticks:]
+    if len(window_commands) and not np.all(np.abs(window_commands) <= np.asarray(torque_limits)):
+        reasons.append('torque limit')
+    if not np.all(np.asarray(riccati_ok, dtype=bool)[-window_ticks:]):
+        reasons.append('riccati')
+    final_angle_error = float(np.max(angle_error[-1]))        # nan when not finite
+    final_rate = float(np.max(rate[-1]))
+    hold = not reasons
+    return {
+        'hold': hold,
+        'strict': hold and max_rate <= RATE_TOLERANCE,
+        # RealAIGym: |wrap(x_final) - goal| < eps, elementwise (nan compares False)
+        'realaigym': bool(final_angle_error < REALAIGYM_ANGLE_TOLERANCE
+                          and final_rate < REALAIGYM_RATE_TOLERANCE),
+        'reasons': reasons,
+        'max_angle_error': max_angle_error,
+        'max_rate': max_rate,
+        'final_angle_error': final_angle_error,
+        'final_rate': final_rate,
+    }
+
+
 def judge(offline, setpoint) -> dict:
-    """Success and quality figures of an ``OfflineRun`` (see :mod:`.evaluate`)."""
+    """The criteria and quality figures of an ``OfflineRun`` (see :mod:`.evaluate`).
+
+    ``success`` is ``hold``; ``strict`` and ``realaigym`` are the other two criteria.
+    """
     from brachiation_experiments.analysis import compute_metrics
 
     if offline.stopped:
-        return {'success': False, 'reasons': ['diverged'], 'max_angle_error': None,
-                'max_rate': None, 'steady_rmse': None, 'settling_time': None,
+        return {'success': False, 'strict': False, 'realaigym': False, 'reasons': ['diverged'],
+                'max_angle_error': None, 'max_rate': None, 'final_angle_error': None,
+                'final_rate': None, 'steady_rmse': None, 'settling_time': None,
                 'peak_torque': None, 'control_effort': None, 'chatter': None,
                 'diverged_at': float(offline.run.t[-1])}
     run = offline.run
-    limits = np.array(offline.configs.sim.plant.torque_limits)
-    in_window = run.t >= run.t[-1] - WINDOW
-    reasons = []
-    finite = bool(np.isfinite(run.x).all() and np.isfinite(run.x_est).all())
-    if not finite or np.abs(run.x[:, _RATES]).max() > DIVERGED_RATE:
-        reasons.append('diverged')
-    with np.errstate(invalid='ignore'):
-        # a link a whole turn away is at the setpoint (the controller wraps its error too)
-        offset = run.x[in_window][:, _ANGLES] - np.asarray(setpoint)
-        angle_error = np.abs(wrap_angle(offset))
-        rate = np.abs(run.x[in_window][:, _RATES])
-    max_angle_error = float(np.max(angle_error)) if finite else math.inf
-    max_rate = float(np.max(rate)) if finite else math.inf
-    if not max_angle_error <= ANGLE_TOLERANCE:
-        reasons.append('angle error')
-    if not max_rate <= RATE_TOLERANCE:
-        reasons.append('rate')
-    window_ticks = int(np.count_nonzero(in_window))
-    tail = offline.outputs[-window_ticks:]
-    commands = np.array([o.u_unclipped for o in tail]) if tail else np.zeros((0, 2))
-    if len(commands) and not np.all(np.abs(commands) <= limits):
-        reasons.append('torque limit')
-    if any(not o.riccati_ok for o in tail):
-        reasons.append('riccati')
+    verdict = criteria(run.t, run.x, setpoint,
+                       np.array([o.u_unclipped for o in offline.outputs]),
+                       np.array([o.riccati_ok for o in offline.outputs], dtype=bool),
+                       offline.configs.sim.plant.torque_limits,
+                       estimate_finite=bool(np.isfinite(run.x_est).all()))
+    finite = math.isfinite(verdict['max_angle_error'])
     metrics = compute_metrics(run, steady_window=WINDOW) if finite else None
-    steady_rmse = float(np.sqrt(np.mean(angle_error ** 2))) if finite else None
+    steady_rmse = None
+    if finite:
+        in_window = run.t >= run.t[-1] - WINDOW
+        error = wrap_angle(run.x[in_window][:, _ANGLES] - np.asarray(setpoint))
+        steady_rmse = float(np.sqrt(np.mean(error ** 2)))
     return {
-        'success': not reasons,
-        'reasons': reasons,
-        'max_angle_error': _finite_or_none(max_angle_error),
-        'max_rate': _finite_or_none(max_rate),
+        'success': verdict['hold'],
+        'strict': verdict['strict'],
+        'realaigym': verdict['realaigym'],
+        'reasons': verdict['reasons'],
+        'max_angle_error': _finite_or_none(verdict['max_angle_error']),
+        'max_rate': _finite_or_none(verdict['max_rate']),
+        'final_angle_error': _finite_or_none(verdict['final_angle_error']),
+        'final_rate': _finite_or_none(verdict['final_rate']),
         'steady_rmse': steady_rmse,
         'settling_time': metrics['settling_time_s'][0] if metrics else None,
         'peak_torque': float(max(metrics['u_peak'])) if metrics else None,

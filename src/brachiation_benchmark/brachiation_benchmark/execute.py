@@ -23,14 +23,15 @@ import time
 from pathlib import Path
 from typing import Callable, Optional, Sequence, TextIO
 
-from .evaluate import run_case
+from .evaluate import RESULT_KEYS, run_case
 from .spec import Case
 
 __all__ = ['CACHE_VERSION', 'code_fingerprint', 'case_key', 'ResultCache', 'Progress',
            'cached_runs', 'run_serial', 'run_dask']
 
-CACHE_VERSION = 1
-"""Bumped when the layout of a cached result changes."""
+CACHE_VERSION = 2
+"""Bumped when the layout of a cached result changes (2: the ``strict`` and ``realaigym``
+criteria beside ``success``, which is ``hold``)."""
 
 _LOOP_PACKAGES = ('brachiation_model', 'brachiation_sim', 'brachiation_estimator',
                   'brachiation_control', 'brachiation_experiments', 'brachiation_benchmark')
@@ -90,12 +91,15 @@ def cached_runs(root: Path | str) -> dict:
     """``{Case: result}`` of every result stored under ``root``, whatever code computed it.
 
     For writing a report of an interrupted run (``--report-only``) without knowing the code
-    fingerprint it ran with.
+    fingerprint it ran with. A result of an older layout (judged before the three criteria, its
+    ``success`` the old strict criterion) is left out.
     """
     runs = {}
     for path in Path(root).glob('*/*.json'):
         try:
             entry = json.loads(path.read_text())
+            if not set(RESULT_KEYS.values()) <= entry['result'].keys():
+                continue
             runs[Case(**entry['case'])] = entry['result']
         except (OSError, ValueError, KeyError, TypeError):
             continue

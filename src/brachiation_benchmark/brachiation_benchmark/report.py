@@ -1,12 +1,13 @@
 """Outputs of a benchmark: ``scores.json``, ``results.jsonl``, ``report.md`` and two plots.
 
-- ``scores.json``: ``{"pairs": {"<controller>+<filter>": {"overall": s, "categories": {...}}}}``
-  (scores in [0, 1], :func:`~.scoring.scores`), plus ``"quality"`` and ``"runs"``;
+- ``scores.json``: ``{"pairs": {"<controller>+<filter>": {"overall": s, "categories": {...},
+  "strict": {...}, "realaigym": {...}}}}`` (scores in [0, 1], ``overall``/``categories`` by the
+  ``hold`` criterion, :func:`~.scoring.scores`), plus ``"quality"`` and ``"runs"``;
 - ``results.jsonl``: one line per run, the case and its result;
 - ``success.png``: success fraction vs the swept value, one panel per category (per pair a line);
 - ``scores.png``: the category scores of every pair as grouped bars;
-- ``report.md``: the score table, the quality figures and, per category of each pair, the
-  values where runs fail and why.
+- ``report.md``: the score table (``hold`` per category, the three criteria overall), the quality
+  figures and, per category of each pair, the values where runs do not hold and why.
 """
 from __future__ import annotations
 
@@ -19,7 +20,8 @@ import numpy as np
 from brachiation_experiments.report import _pyplot
 
 from . import scoring
-from .evaluate import ANGLE_TOLERANCE, RATE_TOLERANCE, WINDOW
+from .evaluate import (ANGLE_TOLERANCE, RATE_TOLERANCE, REALAIGYM_ANGLE_TOLERANCE,
+                       REALAIGYM_RATE_TOLERANCE, WINDOW)
 from .spec import CATEGORIES, SETPOINT, Case
 
 __all__ = ['write_outputs']
@@ -102,20 +104,25 @@ def _report(table: dict, quality: dict, cases: Sequence[Case], results: Sequence
              f'wall on {meta.get("workers", "?")} worker(s); tasks {", ".join(meta["tasks"])}; '
              f'selection: {meta["selection"]}.', '',
              f'Task: hold θd = [{", ".join(f"{v:.4f}" for v in SETPOINT)}] rad (a = 4) for '
-             f'{cases[0].duration:g} s at Ts = 2 ms. Success: over the last {WINDOW:g} s every '
-             f'angle within {ANGLE_TOLERANCE:g} rad, every rate below {RATE_TOLERANCE:g} rad/s, '
-             'commands within the plant limits, every Riccati solve good, no divergence.', '',
+             f'{cases[0].duration:g} s at Ts = 2 ms. Criteria (angle errors wrapped): '
+             f'**hold** (the scores by category), over the last {WINDOW:g} s every angle within '
+             f'{ANGLE_TOLERANCE:g} rad at every sample, commands within the plant limits, every '
+             'Riccati solve good, no divergence; **strict**: hold and every rate below '
+             f'{RATE_TOLERANCE:g} rad/s; **realaigym** (RealAIGym robustness_v2): the final state '
+             f'only, angles within {REALAIGYM_ANGLE_TOLERANCE:g} rad and rates within '
+             f'{REALAIGYM_RATE_TOLERANCE:g} rad/s.', '',
              *([f'Left out, runs missing from the cache: {", ".join(meta["incomplete_pairs"])}.',
                 ''] if meta.get('incomplete_pairs') else []),
              '## Scores', '',
-             '| pair | overall | ' + ' | '.join(categories) + ' |',
-             '|---|---|' + '---|' * len(categories)]
+             '| pair | overall | strict | realaigym | ' + ' | '.join(categories) + ' |',
+             '|---|---|---|---|' + '---|' * len(categories)]
     for pair in pairs:
         entry = table['pairs'][pair]
-        lines.append(f'| {pair} | **{entry["overall"]:.2f}** | ' + ' | '.join(
+        lines.append(f'| {pair} | **{entry["overall"]:.2f}** | {entry["strict"]["overall"]:.2f} | '
+                     f'{entry["realaigym"]["overall"]:.2f} | ' + ' | '.join(
             f'{entry["categories"].get(c, float("nan")):.2f}' for c in categories) + ' |')
     lines += ['', '![scores](scores.png)', '', '![success](success.png)', '',
-              '## Quality of the successful runs (medians)', '',
+              '## Quality of the runs that hold (medians)', '',
               '| pair | successes | steady RMSE [rad] | settling [s] | peak torque [N·m] | '
               'control effort ∫uᵀu dt [N²m²s] | chatter |', '|---|---|---|---|---|---|---|']
     for pair in pairs:
@@ -124,8 +131,8 @@ def _report(table: dict, quality: dict, cases: Sequence[Case], results: Sequence
                      f'{_fmt(q["settling_time"])} | {_fmt(q["peak_torque"])} | '
                      f'{_fmt(q["control_effort"])} | {_fmt(q["chatter"])} |')
     lines += ['', '## Where each pair breaks', '',
-              'Per category, the swept values with failed runs (failed / run) and the failed '
-              'conditions (counted over those runs).', '']
+              'Per category, the swept values with runs that do not hold (failed / run) and the '
+              'failed conditions (counted over those runs).', '']
     for pair in pairs:
         lines += [f'### {pair}', '']
         for category, failed in scoring.breaks(cases, results, pair).items():

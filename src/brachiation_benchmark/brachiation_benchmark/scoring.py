@@ -1,4 +1,7 @@
-"""Scores: per (controller, filter) pair, per category and overall, in [0, 1].
+"""Scores: per (controller, filter) pair, per criterion, per category and overall, in [0, 1].
+
+Each of the three criteria of :mod:`.evaluate` is scored the same way: ``hold`` (a result's
+``success``, the main score), ``strict`` and ``realaigym``.
 
 - A category's score is the fraction of its runs that succeed, except for the noise categories
   (``angle_noise``, ``torque_noise``): there each level (a value of sigma) counts once, and passes
@@ -8,7 +11,7 @@
   categories instead of their six).
 
 :func:`curves` gives the success fraction per swept value (the report's plots), and
-:func:`breaks` the failed values of each category with their reasons.
+:func:`breaks` the failed values of each category with their reasons (both by ``hold``).
 """
 from __future__ import annotations
 
@@ -17,39 +20,62 @@ from typing import Sequence
 
 import numpy as np
 
+from .evaluate import CRITERIA, RESULT_KEYS
 from .spec import CATEGORIES, NOISE_CATEGORIES, Case
 
-__all__ = ['scores', 'curves', 'breaks', 'quality']
+__all__ = ['passed', 'scores', 'curves', 'breaks', 'quality']
 
 
-def _category_score(category: str, runs: list[tuple[Case, dict]]) -> float:
+def passed(result: dict, criterion: str = 'hold') -> bool:
+    """Whether ``result`` passes ``criterion`` (one of :data:`~.evaluate.CRITERIA`).
+
+    Raises
+    ------
+    KeyError
+        A result without the criterion (written before the three criteria existed).
+    """
+    return bool(result[RESULT_KEYS[criterion]])
+
+
+def _category_score(category: str, runs: list[tuple[Case, dict]], criterion: str) -> float:
     if category in NOISE_CATEGORIES:
         by_level = defaultdict(list)
         for case, result in runs:
-            by_level[case.value].append(result['success'])
-        return float(np.mean([np.mean(passed) > 0.5 for passed in by_level.values()]))
-    return float(np.mean([result['success'] for _, result in runs]))
+            by_level[case.value].append(passed(result, criterion))
+        return float(np.mean([np.mean(passes) > 0.5 for passes in by_level.values()]))
+    return float(np.mean([passed(result, criterion) for _, result in runs]))
+
+
+def _criterion_scores(categories: dict, criterion: str) -> dict:
+    per_category = {}
+    for category in CATEGORIES:
+        if category in categories:
+            per_category[category] = float(np.mean(
+                [_category_score(category, runs, criterion)
+                 for runs in categories[category].values()]))
+    return {'overall': float(np.mean(list(per_category.values()))), 'categories': per_category}
 
 
 def scores(cases: Sequence[Case], results: Sequence[dict]) -> dict:
-    """``{"pairs": {"<controller>+<filter>": {"overall": s, "categories": {name: s}}}}``."""
+    """Per pair the ``hold`` scores, with the ``strict`` and ``realaigym`` ones beside them.
+
+    ``{"pairs": {"<controller>+<filter>": {"overall": s, "categories": {name: s},
+    "strict": {"overall": s, "categories": {...}}, "realaigym": {"overall": s,
+    "categories": {...}}}}}`` (``overall`` and ``categories`` at the top are ``hold``'s).
+    """
     grouped = defaultdict(lambda: defaultdict(lambda: defaultdict(list)))
     for case, result in zip(cases, results):
         grouped[case.pair][case.category][case.task].append((case, result))
     pairs = {}
     for pair, categories in grouped.items():
-        per_category = {}
-        for category in CATEGORIES:
-            if category in categories:
-                per_category[category] = float(np.mean(
-                    [_category_score(category, runs) for runs in categories[category].values()]))
-        pairs[pair] = {'overall': float(np.mean(list(per_category.values()))),
-                       'categories': per_category}
+        pairs[pair] = {**_criterion_scores(categories, 'hold'),
+                       **{criterion: _criterion_scores(categories, criterion)
+                          for criterion in CRITERIA if criterion != 'hold'}}
     return {'pairs': pairs}
 
 
 def curves(cases: Sequence[Case], results: Sequence[dict]) -> dict:
-    """``{pair: {(category, label-group): [(value, success fraction), ...]}}``.
+    """``{pair: {(category, label-group): [(value, hold fraction), ...]}}``.
 
     The model category is one curve (the fraction over the swept parameters at each factor);
     the actuator's lag and gain are two.
@@ -57,7 +83,7 @@ def curves(cases: Sequence[Case], results: Sequence[dict]) -> dict:
     table = defaultdict(lambda: defaultdict(lambda: defaultdict(list)))
     for case, result in zip(cases, results):
         label = case.label if case.category == 'actuator' else case.category
-        table[case.pair][(case.category, label)][case.value].append(result['success'])
+        table[case.pair][(case.category, label)][case.value].append(passed(result))
     return {pair: {key: sorted((value, float(np.mean(s))) for value, s in values.items())
                    for key, values in series.items()}
             for pair, series in table.items()}
@@ -71,7 +97,7 @@ def breaks(cases: Sequence[Case], results: Sequence[dict], pair: str) -> dict:
             continue
         entry = table[case.category][(case.label, case.value, case.task)]
         entry[1] += 1
-        if not result['success']:
+        if not passed(result):
             entry[0] += 1
             entry[2].update(result['reasons'])
     out = {}
@@ -84,11 +110,11 @@ def breaks(cases: Sequence[Case], results: Sequence[dict], pair: str) -> dict:
 
 
 def quality(cases: Sequence[Case], results: Sequence[dict]) -> dict:
-    """Medians over a pair's successful runs of the quality figures (None when none succeeded)."""
+    """Medians over a pair's runs that hold of the quality figures (None when none held)."""
     figures = ('steady_rmse', 'settling_time', 'peak_torque', 'control_effort', 'chatter')
     grouped = defaultdict(list)
     for case, result in zip(cases, results):
-        if result['success']:
+        if passed(result):
             grouped[case.pair].append(result)
     pairs = {case.pair for case in cases}
     out = {}
