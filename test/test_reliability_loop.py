@@ -2,11 +2,13 @@
 its stamp, and a simulator reset (stamps back to 0) is re-anchored on by the estimator and the
 controller, which then control the robot again."""
 import numpy as np
+import pytest
 import rclpy
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
+from brachiation_common import topics
 from brachiation_common.qos import LOOP_QOS
 from brachiation_control.controller_node import ControllerNode
 from brachiation_estimator.estimator_node import EstimatorNode
@@ -24,8 +26,9 @@ def _lockstep_loop(executor, context):
                                 parameter_overrides=[Parameter('tick_mode', value='on_estimate')])
     peer = rclpy.create_node('loop_observer', context=context)
     truth, statuses = [], []
-    peer.create_subscription(JointState, 'ground_truth/joint_states', truth.append, LOOP_QOS)
-    peer.create_subscription(ControllerStatus, 'controller_status', statuses.append, LOOP_QOS)
+    peer.create_subscription(JointState, topics.GROUND_TRUTH, truth.append, LOOP_QOS)
+    peer.create_subscription(ControllerStatus, topics.CONTROLLER_STATUS, statuses.append,
+                             LOOP_QOS)
     for node in (sim, estimator, controller, peer):
         executor.add_node(node)
     return sim, controller, peer, truth, statuses
@@ -35,6 +38,7 @@ def _sim_time(msg: JointState) -> float:
     return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
 
+@pytest.mark.slow
 def test_a_simulator_reset_does_not_stall_the_lockstep_loop_and_is_reanchored(executor,
                                                                               ros_context):
     sim, controller, peer, truth, statuses = _lockstep_loop(executor, ros_context)
