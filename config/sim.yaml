@@ -63,3 +63,7 @@ sim_node:
       enabled: true  # publish the robot as a MarkerArray on robot_markers [-]
       rate: 30.0  # marker arrays per second of simulated time [Hz]
       trail_duration: 2.0  # length of the free gripper's trail in the markers; 0: none [s]
+    realtime:
+      priority: 50  # SCHED_FIFO priority of the node process's threads (its executor loop and the middleware's); 0: normal scheduling. Applied where the OS allows it (root, CAP_SYS_NICE or RLIMIT_RTPRIO > 0), else a warning; never in lockstep [-]
+      lock_memory: true  # mlockall(MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT): no page the process has used is ever swapped out (needs CAP_IPC_LOCK or an unlimited RLIMIT_MEMLOCK, else a warning) [-]
+      cpu: -1  # pin the process to this CPU (0-based); -1: no pinning [-]

@@ -24,6 +24,7 @@ setup(
         'console_scripts': [
             'brachiation-run = brachiation_experiments.run:main',
             'brachiation-record = brachiation_experiments.recorder:main',
+            'brachiation-stack = brachiation_experiments.stack:main',
             'brachiation-analyze = brachiation_experiments.analyze:main',
             'brachiation-reproduce = brachiation_experiments.reproduce:main',
             'setpoint_player = brachiation_experiments.setpoint_player:main',

@@ -65,7 +65,7 @@ from brachiation_common import topics
 from brachiation_common.conversions import (MessageError, efforts_msg, joint_positions,
                                             joint_positions_velocities, set_stamp,
                                             stamp_to_seconds, trajectory_points)
-from brachiation_common.node_main import run_node
+from brachiation_common.node_main import REALTIME_SPECS, run_node
 from brachiation_common.parameters import (NodeParameterError, config_from_values,
                                            declare_parameters, parameter_specs)
 from brachiation_common.qos import LATCHED_QOS, LOOP_PUBLISHER_QOS, LOOP_QOS, SETPOINT_QOS
@@ -138,7 +138,8 @@ class ControllerNodeSettings:
                               self.reanchor_count)
 
 
-PARAMETER_SPECS = parameter_specs(ControllerConfig) + parameter_specs(ControllerNodeSettings)
+PARAMETER_SPECS = (parameter_specs(ControllerConfig) + parameter_specs(ControllerNodeSettings)
+                   + REALTIME_SPECS)
 
 
 def configs_from_values(values: dict) -> tuple[ControllerConfig, ControllerNodeSettings]:

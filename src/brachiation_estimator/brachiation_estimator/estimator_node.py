@@ -38,7 +38,7 @@ from std_srvs.srv import Trigger
 from brachiation_common import topics
 from brachiation_common.conversions import (MessageError, efforts_from_msg, joint_positions,
                                             stamp_to_seconds)
-from brachiation_common.node_main import run_node
+from brachiation_common.node_main import REALTIME_SPECS, run_node
 from brachiation_common.parameters import config_from_values, declare_parameters, parameter_specs
 from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS
 from brachiation_estimator.estimator import (HANDOVER_JACOBIAN, EstimatorConfig, RejectReason,
@@ -56,7 +56,7 @@ _EVENT_TEXT = {StepEvent.RESTARTED: 'measurement gap too long: filter restarted'
                StepEvent.RECOVERED: 'estimate diverged: filter restarted at the measurement',
                StepEvent.DIVERGED: 'estimate diverged: waiting for a valid measurement'}
 
-PARAMETER_SPECS = parameter_specs(EstimatorConfig)
+PARAMETER_SPECS = parameter_specs(EstimatorConfig) + REALTIME_SPECS
 
 
 def configs_from_values(values: dict) -> EstimatorConfig:

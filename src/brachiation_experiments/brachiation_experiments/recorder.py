@@ -9,6 +9,11 @@ QoS: reliable, volatile, a deep history (:data:`RECORD_QOS`), adapted per topic 
 publishers offer, as rosbag2 does: best effort when any publisher is best effort, transient local
 when all are (so a latched setpoint schedule published before the recorder started is recorded).
 A topic given by name is subscribed once it has a publisher.
+
+Scheduling: ``SCHED_FIFO`` at ``--realtime-priority`` (default
+:data:`~brachiation_common.realtime.RECORDER_PRIORITY`, below the loop nodes' default) where the
+OS allows it: above normal processes, so that a busy machine does not make it drop messages, and
+below the loop, so that recording never delays a tick.
 """
 from __future__ import annotations
 
@@ -25,6 +30,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from brachiation_common.cli import command_parser
 from brachiation_common.executors import make_executor
+from brachiation_common.realtime import (DEFAULT_PRIORITY, RECORDER_PRIORITY, RealtimeSettings,
+                                        apply_realtime)
 from brachiation_experiments.bagio import BagError, open_writer, typestore
 
 # Depth bounds the messages a subscription buffers while the writer is busy (an MCAP chunk or
@@ -144,6 +151,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--storage', choices=['mcap', 'sqlite3'], default='mcap')
     parser.add_argument('--duration', type=float, default=0.0,
                         help='stop after this many seconds (0: until Ctrl-C)')
+    parser.add_argument('--realtime-priority', type=int, default=RECORDER_PRIORITY,
+                        metavar='P', help='SCHED_FIFO priority where the OS allows it (default '
+                        f'{RECORDER_PRIORITY}: below the loop nodes\' {DEFAULT_PRIORITY}, so that '
+                        'recording never delays a tick); 0: normal scheduling')
     args, ros_args = parser.parse_known_args(argv)
     if args.out.exists():
         print(f'brachiation-record: {args.out} exists; choose a new directory', file=sys.stderr)
@@ -160,6 +171,10 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     executor = make_executor()
     executor.add_node(recorder)
+    report = apply_realtime(RealtimeSettings(priority=args.realtime_priority, lock_memory=False))
+    recorder.get_logger().info(report.summary())
+    for reason in report.refused:
+        recorder.get_logger().warning(f'real-time option refused: {reason}')
     deadline = time.monotonic() + args.duration if args.duration > 0 else None
     last_report = 0.0
     try:

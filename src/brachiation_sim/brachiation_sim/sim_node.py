@@ -56,7 +56,7 @@ from visualization_msgs.msg import MarkerArray
 
 from brachiation_common import topics
 from brachiation_common.conversions import seconds_to_stamp, set_stamp
-from brachiation_common.node_main import run_node
+from brachiation_common.node_main import REALTIME_SPECS, run_node
 from brachiation_common.parameters import config_from_values, declare_parameters, parameter_specs
 from brachiation_common.qos import LATCHED_QOS, LOOP_PUBLISHER_QOS, LOOP_QOS
 from brachiation_model.declaration import declared
@@ -95,7 +95,7 @@ class SimNodeSettings:
                                              high=60.0, ros_name='markers.trail_duration')
 
 
-PARAMETER_SPECS = parameter_specs(SimConfig) + parameter_specs(SimNodeSettings)
+PARAMETER_SPECS = parameter_specs(SimConfig) + parameter_specs(SimNodeSettings) + REALTIME_SPECS
 
 
 class SimNode(Node):
