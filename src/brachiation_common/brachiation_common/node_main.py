@@ -21,8 +21,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from brachiation_common.executors import make_executor
-from brachiation_common.parameters import (NodeParameterError, ParameterSpec, config_from_values,
-                                           parameter_specs)
+from brachiation_common.parameters import NodeParameterError, ParameterSpec, config_from_values
 from brachiation_common.realtime import (PREFIX as REALTIME_PREFIX, RealtimeReport,
                                         RealtimeSettings, apply_realtime, combined_settings,
                                         wanted_priority)
@@ -32,8 +31,6 @@ SPIN_PERIOD = 0.1  # s: the longest a stop request waits for the executor to ret
 
 
 EXIT_USAGE = 2
-# The realtime.* parameters every loop node declares (brachiation_common.realtime).
-REALTIME_SPECS = parameter_specs(RealtimeSettings, REALTIME_PREFIX)
 
 
 class CommandLineError(ValueError):

@@ -28,7 +28,7 @@ priority: :func:`wanted_priority` gives 0 for a node in lockstep (``time_mode: l
 ``tick_mode: on_estimate``). The recorder runs at :data:`RECORDER_PRIORITY`, below the loop's
 default, so that observing the robot never delays it.
 
-ROS-free: the standard library only.
+ROS-free: the standard library (and the declarations) only.
 """
 from __future__ import annotations
 
@@ -40,11 +40,12 @@ import os
 import resource
 from dataclasses import dataclass
 
+from brachiation_common.parameter_specs import parameter_specs
 from brachiation_model.declaration import declared
 
 __all__ = ['RealtimeSettings', 'RealtimeReport', 'apply_realtime', 'max_fifo_priority',
            'memory_lock_allowed', 'wanted_priority', 'combined_settings', 'thread_policies',
-           'DEFAULT_PRIORITY', 'RECORDER_PRIORITY', 'PREFIX']
+           'DEFAULT_PRIORITY', 'RECORDER_PRIORITY', 'PREFIX', 'REALTIME_SPECS']
 
 PREFIX = 'realtime.'             # the parameter group of every node
 DEFAULT_PRIORITY = 50            # ros2_control's default SCHED_FIFO priority of its loop
@@ -68,6 +69,10 @@ class RealtimeSettings:
                                  'warning)')
     cpu: int = declared(-1, description='pin the process to this CPU (0-based); -1: no pinning',
                         low=-1, high=1023)
+
+
+REALTIME_SPECS = parameter_specs(RealtimeSettings, PREFIX)
+"""The ``realtime.*`` parameters every loop node declares (added to its ``PARAMETER_SPECS``)."""
 
 
 @dataclass(frozen=True)
