@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Benchmark of the closed loop over DDS: lockstep throughput and the real-time loop.
 
-Run: ``.venv/bin/python bench/bench_loop.py [--quick]`` (about 4 minutes; ``--quick``: shorter
-runs, for a smoke check). Writes its figures into ``bench/results.json`` (read-modify-write: other
+Run: ``.venv/bin/python bench/bench_loop.py [--quick] [--only lockstep|realtime]`` (about 18
+minutes; ``--quick``: shorter runs, for a smoke check). Writes its figures into ``bench/results.json`` (read-modify-write: other
 benchmarks add their own keys) and prints them.
 
 Lockstep (sim → estimator → controller, recorder on, the runner of ``brachiation-run``):
@@ -13,20 +13,28 @@ process the numeric calls (controller ``compute``, filter ``predict``/``update``
 and ``measure``) are timed in place, so that the ROS overhead per tick = wall time per tick −
 time inside the numerics can be judged separately from the numerics' speed.
 
-Real time: the three node executables started as a user starts them (``--ros-args --params-file
-config/<node>.yaml``), ``brachiation-record`` beside them, for ``REALTIME_S`` seconds at a
-controller rate of 1 kHz and 500 Hz. From the bag and /proc:
+Real time (issue 18): the README's start -- the node executables with their
+``config/<node>.yaml`` (``processes``), or ``brachiation-stack`` with the same files
+(``composed``) -- with ``brachiation-record`` beside it, ``REALTIME_WARMUP_S`` s of warm-up then a
+``REALTIME_S`` s window, at controller rates of 1 kHz, 500 Hz and 250 Hz; then the shipped default
+with two busy loops beside it, the real-time option on and off. From the bag and /proc:
 
-- late ticks: controller ticks that came more than one period after the previous one plus one
-  period (gap between consecutive ``controller_status`` receive times > 2 periods), in percent;
+- late ticks: ticks that started more than one period after they were due, counted by the
+  controller on its own monotonic clock (``overdue_ticks`` on its /diagnostics), in percent;
+  cross-checked at the recorder (gaps between ``controller_status`` receive times > 2 periods);
+- degraded: the share of ticks in ``MODE_DEGRADED`` (the loop was late and used the
+  conservative law);
 - simulator real-time factor: simulated time advanced / wall time (ground-truth stamps against
-  the recorder's receive times);
-- angle error after settling: max |θ − θ_d| over the last ``REALTIME_S - SETTLE_S`` seconds;
+  the recorder's receive times), and the late / dropped steps of its wall-clock lock;
+- angle error after settling: max wrapped |θ − θ_d| over the window after ``SETTLE_S``;
 - command age: receive time of ``controller_status`` (published with the command, stamped with
-  the measurement it answers) − receive time of that measurement, both at the recorder, which
-  receives them like the simulator does (p50, p99, microseconds);
-- CPU per node: (utime + stime) from /proc/<pid>/stat over the window / window length, percent of
-  one core.
+  the measurement it answers) − receive time of that measurement, both at the recorder (p50, p99,
+  microseconds);
+- CPU per process: (utime + stime) from /proc/<pid>/stat over the window / window length, percent
+  of one core.
+
+``--only realtime`` runs only this part (about 10 x 75 s = 13 min; ``--quick``: 8 s windows after
+4 s, about 2.5 min, written nowhere unless ``--results FILE``).
 """
 from __future__ import annotations
 
@@ -55,7 +63,8 @@ BIN = Path(sys.executable).parent
 # Outside the tests' domains (10-209) and the demo's (230).
 DOMAIN_ID = int(os.environ.get('BENCH_ROS_DOMAIN_ID', '231'))
 LOCKSTEP_S = 4.0      # simulated seconds per lockstep run
-REALTIME_S = 30.0     # wall seconds per real-time trial (measurement window)
+REALTIME_S = 60.0     # wall seconds per real-time trial (measurement window; issue 18: 60 s)
+REALTIME_WARMUP_S = 10.0   # wall seconds before it (discovery, settling; issue 18: 10 s)
 SETTLE_S = 10.0       # the error after settling is taken over the window after this
 RECORDED = ['joint_states', 'ground_truth/joint_states', 'state_estimate',
             'effort_controller/commands', 'controller_status']
@@ -145,32 +154,70 @@ def _cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
-def realtime_trial(rate: float, window: float, settle: float) -> dict:
-    """Three node processes + brachiation-record at a controller rate of ``rate`` Hz."""
+def _diagnostic_counts(messages, name: str) -> list[tuple[float, dict]]:
+    """``(receive time, {key: value})`` of every /diagnostics status called ``name``."""
+    found = []
+    for t, array in messages:
+        for status in array.status:
+            if status.name == name:
+                found.append((t, {kv.key: kv.value for kv in status.values}))
+    return found
+
+
+def _write_params(path: Path, rate: float, realtime: bool) -> Path:
+    """A params file: the controller's rate, and the real-time option for every node."""
+    import yaml
+
+    content = {'controller_node': {'ros__parameters': {'rate': float(rate)}}}
+    if not realtime:
+        content['/**'] = {'ros__parameters': {'realtime': {'priority': 0}}}
+    path.write_text(yaml.safe_dump(content))
+    return path
+
+
+def realtime_trial(rate: float, window: float, settle: float, deployment: str = 'processes',
+                   realtime: bool = True, hogs: int = 0, warmup: float = 4.0) -> dict:
+    """The README's start at a controller rate of ``rate`` Hz, ``brachiation-record`` beside it.
+
+    ``deployment``: ``'processes'`` (the three node executables, each with its
+    ``config/<node>.yaml``) or ``'composed'`` (``brachiation-stack`` with the same files).
+    ``realtime``: the nodes' ``realtime.*`` at their defaults (and the recorder below them), or
+    ``realtime.priority: 0`` everywhere. ``hogs``: busy-loop processes started beside it.
+    """
     from brachiation_experiments.bagio import typestore
 
     env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN_ID))
     config = REPO / 'config'
-    commands = {
-        'sim_node': [str(BIN / 'sim_node'), '--ros-args', '--params-file',
-                     str(config / 'sim.yaml')],
-        'estimator_node': [str(BIN / 'estimator_node'), '--ros-args', '--params-file',
-                           str(config / 'estimator.yaml')],
-        'controller_node': [str(BIN / 'controller_node'), '--ros-args', '--params-file',
-                            str(config / 'controller.yaml'), '-p', f'rate:={float(rate)}'],
-    }
+    files = []
+    for name in ('sim', 'estimator', 'controller'):
+        files += ['--params-file', str(config / f'{name}.yaml')]
     with tempfile.TemporaryDirectory(prefix='bench_rt_') as out:
+        overrides = ['--params-file', str(_write_params(Path(out) / 'override.yaml', rate,
+                                                        realtime))]
+        if deployment == 'composed':
+            commands = {'brachiation-stack': [str(BIN / 'brachiation-stack'), '--ros-args',
+                                              *files, *overrides]}
+        elif deployment == 'processes':
+            commands = {name: [str(BIN / name), '--ros-args', *files[2 * k:2 * k + 2],
+                               *overrides]
+                        for k, name in enumerate(('sim_node', 'estimator_node',
+                                                  'controller_node'))}
+        else:
+            raise ValueError(f'deployment must be processes or composed, got {deployment!r}')
         bag = Path(out) / 'bag'
         logs = {name: open(Path(out) / f'{name}.log', 'w') for name in [*commands, 'recorder']}
+        hog_procs = [subprocess.Popen([sys.executable, '-c', 'while True: pass'])
+                     for _ in range(hogs)]
         procs = {'recorder': subprocess.Popen(
-            [str(BIN / 'brachiation-record'), *RECORDED, '--out', str(bag)],
+            [str(BIN / 'brachiation-record'), *RECORDED, '/diagnostics', '--out', str(bag),
+             '--realtime-priority', '40' if realtime else '0'],
             stdout=logs['recorder'], stderr=subprocess.STDOUT, env=env)}
         time.sleep(1.0)  # the recorder first: it subscribes as soon as each topic has a publisher
         for name, command in commands.items():
             procs[name] = subprocess.Popen(command, stdout=logs[name], stderr=subprocess.STDOUT,
                                            env=env)
         try:
-            time.sleep(4.0)  # discovery, matching, the first commands (not measured)
+            time.sleep(warmup)  # discovery, matching, the first commands (not measured)
             for name, proc in procs.items():
                 if proc.poll() is not None:
                     raise RuntimeError(f'{name} exited: {(Path(out) / f"{name}.log").read_text()}')
@@ -180,10 +227,10 @@ def realtime_trial(rate: float, window: float, settle: float) -> dict:
             cpu1 = {name: _cpu_seconds(p.pid) for name, p in procs.items()}
             wall1 = time.time()
         finally:
-            for proc in procs.values():
+            for proc in [*procs.values(), *hog_procs]:
                 if proc.poll() is None:
                     proc.send_signal(signal.SIGINT)
-            for proc in procs.values():
+            for proc in [*procs.values(), *hog_procs]:
                 try:
                     proc.wait(timeout=15)
                 except subprocess.TimeoutExpired:
@@ -191,10 +238,12 @@ def realtime_trial(rate: float, window: float, settle: float) -> dict:
             for log in logs.values():
                 log.close()
         cpu = {name: 100.0 * (cpu1[name] - cpu0[name]) / (wall1 - wall0) for name in procs}
+        refused = sum(Path(out, f'{name}.log').read_text().count('real-time option refused')
+                      for name in logs)
 
         undecodable = []
 
-        def in_window(topic):
+        def in_window(topic, margin=0.0):
             """(receive time, message) in the window; a message rosbags cannot decode is counted
             (seen once at 500 Hz on a machine at load ~18, not reproduced) instead of ending
             the benchmark."""
@@ -203,9 +252,9 @@ def realtime_trial(rate: float, window: float, settle: float) -> dict:
             store = typestore()
             found = []
             with Reader(bag) as reader:
-                connections = [c for c in reader.connections if c.topic == '/' + topic]
+                connections = [c for c in reader.connections if c.topic == '/' + topic.lstrip('/')]
                 for connection, t, raw in reader.messages(connections=connections):
-                    if wall0 <= t * 1e-9 <= wall1:
+                    if wall0 - margin <= t * 1e-9 <= wall1 + margin:
                         try:
                             found.append((t * 1e-9, store.deserialize_cdr(raw, connection.msgtype)))
                         except Exception:  # rosbags raises several types for a bad message
@@ -217,6 +266,7 @@ def realtime_trial(rate: float, window: float, settle: float) -> dict:
         measured_at = {}
         for t, m in in_window('joint_states'):
             measured_at.setdefault((m.header.stamp.sec, m.header.stamp.nanosec), t)
+        diagnostics = in_window('/diagnostics', margin=1.0)
     period = 1.0 / rate
     tick_times = np.array([t for t, _ in status])
     gaps = np.diff(tick_times)
@@ -224,20 +274,86 @@ def realtime_trial(rate: float, window: float, settle: float) -> dict:
     received = np.array([t for t, _ in truth])
     theta = np.array([m.position for _, m in truth])
     settled = received >= wall0 + settle
+    error = (theta[settled] - SETPOINT_1 + np.pi) % (2 * np.pi) - np.pi
     ages = [t - measured_at[key] for t, m in status
             if (key := (m.header.stamp.sec, m.header.stamp.nanosec)) in measured_at]
+    modes = np.array([m.mode for _, m in status])
+    # The controller's own count (its monotonic clock), first to last report in the window.
+    timing = _diagnostic_counts(diagnostics, 'brachiation_control: loop timing')
+    plant = _diagnostic_counts(diagnostics, 'brachiation_sim: plant')
+
+    def delta(reports, key):
+        return int(reports[-1][1][key]) - int(reports[0][1][key]) if len(reports) >= 2 else 0
+
+    ticks = delta(timing, 'ticks')
     return {
-        'rate_hz': rate,
+        'deployment': deployment, 'realtime_option': realtime, 'hogs': hogs, 'rate_hz': rate,
         'ticks': len(tick_times),
         'expected_ticks': int(round((wall1 - wall0) * rate)),
-        'late_pct': 100.0 * float(np.mean(gaps > 2 * period)) if len(gaps) else 100.0,
+        'late_pct': 100.0 * delta(timing, 'overdue_ticks') / ticks if ticks else float('nan'),
+        'late_pct_at_recorder': 100.0 * float(np.mean(gaps > 2 * period)) if len(gaps) else 100.0,
+        'degraded_pct': 100.0 * float(np.mean(modes == 5)) if len(modes) else float('nan'),
         'realtime_factor': float((stamps[-1] - stamps[0]) / (received[-1] - received[0])),
-        'max_error_rad': float(np.max(np.abs(theta[settled] - SETPOINT_1))),
+        'sim_late_steps': delta(plant, 'late_steps'),
+        'sim_dropped_steps': delta(plant, 'dropped_steps'),
+        'max_error_rad': float(np.max(np.abs(error))) if error.size else float('nan'),
         'command_age_us_p50': float(np.percentile(ages, 50) * 1e6),
         'command_age_us_p99': float(np.percentile(ages, 99) * 1e6),
         'cpu_pct': {name: round(value, 1) for name, value in cpu.items()},
+        'realtime_refused_warnings': refused,
         'undecodable_messages': len(undecodable),
     }
+
+
+def realtime_table(window: float, settle: float, warmup: float, rates=(1000.0, 500.0, 250.0)
+                   ) -> dict:
+    """Every real-time key of issue 18 (item 7): deployments x rates, the default start, loaded.
+
+    The default start is the README's (three processes, shipped defaults, recorder beside it);
+    ``realtime_loaded_*`` the same with two busy loops on the two cores, the real-time option
+    on, and ``realtime_loaded_off_*`` with it off (the degraded mode must carry the loop).
+    """
+    from brachiation_control.controller_settings import ControllerNodeSettings
+
+    default_rate = ControllerNodeSettings().rate
+    figures, trials = {}, {}
+
+    def run(label, **kwargs):
+        trial = realtime_trial(window=window, settle=settle, warmup=warmup, **kwargs)
+        trials[label] = trial
+        print(f'  {label:28s} late {trial["late_pct"]:6.2f} % (recorder {trial["late_pct_at_recorder"]:.2f} %), '
+              f'degraded {trial["degraded_pct"]:.1f} %, RTF {trial["realtime_factor"]:.3f} '
+              f'(late steps {trial["sim_late_steps"]}, dropped {trial["sim_dropped_steps"]}), max error '
+              f'{trial["max_error_rad"]:.1e} rad, age p50/p99 {trial["command_age_us_p50"]:.0f}/'
+              f'{trial["command_age_us_p99"]:.0f} us, CPU {trial["cpu_pct"]}', flush=True)
+        return trial
+
+    for deployment in ('processes', 'composed'):
+        for rate in rates:
+            trial = run(f'{deployment} {rate:g} Hz', rate=rate, deployment=deployment)
+            figures[f'realtime_{deployment}_{rate:g}_late_pct'] = round(trial['late_pct'], 3)
+            figures[f'realtime_{deployment}_{rate:g}_rtf'] = round(trial['realtime_factor'], 4)
+    default = trials.get(f'processes {default_rate:g} Hz') or \
+        run(f'processes {default_rate:g} Hz', rate=default_rate)
+    loaded = run('loaded, option on', rate=default_rate, hogs=2)
+    loaded_off = run('loaded, option off', rate=default_rate, hogs=2, realtime=False)
+    figures.update({
+        'realtime_default_late_pct': round(default['late_pct'], 3),
+        'realtime_default_rtf': round(default['realtime_factor'], 4),
+        'realtime_default_max_error_rad': default['max_error_rad'],
+        'realtime_loaded_late_pct': round(loaded['late_pct'], 3),
+        'realtime_loaded_rtf': round(loaded['realtime_factor'], 4),
+        'realtime_loaded_max_error_rad': loaded['max_error_rad'],
+        'realtime_loaded_off_max_error_rad': loaded_off['max_error_rad'],
+        'realtime_loaded_off_degraded_pct': round(loaded_off['degraded_pct'], 2),
+        'cpu_pct_per_process_default': default['cpu_pct'],
+        'command_age_us_p50': round(default['command_age_us_p50'], 1),
+        'command_age_us_p99': round(default['command_age_us_p99'], 1),
+        'realtime_default_rate_hz': default_rate,
+        'realtime_trials': trials,
+        'realtime_window_s': window, 'realtime_warmup_s': warmup,
+    })
+    return figures
 
 
 # --- results ----------------------------------------------------------------------------------
@@ -270,11 +386,54 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--quick', action='store_true', help='short runs (smoke check)')
     parser.add_argument('--skip-make-run', action='store_true', help='do not time make run')
+    parser.add_argument('--only', choices=('all', 'lockstep', 'realtime'), default='all',
+                        help='run only the lockstep or only the real-time part')
+    parser.add_argument('--results', type=Path, default=None,
+                        help='merge the figures into this JSON file (default: bench/results.json; '
+                        'with --quick: none unless given)')
     args = parser.parse_args(argv)
-    lockstep_s, window = (1.0, 8.0) if args.quick else (LOCKSTEP_S, REALTIME_S)
+    lockstep_s, window, warmup = (1.0, 8.0, 4.0) if args.quick else \
+        (LOCKSTEP_S, REALTIME_S, REALTIME_WARMUP_S)
     settle = min(SETTLE_S, window / 2)
     info = machine()
     figures: dict = {}
+    if args.only in ('all', 'lockstep'):
+        lockstep_part(figures, info, lockstep_s)
+    if args.only in ('all', 'realtime'):
+        print(f'real time, the README\'s start + brachiation-record, {window:g} s each after '
+              f'{warmup:g} s (load {os.getloadavg()[0]:.2f}):', flush=True)
+        table = realtime_table(window, settle, warmup)
+        figures.update(table)
+        one_khz = table['realtime_trials']['processes 1000 Hz']
+        figures.update({   # the keys of issue 9, from the same trials
+            'realtime_1khz_late_pct': table['realtime_processes_1000_late_pct'],
+            'realtime_500hz_late_pct': table['realtime_processes_500_late_pct'],
+            'realtime_factor_1khz': table['realtime_processes_1000_rtf'],
+            'realtime_1khz_max_error_rad': one_khz['max_error_rad'],
+            'cpu_pct_per_node': one_khz['cpu_pct'],
+        })
+    if not args.skip_make_run and args.only == 'all':
+        make_run = make_run_seconds()
+        figures['make_run_s'] = round(make_run['total'], 1)
+        figures['make_run_loop_s'] = round(make_run['loop'], 1)
+        figures['make_run_startup_and_analysis_s'] = round(make_run['rest'], 1)
+        print(f'make run (brachiation-run setpoint_4, 40 s simulated): {figures["make_run_s"]} s '
+              f'(loop {make_run["loop"]:.1f} s, start-up and analysis {make_run["rest"]:.1f} s)')
+    info['load_average_1min_at_end'] = os.getloadavg()[0]
+    figures['machine'] = {'cores': info['cores'], 'cpu_model': info['cpu_model']}
+    figures['date'] = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds')
+    figures['loop_load_average_1min'] = [info['load_average_1min_at_start'],
+                                         info['load_average_1min_at_end']]
+    target = args.results if args.results is not None else (None if args.quick else
+                                                             merge_results.__defaults__[0])
+    if target is not None:
+        merge_results(figures, target)
+        print(f'wrote {target}')
+    return 0
+
+
+def lockstep_part(figures: dict, info: dict, lockstep_s: float) -> None:
+    """The lockstep figures (throughput, numerics' share, cost by substeps) into ``figures``."""
 
     print(f'lockstep, {lockstep_s:g} s simulated at 1 kHz, recorder on '
           f'(load {info["load_average_1min_at_start"]:.2f}):')
@@ -313,42 +472,6 @@ def main(argv: list[str] | None = None) -> int:
         print(f'  substeps {substeps:2d}: {run["wall_us_per_tick"]:.0f} us/tick, numerics '
               f'{run["numerics_us_per_tick"]:.0f}, ROS {run["ros_overhead_us_per_tick"]:.0f}')
     figures['lockstep_cost_by_substeps'] = substep_rows
-
-    print(f'real time, 3 node processes + brachiation-record, {window:g} s each:')
-    trials = {}
-    for rate in (1000.0, 500.0, 250.0):
-        trials[rate] = trial = realtime_trial(rate, window, settle)
-        print(f'  {rate:6.0f} Hz: late {trial["late_pct"]:.2f} % ({trial["ticks"]} of '
-              f'{trial["expected_ticks"]} ticks), RTF {trial["realtime_factor"]:.4f}, max error '
-              f'{trial["max_error_rad"]:.2e} rad, command age p50 {trial["command_age_us_p50"]:.0f}'
-              f' p99 {trial["command_age_us_p99"]:.0f} us, CPU {trial["cpu_pct"]}')
-    one_khz = trials[1000.0]
-    figures.update({
-        'realtime_1khz_late_pct': round(one_khz['late_pct'], 3),
-        'realtime_500hz_late_pct': round(trials[500.0]['late_pct'], 3),
-        'realtime_factor_1khz': round(one_khz['realtime_factor'], 4),
-        'realtime_1khz_max_error_rad': one_khz['max_error_rad'],
-        'cpu_pct_per_node': one_khz['cpu_pct'],
-        'command_age_us_p50': round(one_khz['command_age_us_p50'], 1),
-        'command_age_us_p99': round(one_khz['command_age_us_p99'], 1),
-        'realtime_by_rate': {f'{rate:g}': trial for rate, trial in trials.items()},
-    })
-    if not args.skip_make_run:
-        make_run = make_run_seconds()
-        figures['make_run_s'] = round(make_run['total'], 1)
-        figures['make_run_loop_s'] = round(make_run['loop'], 1)
-        figures['make_run_startup_and_analysis_s'] = round(make_run['rest'], 1)
-        print(f'make run (brachiation-run setpoint_4, 40 s simulated): {figures["make_run_s"]} s '
-              f'(loop {make_run["loop"]:.1f} s, start-up and analysis {make_run["rest"]:.1f} s)')
-    info['load_average_1min_at_end'] = os.getloadavg()[0]
-    figures['machine'] = {'cores': info['cores'], 'cpu_model': info['cpu_model']}
-    figures['date'] = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds')
-    figures['loop_load_average_1min'] = [info['load_average_1min_at_start'],
-                                         info['load_average_1min_at_end']]
-    if not args.quick:
-        merge_results(figures)
-        print(f'wrote {merge_results.__defaults__[0]}')
-    return 0
 
 
 if __name__ == '__main__':

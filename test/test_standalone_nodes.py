@@ -1,5 +1,10 @@
 """The three executables started with no arguments (as `ros2 run` users would, each in its own
-process) form a working real-time loop, and a setpoint published on `setpoint` is tracked.
+process) form a working real-time loop that holds the paper's setpoint 1, and a setpoint
+published on `setpoint` is then tracked.
+
+Never skipped: a machine that cannot give the loop real time (loaded CI, no real-time
+scheduling allowed) must still see the robot held, because the controller notices its late ticks
+and switches to its conservative law (``MODE_DEGRADED``, brachiation_control.lateness).
 
 No wall-clock timeout: the start-up wait is bounded by progress (the processes using CPU, the
 loop's milestones) and a CPU budget, the tracking by simulated time (``TRACK_SIM_S`` of it, and a
@@ -24,8 +29,11 @@ from brachiation_experiments.progress import ProgressWatch
 from brachiation_msgs.msg import ControllerStatus
 
 EXECUTABLES = ('sim_node', 'estimator_node', 'controller_node')
-REAL_TIME_FACTOR_NEEDED = 0.9   # below it, sim_node warns that the machine cannot keep up
 TARGET = [math.pi / 4, 2 * math.pi / 4, math.pi / 2 - math.pi / 4]   # the paper's a = 4
+SETPOINT_1 = [math.pi / 5, 2 * math.pi / 5, math.pi / 2 - math.pi / 5]
+SETTLE_SIM_S = 5.0    # [s] simulated time from the first command to the end of settling
+HOLD_SIM_S = 5.0      # [s] simulated time setpoint 1 must then be held for
+HOLD_BOUND = 0.05     # [rad] no joint further off setpoint 1 than this while held
 PATIENCE = 30.0       # [s] wall without any progress
 CPU_BUDGET = 300.0    # [s] CPU of the three nodes until the loop is active
 TRACK_SIM_S = 30.0    # [s] simulated time the setpoint has to be tracked in
@@ -64,6 +72,22 @@ def test_nodes_without_arguments_track_a_published_setpoint(executor, ros_contex
                 f'logs in {tmp_path})'
             assert all(p.poll() is None for p in processes), 'a node exited'
             executor.spin_once(timeout_sec=0.05)
+        # Setpoint 1 (the default) is held: settled after SETTLE_SIM_S, then never HOLD_BOUND off.
+        first = stamp_to_seconds(truth[-1].header.stamp)
+        clock = ProgressWatch(PATIENCE)     # the simulator's clock must keep moving
+        worst, held_from, seen = 0.0, first + SETTLE_SIM_S, len(truth)
+        while stamp_to_seconds(truth[-1].header.stamp) < held_from + HOLD_SIM_S:
+            executor.spin_once(timeout_sec=0.05)
+            now = stamp_to_seconds(truth[-1].header.stamp)
+            clock.update(now)
+            assert clock.failure() is None, f'the simulated time stopped at {now} s'
+            for sample in truth[seen:]:     # every sample received, not only the latest
+                if stamp_to_seconds(sample.header.stamp) >= held_from:
+                    worst = max(worst, float(np.max(np.abs(
+                        _wrapped(np.subtract(sample.position, SETPOINT_1))))))
+            seen = len(truth)
+        assert worst <= HOLD_BOUND, f'setpoint 1 not held: {worst:.3g} rad off (> {HOLD_BOUND}); ' \
+            f'real-time factors {factors}; modes {sorted({s.mode for s in statuses})}'
         setpoints.publish(joint_state_msg(['joint1', 'joint2', 'joint3'], seconds_to_stamp(0.0),
                                           TARGET))
         sent = len(truth)
@@ -86,12 +110,6 @@ def test_nodes_without_arguments_track_a_published_setpoint(executor, ros_contex
                 tracked = now - settled_since >= SETTLED_SIM_S
             else:
                 settled_since = None
-        if not tracked and factors and min(factors) < REAL_TIME_FACTOR_NEEDED:
-            # Measured, not assumed: the machine did not give the loop real time (the simulator
-            # reports its achieved factor); what this test checks cannot be checked on it now.
-            pytest.skip(f'the machine could not run the loop in real time: the simulator ran at '
-                        f'{min(factors):.2f} x real time (< {REAL_TIME_FACTOR_NEEDED}); '
-                        f'factors {factors}')
         assert tracked, f'setpoint not tracked: last angles {list(truth[-1].position)}; ' \
             f'real-time factors {factors}'
         assert all(p.poll() is None for p in processes), 'a node exited'

@@ -106,7 +106,7 @@ TOPICS = (
     Topic(ROBOT_DESCRIPTION, 'std_msgs/msg/String', (_SIM,), (), True, True,
           "the plant's URDF"),
     Topic(CLOCK, 'rosgraph_msgs/msg/Clock', (_SIM,), (), False, False, 'simulated time'),
-    Topic(DIAGNOSTICS, 'diagnostic_msgs/msg/DiagnosticArray', (_SIM,), (), False, False,
+    Topic(DIAGNOSTICS, 'diagnostic_msgs/msg/DiagnosticArray', (_SIM, _CTRL), (), False, False,
           'node health, once per second'),
 )
 

@@ -21,6 +21,9 @@ cannot drift apart. The rules (the controller node's docstring states them for a
 - **Stale estimates** (timer mode): older than ``estimate_timeout`` (wall time since arrival) the
   last command is held (``HOLD``), older than ``hold_timeout`` the setpoint's equilibrium torque
   only (``FALLBACK``).
+- **Late loop** (timer mode, :mod:`~brachiation_control.lateness`): a tick whose period or
+  estimate age exceeds ``late_bound`` switches to the conservative PD + gravity law
+  (``DEGRADED``) until ``on_time_ticks`` on-time ticks in a row; the stale rules above win.
 - Every command is finite and within the limits (:func:`~brachiation_control.input_guard.
   finite_command`); a bad one is replaced by the equilibrium torque (``FAULT``).
 
@@ -33,6 +36,7 @@ Core module: numpy and the controller package only (no rclpy).
 """
 from __future__ import annotations
 
+import dataclasses
 import enum
 import logging
 import time
@@ -42,11 +46,13 @@ import numpy as np
 
 from brachiation_common import topics
 from brachiation_control.controller_base import Controller, ControlOutput
-from brachiation_control.controller_config import ControllerConfig, ControllerInputError
+from brachiation_control.controller_config import (ControllerConfig, ControllerInputError,
+                                                    ControllerType)
 from brachiation_control.controller_factory import make_controller
 from brachiation_control.controller_settings import ControllerNodeSettings
 from brachiation_control.input_guard import (EstimateGuard, FallbackMode, fallback_mode,
                                              fallback_torque, finite_command)
+from brachiation_control.lateness import LatenessMonitor
 from brachiation_control.reference import ReferenceTrajectory, reference_from_points
 from brachiation_control.setpoint_queue import SetpointError, SetpointQueue, effect_time, \
     on_wall_clock
@@ -70,6 +76,7 @@ class ControlMode(enum.IntEnum):
     FAULT = 2       #: no valid gain / a replaced command / the robot fell
     HOLD = 3        #: last command held
     FALLBACK = 4    #: the setpoint's equilibrium torque only
+    DEGRADED = 5    #: the loop is late: the conservative law (PD + gravity), see lateness.py
 
 
 class TickResult(NamedTuple):
@@ -140,6 +147,10 @@ class ControllerLoop:
         self._monotonic, self._wall_clock = monotonic, wall_clock
         self.rejected_messages = 0
         self.replaced_commands = 0
+        self.lateness = LatenessMonitor(settings.late_bound, settings.on_time_ticks,
+                                        1.0 / settings.rate)
+        self._degraded_law = make_controller(
+            dataclasses.replace(config, controller_type=ControllerType.PD))
         self.reset()
         if settings.use_default_setpoint:
             self._apply_setpoint(np.array(settings.default_setpoint, dtype=float))
@@ -147,6 +158,7 @@ class ControllerLoop:
     def reset(self) -> None:
         """Forget estimates, pending targets and the controller's warm start (keep the setpoint)."""
         self.controller.reset()
+        self.lateness.reset()
         self.x_hat: Optional[np.ndarray] = None
         self.estimate_stamp = -np.inf      # [s] stamp of the last estimate used
         self._estimate_wall = -np.inf      # [s] steady-clock time it arrived
@@ -354,6 +366,18 @@ class ControllerLoop:
         self._log('warning', message, 'fallback')
         return TickResult(mode, u, message, None, u)
 
+    def _degraded(self) -> TickResult:
+        """The late loop's tick: the conservative PD + gravity law at the current target."""
+        law, x_d = self._degraded_law, self.controller.setpoint
+        if law.setpoint is None or not np.array_equal(law.setpoint, x_d):
+            law.set_setpoint(x_d[0::2])
+        output = law.compute(self.x_hat, self.estimate_stamp)
+        u, _ = finite_command(output.u, self._limits, self.controller.u_d)
+        message = f'loop late ({self.lateness.counts.last_reason}): degraded mode, PD + gravity'
+        self._log('warning', message, 'degraded')
+        self.last_command = u
+        return TickResult(ControlMode.DEGRADED, u, message, output, u)
+
     def tick(self) -> TickResult:
         """One tick: apply a due setpoint, then the first rule of the module docstring that holds."""
         due = self.setpoints.pop_due(self.estimate_stamp)
@@ -366,13 +390,18 @@ class ControllerLoop:
         if self.fallen:
             return TickResult(ControlMode.FAULT, np.zeros(2),
                               'the robot fell (gripper_states): zero torque')
+        degraded = False
         if not self.tick_on_estimate:
-            age = self._monotonic() - self._estimate_wall
+            now = self._monotonic()
+            degraded = self.lateness.tick(now, self._estimate_wall)
+            age = now - self._estimate_wall
             fallback = fallback_mode(age, self.settings.estimate_timeout,
                                      self.settings.hold_timeout)
             if fallback is not FallbackMode.ACTIVE:
                 return self._fallback(fallback, f'state estimate stale ({age:.3f} s > '
                                       f'{self.settings.estimate_timeout} s)')
+        if degraded:
+            return self._degraded()
         output = self.controller.compute(self.x_hat, self.estimate_stamp)
         self.ticks += 1
         mode = ControlMode.FAULT if output.K is None and not output.riccati_ok \

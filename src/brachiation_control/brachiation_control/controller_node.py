@@ -41,6 +41,9 @@ sub ``gripper_states`` (brachiation_msgs/GripperState), hybrid plant: once it re
 pub ``effort_controller/commands`` (std_msgs/Float64MultiArray): [T1, T2] N·m, always finite and
     within the torque limits.
 pub ``controller_status`` (brachiation_msgs/ControllerStatus): every tick.
+pub ``/diagnostics`` (diagnostic_msgs/DiagnosticArray), timer mode, once per second: the loop's
+    timing (ticks, late ticks, degraded mode and its entries, longest period and estimate age;
+    :mod:`~brachiation_control.lateness`).
 
 Ticks on a wall timer at ``rate`` Hz (``tick_mode: timer``) or once per new estimate
 (``tick_mode: on_estimate``, for lockstep runs). Before the first estimate it publishes its status
@@ -55,6 +58,7 @@ import time
 from typing import Optional
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -145,8 +149,10 @@ class ControllerNode(Node):
         self.create_subscription(GripperState, topics.GRIPPER_STATES, self._on_gripper_state,
                                  LOOP_QOS)
         if not settings.tick_on_estimate:
-            self.create_timer(1.0 / settings.rate, self._tick,
-                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+            steady = Clock(clock_type=ClockType.STEADY_TIME)
+            self.create_timer(1.0 / settings.rate, self._tick, clock=steady)
+            self._diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
+            self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self.get_logger().info(
             f'{self._type} controller, {settings.tick_mode} ticks, Q={self.config.q_diag}, '
             f'r={self.config.r}, rho={self.config.rho}, linearize_at={self.config.linearize_at.value}')
@@ -213,6 +219,26 @@ class ControllerNode(Node):
         self.loop.on_gripper_state(bool(msg.fallen))
 
     # --- output ----------------------------------------------------------------------------
+    def _publish_diagnostics(self) -> None:
+        """Timer mode, once per second: the loop's lateness (lateness.py) on /diagnostics."""
+        lateness = self.loop.lateness
+        counts = lateness.counts
+        level = DiagnosticStatus.WARN if lateness.degraded else DiagnosticStatus.OK
+        message = f'degraded: {counts.last_reason}' if lateness.degraded else 'on time'
+        values = {'degraded': str(lateness.degraded), 'ticks': str(counts.ticks),
+                  'overdue_ticks': str(counts.overdue_ticks),
+                  'late_ticks': str(counts.late_ticks),
+                  'degraded_entries': str(counts.degraded_entries),
+                  'max_period_ms': f'{counts.max_period * 1e3:.3f}',
+                  'max_estimate_age_ms': f'{counts.max_age * 1e3:.3f}',
+                  'late_bound_ms': f'{lateness.late_bound * 1e3:g}'}
+        status = DiagnosticStatus(level=level, name='brachiation_control: loop timing',
+                                  hardware_id='controller_node', message=message,
+                                  values=[KeyValue(key=k, value=v) for k, v in values.items()])
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self._diag_pub.publish(array)
+
     def _tick(self) -> None:
         self._publish(self.loop.tick())
 

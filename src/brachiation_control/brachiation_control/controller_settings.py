@@ -61,6 +61,15 @@ class ControllerNodeSettings:
                                        "(default: the paper's setpoint 1)", unit='rad', length=3,
                                        low=-MAX_SETPOINT_ANGLE, high=MAX_SETPOINT_ANGLE)
 
+    late_bound: float = declared(0.01, description='timer mode: a tick whose period since the '
+                                 'previous tick, or whose estimate age, exceeds this is late; a '
+                                 'late tick switches to the degraded mode (PD + gravity with '
+                                 'pd_kp/pd_kd, MODE_DEGRADED) until on_time_ticks on-time ticks '
+                                 'in a row; below the high-gain law\'s delay margin (12-20 ms); '
+                                 '0: never degraded', unit='s', low=0.0, high=10.0)
+    on_time_ticks: int = declared(100, description='consecutive on-time ticks that end the '
+                                  'degraded mode', low=1, high=1000000)
+
     def __post_init__(self) -> None:
         check_declared(self, lambda name, reason: NodeParameterError(f'{name} {reason}'))
         if self.hold_timeout < self.estimate_timeout:

@@ -12,6 +12,8 @@ uint8 MODE_FAULT=2                  # no valid gain available: zero torque comma
 uint8 MODE_HOLD=3                   # estimate stale (> estimate_timeout): last command held
 uint8 MODE_FALLBACK=4               # estimate stale (> hold_timeout): setpoint's equilibrium
                                     # torque only (docs/reliability.md)
+uint8 MODE_DEGRADED=5               # the loop is late (tick period or estimate age >
+                                    # late_bound): PD + gravity, the conservative law
 uint8 mode                          # one of MODE_*
 string controller_type              # "hinf" | "lqr" | "pd"
 uint64 tick                         # ticks since start (count)

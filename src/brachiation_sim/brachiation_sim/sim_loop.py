@@ -13,6 +13,16 @@ node converts messages and calls it, and the offline loop
   to the estimator. A command older than ``command_timeout`` (steady clock) is **stale**: the
   actuators apply the damping-only torque (:meth:`~brachiation_sim.simulator.Simulator.
   hold_stale_torque`) until a fresh command arrives.
+- **Locked to the wall clock** (real time): a timer callback advances the plant by the whole
+  steps of wall time that passed since the stepping began, :math:`n_k = \lfloor (t_k - t_0) /
+  T_s \rfloor + 1` steps in all (the timer's period is a request, not a promise: a late callback
+  is caught up, so simulated time keeps pace with the wall and the real-time factor is 1 unless
+  the CPU is exhausted). Each step beyond the first of a callback is a **late step**
+  (:attr:`SimLoop.late_steps`); a backlog beyond ``catch_up_steps`` is **dropped**
+  (:attr:`SimLoop.dropped_steps`: the plant falls behind by that much, and the lock is re-anchored).
+  The catch-up steps use the held torque, as the plant's zero-order hold would. One sample is
+  published per callback (the estimator predicts over the gap between stamps). The same lock
+  advances the stamps while the robot is held on its stand.
 - The plant stops at ``end_time``, or when a step would give a non-finite state
   (:attr:`SimLoop.diverged`: no non-finite number is ever published); :meth:`SimLoop.reset`
   restarts a diverged plant.
@@ -82,6 +92,11 @@ class SimLoop:
         self.stale = True
         self._last_command_wall: Optional[float] = None
         self._awaiting_command = True
+        self._catch_up = settings.catch_up_steps
+        self._anchor: Optional[float] = None   # [s] steady time of the lock's step 1
+        self._anchor_steps = 0                 # steps (or held periods) taken since the anchor
+        self.late_steps = 0                    # steps taken to catch up a late callback
+        self.dropped_steps = 0                 # steps of backlog dropped (beyond catch_up_steps)
 
     @property
     def stamp(self) -> float:
@@ -129,24 +144,50 @@ class SimLoop:
             return False
         return True
 
+    def due_steps(self) -> int:
+        """Steps the wall clock asks for now (module docstring: the lock), counting late and
+        dropped steps; at least 0 (a callback that came early steps nothing)."""
+        now = self._monotonic()
+        if self._anchor is None:
+            self._anchor, self._anchor_steps = now, 0
+        due = int((now - self._anchor) / self.config.step_size) + 1 - self._anchor_steps
+        if due > self._catch_up:
+            dropped = due - self._catch_up
+            self.dropped_steps += dropped
+            self._anchor += dropped * self.config.step_size
+            due = self._catch_up
+        if due > 1:
+            self.late_steps += due - 1
+        self._anchor_steps += max(due, 0)
+        return max(due, 0)
+
     def realtime_tick(self) -> bool:
-        """One wall-timer period of real time; True: publish a sample (held or stepped)."""
+        """One wall-timer callback of real time; True: publish a sample (held or stepped)."""
         if not self.running:
+            self._anchor = None   # stepping resumes on a new anchor
+            return False
+        due = self.due_steps()
+        if due == 0:
             return False
         if self._hold and self._last_command_wall is None:
             # On its stand until commanded: the state is held (not integrated) but time passes,
             # so every measurement is new to the estimator (a re-sent stamp would be dropped as a
             # duplicate, and a controller that missed the first estimate would never start).
-            self.time_origin += self.config.step_size
+            self.time_origin += due * self.config.step_size
             return True
-        if self._last_command_wall is not None and not self.stale and \
-                self._monotonic() - self._last_command_wall > self.config.command_timeout:
-            self.stale = True
-            self._log('warning', f'effort command stale (> {self.config.command_timeout} s): '
-                      f'damping-only torque -{self.config.stale_damping} * rates', None)
-        if self.stale:
-            self.sim.hold_stale_torque()
-        return self.step()
+        stepped = False
+        for _ in range(due):
+            if self._last_command_wall is not None and not self.stale and \
+                    self._monotonic() - self._last_command_wall > self.config.command_timeout:
+                self.stale = True
+                self._log('warning', f'effort command stale (> {self.config.command_timeout} '
+                          f's): damping-only torque -{self.config.stale_damping} * rates', None)
+            if self.stale:
+                self.sim.hold_stale_torque()
+            if not self.step():
+                return stepped
+            stepped = True
+        return stepped
 
     def resend_due(self) -> bool:
         """Lockstep, once per re-send period: True when no command came since the last call
@@ -163,6 +204,7 @@ class SimLoop:
             self.running = True
         self.stale = True
         self._last_command_wall = None
+        self._anchor = None
         return self.running
 
     def start(self) -> bool:

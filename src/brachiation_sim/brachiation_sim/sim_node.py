@@ -276,7 +276,9 @@ class SimNode(Node):
                     KeyValue(key='applied_torque', value=str(self.sim.applied_torque.tolist())),
                     KeyValue(key='saturated', value=str(self.sim.saturated.tolist())),
                     KeyValue(key='rejected_commands', value=str(self.sim.rejected_commands)),
-                    KeyValue(key='real_time_factor', value=f'{self.real_time_factor:.3f}')])
+                    KeyValue(key='real_time_factor', value=f'{self.real_time_factor:.3f}'),
+                    KeyValue(key='late_steps', value=str(self.loop.late_steps)),
+                    KeyValue(key='dropped_steps', value=str(self.loop.dropped_steps))])
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()
         self._diag_pub.publish(array)

@@ -22,6 +22,13 @@ class SimNodeSettings:
     """Settings of the simulator's loop and node (the plant's are :class:`SimConfig`)."""
 
     publish_ground_truth: bool = declared(True, description='publish ground_truth/joint_states')
+    catch_up_steps: int = declared(50, description='real time: the plant is locked to the '
+                                   'wall clock; a timer callback steps it as many whole steps as '
+                                   'the wall time since the last one asks (late steps, counted), '
+                                   'at most this many; beyond, the backlog is dropped (dropped '
+                                   'steps, counted: the plant falls behind). 1: one step per '
+                                   'callback (the plant falls behind whenever a callback is late)',
+                                   low=1, high=100000)
     hold_until_first_command: bool = declared(
         True, description='realtime: keep the plant at its initial state (published with '
         'advancing stamps, not integrated) until the first command arrives, like a robot on its '
