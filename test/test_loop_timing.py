@@ -5,7 +5,8 @@
   counted, the stand's stamps advancing with the wall.
 - The controller's degraded mode (:mod:`brachiation_control.lateness`,
   :class:`~brachiation_control.controller_loop.ControllerLoop`): a late tick or an old estimate
-  switches to the conservative law (reported as ``DEGRADED``), ``on_time_ticks`` on-time ticks
+  switches to the conservative law (the feedback scaled by ``degraded_gain``, reported as
+  ``DEGRADED``), ``on_time_ticks`` on-time ticks
   bring the high-gain law back; and, closed with the plant, the conservative law holds the robot
   under an estimate delay that makes the high-gain law lose it.
 """
@@ -158,8 +159,8 @@ def test_a_late_tick_switches_to_the_conservative_law_and_back():
     assert tick(TS).mode is ControlMode.ACTIVE
     late = tick(0.030)
     assert late.mode is ControlMode.DEGRADED and 'degraded' in late.message
-    pd = loop._degraded_law
-    np.testing.assert_allclose(late.command, pd.compute(x, stamp).u)
+    u_d = loop.controller.u_d   # the feedback of the same estimate, halved about u_d
+    np.testing.assert_allclose(late.command, u_d + 0.5 * (late.output.u - u_d))
     assert np.all(np.abs(late.command) <= np.array(loop.config.torque_limits))
     modes = [tick(TS).mode for _ in range(6)]
     assert modes == [ControlMode.DEGRADED] * 4 + [ControlMode.ACTIVE] * 2
@@ -203,8 +204,8 @@ def _closed_loop_max_error(late_bound: float, estimate_every: int, seconds: floa
 
 @pytest.mark.slow
 def test_the_conservative_law_holds_the_robot_where_the_high_gain_law_loses_it():
-    every = 30   # [ticks]: estimates up to 30 ms old, beyond the high-gain law's margin
+    every = 40   # [ticks]: estimates up to 40 ms old, beyond the high-gain law's margin
     never_degraded = _closed_loop_max_error(late_bound=0.0, estimate_every=every, seconds=6.0)
     degraded = _closed_loop_max_error(late_bound=0.010, estimate_every=every, seconds=6.0)
-    assert never_degraded > 0.5, f'the high-gain law held 30 ms old estimates ({never_degraded} rad)'
+    assert never_degraded > 0.5, f'the high-gain law held 40 ms old estimates ({never_degraded} rad)'
     assert degraded < 0.15, f'the degraded mode did not hold the robot ({degraded} rad)'

@@ -22,8 +22,8 @@ cannot drift apart. The rules (the controller node's docstring states them for a
   last command is held (``HOLD``), older than ``hold_timeout`` the setpoint's equilibrium torque
   only (``FALLBACK``).
 - **Late loop** (timer mode, :mod:`~brachiation_control.lateness`): a tick whose period or
-  estimate age exceeds ``late_bound`` switches to the conservative PD + gravity law
-  (``DEGRADED``) until ``on_time_ticks`` on-time ticks in a row; the stale rules above win.
+  estimate age exceeds ``late_bound`` switches to the conservative law, the feedback scaled by
+  ``degraded_gain`` about the equilibrium torque (``DEGRADED``) until ``on_time_ticks`` on-time ticks in a row; the stale rules above win.
 - Every command is finite and within the limits (:func:`~brachiation_control.input_guard.
   finite_command`); a bad one is replaced by the equilibrium torque (``FAULT``).
 
@@ -36,7 +36,6 @@ Core module: numpy and the controller package only (no rclpy).
 """
 from __future__ import annotations
 
-import dataclasses
 import enum
 import logging
 import time
@@ -46,8 +45,7 @@ import numpy as np
 
 from brachiation_common import topics
 from brachiation_control.controller_base import Controller, ControlOutput
-from brachiation_control.controller_config import (ControllerConfig, ControllerInputError,
-                                                    ControllerType)
+from brachiation_control.controller_config import ControllerConfig, ControllerInputError
 from brachiation_control.controller_factory import make_controller
 from brachiation_control.controller_settings import ControllerNodeSettings
 from brachiation_control.input_guard import (EstimateGuard, FallbackMode, fallback_mode,
@@ -76,7 +74,7 @@ class ControlMode(enum.IntEnum):
     FAULT = 2       #: no valid gain / a replaced command / the robot fell
     HOLD = 3        #: last command held
     FALLBACK = 4    #: the setpoint's equilibrium torque only
-    DEGRADED = 5    #: the loop is late: the conservative law (PD + gravity), see lateness.py
+    DEGRADED = 5    #: the loop is late: the feedback scaled down (lateness.py)
 
 
 class TickResult(NamedTuple):
@@ -149,8 +147,6 @@ class ControllerLoop:
         self.replaced_commands = 0
         self.lateness = LatenessMonitor(settings.late_bound, settings.on_time_ticks,
                                         1.0 / settings.rate)
-        self._degraded_law = make_controller(
-            dataclasses.replace(config, controller_type=ControllerType.PD))
         self.reset()
         if settings.use_default_setpoint:
             self._apply_setpoint(np.array(settings.default_setpoint, dtype=float))
@@ -367,13 +363,15 @@ class ControllerLoop:
         return TickResult(mode, u, message, None, u)
 
     def _degraded(self) -> TickResult:
-        """The late loop's tick: the conservative PD + gravity law at the current target."""
-        law, x_d = self._degraded_law, self.controller.setpoint
-        if law.setpoint is None or not np.array_equal(law.setpoint, x_d):
-            law.set_setpoint(x_d[0::2])
-        output = law.compute(self.x_hat, self.estimate_stamp)
-        u, _ = finite_command(output.u, self._limits, self.controller.u_d)
-        message = f'loop late ({self.lateness.counts.last_reason}): degraded mode, PD + gravity'
+        """The late loop's tick: the feedback scaled by ``degraded_gain`` about the equilibrium
+        torque, :math:`u = u_d + \\gamma (u_{H\\infty} - u_d)` (lateness.py)."""
+        output = self.controller.compute(self.x_hat, self.estimate_stamp)
+        u_d = self.controller.u_d
+        gamma = self.settings.degraded_gain
+        u, _ = finite_command(u_d + gamma * (np.asarray(output.u, dtype=float) - u_d),
+                              self._limits, u_d)
+        message = (f'loop late ({self.lateness.counts.last_reason}): degraded mode, feedback x '
+                   f'{gamma:g}')
         self._log('warning', message, 'degraded')
         self.last_command = u
         return TickResult(ControlMode.DEGRADED, u, message, output, u)

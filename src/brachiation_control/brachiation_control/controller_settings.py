@@ -63,12 +63,17 @@ class ControllerNodeSettings:
 
     late_bound: float = declared(0.01, description='timer mode: a tick whose period since the '
                                  'previous tick, or whose estimate age, exceeds this is late; a '
-                                 'late tick switches to the degraded mode (PD + gravity with '
-                                 'pd_kp/pd_kd, MODE_DEGRADED) until on_time_ticks on-time ticks '
-                                 'in a row; below the high-gain law\'s delay margin (12-20 ms); '
+                                 'late tick switches to the degraded mode (MODE_DEGRADED: the '
+                                 'feedback scaled by degraded_gain) until on_time_ticks on-time '
+                                 'ticks in a row; below the high-gain law\'s delay margin (12-20 ms); '
                                  '0: never degraded', unit='s', low=0.0, high=10.0)
     on_time_ticks: int = declared(100, description='consecutive on-time ticks that end the '
                                   'degraded mode', low=1, high=1000000)
+    degraded_gain: float = declared(0.5, description='degraded mode: u = u_d + degraded_gain * '
+                                    '(u - u_d), the feedback scaled about the equilibrium torque '
+                                    '(a lower loop gain tolerates more delay; 0.5 is the gain '
+                                    'reduction an LQR-type law is guaranteed to tolerate)',
+                                    low=0.0, high=1.0)
 
     def __post_init__(self) -> None:
         check_declared(self, lambda name, reason: NodeParameterError(f'{name} {reason}'))

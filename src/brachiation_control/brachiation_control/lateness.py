@@ -11,9 +11,11 @@ and the tick is *late* when :math:`\\max(\\Delta t_k, a_k) > T_{late}` (``late_b
 tick puts the loop in the **degraded** mode at once; it returns to normal after
 ``on_time_ticks`` consecutive ticks that are not late (hysteresis: one good tick in a train of
 late ones is no proof). While degraded, :class:`~brachiation_control.controller_loop.
-ControllerLoop` commands a conservative law instead of the high-gain one (PD + gravity with
-the low gains of ``pd_kp`` / ``pd_kd``, tolerant of tens of milliseconds of delay, with the
-wrapped and limited angle error, so it cannot wind the robot up).
+ControllerLoop` commands a conservative law instead of the high-gain one: the same feedback
+scaled by ``degraded_gain`` :math:`\\gamma` about the equilibrium torque,
+:math:`u = u_d + \\gamma (u_{H\\infty} - u_d)` (a lower loop gain tolerates more delay; an
+LQR-type law keeps its stability down to :math:`\\gamma = 1/2`; the angle error stays wrapped and
+limited by ``max_angle_error``, so it cannot wind the robot up).
 
 Counted: ticks, overdue ticks (started more than one period after they were due), late ticks, entries into the degraded mode, the longest period and age seen
 (reported on ``/diagnostics``). ROS-free: the standard library only.
