@@ -386,17 +386,29 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--quick', action='store_true', help='short runs (smoke check)')
     parser.add_argument('--skip-make-run', action='store_true', help='do not time make run')
-    parser.add_argument('--only', choices=('all', 'lockstep', 'realtime'), default='all',
-                        help='run only the lockstep or only the real-time part')
+    parser.add_argument('--only', choices=('all', 'lockstep', 'realtime', 'default'),
+                        default='all', help='run only the lockstep part, the real-time table, or '
+                        'one start of the README (default rate; with --window, --hogs, --off)')
+    parser.add_argument('--window', type=float, default=None, help='real-time window [s]')
+    parser.add_argument('--hogs', type=int, default=0, help='--only default: busy loops beside')
+    parser.add_argument('--off', action='store_true', help='--only default: realtime.priority 0')
     parser.add_argument('--results', type=Path, default=None,
                         help='merge the figures into this JSON file (default: bench/results.json; '
                         'with --quick: none unless given)')
     args = parser.parse_args(argv)
     lockstep_s, window, warmup = (1.0, 8.0, 4.0) if args.quick else \
         (LOCKSTEP_S, REALTIME_S, REALTIME_WARMUP_S)
+    window = args.window or window
     settle = min(SETTLE_S, window / 2)
     info = machine()
     figures: dict = {}
+    if args.only == 'default':
+        from brachiation_control.controller_settings import ControllerNodeSettings
+
+        trial = realtime_trial(ControllerNodeSettings().rate, window, settle, hogs=args.hogs,
+                               realtime=not args.off, warmup=warmup)
+        print(json.dumps(trial, indent=1))
+        figures[f'realtime_start_{window:g}s_hogs{args.hogs}_{"off" if args.off else "on"}'] = trial
     if args.only in ('all', 'lockstep'):
         lockstep_part(figures, info, lockstep_s)
     if args.only in ('all', 'realtime'):
