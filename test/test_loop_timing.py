@@ -61,7 +61,7 @@ def test_the_plant_keeps_pace_with_the_wall_clock_through_late_callbacks():
         assert loop.realtime_tick() == (steps > 0)
         assert loop.sim.steps - before == steps, f'after a {gap_ms} ms gap'
     elapsed = clock.now - 100.0
-    assert loop.sim.steps == math.floor(elapsed / TS + 1e-9) + 1
+    assert loop.sim.steps == math.floor(elapsed / TS + 1e-6) + 1
     assert loop.late_steps == 4 and loop.dropped_steps == 0
 
 
@@ -178,17 +178,19 @@ def test_stale_rules_win_over_the_degraded_mode():
     assert loop.tick().mode is ControlMode.HOLD
 
 
-def _closed_loop_max_error(late_bound: float, estimate_every: int, seconds: float) -> float:
+def _closed_loop_errors(late_bound: float, estimate_every: int, seconds: float
+                        ) -> tuple[float, float]:
     """The plant at 1 kHz, the controller ticking at 1 kHz on time, but the estimates coming only
     every ``estimate_every`` ticks (a starved estimator: each fresh when it arrives, then acted
-    on as it ages); max wrapped angle error over the run [rad]."""
+    on as it ages); (max wrapped angle error over the run, over its last 3 s) [rad]."""
     clock = FakeClock()
     loop = _controller_loop(clock, late_bound=late_bound)
     x0 = np.zeros(6)
     x0[0::2] = np.array(SETPOINT_1) + 0.1
     sim = Simulator(SimConfig(initial_state=tuple(x0)))
-    worst = 0.0
-    for k in range(int(seconds / TS)):
+    worst = tail = 0.0
+    ticks = int(seconds / TS)
+    for k in range(ticks):
         if k % estimate_every == 0:
             loop.on_estimate(1.0 + sim.time, sim.state.copy())
         result = loop.tick()
@@ -197,15 +199,20 @@ def _closed_loop_max_error(late_bound: float, estimate_every: int, seconds: floa
         clock.now += TS
         error = (sim.state[0::2] - np.array(SETPOINT_1) + math.pi) % (2 * math.pi) - math.pi
         worst = max(worst, float(np.max(np.abs(error))))
+        if k >= ticks - int(3.0 / TS):
+            tail = max(tail, float(np.max(np.abs(error))))
         if worst > 3.0:
-            break
-    return worst
+            return worst, math.inf
+    return worst, tail
 
 
 @pytest.mark.slow
 def test_the_conservative_law_holds_the_robot_where_the_high_gain_law_loses_it():
+    """Measured (8 s runs): high-gain law held 30 ms old estimates, lost 40 ms; degraded
+    (gain 0.5) held 40 ms (worst 0.20 rad: the 0.1 rad start; last 3 s: 2.2e-3 rad), lost 60 ms."""
     every = 40   # [ticks]: estimates up to 40 ms old, beyond the high-gain law's margin
-    never_degraded = _closed_loop_max_error(late_bound=0.0, estimate_every=every, seconds=6.0)
-    degraded = _closed_loop_max_error(late_bound=0.010, estimate_every=every, seconds=6.0)
-    assert never_degraded > 0.5, f'the high-gain law held 40 ms old estimates ({never_degraded} rad)'
-    assert degraded < 0.15, f'the degraded mode did not hold the robot ({degraded} rad)'
+    never_degraded, _ = _closed_loop_errors(late_bound=0.0, estimate_every=every, seconds=8.0)
+    worst, tail = _closed_loop_errors(late_bound=0.010, estimate_every=every, seconds=8.0)
+    assert never_degraded > 1.0, f'the high-gain law held 40 ms old estimates ({never_degraded} rad)'
+    assert worst < 0.25 and tail < 0.01, f'the degraded mode did not hold the robot ({worst}, ' \
+        f'{tail} rad)'

@@ -150,7 +150,8 @@ class SimLoop:
         now = self._monotonic()
         if self._anchor is None:
             self._anchor, self._anchor_steps = now, 0
-        due = int((now - self._anchor) / self.config.step_size) + 1 - self._anchor_steps
+        # (+1e-6 of a step: a callback due exactly now is not lost to the rounding of now - anchor)
+        due = int((now - self._anchor) / self.config.step_size + 1e-6) + 1 - self._anchor_steps
         if due > self._catch_up:
             dropped = due - self._catch_up
             self.dropped_steps += dropped
