@@ -86,7 +86,8 @@ def test_setpoint_gives_status_with_verified_riccati_gain(executor, ros_context)
 def test_no_estimate_no_command_then_stale_estimate_holds_then_feedforward(executor, ros_context):
     node = ControllerNode(context=ros_context, parameter_overrides=[
         Parameter('rate', value=200.0), Parameter('estimate_timeout', value=0.05),
-        Parameter('hold_timeout', value=0.2)])
+        Parameter('hold_timeout', value=0.2),
+        Parameter('late_bound', value=0.0)])   # the stale rules alone (lateness: test_loop_timing)
     executor.add_node(node)
     peer = Peer(executor, ros_context)
     assert spin_until(executor, lambda: len(peer.statuses) >= 3)

@@ -25,10 +25,13 @@ from sensor_msgs.msg import JointState
 
 from brachiation_common.conversions import joint_state_msg, seconds_to_stamp, stamp_to_seconds
 from brachiation_common.qos import LOOP_QOS, SETPOINT_QOS
+from brachiation_common.realtime import (RECORDER_PRIORITY, RealtimeSettings, apply_realtime,
+                                         thread_policies)
 from brachiation_experiments.progress import ProgressWatch
 from brachiation_msgs.msg import ControllerStatus
 
 EXECUTABLES = ('sim_node', 'estimator_node', 'controller_node')
+MONITOR_PRIORITY = RECORDER_PRIORITY - 10   # below the loop (50) and the recorder (40)
 TARGET = [math.pi / 4, 2 * math.pi / 4, math.pi / 2 - math.pi / 4]   # the paper's a = 4
 SETPOINT_1 = [math.pi / 5, 2 * math.pi / 5, math.pi / 2 - math.pi / 5]
 SETTLE_SIM_S = 5.0    # [s] simulated time from the first command to the end of settling
@@ -48,6 +51,12 @@ def _wrapped(error):
 @pytest.mark.timeout(0)
 def test_nodes_without_arguments_track_a_published_setpoint(executor, ros_context, tmp_path):
     bin_dir = Path(sys.executable).parent
+    # This watcher is a monitor: on SCHED_FIFO below the nodes (where allowed), so that nodes on
+    # real-time scheduling taking most of a loaded machine do not starve it (restored after).
+    policies = {tid: (os.sched_getscheduler(tid), os.sched_getparam(tid))
+                for tid in thread_policies()}
+    apply_realtime(RealtimeSettings(priority=MONITOR_PRIORITY, lock_memory=False),
+                   freeze_gc=False)
     processes = [subprocess.Popen([str(bin_dir / name)], env=dict(os.environ),
                                   stdout=open(tmp_path / f'{name}.log', 'w'),
                                   stderr=subprocess.STDOUT) for name in EXECUTABLES]
@@ -117,6 +126,11 @@ def test_nodes_without_arguments_track_a_published_setpoint(executor, ros_contex
         assert active[-1].riccati_ok
         assert len(truth[-1].velocity) == 3
     finally:
+        for tid, (policy, param) in policies.items():
+            try:
+                os.sched_setscheduler(tid, policy, param)
+            except OSError:   # a thread that ended
+                pass
         for process in processes:
             process.send_signal(signal.SIGINT)
         for process in processes:

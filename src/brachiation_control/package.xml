@@ -6,6 +6,7 @@
   <description>Nonlinear optimal H-infinity controller (Riccati re-solved every tick) and controller node.</description>
   <maintainer email="dev@example.com">brachiation developers</maintainer>
   <license>Apache-2.0</license>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>

@@ -1,4 +1,4 @@
-"""The simulator's loop policy, ROS-free: when the plant steps and with which torque.
+r"""The simulator's loop policy, ROS-free: when the plant steps and with which torque.
 
 :class:`SimLoop` owns the decisions between the simulator node's inputs and its publishing; the
 node converts messages and calls it, and the offline loop
