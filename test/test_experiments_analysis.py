@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 
+from brachiation_common import topics
 from brachiation_experiments import analyze
 from brachiation_experiments.analysis import (RunData, Setpoint, chatter_fraction,
                                               compute_metrics, setpoint_states)
@@ -96,9 +97,9 @@ def test_torque_peak_and_energy():
     metrics = compute_metrics(run_with_error(np.zeros(6), t, u=u))
     assert metrics['u_peak'] == [3.0, 8.0]
     # sum of u^2 dt with dt[0] = 0: 1000 intervals of 1 ms
-    assert metrics['u_energy'][0] == pytest.approx(9.0, rel=1e-12)
+    assert metrics['u_effort'][0] == pytest.approx(9.0, rel=1e-12)
     n_low = np.count_nonzero(t[1:] < 0.5)
-    assert metrics['u_energy'][1] == pytest.approx((64.0 * n_low + 4.0 * (1000 - n_low)) * 1e-3,
+    assert metrics['u_effort'][1] == pytest.approx((64.0 * n_low + 4.0 * (1000 - n_low)) * 1e-3,
                                                    rel=1e-12)
 
 
@@ -263,7 +264,7 @@ def expected_checks(metrics):
         'solve_time_us_p99': pytest.approx(float(np.percentile(SOLVE_TIMES, 99)), abs=1e-12)}
     efforts = np.array([truth_effort(k)[:2] for k in range(N_TRUTH)])
     assert metrics['u_peak'] == pytest.approx(np.max(np.abs(efforts), axis=0).tolist(), abs=1e-12)
-    assert metrics['u_energy'] == pytest.approx(
+    assert metrics['u_effort'] == pytest.approx(
         (np.sum(efforts[1:] ** 2, axis=0) * 1e-3).tolist(), rel=1e-12)
     assert metrics['duration_s'] == pytest.approx(3.0, abs=1e-12)
 
@@ -301,7 +302,7 @@ def test_analyze_cli_prints_the_same_numbers_as_json(tmp_path, storage, capsys):
     assert analyze.main([str(bag)]) == 0
     table = capsys.readouterr().out
     for text in ('RMSE steady', 'estimation RMSE', 'segment 1:', 'segment 2:', 'u_peak',
-                 'u_energy', '200 solves, 4 failures', 'unactuated converged', 'chatter'):
+                 'u_effort', '200 solves, 4 failures', 'unactuated converged', 'chatter'):
         assert text in table, f'{text!r} missing from the table:\n{table}'
     assert f'{expected_rmse()[0]:.3e}' in table
 
@@ -321,8 +322,8 @@ def test_missing_optional_topics_give_none_fields(tmp_path):
 @pytest.mark.parametrize('missing', REQUIRED_TOPICS)
 def test_missing_required_topic_exits_2_naming_it(tmp_path, missing, capsys):
     bag = tmp_path / 'run'
-    write_run_bag(bag, 'sqlite3', with_setpoint=missing != 'setpoint',
-                  with_truth=missing != 'ground_truth/joint_states')
+    write_run_bag(bag, 'sqlite3', with_setpoint=missing != topics.SETPOINT,
+                  with_truth=missing != topics.GROUND_TRUTH)
     with pytest.raises(BagError, match=f'/{missing}'):
         run_data_from_bag(bag)
     assert analyze.main([str(bag), '--json']) == 2
@@ -341,10 +342,10 @@ def test_unreadable_bag_exits_2(tmp_path, capsys):
 
 def test_topics_constant_and_read_messages_filtering(tmp_path):
     assert set(REQUIRED_TOPICS) <= set(TOPICS)
-    assert {'joint_states', 'state_estimate', 'estimated_joint_states', 'controller_status',
-            'effort_controller/commands', 'robot_markers'} <= set(TOPICS)
+    assert {topics.JOINT_STATES, topics.STATE_ESTIMATE, topics.ESTIMATED_JOINT_STATES,
+            topics.CONTROLLER_STATUS, topics.EFFORT_COMMANDS, topics.ROBOT_MARKERS} <= set(TOPICS)
     bag = tmp_path / 'run'
     write_run_bag(bag, 'mcap', with_optional=False)
     assert list(read_messages(bag, ['no_such_topic'])) == []
-    setpoints = list(read_messages(bag, ['setpoint']))  # relative name: from the root
-    assert [topic for topic, _, _ in setpoints] == ['/setpoint'] * 4
+    setpoints = list(read_messages(bag, [topics.SETPOINT]))  # relative name: from the root
+    assert [topic for topic, _, _ in setpoints] == ['/' + topics.SETPOINT] * 4

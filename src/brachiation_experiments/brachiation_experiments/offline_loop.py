@@ -64,7 +64,8 @@ from brachiation_model.paper import Setpoint
 from brachiation_sim import sim_settings
 from brachiation_sim.sim_loop import SimLoop
 from brachiation_sim.sim_settings import SimNodeSettings
-from brachiation_sim.simulator import PlantDivergedError, SimConfig, Simulator, TimeMode
+from brachiation_sim.sim_config import SimConfig, TimeMode
+from brachiation_sim.simulator import PlantDivergedError, Simulator
 
 __all__ = ['LoopConfigs', 'OfflineLoop', 'OfflineRun', 'Tick', 'loop_configs', 'run_offline']
 
