@@ -150,6 +150,7 @@ def _stop(process: subprocess.Popen) -> int:
         raise
 
 
+@pytest.mark.realtime
 @pytest.mark.skipif(max_fifo_priority() < 50, reason='this machine allows no SCHED_FIFO 50')
 def test_the_node_runs_its_threads_on_sched_fifo_by_default(domain_id, tmp_path):
     process, log = _start_controller(tmp_path)
@@ -161,6 +162,7 @@ def test_the_node_runs_its_threads_on_sched_fifo_by_default(domain_id, tmp_path)
         assert _stop(process) == 0
 
 
+@pytest.mark.realtime
 def test_the_node_warns_and_runs_when_refused(domain_id, tmp_path, ros_context, executor):
     import rclpy
     from brachiation_common.qos import LOOP_QOS
@@ -185,6 +187,7 @@ def test_the_node_warns_and_runs_when_refused(domain_id, tmp_path, ros_context, 
         assert _stop(process) == 0
 
 
+@pytest.mark.realtime
 def test_no_real_time_scheduling_in_lockstep(domain_id, tmp_path):
     process, log = _start_controller(tmp_path, ['-p', 'tick_mode:=on_estimate'])
     try:

@@ -50,6 +50,7 @@ def _stop(process: subprocess.Popen) -> int:
 
 
 @pytest.mark.slow
+@pytest.mark.realtime
 @pytest.mark.timeout(0)
 def test_the_stack_holds_setpoint_1_is_recorded_and_stops_on_sigint(executor, ros_context,
                                                                      tmp_path):
@@ -101,6 +102,7 @@ def test_the_stack_holds_setpoint_1_is_recorded_and_stops_on_sigint(executor, ro
     assert all(recorded[t] > 100 for t in RECORDED), f'topics missing from the bag: {recorded}'
 
 
+@pytest.mark.realtime
 def test_no_sim_runs_the_estimator_and_the_controller_only(domain_id, tmp_path):
     log = tmp_path / 'stack.log'
     stack = subprocess.Popen([str(BIN / 'brachiation-stack'), '--no-sim'],
