@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 from brachiation_common.parameter_specs import (NodeParameterError, config_from_values,
                                                 parameter_specs)
+from brachiation_common.realtime import REALTIME_SPECS
 from brachiation_control.controller_config import ControllerConfig
 from brachiation_control.input_guard import EstimateLimits
 from brachiation_control.setpoint_queue import MAX_SETPOINT_ANGLE, SetpointPolicy
@@ -55,6 +56,20 @@ class ControllerNodeSettings:
                                        "(default: the paper's setpoint 1)", unit='rad', length=3,
                                        low=-MAX_SETPOINT_ANGLE, high=MAX_SETPOINT_ANGLE)
 
+    late_bound: float = declared(0.01, description='timer mode: a tick whose period since the '
+                                 'previous tick, or whose estimate age, exceeds this is late; a '
+                                 'late tick switches to the degraded mode (MODE_DEGRADED: the '
+                                 'feedback scaled by degraded_gain) until on_time_ticks on-time '
+                                 'ticks in a row; below the high-gain law\'s delay margin (12-20 ms); '
+                                 '0: never degraded', unit='s', low=0.0, high=10.0)
+    on_time_ticks: int = declared(100, description='consecutive on-time ticks that end the '
+                                  'degraded mode', low=1, high=1000000)
+    degraded_gain: float = declared(0.5, description='degraded mode: u = u_d + degraded_gain * '
+                                    '(u - u_d), the feedback scaled about the equilibrium torque '
+                                    '(a lower loop gain tolerates more delay; 0.5 is the gain '
+                                    'reduction an LQR-type law is guaranteed to tolerate)',
+                                    low=0.0, high=1.0)
+
     def __post_init__(self) -> None:
         check_declared(self, lambda name, reason: NodeParameterError(f'{name} {reason}'))
         if self.hold_timeout < self.estimate_timeout:
@@ -73,7 +88,8 @@ class ControllerNodeSettings:
         return self.tick_mode == 'on_estimate'
 
 
-PARAMETER_SPECS = parameter_specs(ControllerConfig) + parameter_specs(ControllerNodeSettings)
+PARAMETER_SPECS = (parameter_specs(ControllerConfig) + parameter_specs(ControllerNodeSettings)
+                   + REALTIME_SPECS)
 
 
 def configs_from_values(values: dict) -> tuple[ControllerConfig, ControllerNodeSettings]:
