@@ -121,7 +121,11 @@ def build_spec(args: argparse.Namespace) -> BenchmarkSpec:
         changes['indices'] = tuple(sorted({int(round(i)) for i in
                                            np.linspace(0, LEVELS - 1, args.levels)}))
     if args.indices:
-        changes['indices'] = tuple(int(i) for i in _names(args.indices))
+        try:
+            changes['indices'] = tuple(int(i) for i in _names(args.indices))
+        except ValueError:
+            raise BenchmarkSpecError(f'--indices: a comma list of integers, got '
+                                     f'{args.indices!r}') from None
     changes['seed_offset'] = args.seed_offset
     for option in ('seeds', 'profiles', 'duration'):
         if getattr(args, option) is not None:
@@ -170,9 +174,26 @@ def _report_only(args: argparse.Namespace, spec: BenchmarkSpec, todo: list) -> i
     return 0
 
 
+MAX_WORKERS = 256
+
+
+def _failed_pairs(cases: Sequence, results: Sequence[dict]) -> dict:
+    """``{pair: first error}`` of the pairs with a run whose user controller failed."""
+    failed: dict = {}
+    for case, result in zip(cases, results):
+        if 'error' in result:
+            failed.setdefault(case.pair, result['error'])
+    return failed
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Entry point of ``brachiation-benchmark``: 0, or 2 with one line per problem (a bad
+    option; a user controller that could not be loaded, raised or returned NaN: its pair is
+    recorded as failing in the report, the other pairs are run)."""
     args = _parser().parse_args(argv)
     try:
+        if not 1 <= args.workers <= MAX_WORKERS:
+            raise BenchmarkSpecError(f'--workers must be in 1..{MAX_WORKERS}, got {args.workers}')
         spec = build_spec(args)
     except BenchmarkSpecError as error:
         print(f'brachiation-benchmark: {error}', file=sys.stderr)
@@ -206,7 +227,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             'cpu_s': float(sum(r['wall_s'] for r in results))}
     _print_scores(write_outputs(args.out, todo, results, meta))
     print(f'[benchmark] {wall:.1f} s wall; report: {args.out / "report.md"}', file=sys.stderr)
-    return 0
+    failed = _failed_pairs(todo, results)
+    for pair, error in failed.items():
+        print(f'brachiation-benchmark: pair {pair} failed (its runs are recorded as failing): '
+              f'{error}', file=sys.stderr)
+    return 2 if failed else 0
 
 
 if __name__ == '__main__':

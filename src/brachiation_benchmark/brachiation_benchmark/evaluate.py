@@ -36,7 +36,11 @@ import numpy as np
 from .spec import Case
 
 __all__ = ['WINDOW', 'ANGLE_TOLERANCE', 'RATE_TOLERANCE', 'DIVERGED_RATE', 'run_case', 'judge',
-           'has_diverged', 'load_factory']
+           'has_diverged', 'load_factory', 'failed_result', 'CONTROLLER_ERROR']
+
+CONTROLLER_ERROR = 'controller error'
+"""The reason of a run whose user controller could not be loaded, raised, or commanded a
+non-finite torque: the run failed (it counts as a failure of its pair), the others go on."""
 
 WINDOW = 2.0
 """Final window of the success criterion [s] (the whole run when shorter)."""
@@ -66,6 +70,37 @@ def load_factory(path: str) -> Callable:
         return getattr(importlib.import_module(module), name)
     except AttributeError:
         raise ValueError(f'{module} has no {name!r}') from None
+    except ImportError as error:
+        raise ValueError(f'cannot import {module!r}: {error}') from None
+
+
+def failed_result(error: BaseException, wall_s: float = 0.0) -> dict:
+    """The result of a run whose user controller failed (:data:`CONTROLLER_ERROR`), with the
+    error in one line; never cached (the user's module is not part of the cache key)."""
+    text = str(error).splitlines()[0] if str(error) else ''
+    return {'success': False, 'reasons': [CONTROLLER_ERROR],
+            'error': f'{type(error).__name__}: {text}'[:300],
+            'max_angle_error': None, 'max_rate': None, 'steady_rmse': None,
+            'settling_time': None, 'peak_torque': None, 'energy': None, 'chatter': None,
+            'wall_s': wall_s}
+
+
+def _checked(make: Callable) -> Callable:
+    """``make`` whose controllers raise ``FloatingPointError`` on a non-finite torque (a user
+    controller's NaN is its failure, named as such, not a plant error further down)."""
+    def build(config):
+        controller = make(config)
+        compute = controller.compute
+
+        def checked_compute(*args, **kwargs):
+            output = compute(*args, **kwargs)
+            if not np.all(np.isfinite(np.asarray(output.u, dtype=float))):
+                raise FloatingPointError(f'the controller returned a non-finite torque '
+                                         f'{np.asarray(output.u).tolist()}')
+            return output
+        controller.compute = checked_compute
+        return controller
+    return build
 
 
 def _finite_or_none(value) -> Optional[float]:
@@ -139,12 +174,20 @@ def run_case(case: dict) -> dict:
 
     spec = Case(**case)
     scenario = validate_scenario(spec.scenario())
-    make = load_factory(spec.controller_factory) if spec.controller_factory else None
     estimator = (lambda config: FiniteDifferenceEstimator(config.max_gap)) \
         if spec.filter == 'fd' else None
     start = time.perf_counter()
-    with np.errstate(all='ignore'):        # a diverging plant overflows; judged as 'diverged'
-        offline = run_offline(scenario, make=make, estimator=estimator, stop_when=has_diverged)
+    make = None
+    try:
+        if spec.controller_factory:      # a user's controller: its failure is its run's result
+            make = _checked(load_factory(spec.controller_factory))
+        with np.errstate(all='ignore'):    # a diverging plant overflows; judged as 'diverged'
+            offline = run_offline(scenario, make=make, estimator=estimator,
+                                  stop_when=has_diverged)
+    except Exception as error:            # noqa: BLE001 - any failure of the user's code
+        if not spec.controller_factory:
+            raise                         # our own controllers failing is a bug: loud
+        return failed_result(error, time.perf_counter() - start)
     result = judge(offline, scenario.setpoints[0].theta)
     result['wall_s'] = time.perf_counter() - start
     return result

@@ -151,7 +151,8 @@ def run_serial(cases: Sequence[Case], cache: ResultCache, fingerprint: Optional[
     for i, case in enumerate(cases):
         if results[i] is None:
             results[i] = run_case(case.as_dict())
-            cache.put(keys[i], case, results[i])
+            if 'error' not in results[i]:     # a user controller's failure is not cached
+                cache.put(keys[i], case, results[i])
             bar.advance()
     return results
 
@@ -185,7 +186,8 @@ def run_dask(cases: Sequence[Case], cache: ResultCache, client, fingerprint: Opt
     for future, result in as_completed([f for f, _ in futures.values()], with_results=True):
         for i in futures[future.key][1]:
             results[i] = result
-            cache.put(keys[i], cases[i], result)
+            if 'error' not in result:         # a user controller's failure is not cached
+                cache.put(keys[i], cases[i], result)
             bar.advance()
         done += 1
         if on_result is not None:

@@ -42,6 +42,10 @@ __all__ = ['DURATION', 'CONTROL_PERIOD', 'SETPOINT_A', 'SETPOINT', 'TASKS', 'CAT
            'cases', 'BenchmarkSpecError']
 
 DURATION = 15.0
+MAX_DURATION = 3600.0
+"""Longest run of a benchmark selection [s] (an absurd ``--duration`` is refused, not run)."""
+MAX_SEEDS = 1000
+MAX_PROFILES = 1000
 """Length of every run [s]."""
 CONTROL_PERIOD = 0.002
 """Nominal Ts of plant step, filter and controller [s] (500 Hz)."""
@@ -295,8 +299,17 @@ class BenchmarkSpec:
                 raise BenchmarkSpecError(f'model parameter {name!r}: one of {MODEL_PARAMETERS}')
         if self.indices is not None and any(not 0 <= i < LEVELS for i in self.indices):
             raise BenchmarkSpecError(f'indices must be in 0..{LEVELS - 1}, got {self.indices}')
-        if self.seeds < 1 or self.profiles < 1:
-            raise BenchmarkSpecError('seeds and profiles must be >= 1')
+        for name, high in (('seeds', MAX_SEEDS), ('profiles', MAX_PROFILES),
+                           ('seed_offset', 2**31 - 1)):
+            value = getattr(self, name)
+            low = 0 if name == 'seed_offset' else 1
+            if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+                raise BenchmarkSpecError(f'{name} must be an integer in {low}..{high}, '
+                                         f'got {value!r}')
+        if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration)
+                and 0.0 < self.duration <= MAX_DURATION):
+            raise BenchmarkSpecError(f'duration must be in (0, {MAX_DURATION:g}] s, got '
+                                     f'{self.duration!r}')
 
 
 FULL = BenchmarkSpec()

@@ -123,6 +123,68 @@ def efforts_msg(values: Sequence[float]) -> Float64MultiArray:
     return Float64MultiArray(data=[float(v) for v in values])
 
 
+# GripperState's status constants (brachiation_msgs/GripperState; kept here so this module does
+# not import brachiation_msgs, which the build of the messages may not have produced yet).
+GRIPPER_HANGING, GRIPPER_DOUBLE_SUPPORT, GRIPPER_FALL = 0, 1, 2
+GRIPPER_NO_BAR = -1
+GRIPPER_NAMES = ('A', 'B')
+MAX_ABS_PIVOT = 1.0e4   # [m] |pivot| beyond this is no bar of any ladder (a garbage value)
+
+
+class GripperReading(NamedTuple):
+    """A checked ``brachiation_msgs/GripperState``: ``status`` one of ``GRIPPER_*``, ``fallen``
+    (status is a fall), ``holding`` 'A' / 'B' ('' after a fall), ``pivot`` (x, y) [m] (NaN after
+    a fall), ``bar_a`` / ``bar_b`` (``GRIPPER_NO_BAR``: none)."""
+
+    status: int
+    fallen: bool
+    holding: str
+    pivot: tuple
+    bar_a: int
+    bar_b: int
+
+
+def gripper_reading(msg, bar_count: Optional[int] = None) -> GripperReading:
+    """The contact state of a GripperState, checked for consistency, or :class:`MessageError`.
+
+    The simulator fills every field from one contact state (``gripper_messages``), so its
+    messages always agree with themselves: ``fallen`` iff ``status == STATUS_FALL``; a fall
+    holds no bar; hanging holds exactly the bar of ``holding``; double support holds two bars;
+    ``holding`` is 'A' or 'B' unless fallen; ``pivot`` finite and within ``MAX_ABS_PIVOT``
+    unless fallen; bar indices below ``bar_count`` (the ladder's size, when known). A message
+    that contradicts itself (a rogue or garbled writer) is rejected: one field alone never
+    decides (a lone ``fallen: true`` latched a controller off, issue 22).
+    """
+    status = int(msg.status)
+    if status not in (GRIPPER_HANGING, GRIPPER_DOUBLE_SUPPORT, GRIPPER_FALL):
+        raise MessageError(f'unknown gripper status {status}')
+    fallen = bool(msg.fallen)
+    if fallen != (status == GRIPPER_FALL):
+        raise MessageError(f'fallen={fallen} contradicts status {status}')
+    bar_a, bar_b = int(msg.bar_a), int(msg.bar_b)
+    for bar in (bar_a, bar_b):
+        if bar != GRIPPER_NO_BAR and (bar < 0 or (bar_count is not None and bar >= bar_count)):
+            raise MessageError(f'bar index {bar} outside the ladder '
+                               f'({bar_count if bar_count is not None else "?"} bars)')
+    held = {name for name, bar in zip(GRIPPER_NAMES, (bar_a, bar_b)) if bar != GRIPPER_NO_BAR}
+    if fallen:
+        if held:
+            raise MessageError(f'a fall with grippers {sorted(held)} on bars')
+        return GripperReading(status, True, '', (math.nan, math.nan), bar_a, bar_b)
+    holding = str(msg.holding)
+    if holding not in GRIPPER_NAMES:
+        raise MessageError(f'holding gripper {holding!r} is not one of {GRIPPER_NAMES}')
+    expected = {holding} if status == GRIPPER_HANGING else set(GRIPPER_NAMES)
+    if held != expected:
+        raise MessageError(f'status {status} holding {holding!r} contradicts the bars held '
+                           f'{sorted(held)}')
+    pivot = tuple(float(v) for v in msg.pivot)
+    if len(pivot) != 2 or not all(math.isfinite(v) and abs(v) <= MAX_ABS_PIVOT for v in pivot):
+        raise MessageError(f'pivot {list(pivot)} is not a finite (x, y) within '
+                           f'{MAX_ABS_PIVOT:g} m')
+    return GripperReading(status, False, holding, pivot, bar_a, bar_b)
+
+
 
 class TrajectoryPoints(NamedTuple):
     """The points of a ``trajectory_msgs/JointTrajectory``, as arrays in our joint order.

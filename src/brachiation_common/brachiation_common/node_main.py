@@ -68,7 +68,7 @@ def check_params_files(argv: Sequence[str], name: str) -> list[str]:
     CommandLineError
         A params file that is missing, unreadable or not a YAML mapping.
     """
-    import yaml   # only on this path: a node without params files does not need it
+    from brachiation_common.bounded_yaml import YamlFileError, load_bounded_yaml
 
     ros_args = _ros_arguments(argv)
     node_name = name
@@ -84,14 +84,9 @@ def check_params_files(argv: Sequence[str], name: str) -> list[str]:
             raise CommandLineError('--params-file needs a file name')
         path = Path(ros_args[i + 1])
         try:
-            content = yaml.safe_load(path.read_text())
-        except OSError as error:
-            raise CommandLineError(f'params file {path}: {error.strerror or error}') from None
-        except yaml.YAMLError as error:
-            where = getattr(error, 'problem_mark', None)
-            line = f' (line {where.line + 1})' if where is not None else ''
-            raise CommandLineError(f'params file {path}: not valid YAML{line}: '
-                                   f'{getattr(error, "problem", None) or error}') from None
+            content = load_bounded_yaml(path)
+        except YamlFileError as error:   # unreadable, not YAML, or beyond the size limits
+            raise CommandLineError(f'params file {error}') from None
         if not isinstance(content, dict):
             raise CommandLineError(f'params file {path}: expected a mapping '
                                    '"<node_name>: ros__parameters: ...", got '

@@ -15,7 +15,7 @@ __all__ = ['Topic', 'TOPICS', 'JOINT_STATES', 'GROUND_TRUTH', 'STATE_ESTIMATE',
            'ROBOT_MARKERS', 'ROBOT_DESCRIPTION', 'CLOCK', 'DIAGNOSTICS', 'REFERENCE_TRAJECTORY',
            'GRIPPER_STATES', 'GRIPPER_COMMANDS', 'GRIPPER_FRAMES', 'SWING_REQUEST',
            'PLANNER_STATUS', 'BRACHIATION_STATE', 'BRACHIATION_TOPICS', 'by_name',
-           'recorded_types', 'latched_topics', 'required_subscribers']
+           'recorded_types', 'latched_topics', 'required_subscribers', 'single_writer_topics']
 
 
 @dataclass(frozen=True)
@@ -36,6 +36,8 @@ class Topic:
         Published once, transient local (a late subscriber still gets it).
     description : str
         What it carries, with units.
+    single_writer : bool
+        Must have one publisher: a second one is a rogue (``brachiation_common.writer_watch``).
     """
 
     name: str
@@ -45,6 +47,7 @@ class Topic:
     recorded: bool
     latched: bool
     description: str
+    single_writer: bool = False
 
 
 JOINT_STATES = 'joint_states'
@@ -73,15 +76,15 @@ _SIM, _EST, _CTRL = 'sim_node', 'estimator_node', 'controller_node'
 
 TOPICS = (
     Topic(JOINT_STATES, 'sensor_msgs/msg/JointState', (_SIM,), (_EST,), True, False,
-          'measured joint angles joint1..3 [rad] (positions only)'),
+          'measured joint angles joint1..3 [rad] (positions only)', single_writer=True),
     Topic(GROUND_TRUTH, 'sensor_msgs/msg/JointState', (_SIM,), (), True, False,
           'true angles [rad], rates [rad/s] and applied torques [N*m] (evaluation only)'),
     Topic(STATE_ESTIMATE, 'brachiation_msgs/msg/StateEstimate', (_EST,), (_CTRL,), True, False,
-          'the H-infinity filter estimate, covariance, innovation, health'),
+          'the H-infinity filter estimate, covariance, innovation, health', single_writer=True),
     Topic(ESTIMATED_JOINT_STATES, 'sensor_msgs/msg/JointState', (_EST,), (), True, False,
           'the estimate as positions [rad] + velocities [rad/s], for any ROS tool'),
     Topic(EFFORT_COMMANDS, 'std_msgs/msg/Float64MultiArray', (_CTRL,), (_SIM, _EST), True, False,
-          'torques [T1, T2] [N*m] (the JointGroupEffortController contract)'),
+          'torques [T1, T2] [N*m] (the JointGroupEffortController contract)', single_writer=True),
     Topic(CONTROLLER_STATUS, 'brachiation_msgs/msg/ControllerStatus', (_CTRL,), (), True, False,
           'every tick: mode, Riccati solve, gain, errors, torques'),
     Topic(SETPOINT, 'sensor_msgs/msg/JointState', ('setpoint_player',), (_CTRL,), True, True,
@@ -91,7 +94,7 @@ TOPICS = (
           '[rad/s], accelerations [rad/s^2], efforts [N*m] per point; stamp = start time'),
     Topic(GRIPPER_STATES, 'brachiation_msgs/msg/GripperState', (_SIM,), (_CTRL,), True, False,
           'hybrid plant: which gripper holds which bar, commanded grips, fall, last event, '
-          'impact loss [J] (with every joint_states sample)'),
+          'impact loss [J] (with every joint_states sample)', single_writer=True),
     Topic(GRIPPER_COMMANDS, 'brachiation_msgs/msg/GripperCommand', ('state_machine_node',),
           (_SIM,), True, False, 'open / close gripper A or B'),
     # The planner and the state machine are not part of the default loop: no subscribers there.
@@ -122,6 +125,11 @@ def by_name(name: str) -> Topic:
         if topic.name == name:
             return topic
     raise KeyError(name)
+
+
+def single_writer_topics() -> tuple:
+    """Names of the topics that must have one publisher."""
+    return tuple(topic.name for topic in TOPICS if topic.single_writer)
 
 
 def recorded_types() -> dict:

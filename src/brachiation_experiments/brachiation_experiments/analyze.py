@@ -4,6 +4,10 @@
 :func:`~.analysis.compute_metrics` and prints a table; ``--json`` prints the metrics dict instead
 (non-finite numbers as ``null``). Exit status: 0 on success, 2 when the bag cannot be read or
 lacks a required topic (the message names it).
+
+A bag whose recorder died before closing it (no ``metadata.yaml``) is refused with a hint;
+``--reindex`` rebuilds it first (``bagio.reindex_bag``: every complete chunk, at most the last
+quarter second lost) and then analyses it.
 """
 from __future__ import annotations
 
@@ -15,7 +19,7 @@ from pathlib import Path
 from brachiation_common.cli import command_parser
 from brachiation_experiments.analysis import compute_metrics
 from brachiation_experiments.bag_analysis import run_data_from_bag
-from brachiation_experiments.bagio import BagError
+from brachiation_experiments.bagio import BagError, bag_is_unfinished
 
 STATE_NAMES = ('th1', 'th1_dot', 'th2', 'th2_dot', 'th3', 'th3_dot')
 STATE_UNITS = ('rad', 'rad/s', 'rad', 'rad/s', 'rad', 'rad/s')
@@ -90,14 +94,32 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of ``brachiation-analyze``."""
     parser = command_parser('brachiation-analyze', __doc__, [
         ('brachiation-analyze out/demo/bag', 'the metrics table of a recorded run'),
-        ('brachiation-analyze out/demo/bag --json', 'the same as JSON')])
+        ('brachiation-analyze out/demo/bag --json', 'the same as JSON'),
+        ('brachiation-analyze out/crashed/bag --reindex', 'recover an unfinished bag first')])
     parser.add_argument('bag', type=Path, help='rosbag2 bag directory (MCAP or sqlite3)')
     parser.add_argument('--json', action='store_true', help='print the metrics as JSON')
     parser.add_argument('--torque-limits', type=float, nargs=2, default=(200.0, 300.0),
                         metavar=('T1', 'T2'), help='actuator limits [N*m] (chatter metric)')
     parser.add_argument('--namespace', default='',
                         help="namespace the run's topics were recorded in")
+    parser.add_argument('--reindex', action='store_true',
+                        help='rebuild an unfinished bag (its recorder died) before analysing it')
     args = parser.parse_args(argv)
+    limits = args.torque_limits
+    if not all(math.isfinite(v) and 0.0 < v <= 1e6 for v in limits):
+        print(f'brachiation-analyze: --torque-limits must be in (0, 1e6] N*m, got {limits}',
+              file=sys.stderr)
+        return 2
+    if bag_is_unfinished(args.bag):
+        if not args.reindex:
+            print(f'brachiation-analyze: {args.bag} is unfinished (no metadata.yaml: its '
+                  'recorder died); recover it with --reindex', file=sys.stderr)
+            return 2
+        from brachiation_experiments.recorder import reindex_main
+
+        code = reindex_main('brachiation-analyze', args.bag)
+        if code:
+            return code
     try:
         run = run_data_from_bag(args.bag, tuple(args.torque_limits), namespace=args.namespace)
     except BagError as error:

@@ -8,7 +8,7 @@ from __future__ import annotations
 import functools
 import sys
 from pathlib import Path
-from typing import Iterator
+from typing import Iterator, NamedTuple
 
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
@@ -75,3 +75,136 @@ def read_messages(path: Path, topics: list[str] | None = None
             yield connection.topic, timestamp, store.deserialize_cdr(raw, connection.msgtype)
     finally:
         reader.close()
+
+
+# --- a bag that survives a crash: flushed chunks, and the recovery of an unfinished bag ---------
+FLUSH_PERIOD_NS = 250_000_000
+"""Longest a recorded message waits in memory before it is on disk [ns] (MCAP, see
+:func:`flush_writer`): a crash (``kill -9``) loses at most this much, plus what DDS still holds."""
+
+
+def flush_writer(writer: Writer) -> None:
+    """Close the MCAP chunk being filled and hand the file's buffer to the OS.
+
+    rosbags' MCAP writer keeps messages in memory until a chunk holds 1 MiB (about 1.2 s of a
+    1 kHz loop) and writes the chunk index, the schemas' summary and ``metadata.yaml`` only in
+    ``close()``. After this call every message written so far is a complete chunk record in the
+    file, which :func:`reindex_bag` recovers if the process never reaches ``close()``.
+    A no-op for sqlite3 storage (its rows are written at once) and for an empty chunk.
+    """
+    storage = writer.storage
+    chunk = getattr(storage, 'chunk', None)
+    if chunk is None:          # not MCAP
+        return
+    if chunk.msgs:
+        storage.close_chunk()
+    storage.bio.flush()
+
+
+class ReindexResult(NamedTuple):
+    """What :func:`reindex_bag` recovered: messages per topic, the time span of the receive
+    stamps [ns], and the bytes of the unfinished file that held no complete record."""
+
+    counts: dict
+    start_ns: int
+    end_ns: int
+    discarded_bytes: int
+
+
+def bag_is_unfinished(path: Path) -> bool:
+    """True for a bag directory with an ``.mcap`` file but no ``metadata.yaml`` (the recorder
+    died before ``close()``)."""
+    path = Path(path)
+    return path.is_dir() and not (path / 'metadata.yaml').exists() and \
+        any(path.glob('*.mcap'))
+
+
+def _complete_records(mcap_path: Path):
+    """``(schemas, channels, messages, end_offset)`` of every complete record of an MCAP file
+    whose writer died: records are read in order until the first one that is cut short."""
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+
+    schemas, channels, messages = {}, {}, []
+    with mcap_path.open('rb') as stream:
+        reader = StreamReader(stream, record_size_limit=1 << 30)
+        good_end = 0
+        try:
+            for record in reader.records:
+                if isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    channels[record.id] = record
+                elif isinstance(record, Message):
+                    messages.append(record)
+                good_end = stream.tell()
+        except Exception:   # noqa: BLE001 - the truncated tail: mcap raises several types there
+            pass
+    return schemas, channels, messages, good_end
+
+
+def reindex_bag(path: Path) -> ReindexResult:
+    """Rebuild an unfinished MCAP bag (``ros2 bag reindex`` for rosbags' writer).
+
+    Reads every complete record of the bag's ``.mcap`` file (:func:`_complete_records`; the
+    chunk the writer was filling when it died is lost: at most :data:`FLUSH_PERIOD_NS` with
+    :func:`flush_writer`), writes them as a finished bag (summary, indices, ``metadata.yaml``)
+    into a sibling directory, checks that it opens with the same message count, and only then
+    replaces the unfinished bag with it.
+
+    Raises
+    ------
+    BagError
+        Not an unfinished MCAP bag, or nothing recoverable in it.
+    """
+    import shutil
+
+    path = Path(path)
+    if not bag_is_unfinished(path):
+        raise BagError(f'{path} is not an unfinished MCAP bag (a directory with an .mcap file '
+                       'and no metadata.yaml)')
+    files = sorted(path.glob('*.mcap'))
+    store = typestore()
+    staging = path.with_name(path.name + '.reindexing')
+    if staging.exists():
+        shutil.rmtree(staging)
+    counts: dict = {}
+    start, end, discarded = 2**63 - 1, 0, 0
+    writer = Writer(staging, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP)
+    writer.open()
+    try:
+        connections = {}
+        for mcap_path in files:
+            schemas, channels, messages, good_end = _complete_records(mcap_path)
+            discarded += mcap_path.stat().st_size - good_end
+            for message in messages:
+                channel = channels.get(message.channel_id)
+                if channel is None:
+                    continue
+                if channel.topic not in connections:
+                    msgtype = schemas[channel.schema_id].name if channel.schema_id in schemas \
+                        else None
+                    if msgtype is None or msgtype not in store.fielddefs:
+                        continue          # a type this suite cannot describe: not recovered
+                    connections[channel.topic] = writer.add_connection(
+                        channel.topic, msgtype, typestore=store)
+                    counts[channel.topic] = 0
+                writer.write(connections[channel.topic], message.log_time, message.data)
+                counts[channel.topic] += 1
+                start, end = min(start, message.log_time), max(end, message.log_time)
+    except BaseException:
+        writer.close()
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    writer.close()
+    total = sum(counts.values())
+    reader = Reader(staging)
+    reader.open()
+    written = reader.message_count
+    reader.close()
+    if written != total:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise BagError(f'reindexing {path}: wrote {written} messages of {total}')
+    shutil.rmtree(path)
+    staging.rename(path)
+    return ReindexResult(counts, start if total else 0, end, discarded)

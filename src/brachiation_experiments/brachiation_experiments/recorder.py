@@ -5,6 +5,11 @@ types are discovered from the graph. Messages are written as the raw bytes the s
 received, stamped with the receive time. SIGINT/SIGTERM (Ctrl-C) stop it cleanly: the bag is
 closed with its metadata and every message received before the signal.
 
+A crash cannot take more than the last quarter second with it: the MCAP chunk being filled is
+written out at least every ``bagio.FLUSH_PERIOD_NS`` (0.25 s), and ``brachiation-record
+--reindex BAG`` (or ``brachiation-analyze --reindex BAG``) rebuilds a bag whose recorder died
+before closing it (``kill -9``, power loss of the process): its index and ``metadata.yaml``.
+
 QoS: reliable, volatile, a deep history (:data:`RECORD_QOS`), adapted per topic to what its
 publishers offer, as rosbag2 does: best effort when any publisher is best effort, transient local
 when all are (so a latched setpoint schedule published before the recorder started is recorded).
@@ -25,7 +30,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from brachiation_common.cli import command_parser
 from brachiation_common.executors import make_executor
-from brachiation_experiments.bagio import BagError, open_writer, typestore
+from brachiation_experiments.bagio import (FLUSH_PERIOD_NS, BagError, flush_writer,
+                                           open_writer, reindex_bag, typestore)
 
 # Depth bounds the messages a subscription buffers while the writer is busy (an MCAP chunk or
 # sqlite commit, GC): 1 s of a 1 kHz loop. Depth does not affect QoS compatibility.
@@ -71,8 +77,11 @@ class BagRecorder(Node):
         self.counts: dict[str, int] = {}
         self.bag_path = Path(bag_path)
         self._pending = list(topics) if not isinstance(topics, dict) else []
+        self._flushed_ns = time.time_ns()
         for topic, type_name in (topics.items() if isinstance(topics, dict) else []):
             self._subscribe(topic, type_name)
+        # a quiet topic's last messages reach the disk too (not only when the next one arrives)
+        self.create_timer(FLUSH_PERIOD_NS * 1e-9, self.flush)
 
     def _subscribe(self, topic: str, type_name: str) -> None:
         name = self.resolve_topic_name(topic)
@@ -121,10 +130,19 @@ class BagRecorder(Node):
     def _write(self, topic: str, raw: bytes) -> None:
         if self._writer is None:
             return  # closed: a callback still spinning in someone's executor
-        self._writer.write(self._connections[topic], time.time_ns(), raw)
+        now = time.time_ns()
+        self._writer.write(self._connections[topic], now, raw)
         self.counts[topic] += 1
+        if now - self._flushed_ns >= FLUSH_PERIOD_NS:
+            self.flush(now)
         for listener in self._listeners.get(topic, ()):
             listener(raw)
+
+    def flush(self, now_ns: int | None = None) -> None:
+        """Put every message written so far into the file (``bagio.flush_writer``)."""
+        if self._writer is not None:
+            flush_writer(self._writer)
+            self._flushed_ns = time.time_ns() if now_ns is None else now_ns
 
     def close(self) -> None:
         """Close the bag (writes its metadata); safe to call twice."""
@@ -139,12 +157,22 @@ def main(argv: list[str] | None = None) -> int:
         ('brachiation-record joint_states ground_truth/joint_states --out /tmp/bag',
          'record two topics'),
         ('brachiation-record controller_status --out /tmp/bag --storage sqlite3', 'sqlite3')])
-    parser.add_argument('topics', nargs='+', help='topics to record (types are discovered)')
-    parser.add_argument('--out', required=True, type=Path, help='new bag directory')
+    parser.add_argument('topics', nargs='*', help='topics to record (types are discovered)')
+    parser.add_argument('--out', type=Path, help='new bag directory')
+    parser.add_argument('--reindex', type=Path, metavar='BAG',
+                        help='rebuild the index and metadata.yaml of a bag whose recorder died '
+                             'before closing it, and exit')
     parser.add_argument('--storage', choices=['mcap', 'sqlite3'], default='mcap')
     parser.add_argument('--duration', type=float, default=0.0,
                         help='stop after this many seconds (0: until Ctrl-C)')
     args, ros_args = parser.parse_known_args(argv)
+    if args.reindex is not None:
+        return reindex_main('brachiation-record', args.reindex)
+    if not args.topics or args.out is None:
+        parser.print_usage(sys.stderr)
+        print('brachiation-record: give TOPICS and --out DIR (or --reindex BAG)',
+              file=sys.stderr)
+        return 2
     if args.out.exists():
         print(f'brachiation-record: {args.out} exists; choose a new directory', file=sys.stderr)
         return 2
@@ -176,6 +204,21 @@ def main(argv: list[str] | None = None) -> int:
         executor.shutdown()
         recorder.destroy_node()
         rclpy.try_shutdown()
+    return 0
+
+
+def reindex_main(prog: str, bag: Path) -> int:
+    """``--reindex BAG`` of ``brachiation-record`` and ``brachiation-analyze``: exit 0, or 2
+    with one line."""
+    try:
+        result = reindex_bag(bag)
+    except (BagError, OSError) as error:
+        print(f'{prog}: {error}', file=sys.stderr)
+        return 2
+    span = (result.end_ns - result.start_ns) * 1e-9
+    print(f'{prog}: reindexed {bag}: {sum(result.counts.values())} messages over {span:.3f} s '
+          f'({", ".join(f"{t}: {n}" for t, n in result.counts.items())}); '
+          f'{result.discarded_bytes} bytes of an unfinished chunk dropped')
     return 0
 
 

@@ -16,7 +16,9 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import sys
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,6 +26,7 @@ from pathlib import Path
 import rclpy
 
 from brachiation_common.executors import EXECUTOR_KINDS, make_executor
+from brachiation_common.parameters import NodeParameterError
 from brachiation_experiments.graph import (LATCHED_TOPICS, TOPIC_TYPES, Loop, RunError, RunInterrupted, SimClock,
                                            StopRequest, call_start, collector_node,
                                            spin_until_end, wait_for_graph)
@@ -111,22 +114,82 @@ def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
     times faster here) or ``'single'`` (rclpy's SingleThreadedExecutor, the reference: both give
     the same bag, message for message).
     """
-    from brachiation_experiments.recorder import BagRecorder
-    from brachiation_experiments.setpoint_player import SetpointPlayer
-
     offline_only = scenario.faults.offline_only
     if offline_only:
         raise ScenarioError(f'faults.{offline_only[0]}: injected by the offline loop only '
                             '(brachiation_experiments.offline_loop.run_offline), not in a run of '
                             'the nodes')
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    bag_path = out_dir / 'bag'
-    if bag_path.exists():
-        raise RunError(f'{bag_path} exists: choose a new output directory')
     params = node_parameters(scenario)
-    (out_dir / 'scenario.json').write_text(json.dumps(
-        {'scenario': scenario.name, 'parameters': params}, indent=2, default=str))
+    check_node_configs(scenario)    # every value checked as the nodes will, before any write
+    out_dir = Path(out_dir)
+    bag_path = out_dir / 'bag'
+    created = prepare_out_dir(out_dir)
+    try:
+        (out_dir / 'scenario.json').write_text(json.dumps(
+            {'scenario': scenario.name, 'parameters': params}, indent=2, default=str))
+        created.append(out_dir / 'scenario.json')
+        return _run(scenario, params, out_dir, bag_path, processes, progress, domain_id, analyse,
+                    executor_kind, collect, animate, created)
+    except (RunInterrupted, KeyboardInterrupt):
+        raise                      # the bag of an interrupted run is kept, closed and readable
+    except BaseException:
+        remove_created(created)    # an error leaves nothing partial behind
+        raise
+
+
+def check_node_configs(scenario: Scenario) -> None:
+    """Build the nodes' configs from the scenario's parameters as the nodes will (the same
+    declared ranges): a bad value is a :class:`ScenarioError` before anything starts."""
+    from brachiation_experiments.offline_loop import loop_configs
+
+    try:
+        loop_configs(scenario)
+    except (NodeParameterError, ValueError, TypeError) as error:
+        raise ScenarioError(f'{scenario.name}: {error}') from None
+
+
+def prepare_out_dir(out_dir: Path) -> list[Path]:
+    """Create the output directory of a run; return what was created (for :func:`remove_created`).
+
+    Raises
+    ------
+    RunError
+        ``out_dir`` is an existing file, holds a ``bag`` already, or cannot be created or
+        written (the text says which, for a one-line error).
+    """
+    if out_dir.exists() and not out_dir.is_dir():
+        raise RunError(f'--out {out_dir}: exists and is not a directory')
+    if (out_dir / 'bag').exists():
+        raise RunError(f'{out_dir / "bag"} exists: choose a new output directory')
+    missing = [parent for parent in (out_dir, *out_dir.parents) if not parent.exists()]
+    created: list[Path] = list(reversed(missing[-1:]))   # the topmost directory made here
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        probe = out_dir / '.write-test'
+        probe.write_bytes(b'')
+        probe.unlink()
+    except OSError as error:
+        remove_created(created)
+        raise RunError(f'--out {out_dir}: cannot write there ({error.strerror or error})') \
+            from None
+    return created
+
+
+def remove_created(created: list[Path]) -> None:
+    """Remove the files and directories a failed run created (newest first)."""
+    import shutil
+
+    for path in reversed(created):
+        if path.is_dir():
+            shutil.rmtree(path, ignore_errors=True)
+        elif path.exists():
+            path.unlink()
+
+
+def _run(scenario, params, out_dir, bag_path, processes, progress, domain_id, analyse,
+         executor_kind, collect, animate, created) -> RunResult:
+    from brachiation_experiments.recorder import BagRecorder
+    from brachiation_experiments.setpoint_player import SetpointPlayer
 
     with StopRequest() as stop:
         context = rclpy.Context()
@@ -134,6 +197,7 @@ def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
                    signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         executor = make_executor(executor_kind, context)
         recorder = BagRecorder(bag_path, TOPIC_TYPES, context=context, latched=LATCHED_TOPICS)
+        created.append(bag_path)
         executor.add_node(recorder)
         collector = collector_node(context) if collect else None
         if collector is not None:
@@ -206,6 +270,9 @@ def main(argv: list[str] | None = None) -> int:
                              "'single': SingleThreadedExecutor (the reference)")
     parser.add_argument('--quiet', action='store_true', help='no progress bar or lines')
     args = parser.parse_args(argv)
+    # outside a run's StopRequest (loading, analysis) SIGTERM stops as SIGINT does: exit 130
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, signal.default_int_handler)
     if args.list:
         scenarios = list_scenarios()
         width = max((len(name) for name, _, _ in scenarios), default=0)
@@ -222,11 +289,12 @@ def main(argv: list[str] | None = None) -> int:
         result = run_scenario(scenario, args.out, processes=args.processes,
                               progress=not args.quiet, executor_kind=args.executor,
                               animate=not args.no_animation)
-    except RunInterrupted as error:
-        print(f'brachiation-run: {error}; the nodes were stopped and {args.out / "bag"} closed '
-              '(readable with brachiation-analyze)', file=sys.stderr)
+    except (RunInterrupted, KeyboardInterrupt) as error:
+        where = f' ({error})' if str(error) else ''
+        print(f'brachiation-run: interrupted{where}; the nodes were stopped and '
+              f'{args.out / "bag"} closed (readable with brachiation-analyze)', file=sys.stderr)
         return 130
-    except (ScenarioError, RunError) as error:
+    except (ScenarioError, RunError, NodeParameterError) as error:
         print(f'brachiation-run: {error}', file=sys.stderr)
         return 2
     from brachiation_experiments.analyze import format_metrics_table

@@ -57,12 +57,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-import yaml
-
+from brachiation_common.bounded_yaml import YamlFileError, load_bounded_yaml
 from brachiation_model import ModelParameterError, RobotParams
 from brachiation_model.paper import Setpoint
 
 TIME_MODES = ('lockstep', 'realtime')
+MAX_DURATION = 86_400.0
+"""Longest run [s] of simulated time (a day: 8.6e7 ticks at 1 kHz; beyond is a typo)."""
+MAX_SETPOINTS = 100      # brachiation_common.qos.MAX_SETPOINT_SCHEDULE
+MAX_ABS_ANGLE = 2.0 * math.pi
+"""Largest |setpoint angle| [rad]: the controller's own setpoint check
+(``brachiation_control.setpoint_queue``), so a schedule it would reject fails on load."""
 _PLANT_SCALES = {'inertia_scale': 3, 'mass_scale': 3, 'length_scale': 3, 'friction_scale': 3,
                  'torque_limit_scale': 2}
 """Plant scale factors (:meth:`RobotParams.scaled`) and their lengths."""
@@ -294,8 +299,8 @@ def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
     if 'name' not in raw or not isinstance(raw['name'], str) or not raw['name']:
         raise ScenarioError('name: a non-empty string is required')
     duration = number(raw.get('duration', 40.0), 'duration')
-    if duration <= 0:
-        raise ScenarioError(f'duration: must be > 0 s, got {duration}')
+    if not 0 < duration <= MAX_DURATION:
+        raise ScenarioError(f'duration: must be in (0, {MAX_DURATION:g}] s, got {duration}')
     period = number(raw.get('control_period', 0.001), 'control_period')
     if not 1e-5 <= period <= 0.1:
         raise ScenarioError(f'control_period: must be in [1e-5, 0.1] s, got {period}')
@@ -315,11 +320,16 @@ def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
         _check_keys(item, {'t', 'theta'}, key)
         if 't' not in item or 'theta' not in item:
             raise ScenarioError(f'{key}: needs both t and theta')
-        setpoints.append(Setpoint(t=number(item['t'], f'{key}.t'),
-                                  theta=_vector(item['theta'], 3, f'{key}.theta')))
+        theta = _vector(item['theta'], 3, f'{key}.theta')
+        if not all(abs(v) <= MAX_ABS_ANGLE for v in theta):
+            raise ScenarioError(f'{key}.theta: every angle within ±2π rad, got {list(theta)}')
+        setpoints.append(Setpoint(t=number(item['t'], f'{key}.t'), theta=theta))
     times = [s.t for s in setpoints]
     if times[0] != 0.0 or any(b <= a for a, b in zip(times, times[1:])):
         raise ScenarioError(f'setpoints: times must start at 0 and increase, got {times}')
+    if len(setpoints) > MAX_SETPOINTS:
+        raise ScenarioError(f'setpoints: at most {MAX_SETPOINTS} (the schedule is published '
+                            f'latched, with room for that many), got {len(setpoints)}')
 
     if 'initial_state' in raw:
         initial = _vector(raw['initial_state'], 6, 'initial_state')
@@ -357,8 +367,9 @@ def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
         disturbance = Disturbance(torque=_vector(d.get('torque', [0, 0]), 2, 'disturbance.torque'),
                                   start=number(d.get('start', 0.0), 'disturbance.start'),
                                   end=number(d.get('end', duration), 'disturbance.end'))
-    for key in ('controller', 'estimator'):
-        _check_keys(raw.get(key, {}), set(raw.get(key, {}) or {}), key)
+    for key in ('controller', 'estimator'):   # names checked against the nodes' parameters later
+        section = raw.get(key, {})
+        _check_keys(section, set(section) if isinstance(section, Mapping) else set(), key)
     ladder = {}
     if raw.get('ladder'):
         section = _check_keys(raw['ladder'], {'swings', 'spacing', 'irregular', 'seed'}, 'ladder')
@@ -414,9 +425,9 @@ def load_scenario(path: Path | str) -> Scenario:
     """Read and validate a scenario YAML file."""
     path = Path(path)
     try:
-        raw = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as error:
-        raise ScenarioError(f'{path}: {error}') from None
+        raw = load_bounded_yaml(path)
+    except YamlFileError as error:
+        raise ScenarioError(str(error)) from None
     try:
         return validate_scenario(raw)
     except ScenarioError as error:

@@ -53,9 +53,7 @@ def node_parameters(scenario: Scenario) -> dict[str, dict]:
             if key not in declared:
                 raise ScenarioError(f'unknown key {section}.{key} (not a parameter of the '
                                     f'{section} node; see the README)')
-            default = declared[key].default
-            target[key] = float(value) if isinstance(default, float) else \
-                ([float(v) for v in value] if isinstance(default, list) else value)
+            target[key] = _as_declared_type(declared[key].default, value, f'{section}.{key}')
     nodes = {'sim_node': sim, 'estimator_node': estimator, 'controller_node': controller}
     bars = scenario.bars()
     if bars is not None:   # the hybrid plant, traversed by the state machine
@@ -65,6 +63,27 @@ def node_parameters(scenario: Scenario) -> dict[str, dict]:
             if not key.endswith('_scale'):   # the machine plans on the nominal model too
                 nodes['state_machine_node'][f'planner.model.{key}'] = float(value)
     return nodes
+
+
+def _as_declared_type(default, value, key: str):
+    """``value`` converted to the type of the parameter's ``default`` (a number for a double,
+    a list of numbers for a double list, else as it is: rclpy checks the type), or
+    :class:`ScenarioError` naming ``key``."""
+    try:
+        if isinstance(default, bool) or not isinstance(default, (float, list)):
+            if isinstance(value, (dict, list)) and not isinstance(default, list):
+                raise TypeError(f'expected a {type(default).__name__}')
+            return value
+        if isinstance(default, float):
+            if isinstance(value, (bool, str)) or value is None:
+                raise TypeError('expected a number')
+            return float(value)
+        if not isinstance(value, list) or any(isinstance(v, (bool, str)) or v is None
+                                              for v in value):
+            raise TypeError('expected a list of numbers')
+        return [float(v) for v in value]
+    except (TypeError, ValueError, OverflowError) as error:
+        raise ScenarioError(f'{key}: {error}, got {value!r}') from None
 
 
 def parameter_overrides(values: dict) -> list[Parameter]:

@@ -15,10 +15,12 @@ pub ``reference_trajectory`` (trajectory_msgs/JointTrajectory, transient local):
 pub ``planner_status`` (diagnostic_msgs/DiagnosticStatus): one per request: OK with the method,
     duration, largest defect and planning time, or ERROR with the reason (no estimate yet, target
     out of reach, collocation did not converge); nothing is published on
-    ``reference_trajectory`` then.
+    ``reference_trajectory`` then. A request with a non-finite target, or one beyond
+    ``MAX_TARGET_OFFSET`` (100 m), is refused so at once.
 """
 from __future__ import annotations
 
+import math
 import sys
 import time
 from dataclasses import dataclass
@@ -43,6 +45,11 @@ from brachiation_msgs.msg import StateEstimate
 from brachiation_planner.collocation import PlanningError
 from brachiation_planner.planning import PlannerConfig, plan_request
 from brachiation_planner.swing_plan import SwingPlan
+
+
+MAX_TARGET_OFFSET = 100.0
+"""Largest |x|, |y| of a swing request [m]: anything beyond is garbage, refused at once (a
+reachable bar is within l1 + l2 of the holding one; the planner says so for those)."""
 
 
 @dataclass(frozen=True)
@@ -106,6 +113,9 @@ class PlannerNode(Node):
 
     def _on_request(self, msg: PointStamped) -> None:
         target = (float(msg.point.x), float(msg.point.y))
+        if not all(math.isfinite(v) and abs(v) <= MAX_TARGET_OFFSET for v in target):
+            self._fail(f'target must be finite and within {MAX_TARGET_OFFSET:g} m', target)
+            return
         if self._estimate is None:
             self._fail('no state estimate yet', target)
             return

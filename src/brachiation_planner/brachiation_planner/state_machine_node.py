@@ -9,7 +9,8 @@ Topics
 ------
 sub ``state_estimate`` (brachiation_msgs/StateEstimate): the estimate, in the holding gripper's
     frame; each one ticks the machine at its stamp.
-sub ``gripper_states`` (brachiation_msgs/GripperState): contact status, holding gripper, pivot.
+sub ``gripper_states`` (brachiation_msgs/GripperState): contact status, holding gripper, pivot;
+    one that contradicts itself (``conversions.gripper_reading``) is rejected, logged and counted.
 pub ``reference_trajectory`` (trajectory_msgs/JointTrajectory): each planned swing (positions,
     velocities, efforts ``[T1, T2, 0]``), stamped with its start, frame_id the holding gripper's.
 pub ``setpoint`` (sensor_msgs/JointState): poses to hold (hang, settle), stamp 0 (at once),
@@ -35,8 +36,10 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from brachiation_common import topics
-from brachiation_common.conversions import (MessageError, state_vector,
-                                            joint_state_msg, seconds_to_stamp, stamp_to_seconds)
+from brachiation_common.conversions import (GRIPPER_DOUBLE_SUPPORT, GRIPPER_FALL,
+                                            GRIPPER_HANGING, GripperReading, MessageError,
+                                            gripper_reading, joint_state_msg, seconds_to_stamp,
+                                            stamp_to_seconds, state_vector)
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import (NodeParameterError, config_from_values,
                                            declare_parameters, parameter_specs)
@@ -50,9 +53,8 @@ from brachiation_planner.state_machine import BrachiationMachine, Phase, PlantSt
 
 __all__ = ['StateMachineNode', 'StateMachineNodeSettings', 'main']
 
-_STATUS = {GripperState.STATUS_HANGING: 'hanging',
-           GripperState.STATUS_DOUBLE_SUPPORT: 'double_support',
-           GripperState.STATUS_FALL: 'fall'}
+_STATUS = {GRIPPER_HANGING: 'hanging', GRIPPER_DOUBLE_SUPPORT: 'double_support',
+           GRIPPER_FALL: 'fall'}
 
 
 @dataclass(frozen=True)
@@ -75,7 +77,7 @@ class StateMachineNodeSettings:
 
 
 PARAMETER_SPECS = (parameter_specs(StateMachineNodeSettings)
-                   + parameter_specs(PlannerConfig, prefix='planner'))
+                   + parameter_specs(PlannerConfig, prefix='planner.'))
 
 
 class StateMachineNode(Node):
@@ -85,7 +87,7 @@ class StateMachineNode(Node):
         super().__init__('state_machine_node', **kwargs)
         values = declare_parameters(self, PARAMETER_SPECS)
         settings = config_from_values(StateMachineNodeSettings, values)
-        self.planner_config = config_from_values(PlannerConfig, values, prefix='planner')
+        self.planner_config = config_from_values(PlannerConfig, values, prefix='planner.')
         cache_dir = Path(settings.cache_dir) if settings.cache_dir else None
         config = self.planner_config
 
@@ -97,7 +99,9 @@ class StateMachineNode(Node):
         if settings.bars is not None:
             self.machine = BrachiationMachine(np.reshape(settings.bars, (-1, 2)), config.model,
                                               planner)
-        self._gripper: Optional[GripperState] = None
+        self._gripper: Optional[GripperReading] = None
+        self.rejected_gripper_states = 0
+        self.rejected_estimates = 0
         self._phase: Optional[Phase] = None
         self._trajectory_pub = self.create_publisher(JointTrajectory,
                                                      topics.REFERENCE_TRAJECTORY, LATCHED_QOS)
@@ -121,7 +125,13 @@ class StateMachineNode(Node):
         return None if self.machine is None else self.machine.phase
 
     def _on_gripper_state(self, msg: GripperState) -> None:
-        self._gripper = msg
+        bar_count = None if self.machine is None else len(self.machine.bars)
+        try:
+            self._gripper = gripper_reading(msg, bar_count)
+        except MessageError as error:      # kept: the last consistent one
+            self.rejected_gripper_states += 1
+            self.get_logger().warning(f'rejected gripper state: {error}',
+                                      throttle_duration_sec=1.0)
 
     def _on_estimate(self, msg: StateEstimate) -> None:
         gripper = self._gripper
@@ -130,12 +140,13 @@ class StateMachineNode(Node):
         try:
             x_hat = state_vector(msg, JOINT_NAMES)
         except MessageError as error:
+            self.rejected_estimates += 1
             self.get_logger().warning(f'rejected state estimate: {error}',
                                       throttle_duration_sec=1.0)
             return
         t = stamp_to_seconds(msg.header.stamp)
-        holding = gripper.holding or 'A'
-        status = PlantStatus(_STATUS[gripper.status], holding, tuple(gripper.pivot), x_hat)
+        holding = gripper.holding or 'A'     # '' only after a fall (the machine fails then)
+        status = PlantStatus(_STATUS[gripper.status], holding, gripper.pivot, x_hat)
         actions = self.machine.step(t, status)
         frame = topics.GRIPPER_FRAMES[holding]
         if actions.reference is not None:
