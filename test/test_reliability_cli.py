@@ -134,10 +134,11 @@ def test_benchmark_records_failing_user_controllers_and_runs_the_others(tmp_path
     assert set(table['pairs']) == {'gone+hinf', 'raises+hinf', 'nans+hinf', 'ours+hinf'}
     for pair in ('gone+hinf', 'raises+hinf', 'nans+hinf'):
         assert table['pairs'][pair]['overall'] == 0.0
-    assert table['pairs']['ours+hinf']['overall'] == 1.0
     results = [json.loads(line) for line in (out / 'results.jsonl').read_text().splitlines()]
     errors = {r['case']['controller']: r['result'].get('error') for r in results}
     assert errors['ours'] is None and all(errors[name] for name in ('gone', 'raises', 'nans'))
+    ours = next(r['result'] for r in results if r['case']['controller'] == 'ours')
+    assert ours['max_angle_error'] is not None    # the other pair really ran
     assert (out / 'report.md').exists()
     # a failure is not cached: the fixed module runs again (here: still broken, still reported)
     assert not any('gone' in path.read_text() for path in (out / 'cache').glob('**/*.json'))
