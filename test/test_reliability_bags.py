@@ -21,13 +21,20 @@ from brachiation_experiments.bagio import (FLUSH_PERIOD_NS, BagError, bag_is_unf
 from conftest import REPO_ROOT
 
 
-def _status_bytes():
-    from brachiation_msgs.msg import ControllerStatus
-    from rclpy.serialization import serialize_message
+TOPIC, TYPE = '/joint_states', 'sensor_msgs/msg/JointState'
 
-    msg = ControllerStatus(controller_type='hinf', message='x')
-    msg.effort = [1.0, 2.0]
-    return serialize_message(msg)
+
+def _status_bytes():
+    """One JointState serialized by rosbags (rclpy's serializer pads an empty float64[])."""
+    import numpy as np
+
+    store = typestore()
+    JointState, Header, Time = (store.types[name] for name in (
+        TYPE, 'std_msgs/msg/Header', 'builtin_interfaces/msg/Time'))
+    msg = JointState(header=Header(stamp=Time(sec=1, nanosec=2), frame_id='x'),
+                     name=['joint1', 'joint2'], position=np.array([1.0, 2.0]),
+                     velocity=np.array([3.0, 4.0]), effort=np.array([1.0, 2.0]))
+    return bytes(store.serialize_cdr(msg, TYPE))
 
 
 def _crash_copy(bag, into):
@@ -40,8 +47,7 @@ def test_a_flushed_bag_is_recovered_whole_and_an_unflushed_chunk_is_what_is_lost
     from rosbags.typesys import Stores, get_typestore  # noqa: F401 - the store is bagio's
 
     writer = open_writer(tmp_path / 'bag')
-    connection = writer.add_connection('/controller_status', 'brachiation_msgs/msg/'
-                                       'ControllerStatus', typestore=typestore())
+    connection = writer.add_connection(TOPIC, TYPE, typestore=typestore())
     raw = _status_bytes()
     for k in range(300):
         writer.write(connection, 1_000_000 * k, raw)
@@ -54,7 +60,7 @@ def test_a_flushed_bag_is_recovered_whole_and_an_unflushed_chunk_is_what_is_lost
     with pytest.raises(BagError):
         list(read_messages(crashed))
     result = reindex_bag(crashed)
-    assert result.counts == {'/controller_status': 300}
+    assert result.counts == {TOPIC: 300}
     assert (result.start_ns, result.end_ns) == (0, 299_000_000)
     messages = list(read_messages(crashed))
     assert len(messages) == 300 and messages[-1][1] == 299_000_000
@@ -66,8 +72,7 @@ def test_a_flushed_bag_is_recovered_whole_and_an_unflushed_chunk_is_what_is_lost
 
 def test_a_record_cut_in_the_middle_is_dropped_and_the_rest_kept(tmp_path):
     writer = open_writer(tmp_path / 'bag')
-    connection = writer.add_connection('/controller_status', 'brachiation_msgs/msg/'
-                                       'ControllerStatus', typestore=typestore())
+    connection = writer.add_connection(TOPIC, TYPE, typestore=typestore())
     raw = _status_bytes()
     for k in range(100):
         writer.write(connection, k, raw)
@@ -82,7 +87,7 @@ def test_a_record_cut_in_the_middle_is_dropped_and_the_rest_kept(tmp_path):
     with mcap.open('r+b') as handle:        # the second chunk half on disk
         handle.truncate(size + (mcap.stat().st_size - size) // 2)
     result = reindex_bag(crashed)
-    assert result.counts == {'/controller_status': 100} and result.discarded_bytes > 0
+    assert result.counts == {TOPIC: 100} and result.discarded_bytes > 0
     assert len(list(read_messages(crashed))) == 100
 
 
@@ -90,8 +95,7 @@ def test_the_mcap_reader_opens_a_reindexed_bag(tmp_path):
     from mcap.reader import make_reader
 
     writer = open_writer(tmp_path / 'bag')
-    connection = writer.add_connection('/controller_status', 'brachiation_msgs/msg/'
-                                       'ControllerStatus', typestore=typestore())
+    connection = writer.add_connection(TOPIC, TYPE, typestore=typestore())
     for k in range(10):
         writer.write(connection, k, _status_bytes())
     flush_writer(writer)

@@ -149,7 +149,7 @@ def reindex_bag(path: Path) -> ReindexResult:
     Reads every complete record of the bag's ``.mcap`` file (:func:`_complete_records`; the
     chunk the writer was filling when it died is lost: at most :data:`FLUSH_PERIOD_NS` with
     :func:`flush_writer`), writes them as a finished bag (summary, indices, ``metadata.yaml``)
-    into a sibling directory, checks that it opens with the same message count, and only then
+    into a scratch directory beside it, checks that it opens with the same message count, and only then
     replaces the unfinished bag with it.
 
     Raises
@@ -165,9 +165,11 @@ def reindex_bag(path: Path) -> ReindexResult:
                        'and no metadata.yaml)')
     files = sorted(path.glob('*.mcap'))
     store = typestore()
-    staging = path.with_name(path.name + '.reindexing')
-    if staging.exists():
-        shutil.rmtree(staging)
+    scratch = path.with_name(f'.{path.name}.reindexing')   # beside it: the same file system
+    if scratch.exists():
+        shutil.rmtree(scratch)
+    scratch.mkdir()
+    staging = scratch / path.name           # the same name: the same file names inside
     counts: dict = {}
     start, end, discarded = 2**63 - 1, 0, 0
     writer = Writer(staging, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP)
@@ -194,7 +196,7 @@ def reindex_bag(path: Path) -> ReindexResult:
                 start, end = min(start, message.log_time), max(end, message.log_time)
     except BaseException:
         writer.close()
-        shutil.rmtree(staging, ignore_errors=True)
+        shutil.rmtree(scratch, ignore_errors=True)
         raise
     writer.close()
     total = sum(counts.values())
@@ -203,8 +205,9 @@ def reindex_bag(path: Path) -> ReindexResult:
     written = reader.message_count
     reader.close()
     if written != total:
-        shutil.rmtree(staging, ignore_errors=True)
+        shutil.rmtree(scratch, ignore_errors=True)
         raise BagError(f'reindexing {path}: wrote {written} messages of {total}')
     shutil.rmtree(path)
     staging.rename(path)
+    scratch.rmdir()
     return ReindexResult(counts, start if total else 0, end, discarded)
