@@ -6,6 +6,7 @@
   <description>Robustness benchmark: controllers and filters scored over thousands of perturbed in-process runs, spread over a Dask cluster, cached by content hash.</description>
   <maintainer email="dev@example.com">brachiation developers</maintainer>
   <license>Apache-2.0</license>
+  <exec_depend>brachiation_common</exec_depend>
   <exec_depend>brachiation_estimator</exec_depend>
   <exec_depend>brachiation_experiments</exec_depend>
   <exec_depend>python3-distributed</exec_depend>

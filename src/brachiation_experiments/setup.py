@@ -22,14 +22,14 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'brachiation-run = brachiation_experiments.run:main',
-            'brachiation-record = brachiation_experiments.recorder:main',
-            'brachiation-analyze = brachiation_experiments.analyze:main',
-            'brachiation-reproduce = brachiation_experiments.reproduce:main',
+            'brachiation-run = brachiation_experiments.commands:run',
+            'brachiation-record = brachiation_experiments.commands:record',
+            'brachiation-analyze = brachiation_experiments.commands:analyze',
+            'brachiation-reproduce = brachiation_experiments.commands:reproduce',
             'setpoint_player = brachiation_experiments.setpoint_player:main',
             'brachiation-animate = brachiation_experiments.animation:main',
             'brachiation-setpoint = brachiation_experiments.setpoint_cli:main',
-            'brachiation-traverse = brachiation_experiments.traverse:main',
+            'brachiation-traverse = brachiation_experiments.commands:traverse',
         ],
     },
 )

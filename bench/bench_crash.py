@@ -1,0 +1,180 @@
+#!/usr/bin/env python3
+"""kill -9 and SIGINT at random moments of the commands: is the bag recovered / readable?
+
+Usage (one trial at a time, on the machine's slot)::
+
+    ROS_DOMAIN_ID=223 /work/tools/slot .venv/bin/python bench/bench_crash.py \\
+        --kills 10 --interrupts 20 --seed 1
+
+**kill -9** (issue 22's goal: 10 of 10 recovered, <= 1 s lost): ``brachiation-run`` of a 10 s
+real-time demo, SIGKILL at a uniform random moment between 1 s and 14 s after start (the
+start-up, the run, the analysis). Then ``brachiation-analyze --reindex BAG`` when the bag is
+unfinished; *lost* is the wall time from the last message in the recovered bag (its receive
+stamp) to the kill. A kill before the recorder existed has nothing to lose (counted apart).
+
+**SIGINT** (goal: 20 of 20 exit 0 or 130, bag readable): a random command of
+``brachiation-run`` (lockstep demo, real-time demo, ``--processes``), ``brachiation-record``,
+``controller_node`` in real time, SIGINT at a random moment of its life (0.3 s up to its usual
+end); pass = exit 0 or 130, no traceback, stopped within 10 s of the signal, and the bag (if
+one was started) readable without reindexing.
+
+Results are printed and merged into ``bench/results.json`` under ``crash``.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import random
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from results_io import merge_results
+
+BIN = Path(sys.executable).parent
+REALTIME_DEMO = """\
+name: realtime_demo
+description: short_demo in real time (for the crash bench)
+duration: 10.0
+time_mode: realtime
+setpoints:
+  - {t: 0.0, theta: [1.2566370614359172, 1.8849555921538759, 0.3141592653589793]}
+"""
+
+
+def _bag_messages(bag: Path):
+    from brachiation_experiments.bagio import read_messages
+
+    return [(topic, stamp) for topic, stamp, _ in read_messages(bag)]
+
+
+def kill_trial(rng: random.Random, scenario: Path) -> dict:
+    from brachiation_experiments.bagio import bag_is_unfinished
+
+    out = Path(tempfile.mkdtemp(prefix='bench_crash_')) / 'run'
+    process = subprocess.Popen([str(BIN / 'brachiation-run'), str(scenario), '--out', str(out),
+                                '--quiet', '--no-animation'], stdout=subprocess.PIPE,
+                               stderr=subprocess.STDOUT, text=True)
+    delay = rng.uniform(1.0, 14.0)
+    time.sleep(delay)
+    killed_ns = time.time_ns()
+    process.send_signal(signal.SIGKILL)
+    process.communicate(timeout=60)
+    bag = out / 'bag'
+    result = {'delay_s': round(delay, 2)}
+    if not bag.exists():
+        result.update(outcome='no bag yet', recovered=True, lost_s=0.0)
+        return result
+    if bag_is_unfinished(bag):
+        reindex = subprocess.run([str(BIN / 'brachiation-analyze'), str(bag), '--reindex'],
+                                 capture_output=True, text=True, timeout=300)
+        result['reindex_rc'] = reindex.returncode
+        result['reindex'] = (reindex.stdout + reindex.stderr).strip().splitlines()[:1]
+        outcome = 'reindexed'
+    else:
+        outcome = 'finished before the kill'
+    try:
+        messages = _bag_messages(bag)
+    except Exception as error:   # noqa: BLE001 - any failure to read is a failed trial
+        result.update(outcome=f'{outcome}, unreadable: {error}', recovered=False)
+        return result
+    last = max((stamp for _, stamp in messages), default=None)
+    lost = 0.0 if outcome != 'reindexed' or last is None else (killed_ns - last) * 1e-9
+    result.update(outcome=outcome, recovered=True, messages=len(messages), lost_s=round(lost, 3))
+    return result
+
+
+def _command(kind: str, out: Path, scenario: Path) -> tuple[list, float]:
+    """The command line of an interrupt trial and its usual life time [s]."""
+    run = [str(BIN / 'brachiation-run')]
+    if kind == 'run':
+        return run + ['short_demo', '--out', str(out), '--quiet'], 25.0
+    if kind == 'run-realtime':
+        return run + [str(scenario), '--out', str(out), '--quiet', '--no-animation'], 18.0
+    if kind == 'run-processes':
+        return run + ['short_demo', '--out', str(out), '--quiet', '--no-animation',
+                      '--processes'], 25.0
+    if kind == 'record':
+        return [str(BIN / 'brachiation-record'), 'joint_states', 'rosout', '--out',
+                str(out / 'bag'), '--duration', '8'], 9.0
+    if kind == 'controller':
+        return [str(BIN / 'controller_node')], 6.0
+    raise ValueError(kind)
+
+
+def interrupt_trial(rng: random.Random, scenario: Path, kind: str) -> dict:
+    out = Path(tempfile.mkdtemp(prefix='bench_sigint_')) / 'run'
+    if kind == 'record':
+        out.mkdir(parents=True)
+    command, life = _command(kind, out, scenario)
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                               text=True)
+    delay = rng.uniform(0.3, life)
+    time.sleep(delay)
+    signalled = time.monotonic()
+    process.send_signal(signal.SIGINT)
+    try:
+        output, _ = process.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        output, _ = process.communicate()
+        return {'kind': kind, 'delay_s': round(delay, 2), 'ok': False, 'why': 'did not stop'}
+    stopped = time.monotonic() - signalled
+    result = {'kind': kind, 'delay_s': round(delay, 2), 'rc': process.returncode,
+              'stop_s': round(stopped, 2)}
+    ok = process.returncode in (0, 130) and 'Traceback' not in output and stopped <= 10.0
+    bag = out / 'bag'
+    if bag.exists():
+        try:
+            result['messages'] = len(_bag_messages(bag))
+            result['bag'] = 'readable'
+        except Exception as error:   # noqa: BLE001
+            result['bag'] = f'unreadable: {error}'
+            ok = False
+    else:
+        result['bag'] = 'none'
+    result['ok'] = ok
+    if not ok:
+        result['output'] = output[-800:]
+    return result
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--kills', type=int, default=10)
+    parser.add_argument('--interrupts', type=int, default=20)
+    parser.add_argument('--seed', type=int, default=0)
+    args = parser.parse_args()
+    rng = random.Random(args.seed)
+    scenario = Path(tempfile.mkdtemp(prefix='bench_crash_scn_')) / 'realtime_demo.yaml'
+    scenario.write_text(REALTIME_DEMO)
+    load = os.getloadavg()
+    kills = []
+    for k in range(args.kills):
+        kills.append(kill_trial(rng, scenario))
+        print(f'kill {k + 1}: {kills[-1]}', flush=True)
+    kinds = ['run', 'run-realtime', 'run-processes', 'record', 'controller']
+    interrupts = []
+    for k in range(args.interrupts):
+        interrupts.append(interrupt_trial(rng, scenario, kinds[k % len(kinds)]))
+        print(f'sigint {k + 1}: {interrupts[-1]}', flush=True)
+    recovered = sum(1 for r in kills if r['recovered'] and r.get('lost_s', 0.0) <= 1.0)
+    clean = sum(1 for r in interrupts if r['ok'])
+    summary = {'seed': args.seed, 'load_before': [round(v, 1) for v in load],
+               'load_after': [round(v, 1) for v in os.getloadavg()],
+               'kill9': {'trials': len(kills), 'recovered_within_1s': recovered,
+                         'max_lost_s': max((r.get('lost_s', 0.0) for r in kills), default=0.0),
+                         'runs': kills},
+               'sigint': {'trials': len(interrupts), 'clean': clean, 'runs': interrupts}}
+    print(f'kill -9: {recovered}/{len(kills)} recovered with <= 1 s lost; SIGINT: '
+          f'{clean}/{len(interrupts)} clean; load {summary["load_before"]} -> '
+          f'{summary["load_after"]}')
+    merge_results({'crash': summary})
+    return 0 if recovered == len(kills) and clean == len(interrupts) else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())
