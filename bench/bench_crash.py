@@ -6,8 +6,8 @@ Usage (one trial at a time, on the machine's slot)::
     ROS_DOMAIN_ID=223 /work/tools/slot .venv/bin/python bench/bench_crash.py \\
         --kills 10 --interrupts 20 --seed 1
 
-**kill -9** (issue 22's goal: 10 of 10 recovered, <= 1 s lost): ``brachiation-run`` of a 10 s
-real-time demo, SIGKILL at a uniform random moment between 1 s and 14 s after start (the
+**kill -9** (issue 22's goal: 10 of 10 recovered, <= 1 s lost): ``brachiation-run short_demo``
+(lockstep, 6 s simulated, about 15 s of wall time on this machine), SIGKILL at a uniform random moment between 1 s and 14 s after start (the
 start-up, the run, the analysis). Then ``brachiation-analyze --reindex BAG`` when the bag is
 unfinished; *lost* is the wall time from the last message in the recovered bag (its receive
 stamp) to the kill. A kill before the recorder existed has nothing to lose (counted apart).
@@ -55,7 +55,7 @@ def kill_trial(rng: random.Random, scenario: Path) -> dict:
     from brachiation_experiments.bagio import bag_is_unfinished
 
     out = Path(tempfile.mkdtemp(prefix='bench_crash_')) / 'run'
-    process = subprocess.Popen([str(BIN / 'brachiation-run'), str(scenario), '--out', str(out),
+    process = subprocess.Popen([str(BIN / 'brachiation-run'), 'short_demo', '--out', str(out),
                                 '--quiet', '--no-animation'], stdout=subprocess.PIPE,
                                stderr=subprocess.STDOUT, text=True)
     delay = rng.uniform(1.0, 14.0)

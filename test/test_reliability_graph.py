@@ -3,7 +3,6 @@ state machine, its ``planner.*`` parameters are live, a default-QoS setpoint pub
 controller, and a second writer on a single-writer topic is detected and reported."""
 import math
 
-import numpy as np
 import pytest
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -14,7 +13,7 @@ from sensor_msgs.msg import JointState
 from brachiation_common import topics
 from brachiation_common.conversions import (GRIPPER_DOUBLE_SUPPORT, GRIPPER_FALL,
                                             GRIPPER_HANGING, MessageError, gripper_reading)
-from brachiation_common.qos import (LOOP_PUBLISHER_QOS, LOOP_QOS, SETPOINT_QOS, RecentSamples,
+from brachiation_common.qos import (LOOP_PUBLISHER_QOS, LOOP_QOS, SETPOINT_QOS, TwinDeliveries,
                                     subscribe_any_durability)
 from brachiation_common.single_writer import SingleWriterCheck
 from brachiation_common.writer_watch import WriterWatch
@@ -134,10 +133,19 @@ def test_latched_and_default_publishers_both_reach_and_each_sample_once(ros_cont
         executor.shutdown()
 
 
-def test_recent_samples_pass_each_identity_once_with_bounded_memory():
-    seen = RecentSamples(3)
-    assert [seen.first(k) for k in (1, 2, 1, 3, 4, 1)] == [True, True, False, True, True, True]
-    assert len(seen._seen) == 3
+def test_twin_deliveries_pass_each_sample_once_and_forget_unmatched_ones():
+    now = [0.0]
+    twins = TwinDeliveries(window=2.0, size=3, clock=lambda: now[0])
+    # a latched publisher's samples on both subscriptions, in either order
+    assert [twins.first(0, b'a'), twins.first(1, b'a'), twins.first(1, b'b'),
+            twins.first(0, b'b')] == [True, False, True, False]
+    # a plain publisher repeating itself: every one passed on (only the other side matches)
+    assert [twins.first(1, b'p') for _ in range(3)] == [True, True, True]
+    now[0] = 5.0         # unmatched entries expire: a later equal sample is new again
+    assert twins.first(0, b'p') is True
+    for k in range(10):  # bounded memory
+        twins.first(1, bytes([k]))
+    assert len(twins._pending[1]) <= 3
 
 
 # --- duplicate writers ----------------------------------------------------------------------
@@ -185,5 +193,4 @@ def test_a_second_joint_states_writer_is_reported_in_the_log_and_diagnostics(exe
     other_controller.destroy_publisher(commands)
     rogue.destroy_publisher(rogue_pub)
     assert spin_until(executor, lambda: not watch.check.duplicates())
-    assert diagnostics[-1].status[0].level == DiagnosticStatus.OK
-    assert np.isfinite(len(diagnostics))
+    assert spin_until(executor, lambda: diagnostics[-1].status[0].level == DiagnosticStatus.OK)

@@ -35,29 +35,57 @@ def volatile(qos: QoSProfile) -> QoSProfile:
                       durability=DurabilityPolicy.VOLATILE)
 
 
-class RecentSamples:
-    """Remembers the last ``size`` sample identities; :meth:`first` is True once per identity.
+class TwinDeliveries:
+    """Passes on each sample once when it can arrive on two subscriptions (ROS-free decision).
 
-    A sample's identity is ``(source_timestamp, publication_sequence_number)`` from its
-    ``MessageInfo``: the same sample delivered to two subscriptions has the same one; two samples
-    of one writer never do (the sequence number grows), and two writers would need the same
-    source time to the nanosecond *and* the same sequence number.
+    A transient-local publisher's sample reaches both the transient-local and the volatile
+    subscription of :func:`subscribe_any_durability`, within milliseconds of each other (the
+    same DDS delivery, or the same history replay to a late joiner); a volatile publisher's
+    reaches only the volatile one. :meth:`first` is called with the subscription (0 or 1) and
+    the sample's serialized bytes: a sample equal to one the *other* subscription passed on
+    less than ``window`` seconds ago is its twin (dropped, and the pair forgotten); any other is
+    passed on. At most ``size`` unmatched samples are remembered per subscription.
+
+    (rclpy's ``MessageInfo`` would identify a sample exactly, but the EventsExecutor cannot
+    deliver it: a callback taking it fails there.)
     """
 
-    def __init__(self, size: int) -> None:
-        from collections import deque
+    def __init__(self, window: float = 2.0, size: int = 400, clock=None) -> None:
+        import time
+        from collections import Counter, deque
 
-        self._order = deque()
-        self._seen: set = set()
-        self._size = size
+        self._clock = clock or time.monotonic
+        self._window, self._size = window, size
+        self._pending = (deque(), deque())        # (time, key) per subscription, oldest first
+        self._counts = (Counter(), Counter())
 
-    def first(self, key) -> bool:
-        if key in self._seen:
+    def _expire(self, source: int, now: float) -> None:
+        pending, counts = self._pending[source], self._counts[source]
+        while pending and (now - pending[0][0] > self._window or len(pending) > self._size):
+            _, key = pending.popleft()
+            counts[key] -= 1
+            if counts[key] <= 0:
+                del counts[key]
+
+    def first(self, source: int, key: bytes) -> bool:
+        """True: pass the sample on; False: it is the twin of one already passed on."""
+        now = self._clock()
+        for side in (0, 1):
+            self._expire(side, now)
+        other = 1 - source
+        if self._counts[other].get(key):
+            self._counts[other][key] -= 1      # matched: the oldest equal entry is consumed
+            pending = self._pending[other]
+            for index, (_, pending_key) in enumerate(pending):
+                if pending_key == key:
+                    del pending[index]
+                    break
+            if self._counts[other][key] <= 0:
+                del self._counts[other][key]
             return False
-        self._seen.add(key)
-        self._order.append(key)
-        if len(self._order) > self._size:
-            self._seen.discard(self._order.popleft())
+        self._pending[source].append((now, key))
+        self._counts[source][key] += 1
+        self._expire(source, now)
         return True
 
 
@@ -65,18 +93,26 @@ def subscribe_any_durability(node, msg_type, topic: str, callback, qos: QoSProfi
     """Subscribe ``callback(msg)`` to ``topic`` from transient-local *and* volatile publishers.
 
     A transient-local subscription (``qos``: a latched schedule reaches a late joiner) is
-    incompatible with a volatile publisher: DDS reports the mismatch and delivers nothing. So two
-    subscriptions are made, ``qos`` and its :func:`volatile` copy; a transient-local publisher
-    matches both, and its samples are passed on once (:class:`RecentSamples`). Returns the two
+    incompatible with a volatile publisher (what ``ros2 topic pub`` and a default publisher
+    offer): DDS reports the mismatch and delivers nothing. So two subscriptions are made,
+    ``qos`` and its :func:`volatile` copy, both raw; a transient-local publisher matches both,
+    and its samples are passed on once (:class:`TwinDeliveries`). The expected mismatch of the
+    transient-local subscription with volatile publishers is not logged. Returns the two
     subscriptions.
     """
-    seen = RecentSamples(4 * max(qos.depth, 10))
+    from rclpy.event_handler import SubscriptionEventCallbacks
+    from rclpy.serialization import deserialize_message
 
-    def deliver(msg, info) -> None:
-        key = (info.get('source_timestamp'), info.get('publication_sequence_number'))
-        if seen.first(key):
-            callback(msg)
+    twins = TwinDeliveries(size=4 * max(qos.depth, 10))
 
-    latched = node.create_subscription(msg_type, topic, deliver, qos)
-    plain = node.create_subscription(msg_type, topic, deliver, volatile(qos))
+    def deliver(source: int):
+        def on_raw(raw: bytes) -> None:
+            if twins.first(source, bytes(raw)):
+                callback(deserialize_message(raw, msg_type))
+        return on_raw
+
+    quiet = SubscriptionEventCallbacks(incompatible_qos=lambda _event: None)
+    latched = node.create_subscription(msg_type, topic, deliver(0), qos, raw=True,
+                                       event_callbacks=quiet)
+    plain = node.create_subscription(msg_type, topic, deliver(1), volatile(qos), raw=True)
     return latched, plain
