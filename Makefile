@@ -5,9 +5,11 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export RMW_IMPLEMENTATION ?= rmw_fastrtps_cpp
 # 6x6 LAPACK calls are slower and erratic with threaded OpenBLAS on a loaded 2-core machine.
 export OPENBLAS_NUM_THREADS ?= 1
-# The demo and the reproduction run on a DDS domain of their own, outside the range the tests
-# use (10-209), so that they never cross-talk with tests or other ROS graphs on this machine.
-DEMO_DOMAIN ?= 230
+# The demo and the reproduction run on the DDS domain DEMO_DOMAIN: an exported ROS_DOMAIN_ID if
+# there is one (your own graph's domain), else 230, outside the range the tests use (10-209), so
+# that they never cross-talk with tests or other ROS graphs on this machine. Override with
+# `make run DEMO_DOMAIN=<id>`.
+DEMO_DOMAIN ?= $(or $(ROS_DOMAIN_ID),230)
 
 .PHONY: venv run test bench reproduce smoke clean
 
@@ -15,20 +17,30 @@ venv:
 	@scripts/setup_env.sh
 
 # The main demo: the paper's setpoint 4 (step at T/2), 40 s through the three nodes over DDS,
-# recorded and analysed (out/demo/: bag, metrics.json, report.md, plots, animation.gif). About 1 minute (plus the venv set-up on a fresh clone).
+# recorded and analysed (out/demo/: bag, metrics.json, report.md, plots, animation.gif and .mp4).
+# Timings: README.md, "The two commands".
 run: venv
 	rm -rf out/demo
 	ROS_DOMAIN_ID=$(DEMO_DOMAIN) .venv/bin/brachiation-run setpoint_4 --out out/demo
 
-# All paper experiments (Tables 1-3, figures): out/reproduce/report.md. About 40 minutes.
+# All paper experiments (Tables 1-3, figures): out/reproduce/report.md (timing: README.md, Results).
 reproduce: venv
 	ROS_DOMAIN_ID=$(DEMO_DOMAIN) .venv/bin/brachiation-reproduce --out out/reproduce --executor events
 
 smoke: venv
 	$(PY) -m brachiation_common.smoke
 
+# The suite over both cores (pytest-xdist): two worker processes, each test on a DDS domain of its
+# own (conftest.py locks them). The tests marked slow are collected first and handed out one at a
+# time to whichever worker is free (--maxschedchunk 1), so the long DDS/build tests overlap each
+# other and the short ones fill in at the end. The few tests marked realtime (they need wall-clock
+# progress) run after that, alone. TEST_WORKERS=0: all of it serially, in one process.
+TEST_WORKERS ?= 2
 test: venv
-	$(PY) -m pytest test
+	@rc=0; \
+	$(PY) -m pytest test -n $(TEST_WORKERS) --dist load --maxschedchunk 1 -m 'not realtime' || rc=$$?; \
+	$(PY) -m pytest test -m realtime || rc=$$?; \
+	exit $$rc
 
 bench: venv
 	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done

@@ -5,13 +5,16 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from brachiation_control.hinf_are import (
-    RiccatiNoSolutionError, RiccatiShapeError, RiccatiStatus, SolveMethod, hinf_are_residual,
-    hinf_gain, hinf_quadratic_term, is_feasible, newton_kleinman, rho_min, solve_hinf_are_schur,
-    solve_hinf_are_scipy, verify_hinf_solution)
+from brachiation_control.hinf_are import (hinf_are_residual, hinf_gain, hinf_quadratic_term,
+                                          verify_hinf_solution)
+from brachiation_control.hinf_are_solvers import (is_feasible, newton_kleinman, rho_min,
+                                                  solve_hinf_are_schur, solve_hinf_are_scipy)
+from brachiation_control.riccati_types import (RiccatiNoSolutionError, RiccatiShapeError,
+                                               RiccatiStatus, SolveMethod)
 from brachiation_control.lyapunov import LyapunovError, solve_lyapunov_sym
 from brachiation_control.riccati_solver import HInfRiccatiSolver, solve_hinf_are
 from brachiation_model import RobotParams, equilibrium_torque, linearize
+from conftest import roundoff_bound
 
 PARAMS = RobotParams()
 Q = np.diag([3.0e4, 1.0, 1.0e4, 0.3, 100.0, 1.0])
@@ -95,7 +98,12 @@ def test_lyapunov_kronecker_matches_scipy():
     C = rng.standard_normal((6, 6))
     C = C @ C.T
     X = solve_lyapunov_sym(F, C)
-    assert np.allclose(X, sla.solve_continuous_lyapunov(F.T, -C), rtol=1e-11, atol=1e-12)
+    # two algorithms (21-unknown Kronecker LU vs Bartels-Stewart): equal up to the round-off of
+    # the Lyapunov operator I (x) F^T + F^T (x) I (condition 16; 2e-15 seen, bound 7e-13)
+    operator = np.kron(np.eye(6), F.T) + np.kron(F.T, np.eye(6))
+    X_ref = sla.solve_continuous_lyapunov(F.T, -C)
+    assert (np.linalg.norm(X - X_ref) / np.linalg.norm(X_ref)
+            < roundoff_bound(np.linalg.cond(operator), n=21))
     assert np.allclose(F.T @ X + X @ F + C, 0, atol=1e-10)
     with pytest.raises(LyapunovError):
         solve_lyapunov_sym(np.diag([1.0, -1.0, 2.0, 3.0, 4.0, 5.0]), np.eye(6))   # l1 + l2 = 0
@@ -291,3 +299,48 @@ def test_verification_rejects_other_are_solutions_non_and_anti_stabilizing():
         np.testing.assert_allclose(res.P, P_stab, rtol=1e-9, atol=1e-9 * np.abs(P_stab).max())
     res = solver.solve(A, B, P0=P_stab, store=False)
     assert res.ok and res.method is SolveMethod.NEWTON_KLEINMAN and not res.fallback
+
+
+def _riccati_condition(A, S, Q, P):
+    """First-order condition number of ``A^T P + P A + Q - P S P = 0`` at its solution ``P``:
+    the residual's scale over ``sep = sigma_min`` of the closed-loop Lyapunov operator
+    ``X -> F^T X + X F`` (``F = A - S P``) times ``|P|`` (the Frechet derivative's inverse)."""
+    F = A - S @ P
+    operator = np.kron(np.eye(6), F.T) + np.kron(F.T, np.eye(6))
+    sep = np.linalg.svd(operator, compute_uv=False).min()
+    scale = 2 * np.linalg.norm(A.T @ P) + np.linalg.norm(Q) + np.linalg.norm(P @ S @ P)
+    return scale / (sep * np.linalg.norm(P))
+
+
+def test_the_controllers_warm_started_ticks_are_scipys_riccati_solution():
+    """The per-tick fast path (Newton-Kleinman warm-started from the previous tick), checked
+    against an independent solver: scipy's solve_continuous_are on the augmented form
+    B_a = [B, L], R_a = diag(r/2, r/2, -rho^2 I) of eq. 54 (B_a R_a^-1 B_a^T = 2/r B B^T -
+    L L^T / rho^2), at the controller's own linearization (x_hat, u* = setpoint torque), and
+    K = B^T P / r. The tolerance is the round-off bound of the Riccati problem's condition."""
+    from brachiation_control.controller_config import ControllerConfig
+    from brachiation_control.controller_factory import make_controller
+
+    cfg = ControllerConfig()
+    theta_d = np.array([math.pi / 5, 2 * math.pi / 5, math.pi / 2 - math.pi / 5])
+    u_star = equilibrium_torque(theta_d, cfg.model)
+    ctrl = make_controller(cfg)
+    ctrl.set_setpoint(theta_d)
+    methods = []
+    for k in range(20):                      # an estimate drifting away from the setpoint
+        x = np.zeros(6)
+        x[0::2] = theta_d + 0.004 * k * np.array([1.0, -0.7, 0.4])
+        x[1::2] = 0.02 * k * np.array([0.5, 1.0, -1.0])
+        out = ctrl.compute(x)
+        assert out.riccati_ok and out.rho == cfg.rho, out.message
+        methods.append(out.method)
+        A, B = linearize(x, u_star, cfg.model)
+        B_aug = np.hstack([B, np.eye(6)])
+        R_aug = np.diag([cfg.r / 2] * 2 + [-cfg.rho ** 2] * 6)
+        P = sla.solve_continuous_are(A, B_aug, cfg.Q, R_aug)
+        K = B.T @ P / cfg.r
+        S = hinf_quadratic_term(B, cfg.r, cfg.rho)
+        # condition ~5e3: bound ~7e-11; up to 1.5e-12 seen on four OpenBLAS kernels
+        tol = roundoff_bound(_riccati_condition(A, S, cfg.Q, P))
+        assert np.linalg.norm(out.K - K) / np.linalg.norm(K) < tol, k
+    assert methods[1:] == [SolveMethod.NEWTON_KLEINMAN] * 19, 'the fast path was not used'

@@ -14,7 +14,7 @@ import pytest
 
 from brachiation_benchmark.cli import main as benchmark_main
 from brachiation_experiments import run as run_module
-from brachiation_experiments.analyze import main as analyze_main
+from brachiation_experiments.analyze_cli import main as analyze_main
 
 SCENARIO = textwrap.dedent("""\
     name: cli

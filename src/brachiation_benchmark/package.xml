@@ -9,6 +9,7 @@
   <exec_depend>brachiation_common</exec_depend>
   <exec_depend>brachiation_estimator</exec_depend>
   <exec_depend>brachiation_experiments</exec_depend>
+  <exec_depend>brachiation_model</exec_depend>
   <exec_depend>python3-distributed</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <test_depend>python3-pytest</test_depend>

@@ -28,7 +28,6 @@ to a measurement ``y`` stamped ``t`` (``t_last``: stamp of the last accepted mea
 8. **Update**; if the filter diverged (non-finite) or the estimate left the physical range
    (``|angle| > max_abs_angle`` or ``|rate| > max_abs_rate``), the filter restarts at ``y``
    (``DIVERGED``).
-
 9. **Angle-bias correction** (``bias_time_constant`` :math:`\tau_b > 0`; off by default): a
    plant the nominal model does not describe (a wrong mass or length, an unknown constant
    torque) biases the filter's angles at rest by the model's acceleration error over the
@@ -52,30 +51,22 @@ from __future__ import annotations
 import dataclasses
 import enum
 import math
-import numbers
 import operator
 from typing import NamedTuple, Optional
 
 import numpy as np
 
-from brachiation_model.declaration import check_declared, declared
+from brachiation_common.stamp_guard import StampGuard, StampProblem
+from brachiation_model.declaration import declared, validate_declared
+from brachiation_model.hybrid import (HANDOVER_JACOBIAN, handover_covariance, handover_state,
+                                      other_gripper, params_holding)
 
 from .filter_config import N_INPUTS, N_STATES, FilterConfig, FilterConfigError
-from .hinf_filter import FilterHealth, FilterInputError, HInfinityKalmanFilter
+from .hinf_filter import HInfinityKalmanFilter
+from .hinf_recursion import FilterHealth, FilterInputError
 
-__all__ = ['EstimatorConfig', 'StepEvent', 'RejectReason', 'EstimateStep', 'StateEstimator']
-
-
-def _number(field: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
-        raise FilterConfigError(field, f'must be a finite number, got {value!r}')
-    return float(value)
-
-
-def _count(field: str, value) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise FilterConfigError(field, f'must be an int, got {value!r}')
-    return int(value)
+__all__ = ['EstimatorConfig', 'StepEvent', 'RejectReason', 'EstimateStep', 'StateEstimator',
+           'HANDOVER_JACOBIAN']
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -167,19 +158,7 @@ class EstimatorConfig:
 
     def __post_init__(self) -> None:
         """Validate every field."""
-        set_ = object.__setattr__
-        if not isinstance(self.filter, FilterConfig):
-            raise FilterConfigError(
-                'filter', f'must be a FilterConfig, got {type(self.filter).__name__}')
-        if not isinstance(self.init_from_first_measurement, bool):
-            raise FilterConfigError('init_from_first_measurement',
-                                    f'must be a bool, got {self.init_from_first_measurement!r}')
-        for name in ('rate', 'max_gap', 'max_stamp_jump', 'max_abs_angle', 'max_abs_rate',
-                     'gate', 'bias_time_constant'):
-            set_(self, name, _number(name, getattr(self, name)))
-        for name in ('gate_reset_count', 'reanchor_count'):
-            set_(self, name, _count(name, getattr(self, name)))
-        check_declared(self, FilterConfigError)
+        validate_declared(self, FilterConfigError)
         if self.max_stamp_jump < self.max_gap:
             raise FilterConfigError('max_stamp_jump', f'must be >= max_gap ({self.max_gap}), '
                                                       f'got {self.max_stamp_jump}')
@@ -213,6 +192,12 @@ class RejectReason(enum.Enum):
 #: Reasons that concern the stamp: the measurement cannot be placed in time at all.
 STAMP_REASONS = frozenset((RejectReason.DUPLICATE_STAMP, RejectReason.STAMP_BEFORE_LAST,
                            RejectReason.STAMP_JUMP, RejectReason.INVALID_STAMP))
+
+
+_STAMP_REASON = {StampProblem.INVALID: RejectReason.INVALID_STAMP,
+                 StampProblem.DUPLICATE: RejectReason.DUPLICATE_STAMP,
+                 StampProblem.BEFORE_LAST: RejectReason.STAMP_BEFORE_LAST,
+                 StampProblem.JUMP: RejectReason.STAMP_JUMP}
 
 
 class EstimateStep(NamedTuple):
@@ -258,19 +243,6 @@ class EstimateStep(NamedTuple):
         return self.event is not StepEvent.REJECTED
 
 
-HANDOVER_JACOBIAN = np.array((
-    (1.0, 0.0, 1.0, 0.0, 0.0, 0.0),     # th1' = th1 + th2 + pi
-    (0.0, 1.0, 0.0, 1.0, 0.0, 0.0),     # dth1' = dth1 + dth2
-    (0.0, 0.0, -1.0, 0.0, 0.0, 0.0),    # th2' = -th2
-    (0.0, 0.0, 0.0, -1.0, 0.0, 0.0),    # dth2' = -dth2
-    (0.0, 0.0, -1.0, 0.0, 1.0, 0.0),    # th3' = th3 - th2 - pi
-    (0.0, 0.0, 0.0, -1.0, 0.0, 1.0),    # dth3' = dth3 - dth2
-))
-"""Jacobian of the hand-over map (:func:`brachiation_model.hybrid.handover_state`, affine up to
-the angle wrap): the covariance of the estimate maps as ``J P J^T`` (tested against the map)."""
-HANDOVER_JACOBIAN.setflags(write=False)
-
-
 class StateEstimator:
     """The H-infinity filter driven by a stream of time-stamped measurements (module docstring).
 
@@ -307,6 +279,8 @@ class StateEstimator:
                               for i in range(N_STATES)]
         self.rejections = {reason: 0 for reason in RejectReason}
         self.events = {event: 0 for event in StepEvent}
+        self.gripper = 'A'                  # the frame of the measurements (see hand_over)
+        self._stamps = StampGuard(cfg.max_stamp_jump, cfg.reanchor_count, cfg.max_gap)
         self.reset()
 
     def reset(self) -> None:
@@ -315,23 +289,29 @@ class StateEstimator:
         self.last_stamp: Optional[float] = None
         self._last_update_stamp = -math.inf
         self._gated_in_a_row = 0
-        self._candidates: list = []         # stamps of stamp-rejected but valid measurements
+        self._stamps.clear()                # stamp-rejected but valid measurements
         self.angle_bias = np.zeros(len(self._angles))   # rad, rule 9 (stays 0 when off)
 
-    def change_frame(self, state_map, jacobian) -> None:
-        """The measurements switched to another frame: ``x <- state_map(x)``, ``P <- J P J^T``.
+    def hand_over(self, gripper: str) -> None:
+        """The measurements are now taken hanging from ``gripper`` ('A' or 'B'): the hand-over.
 
-        For the hybrid plant's hand-over (the model hangs from the other gripper): ``state_map``
-        is :func:`brachiation_model.hybrid.handover_state`, ``J`` its (constant) Jacobian
-        :data:`HANDOVER_JACOBIAN`. The map is an isometry of the robot, so the estimate stays as
-        good as it was; the stream (stamps, counters) is kept. Before the start: nothing to map.
+        The filter's model becomes ``params_holding(gripper, nominal)`` (links 1, 2 exchanged
+        for B) and, once started, the estimate moves to the new frame (``x <- handover_state(x)``,
+        ``P <- J P J^T``, the angle bias by J's angle part: :mod:`brachiation_model.hybrid`), an
+        isometry of the robot: no restart, no lost rates. The same gripper again: no change.
         """
-        if self.last_stamp is None:
+        other_gripper(gripper)                      # checks the name
+        if gripper == self.gripper:
             return
+        self.gripper = gripper
         flt = self.filter
-        J = np.asarray(jacobian, dtype=float)
-        flt.x = np.asarray(state_map(flt.x), dtype=float)
-        flt.P = J @ flt.P @ J.T
+        flt.params = params_holding(gripper, self.config.filter.params)
+        if self.last_stamp is None:
+            return                                  # nothing to map before the start
+        flt.x = handover_state(flt.x)
+        flt.P = handover_covariance(flt.P)
+        if self._angles == [0, 2, 4]:
+            self.angle_bias = HANDOVER_JACOBIAN[0::2, 0::2] @ self.angle_bias
 
     # --------------------------------------------------------------------------- helpers
     def _output(self) -> np.ndarray:
@@ -379,20 +359,15 @@ class StateEstimator:
         update_health = flt.update(y)
         self.last_stamp = self._last_update_stamp = t
         self._gated_in_a_row = 0
-        self._candidates.clear()
+        self._stamps.clear()
         info = flt.last_info
         return self._step(t, update_health if health is None else health, event,
                           innovation=info.innovation)
 
     def _stamp_rejection(self, t: float, y, y_ok: bool, reason: RejectReason) -> EstimateStep:
-        """Reject a measurement whose stamp disagrees with the stream; re-anchor if it persists."""
-        candidates = self._candidates
-        if not y_ok:
-            return self._reject(t, reason)
-        if candidates and not (0.0 < t - candidates[-1] <= self.config.max_gap):
-            candidates.clear()
-        candidates.append(t)
-        if len(candidates) >= self.config.reanchor_count:
+        """Reject a measurement whose stamp disagrees with the stream; re-anchor if it persists
+        (the one :class:`~brachiation_common.stamp_guard.StampGuard`, gaps up to ``max_gap``)."""
+        if self._stamps.reanchored(t, y_ok):
             return self._start(t, y, StepEvent.REANCHORED)
         return self._reject(t, reason)
 
@@ -436,15 +411,11 @@ class StateEstimator:
         y_ok = not missing and self._in_range(y_list)
 
         last = self.last_stamp
-        if not math.isfinite(t):
-            return self._reject(t, RejectReason.INVALID_STAMP)
-        if last is not None:
-            if t == last:
-                return self._reject(t, RejectReason.DUPLICATE_STAMP)
-            if t < last:
-                return self._stamp_rejection(t, y, y_ok, RejectReason.STAMP_BEFORE_LAST)
-            if t - last > cfg.max_stamp_jump:
-                return self._stamp_rejection(t, y, y_ok, RejectReason.STAMP_JUMP)
+        problem = self._stamps.problem(t, last)
+        if problem is StampProblem.INVALID or problem is StampProblem.DUPLICATE:
+            return self._reject(t, _STAMP_REASON[problem])
+        if problem is not None:
+            return self._stamp_rejection(t, y, y_ok, _STAMP_REASON[problem])
         if not missing and not y_ok:
             return self._reject(t, RejectReason.OUT_OF_RANGE)
         if last is None:
@@ -491,7 +462,7 @@ class StateEstimator:
             return self._step(t, FilterHealth.DIVERGED, StepEvent.DIVERGED,
                               predictions=predictions)
         self.last_stamp = t
-        self._candidates.clear()
+        self._stamps.clear()
         if missing:
             return self._step(t, health, event, predictions=predictions)
         self._last_update_stamp = t

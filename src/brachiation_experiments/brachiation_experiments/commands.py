@@ -7,6 +7,6 @@ from brachiation_common.cli import interruptible_entry
 
 run = interruptible_entry('brachiation-run', 'brachiation_experiments.run')
 record = interruptible_entry('brachiation-record', 'brachiation_experiments.recorder')
-analyze = interruptible_entry('brachiation-analyze', 'brachiation_experiments.analyze')
+analyze = interruptible_entry('brachiation-analyze', 'brachiation_experiments.analyze_cli')
 reproduce = interruptible_entry('brachiation-reproduce', 'brachiation_experiments.reproduce')
 traverse = interruptible_entry('brachiation-traverse', 'brachiation_experiments.traverse')

@@ -1,19 +1,23 @@
 r"""In-process brachiation traverse: the nodes' cores ticked like the lockstep loop, along a ladder.
 
-The simulator core with the hybrid plant (:class:`~brachiation_sim.simulator.Simulator`,
-``bars``), the estimator core (:class:`~brachiation_estimator.estimator.StateEstimator`), the
-controller (:func:`~brachiation_control.controller_factory.make_controller`, the paper's
-H-infinity controller tracking a reference) and the state machine
-(:class:`~brachiation_planner.state_machine.BrachiationMachine`, plans by
-:func:`~brachiation_planner.collocation.plan_swing`) are ticked in the order of
-:mod:`.offline_loop`: measure → estimate (with the last command) → machine → control → the plant
-holds the command and steps → grip commands. At a hand-over the estimator and the controller are
-rebuilt on the swapped nominal model (:func:`brachiation_model.hybrid.params_holding`): their
-state is in the new gripper's frame from the next measurement on.
+The offline loop (:class:`~.offline_loop.OfflineLoop`: the simulator with the hybrid plant, the
+estimator, the controller and their loop policies, as the nodes run them) plus two stages the
+state machine node and the simulator's grip commands add to the graph: per tick, measure →
+estimate (with the last command) → control (:class:`~brachiation_control.controller_loop.
+ControllerLoop`) → the state machine (:class:`~brachiation_planner.state_machine.
+BrachiationMachine`, plans by :func:`~brachiation_planner.collocation.plan_swing`) on the same
+estimate, whose reference and setpoints go to the controller loop as the node's messages do (they
+take effect from the next tick) → grip commands (they reach the simulator before the controller's
+command in the graph) → the plant holds the command and steps. This is the graph's order: a test
+runs one traverse both ways and finds them equal tick for tick. At a
+hand-over the estimator and the controller switch to the holding gripper's model and frame
+(``hand_over``, :mod:`brachiation_model.hybrid`): the estimate, its covariance and the controller
+are carried over, nothing is rebuilt; the setpoint the machine sends for the new frame waits in
+the controller loop until the estimates switch.
 
 Per swing (:func:`swing_metrics`): ``success``, ``duration_s`` (reference start to catch),
-``cycle_s`` (to the next swing's start), ``energy_j`` :math:`= \int |\tau\cdot\dot\theta|\,dt`
-over the cycle, ``cost_of_transport`` = ``energy_j / (m_total g d)`` with ``d`` the bar spacing
+``cycle_s`` (to the next swing's start), ``work_j`` :math:`= \int |\tau\cdot\dot\theta|\,dt`
+over the cycle, ``cost_of_transport`` = ``work_j / (m_total g d)`` with ``d`` the bar spacing
 covered, ``peak_torque`` [N m], ``impact_loss_j`` (the catch's kinetic energy loss) and
 ``tracking_rmse`` (RMS over the swing of :math:`\|\theta - \theta_d\|` [rad]).
 
@@ -33,38 +37,26 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from brachiation_common.topics import GRIPPER_FRAMES
 from brachiation_control.controller_config import ControllerConfig
-from brachiation_control.controller_factory import make_controller
+from brachiation_control.controller_settings import ControllerNodeSettings
 from brachiation_control.reference import ReferenceTrajectory
-from brachiation_estimator.estimator import EstimatorConfig, StateEstimator
-from brachiation_model import RobotParams
-from brachiation_model.hybrid import params_holding
+from brachiation_estimator.estimator import EstimatorConfig
+from brachiation_model import RobotParams, wrap_angle
+from brachiation_model.hybrid import other_gripper
+from brachiation_model.ladder import ladder_bars
 from brachiation_planner.collocation import SwingProblem, plan_swing
 from brachiation_planner.quasi_static import quasi_static_swing
 from brachiation_planner.state_machine import (BrachiationMachine, MachineConfig, Phase,
                                                PlantStatus)
-from brachiation_sim.simulator import HybridStatus, SimConfig, Simulator
+from brachiation_sim.sim_config import SimConfig
+from brachiation_sim.sim_settings import SimNodeSettings
 
-__all__ = ['TraverseConfig', 'TraverseResult', 'ladder_bars', 'run_traverse', 'swing_metrics',
+__all__ = ['TraverseConfig', 'TraverseResult', 'run_traverse', 'swing_metrics', 'traverse_configs',
            'run_study', 'main', 'RICMONK_COST_OF_TRANSPORT']
 
 RICMONK_COST_OF_TRANSPORT = 0.28
 """RicMonk's reported cost of transport on hardware (ICRA 2024), for comparison."""
-
-
-def ladder_bars(swings: int, spacing: float = 1.4, height: float = 2.0, irregular: bool = False,
-                seed: int = 0) -> np.ndarray:
-    """Bar positions ``(swings + 1, 2)`` [m]: regular ``spacing`` apart at ``height``, or
-    irregular (spacing uniform in 1.1..1.7 m, each bar ±0.2 m from the previous, seeded)."""
-    if irregular:
-        rng = np.random.default_rng(seed)
-        dx = rng.uniform(1.1, 1.7, swings)
-        dy = rng.uniform(-0.2, 0.2, swings)
-    else:
-        dx, dy = np.full(swings, float(spacing)), np.zeros(swings)
-    x = np.concatenate(([0.0], np.cumsum(dx)))
-    y = height + np.concatenate(([0.0], np.cumsum(dy)))
-    return np.stack((x, y), axis=1)
 
 
 @dataclass(frozen=True)
@@ -117,12 +109,12 @@ class TraverseResult:
     def summary(self) -> dict:
         """JSON-ready summary: ``swings`` (per-swing metrics), ``swings_completed``, totals."""
         done = [s for s in self.swings if s['success']]
-        energy = sum(s['energy_j'] for s in self.swings)
+        work = sum(s['work_j'] for s in self.swings)
         distance = sum(s['distance_m'] for s in done)
         weight = self.total_weight
         return {'swings': self.swings, 'swings_completed': self.swings_completed,
-                'success': self.success, 'energy_j': energy,
-                'cost_of_transport': energy / (weight * distance) if distance else math.nan,
+                'success': self.success, 'work_j': work,
+                'cost_of_transport': work / (weight * distance) if distance else math.nan,
                 'ricmonk_cost_of_transport': RICMONK_COST_OF_TRANSPORT,
                 'mean_swing_s': float(np.mean([s['duration_s'] for s in done])) if done
                 else math.nan,
@@ -154,72 +146,81 @@ def _planner(config: TraverseConfig):
     return plan
 
 
-def _loop_parts(config: TraverseConfig, params: RobotParams):
-    estimator = StateEstimator(dataclasses.replace(
-        EstimatorConfig(), filter=dataclasses.replace(EstimatorConfig().filter, params=params)))
-    controller = make_controller(dataclasses.replace(config.controller, model=params))
-    return estimator, controller
+def traverse_configs(config: TraverseConfig, bars: np.ndarray):
+    """The :class:`~.offline_loop.LoopConfigs` of a traverse: the hybrid plant on ``bars``, the
+    estimator and the controller with their declared defaults on the nominal model, lockstep."""
+    from brachiation_experiments.offline_loop import LoopConfigs
 
-
-def run_traverse(config: TraverseConfig = TraverseConfig()) -> TraverseResult:
-    """Traverse the ladder of ``config`` in this process (module docstring)."""
-    wall = time.perf_counter()
-    bars = ladder_bars(config.swings, config.spacing, irregular=config.irregular,
-                       seed=config.ladder_seed)
     model = config.model
-    sim = Simulator(SimConfig(
+    sim = SimConfig(
         model=model, time_mode='lockstep', step_size=config.step_size,
         initial_state=(0.5 * math.pi, 0.0, 0.0, 0.0, 0.0, 0.0), bars=tuple(bars.ravel()),
         capture_radius=config.capture_radius, angle_noise_sigma=config.angle_noise_sigma,
         measurement_delay=config.measurement_delay, seed=config.seed,
-        mass_scale=config.mass_scale, inertia_scale=config.inertia_scale))
+        mass_scale=config.mass_scale, inertia_scale=config.inertia_scale)
+    estimator = dataclasses.replace(
+        EstimatorConfig(), rate=1.0 / config.step_size,
+        filter=dataclasses.replace(EstimatorConfig().filter, params=model))
+    controller = dataclasses.replace(config.controller, model=model,
+                                     control_period=config.step_size)
+    settings = ControllerNodeSettings(tick_mode='on_estimate', rate=1.0 / config.step_size,
+                                      use_default_setpoint=False)
+    return LoopConfigs(sim, estimator, controller, settings, SimNodeSettings())
+
+
+def _send_actions(loop, actions, holding: str) -> None:
+    """The state machine's actions to the controller loop, as the node's messages carry them:
+    a reference stamped with its start in the holding frame (stamp and times in whole ns),
+    setpoints at once, in the frame they are in (after a hand-over: the other gripper's)."""
+    from brachiation_experiments.offline_loop import message_time
+
+    frame = GRIPPER_FRAMES[holding]
+    if actions.reference is not None:
+        plan = actions.reference
+        start = float(plan.times[0])
+        times = [message_time(float(t)) for t in plan.times - start]   # time_from_start [ns]
+        loop.controller_loop.on_reference(
+            message_time(start), ReferenceTrajectory(times, plan.states, plan.torques), frame)
+    if actions.setpoint is not None:
+        target = GRIPPER_FRAMES[other_gripper(holding)] if actions.handover else frame
+        loop.controller_loop.on_setpoint(0.0, actions.setpoint, target)
+
+
+def run_traverse(config: TraverseConfig = TraverseConfig()) -> TraverseResult:
+    """Traverse the ladder of ``config`` in this process (module docstring)."""
+    from brachiation_experiments.offline_loop import OfflineLoop
+
+    wall = time.perf_counter()
+    bars = ladder_bars(config.swings, config.spacing, irregular=config.irregular,
+                       seed=config.ladder_seed)
+    model = config.model
+    loop = OfflineLoop(None, configs=traverse_configs(config, bars))
+    sim = loop.sim
     machine = BrachiationMachine(bars, model, _planner(config), config.machine)
-    estimator, controller = _loop_parts(config, model)
-    limits = np.array(model.torque_limits)
     longest = (config.quasi_static_duration if config.planner == 'quasi_static'
                else max(config.swing_duration, config.first_swing_duration))
     limit = config.time_limit or (longest + 4.0) * config.swings
     steps = int(round(limit / config.step_size))
     t_log, x_log, u_log, d_log, hold_log, pivot_log, phase_log = [], [], [], [], [], [], []
-    held = np.zeros(2)
-    theta_d = np.full(3, np.nan)
     for k in range(steps + 1):
-        t = k * config.step_size
-        y = sim.measure()
-        x_hat = estimator.advance(t, y, held).x
-        contact = sim.contact
-        actions = machine.step(t, PlantStatus(sim.status.value, contact.gripper, contact.pivot,
-                                              x_hat))
-        if actions.reference is not None:
-            plan = actions.reference
-            controller.set_reference(ReferenceTrajectory(plan.times, plan.states, plan.torques))
-        if actions.setpoint is not None and not actions.handover:
-            controller.set_setpoint(actions.setpoint)
-        if sim.status is HybridStatus.FALL or controller.setpoint is None:
-            command = np.zeros(2)
-        else:
-            command = np.asarray(controller.compute(x_hat.copy(), t).u, dtype=float)
-        desired = controller.setpoint
-        theta_d = desired[0::2] if desired is not None else np.full(3, np.nan)
+        t = loop.stamp
+        contact, status = sim.contact, sim.status.value
+        tick = loop.tick(step_plant=False)
+        actions = machine.step(t, PlantStatus(status, contact.gripper, contact.pivot, tick.x_est))
+        _send_actions(loop, actions, contact.gripper)
+        desired = loop.controller.setpoint
         t_log.append(t)
-        x_log.append(sim.state.copy())
-        u_log.append(sim.applied_torque.copy())
-        d_log.append(theta_d)
+        x_log.append(tick.x)
+        u_log.append(tick.u)
+        d_log.append(desired[0::2] if desired is not None else np.full(3, np.nan))
         hold_log.append(contact.gripper)
         pivot_log.append(contact.pivot)
         phase_log.append(machine.phase.value)
-        held = np.clip(command, -limits, limits)
         last = k == steps or machine.phase in (Phase.DONE, Phase.FAILED)
-        if not last:
-            sim.set_command(command)
-            sim.step()
         for gripper, closed in actions.grips:
             sim.grip(gripper, closed)
-        if actions.handover:
-            params = params_holding(sim.contact.gripper, model)
-            estimator, controller = _loop_parts(config, params)
-            controller.set_setpoint(actions.setpoint)
-            held = np.zeros(2)
+        if not last:
+            loop.step_plant()
         if last:
             break
     result = TraverseResult(
@@ -248,18 +249,18 @@ def swing_metrics(result: TraverseResult, records, events) -> list:
         end_swing = record.catch_time if record.catch_time is not None else end_cycle
         cycle = (t >= record.start_time) & (t <= end_cycle)
         swing = (t >= record.start_time) & (t <= end_swing)
-        energy = float(np.trapezoid(power[cycle], t[cycle])) if cycle.sum() > 1 else 0.0
+        work = float(np.trapezoid(power[cycle], t[cycle])) if cycle.sum() > 1 else 0.0
         distance = float(abs(result.bars[record.to_bar, 0] - result.bars[record.from_bar, 0]))
         err = result.x[swing][:, 0::2] - result.theta_d[swing]
-        err = (err + math.pi) % (2.0 * math.pi) - math.pi
+        err = wrap_angle(err)
         loss = next((e.energy_lost_j for e in catches if e.bar == record.to_bar), math.nan)
         out.append({
             'index': record.index, 'from_bar': record.from_bar, 'to_bar': record.to_bar,
             'success': bool(record.success), 'failure': record.failure,
             'duration_s': float(end_swing - record.start_time),
             'cycle_s': float(end_cycle - record.start_time),
-            'planned_s': float(record.plan_duration), 'energy_j': energy, 'distance_m': distance,
-            'cost_of_transport': energy / (result.total_weight * distance),
+            'planned_s': float(record.plan_duration), 'work_j': work, 'distance_m': distance,
+            'cost_of_transport': work / (result.total_weight * distance),
             'peak_torque': float(np.abs(result.u[cycle]).max()) if cycle.any() else 0.0,
             'impact_loss_j': float(loss),
             'tracking_rmse': float(np.sqrt(np.nanmean(np.sum(err ** 2, axis=1))))
@@ -334,7 +335,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         for s in output['swings']:
             print(f'swing {s["index"]}: {"ok" if s["success"] else "FAILED " + s["failure"]} '
                   f'{s["duration_s"]:.2f} s (cycle {s["cycle_s"]:.2f} s) '
-                  f'E {s["energy_j"]:.1f} J CoT {s["cost_of_transport"]:.3f} '
+                  f'W {s["work_j"]:.1f} J CoT {s["cost_of_transport"]:.3f} '
                   f'peak {s["peak_torque"]:.1f} N m impact {s["impact_loss_j"]:.4f} J '
                   f'rmse {s["tracking_rmse"]:.4f} rad')
         print(f'{output["swings_completed"]}/{args.swings} swings, cost of transport '

@@ -20,8 +20,8 @@ along :math:`\varphi_1 + \pi`; link 3 keeps its direction :math:`\varphi_3`. Hen
     \dot\theta_1' = \dot\theta_1 + \dot\theta_2, \qquad \dot\theta_2' = -\dot\theta_2, \qquad
     \dot\theta_3' = \dot\theta_3 - \dot\theta_2,
 
-angles wrapped to :math:`(-\pi, \pi]`. The map is an involution (applied twice it is the identity)
-and an isometry of the configuration: every point of the robot keeps its world position and
+angles wrapped to :math:`[-\pi, \pi)` (:func:`~brachiation_model.angles.wrap_angle`). The map is
+an involution (applied twice it is the identity) and an isometry of the configuration: every point of the robot keeps its world position and
 velocity, so the kinetic energy is unchanged (tested).
 
 Catch (rigid inelastic impact at the free gripper). The generalised momentum changes only by the
@@ -50,12 +50,15 @@ from typing import Optional
 
 import numpy as np
 
+from .angles import wrap_angle
 from .dynamics import _floats, kinetic_energy, mass_matrix
 from .errors import ModelInputError
+from .kinematics import link_points
 from .params import RobotParams
 
-__all__ = ['GRIPPERS', 'Contact', 'swapped_params', 'params_holding', 'wrap_angle',
-           'handover_state', 'free_gripper_jacobian', 'free_gripper_velocity',
+__all__ = ['GRIPPERS', 'Contact', 'swapped_params', 'params_holding',
+           'handover_state', 'HANDOVER_JACOBIAN', 'handover_covariance', 'handover_setpoint',
+           'free_gripper_jacobian', 'free_gripper_velocity',
            'gripper_positions', 'impact_state', 'double_support_step',
            'double_support_configuration', 'other_gripper']
 
@@ -125,17 +128,11 @@ def params_holding(gripper: str, params: RobotParams) -> RobotParams:
     return params if other_gripper(gripper) == 'B' else swapped_params(params)
 
 
-def wrap_angle(angle: float) -> float:
-    """``angle`` wrapped to ``(-pi, pi]`` [rad]."""
-    wrapped = math.remainder(angle, 2.0 * math.pi)   # in [-pi, pi]
-    return math.pi if wrapped == -math.pi else wrapped
-
-
 def handover_state(x, params: Optional[RobotParams] = None) -> np.ndarray:
     r"""The state in the frame of the other gripper (the hand-over map, see the module docstring).
 
     :math:`\theta' = (\theta_1+\theta_2+\pi,\ -\theta_2,\ \theta_3-\theta_2-\pi)` (wrapped to
-    :math:`(-\pi, \pi]`), :math:`\dot\theta' = (\dot\theta_1+\dot\theta_2,\ -\dot\theta_2,\
+    :math:`[-\pi, \pi)`), :math:`\dot\theta' = (\dot\theta_1+\dot\theta_2,\ -\dot\theta_2,\
     \dot\theta_3-\dot\theta_2)`. Valid in both directions (A → B and B → A); use it with
     :func:`swapped_params` of the parameters the state was in.
 
@@ -155,6 +152,35 @@ def handover_state(x, params: Optional[RobotParams] = None) -> np.ndarray:
     t1, w1, t2, w2, t3, w3 = _floats(x)
     return np.array((wrap_angle(t1 + t2 + math.pi), w1 + w2, wrap_angle(-t2), -w2,
                      wrap_angle(t3 - t2 - math.pi), w3 - w2))
+
+
+HANDOVER_JACOBIAN = np.array((
+    (1.0, 0.0, 1.0, 0.0, 0.0, 0.0),     # th1' = th1 + th2 + pi
+    (0.0, 1.0, 0.0, 1.0, 0.0, 0.0),     # dth1' = dth1 + dth2
+    (0.0, 0.0, -1.0, 0.0, 0.0, 0.0),    # th2' = -th2
+    (0.0, 0.0, 0.0, -1.0, 0.0, 0.0),    # dth2' = -dth2
+    (0.0, 0.0, -1.0, 0.0, 1.0, 0.0),    # th3' = th3 - th2 - pi
+    (0.0, 0.0, 0.0, -1.0, 0.0, 1.0),    # dth3' = dth3 - dth2
+))
+r"""Jacobian :math:`J = \partial x'/\partial x` of :func:`handover_state` (affine up to the angle
+wrap, so constant); an involution like the map, ``J @ J = I`` (tested against the map)."""
+HANDOVER_JACOBIAN.setflags(write=False)
+
+
+def handover_covariance(P) -> np.ndarray:
+    r"""A covariance of the state carried through the hand-over: :math:`J P J^T` (6, 6)."""
+    J = HANDOVER_JACOBIAN
+    return J @ np.asarray(P, dtype=float) @ J.T
+
+
+def handover_setpoint(theta) -> np.ndarray:
+    """A rest target ``[th1, th2, th3]`` [rad] in the other gripper's frame (the same pose).
+
+    The angle part of :func:`handover_state` at zero rates: the controller's target across a
+    hand-over (rates of a rest pose stay zero).
+    """
+    th = _floats(theta)
+    return handover_state((th[0], 0.0, th[1], 0.0, th[2], 0.0))[0::2]
 
 
 def free_gripper_jacobian(theta, params: RobotParams) -> np.ndarray:
@@ -197,13 +223,8 @@ def gripper_positions(x, params: RobotParams, pivot_xy=(0.0, None)) -> np.ndarra
     ndarray, shape (2, 2) or (N, 2, 2)
     """
     x = np.asarray(x, dtype=float)
-    t1, t12 = x[..., 0], x[..., 0] + x[..., 2]
-    px = float(pivot_xy[0])
-    py = params.l1 + params.l2 if pivot_xy[1] is None else float(pivot_xy[1])
-    pivot = np.stack(np.broadcast_arrays(np.full_like(t1, px), np.full_like(t1, py)), axis=-1)
-    free = pivot + np.stack((params.l1 * np.cos(t1) + params.l2 * np.cos(t12),
-                             -params.l1 * np.sin(t1) - params.l2 * np.sin(t12)), axis=-1)
-    return np.stack((pivot, free), axis=-2)
+    pivot = (pivot_xy[0], params.l1 + params.l2 if pivot_xy[1] is None else pivot_xy[1])
+    return link_points(x[..., 0::2], params, pivot)[..., 0::2, :]    # rows pivot, gripper
 
 
 def impact_state(x, params: RobotParams) -> tuple:
