@@ -130,11 +130,15 @@ def test_lockstep_steps_once_per_command_and_resends_while_waiting():
 
 
 def test_realtime_holds_on_its_stand_then_damps_a_stale_command():
-    loop, clock, sim = sim_loop('realtime')
+    # One step of backlog at most (catch_up_steps=1): each tick below is exactly one plant step,
+    # whatever wall time the clock is moved by.
+    loop, clock, sim = sim_loop('realtime', catch_up_steps=1)
     stamp = loop.stamp
     assert loop.realtime_tick() and sim.steps == 0               # on its stand: time passes
     assert loop.stamp == pytest.approx(stamp + sim.config.step_size)
+    assert not loop.realtime_tick()                              # no wall time passed: no step
     loop.on_command([10.0, 0.0])
+    clock.t += sim.config.step_size
     assert not loop.stale and loop.realtime_tick() and sim.steps == 1
     np.testing.assert_array_equal(sim.applied_torque, (10.0, 0.0))
     clock.t += 2 * sim.config.command_timeout

@@ -18,6 +18,7 @@ import math
 import numpy as np
 import pytest
 
+from brachiation_model.angles import wrap_angle
 from brachiation_common.parameter_specs import full_values
 from brachiation_control.controller_loop import ControllerLoop, ControlMode
 from brachiation_control.controller_settings import PARAMETER_SPECS, configs_from_values
@@ -197,7 +198,7 @@ def _closed_loop_errors(late_bound: float, estimate_every: int, seconds: float
         sim.set_command(result.command)
         sim.step()
         clock.now += TS
-        error = (sim.state[0::2] - np.array(SETPOINT_1) + math.pi) % (2 * math.pi) - math.pi
+        error = wrap_angle(sim.state[0::2] - np.array(SETPOINT_1))
         worst = max(worst, float(np.max(np.abs(error))))
         if k >= ticks - int(3.0 / TS):
             tail = max(tail, float(np.max(np.abs(error))))

@@ -14,7 +14,7 @@ A block is run as one bash script (``set -e``, background jobs killed at the end
 0, and no command of ours may warn: no ``warning:`` line of a ``brachiation-*`` command, no
 ``[WARN]`` from ``controller_node`` or ``estimator_node`` — but the two a real-time loop logs when
 the machine cannot keep up (``LOAD_WARNINGS``: the simulator's real-time factor, the controller's
-ρ raised for a tick on a late estimate). They say the loaded machine is slower than real time,
+ρ raised for a tick on a late estimate, its degraded mode on a late loop). They say the loaded machine is slower than real time,
 not that the example is wrong; the README says so.
 """
 from __future__ import annotations
@@ -123,7 +123,7 @@ def _script(block: list[str]) -> str:
 
 
 #: Warnings of the real-time loop on a machine that cannot keep up (see the module docstring).
-LOAD_WARNINGS = ('real-time factor', 'rho raised to')
+LOAD_WARNINGS = ('real-time factor', 'rho raised to', 'loop late')
 
 
 def _warnings(output: str) -> list[str]:

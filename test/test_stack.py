@@ -15,6 +15,8 @@ import sys
 from pathlib import Path
 
 import numpy as np
+
+from brachiation_model.angles import wrap_angle
 import pytest
 import rclpy
 from sensor_msgs.msg import JointState
@@ -37,7 +39,7 @@ RECORDED = ('joint_states', 'ground_truth/joint_states', 'state_estimate',
 
 
 def _wrapped(error):
-    return (np.asarray(error) + math.pi) % (2 * math.pi) - math.pi
+    return wrap_angle(np.asarray(error))
 
 
 def _stop(process: subprocess.Popen) -> int:

@@ -18,6 +18,8 @@ import sys
 from pathlib import Path
 
 import numpy as np
+
+from brachiation_model.angles import wrap_angle
 import pytest
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
@@ -45,7 +47,7 @@ SETTLED_SIM_S = 1.0   # [s] simulated time within 0.01 rad that counts as tracke
 
 
 def _wrapped(error):
-    return (np.asarray(error) + math.pi) % (2 * math.pi) - math.pi
+    return wrap_angle(np.asarray(error))
 
 
 @pytest.mark.slow

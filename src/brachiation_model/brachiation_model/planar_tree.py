@@ -47,6 +47,7 @@ from typing import Mapping, Optional, Sequence
 
 import numpy as np
 
+from .dynamics import _validate_vector as _vector
 from .errors import ModelInputError, ModelParameterError
 from .planar_codegen import compile_jacobian_terms, compile_x_dot
 
@@ -487,13 +488,3 @@ def _zero_row_sum(x: np.ndarray) -> np.ndarray:
     return out
 
 
-def _vector(v, n: int, name: str) -> np.ndarray:
-    try:
-        arr = np.array(v, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ModelInputError(f'{name} must be a numeric vector of length {n}: {exc}') from None
-    if arr.shape != (n,):
-        raise ModelInputError(f'{name} must have shape ({n},), got {arr.shape}')
-    if not np.all(np.isfinite(arr)):
-        raise ModelInputError(f'{name} must be finite, got {arr.tolist()}')
-    return arr

@@ -19,7 +19,7 @@ import numpy as np
 from brachiation_model import RobotParams
 from brachiation_model.declaration import check_declared, declared
 
-from .collocation import SwingProblem, plan_swing
+from .collocation import PlanningError, SwingProblem, plan_swing
 from .quasi_static import quasi_static_swing
 from .swing_plan import SwingPlan
 
@@ -78,12 +78,22 @@ def plan_request(config: PlannerConfig, start, target, cache_dir: Optional[Path]
     # rounded to 1e-12: the same geometry computed along another path hits the plan cache
     start = np.round(np.asarray(start, dtype=float), 12)
     target = tuple(round(float(v), 12) for v in target)
+    if not np.all(np.isfinite(start)) or not all(np.isfinite(target)):
+        raise ValueError(f'start and target must be finite, got {start.tolist()}, {target}')
     if config.method == 'quasi_static':
-        return quasi_static_swing(start[0::2], target, config.model,
+        plan = quasi_static_swing(start[0::2], target, config.model,
                                   duration=config.quasi_static_duration,
                                   nodes=config.quasi_static_nodes)
-    problem = SwingProblem(start=tuple(start), target=tuple(target), params=config.model,
-                           duration=config.duration, nodes=config.nodes,
-                           approach_speed=config.approach_speed, rate_limit=config.rate_limit,
-                           torque_fraction=config.torque_fraction)
-    return plan_swing(problem, cache_dir=cache_dir)
+    else:
+        problem = SwingProblem(start=tuple(start), target=tuple(target), params=config.model,
+                               duration=config.duration, nodes=config.nodes,
+                               approach_speed=config.approach_speed,
+                               rate_limit=config.rate_limit,
+                               torque_fraction=config.torque_fraction)
+        plan = plan_swing(problem, cache_dir=cache_dir)
+    # A degenerate request (e.g. a target on the holding bar itself) can come out of the solver
+    # as NaN: it is a failed plan, never a trajectory for the controller.
+    if not (np.all(np.isfinite(plan.times)) and np.all(np.isfinite(plan.states))
+            and np.all(np.isfinite(plan.torques))):
+        raise PlanningError(f'the plan to {target} is not finite (a degenerate target)')
+    return plan
