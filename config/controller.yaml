@@ -48,3 +48,4 @@ controller_node:
     setpoint_policy: "warn"  # setpoint off the passive equilibrium: 'warn' (accept) or 'reject': one of 'warn', 'reject' [-]
     use_default_setpoint: true  # track default_setpoint until a setpoint is received (false: zero torque) [-]
     default_setpoint: [0.6283185307179586, 1.2566370614359172, 0.9424777960769379]  # setpoint until one is received (default: the paper's setpoint 1) [rad]
+    command_readers: 0  # withhold the first commands until this many readers of effort_controller/commands have matched (the simulator, the estimator, a recorder), then publish the newest one; 0: no wait [-]

@@ -21,6 +21,9 @@ cannot drift apart. The rules (the controller node's docstring states them for a
 - **Stale estimates** (timer mode): older than ``estimate_timeout`` (wall time since arrival) the
   last command is held (``HOLD``), older than ``hold_timeout`` the setpoint's equilibrium torque
   only (``FALLBACK``).
+- **Start-up** (``command_readers``): no command goes out before that many readers of the
+  command topic have matched (:class:`~brachiation_control.command_gate.CommandGate`); the newest
+  one withheld goes out once they have, on the next estimate (a re-sent one too).
 - Every command is finite and within the limits (:func:`~brachiation_control.input_guard.
   finite_command`); a bad one is replaced by the equilibrium torque (``FAULT``).
 
@@ -41,6 +44,7 @@ from typing import Callable, NamedTuple, Optional
 import numpy as np
 
 from brachiation_common import topics
+from brachiation_control.command_gate import CommandGate
 from brachiation_control.controller_base import Controller, ControlOutput
 from brachiation_control.controller_config import ControllerConfig, ControllerInputError
 from brachiation_control.controller_factory import make_controller
@@ -118,6 +122,8 @@ class ControllerLoop:
     Attributes
     ----------
     controller, guard (EstimateGuard), setpoints (SetpointQueue)
+    command_gate : CommandGate
+        Withholds the commands until their readers have matched (lockstep start-up).
     rejected_messages : int
         Inputs rejected since start (estimates, setpoints, references).
     replaced_commands : int
@@ -134,6 +140,7 @@ class ControllerLoop:
         self.controller = make_controller(config) if controller is None else controller
         self.guard = EstimateGuard(settings.estimate_limits)
         self.setpoints = SetpointQueue(config.model, settings.setpoint_policy)
+        self.command_gate = CommandGate(settings.command_readers)   # no command before its readers
         self.tick_on_estimate = settings.tick_on_estimate
         self._limits = np.array(config.torque_limits, dtype=float)
         self._log = log or _python_log

@@ -39,7 +39,8 @@ sub ``gripper_states`` (brachiation_msgs/GripperState), hybrid plant: once it re
     until the estimates switch to that frame and then applied instead of the mapped target; an
     empty frame_id means the estimates' current frame.
 pub ``effort_controller/commands`` (std_msgs/Float64MultiArray): [T1, T2] N·m, always finite and
-    within the torque limits.
+    within the torque limits. With ``command_readers`` > 0 (lockstep runs) none is published
+    before that many subscriptions have matched (:mod:`~brachiation_control.command_gate`).
 pub ``controller_status`` (brachiation_msgs/ControllerStatus): every tick.
 
 Ticks on a wall timer at ``rate`` Hz (``tick_mode: timer``) or once per new estimate
@@ -62,7 +63,7 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
 from brachiation_common import topics
-from brachiation_common.conversions import (MessageError, efforts_msg, joint_positions,
+from brachiation_common.conversions import (MessageError, joint_positions,
                                             joint_positions_velocities, set_stamp,
                                             stamp_to_seconds, trajectory_points)
 from brachiation_common.node_log import NodeLog
@@ -217,19 +218,27 @@ class ControllerNode(Node):
         self._publish(self.loop.tick())
 
     def _publish(self, result: Optional[TickResult]) -> None:
-        """Publish a tick's command (if any) and status."""
+        """Publish a tick's command (if any; through the loop's start-up gate) and status.
+
+        Called on every estimate, a re-sent one too (``result`` None): the gate may release a
+        command it withheld (:class:`~brachiation_control.command_gate.CommandGate`).
+        """
+        command = None if result is None else result.command
+        gate = self.loop.command_gate
+        if not gate.open:   # the count query only while it matters (a few us per call)
+            readers = self._cmd_pub.get_subscription_count()
+            command = gate.release(command, readers)
+        if command is not None:
+            self._command.data = command.tolist()
+            self._cmd_pub.publish(self._command)
         if result is None:
             return
         effort = (0.0, 0.0) if result.effort is None else result.effort.tolist()
         if result.output is not None:
-            self._command.data = list(effort)
-            self._cmd_pub.publish(self._command)
             status = status_msg(result.output, self.loop.ticks, int(result.mode), self._type,
                                 result.message, self._status, self.loop.rejected_messages)
             status.effort = list(effort)
         else:
-            if result.command is not None:
-                self._cmd_pub.publish(efforts_msg(result.command))
             status = ControllerStatus(mode=int(result.mode), controller_type=self._type,
                                       tick=self.loop.ticks,
                                       rejected_inputs=self.loop.rejected_messages,

@@ -55,6 +55,13 @@ class ControllerNodeSettings:
                                        "(default: the paper's setpoint 1)", unit='rad', length=3,
                                        low=-MAX_SETPOINT_ANGLE, high=MAX_SETPOINT_ANGLE)
 
+    # A command published before a reader matched is lost for it (volatile topic): a lockstep
+    # loop whose simulator missed its first command would wait for good (command_gate.py).
+    command_readers: int = declared(0, description='withhold the first commands until this many '
+                                    'readers of effort_controller/commands have matched (the '
+                                    'simulator, the estimator, a recorder), then publish the '
+                                    'newest one; 0: no wait', low=0, high=1000)
+
     def __post_init__(self) -> None:
         check_declared(self, lambda name, reason: NodeParameterError(f'{name} {reason}'))
         if self.hold_timeout < self.estimate_timeout:

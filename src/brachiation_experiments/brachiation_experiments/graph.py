@@ -251,6 +251,11 @@ class SimClock:
 
 
 SPIN_SLICE = 0.05  # [s] wall: how often the runner checks for a stop, a stall or a dead process
+# [s] wall without simulated-time progress before a run is declared stalled. A live lockstep loop
+# advances every few ms even on a loaded machine, and recovers a message lost at the start within
+# a re-send period (sim_node lockstep_resend_period, 0.2 s) of the simulator; 10 s is far beyond
+# both (and beyond a process descheduled by the load), yet ends a dead loop before a test timeout.
+STALL_PATIENCE = 10.0
 
 
 def spin_until_end(scenario: Scenario, executor, loop: Loop, sim_clock: SimClock,
@@ -266,7 +271,7 @@ def spin_until_end(scenario: Scenario, executor, loop: Loop, sim_clock: SimClock
             now = time.monotonic()
             if sim_clock.time != last_time:
                 last_change, last_time = now, sim_clock.time
-            elif now - last_change > 10.0:
+            elif now - last_change > STALL_PATIENCE:
                 loop.check_alive()
                 raise RunError(f'the loop stalled at t = {sim_clock.time:.3f} s')
             if bar is not None:

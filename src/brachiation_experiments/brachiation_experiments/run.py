@@ -23,10 +23,12 @@ from pathlib import Path
 
 import rclpy
 
+from brachiation_common import topics
 from brachiation_common.executors import EXECUTOR_KINDS, make_executor
-from brachiation_experiments.graph import (LATCHED_TOPICS, TOPIC_TYPES, Loop, RunError, RunInterrupted, SimClock,
-                                           StopRequest, call_start, collector_node,
-                                           spin_until_end, wait_for_graph)
+from brachiation_experiments.graph import (LATCHED_TOPICS, REQUIRED_SUBSCRIBERS, TOPIC_TYPES,
+                                           Loop, RunError, RunInterrupted, SimClock, StopRequest,
+                                           call_start, collector_node, spin_until_end,
+                                           wait_for_graph)
 from brachiation_experiments.scenario import Scenario, ScenarioError, load_scenario
 from brachiation_experiments.scenario_parameters import node_parameters
 
@@ -125,6 +127,11 @@ def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
     if bag_path.exists():
         raise RunError(f'{bag_path} exists: choose a new output directory')
     params = node_parameters(scenario)
+    if scenario.time_mode == 'lockstep':
+        # No command before its readers (simulator, estimator, recorder) have matched: one lost
+        # at the start would stall the lockstep loop for good (brachiation_control.command_gate).
+        readers = REQUIRED_SUBSCRIBERS[topics.EFFORT_COMMANDS]
+        params['controller_node']['command_readers'] = readers
     (out_dir / 'scenario.json').write_text(json.dumps(
         {'scenario': scenario.name, 'parameters': params}, indent=2, default=str))
 
