@@ -1,8 +1,122 @@
-"""Argument parsers of the command-line tools, all alike: a description and worked examples."""
+"""Argument parsers of the command-line tools, all alike: a description and worked examples; and
+the rendering of a docstring for a terminal (``--help`` of the commands and the nodes)."""
 from __future__ import annotations
 
 import argparse
+import re
 from typing import Sequence
+
+# :role:`target` and :role:`text <target>`, with an optional leading ``~`` (show the last part).
+_ROLE = re.compile(r':(?:py:)?(?P<role>[a-z]+):`(?P<body>[^`]+)`')
+_LITERAL = re.compile(r'``(?P<text>[^`]+)``')
+_EMPHASIS = re.compile(r'(?<![\w*])\*\*?(?P<text>[^*\s][^*]*?)\*\*?(?![\w*])')
+_EXAMPLES_HEADING = re.compile(r'^\s*Examples?\s*::?\s*$')
+
+
+def _role(match: re.Match) -> str:
+    body = match.group('body')
+    explicit = re.fullmatch(r'(?P<text>.+?)\s*<(?P<target>[^>]+)>', body)
+    if explicit:
+        return explicit.group('text')
+    if body.startswith('~'):
+        body = body[1:].rsplit('.', 1)[-1]
+    body = body.lstrip('.')
+    if match.group('role') in ('func', 'meth') and not body.endswith(')'):
+        body += '()'
+    return body
+
+
+def terminal_text(doc: str, drop_examples: bool = False, width: int | None = 100) -> str:
+    """``doc`` (a numpydoc/reST docstring) as plain text for a terminal.
+
+    Removes the reST markup a reader would see raw: roles (``:class:`~pkg.mod.Name``` → ``Name``,
+    ``:func:`f``` → ``f()``), inline literals (double back-quotes), ``*emphasis*`` / ``**strong**``
+    marks and the ``::`` of literal blocks (``Examples::`` → ``Examples:``); the text is
+    dedented and its paragraphs re-filled to ``width`` columns (None: lines kept as they are). ``drop_examples`` removes an ``Examples::`` section (its heading and the indented
+    block after it), for a ``--help`` that prints its own examples.
+    """
+    lines = _dedent(doc).splitlines()
+    if drop_examples:
+        kept, skipping = [], False
+        for line in lines:
+            if _EXAMPLES_HEADING.match(line):
+                skipping = True
+                continue
+            if skipping and (not line.strip() or line.startswith((' ', '\t'))):
+                continue
+            skipping = False
+            kept.append(line)
+        lines = kept
+    text = '\n'.join(lines).strip()
+    text = _ROLE.sub(_role, text)
+    text = _LITERAL.sub(lambda m: m.group('text'), text)
+    text = _EMPHASIS.sub(lambda m: m.group('text'), text)
+    literal = re.compile(r'(\S)::$', flags=re.MULTILINE)
+    if width is not None:
+        text = _reflow(text, [m.start() for m in literal.finditer(text)], width)
+    text = literal.sub(r'\1:', text)
+    text = re.sub(r'^\s*::$\n?', '', text, flags=re.MULTILINE)
+    return re.sub(r'\n{3,}', '\n\n', text)
+
+
+def _indent(line: str) -> int:
+    return len(line) - len(line.lstrip())
+
+
+def _reflow(text: str, literal_starts: Sequence[int], width: int = 100) -> str:
+    """Paragraphs re-filled to ``width`` after the markup was removed (shorter, ragged lines),
+    keeping each paragraph's first-line and hanging indents; headings (a line above ``---``),
+    list items and the literal block after a ``::`` line are kept as they are."""
+    import textwrap
+
+    lines = text.split('\n')
+    offsets, position = [], 0
+    for line in lines:
+        offsets.append(position)
+        position += len(line) + 1
+    literal_lines = {k + 1 for k, start in enumerate(offsets)
+                     for s in literal_starts if start <= s < start + len(lines[k]) + 1}
+    out, paragraph, in_literal, literal_indent = [], [], False, 0
+
+    def flush() -> None:
+        if paragraph:
+            first = ' ' * _indent(paragraph[0])
+            rest = ' ' * (_indent(paragraph[1]) if len(paragraph) > 1 else _indent(paragraph[0]))
+            out.append(textwrap.fill(' '.join(line.strip() for line in paragraph), width,
+                                     initial_indent=first, subsequent_indent=rest,
+                                     break_on_hyphens=False, break_long_words=False))
+            paragraph.clear()
+
+    for k, line in enumerate(lines):
+        if k in literal_lines:
+            flush()
+            in_literal, literal_indent = True, _indent(lines[k - 1])
+        if in_literal and (not line.strip() or _indent(line) > literal_indent):
+            out.append(line)
+            continue
+        in_literal = False
+        following = lines[k + 1] if k + 1 < len(lines) else ''
+        if not line.strip() or re.fullmatch(r'\s*[-=~]{3,}\s*', following) or \
+                re.fullmatch(r'\s*[-=~]{3,}\s*', line):
+            flush()
+            out.append(line)
+            continue
+        starts_item = re.match(r'\s*([-*] |\d+\. )', line) is not None
+        if paragraph and (starts_item or _indent(line) < _indent(paragraph[-1])
+                          and len(paragraph) > 1 or _indent(line) < _indent(paragraph[0])):
+            flush()
+        paragraph.append(line)
+        if line.rstrip().endswith('::'):
+            flush()
+    flush()
+    return '\n'.join(out)
+
+
+def _dedent(doc: str) -> str:
+    """A docstring dedented as :func:`inspect.cleandoc` does (first line kept as it is)."""
+    import inspect
+
+    return inspect.cleandoc(doc or '')
 
 
 def command_parser(prog: str, module_doc: str, examples: Sequence[tuple[str, str]],
@@ -14,8 +128,8 @@ def command_parser(prog: str, module_doc: str, examples: Sequence[tuple[str, str
     prog : str
         Command name, e.g. ``brachiation-run``.
     module_doc : str
-        The command module's docstring; its first paragraph (reST ``code`` marks removed) is the
-        description.
+        The command module's docstring; its first paragraph, rendered by :func:`terminal_text`, is
+        the description.
     examples : sequence of (command line, comment)
         Shown under ``examples:``, comments aligned.
     note : str
@@ -27,5 +141,5 @@ def command_parser(prog: str, module_doc: str, examples: Sequence[tuple[str, str
     if note:
         lines.append(note)
     return argparse.ArgumentParser(
-        prog=prog, description=module_doc.split('\n\n')[0].replace('``', '').strip(),
+        prog=prog, description=terminal_text(_dedent(module_doc).split('\n\n')[0]),
         epilog='\n'.join(lines), formatter_class=argparse.RawDescriptionHelpFormatter)
