@@ -7,11 +7,13 @@ The node declares :data:`PARAMETER_SPECS` and builds its configuration with
 from __future__ import annotations
 
 from brachiation_common.parameter_specs import config_from_values, parameter_specs
+from brachiation_common.realtime import REALTIME_SPECS
 from brachiation_estimator.estimator import EstimatorConfig
 
 __all__ = ['PARAMETER_SPECS', 'configs_from_values']
 
-PARAMETER_SPECS = parameter_specs(EstimatorConfig)
+PARAMETER_SPECS = (parameter_specs(EstimatorConfig)
+                   + REALTIME_SPECS)
 
 
 def configs_from_values(values: dict) -> EstimatorConfig:
