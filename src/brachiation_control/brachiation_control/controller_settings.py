@@ -69,6 +69,12 @@ class ControllerNodeSettings:
                                     '(a lower loop gain tolerates more delay; 0.5 is the gain '
                                     'reduction an LQR-type law is guaranteed to tolerate)',
                                     low=0.0, high=1.0)
+    # A command published before a reader matched is lost for it (volatile topic): a lockstep
+    # loop whose simulator missed its first command would wait for good (command_gate.py).
+    command_readers: int = declared(0, description='withhold the first commands until this many '
+                                    'readers of effort_controller/commands have matched (the '
+                                    'simulator, the estimator, a recorder), then publish the '
+                                    'newest one; 0: no wait', low=0, high=1000)
 
     def __post_init__(self) -> None:
         check_declared(self, lambda name, reason: NodeParameterError(f'{name} {reason}'))
