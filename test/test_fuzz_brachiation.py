@@ -15,7 +15,6 @@ import math
 import os
 
 import numpy as np
-import pytest
 import rclpy
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import PointStamped
@@ -275,9 +274,6 @@ def test_fuzz_sim_node_gripper_commands(executor, ros_context):
 
 
 # --- controller_node: gripper_states, reference_trajectory ------------------------------------
-@pytest.mark.xfail(strict=True, reason='controller_node still subscribes reference_trajectory '
-                   'transient-local only: a default-QoS publisher is dropped (issue 22); '
-                   'subscribe_any_durability is not wired into the node yet')
 def test_fuzz_controller_node_brachiation_inputs(executor, ros_context):
     from brachiation_control.controller_node import ControllerNode
 

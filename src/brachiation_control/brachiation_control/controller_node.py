@@ -9,14 +9,17 @@ sub ``state_estimate`` (brachiation_msgs/StateEstimate) — or ``estimated_joint
     accepted one and at most ``max_stamp_jump`` ahead (a stream that really jumped is re-anchored
     on after ``reanchor_count`` consistent estimates). A rejected estimate is logged
     (rate-limited, with the reason), counted in the status's ``rejected_inputs`` and not used.
-sub ``setpoint`` (sensor_msgs/JointState): joint angles [rad] by name. A setpoint stamped in the
+sub ``setpoint`` (sensor_msgs/JointState): joint angles [rad] by name. Transient-local *and*
+    volatile publishers are accepted (a latched schedule, or ``ros2 topic pub`` / a default-QoS
+    node; :func:`~brachiation_common.qos.subscribe_any_durability`), each sample used once. A setpoint stamped in the
     future is held until the estimate's stamp reaches it (whole schedules can be sent at once);
     stamp 0 or past: applied at once. A stamp on the wall clock while the estimates are on
     simulated time (or behind a slow simulator) is placed by
     :func:`~brachiation_control.setpoint_queue.effect_time` (the same delay from now on the
     estimates' clock). A setpoint that is not an equilibrium of the passive joint
     (θ1 + θ3 ≠ π/2) is accepted with a warning (``setpoint_policy: warn``) or rejected (``reject``).
-sub ``reference_trajectory`` (trajectory_msgs/JointTrajectory, transient local): a reference
+sub ``reference_trajectory`` (trajectory_msgs/JointTrajectory; transient-local or volatile
+    publishers, as ``setpoint``): a reference
     ``x_d(t)`` to track (:mod:`~brachiation_control.reference`): per point positions and
     velocities of joint1..3 (by name, any order), optional accelerations, optional efforts (T1, T2;
     joint3's must be 0; without efforts ``u_d`` is the model's inverse dynamics);
@@ -72,7 +75,8 @@ from brachiation_common.conversions import (MessageError, efforts_msg, joint_pos
 from brachiation_common.node_log import NodeLog
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import declare_parameters
-from brachiation_common.qos import LATCHED_QOS, LOOP_PUBLISHER_QOS, LOOP_QOS, SETPOINT_QOS
+from brachiation_common.qos import (LATCHED_QOS, LOOP_PUBLISHER_QOS, LOOP_QOS, SETPOINT_QOS,
+                                    subscribe_any_durability)
 from brachiation_control.controller_base import ControlOutput
 from brachiation_control.controller_loop import ControllerLoop, TickResult
 from brachiation_control.controller_settings import (PARAMETER_SPECS, ControllerNodeSettings,
@@ -143,9 +147,11 @@ class ControllerNode(Node):
         else:
             self.create_subscription(JointState, topics.ESTIMATED_JOINT_STATES, self._on_estimate,
                                      LOOP_QOS)
-        self.create_subscription(JointState, topics.SETPOINT, self._on_setpoint, SETPOINT_QOS)
-        self.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY, self._on_reference,
-                                 LATCHED_QOS)
+        # latched schedules and plain (default-QoS, volatile) publishers alike, each sample once
+        subscribe_any_durability(self, JointState, topics.SETPOINT, self._on_setpoint,
+                                 SETPOINT_QOS)
+        subscribe_any_durability(self, JointTrajectory, topics.REFERENCE_TRAJECTORY,
+                                 self._on_reference, LATCHED_QOS)
         self.create_subscription(GripperState, topics.GRIPPER_STATES, self._on_gripper_state,
                                  LOOP_QOS)
         if not settings.tick_on_estimate:
