@@ -82,12 +82,53 @@ def test_timer_ticks_fall_back_with_the_age_of_the_estimate():
 
 def test_a_fall_commands_zero_torque_until_cleared():
     loop, _, _ = controller_loop()
-    loop.on_estimate(0.0, X)
+    loop.on_estimate(0.0, X, 'gripper_a')                          # a brachiation run
     loop.on_gripper_state(True)
-    result = loop.on_estimate(0.001, X)
+    result = loop.on_estimate(0.001, X, 'gripper_a')
     assert result.mode is ControlMode.FAULT and not result.command.any()
     loop.on_gripper_state(False)
-    assert loop.on_estimate(0.002, X).mode is ControlMode.ACTIVE
+    assert loop.on_estimate(0.002, X, 'gripper_a').mode is ControlMode.ACTIVE
+
+
+def test_a_fall_reported_outside_a_brachiation_run_is_rejected():
+    loop, _, log = controller_loop()
+    loop.on_estimate(0.0, X)                                       # frame '': no bars
+    loop.on_gripper_state(True)                                    # a lone fall report
+    result = loop.on_estimate(0.001, X)
+    assert result.mode is ControlMode.ACTIVE and result.command.any(), result.message
+    assert loop.rejected_messages == 1 and not loop.fallen
+    assert any('outside a brachiation run' in text for _, text in log)
+
+
+def test_a_fall_reported_once_is_not_believed_for_good():
+    loop, _, log = controller_loop(fall_report_timeout=0.05)
+    loop.on_estimate(0.0, X, 'gripper_a')
+    loop.on_gripper_state(True)                                    # one report, never repeated
+    stamps = np.arange(1, 121) * 0.001
+    modes = [loop.on_estimate(t, X, 'gripper_a') for t in stamps]
+    faults = [t for t, r in zip(stamps, modes) if r.mode is ControlMode.FAULT]
+    assert faults and all(not r.command.any() for r in modes if r.mode is ControlMode.FAULT)
+    assert max(faults) <= 0.05 + 1e-12                             # bounded by the timeout
+    after = [r for t, r in zip(stamps, modes) if t > 0.05 + 1e-9]
+    assert after and all(r.mode is ControlMode.ACTIVE and r.command.any() for r in after)
+    assert all('not believed' in r.message and 'fall_report_timeout' in r.message for r in after)
+    assert sum('not believed' in text for _, text in log) == 1     # logged once
+    # a gripper state without the fall clears the note; a repeated report keeps the fault
+    loop.on_gripper_state(False)
+    assert 'not believed' not in loop.on_estimate(0.121, X, 'gripper_a').message
+    for k in range(200):                                           # the simulator's repeats
+        loop.on_gripper_state(True)
+        result = loop.on_estimate(0.122 + 0.001 * k, X, 'gripper_a')
+        assert result.mode is ControlMode.FAULT and not result.command.any()
+
+
+def test_a_gripper_state_holding_a_bar_makes_a_brachiation_run():
+    loop, _, _ = controller_loop()
+    loop.on_estimate(0.0, X)
+    loop.on_gripper_state(False)                                   # a gripper holds a bar
+    loop.on_gripper_state(True)
+    assert loop.on_estimate(0.001, X).mode is ControlMode.FAULT
+    assert loop.rejected_messages == 0
 
 
 def test_hand_over_holds_the_mapped_target_on_the_holding_gripper_model():

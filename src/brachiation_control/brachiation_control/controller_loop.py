@@ -11,6 +11,12 @@ cannot drift apart. The rules (the controller node's docstring states them for a
 - **Before the first estimate** a tick publishes a status only (no command: an idle zero torque
   would release a simulator that holds the robot until its first command); with no setpoint, zero
   torque (``IDLE``); after a fall reported by the grippers, zero torque (``FAULT``).
+- **A fall report** (``gripper_states``, state only the hybrid simulator reports) is believed only
+  in a brachiation run (the estimates are in a gripper's frame, or a gripper state holding a bar
+  came first) and never for good: until a gripper state without the fall, or
+  ``fall_report_timeout`` seconds on the estimates' clock without another fall report (the
+  simulator repeats it with every sample); one sent outside a brachiation run is rejected
+  (counted). A fall no longer believed is said in the status message of each tick until cleared.
 - **Setpoints** take effect at their stamp on the estimates' clock
   (:class:`~brachiation_control.setpoint_queue.SetpointQueue`); wall-clock stamps received before
   the first estimate are placed at it (:func:`~brachiation_control.setpoint_queue.effect_time`).
@@ -163,7 +169,10 @@ class ControllerLoop:
         self.setpoints.clear()
         self._unplaced: list = []          # wall-stamped setpoints before the first estimate
         self._unplaced_reference = None    # (stamp, reference) received before any estimate
-        self.fallen = False                # the grippers reported a fall
+        self.fallen = False                # the last gripper state reported a fall
+        self._fall_stamp = -np.inf         # [s] estimates' clock at the last fall report
+        self._bars_reported = False        # a gripper state holding a bar was received
+        self._fall_note_logged = False     # the "fall not believed" note was logged
         self.frame: Optional[str] = None   # frame_id of the last estimate used
         self.frame_pending: dict = {}      # frame -> target sent for it, before the switch
         self.ticks = 0
@@ -272,11 +281,55 @@ class ControllerLoop:
         self._apply_reference(start, reference)
 
     def on_gripper_state(self, fallen: bool) -> None:
-        """The grippers' state: ``fallen`` (no gripper holds) commands zero torque until cleared."""
-        if fallen and not self.fallen:
+        """The grippers' state (a consistent one: ``conversions.gripper_reading``): ``fallen``
+        (no gripper holds) commands zero torque while :attr:`fall_believed`; not fallen (a
+        gripper holds a bar) clears it and marks the run as a brachiation run."""
+        if not fallen:
+            if self.fallen:
+                self._log('info', 'gripper_states: a gripper holds again: control resumes', None)
+            self.fallen = False
+            self._bars_reported = True
+            return
+        if not self.in_brachiation_run:
+            self.fallen = False
+            self.reject('gripper state', 'a fall reported outside a brachiation run (the '
+                        'estimates are in no gripper frame and no gripper held a bar): ignored')
+            return
+        if not self.fall_believed:
             self._log('error', 'gripper_states: the robot fell (no gripper holds): zero torque '
-                      'from now on', None)
-        self.fallen = bool(fallen)
+                      f'while the fall is reported (at most {self.settings.fall_report_timeout} '
+                      "s on the estimates' clock after the last report)", None)
+        self.fallen = True
+        self._fall_stamp = self.estimate_stamp
+        self._fall_note_logged = False
+
+    @property
+    def in_brachiation_run(self) -> bool:
+        """Whether a fall report makes sense: the estimates are in a gripper's frame, or a
+        gripper state holding a bar was received (since the last reset)."""
+        return self.frame in GRIPPER_FRAMES or self._bars_reported
+
+    @property
+    def fall_since(self) -> float:
+        """Time on the estimates' clock since the last fall report [s] (inf: none before the
+        first estimate)."""
+        if self._fall_stamp == -np.inf:
+            return np.inf
+        return self.estimate_stamp - self._fall_stamp
+
+    @property
+    def fall_believed(self) -> bool:
+        """A fall was reported, in a brachiation run, at most ``fall_report_timeout`` ago."""
+        return (self.fallen and self.in_brachiation_run
+                and self.fall_since <= self.settings.fall_report_timeout)
+
+    def _fall_note(self) -> str:
+        """The status note while a reported fall is no longer believed ('' otherwise)."""
+        if not self.fallen or self.fall_believed:
+            return ''
+        return (f'gripper_states reported a fall {self.fall_since:.3f} s ago and none since '
+                f'(> fall_report_timeout {self.settings.fall_report_timeout} s): not believed, '
+                'control resumed')
 
     # --- policy helpers ----------------------------------------------------------------------
     def _for_other_frame(self, frame: str) -> bool:
@@ -377,7 +430,20 @@ class ControllerLoop:
         return TickResult(ControlMode.DEGRADED, u, message, output, u)
 
     def tick(self) -> TickResult:
-        """One tick: apply a due setpoint, then the first rule of the module docstring that holds."""
+        """One tick: apply a due setpoint, then the first rule of the module docstring that holds.
+
+        While a reported fall is not believed (:meth:`_fall_note`), the status message says so.
+        """
+        result = self._rule_tick()
+        note = self._fall_note()
+        if not note or self.x_hat is None:
+            return result
+        if not self._fall_note_logged:
+            self._fall_note_logged = True
+            self._log('warning', note, None)
+        return result._replace(message=f'{note}; {result.message}' if result.message else note)
+
+    def _rule_tick(self) -> TickResult:
         due = self.setpoints.pop_due(self.estimate_stamp)
         if due is not None:
             self._apply_setpoint(due)
@@ -385,7 +451,7 @@ class ControllerLoop:
             return self._idle('no state estimate yet: no command', command=False)
         if self.controller.setpoint is None:
             return self._idle('no setpoint yet: zero torque')
-        if self.fallen:
+        if self.fall_believed:
             return TickResult(ControlMode.FAULT, np.zeros(2),
                               'the robot fell (gripper_states): zero torque')
         degraded = False

@@ -31,9 +31,13 @@ sub ``reference_trajectory`` (trajectory_msgs/JointTrajectory; transient-local o
     back to the last setpoint. **The latest of setpoint and reference wins**: a reference takes
     effect on receipt and drops the setpoints still queued (sent before it); a setpoint takes
     effect at its stamp and ends the reference.
-sub ``gripper_states`` (brachiation_msgs/GripperState), hybrid plant: once it reports a fall
-    (both grippers open) every tick commands zero torque (``MODE_FAULT``, "the robot fell") until
-    a state without the fall arrives (a reset simulator). When the estimates' ``header.frame_id``
+sub ``gripper_states`` (brachiation_msgs/GripperState), hybrid plant: a state that contradicts
+    itself (:func:`~brachiation_common.conversions.gripper_reading`) is rejected (counted). While
+    it reports a fall (both grippers open) every tick commands zero torque (``MODE_FAULT``, "the
+    robot fell"): believed only in a brachiation run (estimates in a gripper's frame, or a state
+    holding a bar received first; otherwise rejected), and only until a state without the fall
+    arrives or ``fall_report_timeout`` seconds of the estimates' clock pass without another fall
+    report (then control resumes and the status message says why). When the estimates' ``header.frame_id``
     switches between ``gripper_a`` and ``gripper_b`` (a hand-over), the controller's current
     target is mapped to the new frame (:func:`brachiation_model.hybrid.handover_state`) and held
     as a setpoint (a reference in the old frame ends): the same physical pose, until the next
@@ -69,9 +73,9 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
 from brachiation_common import topics
-from brachiation_common.conversions import (MessageError, efforts_msg, joint_positions,
-                                            joint_positions_velocities, set_stamp,
-                                            stamp_to_seconds, trajectory_points)
+from brachiation_common.conversions import (MessageError, efforts_msg, gripper_reading,
+                                            joint_positions, joint_positions_velocities,
+                                            set_stamp, stamp_to_seconds, trajectory_points)
 from brachiation_common.node_log import NodeLog
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import declare_parameters
@@ -222,7 +226,12 @@ class ControllerNode(Node):
         self.loop.on_reference(points.start, reference, msg.header.frame_id)
 
     def _on_gripper_state(self, msg: GripperState) -> None:
-        self.loop.on_gripper_state(bool(msg.fallen))
+        try:
+            reading = gripper_reading(msg)
+        except MessageError as error:
+            self.loop.reject('gripper state', error)
+            return
+        self.loop.on_gripper_state(reading.fallen)
 
     # --- output ----------------------------------------------------------------------------
     def _publish_diagnostics(self) -> None:

@@ -56,6 +56,13 @@ class ControllerNodeSettings:
                                        "(default: the paper's setpoint 1)", unit='rad', length=3,
                                        low=-MAX_SETPOINT_ANGLE, high=MAX_SETPOINT_ANGLE)
 
+    fall_report_timeout: float = declared(0.5, description='hybrid plant: a fall reported on '
+                                          'gripper_states is believed (MODE_FAULT, zero torque) '
+                                          'until this long without another fall report, on the '
+                                          "estimates' clock (the simulator repeats it with every "
+                                          'sample); then control resumes', unit='s', low=1e-3,
+                                          high=60.0)
+
     late_bound: float = declared(0.01, description='timer mode: a tick whose period since the '
                                  'previous tick, or whose estimate age, exceeds this is late; a '
                                  'late tick switches to the degraded mode (MODE_DEGRADED: the '
