@@ -1,15 +1,19 @@
 """controller_node over real DDS (issue 22): a default-QoS (reliable, volatile) publisher of
-``setpoint`` and ``reference_trajectory`` reaches it, as a latched one does, each sample once."""
+``setpoint`` and ``reference_trajectory`` reaches it, as a latched one does, each sample once; a
+second writer of its commands or of ``joint_states`` is reported on ``/diagnostics``."""
 import math
 
 import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
 from brachiation_common import topics
 from brachiation_common.conversions import joint_state_msg, seconds_to_stamp, trajectory_msg
-from brachiation_common.qos import LATCHED_QOS
+from brachiation_common.qos import LATCHED_QOS, LOOP_PUBLISHER_QOS
 from conftest import spin_until
 from test_node_controller import JOINTS, _lockstep, _theta, publish_estimate, publish_setpoint
 
@@ -73,3 +77,38 @@ def test_a_default_qos_reference_publisher_reaches_the_controller(executor, ros_
     for _ in range(30):
         executor.spin_once(timeout_sec=0.01)
     assert len(calls) == 2 and node.rejected_messages == 0, (len(calls), node.rejected_messages)
+
+
+# --- a second writer on the controller's loop topics ----------------------------------------
+def test_a_second_commands_or_joint_states_writer_is_reported_by_the_controller(executor,
+                                                                                ros_context,
+                                                                                caplog):
+    node, peer = _lockstep(executor, ros_context)
+    diagnostics = peer.record(DiagnosticArray, topics.DIAGNOSTICS, 10)
+    sim = rclpy.create_node('sim_node', context=ros_context)
+    rogue = rclpy.create_node('rogue_controller', context=ros_context)
+    for other in (sim, rogue):
+        executor.add_node(other)
+    sim.create_publisher(JointState, topics.JOINT_STATES, LOOP_PUBLISHER_QOS)
+    ours = f'{node.get_name()}: single writers'
+
+    def errors(topic, writer):
+        return [s for d in diagnostics for s in d.status if s.name == ours
+                and s.level == DiagnosticStatus.ERROR and topic in s.message
+                and any(writer in v.value for v in s.values)]
+    assert spin_until(executor, lambda: node.count_publishers(topics.JOINT_STATES) == 1)
+    node.writer_watch.poll()
+    assert not node.writer_watch.check.duplicates(), 'one writer each: no duplicate'
+    commands = rogue.create_publisher(Float64MultiArray, topics.EFFORT_COMMANDS,
+                                      LOOP_PUBLISHER_QOS)
+    assert spin_until(executor, lambda: errors(topics.EFFORT_COMMANDS, 'rogue_controller')), \
+        'no ERROR on /diagnostics naming the second controller'
+    assert node.writer_watch.others_write(topics.EFFORT_COMMANDS)
+    states = rogue.create_publisher(JointState, topics.JOINT_STATES, LOOP_PUBLISHER_QOS)
+    assert spin_until(executor, lambda: errors(topics.JOINT_STATES, 'rogue_controller')), \
+        'no ERROR on /diagnostics naming the second joint_states writer'
+    rogue.destroy_publisher(commands)
+    rogue.destroy_publisher(states)
+    assert spin_until(executor, lambda: not node.writer_watch.check.duplicates())
+    assert spin_until(executor, lambda: any(
+        s.name == ours and s.level == DiagnosticStatus.OK for s in diagnostics[-1].status))

@@ -48,7 +48,11 @@ sub ``gripper_states`` (brachiation_msgs/GripperState), hybrid plant: a state th
 pub ``effort_controller/commands`` (std_msgs/Float64MultiArray): [T1, T2] N·m, always finite and
     within the torque limits.
 pub ``controller_status`` (brachiation_msgs/ControllerStatus): every tick.
-pub ``/diagnostics`` (diagnostic_msgs/DiagnosticArray), timer mode, once per second: the loop's
+pub ``/diagnostics`` (diagnostic_msgs/DiagnosticArray): a second writer on
+    ``effort_controller/commands`` (another controller) or ``joint_states`` (a rogue sensor), seen
+    in the ROS graph every 0.5 s of wall time, is an ERROR status naming the writers (and an ERROR
+    log line; OK once it ends; :mod:`~brachiation_common.writer_watch`). Timer mode, once per
+    second: the loop's
     timing (ticks, late ticks, degraded mode and its entries, longest period and estimate age;
     :mod:`~brachiation_control.lateness`).
 
@@ -81,6 +85,7 @@ from brachiation_common.node_main import run_node
 from brachiation_common.parameters import declare_parameters
 from brachiation_common.qos import (LATCHED_QOS, LOOP_PUBLISHER_QOS, LOOP_QOS, SETPOINT_QOS,
                                     subscribe_any_durability)
+from brachiation_common.writer_watch import WriterWatch
 from brachiation_control.controller_base import ControlOutput
 from brachiation_control.controller_loop import ControllerLoop, TickResult
 from brachiation_control.controller_settings import (PARAMETER_SPECS, ControllerNodeSettings,
@@ -158,6 +163,10 @@ class ControllerNode(Node):
                                  self._on_reference, LATCHED_QOS)
         self.create_subscription(GripperState, topics.GRIPPER_STATES, self._on_gripper_state,
                                  LOOP_QOS)
+        # a second writer of our commands (another controller) or of joint_states (a rogue
+        # sensor): ERROR in the log and on /diagnostics (writer_watch.py)
+        self.writer_watch = WriterWatch(self, [topics.EFFORT_COMMANDS, topics.JOINT_STATES],
+                                        own=[topics.EFFORT_COMMANDS])
         if not settings.tick_on_estimate:
             steady = Clock(clock_type=ClockType.STEADY_TIME)
             self.create_timer(1.0 / settings.rate, self._tick, clock=steady)
