@@ -72,6 +72,7 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
@@ -93,6 +94,11 @@ from brachiation_control.controller_settings import (PARAMETER_SPECS, Controller
 from brachiation_control.reference import TrajectoryError
 from brachiation_model import JOINT_NAMES
 from brachiation_msgs.msg import ControllerStatus, GripperState, StateEstimate
+
+# Latched (a late joiner gets the last reference) with a history of 10, as the loop topics: a
+# burst from a plain (volatile) publisher is processed message by message, not cut to its last.
+REFERENCE_QOS = QoSProfile(history=LATCHED_QOS.history, depth=LOOP_QOS.depth,
+                           reliability=LATCHED_QOS.reliability, durability=LATCHED_QOS.durability)
 
 __all__ = ['ControllerNode', 'ControllerNodeSettings', 'PARAMETER_SPECS', 'configs_from_values',
            'status_msg', 'main']
@@ -160,7 +166,7 @@ class ControllerNode(Node):
         subscribe_any_durability(self, JointState, topics.SETPOINT, self._on_setpoint,
                                  SETPOINT_QOS)
         subscribe_any_durability(self, JointTrajectory, topics.REFERENCE_TRAJECTORY,
-                                 self._on_reference, LATCHED_QOS)
+                                 self._on_reference, REFERENCE_QOS)
         self.create_subscription(GripperState, topics.GRIPPER_STATES, self._on_gripper_state,
                                  LOOP_QOS)
         # a second writer of our commands (another controller) or of joint_states (a rogue
