@@ -9,14 +9,17 @@ sub ``state_estimate`` (brachiation_msgs/StateEstimate) — or ``estimated_joint
     accepted one and at most ``max_stamp_jump`` ahead (a stream that really jumped is re-anchored
     on after ``reanchor_count`` consistent estimates). A rejected estimate is logged
     (rate-limited, with the reason), counted in the status's ``rejected_inputs`` and not used.
-sub ``setpoint`` (sensor_msgs/JointState): joint angles [rad] by name. A setpoint stamped in the
+sub ``setpoint`` (sensor_msgs/JointState): joint angles [rad] by name. Transient-local *and*
+    volatile publishers are accepted (a latched schedule, or ``ros2 topic pub`` / a default-QoS
+    node; :func:`~brachiation_common.qos.subscribe_any_durability`), each sample used once. A setpoint stamped in the
     future is held until the estimate's stamp reaches it (whole schedules can be sent at once);
     stamp 0 or past: applied at once. A stamp on the wall clock while the estimates are on
     simulated time (or behind a slow simulator) is placed by
     :func:`~brachiation_control.setpoint_queue.effect_time` (the same delay from now on the
     estimates' clock). A setpoint that is not an equilibrium of the passive joint
     (θ1 + θ3 ≠ π/2) is accepted with a warning (``setpoint_policy: warn``) or rejected (``reject``).
-sub ``reference_trajectory`` (trajectory_msgs/JointTrajectory, transient local): a reference
+sub ``reference_trajectory`` (trajectory_msgs/JointTrajectory; transient-local or volatile
+    publishers, as ``setpoint``): a reference
     ``x_d(t)`` to track (:mod:`~brachiation_control.reference`): per point positions and
     velocities of joint1..3 (by name, any order), optional accelerations, optional efforts (T1, T2;
     joint3's must be 0; without efforts ``u_d`` is the model's inverse dynamics);
@@ -28,9 +31,13 @@ sub ``reference_trajectory`` (trajectory_msgs/JointTrajectory, transient local):
     back to the last setpoint. **The latest of setpoint and reference wins**: a reference takes
     effect on receipt and drops the setpoints still queued (sent before it); a setpoint takes
     effect at its stamp and ends the reference.
-sub ``gripper_states`` (brachiation_msgs/GripperState), hybrid plant: once it reports a fall
-    (both grippers open) every tick commands zero torque (``MODE_FAULT``, "the robot fell") until
-    a state without the fall arrives (a reset simulator). When the estimates' ``header.frame_id``
+sub ``gripper_states`` (brachiation_msgs/GripperState), hybrid plant: a state that contradicts
+    itself (:func:`~brachiation_common.conversions.gripper_reading`) is rejected (counted). While
+    it reports a fall (both grippers open) every tick commands zero torque (``MODE_FAULT``, "the
+    robot fell"): believed only in a brachiation run (estimates in a gripper's frame, or a state
+    holding a bar received first; otherwise rejected), and only until a state without the fall
+    arrives or ``fall_report_timeout`` seconds of the estimates' clock pass without another fall
+    report (then control resumes and the status message says why). When the estimates' ``header.frame_id``
     switches between ``gripper_a`` and ``gripper_b`` (a hand-over), the controller's current
     target is mapped to the new frame (:func:`brachiation_model.hybrid.handover_state`) and held
     as a setpoint (a reference in the old frame ends): the same physical pose, until the next
@@ -42,7 +49,11 @@ pub ``effort_controller/commands`` (std_msgs/Float64MultiArray): [T1, T2] N·m, 
     within the torque limits. With ``command_readers`` > 0 (lockstep runs) none is published
     before that many subscriptions have matched (:mod:`~brachiation_control.command_gate`).
 pub ``controller_status`` (brachiation_msgs/ControllerStatus): every tick.
-pub ``/diagnostics`` (diagnostic_msgs/DiagnosticArray), timer mode, once per second: the loop's
+pub ``/diagnostics`` (diagnostic_msgs/DiagnosticArray): a second writer on
+    ``effort_controller/commands`` (another controller) or ``joint_states`` (a rogue sensor), seen
+    in the ROS graph every 0.5 s of wall time, is an ERROR status naming the writers (and an ERROR
+    log line; OK once it ends; :mod:`~brachiation_common.writer_watch`). Timer mode, once per
+    second: the loop's
     timing (ticks, late ticks, degraded mode and its entries, longest period and estimate age;
     :mod:`~brachiation_control.lateness`).
 
@@ -62,18 +73,21 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
 from brachiation_common import topics
-from brachiation_common.conversions import (MessageError, joint_positions,
+from brachiation_common.conversions import (MessageError, gripper_reading, joint_positions,
                                             joint_positions_velocities, set_stamp,
                                             stamp_to_seconds, trajectory_points)
 from brachiation_common.node_log import NodeLog
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import declare_parameters
-from brachiation_common.qos import LATCHED_QOS, LOOP_PUBLISHER_QOS, LOOP_QOS, SETPOINT_QOS
+from brachiation_common.qos import (LATCHED_QOS, LOOP_PUBLISHER_QOS, LOOP_QOS, SETPOINT_QOS,
+                                    subscribe_any_durability)
+from brachiation_common.writer_watch import WriterWatch
 from brachiation_control.controller_base import ControlOutput
 from brachiation_control.controller_loop import ControllerLoop, TickResult
 from brachiation_control.controller_settings import (PARAMETER_SPECS, ControllerNodeSettings,
@@ -81,6 +95,11 @@ from brachiation_control.controller_settings import (PARAMETER_SPECS, Controller
 from brachiation_control.reference import TrajectoryError
 from brachiation_model import JOINT_NAMES
 from brachiation_msgs.msg import ControllerStatus, GripperState, StateEstimate
+
+# Latched (a late joiner gets the last reference) with a history of 10, as the loop topics: a
+# burst from a plain (volatile) publisher is processed message by message, not cut to its last.
+REFERENCE_QOS = QoSProfile(history=LATCHED_QOS.history, depth=LOOP_QOS.depth,
+                           reliability=LATCHED_QOS.reliability, durability=LATCHED_QOS.durability)
 
 __all__ = ['ControllerNode', 'ControllerNodeSettings', 'PARAMETER_SPECS', 'configs_from_values',
            'status_msg', 'main']
@@ -144,11 +163,17 @@ class ControllerNode(Node):
         else:
             self.create_subscription(JointState, topics.ESTIMATED_JOINT_STATES, self._on_estimate,
                                      LOOP_QOS)
-        self.create_subscription(JointState, topics.SETPOINT, self._on_setpoint, SETPOINT_QOS)
-        self.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY, self._on_reference,
-                                 LATCHED_QOS)
+        # latched schedules and plain (default-QoS, volatile) publishers alike, each sample once
+        subscribe_any_durability(self, JointState, topics.SETPOINT, self._on_setpoint,
+                                 SETPOINT_QOS)
+        subscribe_any_durability(self, JointTrajectory, topics.REFERENCE_TRAJECTORY,
+                                 self._on_reference, REFERENCE_QOS)
         self.create_subscription(GripperState, topics.GRIPPER_STATES, self._on_gripper_state,
                                  LOOP_QOS)
+        # a second writer of our commands (another controller) or of joint_states (a rogue
+        # sensor): ERROR in the log and on /diagnostics (writer_watch.py)
+        self.writer_watch = WriterWatch(self, [topics.EFFORT_COMMANDS, topics.JOINT_STATES],
+                                        own=[topics.EFFORT_COMMANDS])
         if not settings.tick_on_estimate:
             steady = Clock(clock_type=ClockType.STEADY_TIME)
             self.create_timer(1.0 / settings.rate, self._tick, clock=steady)
@@ -217,7 +242,12 @@ class ControllerNode(Node):
         self.loop.on_reference(points.start, reference, msg.header.frame_id)
 
     def _on_gripper_state(self, msg: GripperState) -> None:
-        self.loop.on_gripper_state(bool(msg.fallen))
+        try:
+            reading = gripper_reading(msg)
+        except MessageError as error:
+            self.loop.reject('gripper state', error)
+            return
+        self.loop.on_gripper_state(reading.fallen)
 
     # --- output ----------------------------------------------------------------------------
     def _publish_diagnostics(self) -> None:
