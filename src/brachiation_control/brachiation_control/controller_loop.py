@@ -422,20 +422,6 @@ class ControllerLoop:
         self._log('warning', message, 'fallback')
         return TickResult(mode, u, message, None, u)
 
-    def _degraded(self) -> TickResult:
-        """The late loop's tick: the feedback scaled by ``degraded_gain`` about the equilibrium
-        torque, :math:`u = u_d + \\gamma (u_{H\\infty} - u_d)` (lateness.py)."""
-        output = self.controller.compute(self.x_hat, self.estimate_stamp)
-        u_d = self.controller.u_d
-        gamma = self.settings.degraded_gain
-        u, _ = finite_command(u_d + gamma * (np.asarray(output.u, dtype=float) - u_d),
-                              self._limits, u_d)
-        message = (f'loop late ({self.lateness.counts.last_reason}): degraded mode, feedback x '
-                   f'{gamma:g}')
-        self._log('warning', message, 'degraded')
-        self.last_command = u
-        return TickResult(ControlMode.DEGRADED, u, message, output, u)
-
     def tick(self) -> TickResult:
         """One tick: apply a due setpoint, then the first rule of the module docstring that holds.
 
@@ -471,20 +457,28 @@ class ControllerLoop:
             if fallback is not FallbackMode.ACTIVE:
                 return self._fallback(fallback, f'state estimate stale ({age:.3f} s > '
                                       f'{self.settings.estimate_timeout} s)')
-        if degraded:
-            return self._degraded()
         output = self.controller.compute(self.x_hat, self.estimate_stamp)
-        self.ticks += 1
-        mode = ControlMode.FAULT if output.K is None and not output.riccati_ok \
-            else ControlMode.ACTIVE
-        message = output.message
-        u, finite = finite_command(output.u, self._limits, self.controller.u_d)
+        u_d = self.controller.u_d
+        if degraded:
+            # the late loop's law (lateness.py): u = u_d + gamma (u_Hinf - u_d)
+            gamma = self.settings.degraded_gain
+            commanded = u_d + gamma * (np.asarray(output.u, dtype=float) - u_d)
+            mode = ControlMode.DEGRADED
+            message = (f'loop late ({self.lateness.counts.last_reason}): degraded mode, '
+                       f'feedback x {gamma:g}')
+        else:
+            self.ticks += 1
+            commanded = output.u
+            mode = ControlMode.FAULT if output.K is None and not output.riccati_ok \
+                else ControlMode.ACTIVE
+            message = output.message
+        u, finite = finite_command(commanded, self._limits, u_d)
         if not finite:
             self.replaced_commands += 1
             mode = ControlMode.FAULT
-            message = (f'controller produced {np.asarray(output.u).tolist()} N*m: replaced by '
+            message = (f'controller produced {np.asarray(commanded).tolist()} N*m: replaced by '
                        f'the equilibrium torque {u.tolist()}')
         if message:
-            self._log('warning', message, 'tick')
+            self._log('warning', message, 'degraded' if mode is ControlMode.DEGRADED else 'tick')
         self.last_command = u
         return TickResult(mode, u, message, output, u)
