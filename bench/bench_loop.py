@@ -58,6 +58,8 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from results_io import merge_results  # noqa: E402
 
+from brachiation_model.angles import wrap_angle  # noqa: E402
+
 REPO = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
 # Outside the tests' domains (10-209) and the demo's (230).
@@ -274,7 +276,7 @@ def realtime_trial(rate: float, window: float, settle: float, deployment: str = 
     received = np.array([t for t, _ in truth])
     theta = np.array([m.position for _, m in truth])
     settled = received >= wall0 + settle
-    error = (theta[settled] - SETPOINT_1 + np.pi) % (2 * np.pi) - np.pi
+    error = wrap_angle(theta[settled] - SETPOINT_1)
     ages = [t - measured_at[key] for t, m in status
             if (key := (m.header.stamp.sec, m.header.stamp.nanosec)) in measured_at]
     modes = np.array([m.mode for _, m in status])

@@ -5,6 +5,8 @@ from __future__ import annotations
 import fcntl
 import os
 import random
+import signal
+import subprocess
 import time
 from pathlib import Path
 from typing import Callable
@@ -158,6 +160,17 @@ def spin_until(executor, predicate: Callable[[], bool], timeout: float = 10.0,
             return False
         executor.spin_once(timeout_sec=step)
     return True
+
+
+def stop_with_sigint(process: subprocess.Popen, timeout: float = 20.0) -> int:
+    """Stop ``process`` as Ctrl-C does and return its exit code; killed (and the timeout
+    re-raised) if it has not exited ``timeout`` s later."""
+    process.send_signal(signal.SIGINT)
+    try:
+        return process.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        raise
 
 
 class Peer:

@@ -18,11 +18,11 @@ import math
 import numpy as np
 import pytest
 
-from brachiation_model.angles import wrap_angle
 from brachiation_common.parameter_specs import full_values
 from brachiation_control.controller_loop import ControllerLoop, ControlMode
 from brachiation_control.controller_settings import PARAMETER_SPECS, configs_from_values
 from brachiation_control.lateness import LatenessMonitor
+from brachiation_model.angles import wrap_angle
 from brachiation_model.paper import SETPOINT_1
 from brachiation_sim.sim_loop import SimLoop
 from brachiation_sim.sim_settings import SimNodeSettings

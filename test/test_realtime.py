@@ -13,7 +13,6 @@ import json
 import os
 import resource
 import shutil
-import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -23,6 +22,7 @@ import pytest
 from brachiation_common.realtime import (RealtimeSettings, combined_settings, max_fifo_priority,
                                          thread_policies, wanted_priority)
 from brachiation_experiments.progress import ProgressWatch
+from conftest import stop_with_sigint
 
 _PR_CAPBSET_DROP = 24
 _CAP_IPC_LOCK, _CAP_SYS_NICE = 14, 23
@@ -141,15 +141,6 @@ def _wait_for_log(process: subprocess.Popen, log: Path, text: str) -> str:
     return log.read_text()
 
 
-def _stop(process: subprocess.Popen) -> int:
-    process.send_signal(signal.SIGINT)
-    try:
-        return process.wait(timeout=20)
-    except subprocess.TimeoutExpired:
-        process.kill()
-        raise
-
-
 @pytest.mark.realtime
 @pytest.mark.skipif(max_fifo_priority() < 50, reason='this machine allows no SCHED_FIFO 50')
 def test_the_node_runs_its_threads_on_sched_fifo_by_default(domain_id, tmp_path):
@@ -159,7 +150,7 @@ def test_the_node_runs_its_threads_on_sched_fifo_by_default(domain_id, tmp_path)
         assert 'real time: SCHED_FIFO 50, memory locked' in text, text
         assert set(thread_policies(process.pid).values()) == {os.SCHED_FIFO}
     finally:
-        assert _stop(process) == 0
+        assert stop_with_sigint(process) == 0
 
 
 @pytest.mark.realtime
@@ -184,7 +175,7 @@ def test_the_node_warns_and_runs_when_refused(domain_id, tmp_path, ros_context, 
             assert watch.failure() is None, f'no controller_status ({watch.failure()})'
             executor.spin_once(timeout_sec=0.05)
     finally:
-        assert _stop(process) == 0
+        assert stop_with_sigint(process) == 0
 
 
 @pytest.mark.realtime
@@ -195,4 +186,4 @@ def test_no_real_time_scheduling_in_lockstep(domain_id, tmp_path):
         assert 'real time: normal scheduling' in text, text
         assert set(thread_policies(process.pid).values()) == {os.SCHED_OTHER}
     finally:
-        assert _stop(process) == 0
+        assert stop_with_sigint(process) == 0

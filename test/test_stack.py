@@ -9,14 +9,11 @@ from __future__ import annotations
 
 import math
 import os
-import signal
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
-
-from brachiation_model.angles import wrap_angle
 import pytest
 import rclpy
 from sensor_msgs.msg import JointState
@@ -25,7 +22,9 @@ from brachiation_common.conversions import stamp_to_seconds
 from brachiation_common.qos import LOOP_QOS
 from brachiation_experiments.bagio import read_messages
 from brachiation_experiments.progress import ProgressWatch
+from brachiation_model.angles import wrap_angle
 from brachiation_msgs.msg import ControllerStatus
+from conftest import stop_with_sigint
 
 BIN = Path(sys.executable).parent
 SETPOINT_1 = np.array([math.pi / 5, 2 * math.pi / 5, math.pi / 2 - math.pi / 5])
@@ -40,15 +39,6 @@ RECORDED = ('joint_states', 'ground_truth/joint_states', 'state_estimate',
 
 def _wrapped(error):
     return wrap_angle(np.asarray(error))
-
-
-def _stop(process: subprocess.Popen) -> int:
-    process.send_signal(signal.SIGINT)
-    try:
-        return process.wait(timeout=20)
-    except subprocess.TimeoutExpired:
-        process.kill()
-        raise
 
 
 @pytest.mark.slow
@@ -90,8 +80,8 @@ def test_the_stack_holds_setpoint_1_is_recorded_and_stops_on_sigint(executor, ro
             seen = len(truth)
         assert worst <= HOLD_BOUND, f'setpoint 1 not held: {worst:.3g} rad off'
     finally:
-        stack_code = _stop(stack)
-        recorder_code = _stop(recorder)
+        stack_code = stop_with_sigint(stack)
+        recorder_code = stop_with_sigint(recorder)
     log = (tmp_path / 'stack.log').read_text()
     assert stack_code == 0, f'brachiation-stack exit code {stack_code}: {log}'
     assert 'Traceback' not in log, log
@@ -121,7 +111,7 @@ def test_no_sim_runs_the_estimator_and_the_controller_only(domain_id, tmp_path):
             except subprocess.TimeoutExpired:
                 pass
     finally:
-        assert _stop(stack) == 0, log.read_text()
+        assert stop_with_sigint(stack) == 0, log.read_text()
     text = log.read_text()
     assert '[estimator_node]' in text and '[controller_node]' in text
     assert '[sim_node]' not in text

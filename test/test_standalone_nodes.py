@@ -18,8 +18,6 @@ import sys
 from pathlib import Path
 
 import numpy as np
-
-from brachiation_model.angles import wrap_angle
 import pytest
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
@@ -31,6 +29,7 @@ from brachiation_common.qos import LOOP_QOS, SETPOINT_QOS
 from brachiation_common.realtime import (RECORDER_PRIORITY, RealtimeSettings, apply_realtime,
                                          thread_policies)
 from brachiation_experiments.progress import ProgressWatch
+from brachiation_model.angles import wrap_angle
 from brachiation_msgs.msg import ControllerStatus
 
 EXECUTABLES = ('sim_node', 'estimator_node', 'controller_node')
