@@ -8,11 +8,22 @@ at most once a second per key (rclpy's own throttle would be one for all message
 """
 from __future__ import annotations
 
+import logging
 import math
 import time
-from typing import Optional
+from typing import Callable, Optional
 
-__all__ = ['NodeLog']
+__all__ = ['LogFunction', 'python_log', 'NodeLog']
+
+LogFunction = Callable[[str, str, Optional[str]], None]
+"""``log(level, text, throttle_key)``: ``level`` 'info' / 'warning' / 'error'; messages with the
+same non-None ``throttle_key`` may be rate-limited by the caller (:class:`NodeLog`: once a second).
+"""
+
+
+def python_log(level: str, text: str, key: Optional[str] = None) -> None:
+    """The default :data:`LogFunction` of a loop policy used without a node: Python logging."""
+    getattr(logging.getLogger('brachiation'), level)(text)
 
 
 class NodeLog:

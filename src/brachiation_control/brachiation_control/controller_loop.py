@@ -46,13 +46,13 @@ Core module: numpy and the controller package only (no rclpy).
 from __future__ import annotations
 
 import enum
-import logging
 import time
 from typing import Callable, NamedTuple, Optional
 
 import numpy as np
 
 from brachiation_common import topics
+from brachiation_common.node_log import LogFunction, python_log
 from brachiation_control.command_gate import CommandGate
 from brachiation_control.controller_base import Controller, ControlOutput
 from brachiation_control.controller_config import ControllerConfig, ControllerInputError
@@ -65,16 +65,11 @@ from brachiation_control.reference import ReferenceTrajectory, reference_from_po
 from brachiation_control.setpoint_queue import SetpointError, SetpointQueue, effect_time, \
     on_wall_clock
 
-__all__ = ['GRIPPER_FRAMES', 'ControlMode', 'TickResult', 'ControllerLoop', 'LogFunction']
+__all__ = ['GRIPPER_FRAMES', 'ControlMode', 'TickResult', 'ControllerLoop']
 
 GRIPPER_FRAMES = frozenset(topics.GRIPPER_FRAMES.values())
 """The estimates' ``frame_id`` on the hybrid plant: the frame of the holding gripper."""
 _GRIPPER_OF_FRAME = {frame: gripper for gripper, frame in topics.GRIPPER_FRAMES.items()}
-
-LogFunction = Callable[[str, str, Optional[str]], None]
-"""``log(level, text, throttle_key)``: ``level`` 'info' / 'warning' / 'error'; messages with the
-same non-None ``throttle_key`` may be rate-limited by the caller (the node: once a second)."""
-
 
 class ControlMode(enum.IntEnum):
     """The mode of one tick (the numbers of ``ControllerStatus.MODE_*``)."""
@@ -108,10 +103,6 @@ class TickResult(NamedTuple):
     message: str
     output: Optional[ControlOutput] = None
     effort: Optional[np.ndarray] = None
-
-
-def _python_log(level: str, text: str, key: Optional[str] = None) -> None:
-    getattr(logging.getLogger(__name__), level)(text)
 
 
 class ControllerLoop:
@@ -154,7 +145,7 @@ class ControllerLoop:
         self.command_gate = CommandGate(settings.command_readers)   # no command before its readers
         self.tick_on_estimate = settings.tick_on_estimate
         self._limits = np.array(config.torque_limits, dtype=float)
-        self._log = log or _python_log
+        self._log = log or python_log
         self._monotonic, self._wall_clock = monotonic, wall_clock
         self.rejected_messages = 0
         self.replaced_commands = 0

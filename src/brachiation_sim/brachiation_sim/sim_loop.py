@@ -35,24 +35,15 @@ Core module: numpy and the simulator only (no rclpy).
 """
 from __future__ import annotations
 
-import logging
 import time
 from typing import Callable, Optional, Sequence
 
-from brachiation_sim.sim_settings import SimNodeSettings
+from brachiation_common.node_log import LogFunction, python_log
 from brachiation_sim.sim_config import TimeMode
+from brachiation_sim.sim_settings import SimNodeSettings
 from brachiation_sim.simulator import CommandError, PlantDivergedError, Simulator
 
-__all__ = ['SimLoop', 'LogFunction']
-
-LogFunction = Callable[[str, str, Optional[str]], None]
-"""``log(level, text, throttle_key)`` (as :data:`brachiation_control.controller_loop.
-LogFunction`): messages with the same non-None key may be rate-limited by the caller."""
-
-
-def _python_log(level: str, text: str, key: Optional[str] = None) -> None:
-    getattr(logging.getLogger(__name__), level)(text)
-
+__all__ = ['SimLoop']
 
 class SimLoop:
     """The loop policy of the module docstring around one :class:`Simulator`.
@@ -86,7 +77,7 @@ class SimLoop:
         self.time_origin = time_origin
         self._end_time = settings.end_time if settings.end_time > 0 else float('inf')
         self._hold = settings.hold_until_first_command
-        self._log = log or _python_log
+        self._log = log or python_log
         self._monotonic = monotonic
         self.running = settings.autostart
         self.diverged = ''
