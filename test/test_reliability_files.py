@@ -2,7 +2,7 @@
 
 Issue 22: a YAML alias bomb under an allowed scenario key hung ``brachiation-run`` at 2.5 GB, and
 ``duration: 1.0e12`` ended in a traceback. Every user YAML file is read by
-``brachiation_common.bounded_yaml`` (size, depth, aliases expanded counted), and every scenario
+``brachiation_model.bounded_yaml`` (size, depth, aliases expanded counted), and every scenario
 number has a range. The hypothesis tests feed arbitrary YAML documents to the scenario loader and
 to the node's params-file check: each ends in a result or a typed one-line error, never another
 exception (>= 500 examples per input with ``BRACHIATION_FUZZ_EXAMPLES``; cheap per example).
@@ -17,7 +17,7 @@ import yaml
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-from brachiation_common.bounded_yaml import (MAX_NODES, YamlFileError, YamlLimitError,
+from brachiation_model.bounded_yaml import (MAX_NODES, YamlFileError, YamlLimitError,
                                              load_bounded_yaml, parse_bounded_yaml)
 from brachiation_common.node_main import CommandLineError, check_params_files
 from brachiation_experiments.run import check_node_configs

@@ -84,3 +84,20 @@ def test_unknown_robot_and_bad_description(tmp_path):
     with pytest.raises(ModelParameterError, match='unknown key'):
         load_robot(bad)
     assert load_robot(ROBOTS_DIR / 'ricmonk.urdf').tree.n == 3
+
+
+def test_a_robot_description_is_read_bounded(tmp_path):
+    """robots.py reads through brachiation_model.bounded_yaml: an alias bomb or a list is a
+    ModelParameterError naming the file, not a walk of 9**9 nodes."""
+    levels = ['a0: &a0 [' + ', '.join(['x'] * 9) + ']']
+    for level in range(1, 9):
+        aliases = ', '.join([f'*a{level - 1}'] * 9)
+        levels.append(f'a{level}: &a{level} [{aliases}]')
+    bomb = tmp_path / 'bomb.yaml'
+    bomb.write_text('name: bomb\nsites:\n  ' + '\n  '.join(levels) + '\n')
+    with pytest.raises(ModelParameterError, match='bomb.yaml.*alias bomb'):
+        load_robot(bomb)
+    listed = tmp_path / 'listed.yaml'
+    listed.write_text('- name\n- chain\n')
+    with pytest.raises(ModelParameterError, match='expected a mapping'):
+        load_robot(listed)

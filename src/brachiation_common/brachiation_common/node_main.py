@@ -76,7 +76,7 @@ def check_params_files(argv: Sequence[str], name: str | Sequence[str]) -> list[s
     CommandLineError
         A params file that is missing, unreadable or not a YAML mapping.
     """
-    from brachiation_common.bounded_yaml import YamlFileError, load_bounded_yaml
+    from brachiation_model.bounded_yaml import YamlFileError, load_bounded_yaml
 
     ros_args = _ros_arguments(argv)
     node_names = (name,) if isinstance(name, str) else tuple(name)

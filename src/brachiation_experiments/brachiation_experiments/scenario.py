@@ -58,7 +58,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-from brachiation_common.bounded_yaml import YamlFileError, load_bounded_yaml
+from brachiation_model.bounded_yaml import YamlFileError, load_bounded_yaml
 from brachiation_model import ModelParameterError, RobotParams
 from brachiation_model.declaration import check_field, check_known_keys
 from brachiation_model.ladder import ladder_bars

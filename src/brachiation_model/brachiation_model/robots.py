@@ -78,12 +78,15 @@ def load_robot(robot: Union[str, Path]) -> RobotDescription:
             raise ModelParameterError(
                 f'unknown robot {robot!r}; shipped: {", ".join(shipped_robots())} '
                 '(or give a path to a .yaml description or a .urdf)')
-    import yaml
+    from brachiation_model.bounded_yaml import YamlFileError, load_bounded_yaml
 
     try:
-        spec = yaml.safe_load(path.read_text(encoding='utf-8'))
-    except (OSError, yaml.YAMLError) as error:
-        raise ModelParameterError(f'cannot read robot description {path}: {error}') from None
+        spec = load_bounded_yaml(path)   # bounded size, depth and alias expansion
+    except YamlFileError as error:
+        raise ModelParameterError(f'cannot read robot description {error}') from None
+    if not isinstance(spec, dict):
+        raise ModelParameterError(f'{path.name}: expected a mapping of robot keys, got '
+                                  f'{type(spec).__name__}')
     unknown = set(spec) - _KEYS
     if unknown:
         raise ModelParameterError(f'{path.name}: unknown key(s) {sorted(unknown)}')
