@@ -21,6 +21,7 @@ import yaml
 from std_srvs.srv import Trigger
 
 from brachiation_common import topics
+from brachiation_experiments.child_process import start_child
 from brachiation_experiments.progress import Progress, ProgressWatch
 from brachiation_experiments.scenario import Scenario
 from brachiation_experiments.scenario_parameters import nested_parameters, parameter_overrides
@@ -92,6 +93,7 @@ class Loop:
     def __init__(self, scenario: Scenario, params: dict, context, executor, processes: bool,
                  out_dir: Path, domain_id: int | None) -> None:
         self.processes: list[subprocess.Popen] = []
+        self.process_names: dict[int, str] = {}
         self.nodes = []
         if processes:
             env = dict(os.environ)
@@ -105,9 +107,11 @@ class Loop:
                 path = param_dir / f'{name}.yaml'
                 path.write_text(yaml.safe_dump({name: {'ros__parameters': nested_parameters(params[name])}}))
                 log = open(out_dir / f'{name}.log', 'w')
-                self.processes.append(subprocess.Popen(
-                    [sys.executable, '-m', module, '--ros-args', '--params-file', str(path)],
+                # killed with the runner (kill -9 too), in its own process group: child_process
+                self.processes.append(start_child(
+                    module, ['--ros-args', '--params-file', str(path)],
                     stdout=log, stderr=subprocess.STDOUT, env=env))
+                self.process_names[self.processes[-1].pid] = name
         else:
             from brachiation_control.controller_node import ControllerNode
             from brachiation_estimator.estimator_node import EstimatorNode
@@ -128,7 +132,7 @@ class Loop:
     def check_alive(self) -> None:
         for process in self.processes:
             if process.poll() is not None:
-                raise RunError(f'{process.args[2]} exited with code {process.returncode} '
+                raise RunError(f'{self.process_names[process.pid]} exited with code {process.returncode} '
                                '(see its log in the output directory)')
 
     def stop(self, executor) -> None:
