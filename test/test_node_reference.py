@@ -135,3 +135,91 @@ def test_latest_of_setpoint_and_reference_wins(executor, ros_context):
     assert spin_until(executor, lambda: node.controller.reference is None)
     np.testing.assert_allclose(node.controller.setpoint[0::2], setpoint)
     assert node.rejected_messages == 0
+
+
+def test_a_large_reference_is_read_over_ticks_and_no_tick_waits(executor, ros_context):
+    """Issue 22: a valid 10 000-point reference is read REFERENCE_POINTS_PER_TICK points per
+    tick: every estimate is answered by its tick while it is read, and it takes effect on the
+    tick the count says (lockstep: ticks counted, no wall time); one point more than
+    MAX_REFERENCE_POINTS is refused unread, with the reason."""
+    from brachiation_control.controller_node import REFERENCE_BYTES_MAX
+    from brachiation_control.reference import MAX_REFERENCE_POINTS, REFERENCE_POINTS_PER_TICK
+
+    node, peer = _lockstep(executor, ros_context)
+    publisher = _publisher(peer)
+    assert spin_until(executor, lambda: publisher.get_subscription_count() > 0)
+    publish_setpoint(peer, HANGING)
+    n = MAX_REFERENCE_POINTS
+    t = np.arange(n) * 1e-3
+    q = np.tile(np.add(HANGING, (0.1, 0.2, -0.1)), (n, 1))
+    publisher.publish(trajectory_msg(JOINTS, 0.0, t, q, np.zeros((n, 3))))
+    assert spin_until(executor, lambda: node._pending_reference is not None, timeout=60.0)
+    assert node._pending_reference.read == REFERENCE_POINTS_PER_TICK   # one budget on receipt
+    ticks_to_read = -(-n // REFERENCE_POINTS_PER_TICK) - 1
+    for k in range(ticks_to_read + 1):
+        count = len(peer.statuses)
+        publish_estimate(peer, 0.01 * (k + 1), HANGING)
+        assert spin_until(executor, lambda: len(peer.statuses) > count), f'tick {k} waited'
+        if k < ticks_to_read - 1:
+            assert node.controller.reference is None, f'applied early, tick {k}'
+    assert node._pending_reference is None and node.controller.reference is not None
+    assert node.rejected_messages == 0
+    # one point over: refused without reading a point (size alone, or the count in the header)
+    publisher.publish(trajectory_msg(JOINTS, 0.0, np.arange(n + 1) * 1e-3,
+                                     np.tile(HANGING, (n + 1, 1)), np.zeros((n + 1, 3))))
+    assert spin_until(executor, lambda: node.rejected_messages == 1, timeout=60.0)
+    assert node._pending_reference is None
+    assert REFERENCE_BYTES_MAX < 2 * n * 120   # the size bound is of the order of the count's
+
+
+def test_the_bytes_reader_equals_rclpy_and_refuses_what_it_cannot_read():
+    """trajectory_cdr reads what rclpy's deserializer reads, field for field, whatever the
+    fields present (the layout repeats per point or per pair), in any steps; truncated bytes,
+    a count beyond the limit or beyond the bytes are refused (no numpy over garbage)."""
+    from rclpy.serialization import serialize_message
+
+    from brachiation_common.trajectory_cdr import TrajectoryDecoder, TrajectoryFormatError
+
+    rng = np.random.default_rng(3)
+    wanted = ['joint1', 'joint2', 'joint3']
+    for extras in ((None, None), ('a', None), (None, 'e'), ('a', 'e')):
+        n = 2501
+        t = np.cumsum(rng.uniform(1e-4, 1e-2, n))
+        q, w, a, e = (rng.normal(size=(n, 3)) for _ in range(4))
+        msg = trajectory_msg(['joint2', 'joint3', 'joint1'], 12.25, t, q, w,
+                             a if extras[0] else None, e if extras[1] else None)
+        msg.header.frame_id = 'gripper_b'
+        data = serialize_message(msg)
+        for budget in (1, 7, 1000, n):
+            decoder = TrajectoryDecoder(data, n)
+            steps = 0
+            while not decoder.advance(budget):
+                steps += 1
+            assert steps == -(-n // budget) - 1
+            points = decoder.points(wanted)
+            order = [2, 0, 1]
+            assert decoder.frame_id == 'gripper_b' and points.start == 12.25
+            np.testing.assert_array_equal(points.times, [p.time_from_start.sec + p.time_from_start
+                                                         .nanosec * 1e-9 for p in msg.points])
+            np.testing.assert_array_equal(points.positions, q[:, order])
+            np.testing.assert_array_equal(points.velocities, w[:, order])
+            assert (points.accelerations is None) == (extras[0] is None)
+            assert (points.efforts is None) == (extras[1] is None)
+            if extras[1]:
+                np.testing.assert_array_equal(points.efforts, e[:, order])
+    with pytest.raises(TrajectoryFormatError, match='at most 2500'):
+        TrajectoryDecoder(data, 2500)
+    with pytest.raises(TrajectoryFormatError, match='truncated'):
+        decoder = TrajectoryDecoder(data[:len(data) // 2], n)
+        decoder.points(wanted)
+    forged = bytearray(serialize_message(trajectory_msg(wanted, 0.0, [0.0], [HANGING], [HANGING])))
+    count_at = forged.find((1).to_bytes(4, 'little'), 48)   # the points count after the names
+    forged[count_at:count_at + 4] = (10**6).to_bytes(4, 'little')
+    with pytest.raises(TrajectoryFormatError, match='cannot fit'):
+        TrajectoryDecoder(bytes(forged), 10**7)
+    # a point of another length in the middle: read point by point, and refused by its length
+    t, q, w, _ = _swing_points()
+    msg = trajectory_msg(wanted, 0.0, t, q, w)
+    msg.points[10].velocities = [0.0, 0.0]
+    with pytest.raises(TrajectoryFormatError, match='velocities has 2 values'):
+        TrajectoryDecoder(serialize_message(msg), 100).points(wanted)

@@ -14,6 +14,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from brachiation_common.trajectory_cdr import (TrajectoryDecoder, TrajectoryFormatError,
+                                               TrajectoryPoints)
+
 
 class MessageError(ValueError):
     """An incoming message the node cannot use; the text says why."""
@@ -186,60 +189,30 @@ def gripper_reading(msg, bar_count: Optional[int] = None) -> GripperReading:
 
 
 
-class TrajectoryPoints(NamedTuple):
-    """The points of a ``trajectory_msgs/JointTrajectory``, as arrays in our joint order.
-
-    ``start`` [s] is the header stamp; ``times`` [s] the points' ``time_from_start`` (N,);
-    ``positions``, ``velocities`` (N, J) [rad, rad/s]; ``accelerations`` (N, J) [rad/s^2] and
-    ``efforts`` (N, J) [N m] are None when the message carries none.
-    """
-
-    start: float
-    times: np.ndarray
-    positions: np.ndarray
-    velocities: np.ndarray
-    accelerations: Optional[np.ndarray]
-    efforts: Optional[np.ndarray]
-
-
-def trajectory_points(msg: JointTrajectory, joint_names: Sequence[str]) -> TrajectoryPoints:
+def trajectory_points(msg: JointTrajectory, joint_names: Sequence[str],
+                      max_points: int = 10**9) -> TrajectoryPoints:
     """The points of ``msg`` by joint name, checked: finite values, strictly increasing times.
 
     Every point must carry positions and velocities for every joint; accelerations and efforts
     are optional, but all points or none (an empty field is "not given"). A message without
-    points gives ``times`` of length 0 (the trajectory convention for "stop").
+    points gives ``times`` of length 0 (the trajectory convention for "stop"). One reading of
+    a trajectory in the suite: the message is serialized and read by
+    :class:`~brachiation_common.trajectory_cdr.TrajectoryDecoder` (what the controller does
+    with the bytes it receives, a bounded number of points per tick).
 
     Raises
     ------
     MessageError
         Unknown, missing or duplicate joint names, a field of the wrong length, a non-finite
-        value, negative or non-increasing ``time_from_start``.
+        value, negative or non-increasing ``time_from_start``, more than ``max_points``.
     """
-    names = list(msg.joint_names)
-    points = msg.points
-    count = len(points)
-    start = stamp_to_seconds(msg.header.stamp)
-    times = np.array([p.time_from_start.sec + p.time_from_start.nanosec * 1e-9 for p in points])
-    if count and times[0] < 0.0:
-        raise MessageError(f'time_from_start must be >= 0, got {times[0]}')
-    if count > 1 and not np.all(np.diff(times) > 0.0):
-        raise MessageError('time_from_start must be strictly increasing')
-    fields = {}
-    for field, required in (('positions', True), ('velocities', True),
-                            ('accelerations', False), ('effort', False)):
-        given = [len(getattr(p, field)) > 0 for p in points]
-        if not required and not any(given):
-            fields[field] = None
-            continue
-        if not all(given):
-            raise MessageError(f'{field} must be given for every point' if not required else
-                               f'every point needs {field}')
-        fields[field] = np.array([_values_by_name(names, getattr(p, field), joint_names, field)
-                                  for p in points]).reshape(count, len(joint_names))
-    if not names and count:
-        raise MessageError('joint_names is empty')
-    return TrajectoryPoints(start, times, fields['positions'], fields['velocities'],
-                            fields['accelerations'], fields['effort'])
+    from rclpy.serialization import serialize_message
+
+    try:
+        decoder = TrajectoryDecoder(serialize_message(msg), max_points)
+        return decoder.points(joint_names)
+    except TrajectoryFormatError as error:
+        raise MessageError(str(error)) from None
 
 
 def seconds_to_duration(seconds: float) -> Duration:

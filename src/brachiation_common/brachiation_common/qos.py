@@ -89,7 +89,8 @@ class TwinDeliveries:
         return True
 
 
-def subscribe_any_durability(node, msg_type, topic: str, callback, qos: QoSProfile):
+def subscribe_any_durability(node, msg_type, topic: str, callback, qos: QoSProfile,
+                             raw: bool = False):
     """Subscribe ``callback(msg)`` to ``topic`` from transient-local *and* volatile publishers.
 
     A transient-local subscription (``qos``: a latched schedule reaches a late joiner) is
@@ -97,8 +98,9 @@ def subscribe_any_durability(node, msg_type, topic: str, callback, qos: QoSProfi
     offer): DDS reports the mismatch and delivers nothing. So two subscriptions are made,
     ``qos`` and its :func:`volatile` copy, both raw; a transient-local publisher matches both,
     and its samples are passed on once (:class:`TwinDeliveries`). The expected mismatch of the
-    transient-local subscription with volatile publishers is not logged. Returns the two
-    subscriptions.
+    transient-local subscription with volatile publishers is not logged. ``raw``: ``callback``
+    gets the serialized bytes (the caller reads them itself, e.g. in bounded steps).
+    Returns the two subscriptions.
     """
     from rclpy.event_handler import SubscriptionEventCallbacks
     from rclpy.serialization import deserialize_message
@@ -106,9 +108,10 @@ def subscribe_any_durability(node, msg_type, topic: str, callback, qos: QoSProfi
     twins = TwinDeliveries(size=4 * max(qos.depth, 10))
 
     def deliver(source: int):
-        def on_raw(raw: bytes) -> None:
-            if twins.first(source, bytes(raw)):
-                callback(deserialize_message(raw, msg_type))
+        def on_raw(data: bytes) -> None:
+            key = bytes(data)
+            if twins.first(source, key):
+                callback(key if raw else deserialize_message(data, msg_type))
         return on_raw
 
     quiet = SubscriptionEventCallbacks(incompatible_qos=lambda _event: None)

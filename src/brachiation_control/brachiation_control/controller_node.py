@@ -26,8 +26,11 @@ sub ``reference_trajectory`` (trajectory_msgs/JointTrajectory; transient-local o
     ``time_from_start`` strictly increasing. The header stamp is the start time on the estimates'
     clock (0: the latest estimate's stamp, i.e. now; a wall-clock stamp is placed like a
     setpoint's, see below). Checked at the edge: finite, angles and rates within the estimate
-    bounds, efforts within the torque limits, at most ``MAX_REFERENCE_POINTS`` points; a bad one
-    is rejected (logged, counted) and changes nothing. A message without points stops tracking:
+    bounds, efforts within the torque limits, at most ``MAX_REFERENCE_POINTS`` (10 000) points,
+    refused unread beyond ``REFERENCE_BYTES_MAX`` bytes; a bad one is rejected (logged, counted)
+    and changes nothing. Read from its bytes ``REFERENCE_POINTS_PER_TICK`` (1000) points per
+    tick (:mod:`~brachiation_common.trajectory_cdr`; a large reference takes effect a few ticks
+    after it arrives, no tick waits for it; a newer one supersedes it). A message without points stops tracking:
     back to the last setpoint. **The latest of setpoint and reference wins**: a reference takes
     effect on receipt and drops the setpoints still queued (sent before it); a setpoint takes
     effect at its stamp and ends the reference.
@@ -81,18 +84,21 @@ from trajectory_msgs.msg import JointTrajectory
 from brachiation_common import topics
 from brachiation_common.conversions import (MessageError, gripper_reading, joint_positions,
                                             joint_positions_velocities, set_stamp,
-                                            stamp_to_seconds, trajectory_points)
+                                            stamp_to_seconds)
 from brachiation_common.node_log import NodeLog
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import declare_parameters
 from brachiation_common.qos import (LATCHED_QOS, LOOP_PUBLISHER_QOS, LOOP_QOS, SETPOINT_QOS,
                                     subscribe_any_durability)
+from brachiation_common.trajectory_cdr import (TrajectoryDecoder, TrajectoryFormatError,
+                                               max_trajectory_bytes)
 from brachiation_common.writer_watch import WriterWatch
 from brachiation_control.controller_base import ControlOutput
 from brachiation_control.controller_loop import ControllerLoop, TickResult
 from brachiation_control.controller_settings import (PARAMETER_SPECS, ControllerNodeSettings,
                                                      configs_from_values)
-from brachiation_control.reference import TrajectoryError
+from brachiation_control.reference import (MAX_REFERENCE_POINTS, REFERENCE_POINTS_PER_TICK,
+                                           TrajectoryError)
 from brachiation_model import JOINT_NAMES
 from brachiation_msgs.msg import ControllerStatus, GripperState, StateEstimate
 
@@ -100,6 +106,9 @@ from brachiation_msgs.msg import ControllerStatus, GripperState, StateEstimate
 # burst from a plain (volatile) publisher is processed message by message, not cut to its last.
 REFERENCE_QOS = QoSProfile(history=LATCHED_QOS.history, depth=LOOP_QOS.depth,
                            reliability=LATCHED_QOS.reliability, durability=LATCHED_QOS.durability)
+
+# a message larger than this cannot be a reference of MAX_REFERENCE_POINTS points: refused unread
+REFERENCE_BYTES_MAX = max_trajectory_bytes(MAX_REFERENCE_POINTS, len(JOINT_NAMES))
 
 __all__ = ['ControllerNode', 'ControllerNodeSettings', 'PARAMETER_SPECS', 'configs_from_values',
            'status_msg', 'main']
@@ -166,8 +175,10 @@ class ControllerNode(Node):
         # latched schedules and plain (default-QoS, volatile) publishers alike, each sample once
         subscribe_any_durability(self, JointState, topics.SETPOINT, self._on_setpoint,
                                  SETPOINT_QOS)
+        # read from its bytes, a bounded number of points per tick (trajectory_cdr.py)
+        self._pending_reference: Optional[TrajectoryDecoder] = None
         subscribe_any_durability(self, JointTrajectory, topics.REFERENCE_TRAJECTORY,
-                                 self._on_reference, REFERENCE_QOS)
+                                 self._on_reference, REFERENCE_QOS, raw=True)
         self.create_subscription(GripperState, topics.GRIPPER_STATES, self._on_gripper_state,
                                  LOOP_QOS)
         # a second writer of our commands (another controller) or of joint_states (a rogue
@@ -209,6 +220,7 @@ class ControllerNode(Node):
 
     # --- inputs: convert, call the loop ----------------------------------------------------
     def _on_estimate(self, msg) -> None:
+        self._advance_reference()
         if getattr(msg, 'health', None) == StateEstimate.HEALTH_GATED:
             self._publish(self.loop.on_gated_estimate())
             return
@@ -230,16 +242,41 @@ class ControllerNode(Node):
             return
         self.loop.on_setpoint(stamp_to_seconds(msg.header.stamp), theta, msg.header.frame_id)
 
-    def _on_reference(self, msg: JointTrajectory) -> None:
+    def _on_reference(self, data: bytes) -> None:
+        """A serialized reference: refused by its size alone if too large, else its header read
+        now and its points over the next ticks (:meth:`_advance_reference`; a small one at
+        once). A newer reference supersedes one still being read (the latest wins anyway)."""
+        if len(data) > REFERENCE_BYTES_MAX:
+            self.loop.reject('reference trajectory', MessageError(
+                f'{len(data)} bytes, more than a {MAX_REFERENCE_POINTS}-point reference can '
+                f'take ({REFERENCE_BYTES_MAX} bytes); not read'))
+            return
         try:
-            points = trajectory_points(msg, JOINT_NAMES)
+            decoder = TrajectoryDecoder(data, MAX_REFERENCE_POINTS)
+        except TrajectoryFormatError as error:
+            self.loop.reject('reference trajectory', error)
+            return
+        if self._pending_reference is not None:
+            self.get_logger().warning('a reference still being read is superseded by a newer one')
+        self._pending_reference = decoder
+        self._advance_reference()
+
+    def _advance_reference(self) -> None:
+        """Read ``REFERENCE_POINTS_PER_TICK`` more points of the pending reference; once all
+        are read, check it and hand it to the loop (bounded work per tick: issue 22)."""
+        decoder = self._pending_reference
+        if decoder is None or not decoder.advance(REFERENCE_POINTS_PER_TICK):
+            return
+        self._pending_reference = None
+        try:
+            points = decoder.points(JOINT_NAMES)
             reference = None if points.times.size == 0 else self.loop.checked_reference(
                 points.times, points.positions, points.velocities, points.accelerations,
                 points.efforts)
-        except (MessageError, TrajectoryError) as error:
+        except (TrajectoryFormatError, TrajectoryError) as error:
             self.loop.reject('reference trajectory', error)
             return
-        self.loop.on_reference(points.start, reference, msg.header.frame_id)
+        self.loop.on_reference(points.start, reference, decoder.frame_id)
 
     def _on_gripper_state(self, msg: GripperState) -> None:
         try:
@@ -271,6 +308,7 @@ class ControllerNode(Node):
         self._diag_pub.publish(array)
 
     def _tick(self) -> None:
+        self._advance_reference()
         self._publish(self.loop.tick())
 
     def _publish(self, result: Optional[TickResult]) -> None:

@@ -30,12 +30,18 @@ from brachiation_model.params import RobotParams
 
 from .controller_config import ControllerInputError
 
-__all__ = ['MAX_REFERENCE_POINTS', 'PASSIVE_EFFORT_TOLERANCE', 'ReferenceTrajectory',
+__all__ = ['MAX_REFERENCE_POINTS', 'PASSIVE_EFFORT_TOLERANCE', 'REFERENCE_POINTS_PER_TICK', 'ReferenceTrajectory',
            'TrajectoryError', 'hermite', 'reference_from_points']
 
 
-MAX_REFERENCE_POINTS = 100_000
-"""Most knots a received reference may have (100 s at 1 kHz)."""
+MAX_REFERENCE_POINTS = 10_000
+"""Most knots a received reference may have (10 s at 1 kHz; the planner sends ~121). A larger
+one is refused with the reason: its one-off check and set-up (numpy over every knot, inverse
+dynamics) is a few ms at this size and grows with it, and it runs between two ticks (the reading
+of the message itself is spread over the ticks: ``REFERENCE_POINTS_PER_TICK``)."""
+REFERENCE_POINTS_PER_TICK = 1000
+"""Knots of a received reference read per control tick (about 0.2-1 ms of numpy; the controller
+node's ``_advance_reference``): a 10 000-point reference takes effect 10 ticks after it arrives."""
 PASSIVE_EFFORT_TOLERANCE = 1e-9
 """Largest |effort| accepted on the passive joint 3 of a received reference [N m]."""
 
