@@ -143,6 +143,11 @@ def run_nodes(make_nodes: Callable[[], list[Node]], name: str, args: list[str] |
     if '-h' in own or '--help' in own:
         print(help_text(name, summary, parameter_specs))
         return 0
+    # before rclpy.init: a signal during the init or the nodes' construction is a clean stop
+    # (once the context exists, a KeyboardInterrupt would leave it and its threads behind)
+    stop_requested = []
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, lambda *_: stop_requested.append(True))
     try:
         for warning in check_params_files(argv, node_names or name):
             print(f'{name}: warning: {warning}', file=sys.stderr)
@@ -153,9 +158,6 @@ def run_nodes(make_nodes: Callable[[], list[Node]], name: str, args: list[str] |
     except RuntimeError as error:   # rclpy's RCLError: arguments rcl cannot parse
         print(f'{name}: bad arguments: {str(error).splitlines()[0]}', file=sys.stderr)
         return EXIT_USAGE
-    stop_requested = []
-    for sig in STOP_SIGNALS:
-        signal.signal(sig, lambda *_: stop_requested.append(True))
     try:
         nodes = make_nodes()
     except NodeParameterError as error:
