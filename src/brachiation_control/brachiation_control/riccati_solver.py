@@ -21,10 +21,12 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 
+from brachiation_model import kernels as _kernels
+
 from .hinf_are import check_weights, fro_norm, hinf_quadratic_term, verify_raw
 from .hinf_are_solvers import newton_kleinman_raw, schur_raw
 from .riccati_types import (NK_MAX_ITER, NK_MIN_CONTRACTION, NK_TOL, RESIDUAL_TOL,
-                            RiccatiNoSolutionError, RiccatiStatus, SolveMethod)
+                            RiccatiCheck, RiccatiNoSolutionError, RiccatiStatus, SolveMethod)
 from .lyapunov import sym_lyap_maps
 
 __all__ = ['RiccatiResult', 'HInfRiccatiSolver', 'solve_hinf_are']
@@ -134,6 +136,11 @@ class HInfRiccatiSolver:
         self._maps = sym_lyap_maps(n)
         self._qnorm = fro_norm(self._Q)       # constant term of every residual
         self._P_last: Optional[np.ndarray] = None
+        # the compiled fast path (brachiation_model.kernels: the backend when built), or None
+        self._kernel = None
+        if _kernels.is_compiled():
+            from . import riccati_kernel
+            self._kernel = riccati_kernel
 
     @property
     def n(self) -> int:
@@ -175,6 +182,12 @@ class HInfRiccatiSolver:
                              residual=nums[0], min_eig=nums[1], cl_max_real=nums[2],
                              ham_max_real=nums[3], rho=rho, K=K if ok else None)
 
+    def _quadratic_term(self, B: np.ndarray, rho: float) -> np.ndarray:
+        """``S`` of eq. 54 at ``rho`` (the configured rho's disturbance term is kept)."""
+        return hinf_quadratic_term(
+            B, self._r, rho, self._L,
+            disturbance_term=self._disturbance_term if rho == self._rho else None)
+
     def _shape_problem(self, A: np.ndarray, B: np.ndarray, rho: float) -> str:
         """What is wrong with the shapes of ``A``, ``B`` or with ``rho`` ('' when nothing)."""
         n = self._n
@@ -183,6 +196,27 @@ class HInfRiccatiSolver:
         if not (rho > 0.0 and math.isfinite(rho)):
             return f'rho={rho!r} invalid'
         return ''
+
+    def _try_newton_compiled(self, A, B, rho, P0):
+        """:meth:`_try_newton` on the compiled kernel (:mod:`.riccati_kernel`), which also forms
+        ``S``: ``(P or None, K, iterations, check or None, reason when rejected, S)``."""
+        kernel = self._kernel
+        maps = self._maps
+        trusted = P0 is self._P_last
+        P0 = np.asarray(P0, dtype=float)
+        disturbance_term = self._disturbance_term if rho == self._rho else (
+            (np.eye(self._n) if self._L is None else self._L @ self._L.T) / (rho * rho))
+        stage, code, P, K, iters, res, min_eig, cl, ham, S = kernel.nk_fast_path(
+            A, B, disturbance_term, self._Q, P0, self._r, self._nk_tol, self._nk_max_iter,
+            NK_MIN_CONTRACTION, self._qnorm, self._residual_tol, self._check_stabilizing,
+            trusted, maps.gather_a, maps.gather_b, maps.flat_upper, maps.full_from_sym)
+        status = kernel.STATUS[code]
+        if stage == kernel.STAGE_NK_FAILED:
+            return None, None, iters, None, f'Newton-Kleinman failed ({status.value}); ', S
+        chk = RiccatiCheck(status, res, min_eig, cl, ham)
+        if stage == kernel.STAGE_REJECTED:
+            return None, None, iters, chk, f'Newton-Kleinman rejected ({status.value}); ', S
+        return P, K, iters, chk, '', S
 
     def _try_newton(self, A, B, S, P0):
         """Fast path: (P or None, K, iterations, check or None, reason when rejected)."""
@@ -232,16 +266,17 @@ class HInfRiccatiSolver:
             if problem:
                 return self._result(None, RiccatiStatus.INVALID_INPUT, problem, none, 0, False,
                                     None, rho)
-            S = hinf_quadratic_term(
-                B, self._r, rho, self._L,
-                disturbance_term=self._disturbance_term if rho == self._rho else None)
             if not fast:
                 P0 = None
             elif P0 is None and self._warm_start:
                 P0 = self._P_last
-            iters, nk_reason = 0, ''
-            if P0 is not None:
+            iters, nk_reason, S = 0, '', None
+            if P0 is not None and self._kernel is not None:
+                P, K, iters, chk, nk_reason, S = self._try_newton_compiled(A, B, rho, P0)
+            elif P0 is not None:
+                S = self._quadratic_term(B, rho)
                 P, K, iters, chk, nk_reason = self._try_newton(A, B, S, P0)
+            if P0 is not None:
                 if P is not None:
                     if store:
                         self._P_last = P
@@ -254,6 +289,8 @@ class HInfRiccatiSolver:
                 return self._result(None, RiccatiStatus.INVALID_INPUT, 'A or B not finite',
                                     none, 0, False, None, rho)
             fallback = P0 is not None
+            if S is None:
+                S = self._quadratic_term(B, rho)
             P, status, reason = schur_raw(A, S, self._Q)
             if P is None:
                 return self._result(None, status, nk_reason + 'Schur: ' + reason,

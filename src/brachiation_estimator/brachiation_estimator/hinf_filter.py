@@ -22,7 +22,8 @@ import scipy.linalg
 # there and, with idle worker threads spinning, made the step 2-6x slower on a loaded 2-core box).
 from scipy.linalg.lapack import dpotrf as _dpotrf, dtrtri as _dtrtri
 
-from brachiation_model import linearize, rk4_step
+from brachiation_model import kernels as _kernels, linearize, rk4_step
+from brachiation_model.kernels import dyn_array as _dyn_array
 
 from .filter_config import N_INPUTS, N_STATES, FilterConfig
 from .hinf_recursion import (FilterHealth, FilterInputError, UpdateInfo, chol_lower,
@@ -139,6 +140,11 @@ class HInfinityKalmanFilter:
         self._Q, self._R, self._W, self._theta = cfg.Q, cfg.R, cfg.W, cfg.theta
         self._R_inv = np.linalg.inv(self._R)
         self._refresh()
+        # the compiled step (brachiation_model.kernels: the backend when built; taylor2 only)
+        self._kernel = None
+        if _kernels.is_compiled() and cfg.phi_method == 'taylor2':
+            from . import filter_kernel
+            self._kernel = filter_kernel
         self.step_count = 0
         self.n_missing = 0
         self.n_theta_fallbacks = 0
@@ -312,6 +318,19 @@ class HInfinityKalmanFilter:
         one product that is symmetric and positive semidefinite by construction.
         """
         x = self.x
+        if dt != self._factor_dt:
+            self._Q_factor_dt = math.sqrt(dt) * self._Q_factor
+            self._factor_dt = dt
+        if self._kernel is not None:
+            Z = self._P_factor
+            code, x_pred, P_pred = self._kernel.predict(
+                _dyn_array(self.params), x, u, dt, self._substeps, self._P, self._P if Z is None
+                else Z, Z is not None, self._Q, self._Q_factor_dt)
+            if code != self._kernel.OK:
+                return self._diverged()
+            self.x, self.P = x_pred, P_pred
+            self.health = FilterHealth.OK
+            return self.health
         try:
             x_pred = rk4_step(x, u, dt, self.params, self._substeps)
             A, _ = linearize(x, u, self.params)                      # at the posterior (x, u)
@@ -332,9 +351,6 @@ class HInfinityKalmanFilter:
             P_pred = Phi @ self._P @ Phi.T + dt * (M @ self._Q @ M.T)
             P_pred = 0.5 * (P_pred + P_pred.T)
         else:
-            if dt != self._factor_dt:
-                self._Q_factor_dt = math.sqrt(dt) * self._Q_factor
-                self._factor_dt = dt
             S = self._gram
             np.matmul(Z, Phi.T, out=self._gram_top)
             np.matmul(self._Q_factor_dt, M.T, out=self._gram_bottom)
@@ -391,22 +407,31 @@ class HInfinityKalmanFilter:
         cached ``H`` (see :meth:`_refresh`), both ``N`` in one stacked product.
         """
         x = self.x
-        L = chol_lower(self._P)                                           # P^- = L L^T
-        if L is None:
-            self.last_info = _NOT_COMPUTED
-            return self._diverged()
+        L = None
+        if self._kernel is None:
+            L = chol_lower(self._P)                                       # P^- = L L^T
+            if L is None:
+                self.last_info = _NOT_COMPUTED
+                return self._diverged()
         innovation = y - x[self._measured]                           # rad
         distance = math.nan
         # S = C P^- C^T + R >= R, so d^2 <= |nu|^2 / lambda_min(R): the exact distance is only
         # needed when that cheap bound exceeds the gate (|nu| > gate sqrt(lambda_min(R)): 1 rad
         # with the defaults)
         if gate < math.inf and (innovation @ innovation) * self._R_inv_norm > gate * gate:
+            if L is None:
+                L = chol_lower(self._P)
+                if L is None:
+                    self.last_info = _NOT_COMPUTED
+                    return self._diverged()
             distance = _mahalanobis(L[self._measured], self._R, innovation)
             if not distance <= gate:
                 self.last_info = UpdateInfo(FilterHealth.NO_MEASUREMENT, math.nan, None,
                                             innovation, distance, True)
                 self.health = FilterHealth.NO_MEASUREMENT
                 return self.health
+        if self._kernel is not None:
+            return self._update_compiled(x, innovation, distance)
         N = L.T @ (self._H @ L)
         N += _EYE
         health = FilterHealth.OK
@@ -431,6 +456,28 @@ class HInfinityKalmanFilter:
         if not _finite(x_post, P_post):
             return self._diverged()
         if health == FilterHealth.THETA_FALLBACK:
+            self.n_theta_fallbacks += 1
+        self.x, self.K = x_post, K
+        self._P, self._P_factor = P_post, Z
+        self.health = health
+        return health
+
+    def _update_compiled(self, x: np.ndarray, innovation: np.ndarray,
+                         distance: float) -> FilterHealth:
+        """The rest of :meth:`_update` on the compiled kernel (:func:`.filter_kernel.update`)."""
+        kernel = self._kernel
+        code, fallback, x_post, P_post, Z, K = kernel.update(
+            x, self._P, innovation, self._H, self._H0[0], self._check, self._CtRinv)
+        if code == kernel.NOT_DEFINITE:
+            self.last_info = _NOT_COMPUTED
+            return self._diverged()
+        health = FilterHealth.THETA_FALLBACK if fallback else FilterHealth.OK
+        info = UpdateInfo(health, 0.0 if fallback else self._theta, K, innovation, distance,
+                          False)
+        self.last_info = info
+        if code != kernel.OK:
+            return self._diverged()
+        if fallback:
             self.n_theta_fallbacks += 1
         self.x, self.K = x_post, K
         self._P, self._P_factor = P_post, Z

@@ -31,6 +31,7 @@ from math import cos, sin
 
 import numpy as np
 
+from . import kernels as _kernels
 from .errors import ModelInputError
 from .params import RobotParams
 
@@ -240,9 +241,23 @@ def linearize(x, u, params: RobotParams):
     A : ndarray, shape (6, 6)
     B : ndarray, shape (6, 2)
     """
+    if _kernels.is_compiled():
+        return _compiled().linearize(params, x, u)
     t1, w1, t2, w2, t3, w3 = _floats(x)
     T1, T2 = _floats(u)
-    p1, a2, a3, h2, h3, d2, d3, g1, g2, g3, b1, b2, b3 = params._dyn
+    return _jacobians(params._dyn, t1, w1, t2, w2, t3, w3, T1, T2)
+
+
+def _compiled():
+    """The compiled kernels (:mod:`.compiled`), imported on first use (it imports numba)."""
+    from . import compiled
+    return compiled
+
+
+def _jacobians(k, t1, w1, t2, w2, t3, w3, T1, T2):
+    """``(A, B)`` of :func:`linearize` from the model constants ``k`` and plain floats (no checks;
+    also compiled as it is by :mod:`.compiled`)."""
+    p1, a2, a3, h2, h3, d2, d3, g1, g2, g3, b1, b2, b3 = k
     s1 = sin(t1)
     c1 = cos(t1)
     c2 = cos(t2)

@@ -12,6 +12,7 @@ import numbers
 
 import numpy as np
 
+from . import kernels as _kernels
 from .dynamics import _accel, _floats, validate_input, validate_state
 from .errors import ModelInputError
 from .params import RobotParams
@@ -53,6 +54,9 @@ def rk4_step(x, u, dt: float, params: RobotParams, substeps: int = 1) -> np.ndar
     ndarray, shape (6,)
         The new state (a new array; ``x`` is not modified).
     """
+    if _kernels.is_compiled():
+        from . import compiled
+        return compiled.rk4_step(params, x, u, dt, substeps)
     T1, T2 = _floats(u)
     return np.array(_rk4(params._dyn, _floats(x), T1, T2, dt / substeps, substeps))
 

@@ -1,0 +1,83 @@
+"""The model's hot path compiled with numba: the same source, not a second copy of the physics.
+
+:func:`accel` (joint accelerations), :func:`rk4` (RK4 steps) and :func:`jacobians` (exact
+``A, B``) are :func:`numba.njit` compilations of the plain-float functions
+:func:`~.dynamics._accel`, :func:`~.integration._rk4` and :func:`~.dynamics._jacobians` that the
+numpy backend runs, so the two backends compute the same floating-point operations (in practice
+bit for bit: ``test_kernels``). A compiled function resolves the functions it calls when it is
+compiled, so :func:`_compile` hands it the compiled versions of its callees.
+
+:func:`rk4_step` and :func:`linearize` take arrays and the model (its constants as a read-only
+array, :func:`dyn_array`); the compiled filter and Riccati kernels call :func:`rk4_into` and
+:func:`jacobians` from compiled code. Imported only when the ``numba`` backend runs
+(:mod:`.kernels`); importing it compiles or loads the kernels from the on-disk cache.
+
+``error_model='numpy'``: a division by zero gives inf/nan as in numpy instead of raising, and the
+callers' finiteness checks catch it (the plain-float reference raises ``ZeroDivisionError`` there,
+which the same callers treat as the same failure).
+"""
+from __future__ import annotations
+
+import types
+
+import numpy as np
+from numba import njit
+
+from . import dynamics, integration
+from .kernels import dyn_array
+from .params import RobotParams
+
+__all__ = ['JIT', 'accel', 'dyn_array', 'jacobians', 'linearize', 'rk4', 'rk4_into', 'rk4_step']
+
+JIT = dict(cache=True, error_model='numpy', nogil=True)
+"""Options of every kernel of the package (and of the filter's and the Riccati solver's)."""
+
+
+def _compile(fn, **callees):
+    """``njit(fn)`` with the global names ``callees`` bound to compiled functions."""
+    if callees:
+        fn = types.FunctionType(fn.__code__, {**fn.__globals__, **callees}, fn.__name__,
+                                fn.__defaults__, fn.__closure__)
+    return njit(**JIT)(fn)
+
+
+accel = _compile(dynamics._accel)
+rk4 = _compile(integration._rk4, _accel=accel)
+_jacobians_tuple = _compile(dynamics._jacobians)
+
+
+@njit(**JIT)
+def _constants(k):
+    """The 13 model constants of the array ``k`` as a tuple (what the plain-float code unpacks)."""
+    return (k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7], k[8], k[9], k[10], k[11], k[12])
+
+
+@njit(**JIT)
+def jacobians(k, x, u):
+    """``(A (6, 6), B (6, 2))`` at ``(x, u)`` for the constants array ``k``."""
+    return _jacobians_tuple(_constants(k), x[0], x[1], x[2], x[3], x[4], x[5], u[0], u[1])
+
+
+@njit(**JIT)
+def rk4_into(k, x, u, h, n, out):
+    """``n`` RK4 steps of size ``h`` from ``x`` with ``u`` held, written into ``out`` (6,)."""
+    s = rk4(_constants(k), (x[0], x[1], x[2], x[3], x[4], x[5]), u[0], u[1], h, n)
+    out[0], out[1], out[2], out[3], out[4], out[5] = s
+    return out
+
+
+def _array(v) -> np.ndarray:
+    if type(v) is np.ndarray and v.dtype == np.float64:
+        return v
+    return np.asarray(v, dtype=float)
+
+
+def rk4_step(params: RobotParams, x, u, dt: float, substeps: int) -> np.ndarray:
+    """:func:`~.integration.rk4_step` on the compiled kernel."""
+    return rk4_into(dyn_array(params), _array(x), _array(u), dt / substeps, substeps,
+                    np.empty(6))
+
+
+def linearize(params: RobotParams, x, u):
+    """:func:`~.dynamics.linearize` on the compiled kernel."""
+    return jacobians(dyn_array(params), _array(x), _array(u))
