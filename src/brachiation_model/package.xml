@@ -7,6 +7,7 @@
   <maintainer email="dev@example.com">brachiation developers</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
   <!-- config/robots descriptions (brachiation_model.robots) -->
   <exec_depend>python3-yaml</exec_depend>
   <!-- optional: only brachiation_model.mjcf.MujocoPlant imports it -->

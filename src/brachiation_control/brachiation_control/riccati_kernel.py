@@ -36,7 +36,8 @@ from brachiation_model.compiled import JIT
 
 from .riccati_types import RiccatiStatus
 
-__all__ = ['STAGE_ACCEPTED', 'STAGE_NK_FAILED', 'STAGE_REJECTED', 'STATUS', 'nk_fast_path']
+__all__ = ['STAGE_ACCEPTED', 'STAGE_NK_FAILED', 'STAGE_REJECTED', 'STATUS', 'nk_fast_path',
+           'packed_maps']
 
 STATUS = (RiccatiStatus.OK, RiccatiStatus.SINGULAR, RiccatiStatus.NOT_FINITE,
           RiccatiStatus.NOT_SYMMETRIC,
@@ -155,13 +156,21 @@ def _max_real_eig(M):
     return np.linalg.eigvals(M.astype(np.complex128)).real.max()
 
 
+def packed_maps(maps) -> np.ndarray:
+    """The index maps of :class:`~.lyapunov._SymLyapMaps` in one array, as the kernel takes them:
+    ``[gather_a, gather_b, flat_upper, full_from_sym]``."""
+    return np.concatenate((maps.gather_a, maps.gather_b, maps.flat_upper,
+                           maps.full_from_sym)).astype(np.intp)
+
+
 @njit(**JIT)
-def nk_fast_path(A, B, disturbance_term, Q, P0, r, tol, max_iter, min_contraction, qnorm, residual_tol,
-                 check_stabilizing, p0_trusted, gather_a, gather_b, flat_upper, full_from_sym):
+def nk_fast_path(A, B, disturbance_term, Q, P0, r, tol, max_iter, min_contraction, qnorm,
+                 residual_tol, check_stabilizing, p0_trusted, maps):
     """The fast path of the module docstring.
 
     ``disturbance_term`` is :math:`\rho^{-2} L L^T`; ``S`` is formed here
-    (:func:`~.hinf_are.hinf_quadratic_term`).
+    (:func:`~.hinf_are.hinf_quadratic_term`). ``maps`` is :func:`packed_maps` of ``n`` (one
+    argument instead of four: each costs the call ~0.1 us).
 
     Returns
     -------
@@ -171,6 +180,10 @@ def nk_fast_path(A, B, disturbance_term, Q, P0, r, tol, max_iter, min_contractio
         not computed).
     """
     nan = math.nan
+    n = A.shape[0]
+    ns = n * (n + 1) // 2
+    gather_a, gather_b = maps[:ns * ns], maps[ns * ns:2 * ns * ns]
+    flat_upper, full_from_sym = maps[2 * ns * ns:2 * ns * ns + ns], maps[2 * ns * ns + ns:]
     S = (2.0 / r) * (B @ B.T) - disturbance_term
     P = P0
     res, SP, PSP, sym_AtP = _residual_parts(A, S, Q, P, qnorm)

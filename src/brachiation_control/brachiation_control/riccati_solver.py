@@ -141,6 +141,7 @@ class HInfRiccatiSolver:
         if _kernels.is_compiled():
             from . import riccati_kernel
             self._kernel = riccati_kernel
+            self._kernel_maps = riccati_kernel.packed_maps(self._maps)
 
     @property
     def n(self) -> int:
@@ -201,7 +202,6 @@ class HInfRiccatiSolver:
         """:meth:`_try_newton` on the compiled kernel (:mod:`.riccati_kernel`), which also forms
         ``S``: ``(P or None, K, iterations, check or None, reason when rejected, S)``."""
         kernel = self._kernel
-        maps = self._maps
         trusted = P0 is self._P_last
         P0 = np.asarray(P0, dtype=float)
         disturbance_term = self._disturbance_term if rho == self._rho else (
@@ -209,7 +209,7 @@ class HInfRiccatiSolver:
         stage, code, P, K, iters, res, min_eig, cl, ham, S = kernel.nk_fast_path(
             A, B, disturbance_term, self._Q, P0, self._r, self._nk_tol, self._nk_max_iter,
             NK_MIN_CONTRACTION, self._qnorm, self._residual_tol, self._check_stabilizing,
-            trusted, maps.gather_a, maps.gather_b, maps.flat_upper, maps.full_from_sym)
+            trusted, self._kernel_maps)
         status = kernel.STATUS[code]
         if stage == kernel.STAGE_NK_FAILED:
             return None, None, iters, None, f'Newton-Kleinman failed ({status.value}); ', S

@@ -18,7 +18,10 @@ which the same callers treat as the same failure).
 """
 from __future__ import annotations
 
+import hashlib
+import importlib.util
 import types
+from pathlib import Path
 
 import numpy as np
 from numba import njit
@@ -26,6 +29,47 @@ from numba import njit
 from . import dynamics, integration
 from .kernels import dyn_array
 from .params import RobotParams
+
+COMPILED_SOURCES = ('brachiation_model.dynamics', 'brachiation_model.integration',
+                    'brachiation_model.compiled', 'brachiation_estimator.filter_kernel',
+                    'brachiation_control.riccati_kernel')
+"""Every module with compiled functions. numba invalidates a cached function only when its own
+file changes, not when a compiled function it calls (from another file) does -- the RK4 of
+integration.py calls dynamics.py's accelerations -- so :func:`_drop_stale_cache` keys the cache on
+all of them."""
+
+
+def _drop_stale_cache() -> None:
+    """Delete the numba cache files of :data:`COMPILED_SOURCES` when any of them changed.
+
+    The digest of their sources is kept in ``__pycache__/kernels.digest`` beside this file; the
+    cache is in the ``__pycache__`` folder beside each source (numba's default; a
+    ``NUMBA_CACHE_DIR`` elsewhere is not cleaned).
+    """
+    files = []
+    for name in COMPILED_SOURCES:
+        try:
+            files.append(Path(importlib.util.find_spec(name).origin))
+        except ImportError:           # a package not installed: nothing of it to compile
+            pass
+    digest = hashlib.sha256(b''.join(f.read_bytes() for f in files)).hexdigest()
+    stamp = Path(__file__).parent / '__pycache__' / 'kernels.digest'
+    try:
+        if stamp.read_text() == digest:
+            return
+    except OSError:
+        pass
+    for source in files:
+        for cached in (source.parent / '__pycache__').glob(f'{source.stem}.*.nb[ic]'):
+            cached.unlink(missing_ok=True)
+    try:
+        stamp.parent.mkdir(exist_ok=True)
+        stamp.write_text(digest)
+    except OSError:       # a read-only install: numba then caches elsewhere or not at all
+        pass
+
+
+_drop_stale_cache()
 
 __all__ = ['JIT', 'accel', 'dyn_array', 'jacobians', 'linearize', 'rk4', 'rk4_into', 'rk4_step']
 

@@ -242,16 +242,10 @@ def linearize(x, u, params: RobotParams):
     B : ndarray, shape (6, 2)
     """
     if _kernels.is_compiled():
-        return _compiled().linearize(params, x, u)
+        return _kernels.compiled_module().linearize(params, x, u)
     t1, w1, t2, w2, t3, w3 = _floats(x)
     T1, T2 = _floats(u)
     return _jacobians(params._dyn, t1, w1, t2, w2, t3, w3, T1, T2)
-
-
-def _compiled():
-    """The compiled kernels (:mod:`.compiled`), imported on first use (it imports numba)."""
-    from . import compiled
-    return compiled
 
 
 def _jacobians(k, t1, w1, t2, w2, t3, w3, T1, T2):

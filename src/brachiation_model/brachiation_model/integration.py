@@ -55,8 +55,7 @@ def rk4_step(x, u, dt: float, params: RobotParams, substeps: int = 1) -> np.ndar
         The new state (a new array; ``x`` is not modified).
     """
     if _kernels.is_compiled():
-        from . import compiled
-        return compiled.rk4_step(params, x, u, dt, substeps)
+        return _kernels.compiled_module().rk4_step(params, x, u, dt, substeps)
     T1, T2 = _floats(u)
     return np.array(_rk4(params._dyn, _floats(x), T1, T2, dt / substeps, substeps))
 

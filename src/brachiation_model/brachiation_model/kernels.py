@@ -31,8 +31,8 @@ from typing import Iterator
 
 import numpy as np
 
-__all__ = ['BACKENDS', 'KernelBackendError', 'backend', 'dyn_array', 'is_compiled', 'set_backend',
-           'use']
+__all__ = ['BACKENDS', 'KernelBackendError', 'backend', 'compiled_module', 'dyn_array',
+           'is_compiled', 'set_backend', 'use']
 
 BACKENDS = ('numba', 'numpy')
 ENV_VARIABLE = 'BRACHIATION_KERNELS'
@@ -65,7 +65,7 @@ def _default() -> str:
     return 'numba' if _numba_importable() else 'numpy'
 
 
-_state = {'backend': None}
+_state = {'backend': None, 'compiled': None}
 
 
 def backend() -> str:
@@ -79,6 +79,16 @@ def backend() -> str:
 def is_compiled() -> bool:
     """Whether the current backend is the compiled one."""
     return backend() == 'numba'
+
+
+def compiled_module():
+    """:mod:`brachiation_model.compiled`, imported on first use (it imports numba and compiles or
+    loads the model's kernels)."""
+    module = _state['compiled']
+    if module is None:
+        from . import compiled as module
+        _state['compiled'] = module
+    return module
 
 
 def set_backend(name: str) -> None:
