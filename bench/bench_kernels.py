@@ -57,7 +57,7 @@ def offline_ticks(scenario, passes: int) -> dict:
     best, runs = {b: np.inf for b in BACKENDS}, {}
     for name in BACKENDS:                       # compile / load the kernels outside the timing
         with kernels.use(name):
-            run_offline(validate_scenario({'name': 'warm', 'duration': 0.01}))
+            run_offline(paper_run(0.01))
     for _ in range(passes):
         for name in BACKENDS:
             with kernels.use(name):

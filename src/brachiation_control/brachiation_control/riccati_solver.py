@@ -142,6 +142,7 @@ class HInfRiccatiSolver:
             from . import riccati_kernel
             self._kernel = riccati_kernel
             self._kernel_maps = riccati_kernel.packed_maps(self._maps)
+            _warm_up(self)
 
     @property
     def n(self) -> int:
@@ -310,6 +311,23 @@ class HInfRiccatiSolver:
             # LAPACK wrappers may raise on pathological input; the tick must not.
             return self._result(None, RiccatiStatus.SOLVER_FAILED, f'{type(exc).__name__}: {exc}',
                                 none, 0, False, None, rho)
+
+
+_WARM = []
+
+
+def _warm_up(solver: HInfRiccatiSolver) -> None:
+    """Load (or compile) the compiled fast path once per process, at the first solver's
+    construction instead of its first tick: two solves of a copy (Schur, then the fast path)."""
+    if _WARM:
+        return
+    _WARM.append(True)
+    n = solver.n
+    A = -np.eye(n) + np.diag(np.ones(n - 1), 1)
+    B = np.ones((n, 1))
+    copy = HInfRiccatiSolver(solver._Q, solver._r, 10.0 * solver._rho, solver._L)
+    copy.solve(A, B)
+    copy.solve(A, B)
 
 
 def solve_hinf_are(A, B, Q, r: float, rho: float, L=None, P0=None) -> np.ndarray:

@@ -29,7 +29,9 @@ from numba import njit
 
 from brachiation_model.compiled import JIT, jacobians, rk4_into
 
-__all__ = ['NOT_DEFINITE', 'NOT_FINITE', 'OK', 'predict', 'update']
+from .filter_config import N_INPUTS
+
+__all__ = ['NOT_DEFINITE', 'NOT_FINITE', 'OK', 'predict', 'update', 'warm_up']
 
 OK, NOT_DEFINITE, NOT_FINITE = 0, 1, 2
 """Outcome codes of the kernels: done; a factorization the update needs failed (only with NaN/inf
@@ -138,3 +140,17 @@ def predict(k, x, u, dt, substeps, P, Z, has_factor, Q, Q_factor_dt):
     if not _finite_sum(x_pred, P_pred):
         return NOT_FINITE, x, P
     return OK, x_pred, P_pred
+
+
+_WARM = []
+
+
+def warm_up(filter_class, config) -> None:
+    """Load (or compile) the kernels once per process, when the first compiled filter is built
+    rather than at its first step: one update and one prediction of a throwaway filter."""
+    if _WARM:
+        return
+    _WARM.append(True)
+    flt = filter_class(config)
+    flt.update(flt.x[list(config.measured_indices)])
+    flt.predict(np.zeros(N_INPUTS), 1e-3)

@@ -140,11 +140,11 @@ class HInfinityKalmanFilter:
         self._Q, self._R, self._W, self._theta = cfg.Q, cfg.R, cfg.W, cfg.theta
         self._R_inv = np.linalg.inv(self._R)
         self._refresh()
-        # the compiled step (brachiation_model.kernels: the backend when built; taylor2 only)
-        self._kernel = None
+        self._kernel = None     # the compiled step (the backend when built; taylor2 only)
         if _kernels.is_compiled() and cfg.phi_method == 'taylor2':
             from . import filter_kernel
             self._kernel = filter_kernel
+            filter_kernel.warm_up(HInfinityKalmanFilter, cfg)
         self.step_count = 0
         self.n_missing = 0
         self.n_theta_fallbacks = 0
@@ -472,9 +472,8 @@ class HInfinityKalmanFilter:
             self.last_info = _NOT_COMPUTED
             return self._diverged()
         health = FilterHealth.THETA_FALLBACK if fallback else FilterHealth.OK
-        info = UpdateInfo(health, 0.0 if fallback else self._theta, K, innovation, distance,
-                          False)
-        self.last_info = info
+        self.last_info = UpdateInfo(health, 0.0 if fallback else self._theta, K, innovation,
+                                    distance, False)
         if code != kernel.OK:
             return self._diverged()
         if fallback:

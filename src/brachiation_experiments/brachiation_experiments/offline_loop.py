@@ -206,6 +206,7 @@ class OfflineLoop:
         if reference is not None:             # received before the first estimate
             self.controller_loop.on_reference(0.0, reference)
         self._limits = np.array(configs.estimator.filter.params.torque_limits)
+        self._neg_limits = -self._limits
         self._held = np.zeros(2)          # the estimator's copy of the last command
         self._command = np.zeros(2)       # what the last tick commands (step_plant applies it)
 
@@ -241,7 +242,8 @@ class OfflineLoop:
         divergence = faults.estimator_divergence
         if divergence is not None and abs(t - divergence[0]) < 0.5 * period:
             estimator.filter.x = estimator.filter.x + np.array(divergence[1])
-        self._held = np.clip(command, -self._limits, self._limits)
+        # np.clip, as two ufuncs (a third of np.clip's cost on a 2-vector; NaN passes alike)
+        self._held = np.minimum(np.maximum(command, self._neg_limits), self._limits)
         self._command = command
         if step_plant:
             self.step_plant()
