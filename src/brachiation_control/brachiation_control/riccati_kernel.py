@@ -32,7 +32,7 @@ import math
 import numpy as np
 from numba import njit
 
-from brachiation_model.compiled import JIT
+from brachiation_model.compiled import JIT, matmul as _mm, tmatmul as _tmm
 
 from .riccati_types import RiccatiStatus
 
@@ -63,9 +63,9 @@ def _fro(M):
 @njit(**JIT)
 def _residual_parts(A, S, Q, P, qnorm):
     """``(relative residual, S P, P S P, A^T P + P A)``, as :func:`~.hinf_are.residual_parts`."""
-    AtP = A.T @ P
-    SP = S @ P
-    PSP = P @ SP
+    AtP = _tmm(A, P)
+    SP = _mm(S, P)
+    PSP = _mm(P, SP)
     sym_AtP = AtP + AtP.T
     R = sym_AtP + Q - PSP
     den = 2.0 * _fro(AtP) + qnorm + _fro(PSP)
@@ -184,7 +184,7 @@ def nk_fast_path(A, B, disturbance_term, Q, P0, r, tol, max_iter, min_contractio
     ns = n * (n + 1) // 2
     gather_a, gather_b = maps[:ns * ns], maps[ns * ns:2 * ns * ns]
     flat_upper, full_from_sym = maps[2 * ns * ns:2 * ns * ns + ns], maps[2 * ns * ns + ns:]
-    S = (2.0 / r) * (B @ B.T) - disturbance_term
+    S = (2.0 / r) * _mm(B, B.T) - disturbance_term
     P = P0
     res, SP, PSP, sym_AtP = _residual_parts(A, S, Q, P, qnorm)
     it = 0
@@ -200,7 +200,7 @@ def nk_fast_path(A, B, disturbance_term, Q, P0, r, tol, max_iter, min_contractio
         if it >= 2 and res > min_contraction * res_prev:
             break
     # not converged to tol (iteration cap, slow contraction): the verification decides
-    K = (B.T @ P) * (1.0 / r)
+    K = _tmm(B, P) * (1.0 / r)
     # verification (verify_raw, certify=True); a finite residual proves P finite
     if not (math.isfinite(res) or np.isfinite(P).all()):
         return STAGE_REJECTED, _NOT_FINITE, P, K, it, math.inf, nan, nan, nan, S
@@ -213,7 +213,7 @@ def nk_fast_path(A, B, disturbance_term, Q, P0, r, tol, max_iter, min_contractio
     if not res <= residual_tol:
         return STAGE_REJECTED, _RESIDUAL, P, K, it, res, min_eig, nan, nan, S
     cl = nan
-    if not _definite((2.0 * r) * (K.T @ K) - sym_AtP):
+    if not _definite((2.0 * r) * _tmm(K, K) - sym_AtP):
         cl = _max_real_eig(A - (B @ (B.T @ P)) * (1.0 / r))
         if not cl < 0.0:
             return STAGE_REJECTED, _CL, P, K, it, res, min_eig, cl, nan, S

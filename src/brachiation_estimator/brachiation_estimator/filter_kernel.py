@@ -27,7 +27,7 @@ import math
 import numpy as np
 from numba import njit
 
-from brachiation_model.compiled import JIT, jacobians, rk4_into
+from brachiation_model.compiled import JIT, jacobians, matmul as _mm, rk4_into, tmatmul as _tmm
 
 from .filter_config import N_INPUTS
 
@@ -97,16 +97,16 @@ def update(x, P, innovation, H, H0, check, CtRinv):
     fallback = False
     G = L
     ok = False
-    if not check or _chol_lower(Lt @ (H[0] @ L) + np.eye(n))[1]:
-        G, ok = _chol_lower(Lt @ (H[H.shape[0] - 1] @ L) + np.eye(n))
+    if not check or _chol_lower(_tmm(L, _mm(H[0], L)) + np.eye(n))[1]:
+        G, ok = _chol_lower(_tmm(L, _mm(H[H.shape[0] - 1], L)) + np.eye(n))
     if not ok:
         fallback = True
-        G, ok = _chol_lower(Lt @ (H0 @ L) + np.eye(n))
+        G, ok = _chol_lower(_tmm(L, _mm(H0, L)) + np.eye(n))
         if not ok:
             return NOT_DEFINITE, fallback, x, P, P, CtRinv
-    Z = _lower_inverse(G) @ Lt
-    P_post = Z.T @ Z
-    K = P_post @ CtRinv
+    Z = _mm(_lower_inverse(G), Lt)
+    P_post = _tmm(Z, Z)
+    K = _mm(P_post, CtRinv)
     x_post = x + K @ innovation
     if not _finite_sum(x_post, P_post):
         return NOT_FINITE, fallback, x, P, P, K
@@ -125,15 +125,15 @@ def predict(k, x, u, dt, substeps, P, Z, has_factor, Q, Q_factor_dt):
     eye = np.eye(n)
     Ad = A * dt
     M = eye + 0.5 * Ad
-    Phi = eye + Ad @ M
+    Phi = eye + _mm(Ad, M)
     if not has_factor:
         L, ok = _chol_lower(P)
         Z = L.T.copy()
         has_factor = ok
     if has_factor:
-        top = Z @ Phi.T
-        bottom = Q_factor_dt @ M.T
-        P_pred = top.T @ top + bottom.T @ bottom
+        top = _mm(Z, Phi.T)
+        bottom = _mm(Q_factor_dt, M.T)
+        P_pred = _tmm(top, top) + _tmm(bottom, bottom)
     else:
         P_pred = Phi @ P @ Phi.T + dt * (M @ Q @ M.T)
         P_pred = 0.5 * (P_pred + P_pred.T)

@@ -71,7 +71,8 @@ def _drop_stale_cache() -> None:
 
 _drop_stale_cache()
 
-__all__ = ['JIT', 'accel', 'dyn_array', 'jacobians', 'linearize', 'rk4', 'rk4_into', 'rk4_step']
+__all__ = ['JIT', 'accel', 'dyn_array', 'jacobians', 'linearize', 'matmul', 'rk4', 'rk4_into',
+           'rk4_step', 'tmatmul']
 
 JIT = dict(cache=True, error_model='numpy', nogil=True)
 """Options of every kernel of the package (and of the filter's and the Riccati solver's)."""
@@ -88,6 +89,34 @@ def _compile(fn, **callees):
 accel = _compile(dynamics._accel)
 rk4 = _compile(integration._rk4, _accel=accel)
 _jacobians_tuple = _compile(dynamics._jacobians)
+
+
+@njit(**JIT)
+def matmul(X, Y):
+    """``X @ Y`` (2-d) as plain loops: for the small matrices of the kernels faster than BLAS."""
+    n, k = X.shape
+    m = Y.shape[1]
+    Z = np.zeros((n, m))
+    for i in range(n):
+        for l in range(k):
+            x = X[i, l]
+            for j in range(m):
+                Z[i, j] += x * Y[l, j]
+    return Z
+
+
+@njit(**JIT)
+def tmatmul(X, Y):
+    """``X.T @ Y`` as plain loops."""
+    k, n = X.shape
+    m = Y.shape[1]
+    Z = np.zeros((n, m))
+    for l in range(k):
+        for i in range(n):
+            x = X[l, i]
+            for j in range(m):
+                Z[i, j] += x * Y[l, j]
+    return Z
 
 
 @njit(**JIT)
