@@ -66,6 +66,17 @@ if ! fresh packages "$pkgs"; then
   mark packages "$pkgs"
 fi
 
+# The numba kernels (docs/kernels.md): compiled into their on-disk cache here, once per change of
+# their sources, so that no test, node or benchmark worker pays the compilation (~30 s) itself.
+kernels=$(digest requirements.txt src/brachiation_model/brachiation_model/{dynamics,integration,compiled}.py \
+  src/brachiation_estimator/brachiation_estimator/filter_kernel.py \
+  src/brachiation_control/brachiation_control/riccati_kernel.py)
+if ! fresh kernels "$kernels"; then
+  log "compiling the numba kernels into their cache (about 30 s)"
+  "$VENV/bin/python" -c 'from brachiation_model import kernels; kernels.compile_all()'
+  mark kernels "$kernels"
+fi
+
 "$VENV/bin/python" -c 'import rclpy, brachiation_msgs.msg, brachiation_model' \
   || { echo "[setup] error: the venv does not import rclpy / brachiation_msgs" >&2; exit 1; }
 log "ready: $VENV"

@@ -31,8 +31,8 @@ from typing import Iterator
 
 import numpy as np
 
-__all__ = ['BACKENDS', 'KernelBackendError', 'backend', 'compiled_module', 'dyn_array',
-           'is_compiled', 'set_backend', 'use']
+__all__ = ['BACKENDS', 'KernelBackendError', 'backend', 'compile_all', 'compiled_module',
+           'dyn_array', 'is_compiled', 'set_backend', 'use']
 
 BACKENDS = ('numba', 'numpy')
 ENV_VARIABLE = 'BRACHIATION_KERNELS'
@@ -89,6 +89,26 @@ def compiled_module():
         from . import compiled as module
         _state['compiled'] = module
     return module
+
+
+def compile_all() -> None:
+    """Compile (or load) every kernel of the suite now: the model's, the filter's (one filter
+    built) and the Riccati solver's (one solver built). ``make venv`` runs it so that the cache
+    exists before the first test. The packages are imported here, not at the top: this module
+    belongs to the model, which the other two import."""
+    import importlib
+
+    with use('numba'):
+        model = compiled_module()
+        params = importlib.import_module('brachiation_model.params').RobotParams()
+        model.rk4_step(params, np.zeros(6), np.zeros(2), 1e-3, 1)
+        model.linearize(params, np.zeros(6), np.zeros(2))
+        estimator = importlib.import_module('brachiation_estimator')
+        estimator.HInfinityKalmanFilter(estimator.FilterConfig())
+        control = importlib.import_module('brachiation_control.controller_config')
+        cfg = control.ControllerConfig()
+        solver = importlib.import_module('brachiation_control.riccati_solver')
+        solver.HInfRiccatiSolver(cfg.Q, cfg.r, cfg.rho)
 
 
 def set_backend(name: str) -> None:
