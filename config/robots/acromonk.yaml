@@ -29,3 +29,14 @@ published:
   swing_duration_s: {BF: 1.910, FB: 2.567, ZB: 2.409, ZF: 3.010}
   energy_J: 8.95
   cost_of_transport: 0.336
+# Our tuning for this robot (not from its source): each replaces a controller setting left at
+# the paper's default (gains for 200 / 300 N m actuators); see docs/multidof.md.
+controller:
+  q_diag: [1000.0, 10.0, 10.0, 1.0]                # hook angle, rate, elbow angle, rate
+  r: 1.0
+  rho: 30.0
+  max_angle_error: 0.3                          # rad
+  pd_kp: [5.0]                                  # N m / rad
+  pd_kd: [0.5]                                  # N m s / rad
+  integral_gain: [2.0]                          # N m / (rad s)
+  integral_limit: [0.5]                         # N m

@@ -29,3 +29,14 @@ published:
   swing_duration_s: {ZB: 2.923, ZF: 3.662, BF: 2.255, FB: 2.048}
   energy_J: 15.19
   cost_of_transport: 0.276
+# Our tuning for this robot (not from its source): each replaces a controller setting left at
+# the paper's default (gains for 200 / 300 N m actuators); see docs/multidof.md.
+controller:
+  q_diag: [1000.0, 10.0, 10.0, 0.1, 10.0, 0.1]     # hook, tail (Joint1), arm 2 (Joint3)
+  r: 10.0
+  rho: 100.0
+  max_angle_error: 0.3                          # rad
+  pd_kp: [10.0, 10.0]                           # N m / rad
+  pd_kd: [1.0, 1.0]                             # N m s / rad
+  integral_gain: [2.0, 2.0]                     # N m / (rad s)
+  integral_limit: [0.5, 0.5]                    # N m

@@ -48,7 +48,7 @@ class LqrController(Controller):
         cfg = self._cfg
         A, B = linearize(self._x_d, self._u_eq, self._params)
         try:
-            P = sla.solve_continuous_are(A, B, cfg.Q, cfg.r * np.eye(2))
+            P = sla.solve_continuous_are(A, B, cfg.Q, cfg.r * np.eye(self._m))
         except (np.linalg.LinAlgError, ValueError) as exc:
             self._K = self._P = None
             self._error = f'LQR Riccati failed at this setpoint: {exc}'
@@ -93,9 +93,10 @@ class PdGravityController(Controller):
         super().__init__(config)
         self._kp = np.array(config.pd_kp)
         self._kd = np.array(config.pd_kd)
-        K = np.zeros((2, 6))
-        K[0, 0], K[0, 1] = self._kp[0], self._kd[0]
-        K[1, 2], K[1, 3] = self._kp[1], self._kd[1]
+        self._actuated = list(config.model.actuated_joints)
+        K = np.zeros((self._m, self._n))
+        for row, joint in enumerate(self._actuated):      # joints 1, 2: x[0], x[2]
+            K[row, 2 * joint], K[row, 2 * joint + 1] = self._kp[row], self._kd[row]
         K.setflags(write=False)
         self._Kpd = K
 
@@ -109,7 +110,7 @@ class PdGravityController(Controller):
         e = self._tracking_error(x)
         u_unc = -(self._Kpd @ self._feedback_error(e))
         if self._cfg.use_feedforward:
-            u_unc = u_unc + gravity((x[0], x[2], x[4]), self._params)[:2]
+            u_unc = u_unc + gravity(x[0::2], self._params)[self._actuated]
         u, sat = self._clip(u_unc)
         return ControlOutput(u=u, u_unclipped=u_unc, saturated=sat, K=self._Kpd, P_min_eig=_nan,
                              residual=_nan, riccati_ok=True, riccati_reused=False, failures=0,

@@ -112,13 +112,16 @@ class ControlOutput(NamedTuple):
 
     @property
     def any_saturated(self) -> bool:
-        return self.saturated[0] or self.saturated[1]
+        return any(self.saturated)
 
 
 def setpoint_state(theta_d) -> np.ndarray:
-    """State ``x_d = [th1_d, 0, th2_d, 0, th3_d, 0]`` of a rest setpoint."""
+    """State ``x_d = [th1_d, 0, th2_d, 0, th3_d, 0]`` (any robot: ``[q0_d, 0, q1_d, 0, ...]``)
+    of a rest setpoint."""
     th = np.asarray(theta_d, dtype=float)
-    return np.array((th[0], 0.0, th[1], 0.0, th[2], 0.0))
+    x_d = np.zeros(2 * th.shape[0])
+    x_d[0::2] = th
+    return x_d
 
 
 # ------------------------------------------------------------------------------------------
@@ -133,16 +136,22 @@ class Controller(abc.ABC):
                 '<config>', f'expected ControllerConfig, got {type(config).__name__}')
         self._cfg = config
         self._params = config.model
-        self._umax0, self._umax1 = (float(v) for v in config.torque_limits)
-        self._umin0, self._umin1 = -self._umax0, -self._umax1
+        self._n = config.model.state_dim    # 2N states
+        self._m = config.model.input_dim    # M actuators
+        # the paper's sizes (6 states, 2 inputs) keep the scalar code of the hot path
+        self._paper_sized = (self._n, self._m) == (6, 2)
+        self._umax = np.array(config.torque_limits, dtype=float)
+        if self._paper_sized:
+            self._umax0, self._umax1 = (float(v) for v in config.torque_limits)
+            self._umin0, self._umin1 = -self._umax0, -self._umax1
         self._wrap_angles = config.wrap_angles
         self._x_d: Optional[np.ndarray] = None
-        self._u_eq = np.zeros(2)        # equilibrium torque of the setpoint [N m]
-        self._u_ff = np.zeros(2)        # feedforward actually added (u_eq or 0) [N m]
+        self._u_eq = np.zeros(self._m)  # equilibrium torque of the setpoint [N m]
+        self._u_ff = np.zeros(self._m)  # feedforward actually added (u_eq or 0) [N m]
         self._setpoint_warning = ''
         self._setpoint_theta: Optional[np.ndarray] = None   # the last setpoint [rad]
         self._reference: Optional[ReferenceTrajectory] = None
-        self._u_ref = np.zeros(2)       # u_d(t) of the reference at the last tick [N m]
+        self._u_ref = np.zeros(self._m)  # u_d(t) of the reference at the last tick [N m]
         self._reference_t: Optional[float] = None   # [s] time of the last reference sample
         self._gripper = 'A'             # the frame of the estimates (see hand_over)
 
@@ -176,28 +185,31 @@ class Controller(abc.ABC):
         return self._setpoint_warning
 
     def set_setpoint(self, theta_d) -> None:
-        """Set the joint-angle setpoint ``[th1_d, th2_d, th3_d]`` [rad] (rates 0).
+        """Set the joint-angle setpoint ``[th1_d, th2_d, th3_d]`` [rad] (rates 0; another robot:
+        one angle per joint, ``N``).
 
-        A setpoint with ``th1_d + th3_d != pi/2`` is accepted but flagged
-        (:attr:`setpoint_warning`, and in every :class:`ControlOutput` message): link 3 cannot
-        be held there at rest, so the error cannot converge to zero.
+        A setpoint with ``th1_d + th3_d != pi/2`` (any robot: a passive joint not at rest) is
+        accepted but flagged (:attr:`setpoint_warning`, and in every :class:`ControlOutput`
+        message): link 3 cannot be held there at rest, so the error cannot converge to zero.
 
         Raises
         ------
         ControllerInputError
-            Not three finite numbers.
+            Not ``N`` (3) finite numbers.
         """
+        joints = self._n // 2
         try:
             th = np.array(theta_d, dtype=float).reshape(-1)
         except (TypeError, ValueError) as exc:
-            raise ControllerInputError(f'setpoint must be 3 numbers: {exc}') from None
-        if th.shape != (3,) or not np.all(np.isfinite(th)):
-            raise ControllerInputError(f'setpoint must be 3 finite numbers, got {theta_d!r}')
+            raise ControllerInputError(f'setpoint must be {joints} numbers: {exc}') from None
+        if th.shape != (joints,) or not np.all(np.isfinite(th)):
+            raise ControllerInputError(
+                f'setpoint must be {joints} finite numbers, got {theta_d!r}')
         self._reference = None
         self._setpoint_theta = th
         self._x_d = setpoint_state(th)
         self._u_eq = equilibrium_torque(th, self._params)
-        self._u_ff = self._u_eq.copy() if self._cfg.use_feedforward else np.zeros(2)
+        self._u_ff = self._u_eq.copy() if self._cfg.use_feedforward else np.zeros(self._m)
         self._setpoint_warning = passive_equilibrium_warning(th, self._params)
         self._on_setpoint()
 
@@ -245,7 +257,7 @@ class Controller(abc.ABC):
                     self.set_setpoint(self._setpoint_theta)
                 else:
                     self._x_d = None
-                    self._u_ff = np.zeros(2)
+                    self._u_ff = np.zeros(self._m)
             return
         if not isinstance(reference, ReferenceTrajectory):
             raise ControllerInputError(
@@ -273,7 +285,7 @@ class Controller(abc.ABC):
         x_d, u_d = self._reference.sample(t)
         self._x_d = x_d
         self._u_ref = u_d
-        self._u_ff = u_d if self._cfg.use_feedforward else np.zeros(2)
+        self._u_ff = u_d if self._cfg.use_feedforward else np.zeros(self._m)
 
     @abc.abstractmethod
     def reset(self) -> None:
@@ -293,7 +305,9 @@ class Controller(abc.ABC):
         the controller would try to unwind the full turn.
         """
         e = x - self._x_d
-        if self._wrap_angles:
+        if self._wrap_angles and not self._paper_sized:
+            e[0::2] = wrap_angle(e[0::2])
+        elif self._wrap_angles:
             # Three scalar wraps: the same floating-point operations as the vectorised
             # wrap of e[0::2], without its four temporary arrays.
             e[0] = wrap_angle(float(e[0]))
@@ -306,6 +320,14 @@ class Controller(abc.ABC):
         e_max = self._cfg.angle_error_limit
         if e_max == math.inf:
             return e
+        if not self._paper_sized:
+            angles = e[0::2]
+            ea = float(angles @ angles)
+            if ea <= e_max * e_max:
+                return e
+            ef = e.copy()
+            ef[0::2] *= e_max / math.sqrt(ea)
+            return ef
         ea = e[0] * e[0] + e[2] * e[2] + e[4] * e[4]
         if ea <= e_max * e_max:
             return e
@@ -321,6 +343,10 @@ class Controller(abc.ABC):
 
         NaN passes min/max: a NaN law commands no torque on that joint (flagged saturated).
         """
+        if not self._paper_sized:
+            u = np.minimum(np.maximum(u_unc, -self._umax), self._umax)
+            u[np.isnan(u)] = 0.0
+            return u, tuple(bool(flag) for flag in (u != u_unc))
         v0, v1 = u_unc.tolist()
         u0 = min(max(v0, self._umin0), self._umax0)
         u1 = min(max(v1, self._umin1), self._umax1)
@@ -333,21 +359,20 @@ class Controller(abc.ABC):
     def _bad_input_output(self, message: str, failures: int) -> ControlOutput:
         """Safe zero-torque output for a tick that cannot run (no setpoint / bad estimate)."""
         return self._zero_torque_output(message, failures, RiccatiStatus.INVALID_INPUT,
-                                        np.full(6, _nan))
+                                        np.full(self._n, _nan))
 
-    @staticmethod
-    def _zero_torque_output(message: str, failures: int, status: RiccatiStatus,
+    def _zero_torque_output(self, message: str, failures: int, status: RiccatiStatus,
                             e: np.ndarray) -> ControlOutput:
         """Zero torque, no gain: the safe output of a tick without a usable control law."""
-        z = np.zeros(2)
-        return ControlOutput(u=z, u_unclipped=z.copy(), saturated=(False, False), K=None,
+        z = np.zeros(self._m)
+        return ControlOutput(u=z, u_unclipped=z.copy(), saturated=(False,) * self._m, K=None,
                              P_min_eig=_nan, residual=_nan, riccati_ok=False,
                              riccati_reused=False, failures=failures, solve_time_us=0.0,
                              nk_iterations=0, rho=_nan, V=_nan, e=e, message=message,
                              status=status, method=SolveMethod.NONE)
 
     def _check_tick_input(self, x_hat, t: Optional[float] = None):
-        """Return (x, message): x is a (6,) float array or None when the tick cannot run.
+        """Return (x, message): x is a (2N,) float array or None when the tick cannot run.
 
         With a reference, first moves ``x_d``, ``u_d`` to its sample at ``t`` [s].
         """
@@ -363,6 +388,6 @@ class Controller(abc.ABC):
         except (TypeError, ValueError):
             return None, 'state estimate is not numeric; output zero torque'
         # Python's isfinite on the six floats: a third of numpy's isfinite(x).all() here.
-        if x.shape != (6,) or not all(map(_isfinite, x.tolist())):
-            return None, 'state estimate must be 6 finite numbers; output zero torque'
+        if x.shape != (self._n,) or not all(map(_isfinite, x.tolist())):
+            return None, f'state estimate must be {self._n} finite numbers; output zero torque'
         return x, ''

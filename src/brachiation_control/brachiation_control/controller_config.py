@@ -12,6 +12,7 @@ Core module: imports numpy and ``brachiation_model`` only; no I/O.
 """
 from __future__ import annotations
 
+import dataclasses
 import enum
 import math
 from dataclasses import dataclass
@@ -20,8 +21,9 @@ from typing import Any, Mapping, Tuple
 import numpy as np
 
 from brachiation_model import RobotParams
-from brachiation_model.declaration import (checked_replace, config_from_mapping, declared,
-                                           validate_declared)
+from brachiation_model.declaration import (check_known_keys, checked_replace,
+                                           config_from_mapping, declared, validate_declared)
+from brachiation_model.params import PAPER
 
 __all__ = [
     'ControllerConfigError',
@@ -64,6 +66,26 @@ def _fail(name: str, reason: str) -> ControllerConfigError:
     return ControllerConfigError(name, reason)
 
 
+def _apply_robot_defaults(config: 'ControllerConfig') -> bool:
+    """Replace the fields still at the paper's defaults by the robot's tuning.
+
+    The tuning is the ``controller:`` section of the robot's description
+    (``config/robots/<robot>.yaml``): the paper's gains (for 200 / 300 N m actuators and a 2.5 kg
+    robot) are the default of every field, so a field left at its default takes the robot's
+    value; a value given explicitly is kept. Returns whether anything changed.
+    """
+    from brachiation_model.robots import cached_robot
+    tuning = cached_robot(config.model.robot).tuning.get('controller', {})
+    check_known_keys(tuning, [f.name for f in dataclasses.fields(config) if f.name != 'model'],
+                     _fail, where='controller: ')
+    changed = False
+    for field in dataclasses.fields(config):
+        if field.name in tuning and getattr(config, field.name) == field.default:
+            object.__setattr__(config, field.name, tuning[field.name])
+            changed = True
+    return changed
+
+
 @dataclass(frozen=True)
 class ControllerConfig:
     """Validated, immutable controller configuration (SI units).
@@ -96,7 +118,8 @@ class ControllerConfig:
         "or 'pd' (PD + gravity)", choices=[m.value for m in ControllerType])
     q_diag: Tuple[float, ...] = declared(
         (3.0e4, 1.0, 1.0e4, 0.3, 100.0, 1.0), description='diagonal of the state weight Q of eq. '
-        '54, state order [th1, th1_dot, th2, th2_dot, th3, th3_dot]', length=6, low=0.0,
+        '54, state order [th1, th1_dot, th2, th2_dot, th3, th3_dot] (2N entries: [q0, dq0, '
+        'q1, dq1, ...] for another robot)', length=0, low=0.0,
         exclusive_low=True)
     r: float = declared(0.01, description='control weight r of the Riccati equation (eq. 54)',
                         low=1e-9, high=1e9)
@@ -108,9 +131,10 @@ class ControllerConfig:
         LinearizeAt.SETPOINT_TORQUE, description="u* of the linearization (x_hat, u*): "
         "'last_control' (paper) or 'setpoint_torque'", choices=[m.value for m in LinearizeAt])
     pd_kp: Tuple[float, float] = declared((300.0, 150.0), description='PD controller: Kp of '
-                                          'joints 1, 2', unit='N*m/rad', length=2, low=0.0)
+                                          'joints 1, 2 (one per actuator)', unit='N*m/rad', length=0, low=0.0)
     pd_kd: Tuple[float, float] = declared((40.0, 15.0), description='PD controller: Kd of '
-                                          'joints 1, 2', unit='N*m*s/rad', length=2, low=0.0)
+                                          'joints 1, 2 (one per actuator)', unit='N*m*s/rad', length=0,
+                                          low=0.0)
     rho_raise_factor: float = declared(2.0, description='failed solve: retry this tick with rho '
                                        '* factor^k', low=1.0, exclusive_low=True, high=1e3)
     rho_max_raises: int = declared(4, description='retries per tick (0: no retry)', low=0,
@@ -125,11 +149,11 @@ class ControllerConfig:
                                       'at most this norm; 0: no limit (the paper)', unit='rad',
                                       low=0.0, high=100.0)
     integral_gain: Tuple[float, float] = declared(
-        (1500.0, 750.0), description='integral action on the errors of joints 1, 2 (our '
-        'addition; [0, 0]: the paper)', unit='N*m/(rad*s)', length=2, low=0.0)
+        (1500.0, 750.0), description='integral action on the errors of joints 1, 2 (one per '
+        'actuator; our addition; [0, 0]: the paper)', unit='N*m/(rad*s)', length=0, low=0.0)
     integral_limit: Tuple[float, float] = declared(
-        (50.0, 50.0), description='anti-windup bound on the integral torque of joints 1, 2',
-        unit='N*m', length=2, low=0.0)
+        (50.0, 50.0), description='anti-windup bound on the integral torque of joints 1, 2 '
+        '(one per actuator)', unit='N*m', length=0, low=0.0)
     wrap_angles: bool = declared(True, description='wrap angle errors to [-pi, pi) (false: x - '
                                  'x_d literally, as the paper)')
     control_period: float = declared(0.001, description='nominal tick period: the integral '
@@ -142,10 +166,18 @@ class ControllerConfig:
 
     def __post_init__(self) -> None:
         validate_declared(self, _fail)      # coerced to the annotations, checked against ranges
+        if self.model.robot != PAPER and _apply_robot_defaults(self):
+            validate_declared(self, _fail)
+        n, m = self.model.state_dim, self.model.input_dim
+        for name, size in (('q_diag', n), ('pd_kp', m), ('pd_kd', m), ('integral_gain', m),
+                           ('integral_limit', m)):
+            if len(getattr(self, name)) != size:
+                raise _fail(name, f'must have {size} entries for robot {self.model.robot!r} '
+                            f'({n} states, {m} actuators), got {len(getattr(self, name))}')
 
     @property
-    def torque_limits(self) -> Tuple[float, float]:
-        """Actuator limits ``|T1|, |T2|`` [N m]: the model's."""
+    def torque_limits(self) -> Tuple[float, ...]:
+        """Actuator limits ``|T1|, |T2|`` (one per actuator) [N m]: the model's."""
         return self.model.torque_limits
 
     @property

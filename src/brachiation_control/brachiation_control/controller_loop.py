@@ -62,8 +62,8 @@ from brachiation_control.input_guard import (EstimateGuard, FallbackMode, fallba
                                              fallback_torque, finite_command)
 from brachiation_control.lateness import LatenessMonitor
 from brachiation_control.reference import ReferenceTrajectory, reference_from_points
-from brachiation_control.setpoint_queue import SetpointError, SetpointQueue, effect_time, \
-    on_wall_clock
+from brachiation_control.setpoint_queue import (SetpointError, SetpointQueue, default_setpoint,
+                                                effect_time, on_wall_clock)
 
 __all__ = ['GRIPPER_FRAMES', 'ControlMode', 'TickResult', 'ControllerLoop']
 
@@ -140,11 +140,12 @@ class ControllerLoop:
                  wall_clock: Callable[[], float] = time.time) -> None:
         self.config, self.settings = config, settings
         self.controller = make_controller(config) if controller is None else controller
-        self.guard = EstimateGuard(settings.estimate_limits)
+        self.guard = EstimateGuard(settings.estimate_limits, joints=config.model.state_dim // 2)
         self.setpoints = SetpointQueue(config.model, settings.setpoint_policy)
         self.command_gate = CommandGate(settings.command_readers)   # no command before its readers
         self.tick_on_estimate = settings.tick_on_estimate
         self._limits = np.array(config.torque_limits, dtype=float)
+        self._zero = np.zeros(config.model.input_dim)   # [N m] the zero command
         self._log = log or python_log
         self._monotonic, self._wall_clock = monotonic, wall_clock
         self.rejected_messages = 0
@@ -153,7 +154,7 @@ class ControllerLoop:
                                         1.0 / settings.rate)
         self.reset()
         if settings.use_default_setpoint:
-            self._apply_setpoint(np.array(settings.default_setpoint, dtype=float))
+            self._apply_setpoint(np.array(default_setpoint(settings, config.model), dtype=float))
 
     def reset(self) -> None:
         """Forget estimates, pending targets and the controller's warm start (keep the setpoint)."""
@@ -162,7 +163,7 @@ class ControllerLoop:
         self.x_hat: Optional[np.ndarray] = None
         self.estimate_stamp = -np.inf      # [s] stamp of the last estimate used
         self._estimate_wall = -np.inf      # [s] steady-clock time it arrived
-        self.last_command = np.zeros(2)    # [N m] last command of an active tick
+        self.last_command = self._zero.copy()   # [N m] last command of an active tick
         self.guard.reset()
         self.setpoints.clear()
         self._unplaced: list = []          # wall-stamped setpoints before the first estimate
@@ -397,14 +398,13 @@ class ControllerLoop:
             return self._idle('no setpoint yet: zero torque')
         return self._fallback(FallbackMode.HOLD, why)
 
-    @staticmethod
-    def _idle(message: str, command: bool = True) -> TickResult:
-        return TickResult(ControlMode.IDLE, np.zeros(2) if command else None, message)
+    def _idle(self, message: str, command: bool = True) -> TickResult:
+        return TickResult(ControlMode.IDLE, self._zero.copy() if command else None, message)
 
     def _fallback(self, fallback: FallbackMode, why: str) -> TickResult:
         """The torque of ``fallback`` (input_guard), and why."""
         u = fallback_torque(fallback, self.last_command, self.controller.u_d)
-        u, _ = finite_command(u, self._limits, np.zeros(2))
+        u, _ = finite_command(u, self._limits, self._zero.copy())
         if fallback is FallbackMode.HOLD:
             mode, what = ControlMode.HOLD, 'last command held'
         else:
@@ -436,7 +436,7 @@ class ControllerLoop:
         if self.controller.setpoint is None:
             return self._idle('no setpoint yet: zero torque')
         if self.fall_believed:
-            return TickResult(ControlMode.FAULT, np.zeros(2),
+            return TickResult(ControlMode.FAULT, self._zero.copy(),
                               'the robot fell (gripper_states): zero torque')
         degraded = False
         if not self.tick_on_estimate:

@@ -93,7 +93,6 @@ from brachiation_control.controller_loop import ControllerLoop, TickResult
 from brachiation_control.controller_settings import (PARAMETER_SPECS, ControllerNodeSettings,
                                                      configs_from_values)
 from brachiation_control.reference import TrajectoryError
-from brachiation_model import JOINT_NAMES
 from brachiation_msgs.msg import ControllerStatus, GripperState, StateEstimate
 
 # Latched (a late joiner gets the last reference) with a history of 10, as the loop topics: a
@@ -112,7 +111,7 @@ def status_msg(output: ControlOutput, tick: int, mode: int, controller_type: str
 
     ``into``: a message to fill in place (every field but the header), instead of a new one.
     """
-    gain = output.K if output.K is not None else np.zeros((0, 6))
+    gain = output.K if output.K is not None else np.zeros((0, len(output.e)))
     status = ControllerStatus() if into is None else into
     status.mode = mode
     status.controller_type = controller_type
@@ -149,6 +148,7 @@ class ControllerNode(Node):
                                    monotonic=time.monotonic,  # the timer's steady clock
                                    wall_clock=lambda: system.now().nanoseconds * 1e-9)
         self._type = self.config.controller_type.value
+        self._joint_names = self.config.model.joint_names     # the URDF's for a URDF robot
         self._settings = settings
         self._cmd_pub = self.create_publisher(Float64MultiArray, topics.EFFORT_COMMANDS,
                                               LOOP_PUBLISHER_QOS)
@@ -213,18 +213,18 @@ class ControllerNode(Node):
             self._publish(self.loop.on_gated_estimate())
             return
         try:
-            positions, velocities = joint_positions_velocities(msg, JOINT_NAMES)
+            positions, velocities = joint_positions_velocities(msg, self._joint_names)
         except MessageError as error:
             self._publish(self.loop.on_bad_estimate(error))
             return
-        x_hat = np.empty(6)
+        x_hat = np.empty(2 * len(self._joint_names))
         x_hat[0::2], x_hat[1::2] = positions, velocities
         self._publish(self.loop.on_estimate(stamp_to_seconds(msg.header.stamp), x_hat,
                                             msg.header.frame_id))
 
     def _on_setpoint(self, msg: JointState) -> None:
         try:
-            theta = joint_positions(msg, JOINT_NAMES)
+            theta = joint_positions(msg, self._joint_names)
         except MessageError as error:
             self.loop.reject('setpoint', error)
             return
@@ -232,7 +232,7 @@ class ControllerNode(Node):
 
     def _on_reference(self, msg: JointTrajectory) -> None:
         try:
-            points = trajectory_points(msg, JOINT_NAMES)
+            points = trajectory_points(msg, self._joint_names)
             reference = None if points.times.size == 0 else self.loop.checked_reference(
                 points.times, points.positions, points.velocities, points.accelerations,
                 points.efforts)
@@ -289,7 +289,8 @@ class ControllerNode(Node):
             self._cmd_pub.publish(self._command)
         if result is None:
             return
-        effort = (0.0, 0.0) if result.effort is None else result.effort.tolist()
+        effort = ((0.0,) * self.config.model.input_dim if result.effort is None
+                  else result.effort.tolist())
         if result.output is not None:
             status = status_msg(result.output, self.loop.ticks, int(result.mode), self._type,
                                 result.message, self._status, self.loop.rejected_messages)

@@ -53,7 +53,9 @@ class ControllerNodeSettings:
     use_default_setpoint: bool = declared(True, description='track default_setpoint until a '
                                           'setpoint is received (false: zero torque)')
     default_setpoint: tuple = declared(SETPOINT_1, description='setpoint until one is received '
-                                       "(default: the paper's setpoint 1)", unit='rad', length=3,
+                                       "(default: the paper's setpoint 1; another robot: its "
+                                       'passive equilibrium with the actuated joints at 0)',
+                                       unit='rad', length=0,
                                        low=-MAX_SETPOINT_ANGLE, high=MAX_SETPOINT_ANGLE)
 
     fall_report_timeout: float = declared(0.5, description='hybrid plant: a fall reported on '

@@ -77,17 +77,19 @@ class HInfinityController(Controller):
         self._use_last = cfg.linearize_at is LinearizeAt.LAST_CONTROL
         self._rhos = tuple(cfg.rho * cfg.rho_raise_factor ** k
                            for k in range(cfg.rho_max_raises + 1))
-        self._ki = cfg.integral_gain                  # (2,) N m / (rad s)
-        self._integral_max = cfg.integral_limit       # (2,) N m
+        self._ki = cfg.integral_gain                  # (M,) N m / (rad s)
+        self._integral_max = cfg.integral_limit       # (M,) N m
         self._ts = cfg.control_period                 # s, nominal tick period
         self._e_max_sq = cfg.angle_error_limit ** 2   # rad^2 (inf: no limit)
-        self._integrating = cfg.integral_gain[0] > 0.0 or cfg.integral_gain[1] > 0.0
+        self._integrating = any(k > 0.0 for k in cfg.integral_gain)
+        # integral action on the actuated joints' angle errors (joints 1, 2: e[0], e[2])
+        self._integral_rows = [2 * j for j in cfg.model.actuated_joints]
         self.reset()
 
     def reset(self) -> None:
         """Forget warm start, last control, last good gain, integral and the failure count."""
         self._solver.reset()
-        self._integral = (0.0, 0.0)           # K_I z [N m], joints 1 and 2
+        self._integral = (0.0,) * self._m     # K_I z [N m], joints 1 and 2 (the actuated)
         self._u_last: Optional[np.ndarray] = None
         self._K_good: Optional[np.ndarray] = None
         self._P_good: Optional[np.ndarray] = None
@@ -102,7 +104,8 @@ class HInfinityController(Controller):
 
     @property
     def integral_torque(self) -> np.ndarray:
-        """The integral action's torque ``K_I z`` on joints 1, 2 [N m] (subtracted from u)."""
+        """The integral action's torque ``K_I z`` on joints 1, 2 (the actuated) [N m]
+        (subtracted from u)."""
         return np.array(self._integral)
 
     @property
@@ -123,7 +126,7 @@ class HInfinityController(Controller):
         This moves the first, cold Schur solve (and LAPACK's first-call overhead, ~1-2 ms) out of
         the first control tick; a failure here is harmless (the tick falls back to Schur).
         """
-        self._integral = (0.0, 0.0)           # a new setpoint has its own offset
+        self._integral = (0.0,) * self._m     # a new setpoint has its own offset
         if self._solver.P_last is None and self._cfg.warm_start:
             try:
                 A, B = linearize(self._x_d, self._u_eq, self._params)
@@ -133,7 +136,7 @@ class HInfinityController(Controller):
 
     def _on_reference(self) -> None:
         """A new reference has its own offset: restart the integral action."""
-        self._integral = (0.0, 0.0)
+        self._integral = (0.0,) * self._m
 
     def _linearization_input(self) -> np.ndarray:
         if self._use_last and self._u_last is not None:
@@ -159,7 +162,7 @@ class HInfinityController(Controller):
             return self._tick(x, ts)
         except Exception as exc:  # noqa: BLE001 - safety net: the tick must not raise
             self._failures += 1
-            self._u_last = np.zeros(2)
+            self._u_last = np.zeros(self._m)
             message = f'internal error {type(exc).__name__}: {exc}; zero torque'
             return self._bad_input_output(message, self._failures)
 
@@ -211,13 +214,15 @@ class HInfinityController(Controller):
         solve_us = (_perf_ns() - t0) * 1e-3
         e = self._tracking_error(x)
         if K is None:
-            u_unc = np.zeros(2)
-            u, sat = u_unc.copy(), (False, False)
+            u_unc = np.zeros(self._m)
+            u, sat = u_unc.copy(), (False,) * self._m
             V = _nan
             min_eig = residual = rho = _nan
         else:
             u_unc = self._u_ff - K @ self._feedback_error(e)
-            if self._integrating:
+            if self._integrating and not self._paper_sized:
+                u_unc = u_unc - np.array(self._integral)
+            elif self._integrating:
                 z0, z1 = self._integral
                 v0, v1 = u_unc.tolist()
                 u_unc = np.array((v0 - z0, v1 - z1))
@@ -240,6 +245,16 @@ class HInfinityController(Controller):
         Frozen (anti-windup) while any torque saturates or the angle error is outside
         ``max_angle_error``; the sum is clamped to ``|K_I z| <= integral_limit`` per joint.
         """
+        if not self._paper_sized:
+            if any(saturated):
+                return
+            angles = e[0::2]
+            if float(angles @ angles) > self._e_max_sq:
+                return
+            z = np.array(self._integral) + np.array(self._ki) * e[self._integral_rows] * ts
+            limit = np.array(self._integral_max)
+            self._integral = tuple(np.minimum(np.maximum(z, -limit), limit).tolist())
+            return
         if saturated[0] or saturated[1]:
             return
         e0, e2, e4 = float(e[0]), float(e[2]), float(e[4])

@@ -113,9 +113,9 @@ class EstimateGuard:
         Times the guard re-anchored on a new stream.
     """
 
-    def __init__(self, limits: EstimateLimits = EstimateLimits()) -> None:
+    def __init__(self, limits: EstimateLimits = EstimateLimits(), joints: int = 3) -> None:
         self.limits = limits
-        self._bounds = [limits.max_abs_angle, limits.max_abs_rate] * 3
+        self._bounds = [limits.max_abs_angle, limits.max_abs_rate] * joints   # per (q, dq)
         self.rejections = {reason: 0 for reason in EstimateRejection}
         self._stamps = StampGuard(limits.max_stamp_jump, limits.reanchor_count,
                                   limits.max_stamp_jump)
@@ -137,9 +137,9 @@ class EstimateGuard:
         return sum(self.rejections.values())
 
     def value_problem(self, x) -> Optional[EstimateRejection]:
-        """Why the state ``x`` (6,) is unusable, or None when it is finite and within range."""
+        """Why the state ``x`` (2N,) is unusable, or None when it is finite and within range."""
         values = np.asarray(x, dtype=float).reshape(-1).tolist()
-        if len(values) != 6 or not math.isfinite(sum(values)):
+        if len(values) != len(self._bounds) or not math.isfinite(sum(values)):
             return EstimateRejection.NON_FINITE
         for i, (value, bound) in enumerate(zip(values, self._bounds)):
             if abs(value) > bound:

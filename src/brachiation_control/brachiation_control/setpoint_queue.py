@@ -24,9 +24,10 @@ from typing import Optional, Sequence
 import numpy as np
 
 from brachiation_model import RobotParams, passive_joint_residual
+from brachiation_model.paper import SETPOINT_1
 
 __all__ = ['SetpointPolicy', 'SetpointError', 'SetpointQueue', 'PASSIVE_TOLERANCE',
-           'MAX_SETPOINT_ANGLE', 'passive_equilibrium_warning', 'WALL_CLOCK_EPOCH',
+           'default_setpoint', 'MAX_SETPOINT_ANGLE', 'passive_equilibrium_warning', 'WALL_CLOCK_EPOCH',
            'on_wall_clock', 'effect_time']
 
 PASSIVE_TOLERANCE = 1e-6
@@ -42,8 +43,25 @@ def passive_equilibrium_warning(theta: np.ndarray, model: RobotParams) -> str:
     residual = passive_joint_residual(theta, model)
     if abs(residual) <= PASSIVE_TOLERANCE:
         return ''
+    if model.robot != 'paper':
+        return (f'setpoint {np.asarray(theta).tolist()} is not an equilibrium of the passive '
+                f'joints (largest gravity torque on one {abs(residual):.3g} N*m)')
     return (f'setpoint {np.asarray(theta).tolist()} is not an equilibrium of the passive joint '
             f'(theta1 + theta3 != pi/2, |G3| = {abs(residual):.3g} N*m)')
+
+
+def default_setpoint(settings, model: RobotParams) -> tuple:
+    """The node's ``default_setpoint`` for ``model``'s robot [rad].
+
+    The paper's setpoint 1 is the declared default; for another robot that default stands for
+    the robot hanging at rest (:meth:`~brachiation_model.robots.RobotDescription.rest_angles`:
+    a passive equilibrium). An explicitly given setpoint is returned as given.
+    """
+    theta = tuple(settings.default_setpoint)
+    if model.robot == 'paper' or theta != tuple(SETPOINT_1):
+        return theta
+    from brachiation_model.robots import cached_robot
+    return tuple(cached_robot(model.robot).rest_angles().tolist())
 
 
 WALL_CLOCK_EPOCH = 1e9
@@ -124,8 +142,9 @@ class SetpointQueue:
             the ``reject`` policy.
         """
         values = np.asarray(theta, dtype=float)
-        if values.shape != (3,):
-            raise SetpointError(f'a setpoint has 3 joint angles, got {values.size}')
+        joints = self._model.state_dim // 2
+        if values.shape != (joints,):
+            raise SetpointError(f'a setpoint has {joints} joint angles, got {values.size}')
         if not np.all(np.isfinite(values)):
             raise SetpointError(f'setpoint angles must be finite, got {values.tolist()}')
         if np.any(np.abs(values) > MAX_SETPOINT_ANGLE):

@@ -61,7 +61,7 @@ from brachiation_model.declaration import declared, validate_declared
 from brachiation_model.hybrid import (HANDOVER_JACOBIAN, handover_covariance, handover_state,
                                       other_gripper, params_holding)
 
-from .filter_config import N_INPUTS, N_STATES, FilterConfig, FilterConfigError
+from .filter_config import FilterConfig, FilterConfigError
 from .hinf_filter import HInfinityKalmanFilter
 from .hinf_recursion import FilterHealth, FilterInputError
 
@@ -270,13 +270,15 @@ class StateEstimator:
                 f'config must be an EstimatorConfig, got {type(self.config).__name__}')
         cfg = self.config
         self.filter = HInfinityKalmanFilter(cfg.filter)
+        self._n = cfg.filter.params.state_dim          # 2N states
+        self._n_inputs = cfg.filter.params.input_dim   # M torques
         self._max_step = 1.0 / cfg.rate
         # gaps that ceil(gap / max_step - 1e-9) surely predicts in one step (the common case)
         self._one_step_gap = self._max_step * (1.0 + 0.5e-9)
         self._angles = list(cfg.filter.measured_indices)
         self._angle_limits = [cfg.max_abs_angle] * len(self._angles)
         self._state_limits = [cfg.max_abs_angle if i in self._angles else cfg.max_abs_rate
-                              for i in range(N_STATES)]
+                              for i in range(self._n)]
         self.rejections = {reason: 0 for reason in RejectReason}
         self.events = {event: 0 for event in StepEvent}
         self.gripper = 'A'                  # the frame of the measurements (see hand_over)
@@ -353,7 +355,7 @@ class StateEstimator:
         flt.reset()
         self.angle_bias = np.zeros(len(self._angles))
         if self.config.init_from_first_measurement:
-            x0 = np.zeros(N_STATES)
+            x0 = np.zeros(self._n)
             x0[self._angles] = y
             flt.reset(x0)
         update_health = flt.update(y)
@@ -397,8 +399,9 @@ class StateEstimator:
         cfg = self.config
         if type(u) is not np.ndarray:
             u = np.asarray(u, dtype=float)
-        if u.shape != (N_INPUTS,) or not math.isfinite(sum(u.tolist())):
-            raise FilterInputError(f'u must be a finite ({N_INPUTS},) vector [N m], got {u!r}')
+        if u.shape != (self._n_inputs,) or not math.isfinite(sum(u.tolist())):
+            raise FilterInputError(
+                f'u must be a finite ({self._n_inputs},) vector [N m], got {u!r}')
         missing = y is None
         if not missing:
             if type(y) is not np.ndarray:

@@ -46,7 +46,6 @@ from brachiation_estimator.estimator import RejectReason, StateEstimator, StepEv
 from brachiation_estimator.estimator_settings import PARAMETER_SPECS, configs_from_values
 from brachiation_estimator.hinf_filter import HInfinityKalmanFilter
 from brachiation_estimator.hinf_recursion import FilterHealth
-from brachiation_model import INPUT_DIM, JOINT_NAMES
 from brachiation_msgs.msg import StateEstimate
 
 _HEALTH_TEXT = {FilterHealth.OK: '', FilterHealth.NO_MEASUREMENT: 'no valid measurement: predicted',
@@ -64,9 +63,10 @@ class EstimateMessages:
     step cost more than the filling (measured in docs/performance.md).
     """
 
-    def __init__(self) -> None:
-        self.estimate = StateEstimate(name=list(JOINT_NAMES))
-        self.joints = JointState(name=list(JOINT_NAMES))
+    def __init__(self, joint_names) -> None:
+        self.estimate = StateEstimate(name=list(joint_names))
+        self.joints = JointState(name=list(joint_names))
+        self._no_innovation = np.zeros(len(joint_names))
 
     def fill(self, flt: HInfinityKalmanFilter, header, health: FilterHealth, innovation,
              message: str) -> tuple[StateEstimate, JointState]:
@@ -77,7 +77,7 @@ class EstimateMessages:
         estimate.position = x[0::2].tolist()
         estimate.velocity = x[1::2].tolist()
         estimate.covariance = np.array(flt.P, dtype=float).ravel()
-        estimate.innovation = np.zeros(3) if innovation is None else \
+        estimate.innovation = self._no_innovation if innovation is None else \
             np.array(innovation, dtype=float)
         estimate.health = int(health)
         estimate.healthy = health == FilterHealth.OK
@@ -101,6 +101,7 @@ class EstimatorNode(Node):
         self.config = self.estimator.config.filter
         self.filter = self.estimator.filter
         self._limit_list = [float(v) for v in self.config.params.torque_limits]  # [N m]
+        self._joint_names = self.config.params.joint_names   # the URDF's for a URDF robot
         self.rejected_messages = 0
         self.reset()
         # The command subscription is created first: within one executor wake-up it is served
@@ -112,7 +113,7 @@ class EstimatorNode(Node):
                                                    LOOP_PUBLISHER_QOS)
         self._joint_pub = self.create_publisher(JointState, topics.ESTIMATED_JOINT_STATES,
                                                 LOOP_PUBLISHER_QOS)
-        self._messages = EstimateMessages()
+        self._messages = EstimateMessages(self._joint_names)
         self._published = False     # _messages.estimate holds a published estimate
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.get_logger().info(f'H-infinity Kalman filter, theta={self.config.theta}')
@@ -120,7 +121,7 @@ class EstimatorNode(Node):
     def reset(self) -> None:
         """Restart: the next measurement re-initialises the filter; the held torque is zero."""
         self.estimator.reset()
-        self._u = np.zeros(INPUT_DIM)
+        self._u = np.zeros(len(self._limit_list))
         self._frame = None   # header.frame_id of the last measurement (None before any)
 
     def _on_reset(self, request, response):
@@ -135,7 +136,7 @@ class EstimatorNode(Node):
 
     def _on_command(self, msg: Float64MultiArray) -> None:
         try:
-            u = efforts_from_msg(msg, INPUT_DIM)
+            u = efforts_from_msg(msg, len(self._limit_list))
         except MessageError as error:
             self._reject('effort command', error)
             return
@@ -147,7 +148,7 @@ class EstimatorNode(Node):
         y = None                     # empty positions: no value, predicted through
         if len(msg.position):
             try:
-                y = joint_positions(msg, JOINT_NAMES, allow_nonfinite=True)
+                y = joint_positions(msg, self._joint_names, allow_nonfinite=True)
             except MessageError as error:
                 self._reject('joint_states', error)
                 return

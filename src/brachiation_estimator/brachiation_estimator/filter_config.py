@@ -30,6 +30,7 @@ from typing import Any, Mapping, Tuple
 import numpy as np
 
 from brachiation_model import ANGLE_INDICES, RobotParams
+from brachiation_model.params import PAPER
 from brachiation_model.declaration import (check_declared, checked_replace, coerce_declared,
                                            config_from_mapping, declared)
 
@@ -64,6 +65,34 @@ _DEFAULT_P0 = (1.0e-2, 2.0e-2) * 3  # rad^2, (rad/s)^2: 0.1 rad, 0.14 rad/s (sta
 _DEFAULT_W = (0.0, 1.0, 0.0, 1.0, 0.0, 1.0)           # weight the rates (what we estimate)
 _DEFAULT_THETA = 10.0            # s^2/rad^2 with W above: ~1/3 of the steady-state limit (~31)
 _DEFAULT_MARGIN = 0.1            # existence condition checked at theta / (1 - margin)
+
+
+def _at_default(value: Any, default: tuple) -> bool:
+    """Whether ``value`` is the declared (paper-sized) default ``default``."""
+    return isinstance(value, (tuple, list)) and tuple(value) == tuple(default)
+
+
+def _size_defaults(config: 'FilterConfig') -> None:
+    """Size the paper's defaults for another robot (``2N`` states, ``N`` joint angles measured).
+
+    The defaults are per joint: ``W``, ``Q``, ``P0`` repeat their (angle, rate) pair, ``R`` its
+    angle variance, per joint; ``measured_indices`` are the angles; ``x0`` is the robot hanging
+    at rest (:meth:`~brachiation_model.robots.RobotDescription.rest_angles`). A value given
+    explicitly is kept (and must have the robot's size).
+    """
+    from brachiation_model.robots import cached_robot
+    joints = config.params.state_dim // 2
+    sized = {'W': _DEFAULT_W[:2] * joints, 'Q': _DEFAULT_Q[:2] * joints,
+             'P0': _DEFAULT_P0[:2] * joints, 'R': _DEFAULT_R[:1] * joints,
+             'measured_indices': tuple(config.params.angle_indices)}
+    for name, default in (('W', _DEFAULT_W), ('Q', _DEFAULT_Q), ('P0', _DEFAULT_P0),
+                          ('R', _DEFAULT_R), ('measured_indices', tuple(ANGLE_INDICES))):
+        if _at_default(getattr(config, name), default):
+            object.__setattr__(config, name, sized[name])
+    if _at_default(config.x0, DEFAULT_X0):
+        rest = np.zeros(2 * joints)
+        rest[0::2] = cached_robot(config.params.robot).rest_angles()
+        object.__setattr__(config, 'x0', tuple(rest.tolist()))
 
 
 class FilterConfigError(ValueError):
@@ -188,15 +217,16 @@ class FilterConfig:
     theta: float = declared(_DEFAULT_THETA, description='H-infinity level theta (0: the Kalman '
                             'filter)', unit='1/(units of W) (s^2/rad^2 with the default W)',
                             low=0.0, high=1e9)
-    W: Any = declared(_DEFAULT_W, description='diagonal of the error weight W (6)')
+    W: Any = declared(_DEFAULT_W, description='diagonal of the error weight W (6; 2N)')
     Q: Any = declared(_DEFAULT_Q, description='diagonal of the continuous process-noise intensity '
-                      'Q (6)', unit='rad^2/s, rad^2/s^3')
-    R: Any = declared(_DEFAULT_R, description='diagonal of the angle-noise covariance R (3)',
+                      'Q (6; 2N)', unit='rad^2/s, rad^2/s^3')
+    R: Any = declared(_DEFAULT_R, description='diagonal of the angle-noise covariance R (3; N)',
                       unit='rad^2')
-    P0: Any = declared(_DEFAULT_P0, description='diagonal of the initial covariance (6)',
+    P0: Any = declared(_DEFAULT_P0, description='diagonal of the initial covariance (6; 2N)',
                        unit='rad^2, (rad/s)^2')
     x0: Any = declared(DEFAULT_X0, description='initial estimate (see '
-                       'init_from_first_measurement)', unit='rad, rad/s')
+                       'init_from_first_measurement; another robot: default hanging at rest)',
+                       unit='rad, rad/s')
     params: RobotParams = declared(default_factory=RobotParams, description="the filter's "
                                    'nominal model', ros_name='model')
     measured_indices: Tuple[int, ...] = declared(tuple(ANGLE_INDICES), description='measured '
@@ -210,8 +240,10 @@ class FilterConfig:
     def __post_init__(self) -> None:
         """Validate every field and store matrices as read-only full ``float64`` arrays."""
         set_ = object.__setattr__
-        n = N_STATES
         coerce_declared(self, FilterConfigError)     # theta, substeps, params, measured_indices...
+        n = self.params.state_dim
+        if self.params.robot != PAPER:
+            _size_defaults(self)
         idx = self.measured_indices
         if not idx or len(set(idx)) != len(idx) or min(idx) < 0 or max(idx) >= n:
             raise FilterConfigError(
@@ -236,8 +268,8 @@ class FilterConfig:
     # ---------------------------------------------------------------------------- helpers
     @property
     def C(self) -> np.ndarray:
-        """Measurement matrix ``C = I6[measured_indices, :]`` (a new array)."""
-        return np.eye(N_STATES)[list(self.measured_indices), :]
+        """Measurement matrix ``C = I6[measured_indices, :]`` (``I_2N``; a new array)."""
+        return np.eye(self.params.state_dim)[list(self.measured_indices), :]
 
     @classmethod
     def field_names(cls) -> tuple:

@@ -24,14 +24,12 @@ from scipy.linalg.lapack import dpotrf as _dpotrf, dtrtri as _dtrtri
 
 from brachiation_model import linearize, rk4_step
 
-from .filter_config import N_INPUTS, N_STATES, FilterConfig
+from .filter_config import FilterConfig
 from .hinf_recursion import (FilterHealth, FilterInputError, UpdateInfo, chol_lower,
                              measurement_matrix, measurement_missing)
 
 __all__ = ['HInfinityKalmanFilter']
 
-_EYE = np.eye(N_STATES)
-_EYE.setflags(write=False)
 _NOT_UPDATED = UpdateInfo(FilterHealth.NO_MEASUREMENT, math.nan, None, None)
 _NOT_COMPUTED = UpdateInfo(FilterHealth.DIVERGED, math.nan, None, None)
 
@@ -129,7 +127,10 @@ class HInfinityKalmanFilter:
             raise FilterInputError(f'config must be a FilterConfig, got {type(cfg).__name__}')
         self.config = cfg
         self.params = cfg.params
-        self._C = measurement_matrix(cfg.measured_indices)
+        self._n, self._n_inputs = cfg.params.state_dim, cfg.params.input_dim   # 2N, M
+        self._eye = np.eye(self._n)
+        self._eye.setflags(write=False)
+        self._C = measurement_matrix(cfg.measured_indices, self._n)
         self._C.setflags(write=False)
         self._m = self._C.shape[0]
         self._measured = _index(cfg.measured_indices)
@@ -187,8 +188,8 @@ class HInfinityKalmanFilter:
             keep = lam > 0.0
             F = np.sqrt(lam[keep])[:, np.newaxis] * V[:, keep].T
         self._Q_factor = F
-        self._gram = np.empty((N_STATES + F.shape[0], N_STATES))   # [Z Phi^T; sqrt(dt) F M^T]
-        self._gram_top, self._gram_bottom = self._gram[:N_STATES], self._gram[N_STATES:]
+        self._gram = np.empty((self._n + F.shape[0], self._n))   # [Z Phi^T; sqrt(dt) F M^T]
+        self._gram_top, self._gram_bottom = self._gram[:self._n], self._gram[self._n:]
         self._factor_dt = math.nan                                  # dt of _Q_factor_dt
         self._Q_factor_dt = F
 
@@ -256,10 +257,10 @@ class HInfinityKalmanFilter:
         """
         x = self.config.x0 if x0 is None else np.asarray(x0, dtype=float)
         P = self.config.P0 if P0 is None else np.asarray(P0, dtype=float)
-        if x.shape != (N_STATES,) or not np.isfinite(x).all():
-            raise FilterInputError(f'x0 must be a finite ({N_STATES},) vector, got {x!r}')
-        if P.shape != (N_STATES, N_STATES) or not np.isfinite(P).all():
-            raise FilterInputError(f'P0 must be a finite ({N_STATES}, {N_STATES}) matrix')
+        if x.shape != (self._n,) or not np.isfinite(x).all():
+            raise FilterInputError(f'x0 must be a finite ({self._n},) vector, got {x!r}')
+        if P.shape != (self._n, self._n) or not np.isfinite(P).all():
+            raise FilterInputError(f'P0 must be a finite ({self._n}, {self._n}) matrix')
         self.x = np.array(x, dtype=float)
         self.P = np.array(P, dtype=float)
 
@@ -294,8 +295,8 @@ class HInfinityKalmanFilter:
             If ``u`` is not a finite (2,) vector or ``dt`` is not finite and > 0.
         """
         u = np.asarray(u, dtype=float)
-        if u.shape != (N_INPUTS,) or not np.isfinite(u).all():
-            raise FilterInputError(f'u must be a finite ({N_INPUTS},) vector [N m], got {u!r}')
+        if u.shape != (self._n_inputs,) or not np.isfinite(u).all():
+            raise FilterInputError(f'u must be a finite ({self._n_inputs},) vector [N m], got {u!r}')
         if not (dt > 0.0 and math.isfinite(dt)):
             raise FilterInputError(f'dt must be finite and > 0 [s], got {dt!r}')
         return self._predict(u, dt)
@@ -316,9 +317,9 @@ class HInfinityKalmanFilter:
             x_pred = rk4_step(x, u, dt, self.params, self._substeps)
             A, _ = linearize(x, u, self.params)                      # at the posterior (x, u)
             Ad = A * dt
-            M = _EYE + 0.5 * Ad                                      # shared by Phi and Q_d
+            M = self._eye + 0.5 * Ad                                      # shared by Phi and Q_d
             if self._phi_method == 'taylor2':
-                Phi = _EYE + Ad @ M                                  # I + A dt + (A dt)^2 / 2
+                Phi = self._eye + Ad @ M                                  # I + A dt + (A dt)^2 / 2
             else:
                 Phi = scipy.linalg.expm(Ad)
         except (ValueError, ArithmeticError, np.linalg.LinAlgError):
@@ -408,7 +409,7 @@ class HInfinityKalmanFilter:
                 self.health = FilterHealth.NO_MEASUREMENT
                 return self.health
         N = L.T @ (self._H @ L)
-        N += _EYE
+        N += self._eye
         health = FilterHealth.OK
         theta_used = self._theta
         U = None
@@ -417,7 +418,7 @@ class HInfinityKalmanFilter:
         if U is None:
             health = FilterHealth.THETA_FALLBACK
             theta_used = 0.0
-            U = _upper_factor_in_place(L.T @ (self._H0[0] @ L) + _EYE)
+            U = _upper_factor_in_place(L.T @ (self._H0[0] @ L) + self._eye)
             if U is None:                                            # only with NaN/inf in P
                 self.last_info = _NOT_COMPUTED
                 return self._diverged()

@@ -53,7 +53,8 @@ class Declaration:
     choices : tuple of str, optional
         Allowed values of a string / enum setting.
     length : int, optional
-        Number of entries of a vector setting.
+        Number of entries of a vector setting; ``0``: a vector whose length the config checks
+        itself (e.g. one entry per actuator of the robot at hand).
     exclusive_low : bool
         ``low`` itself is not allowed (``> low`` instead of ``>= low``).
     parameter : bool
@@ -155,7 +156,7 @@ def _check_value(name: str, value: Any, decl: Declaration, fail: Callable) -> No
     if decl.length is not None:
         if isinstance(value, (str, bytes)) or not hasattr(value, '__len__'):
             raise fail(name, f'must be a sequence of {decl.length} numbers, got {value!r}')
-        if len(value) != decl.length:
+        if decl.length and len(value) != decl.length:
             raise fail(name, f'must have {decl.length} entries, got {len(value)}')
         for i, item in enumerate(value):
             _check_scalar(f'{name}[{i}]', item, decl, fail)

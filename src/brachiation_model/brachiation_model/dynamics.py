@@ -23,6 +23,13 @@ and the Schur complement ``s = M11 - k2 M12 - k3 M13 > 0``,
 They accept numpy arrays or flat sequences of floats and return new numpy arrays. Callers at the
 edges of the system (ROS callbacks, YAML scenarios) should run :func:`validate_state` /
 :func:`validate_input` once on untrusted data.
+
+Other robots
+------------
+Every function taking ``params`` serves any robot: for ``params.robot != 'paper'`` it returns
+the generic model's term (:attr:`RobotParams.tree`, a
+:class:`~brachiation_model.planar_tree.PlanarTree`: state ``2N``, input ``M``); the paper's robot
+keeps the hand-derived code below (one string comparison more per call).
 """
 
 from __future__ import annotations
@@ -32,7 +39,7 @@ from math import cos, sin
 import numpy as np
 
 from .errors import ModelInputError
-from .params import RobotParams
+from .params import PAPER, RobotParams
 
 __all__ = [
     'STATE_DIM', 'INPUT_DIM', 'JOINT_NAMES', 'ANGLE_INDICES', 'RATE_INDICES',
@@ -67,26 +74,30 @@ def _validate_vector(v, n: int, name: str) -> np.ndarray:
     return arr
 
 
-def validate_state(x, name: str = 'x') -> np.ndarray:
-    """Check a state vector and return it as a new float array of shape ``(6,)``.
+def validate_state(x, name: str = 'x', params: RobotParams = None) -> np.ndarray:
+    """Check a state vector and return it as a new float array of shape ``(2N,)``.
+
+    ``2N = params.state_dim`` (6 without ``params``: the paper's robot).
 
     Raises
     ------
     ModelInputError
-        If ``x`` is not numeric, does not have shape ``(6,)``, or has non-finite entries.
+        If ``x`` is not numeric, does not have shape ``(2N,)``, or has non-finite entries.
     """
-    return _validate_vector(x, STATE_DIM, name)
+    return _validate_vector(x, STATE_DIM if params is None else params.state_dim, name)
 
 
-def validate_input(u, name: str = 'u') -> np.ndarray:
-    """Check an input vector ``[T1, T2]`` and return it as a new float array of shape ``(2,)``.
+def validate_input(u, name: str = 'u', params: RobotParams = None) -> np.ndarray:
+    """Check an input vector and return it as a new float array of shape ``(M,)``.
+
+    ``M = params.input_dim`` (2, ``[T1, T2]``, without ``params``: the paper's robot).
 
     Raises
     ------
     ModelInputError
-        If ``u`` is not numeric, does not have shape ``(2,)``, or has non-finite entries.
+        If ``u`` is not numeric, does not have shape ``(M,)``, or has non-finite entries.
     """
-    return _validate_vector(u, INPUT_DIM, name)
+    return _validate_vector(u, INPUT_DIM if params is None else params.input_dim, name)
 
 
 def _floats(v):
@@ -105,6 +116,8 @@ def mass_matrix(theta, params: RobotParams) -> np.ndarray:
     ``M12 = m2 (l2^2/4 + l1 l2 cos(th2)/2) + I2``, ``M13 = m3 (l3^2/4 + l1 l3 cos(th3)/2) + I3``,
     ``M22 = m2 l2^2/4 + I2``, ``M33 = m3 l3^2/4 + I3``, ``M23 = 0``.
     """
+    if params.robot != PAPER:
+        return params.tree.mass_matrix(theta)
     _t1, t2, t3 = _floats(theta)
     p1, a2, a3, h2, h3, d2, d3 = params._dyn[:7]
     c2, c3 = cos(t2), cos(t3)
@@ -119,6 +132,8 @@ def coriolis(theta, theta_dot, params: RobotParams) -> np.ndarray:
     ``C1 = -m2 l1 l2 sin(th2) dth2 (dth1 + dth2/2) - m3 l1 l3 sin(th3) dth3 (dth1 + dth3/2)``,
     ``C2 = m2 l1 l2 sin(th2) dth1^2 / 2``, ``C3 = m3 l1 l3 sin(th3) dth1^2 / 2``.
     """
+    if params.robot != PAPER:
+        return params.tree.coriolis(theta, theta_dot)
     _t1, t2, t3 = _floats(theta)
     w1, w2, w3 = _floats(theta_dot)
     _p1, a2, a3, h2, h3 = params._dyn[:5]
@@ -133,6 +148,8 @@ def gravity(theta, params: RobotParams) -> np.ndarray:
     ``G1 = -g [(m1/2 + m2 + m3) l1 cos th1 + m2 l2/2 cos(th1+th2) + m3 l3/2 cos(th1+th3)]``,
     ``G2 = -m2 g l2/2 cos(th1+th2)``, ``G3 = -m3 g l3/2 cos(th1+th3)``.
     """
+    if params.robot != PAPER:
+        return params.tree.gravity_torque(theta)
     t1, t2, t3 = _floats(theta)
     g1, g2, g3 = params._dyn[7:10]
     c12, c13 = cos(t1 + t2), cos(t1 + t3)
@@ -144,6 +161,8 @@ def friction(theta_dot, params: RobotParams) -> np.ndarray:
 
     :math:`F_v = [b_1\dot\theta_1, b_2\dot\theta_2, b_3\dot\theta_3]` on the joint rates.
     """
+    if params.robot != PAPER:
+        return params.tree.friction(theta_dot)
     w1, w2, w3 = _floats(theta_dot)
     return np.array((params.b1 * w1, params.b2 * w2, params.b3 * w3))
 
@@ -183,6 +202,8 @@ def x_dot(x, u, params: RobotParams) -> np.ndarray:
         ``[T1, T2]`` [N m]. Not validated (hot path).
     params : RobotParams
     """
+    if params.robot != PAPER:
+        return params.tree.x_dot(x, u)
     t1, w1, t2, w2, t3, w3 = _floats(x)
     T1, T2 = _floats(u)
     q1, q2, q3 = _accel(params._dyn, t1, w1, t2, w2, t3, w3, T1, T2)
@@ -199,6 +220,8 @@ def f_g(x, params: RobotParams):
     g : ndarray, shape (6, 2)
         Rows 1, 3, 5 are the first two columns of :math:`M^{-1}`; rows 0, 2, 4 are zero.
     """
+    if params.robot != PAPER:
+        return params.tree.f_g(x)
     t1, w1, t2, w2, t3, w3 = _floats(x)
     k = params._dyn
     q1, q2, q3 = _accel(k, t1, w1, t2, w2, t3, w3, 0.0, 0.0)
@@ -240,6 +263,8 @@ def linearize(x, u, params: RobotParams):
     A : ndarray, shape (6, 6)
     B : ndarray, shape (6, 2)
     """
+    if params.robot != PAPER:
+        return params.tree.linearize(x, u)
     t1, w1, t2, w2, t3, w3 = _floats(x)
     T1, T2 = _floats(u)
     p1, a2, a3, h2, h3, d2, d3, g1, g2, g3, b1, b2, b3 = params._dyn
@@ -326,6 +351,8 @@ def equilibrium_torque(theta, params: RobotParams) -> np.ndarray:
     The robot stays at rest only if the passive joint is also in equilibrium, see
     :func:`is_passive_equilibrium`; otherwise link 3 swings regardless of ``T1``, ``T2``.
     """
+    if params.robot != PAPER:
+        return params.tree.equilibrium_torque(theta)
     return gravity(theta, params)[:2].copy()
 
 
@@ -335,6 +362,9 @@ def passive_joint_residual(theta, params: RobotParams) -> float:
     It is zero iff link 3 is vertical (``th1 + th3 = pi/2 mod pi``); the paper's setpoints
     ``[pi/a, 2 pi/a, pi/2 - pi/a]`` satisfy this for every ``a``.
     """
+    if params.robot != PAPER:                  # another robot: its largest passive residual
+        residual = params.tree.passive_residual(theta)
+        return float(residual[np.argmax(np.abs(residual))]) if len(residual) else 0.0
     t1, _t2, t3 = _floats(theta)
     return -params._dyn[9] * cos(t1 + t3)
 
@@ -350,6 +380,8 @@ def com_positions(theta, params: RobotParams) -> np.ndarray:
 
     Pivot at ``(0, H)``, ``H = l1 + l2``; links 2 and 3 hinge at the distal end of link 1.
     """
+    if params.robot != PAPER:
+        return params.tree.com_positions(theta)
     t1, t2, t3 = _floats(theta)
     p = params
     H = p.l1 + p.l2
@@ -363,6 +395,8 @@ def com_positions(theta, params: RobotParams) -> np.ndarray:
 
 def kinetic_energy(x, params: RobotParams) -> float:
     r"""Kinetic energy :math:`\tfrac12\dot\theta^T M(\theta)\dot\theta` [J]."""
+    if params.robot != PAPER:
+        return params.tree.kinetic_energy(x)
     t1, w1, t2, w2, t3, w3 = _floats(x)
     p1, a2, a3, h2, h3, d2, d3 = params._dyn[:7]
     c2, c3 = cos(t2), cos(t3)
@@ -376,6 +410,8 @@ def potential_energy(theta, params: RobotParams) -> float:
     Zero reference: ``y = 0`` is the level ``H = l1 + l2`` below the pivot (the paper's
     frame, eqs. A.3, A.5, A.7). Hanging straight down at rest is the minimum.
     """
+    if params.robot != PAPER:
+        return params.tree.potential_energy(theta)
     ys = com_positions(theta, params)[:, 1]
     p = params
     return p.g * (p.m1 * ys[0] + p.m2 * ys[1] + p.m3 * ys[2]).item()
@@ -386,5 +422,7 @@ def energy(x, params: RobotParams) -> float:
 
     Along solutions, ``dE/dt = T1 dth1 + T2 dth2 - (b1 dth1^2 + b2 dth2^2 + b3 dth3^2)``.
     """
+    if params.robot != PAPER:
+        return params.tree.energy(x)
     x = _floats(x)
     return kinetic_energy(x, params) + potential_energy((x[0], x[2], x[4]), params)

@@ -14,7 +14,7 @@ import numpy as np
 
 from .dynamics import _accel, _floats, validate_input, validate_state
 from .errors import ModelInputError
-from .params import RobotParams
+from .params import PAPER, RobotParams
 
 __all__ = ['rk4_step', 'integrate']
 
@@ -53,6 +53,8 @@ def rk4_step(x, u, dt: float, params: RobotParams, substeps: int = 1) -> np.ndar
     ndarray, shape (6,)
         The new state (a new array; ``x`` is not modified).
     """
+    if params.robot != PAPER:               # another robot: the generic model's RK4
+        return params.tree.rk4_step(x, u, dt, substeps)
     T1, T2 = _floats(u)
     return np.array(_rk4(params._dyn, _floats(x), T1, T2, dt / substeps, substeps))
 
@@ -88,13 +90,21 @@ def integrate(x0, u_of_t_or_const, dt: float, n_steps: int, params: RobotParams,
     ModelInputError
         On a malformed ``x0``, constant input, ``dt``, ``n_steps`` or ``substeps``.
     """
-    x0 = validate_state(x0, 'x0')
+    x0 = validate_state(x0, 'x0', params)
     if not isinstance(dt, numbers.Real) or not math.isfinite(dt) or dt <= 0.0:
         raise ModelInputError(f'dt must be a finite number > 0, got {dt!r}')
     if isinstance(n_steps, bool) or not isinstance(n_steps, numbers.Integral) or n_steps < 0:
         raise ModelInputError(f'n_steps must be an int >= 0, got {n_steps!r}')
     if isinstance(substeps, bool) or not isinstance(substeps, numbers.Integral) or substeps < 1:
         raise ModelInputError(f'substeps must be an int >= 1, got {substeps!r}')
+    if params.robot != PAPER:
+        u_const = None if callable(u_of_t_or_const) else validate_input(u_of_t_or_const,
+                                                                        params=params)
+        out = [x0]
+        for i in range(int(n_steps)):
+            u = u_of_t_or_const(t0 + i * dt) if u_const is None else u_const
+            out.append(params.tree.rk4_step(out[-1], u, dt, int(substeps)))
+        return np.array(out)
     k = params._dyn
     h = dt / substeps
     n = int(substeps)

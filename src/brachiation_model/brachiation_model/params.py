@@ -23,6 +23,8 @@ from .errors import ModelParameterError
 
 TORQUE_LIMITS = (200.0, 300.0)
 """Actuator limits |T1|, |T2| [N m] of the paper's robot (Sec. 5): the one place they are written."""
+PAPER = 'paper'
+"""``RobotParams.robot`` of the paper's robot: the hand-derived model of this package."""
 
 __all__ = ['RobotParams', 'TORQUE_LIMITS']
 
@@ -90,7 +92,16 @@ class RobotParams:
     torque_limits : tuple of 2 float
         Actuator limits ``|T1| <= torque_limits[0]``, ``|T2| <= torque_limits[1]`` [N m] (paper:
         200, 300). Part of the robot, so the simulator, the estimator and the controller read
-        them from the one ``model`` group of parameters.
+        them from the one ``model`` group of parameters. Another robot has one entry per
+        actuator; the paper's default ``(200, 300)`` then stands for that robot's own limits.
+    robot : str
+        Which robot: ``'paper'`` (default: the hand-derived model of
+        :mod:`brachiation_model.dynamics`, from ``m1`` ... ``g`` above), a shipped description
+        of ``config/robots`` (``'acromonk'``, ``'ricmonk'``, ``'two_link'``, ``'five_link'``) or a
+        path to a ``.yaml`` description or a planar ``.urdf``
+        (:func:`brachiation_model.robots.load_robot`). Any other robot is a generic
+        :class:`~brachiation_model.planar_tree.PlanarTree` (:attr:`tree`) with its own masses,
+        lengths, friction and gravity: ``m1`` ... ``g`` are then not used.
 
     Raises
     ------
@@ -131,8 +142,12 @@ class RobotParams:
     g: float = declared(9.81, description='gravitational acceleration (along -y)', unit='m/s^2',
                         low=0.0, exclusive_low=True)
     torque_limits: tuple = declared(TORQUE_LIMITS, description='actuator limits |T1|, |T2| '
-                                    '(paper: 200, 300); every node clips to them', unit='N*m',
-                                    low=0.0, exclusive_low=True, length=2)
+                                    '(paper: 200, 300; another robot: one per actuator, the '
+                                    'default standing for its own); every node clips to them',
+                                    unit='N*m', low=0.0, exclusive_low=True, length=0)
+    robot: str = declared(PAPER, description="the robot: 'paper' (these m1..g), a shipped one "
+                          "('acromonk', 'ricmonk', 'two_link', 'five_link') or a path to a .yaml "
+                          "description or a planar .urdf (then m1..g are not used)")
 
     def __post_init__(self) -> None:
         """Resolve default inertias, coerce to float and validate every field."""
@@ -166,6 +181,14 @@ class RobotParams:
         except (TypeError, ValueError):
             raise ModelParameterError(
                 f'torque_limits must be 2 positive numbers, got {self.torque_limits!r}') from None
+        if not isinstance(self.robot, str) or not self.robot:
+            raise ModelParameterError(f'robot must be a non-empty string, got {self.robot!r}')
+        if self.robot != PAPER and limits == TORQUE_LIMITS:
+            limits = tuple(float(v) for v in self.tree.effort_limits)
+        if len(limits) != self.input_dim:
+            raise ModelParameterError(
+                f'torque_limits must have {self.input_dim} entries (one per actuator of robot '
+                f'{self.robot!r}), got {len(limits)}')
         set_(self, 'torque_limits', limits)
         check_declared(self, lambda name, reason: ModelParameterError(f'{name} {reason}'))
         if self.l3 > self.l1:
@@ -256,6 +279,52 @@ class RobotParams:
     def as_dict(self) -> dict:
         """Return all (resolved) fields as a plain ``dict`` (floats; ``torque_limits`` a tuple)."""
         return {name: getattr(self, name) for name in self.field_names()}
+
+    # ------------------------------------------------------------------ the robot's sizes
+    @property
+    def tree(self):
+        """The generic model (:class:`~brachiation_model.planar_tree.PlanarTree`) of
+        :attr:`robot`, or ``None`` for the paper's robot (its hand-derived model is used).
+
+        Raises
+        ------
+        ModelParameterError
+            If :attr:`robot` names no shipped robot and no readable description.
+        """
+        if self.robot == PAPER:
+            return None
+        from .robots import cached_robot      # PyYAML and the URDF reader only when needed
+        return cached_robot(self.robot).tree
+
+    @property
+    def state_dim(self) -> int:
+        """Length ``2N`` of the state ``[q0, dq0, q1, dq1, ...]`` (6 for the paper's robot)."""
+        return 6 if self.robot == PAPER else self.tree.state_dim
+
+    @property
+    def input_dim(self) -> int:
+        """Number ``M`` of actuated joints (2 for the paper's robot)."""
+        return 2 if self.robot == PAPER else self.tree.m
+
+    @property
+    def joint_names(self) -> tuple:
+        """Joint names in state order (the URDF's for a URDF robot)."""
+        return ('joint1', 'joint2', 'joint3') if self.robot == PAPER else self.tree.joint_names
+
+    @property
+    def actuated_joints(self) -> tuple:
+        """Indices of the actuated joints, in input order."""
+        return (0, 1) if self.robot == PAPER else self.tree.actuated
+
+    @property
+    def angle_indices(self) -> tuple:
+        """Indices of the joint angles in the state: ``(0, 2, ..., 2N - 2)``."""
+        return tuple(range(0, self.state_dim, 2))
+
+    @property
+    def rate_indices(self) -> tuple:
+        """Indices of the joint rates in the state: ``(1, 3, ..., 2N - 1)``."""
+        return tuple(range(1, self.state_dim, 2))
 
     # ------------------------------------------------------------------ cached derived constants
     @functools.cached_property

@@ -10,6 +10,7 @@ PyYAML is imported only here (the model's dynamics need only numpy).
 from __future__ import annotations
 
 import dataclasses
+import functools
 from pathlib import Path
 from typing import Optional, Union
 
@@ -18,12 +19,13 @@ from .planar_builders import serial_chain
 from .planar_tree import PlanarTree
 from .planar_urdf import load_urdf
 
-__all__ = ['RobotDescription', 'ROBOTS_DIR', 'load_robot', 'shipped_robots']
+__all__ = ['RobotDescription', 'ROBOTS_DIR', 'cached_robot', 'load_robot', 'robot_description_text',
+           'shipped_robots']
 
 ROBOTS_DIR = Path(__file__).resolve().parents[3] / 'config' / 'robots'
 """``config/robots`` of the source tree (the editable install's checkout)."""
 _KEYS = {'name', 'urdf', 'chain', 'gravity', 'actuated', 'effort_limits', 'damping', 'sites',
-         'grippers', 'bars', 'bar_spacing', 'published'}
+         'grippers', 'bars', 'bar_spacing', 'published', 'controller', 'estimator', 'rest'}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -44,6 +46,15 @@ class RobotDescription:
         The robot's published figures (swing durations [s], energy [J], cost of transport).
     source : Path
         The YAML (or URDF) it was read from.
+    tuning : dict
+        ``{'controller': {...}, 'estimator': {...}}``: the robot's defaults for the controller's
+        and the filter's settings (the YAML's ``controller:`` / ``estimator:`` sections; each
+        replaces a setting left at the paper's default).
+    urdf : Path or None
+        The URDF the model was read from (None for a ``chain:`` description).
+    rest : tuple of float
+        A guess of the hanging rest pose [rad] (the YAML's ``rest:``, default all 0: a URDF robot
+        hangs straight down at its zero pose); :meth:`rest_angles` refines it.
     """
 
     name: str
@@ -53,6 +64,16 @@ class RobotDescription:
     bar_spacing: Optional[float]
     published: dict
     source: Path
+    tuning: dict = dataclasses.field(default_factory=dict)
+    rest: tuple = ()
+    urdf: Optional[Path] = None
+
+    def rest_angles(self):
+        """The passive equilibrium nearest :attr:`rest` with the actuated joints as there [rad]:
+        the robot hanging at rest (the default setpoint and initial estimate of the nodes)."""
+        import numpy as np
+        guess = np.array(self.rest, dtype=float) if self.rest else np.zeros(self.tree.n)
+        return self.tree.passive_equilibrium(guess)
 
 
 def shipped_robots() -> tuple:
@@ -71,7 +92,7 @@ def load_robot(robot: Union[str, Path]) -> RobotDescription:
     path = Path(robot)
     if path.suffix == '.urdf':
         tree = load_urdf(path)
-        return RobotDescription(tree.name, tree, {}, (), None, {}, path)
+        return RobotDescription(tree.name, tree, {}, (), None, {}, path, urdf=path)
     if path.suffix != '.yaml':
         path = ROBOTS_DIR / f'{robot}.yaml'
         if not path.is_file():
@@ -114,4 +135,20 @@ def load_robot(robot: Union[str, Path]) -> RobotDescription:
     spacing = spec.get('bar_spacing')
     return RobotDescription(spec.get('name', path.stem), tree, grippers, bars,
                             None if spacing is None else float(spacing),
-                            dict(spec.get('published') or {}), path)
+                            dict(spec.get('published') or {}), path,
+                            {key: dict(spec.get(key) or {}) for key in ('controller', 'estimator')},
+                            tuple(float(v) for v in spec.get('rest') or ()),
+                            path.parent / spec['urdf'] if 'urdf' in spec else None)
+
+
+@functools.lru_cache(maxsize=32)
+def cached_robot(robot: str) -> RobotDescription:
+    """:func:`load_robot`, read and compiled once per name in a process (the model is immutable
+    in use: :class:`~brachiation_model.RobotParams` of every node refers to it by name)."""
+    return load_robot(robot)
+
+
+def robot_description_text(params) -> str:
+    """The URDF text of ``params.robot`` (for ``robot_description``); '' for a ``chain:`` robot."""
+    urdf = cached_robot(params.robot).urdf
+    return '' if urdf is None else urdf.read_text(encoding='utf-8')

@@ -31,7 +31,7 @@ from .sim_config import SimConfig, in_window
 
 __all__ = ['AngleSensor']
 
-_ANGLES = slice(0, STATE_DIM, 2)   # x1, x3, x5: the joint angles
+_ANGLES = slice(0, STATE_DIM, 2)   # x1, x3, x5: the joint angles (hand-over: the paper's robot)
 
 
 class AngleSensor:

@@ -16,7 +16,8 @@ import math
 from dataclasses import dataclass
 from typing import Optional, Sequence, Tuple
 
-from brachiation_model import INPUT_DIM, STATE_DIM, RobotParams
+from brachiation_model import RobotParams
+from brachiation_model.params import PAPER
 from brachiation_model.declaration import declared, validate_declared
 from brachiation_model.paper import SETPOINT_1
 
@@ -71,7 +72,8 @@ class SimConfig:
     substeps: int = declared(1, description='RK4 sub-steps per step (zero-order hold)', low=1,
                              high=1000)
     initial_state: Tuple[float, ...] = declared(_DEFAULT_X0, description='x(0) = [th1, th1_dot, th2, '
-                                    'th2_dot, th3, th3_dot]', unit='rad, rad/s', length=STATE_DIM,
+                                    'th2_dot, th3, th3_dot] (another robot: 2N entries; default 0.1 rad off its rest)',
+                                    unit='rad, rad/s', length=0,
                                     low=-MAX_ABS_STATE, high=MAX_ABS_STATE)
     command_timeout: float = declared(0.1, description='a command older than this is stale: the '
                                       'actuators fall back to the damping-only torque of '
@@ -83,8 +85,8 @@ class SimConfig:
     seed: int = declared(0, description='seed of the measurement noise (reset restarts the same '
                          'sequence)', low=0, high=2**31 - 1)
     disturbance_torque: Tuple[float, ...] = declared((0.0, 0.0), description='external torque added to [T1, '
-                                         'T2] after the limits (a matched input disturbance)',
-                                         unit='N*m', length=INPUT_DIM, low=-MAX_ABS_TORQUE,
+                                         'T2] (one per actuator) after the limits (a matched input disturbance)',
+                                         unit='N*m', length=0, low=-MAX_ABS_TORQUE,
                                          high=MAX_ABS_TORQUE, ros_name='disturbance.torque')
     disturbance_start: float = declared(0.0, description='disturbance on from this simulated '
                                         'time', unit='s', low=0.0, high=1e9,
@@ -142,7 +144,7 @@ class SimConfig:
     stale_damping: Tuple[float, ...] = declared((20.0, 20.0), description='stale command (real time, older '
                                     'than command_timeout): the actuators apply T_i = -c_i '
                                     'dth_i (clipped to the limits); 0: zero torque',
-                                    unit='N*m*s/rad', length=INPUT_DIM, low=0.0, high=1e4)
+                                    unit='N*m*s/rad', length=0, low=0.0, high=1e4)
     dropout: Tuple[float, ...] = declared((0.0, 0.0), description='fault: [start, duration] of a measurement '
                               'dropout (the sensor has no value: empty positions published)',
                               unit='s', length=2, low=0.0, high=1e9, ros_name='fault.dropout')
@@ -162,6 +164,14 @@ class SimConfig:
         """Coerce and check every field; raise :class:`SimConfigError` naming the first bad one."""
         set_ = object.__setattr__
         validate_declared(self, lambda name, reason: SimConfigError(f'{name} {reason}'))
+        if self.model.robot != PAPER:
+            _size_defaults(self)
+        n, m = self.model.state_dim, self.model.input_dim
+        for name, size in (('initial_state', n), ('disturbance_torque', m),
+                           ('stale_damping', m)):
+            if len(getattr(self, name)) != size:
+                raise SimConfigError(f'{name} must have {size} entries for robot '
+                                     f'{self.model.robot!r}, got {len(getattr(self, name))}')
         set_(self, 'torque_pulses', _checked_pulses(self.torque_pulses))
         set_(self, 'bars', _checked_bars(self.bars))
         if self.noise_spikes[1] > 0.0 and self.noise_spikes[2] <= 0.0:
@@ -173,7 +183,10 @@ class SimConfig:
 
     @functools.cached_property
     def plant(self) -> RobotParams:
-        """The true plant: ``model`` with masses, inertias, lengths, friction and limits scaled."""
+        """The true plant: ``model`` with masses, inertias, lengths, friction and limits scaled
+        (the paper's robot; another robot's plant is its model)."""
+        if self.model.robot != PAPER:
+            return self.model
         try:
             return self.model.scaled(inertia_scale=self.inertia_scale, mass_scale=self.mass_scale,
                                      length_scale=self.length_scale,
@@ -188,6 +201,37 @@ class SimConfig:
         lag = 1.0 if self.actuator_time_constant == 0.0 else \
             -math.expm1(-self.step_size / self.actuator_time_constant)
         return self.actuator_response_gain * lag
+
+
+_PLANT_SCALES = ('mass_scale', 'inertia_scale', 'length_scale', 'friction_scale',
+                 'torque_limit_scale')
+
+
+def _size_defaults(config: 'SimConfig') -> None:
+    """Another robot: the paper-sized defaults sized by it, and no plant scaling.
+
+    ``initial_state``: 0.1 rad off the robot's rest (:meth:`~brachiation_model.robots.
+    RobotDescription.rest_angles`) on every actuated angle; ``disturbance_torque`` zeros;
+    ``stale_damping`` 20 N m s/rad per actuator. The ``plant.*`` scales are for the paper's
+    robot's parameters only (they must stay 1).
+    """
+    from brachiation_model.robots import cached_robot
+    set_ = object.__setattr__
+    n, m = config.model.state_dim, config.model.input_dim
+    if tuple(config.initial_state) == _DEFAULT_X0:
+        rest = cached_robot(config.model.robot).rest_angles()
+        x0 = [0.0] * n
+        for j, angle in enumerate(rest.tolist()):
+            x0[2 * j] = angle + (0.1 if j in config.model.actuated_joints else 0.0)
+        set_(config, 'initial_state', tuple(x0))
+    if tuple(config.disturbance_torque) == (0.0, 0.0):
+        set_(config, 'disturbance_torque', (0.0,) * m)
+    if tuple(config.stale_damping) == (20.0, 20.0):
+        set_(config, 'stale_damping', (20.0,) * m)
+    for name in _PLANT_SCALES:
+        if any(v != 1.0 for v in getattr(config, name)):
+            raise SimConfigError(f'{name}: the plant scales apply to the paper robot\'s '
+                                 f'parameters only (robot {config.model.robot!r})')
 
 
 def in_window(window: Sequence[float], t: float) -> bool:

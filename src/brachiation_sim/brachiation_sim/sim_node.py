@@ -59,6 +59,7 @@ from brachiation_common.node_log import NodeLog
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import declare_parameters
 from brachiation_common.qos import LATCHED_QOS, LOOP_PUBLISHER_QOS, LOOP_QOS
+from brachiation_model.robots import robot_description_text
 from brachiation_model.urdf import robot_urdf
 from brachiation_msgs.msg import GripperCommand, GripperState
 from brachiation_sim.gripper_messages import GripperStateMessage
@@ -67,7 +68,7 @@ from brachiation_sim.contact import GripError
 from brachiation_sim.sim_config import TimeMode
 from brachiation_sim.sim_loop import SimLoop
 from brachiation_sim.sim_settings import PARAMETER_SPECS, SimNodeSettings, configs_from_values
-from brachiation_sim.simulator import JOINT_NAMES, RATE_SLICE, Simulator
+from brachiation_sim.simulator import RATE_SLICE, Simulator
 
 __all__ = ['SimNode', 'SimNodeSettings', 'PARAMETER_SPECS', 'configs_from_values', 'main']
 
@@ -108,9 +109,10 @@ class SimNode(Node):
         self._rtf_window: tuple | None = None  # (wall time, steps, stepped before) at its start
         self.real_time_factor = float('nan')  # of the last complete window (real time)
         # Preallocated messages, refilled every step (no message construction on the hot path).
-        self._measurement = JointState(name=list(JOINT_NAMES))
+        joint_names = list(self.config.model.joint_names)   # the URDF's for a URDF robot
+        self._measurement = JointState(name=joint_names)
         self._measured = False  # _measurement holds a measurement of the current run
-        self._truth = JointState(name=list(JOINT_NAMES))
+        self._truth = JointState(name=list(joint_names))
         self._clock_msg = ClockMsg()
         if lockstep:
             self.create_timer(settings.lockstep_resend_period, self._resend, clock=self._wall)
@@ -118,10 +120,11 @@ class SimNode(Node):
             self.create_timer(self.config.step_size, self._realtime_step, clock=self._wall)
         self.create_timer(1.0, self._publish_diagnostics, clock=self._wall)
         self._description_pub = self.create_publisher(String, topics.ROBOT_DESCRIPTION, LATCHED_QOS)
-        self._description_pub.publish(
-            String(data=robot_urdf(self.config.plant)))
+        paper = self.config.model.robot == 'paper'
+        self._description_pub.publish(String(data=robot_urdf(self.config.plant) if paper
+                                             else robot_description_text(self.config.model)))
         self._markers = None
-        if settings.markers_enabled:
+        if settings.markers_enabled and paper:   # the markers draw the paper's 3-link tree
             self._markers = MarkerSampler(self.config.plant, settings.markers_rate,
                                           settings.markers_trail_duration)
             self._marker_pub = self.create_publisher(MarkerArray, topics.ROBOT_MARKERS, 10)

@@ -47,15 +47,15 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from brachiation_model import INPUT_DIM, JOINT_NAMES, STATE_DIM, rk4_step
+from brachiation_model import INPUT_DIM, JOINT_NAMES, rk4_step
 from brachiation_model import hybrid
 
 from .contact import GripError, HybridEvent, HybridState, HybridStatus
 from .sensor import AngleSensor
 from .sim_config import SimConfig, in_window
 
-ANGLE_SLICE = slice(0, STATE_DIM, 2)  # x1, x3, x5: the joint angles
-RATE_SLICE = slice(1, STATE_DIM, 2)   # x2, x4, x6: the joint rates
+ANGLE_SLICE = slice(0, None, 2)  # x1, x3, x5 (any robot: every other from 0): the joint angles
+RATE_SLICE = slice(1, None, 2)   # x2, x4, x6: the joint rates
 
 
 class CommandError(ValueError):
@@ -67,14 +67,16 @@ class PlantDivergedError(ArithmeticError):
     """A step gave a non-finite state; the state is left at the last finite one."""
 
 
-def validate_command(values: Sequence[float], max_command: float = math.inf) -> np.ndarray:
+def validate_command(values: Sequence[float], max_command: float = math.inf,
+                     inputs: int = INPUT_DIM) -> np.ndarray:
     """Return an effort command ``[T1, T2]`` as a float array, or raise :class:`CommandError`.
 
-    A command must hold exactly 2 finite values (the JointGroupEffortController contract for the
-    two actuated joints) with ``|T_i| <= max_command`` [N m].
+    A command must hold exactly ``inputs`` (2) finite values (the JointGroupEffortController
+    contract for the actuated joints) with ``|T_i| <= max_command`` [N m].
     """
-    if len(values) != INPUT_DIM:
-        raise CommandError(f'expected {INPUT_DIM} efforts [T1, T2], got {len(values)} values')
+    if len(values) != inputs:
+        raise CommandError(f'expected {inputs} efforts (one per actuator), got {len(values)} '
+                           'values')
     command = np.array(values, dtype=float)
     # Python's math on the two floats: numpy's all/any/abs cost ~10 us per command here.
     floats = command.tolist()
@@ -110,14 +112,16 @@ class Simulator:
         self.sensor = AngleSensor(config)
         self._bars = None if config.bars is None else np.array(config.bars, dtype=float)
         self._damping = np.array(config.stale_damping)
+        self._inputs = config.model.input_dim                   # M
+        self._actuated_rates = [2 * j + 1 for j in config.model.actuated_joints]
         self.reset()
 
     def reset(self) -> None:
         """Return to ``initial_state`` at t = 0 with zero torque and fresh noise generators."""
         self.state = np.array(self.config.initial_state, dtype=float)
-        self.applied_torque = np.zeros(INPUT_DIM)
-        self.commanded_torque = np.zeros(INPUT_DIM)
-        self.saturated = np.zeros(INPUT_DIM, dtype=bool)
+        self.applied_torque = np.zeros(self._inputs)
+        self.commanded_torque = np.zeros(self._inputs)
+        self.saturated = np.zeros(self._inputs, dtype=bool)
         self.steps = 0
         self.rejected_commands = 0
         self.sensor.reset(self.state[ANGLE_SLICE])
@@ -146,7 +150,7 @@ class Simulator:
             For a wrong-length or non-finite command; the held torque is then unchanged.
         """
         try:
-            command = validate_command(values, self.config.max_command)
+            command = validate_command(values, self.config.max_command, self._inputs)
         except CommandError:
             self.rejected_commands += 1
             raise
@@ -158,14 +162,14 @@ class Simulator:
 
     def hold_zero_torque(self) -> None:
         """Fall back to zero torque."""
-        self._hold_torque(np.zeros(INPUT_DIM))
+        self._hold_torque(np.zeros(self._inputs))
 
     def hold_stale_torque(self) -> np.ndarray:
         """The stale-command fallback: ``T_i = -c_i dth_i`` (``stale_damping``), clipped; returned.
 
         Called every step while the command is stale, so the torque follows the rates.
         """
-        torque = np.clip(-self._damping * self.state[RATE_SLICE][:INPUT_DIM], -self._limits,
+        torque = np.clip(-self._damping * self.state[self._actuated_rates], -self._limits,
                          self._limits)
         self._hold_torque(torque)
         return torque
@@ -174,7 +178,7 @@ class Simulator:
         self.commanded_torque = torque
         if self._actuator_gain == 1.0:
             self.applied_torque = self.commanded_torque
-        self.saturated = np.zeros(INPUT_DIM, dtype=bool)
+        self.saturated = np.zeros(self._inputs, dtype=bool)
 
     def external_torque(self, t: float) -> Optional[np.ndarray]:
         """Torque added after the limits at time ``t`` [N m]: disturbance + pulses (None: none)."""
@@ -184,7 +188,7 @@ class Simulator:
         for joint, centre, width, amplitude in self.config.torque_pulses or ():
             z = (t - centre) / width
             if abs(z) < 10.0:          # exp(-50) ~ 2e-22 of the amplitude: nothing
-                torque = np.zeros(INPUT_DIM) if torque is None else torque
+                torque = np.zeros(self._inputs) if torque is None else torque
                 torque[joint] += amplitude * math.exp(-0.5 * z * z)
         return torque
 
@@ -204,7 +208,8 @@ class Simulator:
                 self.applied_torque + self._actuator_gain
                 * (self.commanded_torque - self.applied_torque), -self._limits, self._limits)
         if in_window(self.config.actuator2_zero, self.time):
-            self.applied_torque = np.array((self.applied_torque[0], 0.0))
+            self.applied_torque = self.applied_torque.copy()
+            self.applied_torque[1:2] = 0.0          # actuator 2 (if there is one)
         torque = self.applied_torque
         if self.status is HybridStatus.HANGING:
             external = self.external_torque(self.time)
@@ -212,7 +217,7 @@ class Simulator:
                 torque = torque + external
             if self.config.torque_noise_sigma > 0.0:
                 torque = torque + self._torque_rng.normal(0.0, self.config.torque_noise_sigma,
-                                                          size=INPUT_DIM)
+                                                          size=self._inputs)
             state = rk4_step(self.state, torque, self._dt, self.plant, self.config.substeps)
         elif self.status is HybridStatus.DOUBLE_SUPPORT:   # the bars take the torques
             state = hybrid.double_support_step(self.state, self._dt, self.plant,
