@@ -32,11 +32,12 @@ published:
 # Our tuning for this robot (not from its source): each replaces a controller setting left at
 # the paper's default (gains for 200 / 300 N m actuators); see docs/multidof.md.
 controller:
-  q_diag: [1000.0, 10.0, 10.0, 0.1, 10.0, 0.1]     # hook, tail (Joint1), arm 2 (Joint3)
-  r: 10.0
-  rho: 100.0
+  q_diag: [100.0, 1.0, 10.0, 1.0, 10.0, 1.0]       # hook, tail (Joint1), arm 2 (Joint3)
+  r: 1.0
+  rho: 1000.0
   max_angle_error: 0.3                          # rad
   pd_kp: [10.0, 10.0]                           # N m / rad
   pd_kd: [1.0, 1.0]                             # N m s / rad
-  integral_gain: [2.0, 2.0]                     # N m / (rad s)
+  integral_gain: [0.0, 0.0]                     # N m / (rad s): none (with 2.0 the slow hook
+                                                # swing grows: docs/multidof.md)
   integral_limit: [0.5, 0.5]                    # N m

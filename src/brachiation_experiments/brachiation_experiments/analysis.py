@@ -48,7 +48,7 @@ import numpy as np
 from brachiation_model import TORQUE_LIMITS
 from brachiation_model.paper import Setpoint
 
-ANGLES = (0, 2, 4)
+ANGLES = slice(0, None, 2)   # the joint angles of x = [q0, dq0, q1, dq1, ...] (any robot)
 STEADY_WINDOW_S = 10.0   # [s] default window of rmse_steady
 SETTLING_BAND = 0.01     # [rad, rad/s] default band of settling and of the passive joint's rest
 
@@ -59,13 +59,16 @@ class RunData:
 
     Attributes
     ----------
-    t : (N,) true-state times;  x : (N, 6) true states;  u : (N, 2) applied torque at those times.
+    t : (N,) true-state times;  x : (N, 6) true states;  u : (N, 2) applied torque at those times
+        (another robot: (N, 2J) states of J joints, (N, M) torques).
     setpoints : schedule, sorted by time, the first at or before t[0].
     t_est, x_est : estimate times (M,) and estimates (M, 6), optional.
     solve_time_us : (K,) per-tick solve times; riccati_ok : (K,) bool, optional.
     torque_limits : (2,) actuator limits [N·m], for the chatter metric.
     reference : (N, 3) target angles [rad] at the times ``t`` (NaN where unknown), optional:
         the run is then judged against this reference instead of ``setpoints``.
+    passive_joints : indices of the passive joints (the paper's robot: joint 3, index 2), for
+        the unactuated-convergence metric (the largest over them).
     """
 
     t: np.ndarray
@@ -78,6 +81,7 @@ class RunData:
     solve_time_us: Optional[np.ndarray] = None
     riccati_ok: Optional[np.ndarray] = None
     reference: Optional[np.ndarray] = None
+    passive_joints: tuple = (2,)
 
 
 def chatter_fraction(u, torque_limits: Sequence[float] = TORQUE_LIMITS,
@@ -111,17 +115,19 @@ def chatter_fraction(u, torque_limits: Sequence[float] = TORQUE_LIMITS,
 
 
 def setpoint_states(t: np.ndarray, setpoints: Sequence[Setpoint]) -> np.ndarray:
-    """x_d(t) for each time: the latest setpoint's angles with zero rates, shape (N, 6)."""
+    """x_d(t) for each time: the latest setpoint's angles with zero rates, shape (N, 6)
+    (2J for J joints)."""
     starts = np.array([s.t for s in setpoints])
     index = np.clip(np.searchsorted(starts, t, side='right') - 1, 0, len(setpoints) - 1)
     thetas = np.array([s.theta for s in setpoints], dtype=float)
-    x_d = np.zeros((len(t), 6))
+    x_d = np.zeros((len(t), 2 * thetas.shape[1]))
     x_d[:, ANGLES] = thetas[index]
     return x_d
 
 
 def _rmse(error: np.ndarray) -> list[float]:
-    return np.sqrt(np.mean(error ** 2, axis=0)).tolist() if len(error) else [None] * 6
+    return np.sqrt(np.mean(error ** 2, axis=0)).tolist() if len(error) else \
+        [None] * error.shape[1]
 
 
 def target_states(run: RunData) -> np.ndarray:
@@ -129,7 +135,7 @@ def target_states(run: RunData) -> np.ndarray:
     NaN rates when the run has a ``reference``, else :func:`setpoint_states`."""
     if run.reference is None:
         return setpoint_states(run.t, run.setpoints)
-    x_d = np.full((len(run.t), 6), np.nan)
+    x_d = np.full(run.x.shape, np.nan)
     x_d[:, ANGLES] = run.reference
     return x_d
 
@@ -138,10 +144,10 @@ def _tracking_metrics(run: RunData) -> dict:
     """The metrics of a run judged against its ``reference`` (module docstring)."""
     error = run.x - target_states(run)
     rmse = []
-    for i in range(6):
+    for i in range(run.x.shape[1]):
         known = np.isfinite(error[:, i])
         rmse.append(float(np.sqrt(np.mean(error[known, i] ** 2))) if known.any() else None)
-    return {'judged_against': 'reference', 'rmse': rmse, 'rmse_steady': [None] * 6,
+    return {'judged_against': 'reference', 'rmse': rmse, 'rmse_steady': [None] * len(rmse),
             'steady_window_s': [], 'settling_time_s': [], 'unactuated_converged': None,
             'unactuated_last_second': None}
 
@@ -195,8 +201,9 @@ def compute_metrics(run: RunData, steady_window: float = STEADY_WINDOW_S,
                                       include_end=last))
     dt = np.diff(run.t, prepend=run.t[0])
     last_second = run.t >= run.t[-1] - 1.0
-    passive_error = float(np.max(np.abs(error[last_second, 4])))
-    passive_rate = float(np.max(np.abs(run.x[last_second, 5])))
+    passive = [2 * j for j in run.passive_joints]          # joint 3: x[4], x[5]
+    passive_error = float(np.max(np.abs(error[np.ix_(last_second, passive)])))
+    passive_rate = float(np.max(np.abs(run.x[np.ix_(last_second, [i + 1 for i in passive])])))
     metrics = {
         'duration_s': float(run.t[-1] - run.t[0]),
         'samples': int(len(run.t)),
@@ -217,7 +224,8 @@ def compute_metrics(run: RunData, steady_window: float = STEADY_WINDOW_S,
     if run.reference is not None:
         metrics.update(_tracking_metrics(run))
     if run.t_est is not None and len(run.t_est):
-        truth = np.column_stack([np.interp(run.t_est, run.t, run.x[:, i]) for i in range(6)])
+        truth = np.column_stack([np.interp(run.t_est, run.t, run.x[:, i])
+                                 for i in range(run.x.shape[1])])
         metrics['estimation_rmse'] = _rmse(run.x_est - truth)
     if run.solve_time_us is not None and len(run.solve_time_us):
         ok = np.asarray(run.riccati_ok, dtype=bool)

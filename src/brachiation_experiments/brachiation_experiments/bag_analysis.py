@@ -36,7 +36,7 @@ from brachiation_common import topics
 from brachiation_common.topics import CONTROLLER_STATUS, GROUND_TRUTH, SETPOINT, STATE_ESTIMATE
 from brachiation_experiments.analysis import RunData
 from brachiation_experiments.bagio import BagError, typestore
-from brachiation_model import JOINT_NAMES, TORQUE_LIMITS
+from brachiation_model import JOINT_NAMES, TORQUE_LIMITS, RobotParams
 from brachiation_model.paper import Setpoint
 
 #: Topics a run records (:mod:`brachiation_common.topics`; relative names resolve in the
@@ -53,12 +53,13 @@ def _stamp_ns(msg) -> int:
     return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
 
 
-def _by_name(msg, values: Sequence[float], field: str, topic: str, count: int = 3) -> np.ndarray:
-    """The ``count`` first values of ``field`` in JOINT_NAMES order (by name when named)."""
+def _by_name(msg, values: Sequence[float], field: str, topic: str, count: int = 3,
+             joint_names: Sequence[str] = JOINT_NAMES) -> np.ndarray:
+    """The ``count`` first values of ``field`` in ``joint_names`` order (by name when named)."""
     values = np.asarray(values, dtype=float)
     names = list(msg.name)
-    if len(names) == len(values) and set(JOINT_NAMES) <= set(names):
-        values = values[[names.index(name) for name in JOINT_NAMES]]
+    if len(names) == len(values) and set(joint_names) <= set(names):
+        values = values[[names.index(name) for name in joint_names]]
     if len(values) < count:
         raise BagError(f'{topic}: message stamped {_stamp_ns(msg)} ns has {len(values)} '
                        f'{field} values, expected {count}')
@@ -119,24 +120,29 @@ def _unique_by_stamp(stamps: list[int]) -> np.ndarray:
     return order[keep]
 
 
-def _ground_truth(msgs: list) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+def _ground_truth(msgs: list, params: RobotParams) -> tuple[int, np.ndarray, np.ndarray,
+                                                            np.ndarray]:
     stamps = [_stamp_ns(m) for m in msgs]
     index = _unique_by_stamp(stamps)
     origin = stamps[index[0]]
     t = (np.asarray(stamps, dtype=np.int64)[index] - origin) * 1e-9
-    x = np.empty((len(index), 6))
-    u = np.empty((len(index), 2))
+    names, joints = params.joint_names, params.state_dim // 2
+    actuated = list(params.actuated_joints)
+    x = np.empty((len(index), 2 * joints))
+    u = np.empty((len(index), len(actuated)))
     for row, k in enumerate(index):
         msg = msgs[k]
-        x[row, 0::2] = _by_name(msg, msg.position, 'position', GROUND_TRUTH)
-        x[row, 1::2] = _by_name(msg, msg.velocity, 'velocity', GROUND_TRUTH)
-        u[row] = _by_name(msg, msg.effort, 'effort', GROUND_TRUTH, count=2)
+        x[row, 0::2] = _by_name(msg, msg.position, 'position', GROUND_TRUTH, joints, names)
+        x[row, 1::2] = _by_name(msg, msg.velocity, 'velocity', GROUND_TRUTH, joints, names)
+        u[row] = _by_name(msg, msg.effort, 'effort', GROUND_TRUTH, joints, names)[actuated]
     return origin, t, x, u
 
 
-def _setpoints(msgs: list, origin: int) -> list[Setpoint]:
-    entries = sorted(((_stamp_ns(m), k, tuple(_by_name(m, m.position, 'position', SETPOINT)
-                                                 .tolist())) for k, m in enumerate(msgs)),
+def _setpoints(msgs: list, origin: int, params: RobotParams) -> list[Setpoint]:
+    names = params.joint_names
+    entries = sorted(((_stamp_ns(m), k, tuple(_by_name(m, m.position, 'position', SETPOINT,
+                                                       len(names), names).tolist()))
+                      for k, m in enumerate(msgs)),
                      key=lambda entry: entry[:2])
     schedule: list[Setpoint] = []
     for stamp, _, theta in entries:
@@ -148,22 +154,26 @@ def _setpoints(msgs: list, origin: int) -> list[Setpoint]:
     return schedule
 
 
-def _estimates(msgs: list, origin: int, t_end: float) -> tuple[np.ndarray, np.ndarray] | None:
+def _estimates(msgs: list, origin: int, t_end: float,
+               params: RobotParams) -> tuple[np.ndarray, np.ndarray] | None:
     if not msgs:
         return None
     stamps = [_stamp_ns(m) for m in msgs]
     index = [k for k in _unique_by_stamp(stamps) if 0 <= (stamps[k] - origin) * 1e-9 <= t_end]
     t_est = (np.asarray([stamps[k] for k in index], dtype=np.int64) - origin) * 1e-9
-    x_est = np.empty((len(index), 6))
+    names = params.joint_names
+    x_est = np.empty((len(index), 2 * len(names)))
     for row, k in enumerate(index):
         msg = msgs[k]
-        x_est[row, 0::2] = _by_name(msg, msg.position, 'position', STATE_ESTIMATE)
-        x_est[row, 1::2] = _by_name(msg, msg.velocity, 'velocity', STATE_ESTIMATE)
+        x_est[row, 0::2] = _by_name(msg, msg.position, 'position', STATE_ESTIMATE, len(names),
+                                    names)
+        x_est[row, 1::2] = _by_name(msg, msg.velocity, 'velocity', STATE_ESTIMATE, len(names),
+                                    names)
     return t_est, x_est
 
 
-def run_data_from_bag(bag_path: Path, torque_limits: Sequence[float] = TORQUE_LIMITS,
-                      namespace: str = '') -> RunData:
+def run_data_from_bag(bag_path: Path, torque_limits: Sequence[float] | None = None,
+                      namespace: str = '', params: RobotParams | None = None) -> RunData:
     """Build the :class:`~.analysis.RunData` of the run recorded in ``bag_path``.
 
     Parameters
@@ -171,9 +181,12 @@ def run_data_from_bag(bag_path: Path, torque_limits: Sequence[float] = TORQUE_LI
     bag_path : Path
         rosbag2 bag directory (MCAP or sqlite3).
     torque_limits : (2,) sequence of float
-        Actuator limits |T1|, |T2| [N·m] (for the chatter metric).
+        Actuator limits |T1|, |T2| [N·m] (for the chatter metric); default the robot's (the
+        paper's: :data:`~brachiation_model.TORQUE_LIMITS`).
     namespace : str
         Namespace the run's relative topics were recorded in (``''``: the root).
+    params : RobotParams, optional
+        The robot (its joint names, actuated joints and limits); default the paper's.
 
     Raises
     ------
@@ -181,23 +194,29 @@ def run_data_from_bag(bag_path: Path, torque_limits: Sequence[float] = TORQUE_LI
         The bag cannot be read, a required topic (ground truth, setpoint) is missing or empty
         (the message names it), a topic has an unexpected type, or a message lacks joint values.
     """
-    return run_data_from_messages(_read_topics(Path(bag_path), namespace), torque_limits)
+    return run_data_from_messages(_read_topics(Path(bag_path), namespace), torque_limits,
+                                  params)
 
 
-def run_data_from_messages(messages: dict[str, list], torque_limits: Sequence[float] = TORQUE_LIMITS
-                           ) -> RunData:
+def run_data_from_messages(messages: dict[str, list],
+                           torque_limits: Sequence[float] | None = None,
+                           params: RobotParams | None = None) -> RunData:
     """Build the :class:`~.analysis.RunData` from messages keyed by short topic name.
 
     The messages may be rosbags' deserialized ones (from a bag) or rclpy's (collected live by a
     subscriber): both carry the same fields. Required topics must be present and non-empty.
+    ``params`` (default the paper's robot) names the joints; ``torque_limits`` default its limits.
     """
+    params = RobotParams() if params is None else params
+    torque_limits = params.torque_limits if torque_limits is None else torque_limits
     for topic in REQUIRED_TOPICS:
         if not messages.get(topic):
             raise BagError(f'no messages on required topic {topic}')
-    origin, t, x, u = _ground_truth(messages[GROUND_TRUTH])
-    estimates = _estimates(messages.get(STATE_ESTIMATE, []), origin, float(t[-1]))
-    run = RunData(t=t, x=x, u=u, setpoints=_setpoints(messages[SETPOINT], origin),
-                  torque_limits=tuple(float(v) for v in torque_limits))
+    origin, t, x, u = _ground_truth(messages[GROUND_TRUTH], params)
+    estimates = _estimates(messages.get(STATE_ESTIMATE, []), origin, float(t[-1]), params)
+    run = RunData(t=t, x=x, u=u, setpoints=_setpoints(messages[SETPOINT], origin, params),
+                  torque_limits=tuple(float(v) for v in torque_limits),
+                  passive_joints=tuple(params.passive_joints))
     if estimates is not None:
         run.t_est, run.x_est = estimates
     if messages.get(CONTROLLER_STATUS):

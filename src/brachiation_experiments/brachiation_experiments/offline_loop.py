@@ -206,8 +206,8 @@ class OfflineLoop:
         if reference is not None:             # received before the first estimate
             self.controller_loop.on_reference(0.0, reference)
         self._limits = np.array(configs.estimator.filter.params.torque_limits)
-        self._held = np.zeros(2)          # the estimator's copy of the last command
-        self._command = np.zeros(2)       # what the last tick commands (step_plant applies it)
+        self._held = np.zeros(len(self._limits))      # the estimator's copy of the last command
+        self._command = self._held.copy()  # what the last tick commands (step_plant applies it)
 
     @property
     def setpoints(self):
@@ -234,7 +234,8 @@ class OfflineLoop:
             result = self.controller_loop.on_gated_estimate()
         else:
             result = self.controller_loop.on_estimate(t, step.x.copy(), frame)
-        command = np.zeros(2) if result is None or result.command is None else result.command
+        command = np.zeros(len(self._limits)) if result is None or result.command is None \
+            else result.command
         stale = _stale_torque(faults, t, period)
         if stale is not None:
             command = stale
@@ -300,9 +301,10 @@ def run_offline(scenario: Scenario,
     configs = loop.configs
     steps = int(round(scenario.duration / configs.sim.step_size))
     truth_ns = np.empty(steps + 1, dtype=np.int64)
-    x = np.empty((steps + 1, 6))
-    u = np.empty((steps + 1, 2))
-    x_est = np.empty((steps + 1, 6))
+    n, m = configs.sim.model.state_dim, configs.sim.model.input_dim
+    x = np.empty((steps + 1, n))
+    u = np.empty((steps + 1, m))
+    x_est = np.empty((steps + 1, n))
     outputs: list[ControlOutput] = []
     stopped = False
     for k in range(steps + 1):
@@ -322,6 +324,7 @@ def run_offline(scenario: Scenario,
     active = [o for o in outputs if o.K is not None or o.riccati_ok]   # MODE_ACTIVE ticks
     run = RunData(t=t_rel, x=x, u=u, setpoints=schedule,
                   torque_limits=tuple(configs.sim.plant.torque_limits), t_est=t_rel.copy(),
+                  passive_joints=tuple(configs.sim.model.passive_joints),
                   x_est=x_est,
                   solve_time_us=np.array([o.solve_time_us for o in active], dtype=float),
                   riccati_ok=np.array([bool(o.riccati_ok) for o in active], dtype=bool))

@@ -214,7 +214,8 @@ def _run(scenario, params, out_dir, bag_path, processes, progress, domain_id, an
         try:
             loop = Loop(scenario, params, context, executor, processes, out_dir, domain_id)
             player = SetpointPlayer(list(scenario.setpoints), context=context,
-                                    sim_time_origin=scenario.time_mode == 'lockstep')
+                                    sim_time_origin=scenario.time_mode == 'lockstep',
+                                    joint_names=scenario.plant_params().joint_names)
             executor.add_node(player)
             sim_clock = SimClock(recorder, end=scenario.duration - 0.5 * scenario.control_period)
             wait_for_graph(recorder, executor, loop, stop=stop)
@@ -245,7 +246,8 @@ def _run(scenario, params, out_dir, bag_path, processes, progress, domain_id, an
             from brachiation_experiments.analysis import compute_metrics
             from brachiation_experiments.bag_analysis import run_data_from_messages
 
-            live_metrics = compute_metrics(run_data_from_messages(collector.messages))
+            live_metrics = compute_metrics(run_data_from_messages(
+                collector.messages, params=scenario.plant_params()))
         metrics = {}
         if analyse:
             from brachiation_experiments.run_outputs import write_run_outputs

@@ -183,7 +183,7 @@ def write_run_outputs(scenario: Scenario, bag_path: Path, out_dir: Path,
     worker = (AnimationWorker(out_dir)
               if animate and not scenario.ladder and a_core_is_free() else None)
     try:
-        run = run_data_from_bag(bag_path)
+        run = run_data_from_bag(bag_path, params=scenario.plant_params())
         traverse = None
         if scenario.ladder:
             from brachiation_experiments.traverse_analysis import (plot_traverse, swing_summary,

@@ -8,6 +8,9 @@ Schema (``config/scenarios/*.yaml``; every key but ``name`` and ``setpoints`` is
     control_period: 0.001            # Ts of plant step, estimator and controller [s]
     sim_substeps: 1                  # RK4 sub-steps per period
     time_mode: lockstep              # lockstep | realtime
+    model: {robot: paper}            # paper | acromonk | ricmonk | two_link | five_link | <path
+                                     # to a .yaml / .urdf>: the robot of all three nodes (N
+                                     # joints: theta has N angles, initial_state 2N entries)
     initial_state: [th1, th1d, th2, th2d, th3, th3d]   # [rad, rad/s]; default: 0.1 rad off
                                      # the first setpoint on each angle, at rest
     setpoints:                       # schedule, first at t = 0
@@ -163,6 +166,12 @@ class Scenario:
     measurement_delay: float = 0.0
     pulses: tuple = ()
     ladder: Mapping[str, Any] = field(default_factory=dict)
+    model: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def robot(self) -> str:
+        """``model.robot``: the robot of all three nodes (``'paper'`` by default)."""
+        return self.model.get('robot', 'paper')
 
     def bars(self):
         """Bar positions ``(K, 2)`` [m] of the ``ladder`` (None without one)."""
@@ -176,6 +185,8 @@ class Scenario:
     def plant_params(self) -> RobotParams:
         """The true plant's :class:`RobotParams` (overrides and scales applied)."""
         fields = {k: v for k, v in self.plant.items() if k not in _PLANT_SCALES}
+        if self.robot != 'paper':        # another robot is its own plant (no scales)
+            return RobotParams(**fields, robot=self.robot)
         return RobotParams(**fields).scaled(**{k: v for k, v in self.plant.items()
                                                if k in _PLANT_SCALES})
 
@@ -321,6 +332,14 @@ def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
     substeps = _sim_setting(raw, 'sim_substeps', '', 'substeps', 1)
     mode = _sim_setting(raw, 'time_mode', '', 'time_mode', 'lockstep')
 
+    model = dict(_check_keys(raw.get('model', {}), {'robot'}, 'model'))
+    if not isinstance(model.get('robot', 'paper'), str):
+        raise ScenarioError(f"model.robot: a robot name or path, got {model['robot']!r}")
+    try:
+        joints = RobotParams(robot=model.get('robot', 'paper')).state_dim // 2
+    except ModelParameterError as error:
+        raise ScenarioError(f'model.robot: {error}') from None
+
     schedule = raw.get('setpoints')
     if not isinstance(schedule, list) or not schedule:
         raise ScenarioError('setpoints: a non-empty list of {t, theta} is required')
@@ -330,7 +349,7 @@ def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
         _check_keys(item, {'t', 'theta'}, key)
         if 't' not in item or 'theta' not in item:
             raise ScenarioError(f'{key}: needs both t and theta')
-        theta = _vector(item['theta'], 3, f'{key}.theta')
+        theta = _vector(item['theta'], joints, f'{key}.theta')
         if not all(abs(v) <= MAX_ABS_ANGLE for v in theta):
             raise ScenarioError(f'{key}.theta: every angle within ±2π rad, got {list(theta)}')
         setpoints.append(Setpoint(t=number(item['t'], f'{key}.t'), theta=theta))
@@ -342,10 +361,9 @@ def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
                             f'latched, with room for that many), got {len(setpoints)}')
 
     if 'initial_state' in raw:
-        initial = _vector(raw['initial_state'], 6, 'initial_state')
-    else:
-        th = setpoints[0].theta
-        initial = (th[0] + 0.1, 0.0, th[1] + 0.1, 0.0, th[2] + 0.1, 0.0)
+        initial = _vector(raw['initial_state'], 2 * joints, 'initial_state')
+    else:                                  # 0.1 rad off the first setpoint, at rest
+        initial = tuple(v for angle in setpoints[0].theta for v in (angle + 0.1, 0.0))
 
     plant = dict(_check_keys(raw.get('plant', {}), _PLANT_FIELDS, 'plant'))
     for key, length in _PLANT_SCALES.items():
@@ -403,7 +421,7 @@ def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
         estimator=dict(raw.get('estimator', {})), torque_sigma=torque_sigma,
         actuator_time_constant=time_constant, actuator_response_gain=response_gain,
         measurement_delay=delay, pulses=pulses, ladder=ladder,
-        faults=faults)
+        faults=faults, model=model)
     try:
         scenario.plant_params()
     except ModelParameterError as error:

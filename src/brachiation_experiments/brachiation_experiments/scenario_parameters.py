@@ -55,6 +55,9 @@ def node_parameters(scenario: Scenario) -> dict[str, dict]:
                          where=f'{section}.')
         for key, value in getattr(scenario, section).items():
             target[key] = _as_declared_type(declared[key].default, value, f'{section}.{key}')
+    if scenario.robot != 'paper':          # model.robot of all three nodes
+        for values in (sim, estimator, controller):
+            values['model.robot'] = scenario.robot
     nodes = {'sim_node': sim, 'estimator_node': estimator, 'controller_node': controller}
     bars = scenario.bars()
     if bars is not None:   # the hybrid plant, traversed by the state machine

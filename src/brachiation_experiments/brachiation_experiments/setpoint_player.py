@@ -71,16 +71,17 @@ def schedule_from_parameters(values: dict) -> list[Setpoint]:
     return [Setpoint(t, tuple(thetas[3 * i:3 * i + 3])) for i, t in enumerate(times)]
 
 
-def setpoint_msg(setpoint: Setpoint, origin: float) -> JointState:
-    """The JointState of one setpoint, stamped with the time it takes effect."""
-    return joint_state_msg(JOINT_NAMES, seconds_to_stamp(origin + setpoint.t), setpoint.theta)
+def setpoint_msg(setpoint: Setpoint, origin: float, joint_names=JOINT_NAMES) -> JointState:
+    """The JointState of one setpoint, stamped with the time it takes effect (``joint_names``:
+    the robot's, default the paper's)."""
+    return joint_state_msg(joint_names, seconds_to_stamp(origin + setpoint.t), setpoint.theta)
 
 
 class SetpointPlayer(Node):
     """Publishes a whole setpoint schedule once, latched."""
 
     def __init__(self, schedule: list[Setpoint] | None = None, sim_time_origin: bool | None = None,
-                 **kwargs) -> None:
+                 joint_names=JOINT_NAMES, **kwargs) -> None:
         super().__init__('setpoint_player', **kwargs)
         values = declare_parameters(self, PARAMETER_SPECS)
         self.schedule = schedule if schedule is not None else schedule_from_parameters(values)
@@ -88,7 +89,7 @@ class SetpointPlayer(Node):
         origin = 0.0 if use_zero else self.get_clock().now().nanoseconds * 1e-9
         self._pub = self.create_publisher(JointState, topics.SETPOINT, SETPOINT_QOS)
         for setpoint in self.schedule:
-            self._pub.publish(setpoint_msg(setpoint, origin))
+            self._pub.publish(setpoint_msg(setpoint, origin, joint_names))
         self.get_logger().info(f'published {len(self.schedule)} setpoints')
 
     def wait_delivered(self, timeout: float) -> bool:

@@ -317,6 +317,11 @@ class RobotParams:
         return (0, 1) if self.robot == PAPER else self.tree.actuated
 
     @property
+    def passive_joints(self) -> tuple:
+        """Indices of the passive joints (the paper's robot: joint 3, index 2)."""
+        return (2,) if self.robot == PAPER else self.tree.passive
+
+    @property
     def angle_indices(self) -> tuple:
         """Indices of the joint angles in the state: ``(0, 2, ..., 2N - 2)``."""
         return tuple(range(0, self.state_dim, 2))

@@ -113,6 +113,7 @@ class SimNode(Node):
         self._measurement = JointState(name=joint_names)
         self._measured = False  # _measurement holds a measurement of the current run
         self._truth = JointState(name=list(joint_names))
+        self._actuated = self.config.model.actuated_joints
         self._clock_msg = ClockMsg()
         if lockstep:
             self.create_timer(settings.lockstep_resend_period, self._resend, clock=self._wall)
@@ -236,7 +237,10 @@ class SimNode(Node):
             set_stamp(truth.header.stamp, stamp_seconds)
             truth.position = state[0::2].tolist()
             truth.velocity = state[RATE_SLICE].tolist()
-            truth.effort = [*self.sim.applied_torque.tolist(), 0.0]
+            effort = [0.0] * len(truth.name)          # joint order; 0 on the passive joints
+            for joint, torque in zip(self._actuated, self.sim.applied_torque.tolist()):
+                effort[joint] = torque
+            truth.effort = effort
             self._truth_pub.publish(truth)
         if self._markers is not None and self.config.time_mode is TimeMode.LOCKSTEP \
                 and self._markers.due(self.sim.time):
