@@ -5,11 +5,11 @@
 estimator_node:
   ros__parameters:
     theta: 10.0  # H-infinity level theta (0: the Kalman filter) [1/(units of W) (s^2/rad^2 with the default W)]
-    W: [0.0, 1.0, 0.0, 1.0, 0.0, 1.0]  # diagonal of the error weight W (6) [-]
-    Q: [1.0e-08, 1.0, 1.0e-08, 1.0, 1.0e-08, 1.0]  # diagonal of the continuous process-noise intensity Q (6) [rad^2/s, rad^2/s^3]
-    R: [1.0e-06, 1.0e-06, 1.0e-06]  # diagonal of the angle-noise covariance R (3) [rad^2]
-    P0: [0.01, 0.02, 0.01, 0.02, 0.01, 0.02]  # diagonal of the initial covariance (6) [rad^2, (rad/s)^2]
-    x0: [1.5707963267948966, 0.0, 0.0, 0.0, 0.0, 0.0]  # initial estimate (see init_from_first_measurement) [rad, rad/s]
+    W: [0.0, 1.0, 0.0, 1.0, 0.0, 1.0]  # diagonal of the error weight W (6; 2N) [-]
+    Q: [1.0e-08, 1.0, 1.0e-08, 1.0, 1.0e-08, 1.0]  # diagonal of the continuous process-noise intensity Q (6; 2N) [rad^2/s, rad^2/s^3]
+    R: [1.0e-06, 1.0e-06, 1.0e-06]  # diagonal of the angle-noise covariance R (3; N) [rad^2]
+    P0: [0.01, 0.02, 0.01, 0.02, 0.01, 0.02]  # diagonal of the initial covariance (6; 2N) [rad^2, (rad/s)^2]
+    x0: [1.5707963267948966, 0.0, 0.0, 0.0, 0.0, 0.0]  # initial estimate (see init_from_first_measurement; another robot: default hanging at rest) [rad, rad/s]
     model:
       m1: 1.0  # mass of link 1 [kg]
       m2: 1.0  # mass of link 2 [kg]
@@ -24,7 +24,8 @@ estimator_node:
       b2: 0.1  # viscous friction of joint 2 [N*m*s]
       b3: 0.1  # viscous friction of joint 3 (passive) [N*m*s]
       g: 9.81  # gravitational acceleration (along -y) [m/s^2]
-      torque_limits: [200.0, 300.0]  # actuator limits |T1|, |T2| (paper: 200, 300); every node clips to them [N*m]
+      torque_limits: [200.0, 300.0]  # actuator limits |T1|, |T2| (paper: 200, 300; another robot: one per actuator, the default standing for its own); every node clips to them [N*m]
+      robot: "paper"  # the robot: 'paper' (these m1..g), a shipped one ('acromonk', 'ricmonk', 'two_link', 'five_link') or a path to a .yaml description or a planar .urdf (then m1..g are not used) [-]
     phi_method: "taylor2"  # discretization of the Jacobian: one of 'taylor2', 'expm' [-]
     substeps: 1  # RK4 substeps of the prediction [-]
     existence_margin: 0.1  # margin of the existence condition check [-]

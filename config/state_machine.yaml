@@ -30,4 +30,5 @@ state_machine_node:
         b2: 0.1  # viscous friction of joint 2 [N*m*s]
         b3: 0.1  # viscous friction of joint 3 (passive) [N*m*s]
         g: 9.81  # gravitational acceleration (along -y) [m/s^2]
-        torque_limits: [200.0, 300.0]  # actuator limits |T1|, |T2| (paper: 200, 300); every node clips to them [N*m]
+        torque_limits: [200.0, 300.0]  # actuator limits |T1|, |T2| (paper: 200, 300; another robot: one per actuator, the default standing for its own); every node clips to them [N*m]
+        robot: "paper"  # the robot: 'paper' (these m1..g), a shipped one ('acromonk', 'ricmonk', 'two_link', 'five_link') or a path to a .yaml description or a planar .urdf (then m1..g are not used) [-]
