@@ -12,6 +12,7 @@ import numbers
 
 import numpy as np
 
+from . import kernels as _kernels
 from .dynamics import _accel, _floats, validate_input, validate_state
 from .errors import ModelInputError
 from .params import PAPER, RobotParams
@@ -55,6 +56,8 @@ def rk4_step(x, u, dt: float, params: RobotParams, substeps: int = 1) -> np.ndar
     """
     if params.robot != PAPER:               # another robot: the generic model's RK4
         return params.tree.rk4_step(x, u, dt, substeps)
+    if _kernels.is_compiled():
+        return _kernels.compiled_module().rk4_step(params, x, u, dt, substeps)
     T1, T2 = _floats(u)
     return np.array(_rk4(params._dyn, _floats(x), T1, T2, dt / substeps, substeps))
 
