@@ -29,7 +29,7 @@ def test_default_inertia_follows_given_mass_and_length():
 
 def test_values_coerced_to_float():
     p = RobotParams(m1=2, l1=1, I1=1, torque_limits=(20, 30))
-    values = [v for v in p.as_dict().values() if not isinstance(v, tuple)]
+    values = [v for v in p.as_dict().values() if not isinstance(v, (tuple, str))]   # robot: a name
     assert all(type(v) is float for v in values + list(p.torque_limits)), p.as_dict()
 
 
