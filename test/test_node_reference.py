@@ -142,7 +142,6 @@ def test_a_large_reference_is_read_over_ticks_and_no_tick_waits(executor, ros_co
     tick: every estimate is answered by its tick while it is read, and it takes effect on the
     tick the count says (lockstep: ticks counted, no wall time); one point more than
     MAX_REFERENCE_POINTS is refused unread, with the reason."""
-    from brachiation_control.controller_node import REFERENCE_BYTES_MAX
     from brachiation_control.reference import MAX_REFERENCE_POINTS, REFERENCE_POINTS_PER_TICK
 
     node, peer = _lockstep(executor, ros_context)
@@ -169,7 +168,7 @@ def test_a_large_reference_is_read_over_ticks_and_no_tick_waits(executor, ros_co
                                      np.tile(HANGING, (n + 1, 1)), np.zeros((n + 1, 3))))
     assert spin_until(executor, lambda: node.rejected_messages == 1, timeout=60.0)
     assert node._pending_reference is None
-    assert REFERENCE_BYTES_MAX < 2 * n * 120   # the size bound is of the order of the count's
+    assert node.reference_bytes_max < 2 * n * 120   # the size bound is of the order of the count's
 
 
 def test_the_bytes_reader_equals_rclpy_and_refuses_what_it_cannot_read():

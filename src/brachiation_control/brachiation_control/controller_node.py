@@ -27,7 +27,7 @@ sub ``reference_trajectory`` (trajectory_msgs/JointTrajectory; transient-local o
     clock (0: the latest estimate's stamp, i.e. now; a wall-clock stamp is placed like a
     setpoint's, see below). Checked at the edge: finite, angles and rates within the estimate
     bounds, efforts within the torque limits, at most ``MAX_REFERENCE_POINTS`` (10 000) points,
-    refused unread beyond ``REFERENCE_BYTES_MAX`` bytes; a bad one is rejected (logged, counted)
+    refused unread beyond ``reference_bytes_max`` bytes; a bad one is rejected (logged, counted)
     and changes nothing. Read from its bytes ``REFERENCE_POINTS_PER_TICK`` (1000) points per
     tick (:mod:`~brachiation_common.trajectory_cdr`; a large reference takes effect a few ticks
     after it arrives, no tick waits for it; a newer one supersedes it). A message without points stops tracking:
@@ -99,7 +99,6 @@ from brachiation_control.controller_settings import (PARAMETER_SPECS, Controller
                                                      configs_from_values)
 from brachiation_control.reference import (MAX_REFERENCE_POINTS, REFERENCE_POINTS_PER_TICK,
                                            TrajectoryError)
-from brachiation_model import JOINT_NAMES
 from brachiation_msgs.msg import ControllerStatus, GripperState, StateEstimate
 
 # Latched (a late joiner gets the last reference) with a history of 10, as the loop topics: a
@@ -107,8 +106,6 @@ from brachiation_msgs.msg import ControllerStatus, GripperState, StateEstimate
 REFERENCE_QOS = QoSProfile(history=LATCHED_QOS.history, depth=LOOP_QOS.depth,
                            reliability=LATCHED_QOS.reliability, durability=LATCHED_QOS.durability)
 
-# a message larger than this cannot be a reference of MAX_REFERENCE_POINTS points: refused unread
-REFERENCE_BYTES_MAX = max_trajectory_bytes(MAX_REFERENCE_POINTS, len(JOINT_NAMES))
 
 __all__ = ['ControllerNode', 'ControllerNodeSettings', 'PARAMETER_SPECS', 'configs_from_values',
            'status_msg', 'main']
@@ -121,7 +118,7 @@ def status_msg(output: ControlOutput, tick: int, mode: int, controller_type: str
 
     ``into``: a message to fill in place (every field but the header), instead of a new one.
     """
-    gain = output.K if output.K is not None else np.zeros((0, 6))
+    gain = output.K if output.K is not None else np.zeros((0, len(output.e)))
     status = ControllerStatus() if into is None else into
     status.mode = mode
     status.controller_type = controller_type
@@ -158,6 +155,11 @@ class ControllerNode(Node):
                                    monotonic=time.monotonic,  # the timer's steady clock
                                    wall_clock=lambda: system.now().nanoseconds * 1e-9)
         self._type = self.config.controller_type.value
+        self._joint_names = self.config.model.joint_names     # the URDF's for a URDF robot
+        # a message larger than this cannot be a reference of MAX_REFERENCE_POINTS points of
+        # this robot's joints: refused unread
+        self.reference_bytes_max = max_trajectory_bytes(MAX_REFERENCE_POINTS,
+                                                        len(self._joint_names))
         self._settings = settings
         self._cmd_pub = self.create_publisher(Float64MultiArray, topics.EFFORT_COMMANDS,
                                               LOOP_PUBLISHER_QOS)
@@ -225,18 +227,18 @@ class ControllerNode(Node):
             self._publish(self.loop.on_gated_estimate())
             return
         try:
-            positions, velocities = joint_positions_velocities(msg, JOINT_NAMES)
+            positions, velocities = joint_positions_velocities(msg, self._joint_names)
         except MessageError as error:
             self._publish(self.loop.on_bad_estimate(error))
             return
-        x_hat = np.empty(6)
+        x_hat = np.empty(2 * len(self._joint_names))
         x_hat[0::2], x_hat[1::2] = positions, velocities
         self._publish(self.loop.on_estimate(stamp_to_seconds(msg.header.stamp), x_hat,
                                             msg.header.frame_id))
 
     def _on_setpoint(self, msg: JointState) -> None:
         try:
-            theta = joint_positions(msg, JOINT_NAMES)
+            theta = joint_positions(msg, self._joint_names)
         except MessageError as error:
             self.loop.reject('setpoint', error)
             return
@@ -246,10 +248,10 @@ class ControllerNode(Node):
         """A serialized reference: refused by its size alone if too large, else its header read
         now and its points over the next ticks (:meth:`_advance_reference`; a small one at
         once). A newer reference supersedes one still being read (the latest wins anyway)."""
-        if len(data) > REFERENCE_BYTES_MAX:
+        if len(data) > self.reference_bytes_max:
             self.loop.reject('reference trajectory', MessageError(
                 f'{len(data)} bytes, more than a {MAX_REFERENCE_POINTS}-point reference can '
-                f'take ({REFERENCE_BYTES_MAX} bytes); not read'))
+                f'take ({self.reference_bytes_max} bytes); not read'))
             return
         try:
             decoder = TrajectoryDecoder(data, MAX_REFERENCE_POINTS)
@@ -269,7 +271,7 @@ class ControllerNode(Node):
             return
         self._pending_reference = None
         try:
-            points = decoder.points(JOINT_NAMES)
+            points = decoder.points(self._joint_names)
             reference = None if points.times.size == 0 else self.loop.checked_reference(
                 points.times, points.positions, points.velocities, points.accelerations,
                 points.efforts)
@@ -327,7 +329,8 @@ class ControllerNode(Node):
             self._cmd_pub.publish(self._command)
         if result is None:
             return
-        effort = (0.0, 0.0) if result.effort is None else result.effort.tolist()
+        effort = ((0.0,) * self.config.model.input_dim if result.effort is None
+                  else result.effort.tolist())
         if result.output is not None:
             status = status_msg(result.output, self.loop.ticks, int(result.mode), self._type,
                                 result.message, self._status, self.loop.rejected_messages)
