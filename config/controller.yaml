@@ -52,6 +52,10 @@ controller_node:
     late_bound: 0.01  # timer mode: a tick whose period since the previous tick, or whose estimate age, exceeds this is late; a late tick switches to the degraded mode (MODE_DEGRADED: the feedback scaled by degraded_gain) until on_time_ticks on-time ticks in a row; below the high-gain law's delay margin (12-20 ms); 0: never degraded [s]
     on_time_ticks: 100  # consecutive on-time ticks that end the degraded mode [-]
     degraded_gain: 0.5  # degraded mode: u = u_d + degraded_gain * (u - u_d), the feedback scaled about the equilibrium torque (a lower loop gain tolerates more delay; 0.5 is the gain reduction an LQR-type law is guaranteed to tolerate) [-]
+    status:
+      rate: 0.0  # controller_status per second of the estimates' clock, on the grid k / rate; a tick that is not a plain active one (another mode, a message, a Riccati failure, a change of mode) is always published; 0: every tick (what the analysis of a bag needs) [Hz]
+    diagnostics:
+      rate: 1.0  # timer mode: /diagnostics (loop timing) per second of wall time [Hz]
     command_readers: 0  # withhold the first commands until this many readers of effort_controller/commands have matched (the simulator, the estimator, a recorder), then publish the newest one; 0: no wait [-]
     realtime:
       priority: 50  # SCHED_FIFO priority of the node process's threads (its executor loop and the middleware's); 0: normal scheduling. Applied where the OS allows it (root, CAP_SYS_NICE or RLIMIT_RTPRIO > 0), else a warning; never in lockstep [-]

@@ -38,6 +38,8 @@ estimator_node:
     gate_reset_count: 5  # this many gated measurements in a row restart the filter at the measurement [-]
     reanchor_count: 5  # this many consistent measurements in a row whose stamps disagree with the last accepted one re-anchor the filter on them [-]
     bias_time_constant: 0.0  # time constant of the angle-bias correction of the estimate (low-passed post-update residuals added to the angles); 0: off [s]
+    estimated_joint_states:
+      rate: 50.0  # estimated_joint_states (the estimate as sensor_msgs/JointState, for any ROS tool) per second of the measurements' clock, on the grid k / rate; 0: every step [Hz]
     realtime:
       priority: 50  # SCHED_FIFO priority of the node process's threads (its executor loop and the middleware's); 0: normal scheduling. Applied where the OS allows it (root, CAP_SYS_NICE or RLIMIT_RTPRIO > 0), else a warning; never in lockstep [-]
       lock_memory: true  # mlockall(MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT): no page the process has used is ever swapped out (needs CAP_IPC_LOCK or an unlimited RLIMIT_MEMLOCK, else a warning) [-]

@@ -54,6 +54,10 @@ sim_node:
       noise_spikes: [0.0, 0.0, 0.1, 0.0]  # fault: [start, duration, period, amplitude]: every period one sample off by +-amplitude on every angle (alternating sign) [s, s, s, rad]
       actuator2_zero: [0.0, 0.0]  # fault: [start, duration] of actuator 2 stuck at zero torque [s]
     publish_ground_truth: true  # publish ground_truth/joint_states [-]
+    ground_truth:
+      rate: 0.0  # ground_truth/joint_states per second of simulated time, on the grid k / rate; 0: every step (what the analysis of a bag needs) [Hz]
+    diagnostics:
+      rate: 1.0  # /diagnostics per second of wall time [Hz]
     catch_up_steps: 50  # real time: the plant is locked to the wall clock; a timer callback steps it as many whole steps as the wall time since the last one asks (late steps, counted), at most this many; beyond, the backlog is dropped (dropped steps, counted: the plant falls behind). 1: one step per callback (the plant falls behind whenever a callback is late) [-]
     hold_until_first_command: true  # realtime: keep the plant at its initial state (published with advancing stamps, not integrated) until the first command arrives, like a robot on its stand [-]
     autostart: true  # start stepping at once (false: wait for the ~/start service) [-]

@@ -36,7 +36,8 @@ def _peer(executor, context):
 def test_estimate_fed_by_the_simulator_converges(executor, ros_context):
     """Lockstep loop sim -> estimator -> peer (constant holding torque) -> sim, 1.5 s."""
     initial = [SETPOINT_1[0] + 0.1, 0.0, SETPOINT_1[1] + 0.1, 0.0, SETPOINT_1[2] + 0.1, 0.0]
-    estimator = EstimatorNode(context=ros_context)
+    estimator = EstimatorNode(context=ros_context, parameter_overrides=[   # every step
+        Parameter('estimated_joint_states.rate', value=0.0)])
     executor.add_node(estimator)
     peer = _peer(executor, ros_context)
     torque = equilibrium_torque(SETPOINT_1, RobotParams()).tolist()

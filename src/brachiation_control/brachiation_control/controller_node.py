@@ -48,13 +48,16 @@ sub ``gripper_states`` (brachiation_msgs/GripperState), hybrid plant: a state th
 pub ``effort_controller/commands`` (std_msgs/Float64MultiArray): [T1, T2] N·m, always finite and
     within the torque limits. With ``command_readers`` > 0 (lockstep runs) none is published
     before that many subscriptions have matched (:mod:`~brachiation_control.command_gate`).
-pub ``controller_status`` (brachiation_msgs/ControllerStatus): every tick.
+pub ``controller_status`` (brachiation_msgs/ControllerStatus): ``status.rate`` times per second of
+    the estimates' clock (default 0: every tick, what the analysis reads); a tick that is not a
+    plain active one (another mode, a message, a Riccati failure, a change of mode) always
+    (:mod:`~brachiation_control.status_rate`).
 pub ``/diagnostics`` (diagnostic_msgs/DiagnosticArray): a second writer on
     ``effort_controller/commands`` (another controller) or ``joint_states`` (a rogue sensor), seen
     in the ROS graph every 0.5 s of wall time, is an ERROR status naming the writers (and an ERROR
-    log line; OK once it ends; :mod:`~brachiation_common.writer_watch`). Timer mode, once per
-    second: the loop's
-    timing (ticks, late ticks, degraded mode and its entries, longest period and estimate age;
+    log line; OK once it ends; :mod:`~brachiation_common.writer_watch`). Timer mode,
+    ``diagnostics.rate`` times per second of wall time (default once): the loop's timing (ticks,
+    late ticks, degraded mode and its entries, longest period and estimate age;
     :mod:`~brachiation_control.lateness`).
 
 Ticks on a wall timer at ``rate`` Hz (``tick_mode: timer``) or once per new estimate
@@ -93,6 +96,7 @@ from brachiation_control.controller_loop import ControllerLoop, TickResult
 from brachiation_control.controller_settings import (PARAMETER_SPECS, ControllerNodeSettings,
                                                      configs_from_values)
 from brachiation_control.reference import TrajectoryError
+from brachiation_control.status_rate import StatusSchedule
 from brachiation_model import JOINT_NAMES
 from brachiation_msgs.msg import ControllerStatus, GripperState, StateEstimate
 
@@ -157,6 +161,7 @@ class ControllerNode(Node):
         # Preallocated messages of an active tick, refilled in place (see status_msg).
         self._command = Float64MultiArray()
         self._status = ControllerStatus()
+        self._status_schedule = StatusSchedule(settings.status_rate)   # status_rate.py
         if settings.estimate_input == 'state_estimate':
             self.create_subscription(StateEstimate, topics.STATE_ESTIMATE, self._on_estimate,
                                      LOOP_QOS)
@@ -178,7 +183,8 @@ class ControllerNode(Node):
             steady = Clock(clock_type=ClockType.STEADY_TIME)
             self.create_timer(1.0 / settings.rate, self._tick, clock=steady)
             self._diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
-            self.create_timer(1.0, self._publish_diagnostics, clock=steady)
+            self.create_timer(1.0 / settings.diagnostics_rate, self._publish_diagnostics,
+                              clock=steady)
         self.get_logger().info(
             f'{self._type} controller, {settings.tick_mode} ticks, Q={self.config.q_diag}, '
             f'r={self.config.r}, rho={self.config.rho}, linearize_at={self.config.linearize_at.value}')
@@ -206,6 +212,7 @@ class ControllerNode(Node):
     def reset(self) -> None:
         """Forget estimates, pending setpoints and the controller's warm start (keep the setpoint)."""
         self.loop.reset()
+        self._status_schedule.reset()
 
     # --- inputs: convert, call the loop ----------------------------------------------------
     def _on_estimate(self, msg) -> None:
@@ -251,7 +258,7 @@ class ControllerNode(Node):
 
     # --- output ----------------------------------------------------------------------------
     def _publish_diagnostics(self) -> None:
-        """Timer mode, once per second: the loop's lateness (lateness.py) on /diagnostics."""
+        """Timer mode, at diagnostics.rate: the loop's lateness (lateness.py) on /diagnostics."""
         lateness = self.loop.lateness
         counts = lateness.counts
         level = DiagnosticStatus.WARN if lateness.degraded else DiagnosticStatus.OK
@@ -287,7 +294,7 @@ class ControllerNode(Node):
         if command is not None:
             self._command.data = command.tolist()
             self._cmd_pub.publish(self._command)
-        if result is None:
+        if result is None or not self._status_schedule.due(result, self.loop.status_stamp):
             return
         effort = (0.0, 0.0) if result.effort is None else result.effort.tolist()
         if result.output is not None:

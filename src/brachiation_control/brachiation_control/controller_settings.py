@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 from brachiation_common.parameter_specs import (NodeParameterError, config_from_values,
                                                 parameter_specs)
+from brachiation_common.publish_rate import EVERY_SAMPLE
 from brachiation_common.realtime import REALTIME_SPECS
 from brachiation_control.controller_config import ControllerConfig
 from brachiation_control.input_guard import EstimateLimits
@@ -76,6 +77,16 @@ class ControllerNodeSettings:
                                     '(a lower loop gain tolerates more delay; 0.5 is the gain '
                                     'reduction an LQR-type law is guaranteed to tolerate)',
                                     low=0.0, high=1.0)
+    # Every tick by default: the analysis counts the solves and failures of every active tick.
+    status_rate: float = declared(EVERY_SAMPLE, description='controller_status per second of '
+                                  "the estimates' clock, on the grid k / rate; a tick that is "
+                                  'not a plain active one (another mode, a message, a Riccati '
+                                  'failure, a change of mode) is always published; 0: every tick '
+                                  '(what the analysis of a bag needs)', unit='Hz', low=0.0,
+                                  high=1e6, ros_name='status.rate')
+    diagnostics_rate: float = declared(1.0, description='timer mode: /diagnostics (loop timing) '
+                                       'per second of wall time', unit='Hz', low=0.01, high=100.0,
+                                       ros_name='diagnostics.rate')
     # A command published before a reader matched is lost for it (volatile topic): a lockstep
     # loop whose simulator missed its first command would wait for good (command_gate.py).
     command_readers: int = declared(0, description='withhold the first commands until this many '

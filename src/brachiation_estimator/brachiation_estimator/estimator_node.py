@@ -23,7 +23,9 @@ sub ``effort_controller/commands`` (std_msgs/Float64MultiArray): [T1, T2] N·m, 
     no lost rates). The estimate is
     stamped with the measurement's header, frame_id included.
 pub ``state_estimate`` (brachiation_msgs/StateEstimate): estimate, covariance, innovation, health.
-pub ``estimated_joint_states`` (sensor_msgs/JointState): positions + velocities, for any ROS tool.
+pub ``estimated_joint_states`` (sensor_msgs/JointState): positions + velocities, for any ROS tool,
+    ``estimated_joint_states.rate`` times per second of the measurements' clock (0: every step;
+    :class:`~brachiation_common.publish_rate.RateGate`).
 srv ``~/reset`` (std_srvs/Trigger): restart the filter at the next measurement.
 """
 from __future__ import annotations
@@ -41,9 +43,11 @@ from brachiation_common.conversions import (MessageError, efforts_from_msg, join
                                             stamp_to_seconds)
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import declare_parameters
+from brachiation_common.publish_rate import RateGate
 from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS
 from brachiation_estimator.estimator import RejectReason, StateEstimator, StepEvent
-from brachiation_estimator.estimator_settings import PARAMETER_SPECS, configs_from_values
+from brachiation_estimator.estimator_settings import (PARAMETER_SPECS, configs_from_values,
+                                                      node_settings_from_values)
 from brachiation_estimator.hinf_filter import HInfinityKalmanFilter
 from brachiation_estimator.hinf_recursion import FilterHealth
 from brachiation_model import INPUT_DIM, JOINT_NAMES
@@ -98,6 +102,7 @@ class EstimatorNode(Node):
         super().__init__('estimator_node', **kwargs)
         values = declare_parameters(self, PARAMETER_SPECS)
         self.estimator = StateEstimator(configs_from_values(values))
+        self._joints_gate = RateGate(node_settings_from_values(values).estimated_joint_states_rate)
         self.config = self.estimator.config.filter
         self.filter = self.estimator.filter
         self._limit_list = [float(v) for v in self.config.params.torque_limits]  # [N m]
@@ -120,6 +125,7 @@ class EstimatorNode(Node):
     def reset(self) -> None:
         """Restart: the next measurement re-initialises the filter; the held torque is zero."""
         self.estimator.reset()
+        self._joints_gate.reset()
         self._u = np.zeros(INPUT_DIM)
         self._frame = None   # header.frame_id of the last measurement (None before any)
 
@@ -158,7 +164,8 @@ class EstimatorNode(Node):
                 self.estimator.hand_over(gripper)
                 self.get_logger().info(f'hand-over: estimate carried from {self._frame} to {frame}')
             self._frame = frame
-        step = self.estimator.advance(stamp_to_seconds(msg.header.stamp), y, self._u)
+        stamp = stamp_to_seconds(msg.header.stamp)
+        step = self.estimator.advance(stamp, y, self._u)
         if step.rejected is RejectReason.DUPLICATE_STAMP:
             # A re-sent measurement (the lockstep simulator re-sends when no command came): the
             # same estimate again, in case it was lost on its way to the controller (a node still
@@ -182,7 +189,8 @@ class EstimatorNode(Node):
                                                step.innovation, text)
         self._estimate_pub.publish(estimate)
         self._published = True
-        if self._joint_pub.get_subscription_count():  # volatile: unheard, it makes no difference
+        # volatile: unheard, it makes no difference
+        if self._joints_gate(stamp) and self._joint_pub.get_subscription_count():
             self._joint_pub.publish(joints)
 
 

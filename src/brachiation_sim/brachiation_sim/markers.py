@@ -28,6 +28,7 @@ from geometry_msgs.msg import Point
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
+from brachiation_common.publish_rate import RateGate
 from brachiation_model import RobotParams
 from brachiation_model.kinematics import free_gripper_position, link_points, planar_to_world
 
@@ -141,15 +142,14 @@ class MarkerSampler:
         if not trail_duration >= 0.0:
             raise ValueError(f'markers.trail_duration must be >= 0 s, got {trail_duration!r}')
         self.params = params
-        self.period = 1.0 / rate
+        self._gate = RateGate(rate)   # the grid k / rate of the time base
+        self.period = self._gate.period
         self._trail = collections.deque(maxlen=max(int(round(trail_duration * rate)), 1))
         self._keep_trail = trail_duration > 0.0
-        self._next = -math.inf
 
     def due(self, t: float) -> bool:
         """True when a marker array is due at time ``t`` [s] (the first call always is)."""
-        # Half a microsecond of slack: t is a sum of float steps (0.001 * 33 != 0.033).
-        return t >= self._next - 5e-7
+        return self._gate.due(t)
 
     def advance(self, theta, t: float) -> None:
         """Take the sample due at ``t`` [s] without building it (nobody is listening).
@@ -160,7 +160,7 @@ class MarkerSampler:
         if self._keep_trail:
             # Kept in frame world: each position becomes a Point once, not once per array.
             self._trail.append(_point(planar_to_world(free_gripper_position(theta, self.params))))
-        self._next = (math.floor(t / self.period + 5e-7) + 1) * self.period
+        self._gate.take(t)
 
     def sample(self, theta, t: float, stamp: Time) -> MarkerArray:
         """The marker array at ``t`` [s] (adds the gripper to the trail); next due ``t + period``."""
@@ -170,4 +170,4 @@ class MarkerSampler:
     def reset(self) -> None:
         """Forget the trail and publish at the next call (after a simulation reset)."""
         self._trail.clear()
-        self._next = -math.inf
+        self._gate.reset()

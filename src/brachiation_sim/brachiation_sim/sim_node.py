@@ -11,10 +11,12 @@ pub ``joint_states`` (sensor_msgs/JointState): joint1..joint3 positions only [ra
     fault (``fault.dropout``) the positions are empty: the sensor has no value (the sensor_msgs
     convention), and the estimator predicts through it.
 pub ``ground_truth/joint_states`` (sensor_msgs/JointState): true positions [rad], velocities
-    [rad/s] and applied efforts [N·m] (joint3: 0). For evaluation only.
+    [rad/s] and applied efforts [N·m] (joint3: 0). For evaluation only; ``ground_truth.rate``
+    times per second of simulated time (default 0: every step, what the analysis reads).
 pub ``/clock`` (rosgraph_msgs/Clock): simulated time.
 pub ``/diagnostics`` (diagnostic_msgs/DiagnosticArray): command health and, in real time, the
-    achieved real-time factor (simulated over wall time while stepping), once per second; a factor
+    achieved real-time factor (simulated over wall time while stepping), ``diagnostics.rate``
+    times per second of wall time (default once; the factor over the time between two); a factor
     below ``realtime_warn_factor`` is also logged as a warning. A step that would give a
     non-finite state stops the simulation (ERROR, logged): no non-finite number is published.
 pub ``robot_markers`` (visualization_msgs/MarkerArray): the robot in frame ``world``
@@ -58,6 +60,7 @@ from brachiation_common.conversions import seconds_to_stamp, set_stamp
 from brachiation_common.node_log import NodeLog
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import declare_parameters
+from brachiation_common.publish_rate import RateGate
 from brachiation_common.qos import LATCHED_QOS, LOOP_PUBLISHER_QOS, LOOP_QOS
 from brachiation_model.urdf import robot_urdf
 from brachiation_msgs.msg import GripperCommand, GripperState
@@ -80,6 +83,7 @@ class SimNode(Node):
         self.config, settings = configs_from_values(declare_parameters(self, PARAMETER_SPECS))
         self.sim = Simulator(self.config)
         self._publish_truth = settings.publish_ground_truth
+        self._truth_gate = RateGate(settings.ground_truth_rate)   # on simulated time
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         lockstep = self.config.time_mode is TimeMode.LOCKSTEP
         # Stamps: lockstep runs on its own time from 0; real time starts at the node's clock.
@@ -116,7 +120,8 @@ class SimNode(Node):
             self.create_timer(settings.lockstep_resend_period, self._resend, clock=self._wall)
         else:
             self.create_timer(self.config.step_size, self._realtime_step, clock=self._wall)
-        self.create_timer(1.0, self._publish_diagnostics, clock=self._wall)
+        self.create_timer(1.0 / settings.diagnostics_rate, self._publish_diagnostics,
+                          clock=self._wall)
         self._description_pub = self.create_publisher(String, topics.ROBOT_DESCRIPTION, LATCHED_QOS)
         self._description_pub.publish(
             String(data=robot_urdf(self.config.plant)))
@@ -181,6 +186,7 @@ class SimNode(Node):
             self._gripper_state.reset()
         if self._markers is not None:
             self._markers.reset()
+        self._truth_gate.reset()
         if publish:
             self._publish()
         response.success = True
@@ -227,7 +233,8 @@ class SimNode(Node):
         if self._clock_pub.get_subscription_count():
             set_stamp(self._clock_msg.clock, stamp_seconds)
             self._clock_pub.publish(self._clock_msg)
-        if self._publish_truth and self._truth_pub.get_subscription_count():
+        if self._publish_truth and self._truth_gate(self.sim.time) \
+                and self._truth_pub.get_subscription_count():
             state = self.sim.state
             truth = self._truth
             set_stamp(truth.header.stamp, stamp_seconds)

@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from brachiation_common.parameter_specs import config_from_values, parameter_specs
+from brachiation_common.publish_rate import EVERY_SAMPLE
 from brachiation_common.realtime import REALTIME_SPECS
 from brachiation_model.declaration import declared
 from brachiation_sim.sim_config import SimConfig
@@ -22,6 +23,15 @@ class SimNodeSettings:
     """Settings of the simulator's loop and node (the plant's are :class:`SimConfig`)."""
 
     publish_ground_truth: bool = declared(True, description='publish ground_truth/joint_states')
+    # Every step by default: the analysis (RMSE, settling, effort, chatter) reads every sample.
+    ground_truth_rate: float = declared(EVERY_SAMPLE, description='ground_truth/joint_states '
+                                        'per second of simulated time, on the grid k / rate; 0: '
+                                        'every step (what the analysis of a bag needs)',
+                                        unit='Hz', low=0.0, high=1e6,
+                                        ros_name='ground_truth.rate')
+    diagnostics_rate: float = declared(1.0, description='/diagnostics per second of wall time',
+                                       unit='Hz', low=0.01, high=100.0,
+                                       ros_name='diagnostics.rate')
     catch_up_steps: int = declared(50, description='real time: the plant is locked to the '
                                    'wall clock; a timer callback steps it as many whole steps as '
                                    'the wall time since the last one asks (late steps, counted), '
@@ -45,6 +55,7 @@ class SimNodeSettings:
                                            low=0.0, high=1.0)
     markers_enabled: bool = declared(True, description='publish the robot as a MarkerArray on '
                                      'robot_markers', ros_name='markers.enabled')
+    # A viewer's rate, not the loop's: an array costs milliseconds (built only when subscribed).
     markers_rate: float = declared(30.0, description='marker arrays per second of simulated time',
                                    unit='Hz', low=0.1, high=1000.0, ros_name='markers.rate')
     markers_trail_duration: float = declared(2.0, description="length of the free gripper's "
