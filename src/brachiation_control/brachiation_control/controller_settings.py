@@ -77,7 +77,8 @@ class ControllerNodeSettings:
                                     '(a lower loop gain tolerates more delay; 0.5 is the gain '
                                     'reduction an LQR-type law is guaranteed to tolerate)',
                                     low=0.0, high=1.0)
-    # Every tick by default: the analysis counts the solves and failures of every active tick.
+    # Every tick by default: the analysis counts the solves of every active tick, and
+    # bench/bench_loop.py its late ticks, degraded share and command ages from them.
     status_rate: float = declared(EVERY_SAMPLE, description='controller_status per second of '
                                   "the estimates' clock, on the grid k / rate; a tick that is "
                                   'not a plain active one (another mode, a message, a Riccati '
