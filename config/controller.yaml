@@ -49,9 +49,9 @@ controller_node:
     use_default_setpoint: true  # track default_setpoint until a setpoint is received (false: zero torque) [-]
     default_setpoint: [0.6283185307179586, 1.2566370614359172, 0.9424777960769379]  # setpoint until one is received (default: the paper's setpoint 1) [rad]
     fall_report_timeout: 0.5  # hybrid plant: a fall reported on gripper_states is believed (MODE_FAULT, zero torque) until this long without another fall report, on the estimates' clock (the simulator repeats it with every sample); then control resumes [s]
-    late_bound: 0.01  # timer mode: a tick whose period since the previous tick, or whose estimate age, exceeds this is late; a late tick switches to the degraded mode (MODE_DEGRADED: the feedback scaled by degraded_gain) until on_time_ticks on-time ticks in a row; below the high-gain law's delay margin (12-20 ms); 0: never degraded [s]
+    late_bound: 0.01  # timer mode: a tick whose period since the previous tick, or whose estimate age, exceeds this is late; a late tick switches to the degraded mode (MODE_DEGRADED: the setpoint's equilibrium torque with damping on the actuated rates, no angle feedback) until on_time_ticks on-time ticks in a row; below the high-gain law's delay margin (12-20 ms); 0: never degraded [s]
     on_time_ticks: 100  # consecutive on-time ticks that end the degraded mode [-]
-    degraded_gain: 0.5  # degraded mode: u = u_d + degraded_gain * (u - u_d), the feedback scaled about the equilibrium torque (a lower loop gain tolerates more delay; 0.5 is the gain reduction an LQR-type law is guaranteed to tolerate) [-]
+    degraded_damping: [0.5, 0.5]  # degraded mode: u = u_d - c * (rate error) on joints 1 and 2, the only feedback of the late loop (the equilibrium under u_d is stable without feedback; a small c adds damping and tolerates long delays; 0: u_d only) [N*m*s/rad]
     status:
       rate: 0.0  # controller_status per second of the estimates' clock, on the grid k / rate; a tick that is not a plain active one (another mode, a message, a Riccati failure, a change of mode) is always published; 0: every tick (what the analysis of a bag needs) [Hz]
     diagnostics:

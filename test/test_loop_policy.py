@@ -66,7 +66,8 @@ def test_rejected_and_gated_estimates_hold_the_last_command():
 
 
 def test_timer_ticks_fall_back_with_the_age_of_the_estimate():
-    loop, clock, _ = controller_loop(tick_mode='timer', estimate_timeout=0.05, hold_timeout=0.25)
+    loop, clock, _ = controller_loop(tick_mode='timer', estimate_timeout=0.05, hold_timeout=0.25,
+                                     on_time_ticks=1)   # on time from its first tick
     assert loop.on_estimate(0.0, X) is None                        # timer mode: no tick here
     active = loop.tick()
     assert active.mode is ControlMode.ACTIVE

@@ -1,4 +1,5 @@
-"""The fast loop records the same bag as the reference loop, message by message.
+"""The fast loop records the same bag as the reference loop, message by message; so does the
+composed deployment (``brachiation-stack``) as the three node processes.
 
 The EventsExecutor (the default, docs/performance.md) and rclpy's SingleThreadedExecutor (the
 reference the suite was validated with) run the same short lockstep scenario, with a setpoint
@@ -12,6 +13,7 @@ import pytest
 from brachiation_common import topics
 from brachiation_common.topics import BRACHIATION_TOPICS
 from brachiation_experiments.bagio import read_messages
+from brachiation_experiments.graph import STACK
 from brachiation_experiments.run import TOPIC_TYPES, run_scenario
 from brachiation_experiments.scenario import validate_scenario
 
@@ -90,6 +92,23 @@ def test_events_executor_records_the_same_bag_as_the_reference(tmp_path, domain_
     _assert_same_bags(reference.bag_path, candidate.bag_path)
     assert len(_raw_messages(candidate.bag_path)['/joint_states']) == 601
     assert _loop_metrics(candidate.metrics) == _loop_metrics(reference.metrics)
+
+
+@pytest.mark.slow
+def test_the_composed_stack_records_the_same_bag_as_the_three_processes(tmp_path, domain_id):
+    """issue 18: ``brachiation-stack`` (sim, estimator, controller: three nodes, one process,
+    one executor) and the three node processes, in lockstep: the same topics, the same messages,
+    stamps included (lockstep stamps are simulated time), byte for byte."""
+    scenario = validate_scenario(SHORT)
+    processes = run_scenario(scenario, tmp_path / 'processes', processes=True, progress=False,
+                             domain_id=domain_id)
+    stack = run_scenario(scenario, tmp_path / 'stack', processes=STACK, progress=False,
+                         domain_id=domain_id)
+    assert (tmp_path / 'stack' / f'{STACK}.log').exists() and \
+        not (tmp_path / 'stack' / 'sim_node.log').exists(), 'the stack ran as one process'
+    _assert_same_bags(processes.bag_path, stack.bag_path)
+    assert len(_raw_messages(stack.bag_path)['/joint_states']) == 601
+    assert _loop_metrics(stack.metrics) == _loop_metrics(processes.metrics)
 
 
 def test_the_comparison_sees_a_changed_message(tmp_path):

@@ -5,10 +5,11 @@
   counted, the stand's stamps advancing with the wall.
 - The controller's degraded mode (:mod:`brachiation_control.lateness`,
   :class:`~brachiation_control.controller_loop.ControllerLoop`): a late tick or an old estimate
-  switches to the conservative law (the feedback scaled by ``degraded_gain``, reported as
-  ``DEGRADED``), ``on_time_ticks`` on-time ticks
-  bring the high-gain law back; and, closed with the plant, the conservative law holds the robot
-  under an estimate delay that makes the high-gain law lose it.
+  switches to the conservative law (the equilibrium torque with damping on the actuated rates,
+  ``degraded_damping``, reported as ``DEGRADED``), ``on_time_ticks`` on-time ticks bring the
+  high-gain law back; and, closed with the plant (SimLoop on the same clock), the conservative
+  law holds the robot within 0.1 rad under estimate delays, starved estimators and a starved
+  controller that make the high-gain law lose it.
 """
 from __future__ import annotations
 
@@ -119,8 +120,9 @@ def test_the_catch_up_steps_integrate_with_the_held_torque():
 def test_lateness_monitor_enters_at_once_and_leaves_after_on_time_ticks():
     monitor = LatenessMonitor(late_bound=0.010, on_time_ticks=3)
     t = 0.0
-    assert not monitor.tick(t, t)
-    t += 0.001
+    assert [monitor.tick(t + k * 0.001, t + k * 0.001) for k in range(3)] == [True, True, False], \
+        'the loop starts degraded: on time only after on_time_ticks on-time ticks'
+    t += 0.003
     assert not monitor.tick(t, t - 0.0005)
     t += 0.015                                 # a late tick
     assert monitor.tick(t, t - 0.0005)
@@ -132,6 +134,13 @@ def test_lateness_monitor_enters_at_once_and_leaves_after_on_time_ticks():
     assert monitor.tick(t, t - 0.012)         # an old estimate is late too
     assert 'estimate age 12.0 ms' in monitor.counts.last_reason
     assert monitor.counts.late_ticks == 2 and monitor.counts.degraded_entries == 2
+    monitor = LatenessMonitor(late_bound=0.010, on_time_ticks=1)
+    assert monitor.estimate_arrived(5.0, 1.0) == 0.0       # the first offset: the baseline
+    assert monitor.estimate_arrived(5.001, 1.001) == 0.0
+    assert monitor.estimate_arrived(5.032, 1.002) == pytest.approx(0.030)   # 30 ms old already
+    assert monitor.tick(5.032, 5.032) and 'estimate age 30.0 ms' in monitor.counts.last_reason
+    assert monitor.estimate_arrived(5.033, 1.033) == pytest.approx(0.0, abs=1e-9)
+    assert monitor.estimate_arrived(5.034, 0.0) == 0.0     # stamps jumped back: a new stream
     assert not LatenessMonitor(0.0, 3).tick(10.0, 0.0), 'late_bound 0: never degraded'
 
 
@@ -156,15 +165,19 @@ def test_a_late_tick_switches_to_the_conservative_law_and_back():
         loop.on_estimate(stamp, x)
         return loop.tick()
 
-    assert tick(TS).mode is ControlMode.ACTIVE
+    assert [tick(TS).mode for _ in range(6)] == [ControlMode.DEGRADED] * 5 + [ControlMode.ACTIVE]
     assert tick(TS).mode is ControlMode.ACTIVE
     late = tick(0.030)
     assert late.mode is ControlMode.DEGRADED and 'degraded' in late.message
-    u_d = loop.controller.u_d   # the feedback of the same estimate, halved about u_d
-    np.testing.assert_allclose(late.command, u_d + 0.5 * (late.output.u - u_d))
+    u_d = loop.controller.u_d   # no angle feedback: u_d with damping on the rates only
+    np.testing.assert_allclose(late.command, u_d)   # at rest: the rates are 0
+    x[1], x[3] = 0.4, -0.2
+    with_rates = tick(TS)
+    np.testing.assert_allclose(with_rates.command, u_d - 0.5 * np.array([0.4, -0.2]))
     assert np.all(np.abs(late.command) <= np.array(loop.config.torque_limits))
-    modes = [tick(TS).mode for _ in range(6)]
-    assert modes == [ControlMode.DEGRADED] * 4 + [ControlMode.ACTIVE] * 2
+    x[1] = x[3] = 0.0
+    modes = [tick(TS).mode for _ in range(5)]
+    assert modes == [ControlMode.DEGRADED] * 3 + [ControlMode.ACTIVE] * 2
     assert loop.lateness.counts.degraded_entries == 1
 
 
@@ -179,41 +192,74 @@ def test_stale_rules_win_over_the_degraded_mode():
     assert loop.tick().mode is ControlMode.HOLD
 
 
-def _closed_loop_errors(late_bound: float, estimate_every: int, seconds: float
-                        ) -> tuple[float, float]:
-    """The plant at 1 kHz, the controller ticking at 1 kHz on time, but the estimates coming only
-    every ``estimate_every`` ticks (a starved estimator: each fresh when it arrives, then acted
-    on as it ages); (max wrapped angle error over the run, over its last 3 s) [rad]."""
+def _closed_loop_errors(late_bound: float, estimate_every: int, seconds: float,
+                        estimate_delay: int = 0, tick_every: int = 1, offset: float = 0.1
+                        ) -> tuple[float, float, int]:
+    """The plant on its wall-clock lock (SimLoop, 1 kHz) and the controller's loop on one
+    controllable clock: the estimates (the true state) come every ``estimate_every`` ms, each
+    ``estimate_delay`` ms old when it arrives (a starved estimator), the controller ticks every
+    ``tick_every`` ms (a starved controller: the plant holds its last command, and falls back to
+    damping once it is stale). Returns (max wrapped angle error over the run, over its last 3 s
+    [rad], degraded ticks)."""
     clock = FakeClock()
     loop = _controller_loop(clock, late_bound=late_bound)
     x0 = np.zeros(6)
-    x0[0::2] = np.array(SETPOINT_1) + 0.1
-    sim = Simulator(SimConfig(initial_state=tuple(x0)))
+    x0[0::2] = np.array(SETPOINT_1) + offset
+    plant = SimLoop(Simulator(SimConfig(time_mode='realtime', initial_state=tuple(x0))),
+                    SimNodeSettings(hold_until_first_command=False), log=_quiet,
+                    monotonic=clock)
+    history = [(0.0, plant.sim.state.copy())]
     worst = tail = 0.0
+    degraded = 0
     ticks = int(seconds / TS)
     for k in range(ticks):
+        plant.realtime_tick()
+        history.append((plant.sim.time, plant.sim.state.copy()))
+        del history[:-estimate_delay - 2]
         if k % estimate_every == 0:
-            loop.on_estimate(1.0 + sim.time, sim.state.copy())
-        result = loop.tick()
-        sim.set_command(result.command)
-        sim.step()
+            stamp, state = history[-1 - estimate_delay] if len(history) > estimate_delay \
+                else history[0]
+            loop.on_estimate(1.0 + stamp, state)
+        if k % tick_every == 0:
+            result = loop.tick()
+            degraded += result.mode is ControlMode.DEGRADED
+            if result.command is not None:
+                plant.on_command(result.command)
         clock.now += TS
-        error = wrap_angle(sim.state[0::2] - np.array(SETPOINT_1))
+        error = wrap_angle(plant.sim.state[0::2] - np.array(SETPOINT_1))
         worst = max(worst, float(np.max(np.abs(error))))
         if k >= ticks - int(3.0 / TS):
             tail = max(tail, float(np.max(np.abs(error))))
         if worst > 3.0:
-            return worst, math.inf
-    return worst, tail
+            return worst, math.inf, degraded
+    return worst, tail, degraded
 
 
 @pytest.mark.slow
 def test_the_conservative_law_holds_the_robot_where_the_high_gain_law_loses_it():
-    """Measured (8 s runs): high-gain law held 30 ms old estimates, lost 40 ms; degraded
-    (gain 0.5) held 40 ms (worst 0.20 rad: the 0.1 rad start; last 3 s: 2.2e-3 rad), lost 60 ms."""
+    """Estimates 40 ms apart (each fresh when it arrives): the high-gain law loses the robot, the
+    degraded mode holds it (measured, 8 s: worst 0.12 rad, the 0.1 rad start passed between the
+    joints; last 3 s 0.052 rad: the damping of the late loop is low)."""
     every = 40   # [ticks]: estimates up to 40 ms old, beyond the high-gain law's margin
-    never_degraded, _ = _closed_loop_errors(late_bound=0.0, estimate_every=every, seconds=8.0)
-    worst, tail = _closed_loop_errors(late_bound=0.010, estimate_every=every, seconds=8.0)
+    never_degraded, _, _ = _closed_loop_errors(late_bound=0.0, estimate_every=every, seconds=8.0)
+    worst, tail, degraded = _closed_loop_errors(late_bound=0.010, estimate_every=every,
+                                                seconds=8.0)
     assert never_degraded > 1.0, f'the high-gain law held 40 ms old estimates ({never_degraded} rad)'
-    assert worst < 0.25 and tail < 0.01, f'the degraded mode did not hold the robot ({worst}, ' \
-        f'{tail} rad)'
+    assert worst < 0.15 and tail < 0.06 and degraded > 0, \
+        f'the degraded mode did not hold the robot ({worst}, {tail} rad, {degraded} ticks)'
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('estimate_every, estimate_delay, tick_every', [
+    (50, 50, 1),      # estimates 50-100 ms old
+    (100, 250, 1),    # 250-350 ms old (the gaps seen under two busy loops)
+    (1, 0, 60),       # the controller itself starved: a tick every 60 ms
+    (80, 120, 30),    # both
+])
+def test_late_estimates_never_take_the_robot_more_than_0_1_rad_off(estimate_every,
+                                                                    estimate_delay, tick_every):
+    """The goal of issue 18 with the real-time option off under load, on a controllable clock:
+    started 0.05 rad off setpoint 1, never more than 0.1 rad off, the degraded mode reported."""
+    worst, _, degraded = _closed_loop_errors(0.010, estimate_every, 6.0, estimate_delay,
+                                             tick_every, offset=0.05)
+    assert worst <= 0.1 and degraded > 0, (worst, degraded)

@@ -28,8 +28,10 @@ cannot drift apart. The rules (the controller node's docstring states them for a
   last command is held (``HOLD``), older than ``hold_timeout`` the setpoint's equilibrium torque
   only (``FALLBACK``).
 - **Late loop** (timer mode, :mod:`~brachiation_control.lateness`): a tick whose period or
-  estimate age exceeds ``late_bound`` switches to the conservative law, the feedback scaled by
-  ``degraded_gain`` about the equilibrium torque (``DEGRADED``) until ``on_time_ticks`` on-time ticks in a row; the stale rules above win.
+  estimate age exceeds ``late_bound`` switches to the conservative law, the setpoint's
+  equilibrium torque with damping on the actuated rates only, ``u = u_d - c (rate error)``
+  (``degraded_damping``; ``DEGRADED``), until ``on_time_ticks`` on-time ticks in a row; the
+  stale rules above win.
 - **Start-up** (``command_readers``): no command goes out before that many readers of the
   command topic have matched (:class:`~brachiation_control.command_gate.CommandGate`); the newest
   one withheld goes out once they have, on the next estimate (a re-sent one too).
@@ -70,6 +72,7 @@ __all__ = ['GRIPPER_FRAMES', 'ControlMode', 'TickResult', 'ControllerLoop']
 GRIPPER_FRAMES = frozenset(topics.GRIPPER_FRAMES.values())
 """The estimates' ``frame_id`` on the hybrid plant: the frame of the holding gripper."""
 _GRIPPER_OF_FRAME = {frame: gripper for gripper, frame in topics.GRIPPER_FRAMES.items()}
+_ACTUATED_RATES = [1, 3]   # the state's entries of the rates of joints 1 and 2 (T1, T2)
 
 class ControlMode(enum.IntEnum):
     """The mode of one tick (the numbers of ``ControllerStatus.MODE_*``)."""
@@ -151,6 +154,7 @@ class ControllerLoop:
         self.replaced_commands = 0
         self.lateness = LatenessMonitor(settings.late_bound, settings.on_time_ticks,
                                         1.0 / settings.rate)
+        self._degraded_damping = np.array(settings.degraded_damping, dtype=float)   # [N m s/rad]
         self.reset()
         if settings.use_default_setpoint:
             self._apply_setpoint(np.array(settings.default_setpoint, dtype=float))
@@ -227,6 +231,8 @@ class ControllerLoop:
         self.x_hat = x_hat
         self.estimate_stamp = stamp
         self._estimate_wall = self._monotonic()
+        if not self.tick_on_estimate:
+            self.lateness.estimate_arrived(self._estimate_wall, stamp)   # its lag on arrival
         if first:
             for setpoint_stamp, theta in self._unplaced:
                 self._queue_setpoint(setpoint_stamp, theta)
@@ -451,12 +457,12 @@ class ControllerLoop:
         output = self.controller.compute(self.x_hat, self.estimate_stamp)
         u_d = self.controller.u_d
         if degraded:
-            # the late loop's law (lateness.py): u = u_d + gamma (u_Hinf - u_d)
-            gamma = self.settings.degraded_gain
-            commanded = u_d + gamma * (np.asarray(output.u, dtype=float) - u_d)
+            # the late loop's law (lateness.py): u = u_d - c (rate error), no angle feedback
+            rate_error = np.asarray(output.e, dtype=float)[_ACTUATED_RATES]
+            commanded = u_d - self._degraded_damping * rate_error
             mode = ControlMode.DEGRADED
             message = (f'loop late ({self.lateness.counts.last_reason}): degraded mode, '
-                       f'feedback x {gamma:g}')
+                       f'equilibrium torque with rate damping {self.settings.degraded_damping}')
         else:
             self.ticks += 1
             commanded = output.u

@@ -9,6 +9,7 @@ ControllerLoop`): how it ticks, when an estimate is too old, which estimates it 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Tuple
 
 from brachiation_common.parameter_specs import (NodeParameterError, config_from_values,
                                                 parameter_specs)
@@ -67,16 +68,19 @@ class ControllerNodeSettings:
     late_bound: float = declared(0.01, description='timer mode: a tick whose period since the '
                                  'previous tick, or whose estimate age, exceeds this is late; a '
                                  'late tick switches to the degraded mode (MODE_DEGRADED: the '
-                                 'feedback scaled by degraded_gain) until on_time_ticks on-time '
-                                 'ticks in a row; below the high-gain law\'s delay margin (12-20 ms); '
-                                 '0: never degraded', unit='s', low=0.0, high=10.0)
+                                 "setpoint's equilibrium torque with damping on the actuated "
+                                 'rates, no angle feedback) until on_time_ticks on-time ticks in '
+                                 "a row; below the high-gain law's delay margin (12-20 ms); 0: "
+                                 'never degraded', unit='s', low=0.0, high=10.0)
     on_time_ticks: int = declared(100, description='consecutive on-time ticks that end the '
                                   'degraded mode', low=1, high=1000000)
-    degraded_gain: float = declared(0.5, description='degraded mode: u = u_d + degraded_gain * '
-                                    '(u - u_d), the feedback scaled about the equilibrium torque '
-                                    '(a lower loop gain tolerates more delay; 0.5 is the gain '
-                                    'reduction an LQR-type law is guaranteed to tolerate)',
-                                    low=0.0, high=1.0)
+    # Low: a damper acting on rates delayed by tau is stable while c tau stays small (linearized
+    # at setpoint 1: c = 2 N m s/rad holds 0.1 s of delay, 1 holds 0.2 s, 0.5 0.3 s; lateness.py).
+    degraded_damping: Tuple[float, float] = declared(
+        (0.5, 0.5), description='degraded mode: u = u_d - c * (rate error) on joints 1 and 2, '
+        'the only feedback of the late loop (the equilibrium under u_d is stable without '
+        'feedback; a small c adds damping and tolerates long delays; 0: u_d only)',
+        unit='N*m*s/rad', length=2, low=0.0, high=100.0)
     # Every tick by default: the analysis counts the solves of every active tick, and
     # bench/bench_loop.py its late ticks, degraded share and command ages from them.
     status_rate: float = declared(EVERY_SAMPLE, description='controller_status per second of '

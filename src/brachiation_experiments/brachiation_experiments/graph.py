@@ -31,6 +31,8 @@ NODE_MODULES = {
     'controller_node': 'brachiation_control.controller_node',
     'state_machine_node': 'brachiation_planner.state_machine_node',   # ladder scenarios only
 }
+STACK = 'brachiation-stack'   # the composed deployment (brachiation_experiments.stack)
+STACK_NODES = ('sim_node', 'estimator_node', 'controller_node')   # what it composes
 # What a run records (topic -> type), and what must be connected before it starts.
 TOPIC_TYPES = topics.recorded_types()
 LATCHED_TOPICS = topics.latched_topics()
@@ -89,8 +91,11 @@ def collector_node(context):
 class Loop:
     """The nodes of one run, in this process or as child processes."""
 
-    def __init__(self, scenario: Scenario, params: dict, context, executor, processes: bool,
+    def __init__(self, scenario: Scenario, params: dict, context, executor, processes,
                  out_dir: Path, domain_id: int | None) -> None:
+        """``processes``: False (the nodes in this process, in ``executor``), True (each node its
+        own process, as ``ros2 run``) or :data:`STACK` (sim, estimator and controller as one
+        ``brachiation-stack`` process; a state machine in its own)."""
         self.processes: list[subprocess.Popen] = []
         self.nodes = []
         if processes:
@@ -99,15 +104,28 @@ class Loop:
                 env['ROS_DOMAIN_ID'] = str(domain_id)
             param_dir = out_dir / 'params'
             param_dir.mkdir(parents=True, exist_ok=True)
+            commands: dict[str, list[str]] = {}
             for name, module in NODE_MODULES.items():
                 if name not in params:
                     continue
                 path = param_dir / f'{name}.yaml'
                 path.write_text(yaml.safe_dump({name: {'ros__parameters': nested_parameters(params[name])}}))
+                if processes == STACK and name in STACK_NODES:
+                    stack = commands.setdefault(STACK, [str(Path(sys.executable).parent / STACK),
+                                                        '--ros-args'])
+                    stack += ['--params-file', str(path)]
+                else:
+                    commands[name] = [sys.executable, '-m', module, '--ros-args', '--params-file',
+                                      str(path)]
+            if STACK in commands and scenario.time_mode == 'lockstep':
+                # one process runs the whole lockstep loop as fast as it can: never at RT
+                # priority (the estimator alone does not know it is in lockstep)
+                commands[STACK] += ['-p', 'realtime.priority:=0']
+            for name, command in commands.items():
                 log = open(out_dir / f'{name}.log', 'w')
-                self.processes.append(subprocess.Popen(
-                    [sys.executable, '-m', module, '--ros-args', '--params-file', str(path)],
-                    stdout=log, stderr=subprocess.STDOUT, env=env))
+                process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env)
+                process.run_name = name
+                self.processes.append(process)
         else:
             from brachiation_control.controller_node import ControllerNode
             from brachiation_estimator.estimator_node import EstimatorNode
@@ -128,7 +146,7 @@ class Loop:
     def check_alive(self) -> None:
         for process in self.processes:
             if process.poll() is not None:
-                raise RunError(f'{process.args[2]} exited with code {process.returncode} '
+                raise RunError(f'{process.run_name} exited with code {process.returncode} '
                                '(see its log in the output directory)')
 
     def stop(self, executor) -> None:

@@ -28,10 +28,10 @@ import rclpy
 from brachiation_common import topics
 from brachiation_common.executors import EXECUTOR_KINDS, make_executor
 from brachiation_common.parameters import NodeParameterError
-from brachiation_experiments.graph import (LATCHED_TOPICS, REQUIRED_SUBSCRIBERS, TOPIC_TYPES,
-                                           Loop, RunError, RunInterrupted, SimClock, StopRequest,
-                                           call_start, collector_node, spin_until_end,
-                                           wait_for_graph)
+from brachiation_experiments.graph import (LATCHED_TOPICS, REQUIRED_SUBSCRIBERS, STACK,
+                                           TOPIC_TYPES, Loop, RunError, RunInterrupted, SimClock,
+                                           StopRequest, call_start, collector_node,
+                                           spin_until_end, wait_for_graph)
 from brachiation_experiments.scenario import Scenario, ScenarioError, load_scenario
 from brachiation_experiments.scenario_parameters import node_parameters
 
@@ -103,7 +103,7 @@ class RunResult:
     live_metrics: dict | None = None
 
 
-def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
+def run_scenario(scenario: Scenario, out_dir: Path, processes: bool | str = False,
                  progress: bool = True, domain_id: int | None = None,
                  analyse: bool = True, executor_kind: str = 'events',
                  collect: bool = False, animate: bool = True) -> RunResult:
@@ -115,6 +115,10 @@ def run_scenario(scenario: Scenario, out_dir: Path, processes: bool = False,
     ``executor_kind`` is ``'events'`` (rclpy's experimental EventsExecutor: the default, several
     times faster here) or ``'single'`` (rclpy's SingleThreadedExecutor, the reference: both give
     the same bag, message for message).
+
+    ``processes``: False (the nodes in this process), True (each node its own process) or
+    ``'brachiation-stack'`` (:data:`~.graph.STACK`: the three loop nodes composed in one process;
+    in lockstep, the same bag as the three processes, message for message).
     """
     offline_only = scenario.faults.offline_only
     if offline_only:
@@ -272,6 +276,9 @@ def main(argv: list[str] | None = None) -> int:
                         help='do not render animation.gif / .mp4 (saves about 10-20 s for 40 s runs)')
     parser.add_argument('--processes', action='store_true',
                         help='run each node in its own process (as ros2 run would)')
+    parser.add_argument('--stack', action='store_true',
+                        help='run sim, estimator and controller composed in one brachiation-stack '
+                        'process')
     parser.add_argument('--executor', choices=EXECUTOR_KINDS, default='events',
                         help="'events': rclpy's experimental EventsExecutor (default, faster); "
                              "'single': SingleThreadedExecutor (the reference)")
@@ -293,7 +300,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         scenario = load_scenario(find_scenario(args.scenario))
-        result = run_scenario(scenario, args.out, processes=args.processes,
+        result = run_scenario(scenario, args.out,
+                              processes=STACK if args.stack else args.processes,
                               progress=not args.quiet, executor_kind=args.executor,
                               animate=not args.no_animation)
     except (RunInterrupted, KeyboardInterrupt) as error:
