@@ -137,8 +137,9 @@ def test_lateness_monitor_enters_at_once_and_leaves_after_on_time_ticks():
     monitor = LatenessMonitor(late_bound=0.010, on_time_ticks=1)
     assert monitor.estimate_arrived(5.0, 1.0) == 0.0       # the first offset: the baseline
     assert monitor.estimate_arrived(5.001, 1.001) == 0.0
-    assert monitor.estimate_arrived(5.032, 1.002) == pytest.approx(0.030)   # 30 ms old already
-    assert monitor.tick(5.032, 5.032) and 'estimate age 30.0 ms' in monitor.counts.last_reason
+    # 30 ms old already (less the baseline's allowed drift over the 31 ms since)
+    assert monitor.estimate_arrived(5.032, 1.002) == pytest.approx(0.030 - 0.01 * 0.031)
+    assert monitor.tick(5.032, 5.032) and 'estimate age 29.7 ms' in monitor.counts.last_reason
     assert monitor.estimate_arrived(5.033, 1.033) == pytest.approx(0.0, abs=1e-9)
     assert monitor.estimate_arrived(5.034, 0.0) == 0.0     # stamps jumped back: a new stream
     assert not LatenessMonitor(0.0, 3).tick(10.0, 0.0), 'late_bound 0: never degraded'
@@ -165,8 +166,8 @@ def test_a_late_tick_switches_to_the_conservative_law_and_back():
         loop.on_estimate(stamp, x)
         return loop.tick()
 
-    assert [tick(TS).mode for _ in range(6)] == [ControlMode.DEGRADED] * 5 + [ControlMode.ACTIVE]
-    assert tick(TS).mode is ControlMode.ACTIVE
+    # the loop starts degraded: the high-gain law from the 5th on-time tick on
+    assert [tick(TS).mode for _ in range(6)] == [ControlMode.DEGRADED] * 4 + [ControlMode.ACTIVE] * 2
     late = tick(0.030)
     assert late.mode is ControlMode.DEGRADED and 'degraded' in late.message
     u_d = loop.controller.u_d   # no angle feedback: u_d with damping on the rates only
