@@ -21,6 +21,7 @@ import yaml
 from std_srvs.srv import Trigger
 
 from brachiation_common import topics
+from brachiation_experiments.child_process import start_child
 from brachiation_experiments.progress import Progress, ProgressWatch
 from brachiation_experiments.scenario import Scenario
 from brachiation_experiments.scenario_parameters import nested_parameters, parameter_overrides
@@ -31,7 +32,8 @@ NODE_MODULES = {
     'controller_node': 'brachiation_control.controller_node',
     'state_machine_node': 'brachiation_planner.state_machine_node',   # ladder scenarios only
 }
-STACK = 'brachiation-stack'   # the composed deployment (brachiation_experiments.stack)
+STACK = 'brachiation-stack'   # the composed deployment
+STACK_MODULE = 'brachiation_experiments.stack'
 STACK_NODES = ('sim_node', 'estimator_node', 'controller_node')   # what it composes
 # What a run records (topic -> type), and what must be connected before it starts.
 TOPIC_TYPES = topics.recorded_types()
@@ -97,6 +99,7 @@ class Loop:
         own process, as ``ros2 run``) or :data:`STACK` (sim, estimator and controller as one
         ``brachiation-stack`` process; a state machine in its own)."""
         self.processes: list[subprocess.Popen] = []
+        self.process_names: dict[int, str] = {}
         self.nodes = []
         if processes:
             env = dict(os.environ)
@@ -104,28 +107,27 @@ class Loop:
                 env['ROS_DOMAIN_ID'] = str(domain_id)
             param_dir = out_dir / 'params'
             param_dir.mkdir(parents=True, exist_ok=True)
-            commands: dict[str, list[str]] = {}
+            commands: dict[str, tuple[str, list[str]]] = {}   # name -> (module, args)
             for name, module in NODE_MODULES.items():
                 if name not in params:
                     continue
                 path = param_dir / f'{name}.yaml'
                 path.write_text(yaml.safe_dump({name: {'ros__parameters': nested_parameters(params[name])}}))
                 if processes == STACK and name in STACK_NODES:
-                    stack = commands.setdefault(STACK, [str(Path(sys.executable).parent / STACK),
-                                                        '--ros-args'])
-                    stack += ['--params-file', str(path)]
+                    stack = commands.setdefault(STACK, (STACK_MODULE, ['--ros-args']))
+                    stack[1].extend(['--params-file', str(path)])
                 else:
-                    commands[name] = [sys.executable, '-m', module, '--ros-args', '--params-file',
-                                      str(path)]
+                    commands[name] = (module, ['--ros-args', '--params-file', str(path)])
             if STACK in commands and scenario.time_mode == 'lockstep':
                 # one process runs the whole lockstep loop as fast as it can: never at RT
                 # priority (the estimator alone does not know it is in lockstep)
-                commands[STACK] += ['-p', 'realtime.priority:=0']
-            for name, command in commands.items():
+                commands[STACK][1].extend(['-p', 'realtime.priority:=0'])
+            for name, (module, args) in commands.items():
                 log = open(out_dir / f'{name}.log', 'w')
-                process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env)
-                process.run_name = name
-                self.processes.append(process)
+                # killed with the runner (kill -9 too), in its own process group: child_process
+                self.processes.append(start_child(module, args, stdout=log,
+                                                  stderr=subprocess.STDOUT, env=env))
+                self.process_names[self.processes[-1].pid] = name
         else:
             from brachiation_control.controller_node import ControllerNode
             from brachiation_estimator.estimator_node import EstimatorNode
@@ -146,7 +148,7 @@ class Loop:
     def check_alive(self) -> None:
         for process in self.processes:
             if process.poll() is not None:
-                raise RunError(f'{process.run_name} exited with code {process.returncode} '
+                raise RunError(f'{self.process_names[process.pid]} exited with code {process.returncode} '
                                '(see its log in the output directory)')
 
     def stop(self, executor) -> None:
