@@ -32,6 +32,9 @@ NODE_MODULES = {
     'controller_node': 'brachiation_control.controller_node',
     'state_machine_node': 'brachiation_planner.state_machine_node',   # ladder scenarios only
 }
+STACK = 'brachiation-stack'   # the composed deployment
+STACK_MODULE = 'brachiation_experiments.stack'
+STACK_NODES = ('sim_node', 'estimator_node', 'controller_node')   # what it composes
 # What a run records (topic -> type), and what must be connected before it starts.
 TOPIC_TYPES = topics.recorded_types()
 LATCHED_TOPICS = topics.latched_topics()
@@ -90,8 +93,11 @@ def collector_node(context):
 class Loop:
     """The nodes of one run, in this process or as child processes."""
 
-    def __init__(self, scenario: Scenario, params: dict, context, executor, processes: bool,
+    def __init__(self, scenario: Scenario, params: dict, context, executor, processes,
                  out_dir: Path, domain_id: int | None) -> None:
+        """``processes``: False (the nodes in this process, in ``executor``), True (each node its
+        own process, as ``ros2 run``) or :data:`STACK` (sim, estimator and controller as one
+        ``brachiation-stack`` process; a state machine in its own)."""
         self.processes: list[subprocess.Popen] = []
         self.process_names: dict[int, str] = {}
         self.nodes = []
@@ -101,16 +107,26 @@ class Loop:
                 env['ROS_DOMAIN_ID'] = str(domain_id)
             param_dir = out_dir / 'params'
             param_dir.mkdir(parents=True, exist_ok=True)
+            commands: dict[str, tuple[str, list[str]]] = {}   # name -> (module, args)
             for name, module in NODE_MODULES.items():
                 if name not in params:
                     continue
                 path = param_dir / f'{name}.yaml'
                 path.write_text(yaml.safe_dump({name: {'ros__parameters': nested_parameters(params[name])}}))
+                if processes == STACK and name in STACK_NODES:
+                    stack = commands.setdefault(STACK, (STACK_MODULE, ['--ros-args']))
+                    stack[1].extend(['--params-file', str(path)])
+                else:
+                    commands[name] = (module, ['--ros-args', '--params-file', str(path)])
+            if STACK in commands and scenario.time_mode == 'lockstep':
+                # one process runs the whole lockstep loop as fast as it can: never at RT
+                # priority (the estimator alone does not know it is in lockstep)
+                commands[STACK][1].extend(['-p', 'realtime.priority:=0'])
+            for name, (module, args) in commands.items():
                 log = open(out_dir / f'{name}.log', 'w')
                 # killed with the runner (kill -9 too), in its own process group: child_process
-                self.processes.append(start_child(
-                    module, ['--ros-args', '--params-file', str(path)],
-                    stdout=log, stderr=subprocess.STDOUT, env=env))
+                self.processes.append(start_child(module, args, stdout=log,
+                                                  stderr=subprocess.STDOUT, env=env))
                 self.process_names[self.processes[-1].pid] = name
         else:
             from brachiation_control.controller_node import ControllerNode
