@@ -28,6 +28,8 @@ estimator_node:
     phi_method: "taylor2"  # discretization of the Jacobian: one of 'taylor2', 'expm' [-]
     substeps: 1  # RK4 substeps of the prediction [-]
     existence_margin: 0.1  # margin of the existence condition check [-]
+    disturbance_Q: [0.0, 0.0, 0.0]  # diagonal of the random-walk intensity of the joint torque disturbances d (3), estimated with the state; 0: no disturbance state [N^2 m^2/s]
+    disturbance_P0: [100.0, 100.0, 100.0]  # diagonal of the initial covariance of the torque disturbances (3) [N^2 m^2]
     init_from_first_measurement: true  # start from the first measured angles with zero rates instead of x0 [-]
     rate: 1000.0  # nominal measurement rate: a longer gap is predicted in steps of 1/rate [Hz]
     max_gap: 1.0  # a longer gap between measurements restarts the filter [s]

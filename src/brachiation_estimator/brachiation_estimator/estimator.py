@@ -308,17 +308,21 @@ class StateEstimator:
         flt.params = params_holding(gripper, self.config.filter.params)
         if self.last_stamp is None:
             return                                  # nothing to map before the start
-        flt.x = handover_state(flt.x)
-        flt.P = handover_covariance(flt.P)
+        if flt.n_disturbances:                      # d restarts at 0: the torques' frame changed
+            flt.reset(handover_state(flt.state), handover_covariance(flt.state_covariance))
+        else:
+            flt.x = handover_state(flt.x)
+            flt.P = handover_covariance(flt.P)
         if self._angles == [0, 2, 4]:
             self.angle_bias = HANDOVER_JACOBIAN[0::2, 0::2] @ self.angle_bias
 
     # --------------------------------------------------------------------------- helpers
     def _output(self) -> np.ndarray:
-        """The estimate returned: the filter's, its angles shifted by the bias (rule 9)."""
+        """The estimate returned: the filter's (without its disturbance states), its angles
+        shifted by the bias (rule 9)."""
         if self.config.bias_time_constant == 0.0:
-            return self.filter.x
-        x = self.filter.x.copy()
+            return self.filter.state
+        x = self.filter.state.copy()
         x[self._angles] += self.angle_bias
         return x
 
@@ -331,7 +335,8 @@ class StateEstimator:
 
     def _step(self, t, health, event, **fields) -> EstimateStep:
         self.events[event] += 1
-        return EstimateStep(t, self._output(), self.filter.P, health, event, **fields)
+        return EstimateStep(t, self._output(), self.filter.state_covariance, health, event,
+                            **fields)
 
     def _reject(self, t: float, reason: RejectReason, **fields) -> EstimateStep:
         self.rejections[reason] += 1
@@ -469,5 +474,5 @@ class StateEstimator:
         self._track_bias(y, gap)
         info = flt.last_info
         self.events[event] += 1
-        return EstimateStep(t, self._output(), flt.P, health, event, info.innovation,
-                            info.distance, predictions)
+        return EstimateStep(t, self._output(), flt.state_covariance, health, event,
+                            info.innovation, info.distance, predictions)

@@ -42,7 +42,7 @@ from brachiation_common.conversions import (MessageError, efforts_from_msg, join
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import declare_parameters
 from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS
-from brachiation_estimator.estimator import RejectReason, StateEstimator, StepEvent
+from brachiation_estimator.estimator import EstimateStep, RejectReason, StateEstimator, StepEvent
 from brachiation_estimator.estimator_settings import PARAMETER_SPECS, configs_from_values
 from brachiation_estimator.hinf_filter import HInfinityKalmanFilter
 from brachiation_estimator.hinf_recursion import FilterHealth
@@ -68,15 +68,17 @@ class EstimateMessages:
         self.estimate = StateEstimate(name=list(JOINT_NAMES))
         self.joints = JointState(name=list(JOINT_NAMES))
 
-    def fill(self, flt: HInfinityKalmanFilter, header, health: FilterHealth, innovation,
+    def fill(self, flt: HInfinityKalmanFilter, step: EstimateStep, header, health: FilterHealth,
              message: str) -> tuple[StateEstimate, JointState]:
-        """Fill both messages from the filter's current estimate; return them."""
-        x = flt.x
+        """Fill both messages from the estimator's step (its estimate ``step.x``, with the
+        angle-bias correction, and covariance) and the filter's counters; return them."""
+        x = step.x
+        innovation = step.innovation
         estimate, joints = self.estimate, self.joints
         estimate.header = header
         estimate.position = x[0::2].tolist()
         estimate.velocity = x[1::2].tolist()
-        estimate.covariance = np.array(flt.P, dtype=float).ravel()
+        estimate.covariance = np.array(step.P, dtype=float).ravel()
         estimate.innovation = np.zeros(3) if innovation is None else \
             np.array(innovation, dtype=float)
         estimate.health = int(health)
@@ -178,8 +180,7 @@ class EstimatorNode(Node):
             self.get_logger().warning(text, throttle_duration_sec=1.0)
         health = StateEstimate.HEALTH_GATED if step.rejected is RejectReason.INNOVATION_GATE \
             else step.health
-        estimate, joints = self._messages.fill(self.filter, msg.header, health,
-                                               step.innovation, text)
+        estimate, joints = self._messages.fill(self.filter, step, msg.header, health, text)
         self._estimate_pub.publish(estimate)
         self._published = True
         if self._joint_pub.get_subscription_count():  # volatile: unheard, it makes no difference

@@ -38,6 +38,7 @@ __all__ = [
     'FilterConfigError',
     'N_STATES',
     'N_INPUTS',
+    'N_DISTURBANCES',
     'PHI_METHODS',
     'DEFAULT_X0',
     'full_matrix',
@@ -47,6 +48,7 @@ __all__ = [
 
 N_STATES = 6   # [th1, dth1, th2, dth2, th3, dth3]
 N_INPUTS = 2   # [T1, T2] in N m (joint 3 is passive)
+N_DISTURBANCES = 3   # [d1, d2, d3] generalized torque disturbances in N m, one per joint
 PHI_METHODS = ('taylor2', 'expm')
 
 #: Default initial estimate: the robot hanging straight down at rest (rad, rad/s).
@@ -64,6 +66,7 @@ _DEFAULT_P0 = (1.0e-2, 2.0e-2) * 3  # rad^2, (rad/s)^2: 0.1 rad, 0.14 rad/s (sta
 _DEFAULT_W = (0.0, 1.0, 0.0, 1.0, 0.0, 1.0)           # weight the rates (what we estimate)
 _DEFAULT_THETA = 10.0            # s^2/rad^2 with W above: ~1/3 of the steady-state limit (~31)
 _DEFAULT_MARGIN = 0.1            # existence condition checked at theta / (1 - margin)
+_DEFAULT_DISTURBANCE_P0 = (1.0e2,) * 3   # N^2 m^2: 10 N m, the size of a 30 % mass error
 
 
 class FilterConfigError(ValueError):
@@ -178,6 +181,17 @@ class FilterConfig:
         ``0 <= margin < 1``. The existence condition is checked at ``theta / (1 - margin)``
         instead of ``theta``, which bounds the posterior covariance by ``P_KF / margin`` (the
         Kalman posterior divided by the margin). Default 0.1; 0 is the bare condition.
+    disturbance_Q : scalar, (3,) or (3, 3)
+        Random-walk intensity :math:`Q_d` of the generalized torque disturbances ``d`` on the
+        three joints (N^2 m^2/s), symmetric PSD. Zero (default): no disturbance state, the
+        filter's state is ``x``. Otherwise the filter estimates ``[x; d]`` with
+        :math:`M(\theta)\ddot\theta + C + G + F_v = S u + d`, :math:`\dot d = w_d`,
+        :math:`E[w_d w_d^T] = Q_d \delta`: a disturbance observer inside the filter that takes
+        up what the nominal model gets wrong (a mass, an inertia, an unknown constant torque),
+        so that the rates stay unbiased and a low ``Q`` on the rates can filter angle noise.
+    disturbance_P0 : scalar, (3,) or (3, 3)
+        Initial covariance of ``d`` (N^2 m^2), symmetric positive definite (``d`` starts at 0).
+        Default ``1e2 I3`` (10 N m). Only used with a non-zero ``disturbance_Q``.
 
     Raises
     ------
@@ -206,6 +220,12 @@ class FilterConfig:
     substeps: int = declared(1, description='RK4 substeps of the prediction', low=1, high=1000)
     existence_margin: float = declared(_DEFAULT_MARGIN, description='margin of the existence '
                                        'condition check', low=0.0, high=0.999)
+    disturbance_Q: Any = declared((0.0,) * N_DISTURBANCES, description='diagonal of the '
+                                  'random-walk intensity of the joint torque disturbances d (3), '
+                                  'estimated with the state; 0: no disturbance state',
+                                  unit='N^2 m^2/s')
+    disturbance_P0: Any = declared(_DEFAULT_DISTURBANCE_P0, description='diagonal of the initial '
+                                   'covariance of the torque disturbances (3)', unit='N^2 m^2')
 
     def __post_init__(self) -> None:
         """Validate every field and store matrices as read-only full ``float64`` arrays."""
@@ -219,7 +239,9 @@ class FilterConfig:
         m = len(idx)
 
         for name, size, strict in (('W', n, False), ('Q', n, False),
-                                   ('R', m, True), ('P0', n, True)):
+                                   ('R', m, True), ('P0', n, True),
+                                   ('disturbance_Q', N_DISTURBANCES, False),
+                                   ('disturbance_P0', N_DISTURBANCES, True)):
             set_(self, name, _frozen(tuning_matrix(name, getattr(self, name), size, strict)))
 
         try:
@@ -234,6 +256,11 @@ class FilterConfig:
         check_declared(self, FilterConfigError)   # the declared ranges of the scalars
 
     # ---------------------------------------------------------------------------- helpers
+    @property
+    def disturbance_states(self) -> int:
+        """Disturbance states in the filter: 3 with a non-zero ``disturbance_Q``, else 0."""
+        return N_DISTURBANCES if np.any(self.disturbance_Q) else 0
+
     @property
     def C(self) -> np.ndarray:
         """Measurement matrix ``C = I6[measured_indices, :]`` (a new array)."""

@@ -8,6 +8,9 @@ the posterior kept as a factor ``P = Z^T Z`` so the prediction is one Gram produ
 calls in place. ``test_estimator_math`` checks it against the pure functions and, independently,
 against a textbook Kalman filter (``theta = 0``).
 
+With a non-zero ``disturbance_Q`` the state is augmented by the joints' torque disturbances,
+``[x; d]`` (:mod:`.disturbance_model`: a disturbance observer inside the filter).
+
 The module has no I/O and imports only numpy, scipy and :mod:`brachiation_model`.
 """
 
@@ -24,6 +27,7 @@ from scipy.linalg.lapack import dpotrf as _dpotrf, dtrtri as _dtrtri
 
 from brachiation_model import linearize, rk4_step
 
+from .disturbance_model import disturbed_prediction
 from .filter_config import N_INPUTS, N_STATES, FilterConfig
 from .hinf_recursion import (FilterHealth, FilterInputError, UpdateInfo, chol_lower,
                              measurement_matrix, measurement_missing)
@@ -101,16 +105,18 @@ class HInfinityKalmanFilter:
 
     Attributes
     ----------
-    x : ndarray (6,)
-        Current estimate [rad, rad/s]: posterior after :meth:`update`, prior after
-        :meth:`predict`.
-    P : ndarray (6, 6)
+    x : ndarray (6,), or (9,) with disturbance states
+        Current estimate [rad, rad/s] (then ``d`` [N m]): posterior after :meth:`update`, prior
+        after :meth:`predict`.
+    P : ndarray (n, n)
         Its covariance.
     Q, R, W, theta
         Tuning; an assignment goes through :meth:`FilterConfig.replace` (validated there,
         :class:`FilterConfigError`) and updates :attr:`config`. ``Q`` is continuous-time.
-    C : ndarray (m, 6)
+    C : ndarray (m, n)
         Measurement matrix (read-only).
+    n_disturbances : int
+        Disturbance states (0, or 3 with ``config.disturbance_Q`` non-zero).
     params : RobotParams
         The filter's own nominal model.
     K : ndarray (6, m) or None
@@ -129,7 +135,10 @@ class HInfinityKalmanFilter:
             raise FilterInputError(f'config must be a FilterConfig, got {type(cfg).__name__}')
         self.config = cfg
         self.params = cfg.params
-        self._C = measurement_matrix(cfg.measured_indices)
+        self.n_disturbances = cfg.disturbance_states
+        self._n = N_STATES + self.n_disturbances
+        self._eye = _EYE if self._n == N_STATES else np.eye(self._n)
+        self._C = measurement_matrix(cfg.measured_indices, self._n)
         self._C.setflags(write=False)
         self._m = self._C.shape[0]
         self._measured = _index(cfg.measured_indices)
@@ -166,7 +175,7 @@ class HInfinityKalmanFilter:
         (at ``theta / (1 - margin)``) and of the step. ``F`` is a factor ``F^T F = Q`` with one
         row per non-zero eigenvalue, so that ``Q_d = (sqrt(dt) F M^T)^T (sqrt(dt) F M^T)``.
         """
-        C, R_inv, W, theta = self._C, self._R_inv, self._W, self._theta
+        C, R_inv, W, theta = self._C, self._R_inv, self._augmented(self._W, 0.0), self._theta
         self._CtRinv = C.T @ R_inv
         self._R_inv_norm = 1.0 / float(np.linalg.eigvalsh(self._R)[0])    # 1 / lambda_min(R)
         self._H0 = (self._CtRinv @ C)[np.newaxis]
@@ -178,7 +187,8 @@ class HInfinityKalmanFilter:
             self._H = np.stack((self._H0[0] - (theta / (1.0 - self._margin)) * W,
                                 self._H0[0] - theta * W))
             self._check = True
-        Q = self._Q
+        Q = self._augmented(self._Q, self.config.disturbance_Q)
+        self._Q_augmented = Q
         if np.count_nonzero(Q - np.diag(Q.diagonal())) == 0:
             q = Q.diagonal()
             F = np.diag(np.sqrt(q))[q > 0.0]
@@ -187,14 +197,24 @@ class HInfinityKalmanFilter:
             keep = lam > 0.0
             F = np.sqrt(lam[keep])[:, np.newaxis] * V[:, keep].T
         self._Q_factor = F
-        self._gram = np.empty((N_STATES + F.shape[0], N_STATES))   # [Z Phi^T; sqrt(dt) F M^T]
-        self._gram_top, self._gram_bottom = self._gram[:N_STATES], self._gram[N_STATES:]
+        n = self._n
+        self._gram = np.empty((n + F.shape[0], n))                 # [Z Phi^T; sqrt(dt) F M^T]
+        self._gram_top, self._gram_bottom = self._gram[:n], self._gram[n:]
         self._factor_dt = math.nan                                  # dt of _Q_factor_dt
         self._Q_factor_dt = F
 
+    def _augmented(self, state_block: np.ndarray, disturbance_block) -> np.ndarray:
+        """``diag(state_block, disturbance_block)`` with disturbance states, else the first."""
+        if not self.n_disturbances:
+            return state_block
+        full = np.zeros((self._n, self._n))
+        full[:N_STATES, :N_STATES] = state_block
+        full[N_STATES:, N_STATES:] = disturbance_block
+        return full
+
     @property
     def C(self) -> np.ndarray:
-        """Measurement matrix ``C`` (m, 6), read-only."""
+        """Measurement matrix ``C`` (m, n), read-only."""
         return self._C
 
     @property
@@ -248,6 +268,9 @@ class HInfinityKalmanFilter:
         """Restart from ``x0, P0`` (default: the configuration's).
 
         A node typically calls ``reset(x0)`` with the first measured angles and zero rates.
+        With disturbance states, an ``x0`` of the 6 states starts ``d`` at 0 and a (6, 6) ``P0``
+        gives ``d`` the covariance ``config.disturbance_P0`` (uncorrelated); (9,) and (9, 9)
+        are taken as they are.
 
         Raises
         ------
@@ -256,10 +279,15 @@ class HInfinityKalmanFilter:
         """
         x = self.config.x0 if x0 is None else np.asarray(x0, dtype=float)
         P = self.config.P0 if P0 is None else np.asarray(P0, dtype=float)
-        if x.shape != (N_STATES,) or not np.isfinite(x).all():
-            raise FilterInputError(f'x0 must be a finite ({N_STATES},) vector, got {x!r}')
-        if P.shape != (N_STATES, N_STATES) or not np.isfinite(P).all():
-            raise FilterInputError(f'P0 must be a finite ({N_STATES}, {N_STATES}) matrix')
+        n = self._n
+        if n != N_STATES and x.shape == (N_STATES,):
+            x = np.concatenate((x, np.zeros(n - N_STATES)))
+        if n != N_STATES and P.shape == (N_STATES, N_STATES):
+            P = self._augmented(P, self.config.disturbance_P0)
+        if x.shape != (n,) or not np.isfinite(x).all():
+            raise FilterInputError(f'x0 must be a finite ({n},) vector, got {x!r}')
+        if P.shape != (n, n) or not np.isfinite(P).all():
+            raise FilterInputError(f'P0 must be a finite ({n}, {n}) matrix')
         self.x = np.array(x, dtype=float)
         self.P = np.array(P, dtype=float)
 
@@ -312,13 +340,17 @@ class HInfinityKalmanFilter:
         one product that is symmetric and positive semidefinite by construction.
         """
         x = self.x
+        eye = self._eye
         try:
-            x_pred = rk4_step(x, u, dt, self.params, self._substeps)
-            A, _ = linearize(x, u, self.params)                      # at the posterior (x, u)
+            if self.n_disturbances:
+                x_pred, A = disturbed_prediction(x, u, dt, self.params, self._substeps)
+            else:
+                x_pred = rk4_step(x, u, dt, self.params, self._substeps)
+                A, _ = linearize(x, u, self.params)                  # at the posterior (x, u)
             Ad = A * dt
-            M = _EYE + 0.5 * Ad                                      # shared by Phi and Q_d
+            M = eye + 0.5 * Ad                                       # shared by Phi and Q_d
             if self._phi_method == 'taylor2':
-                Phi = _EYE + Ad @ M                                  # I + A dt + (A dt)^2 / 2
+                Phi = eye + Ad @ M                                   # I + A dt + (A dt)^2 / 2
             else:
                 Phi = scipy.linalg.expm(Ad)
         except (ValueError, ArithmeticError, np.linalg.LinAlgError):
@@ -329,7 +361,7 @@ class HInfinityKalmanFilter:
             L = chol_lower(self._P)
             Z = None if L is None else L.T
         if Z is None:                                                # P not definite: plain form
-            P_pred = Phi @ self._P @ Phi.T + dt * (M @ self._Q @ M.T)
+            P_pred = Phi @ self._P @ Phi.T + dt * (M @ self._Q_augmented @ M.T)
             P_pred = 0.5 * (P_pred + P_pred.T)
         else:
             if dt != self._factor_dt:
@@ -344,6 +376,21 @@ class HInfinityKalmanFilter:
         self.x, self.P = x_pred, P_pred
         self.health = FilterHealth.OK
         return self.health
+
+    @property
+    def state(self) -> np.ndarray:
+        """The robot's state estimate (6,) [rad, rad/s]: ``x`` without the disturbances."""
+        return self.x[:N_STATES] if self.n_disturbances else self.x
+
+    @property
+    def state_covariance(self) -> np.ndarray:
+        """Covariance (6, 6) of :attr:`state`."""
+        return self._P[:N_STATES, :N_STATES] if self.n_disturbances else self._P
+
+    @property
+    def disturbance(self) -> np.ndarray:
+        """Estimated joint torque disturbances ``d`` (3,) [N m]; zeros without them."""
+        return self.x[N_STATES:] if self.n_disturbances else np.zeros(3)
 
     def update(self, y: Optional[np.ndarray], gate: float = math.inf) -> FilterHealth:
         """Measurement update with angles ``y`` [rad] (see :func:`hinf_update`).
@@ -408,7 +455,7 @@ class HInfinityKalmanFilter:
                 self.health = FilterHealth.NO_MEASUREMENT
                 return self.health
         N = L.T @ (self._H @ L)
-        N += _EYE
+        N += self._eye
         health = FilterHealth.OK
         theta_used = self._theta
         U = None
@@ -417,7 +464,7 @@ class HInfinityKalmanFilter:
         if U is None:
             health = FilterHealth.THETA_FALLBACK
             theta_used = 0.0
-            U = _upper_factor_in_place(L.T @ (self._H0[0] @ L) + _EYE)
+            U = _upper_factor_in_place(L.T @ (self._H0[0] @ L) + self._eye)
             if U is None:                                            # only with NaN/inf in P
                 self.last_info = _NOT_COMPUTED
                 return self._diverged()
@@ -442,7 +489,7 @@ class HInfinityKalmanFilter:
 
         Returns
         -------
-        ndarray (6,)
+        ndarray (n,)
             The *posterior* estimate at the measurement instant (a copy), i.e. the value to feed
             the controller that computes ``u``. ``health`` holds the worse of the two outcomes.
         """

@@ -240,7 +240,9 @@ class OfflineLoop:
             command = stale
         divergence = faults.estimator_divergence
         if divergence is not None and abs(t - divergence[0]) < 0.5 * period:
-            estimator.filter.x = estimator.filter.x + np.array(divergence[1])
+            offset = np.zeros(estimator.filter.x.shape[0])   # (disturbance states: not hit)
+            offset[:6] = divergence[1]
+            estimator.filter.x = estimator.filter.x + offset
         self._held = np.clip(command, -self._limits, self._limits)
         self._command = command
         if step_plant:

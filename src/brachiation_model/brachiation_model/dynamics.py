@@ -149,8 +149,12 @@ def friction(theta_dot, params: RobotParams) -> np.ndarray:
 
 
 # ------------------------------------------------------------------------------- hot path
-def _accel(k, t1, w1, t2, w2, t3, w3, T1, T2):
-    """Joint accelerations ``M^{-1}(S u - C - G - F)`` as three floats (no checks)."""
+def _accel(k, t1, w1, t2, w2, t3, w3, T1, T2, T3=0.0):
+    """Joint accelerations ``M^{-1}(S u + e_3 T3 - C - G - F)`` as three floats (no checks).
+
+    ``T3`` is a generalized torque on the passive joint [N m] (0: the robot; a disturbance
+    observer's estimate otherwise); with ``T3 = 0`` the result is bitwise that without it.
+    """
     p1, a2, a3, h2, h3, d2, d3, g1, g2, g3, b1, b2, b3 = k
     c2 = cos(t2)
     s2 = sin(t2)
@@ -165,7 +169,7 @@ def _accel(k, t1, w1, t2, w2, t3, w3, T1, T2):
     r1 = (T1 + a2 * s2 * w2 * (w1 + 0.5 * w2) + a3 * s3 * w3 * (w1 + 0.5 * w3)
           + g1 * cos(t1) + g2 * c12 + g3 * c13 - b1 * w1)
     r2 = T2 - h2 * s2 * w11 + g2 * c12 - b2 * w2
-    r3 = -h3 * s3 * w11 + g3 * c13 - b3 * w3
+    r3 = T3 - h3 * s3 * w11 + g3 * c13 - b3 * w3
     k2 = m12 / d2
     k3 = m13 / d3
     q1 = (r1 - k2 * r2 - k3 * r3) / (p1 + a2 * c2 + a3 * c3 - k2 * m12 - k3 * m13)
@@ -214,7 +218,7 @@ def f_g(x, params: RobotParams):
     return np.array((w1, q1, w2, q2, w3, q3)), g
 
 
-def linearize(x, u, params: RobotParams):
+def linearize(x, u, params: RobotParams, passive_torque: float = 0.0):
     r"""Exact Jacobians of :math:`\dot x = f(x) + g(x)u` at ``(x, u)`` (paper eqs. 20-22).
 
     :math:`A = \partial(f + g u)/\partial x` and :math:`B = g(x)`. With
@@ -234,6 +238,9 @@ def linearize(x, u, params: RobotParams):
     u : array_like, shape (2,)
         Operating input (not validated; hot path).
     params : RobotParams
+    passive_torque : float, optional
+        A generalized torque on the passive joint 3 [N m] in ``r`` (default 0, the robot: a
+        disturbance observer's estimate otherwise); ``B`` does not depend on it.
 
     Returns
     -------
@@ -277,7 +284,7 @@ def linearize(x, u, params: RobotParams):
     r1 = (T1 + a2s2 * w2 * (w1 + 0.5 * w2) + a3s3 * w3 * (w1 + 0.5 * w3)
           + g1 * c1 + g2 * c12 + g3 * c13 - b1 * w1)
     r2 = T2 - h2 * s2 * w11 + g2 * c12 - b2 * w2
-    r3 = -h3 * s3 * w11 + g3 * c13 - b3 * w3
+    r3 = passive_torque - h3 * s3 * w11 + g3 * c13 - b3 * w3
     q1 = n11 * r1 + n12 * r2 + n13 * r3
     q2 = n12 * r1 + n22 * r2 + n23 * r3
     q3 = n13 * r1 + n23 * r2 + n33 * r3

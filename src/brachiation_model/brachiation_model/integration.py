@@ -19,19 +19,25 @@ from .params import RobotParams
 __all__ = ['rk4_step', 'integrate']
 
 
-def _rk4(k, s, T1, T2, h, n):
-    """``n`` RK4 steps of size ``h`` on the 6-tuple ``s``, constant input; returns a 6-tuple."""
+def _rk4(k, s, T1, T2, h, n, T3=0.0):
+    """``n`` RK4 steps of size ``h`` on the 6-tuple ``s``, constant input; returns a 6-tuple.
+
+    ``T3``: a generalized torque on the passive joint [N m] (see ``_accel``), held too.
+    """
     t1, w1, t2, w2, t3, w3 = s
     hh = 0.5 * h
     h6 = h / 6.0
     for _ in range(n):
-        a1, a2, a3 = _accel(k, t1, w1, t2, w2, t3, w3, T1, T2)
+        a1, a2, a3 = _accel(k, t1, w1, t2, w2, t3, w3, T1, T2, T3)
         v1, v2, v3 = w1 + hh * a1, w2 + hh * a2, w3 + hh * a3
-        b1, b2, b3 = _accel(k, t1 + hh * w1, v1, t2 + hh * w2, v2, t3 + hh * w3, v3, T1, T2)
+        b1, b2, b3 = _accel(k, t1 + hh * w1, v1, t2 + hh * w2, v2, t3 + hh * w3, v3, T1, T2,
+                            T3)
         y1, y2, y3 = w1 + hh * b1, w2 + hh * b2, w3 + hh * b3
-        c1, c2, c3 = _accel(k, t1 + hh * v1, y1, t2 + hh * v2, y2, t3 + hh * v3, y3, T1, T2)
+        c1, c2, c3 = _accel(k, t1 + hh * v1, y1, t2 + hh * v2, y2, t3 + hh * v3, y3, T1, T2,
+                            T3)
         z1, z2, z3 = w1 + h * c1, w2 + h * c2, w3 + h * c3
-        d1, d2, d3 = _accel(k, t1 + h * y1, z1, t2 + h * y2, z2, t3 + h * y3, z3, T1, T2)
+        d1, d2, d3 = _accel(k, t1 + h * y1, z1, t2 + h * y2, z2, t3 + h * y3, z3, T1, T2,
+                            T3)
         t1 += h6 * (w1 + 2.0 * (v1 + y1) + z1)
         t2 += h6 * (w2 + 2.0 * (v2 + y2) + z2)
         t3 += h6 * (w3 + 2.0 * (v3 + y3) + z3)
@@ -41,12 +47,14 @@ def _rk4(k, s, T1, T2, h, n):
     return t1, w1, t2, w2, t3, w3
 
 
-def rk4_step(x, u, dt: float, params: RobotParams, substeps: int = 1) -> np.ndarray:
+def rk4_step(x, u, dt: float, params: RobotParams, substeps: int = 1,
+             passive_torque: float = 0.0) -> np.ndarray:
     """Advance the state by ``dt`` seconds with the input ``u`` held constant.
 
     Classic 4th-order Runge-Kutta with ``substeps`` equal sub-steps of ``dt / substeps``.
     No validation (hot path): ``x`` must be a flat length-6 state, ``u`` a length-2 input,
-    ``substeps`` a positive int.
+    ``substeps`` a positive int. ``passive_torque``: a generalized torque on the passive joint 3
+    [N m], held too (default 0, the robot; a disturbance observer's estimate otherwise).
 
     Returns
     -------
@@ -54,7 +62,8 @@ def rk4_step(x, u, dt: float, params: RobotParams, substeps: int = 1) -> np.ndar
         The new state (a new array; ``x`` is not modified).
     """
     T1, T2 = _floats(u)
-    return np.array(_rk4(params._dyn, _floats(x), T1, T2, dt / substeps, substeps))
+    return np.array(_rk4(params._dyn, _floats(x), T1, T2, dt / substeps, substeps,
+                         passive_torque))
 
 
 def integrate(x0, u_of_t_or_const, dt: float, n_steps: int, params: RobotParams,

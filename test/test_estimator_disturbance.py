@@ -1,0 +1,116 @@
+"""The estimator's disturbance-torque state (a disturbance observer inside the H-infinity filter):
+the augmented model's Jacobian, that it is off by default, that it takes up a torque the model
+does not know (on an actuated and on the passive joint), and its resets and hand-over."""
+import math
+
+import numpy as np
+
+from brachiation_estimator import EstimatorConfig, FilterConfig, HInfinityKalmanFilter, StateEstimator
+from brachiation_estimator.disturbance_model import disturbed_prediction
+from brachiation_estimator.estimator import StepEvent
+from brachiation_model import (RobotParams, equilibrium_torque, gravity, linearize, mass_matrix,
+                               rk4_step, x_dot)
+from brachiation_model.hybrid import handover_state
+
+NOMINAL = RobotParams()
+SETPOINT_1 = np.array([math.pi / 5, 2 * math.pi / 5, math.pi / 2 - math.pi / 5])
+U_HOLD = equilibrium_torque(SETPOINT_1, NOMINAL)
+DT = 1e-3   # s
+LOW_Q = dict(Q=(1e-8, 1e-2) * 3, R=(1e-3,) * 3, theta=0.0)
+WITH_D = dict(LOW_Q, disturbance_Q=(10.0,) * 3)
+
+
+def _augmented_rhs(xa, u):
+    """``[x_dot(x, u + d_12) + (0, M^-1 e3 d3); 0]``: the augmented model written independently
+    of :func:`disturbed_prediction` (the model's own x_dot plus the passive joint's column)."""
+    x, d = xa[:6], xa[6:]
+    rhs = np.zeros(9)
+    rhs[:6] = x_dot(x, u + d[:2], NOMINAL)
+    rhs[1:6:2] += np.linalg.solve(mass_matrix(x[0::2], NOMINAL), [0.0, 0.0, d[2]])
+    return rhs
+
+
+def test_augmented_jacobian_is_the_derivative_of_the_augmented_model():
+    xa = np.array([0.7, 0.3, 1.1, -0.4, 0.6, 0.2, 3.0, -2.0, 4.0])
+    u = np.array([-8.0, 2.5])
+    _, A = disturbed_prediction(xa, u, DT, NOMINAL)
+    h = 1e-6
+    numeric = np.column_stack([(_augmented_rhs(xa + h * e, u) - _augmented_rhs(xa - h * e, u))
+                               / (2 * h) for e in np.eye(9)])
+    np.testing.assert_allclose(A, numeric, atol=1e-6)
+
+
+def test_augmented_prediction_integrates_the_disturbed_model_and_holds_d():
+    xa = np.array([0.7, 0.3, 1.1, -0.4, 0.6, 0.2, 3.0, -2.0, 4.0])
+    u = np.array([-8.0, 2.5])
+    x_pred, _ = disturbed_prediction(xa, u, DT, NOMINAL)
+    # RK4 of the independent right-hand side, d constant
+    k1 = _augmented_rhs(xa, u)
+    k2 = _augmented_rhs(xa + 0.5 * DT * k1, u)
+    k3 = _augmented_rhs(xa + 0.5 * DT * k2, u)
+    k4 = _augmented_rhs(xa + DT * k3, u)
+    np.testing.assert_allclose(x_pred, xa + DT / 6 * (k1 + 2 * k2 + 2 * k3 + k4), atol=1e-14)
+    np.testing.assert_array_equal(x_pred[6:], xa[6:])
+
+
+def test_a_zero_passive_torque_is_the_model_bitwise():
+    x = np.array([0.7, 0.3, 1.1, -0.4, 0.6, 0.2])
+    u = np.array([-8.0, 2.5])
+    np.testing.assert_array_equal(rk4_step(x, u, DT, NOMINAL, 2, 0.0), rk4_step(x, u, DT, NOMINAL, 2))
+    for a, b in zip(linearize(x, u, NOMINAL, 0.0), linearize(x, u, NOMINAL)):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_disturbance_state_is_off_by_default():
+    assert FilterConfig().disturbance_states == 0
+    flt = HInfinityKalmanFilter()
+    assert flt.x.shape == (6,) and flt.P.shape == (6, 6) and flt.n_disturbances == 0
+    np.testing.assert_array_equal(flt.disturbance, 0.0)
+
+
+def _held(config, y, told, seconds=6.0):
+    """A robot at rest at the angles ``y`` while the estimator is told the torque ``told``."""
+    estimator = StateEstimator(config)
+    steps = [estimator.advance(k * DT, y, told) for k in range(int(seconds / DT))]
+    return estimator, steps[-1]
+
+
+def test_disturbance_state_takes_up_an_unmodelled_actuator_torque():
+    """Told 5 N m more on joint 1 than holds the robot: the low-Q filter alone is biased by
+    more than 1e-2 rad; with d it estimates d1 = -5 N m and the pose and rest exactly."""
+    told = U_HOLD + np.array([5.0, 0.0])
+    _, biased = _held(EstimatorConfig(filter=FilterConfig(**LOW_Q)), SETPOINT_1, told)
+    bias = np.abs(biased.x[0::2] - SETPOINT_1).max()
+    assert bias > 1e-2, f'the low-Q filter should be biased by 5 N m, got {bias:.3g} rad'
+    estimator, step = _held(EstimatorConfig(filter=FilterConfig(**WITH_D)), SETPOINT_1, told)
+    assert step.x.shape == (6,) and step.P.shape == (6, 6)
+    np.testing.assert_allclose(step.x[0::2], SETPOINT_1, atol=1e-3 * bias)
+    np.testing.assert_allclose(step.x[1::2], 0.0, atol=1e-4)
+    np.testing.assert_allclose(estimator.filter.disturbance, [-5.0, 0.0, 0.0], atol=1e-2)
+
+
+def test_disturbance_state_takes_up_a_passive_joint_torque():
+    """At rest 0.02 rad off the passive equilibrium (a link heavier than the model, say): only a
+    torque on the passive joint explains it; the filter finds d = G(theta) - S u."""
+    y = SETPOINT_1 + np.array([0.0, 0.0, 0.02])
+    told = equilibrium_torque(y, NOMINAL)            # what the actuated joints hold
+    expected = gravity(y, NOMINAL) - np.array([told[0], told[1], 0.0])
+    assert abs(expected[2]) > 0.1
+    estimator, step = _held(EstimatorConfig(filter=FilterConfig(**WITH_D)), y, told)
+    np.testing.assert_allclose(estimator.filter.disturbance, expected, atol=1e-2)
+    np.testing.assert_allclose(step.x[0::2], y, atol=1e-5)
+    np.testing.assert_allclose(step.x[1::2], 0.0, atol=1e-4)
+
+
+def test_disturbance_restarts_at_zero_with_the_filter_and_on_a_hand_over():
+    told = U_HOLD + np.array([5.0, 0.0])
+    estimator, _ = _held(EstimatorConfig(filter=FilterConfig(**WITH_D)), SETPOINT_1, told, 0.5)
+    assert np.abs(estimator.filter.disturbance).max() > 0.1
+    state = estimator.filter.state.copy()
+    estimator.hand_over('B')
+    np.testing.assert_allclose(estimator.filter.state, handover_state(state), atol=1e-15)
+    np.testing.assert_array_equal(estimator.filter.disturbance, 0.0)
+    np.testing.assert_array_equal(estimator.filter.P[6:, 6:], np.diag([1e2] * 3))
+    step = estimator.advance(10.0, SETPOINT_1, told)         # a gap > max_gap: restart
+    assert step.event is StepEvent.RESTARTED
+    np.testing.assert_array_equal(estimator.filter.disturbance, 0.0)
