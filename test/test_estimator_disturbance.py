@@ -5,8 +5,9 @@ import math
 
 import numpy as np
 
-from brachiation_estimator import EstimatorConfig, FilterConfig, HInfinityKalmanFilter, StateEstimator
-from brachiation_estimator.disturbance_model import disturbed_prediction
+from brachiation_estimator import (EstimatorConfig, FilterConfig, HInfinityKalmanFilter,
+                                   StateEstimator)
+from brachiation_estimator.disturbance_model import augmented_prediction
 from brachiation_estimator.estimator import StepEvent
 from brachiation_model import (RobotParams, equilibrium_torque, gravity, linearize, mass_matrix,
                                rk4_step, x_dot)
@@ -22,7 +23,7 @@ WITH_D = dict(LOW_Q, disturbance_Q=(10.0,) * 3)
 
 def _augmented_rhs(xa, u):
     """``[x_dot(x, u + d_12) + (0, M^-1 e3 d3); 0]``: the augmented model written independently
-    of :func:`disturbed_prediction` (the model's own x_dot plus the passive joint's column)."""
+    of :func:`augmented_prediction` (the model's own x_dot plus the passive joint's column)."""
     x, d = xa[:6], xa[6:]
     rhs = np.zeros(9)
     rhs[:6] = x_dot(x, u + d[:2], NOMINAL)
@@ -33,7 +34,7 @@ def _augmented_rhs(xa, u):
 def test_augmented_jacobian_is_the_derivative_of_the_augmented_model():
     xa = np.array([0.7, 0.3, 1.1, -0.4, 0.6, 0.2, 3.0, -2.0, 4.0])
     u = np.array([-8.0, 2.5])
-    _, A = disturbed_prediction(xa, u, DT, NOMINAL)
+    _, A = augmented_prediction(xa, u, DT, NOMINAL, 1, 3, 0)
     h = 1e-6
     numeric = np.column_stack([(_augmented_rhs(xa + h * e, u) - _augmented_rhs(xa - h * e, u))
                                / (2 * h) for e in np.eye(9)])
@@ -43,7 +44,7 @@ def test_augmented_jacobian_is_the_derivative_of_the_augmented_model():
 def test_augmented_prediction_integrates_the_disturbed_model_and_holds_d():
     xa = np.array([0.7, 0.3, 1.1, -0.4, 0.6, 0.2, 3.0, -2.0, 4.0])
     u = np.array([-8.0, 2.5])
-    x_pred, _ = disturbed_prediction(xa, u, DT, NOMINAL)
+    x_pred, _ = augmented_prediction(xa, u, DT, NOMINAL, 1, 3, 0)
     # RK4 of the independent right-hand side, d constant
     k1 = _augmented_rhs(xa, u)
     k2 = _augmented_rhs(xa + 0.5 * DT * k1, u)
@@ -56,7 +57,8 @@ def test_augmented_prediction_integrates_the_disturbed_model_and_holds_d():
 def test_a_zero_passive_torque_is_the_model_bitwise():
     x = np.array([0.7, 0.3, 1.1, -0.4, 0.6, 0.2])
     u = np.array([-8.0, 2.5])
-    np.testing.assert_array_equal(rk4_step(x, u, DT, NOMINAL, 2, 0.0), rk4_step(x, u, DT, NOMINAL, 2))
+    np.testing.assert_array_equal(rk4_step(x, u, DT, NOMINAL, 2, 0.0),
+                                  rk4_step(x, u, DT, NOMINAL, 2))
     for a, b in zip(linearize(x, u, NOMINAL, 0.0), linearize(x, u, NOMINAL)):
         np.testing.assert_array_equal(a, b)
 
@@ -90,9 +92,9 @@ def test_disturbance_state_takes_up_an_unmodelled_actuator_torque():
 
 
 def test_disturbance_state_takes_up_a_passive_joint_torque():
-    """At rest 0.02 rad off the passive equilibrium (a link heavier than the model, say): only a
+    """At rest 0.2 rad off the passive equilibrium (a link heavier than the model, say): only a
     torque on the passive joint explains it; the filter finds d = G(theta) - S u."""
-    y = SETPOINT_1 + np.array([0.0, 0.0, 0.02])
+    y = SETPOINT_1 + np.array([0.0, 0.0, 0.2])
     told = equilibrium_torque(y, NOMINAL)            # what the actuated joints hold
     expected = gravity(y, NOMINAL) - np.array([told[0], told[1], 0.0])
     assert abs(expected[2]) > 0.1
@@ -114,3 +116,34 @@ def test_disturbance_restarts_at_zero_with_the_filter_and_on_a_hand_over():
     step = estimator.advance(10.0, SETPOINT_1, told)         # a gap > max_gap: restart
     assert step.event is StepEvent.RESTARTED
     np.testing.assert_array_equal(estimator.filter.disturbance, 0.0)
+
+
+def test_parameter_jacobian_is_the_derivative_of_the_model_in_the_masses_and_inertias():
+    """G_p of the augmented Jacobian against central differences of x_dot with the masses and
+    inertias really changed (a RobotParams per perturbation: independent of the coefficient
+    basis)."""
+    import dataclasses
+    xa = np.concatenate(([0.7, 0.3, 1.1, -0.4, 0.6, 0.2], [3.0, -2.0, 4.0],
+                         [0.1, -0.2, 0.3, 0.4, -0.1, 0.2]))
+    u = np.array([-8.0, 2.5])
+    _, A = augmented_prediction(xa, u, DT, NOMINAL, 1, 3, 6)
+    names = ('m1', 'm2', 'm3', 'I1', 'I2', 'I3')
+
+    def rhs(p):
+        params = dataclasses.replace(NOMINAL, **{k: getattr(NOMINAL, k) * (1 + v)
+                                                 for k, v in zip(names, p)})
+        x, d = xa[:6], xa[6:9]
+        out = x_dot(x, u + d[:2], params)
+        out[1::2] += np.linalg.solve(mass_matrix(x[0::2], params), [0.0, 0.0, d[2]])
+        return out
+
+    h = 1e-6
+    numeric = np.column_stack([(rhs(xa[9:] + h * e) - rhs(xa[9:] - h * e)) / (2 * h)
+                               for e in np.eye(6)])
+    np.testing.assert_allclose(A[:6, 9:], numeric, atol=1e-6)
+    # and the prediction integrates the model with those masses and inertias
+    x_pred, _ = augmented_prediction(xa, u, DT, NOMINAL, 1, 3, 6)
+    params = dataclasses.replace(NOMINAL, **{k: getattr(NOMINAL, k) * (1 + v)
+                                             for k, v in zip(names, xa[9:])})
+    np.testing.assert_allclose(x_pred[:6], rk4_step(xa[:6], u + xa[6:8], DT, params, 1, xa[8]),
+                               atol=1e-13)

@@ -308,7 +308,7 @@ class StateEstimator:
         flt.params = params_holding(gripper, self.config.filter.params)
         if self.last_stamp is None:
             return                                  # nothing to map before the start
-        if flt.n_disturbances:                      # d restarts at 0: the torques' frame changed
+        if flt.state is not flt.x:                  # d, p restart at 0: their frame changed
             flt.reset(handover_state(flt.state), handover_covariance(flt.state_covariance))
         else:
             flt.x = handover_state(flt.x)

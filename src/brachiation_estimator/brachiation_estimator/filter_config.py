@@ -39,6 +39,7 @@ __all__ = [
     'N_STATES',
     'N_INPUTS',
     'N_DISTURBANCES',
+    'N_PARAMETERS',
     'PHI_METHODS',
     'DEFAULT_X0',
     'full_matrix',
@@ -49,6 +50,7 @@ __all__ = [
 N_STATES = 6   # [th1, dth1, th2, dth2, th3, dth3]
 N_INPUTS = 2   # [T1, T2] in N m (joint 3 is passive)
 N_DISTURBANCES = 3   # [d1, d2, d3] generalized torque disturbances in N m, one per joint
+N_PARAMETERS = 6     # relative errors of [m1, m2, m3, I1, I2, I3]
 PHI_METHODS = ('taylor2', 'expm')
 
 #: Default initial estimate: the robot hanging straight down at rest (rad, rad/s).
@@ -185,13 +187,19 @@ class FilterConfig:
         Random-walk intensity :math:`Q_d` of the generalized torque disturbances ``d`` on the
         three joints (N^2 m^2/s), symmetric PSD. Zero (default): no disturbance state, the
         filter's state is ``x``. Otherwise the filter estimates ``[x; d]`` with
-        :math:`M(\theta)\ddot\theta + C + G + F_v = S u + d`, :math:`\dot d = w_d`,
-        :math:`E[w_d w_d^T] = Q_d \delta`: a disturbance observer inside the filter that takes
-        up what the nominal model gets wrong (a mass, an inertia, an unknown constant torque),
-        so that the rates stay unbiased and a low ``Q`` on the rates can filter angle noise.
+        ``M(theta) theta'' + C + G + F_v = S u + d``, ``d' = w_d``, ``E[w_d w_d^T] = Q_d delta``
+        (:mod:`.disturbance_model`): a disturbance observer inside the filter that takes up what
+        the nominal model gets wrong (a mass, an inertia, an unknown constant torque), so that
+        the rates stay unbiased and a low ``Q`` on the rates can filter angle noise.
     disturbance_P0 : scalar, (3,) or (3, 3)
         Initial covariance of ``d`` (N^2 m^2), symmetric positive definite (``d`` starts at 0).
         Default ``1e2 I3`` (10 N m). Only used with a non-zero ``disturbance_Q``.
+    parameter_Q : float
+        Random-walk intensity (1/s) of the relative errors ``p`` of the model's six masses and
+        inertias ``(m1, m2, m3, I1, I2, I3)``, estimated with the state (the filter's model is
+        ``theta_j = theta_j,nominal (1 + p_j)``, :mod:`.disturbance_model`); 0 (default): none.
+    parameter_P0 : float
+        Initial variance of each ``p_j`` (``p`` starts at 0). Default 0.25 (50 %).
 
     Raises
     ------
@@ -226,6 +234,11 @@ class FilterConfig:
                                   unit='N^2 m^2/s')
     disturbance_P0: Any = declared(_DEFAULT_DISTURBANCE_P0, description='diagonal of the initial '
                                    'covariance of the torque disturbances (3)', unit='N^2 m^2')
+    parameter_Q: float = declared(0.0, description='random-walk intensity of the relative errors '
+                                  'of the six masses and inertias, estimated with the state; '
+                                  '0: none', unit='1/s', low=0.0, high=1e6)
+    parameter_P0: float = declared(0.25, description='initial variance of each relative mass '
+                                   'or inertia error', low=0.0, exclusive_low=True, high=1e6)
 
     def __post_init__(self) -> None:
         """Validate every field and store matrices as read-only full ``float64`` arrays."""
@@ -260,6 +273,11 @@ class FilterConfig:
     def disturbance_states(self) -> int:
         """Disturbance states in the filter: 3 with a non-zero ``disturbance_Q``, else 0."""
         return N_DISTURBANCES if np.any(self.disturbance_Q) else 0
+
+    @property
+    def parameter_states(self) -> int:
+        """Mass and inertia error states in the filter: 6 with ``parameter_Q > 0``, else 0."""
+        return N_PARAMETERS if self.parameter_Q > 0.0 else 0
 
     @property
     def C(self) -> np.ndarray:

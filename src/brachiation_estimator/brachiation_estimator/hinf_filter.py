@@ -6,10 +6,8 @@ and :func:`~.hinf_recursion.hinf_predict` (paper eqs. 74-75), arranged for a 1 k
 ``C^T R^-1 C`` and a factor of ``Q`` cached per tuning (:meth:`HInfinityKalmanFilter._refresh`),
 the posterior kept as a factor ``P = Z^T Z`` so the prediction is one Gram product, raw LAPACK
 calls in place. ``test_estimator_math`` checks it against the pure functions and, independently,
-against a textbook Kalman filter (``theta = 0``).
-
-With a non-zero ``disturbance_Q`` the state is augmented by the joints' torque disturbances,
-``[x; d]`` (:mod:`.disturbance_model`: a disturbance observer inside the filter).
+against a textbook Kalman filter (``theta = 0``). With a non-zero ``disturbance_Q`` or
+``parameter_Q`` the state is augmented, ``[x; d; p]`` (:mod:`.disturbance_model`).
 
 The module has no I/O and imports only numpy, scipy and :mod:`brachiation_model`.
 """
@@ -27,7 +25,7 @@ from scipy.linalg.lapack import dpotrf as _dpotrf, dtrtri as _dtrtri
 
 from brachiation_model import linearize, rk4_step
 
-from .disturbance_model import disturbed_prediction
+from .disturbance_model import augmented_prediction, block_diagonal
 from .filter_config import N_INPUTS, N_STATES, FilterConfig
 from .hinf_recursion import (FilterHealth, FilterInputError, UpdateInfo, chol_lower,
                              measurement_matrix, measurement_missing)
@@ -115,8 +113,9 @@ class HInfinityKalmanFilter:
         :class:`FilterConfigError`) and updates :attr:`config`. ``Q`` is continuous-time.
     C : ndarray (m, n)
         Measurement matrix (read-only).
-    n_disturbances : int
-        Disturbance states (0, or 3 with ``config.disturbance_Q`` non-zero).
+    n_disturbances, n_parameters : int
+        Disturbance states (0, or 3 with ``config.disturbance_Q`` non-zero) and mass / inertia
+        error states (0, or 6 with ``config.parameter_Q > 0``).
     params : RobotParams
         The filter's own nominal model.
     K : ndarray (6, m) or None
@@ -136,7 +135,8 @@ class HInfinityKalmanFilter:
         self.config = cfg
         self.params = cfg.params
         self.n_disturbances = cfg.disturbance_states
-        self._n = N_STATES + self.n_disturbances
+        self.n_parameters = cfg.parameter_states
+        self._n = N_STATES + self.n_disturbances + self.n_parameters
         self._eye = _EYE if self._n == N_STATES else np.eye(self._n)
         self._C = measurement_matrix(cfg.measured_indices, self._n)
         self._C.setflags(write=False)
@@ -175,7 +175,9 @@ class HInfinityKalmanFilter:
         (at ``theta / (1 - margin)``) and of the step. ``F`` is a factor ``F^T F = Q`` with one
         row per non-zero eigenvalue, so that ``Q_d = (sqrt(dt) F M^T)^T (sqrt(dt) F M^T)``.
         """
-        C, R_inv, W, theta = self._C, self._R_inv, self._augmented(self._W, 0.0), self._theta
+        extra = (self.n_disturbances, self.n_parameters)
+        C, R_inv, theta = self._C, self._R_inv, self._theta
+        W = block_diagonal(self._W, 0.0, 0.0, *extra)
         self._CtRinv = C.T @ R_inv
         self._R_inv_norm = 1.0 / float(np.linalg.eigvalsh(self._R)[0])    # 1 / lambda_min(R)
         self._H0 = (self._CtRinv @ C)[np.newaxis]
@@ -187,7 +189,7 @@ class HInfinityKalmanFilter:
             self._H = np.stack((self._H0[0] - (theta / (1.0 - self._margin)) * W,
                                 self._H0[0] - theta * W))
             self._check = True
-        Q = self._augmented(self._Q, self.config.disturbance_Q)
+        Q = block_diagonal(self._Q, self.config.disturbance_Q, self.config.parameter_Q, *extra)
         self._Q_augmented = Q
         if np.count_nonzero(Q - np.diag(Q.diagonal())) == 0:
             q = Q.diagonal()
@@ -202,15 +204,6 @@ class HInfinityKalmanFilter:
         self._gram_top, self._gram_bottom = self._gram[:n], self._gram[n:]
         self._factor_dt = math.nan                                  # dt of _Q_factor_dt
         self._Q_factor_dt = F
-
-    def _augmented(self, state_block: np.ndarray, disturbance_block) -> np.ndarray:
-        """``diag(state_block, disturbance_block)`` with disturbance states, else the first."""
-        if not self.n_disturbances:
-            return state_block
-        full = np.zeros((self._n, self._n))
-        full[:N_STATES, :N_STATES] = state_block
-        full[N_STATES:, N_STATES:] = disturbance_block
-        return full
 
     @property
     def C(self) -> np.ndarray:
@@ -268,9 +261,9 @@ class HInfinityKalmanFilter:
         """Restart from ``x0, P0`` (default: the configuration's).
 
         A node typically calls ``reset(x0)`` with the first measured angles and zero rates.
-        With disturbance states, an ``x0`` of the 6 states starts ``d`` at 0 and a (6, 6) ``P0``
-        gives ``d`` the covariance ``config.disturbance_P0`` (uncorrelated); (9,) and (9, 9)
-        are taken as they are.
+        With augmented states, an ``x0`` of the 6 states starts ``d`` and ``p`` at 0 and a (6, 6)
+        ``P0`` gives them the covariances ``config.disturbance_P0``, ``parameter_P0``
+        (uncorrelated); (n,) and (n, n) are taken as they are.
 
         Raises
         ------
@@ -280,10 +273,11 @@ class HInfinityKalmanFilter:
         x = self.config.x0 if x0 is None else np.asarray(x0, dtype=float)
         P = self.config.P0 if P0 is None else np.asarray(P0, dtype=float)
         n = self._n
-        if n != N_STATES and x.shape == (N_STATES,):
+        if x.shape == (N_STATES,) != (n,):
             x = np.concatenate((x, np.zeros(n - N_STATES)))
-        if n != N_STATES and P.shape == (N_STATES, N_STATES):
-            P = self._augmented(P, self.config.disturbance_P0)
+        if P.shape == (N_STATES, N_STATES) != (n, n):
+            P = block_diagonal(P, self.config.disturbance_P0, self.config.parameter_P0,
+                               self.n_disturbances, self.n_parameters)
         if x.shape != (n,) or not np.isfinite(x).all():
             raise FilterInputError(f'x0 must be a finite ({n},) vector, got {x!r}')
         if P.shape != (n, n) or not np.isfinite(P).all():
@@ -342,8 +336,9 @@ class HInfinityKalmanFilter:
         x = self.x
         eye = self._eye
         try:
-            if self.n_disturbances:
-                x_pred, A = disturbed_prediction(x, u, dt, self.params, self._substeps)
+            if self._n != N_STATES:
+                x_pred, A = augmented_prediction(x, u, dt, self.params, self._substeps,
+                                                 self.n_disturbances, self.n_parameters)
             else:
                 x_pred = rk4_step(x, u, dt, self.params, self._substeps)
                 A, _ = linearize(x, u, self.params)                  # at the posterior (x, u)
@@ -380,17 +375,22 @@ class HInfinityKalmanFilter:
     @property
     def state(self) -> np.ndarray:
         """The robot's state estimate (6,) [rad, rad/s]: ``x`` without the disturbances."""
-        return self.x[:N_STATES] if self.n_disturbances else self.x
+        return self.x[:N_STATES] if self._n != N_STATES else self.x
 
     @property
     def state_covariance(self) -> np.ndarray:
         """Covariance (6, 6) of :attr:`state`."""
-        return self._P[:N_STATES, :N_STATES] if self.n_disturbances else self._P
+        return self._P[:N_STATES, :N_STATES] if self._n != N_STATES else self._P
 
     @property
     def disturbance(self) -> np.ndarray:
         """Estimated joint torque disturbances ``d`` (3,) [N m]; zeros without them."""
-        return self.x[N_STATES:] if self.n_disturbances else np.zeros(3)
+        return self.x[N_STATES:N_STATES + 3] if self.n_disturbances else np.zeros(3)
+
+    @property
+    def parameter_errors(self) -> np.ndarray:
+        """Estimated relative errors (6,) of ``(m1, m2, m3, I1, I2, I3)``; zeros without them."""
+        return self.x[N_STATES + self.n_disturbances:] if self.n_parameters else np.zeros(6)
 
     def update(self, y: Optional[np.ndarray], gate: float = math.inf) -> FilterHealth:
         """Measurement update with angles ``y`` [rad] (see :func:`hinf_update`).
