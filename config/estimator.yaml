@@ -30,6 +30,8 @@ estimator_node:
     existence_margin: 0.1  # margin of the existence condition check [-]
     disturbance_Q: [0.0, 0.0, 0.0]  # diagonal of the random-walk intensity of the joint torque disturbances d (3), estimated with the state; 0: no disturbance state [N^2 m^2/s]
     disturbance_P0: [100.0, 100.0, 100.0]  # diagonal of the initial covariance of the torque disturbances (3) [N^2 m^2]
+    parameter_Q: 0.0  # random-walk intensity of the relative errors of the six masses and inertias, estimated with the state; 0: none [1/s]
+    parameter_P0: 0.25  # initial variance of each relative mass or inertia error [-]
     init_from_first_measurement: true  # start from the first measured angles with zero rates instead of x0 [-]
     rate: 1000.0  # nominal measurement rate: a longer gap is predicted in steps of 1/rate [Hz]
     max_gap: 1.0  # a longer gap between measurements restarts the filter [s]
