@@ -5,8 +5,9 @@ Usage: ``.venv/bin/python scripts/check_paper_schedules.py ['{"Q": [...]}'] [sch
 
 Runs ``config/scenarios/setpoint_<k>.yaml`` through :func:`run_offline` (the nodes' cores, as the
 lockstep graph), with the given estimator-node overrides, and prints per schedule the settling
-time of every segment and the steady RMSE of the angles (the lead's acceptance for a tuning:
-settling <= 3 s after every step, steady angle RMSE <= 1e-6 rad).
+time of every segment, the steady RMSE of the angles and the estimation RMSE of angles and rates
+(the lead's acceptance for a tuning: settling <= 3 s after every step, steady angle RMSE <= 1e-6
+rad, estimation RMSE <= 1e-4 rad / 1e-3 rad/s).
 """
 from __future__ import annotations
 
@@ -34,8 +35,10 @@ def main(argv: list[str]) -> int:
         worst_settling = max([worst_settling] + [s if s is not None else float('inf')
                                                  for s in settling])
         worst_rmse = max(worst_rmse, rmse)
-        print(f'setpoint_{k}: settling {settling} s, steady angle RMSE {rmse:.3g} rad',
-              flush=True)
+        estimation = metrics['estimation_rmse']
+        print(f'setpoint_{k}: settling {settling} s, steady angle RMSE {rmse:.3g} rad, '
+              f'estimation RMSE angles {max(estimation[0::2]):.3g} rad, '
+              f'rates {max(estimation[1::2]):.3g} rad/s', flush=True)
     print(f'worst settling {worst_settling:.3f} s, worst steady angle RMSE {worst_rmse:.3g} rad')
     return 0
 
