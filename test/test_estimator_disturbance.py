@@ -147,3 +147,52 @@ def test_parameter_jacobian_is_the_derivative_of_the_model_in_the_masses_and_ine
                                              for k, v in zip(names, xa[9:])})
     np.testing.assert_allclose(x_pred[:6], rk4_step(xa[:6], u + xa[6:8], DT, params, 1, xa[8]),
                                atol=1e-13)
+
+
+def test_the_node_publishes_the_estimators_step_not_the_filters_raw_state():
+    """With parameter states the filter's x has 12 entries and, with the angle-bias correction,
+    its angles are not the estimate: the message carries the step's x (6,) and P (6, 6)."""
+    from std_msgs.msg import Header
+
+    from brachiation_estimator.estimator_node import EstimateMessages
+    from brachiation_estimator.hinf_recursion import FilterHealth
+    config = EstimatorConfig(filter=FilterConfig(**LOW_Q, parameter_Q=1e-3),
+                             bias_time_constant=0.2)
+    told = U_HOLD + np.array([5.0, 0.0])
+    estimator, step = _held(config, SETPOINT_1, told, 0.3)
+    assert estimator.filter.x.shape == (12,)
+    assert np.abs(step.x[0::2] - estimator.filter.x[0:6:2]).max() > 0.0
+    estimate, joints = EstimateMessages().fill(estimator.filter, step, Header(), FilterHealth.OK,
+                                               '')
+    np.testing.assert_array_equal(estimate.position, step.x[0::2])
+    np.testing.assert_array_equal(estimate.velocity, step.x[1::2])
+    np.testing.assert_array_equal(np.asarray(estimate.covariance).reshape(6, 6), step.P)
+    np.testing.assert_array_equal(joints.position, step.x[0::2])
+
+
+def _rate_error_on_a_heavier_plant(filter_config, seconds=3.0):
+    """RMS rate error [rad/s] over the last second of an open-loop run, noise-free: the plant's
+    inertias are 1.6x the filter's, the torques a known sinusoid about the holding torque."""
+    plant = NOMINAL.scaled(inertia_scale=(1.6, 1.6, 1.6))
+    estimator = StateEstimator(EstimatorConfig(filter=filter_config))
+    x = np.array([SETPOINT_1[0], 0.0, SETPOINT_1[1], 0.0, SETPOINT_1[2], 0.0])
+    errors = []
+    steps = int(seconds / DT)
+    for k in range(steps):
+        t = k * DT
+        u = U_HOLD + np.array([10.0 * math.sin(2 * math.pi * t), 5.0 * math.sin(3 * math.pi * t)])
+        step = estimator.advance(t, x[0::2], u)
+        if k >= steps - int(1.0 / DT):
+            errors.append(step.x[1::2] - x[1::2])
+        x = rk4_step(x, u, DT, plant)
+    return float(np.sqrt(np.mean(np.square(errors))))
+
+
+def test_parameter_states_make_an_inertia_error_part_of_the_model():
+    """Inertias 1.6x the model's: with the mass/inertia error states the rates are estimated
+    far better than by the same low-Q filter without them (which trusts the wrong model)."""
+    base = dict(Q=(1e-8, 1e-2) * 3, R=(1e-5,) * 3, theta=0.0)
+    without = _rate_error_on_a_heavier_plant(FilterConfig(**base))
+    with_p = _rate_error_on_a_heavier_plant(FilterConfig(**base, parameter_Q=1e-3))
+    print(f'rate RMSE without {without:.3g}, with {with_p:.3g} rad/s')
+    assert with_p < 0.1 * without
