@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Study of the estimator's disturbance-torque state under angle noise and a wrong model.
 
-Run: ``.venv/bin/python bench/study_disturbance_observer.py [CANDIDATES.json] [tuned|held|all]``
+Run: ``.venv/bin/python bench/study_disturbance_observer.py [CANDIDATES.json|-] [tuned|held|all]``
+(``-``: the built-in :data:`CANDIDATES`; 4 filters x 9 conditions, about 10 min on an idle core)
 
 Each condition is one offline run (:func:`brachiation_experiments.offline_loop.run_offline`,
 the nodes' cores as the lockstep graph): hanging start at rest, two passive-equilibrium
@@ -46,7 +47,10 @@ HELD = [
 CANDIDATES = {
     'default': {},
     'tuned': {'Q': [1e-8, 1e-2] * 3, 'R': [1e-3] * 3, 'theta': 0.0, 'bias_time_constant': 1.0},
+    'd1': {'Q': [1e-8, 1e-2] * 3, 'R': [1e-3] * 3, 'theta': 0.0, 'disturbance_Q': [1.0] * 3},
+    'p': {'Q': [1e-8, 1e-2] * 3, 'R': [1e-5] * 3, 'theta': 0.0, 'parameter_Q': 1e-3},
 }
+"""The filters of the table in docs/estimator.md (estimator-node overrides)."""
 
 
 def scenario(plant, sigma, seed, setpoints, estimator):
