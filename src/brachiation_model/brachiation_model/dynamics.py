@@ -248,16 +248,16 @@ def linearize(x, u, params: RobotParams, passive_torque: float = 0.0):
     A : ndarray, shape (6, 6)
     B : ndarray, shape (6, 2)
     """
-    if _kernels.is_compiled():
+    if _kernels.is_compiled() and passive_torque == 0.0:
         return _kernels.compiled_module().linearize(params, x, u)
     t1, w1, t2, w2, t3, w3 = _floats(x)
     T1, T2 = _floats(u)
-    return _jacobians(params._dyn, t1, w1, t2, w2, t3, w3, T1, T2)
+    return _jacobians(params._dyn, t1, w1, t2, w2, t3, w3, T1, T2, passive_torque)
 
 
-def _jacobians(k, t1, w1, t2, w2, t3, w3, T1, T2):
+def _jacobians(k, t1, w1, t2, w2, t3, w3, T1, T2, T3=0.0):
     """``(A, B)`` of :func:`linearize` from the model constants ``k`` and plain floats (no checks;
-    also compiled as it is by :mod:`.compiled`)."""
+    also compiled as it is by :mod:`.compiled`); ``T3`` a torque on the passive joint."""
     p1, a2, a3, h2, h3, d2, d3, g1, g2, g3, b1, b2, b3 = k
     s1 = sin(t1)
     c1 = cos(t1)
@@ -293,7 +293,7 @@ def _jacobians(k, t1, w1, t2, w2, t3, w3, T1, T2):
     r1 = (T1 + a2s2 * w2 * (w1 + 0.5 * w2) + a3s3 * w3 * (w1 + 0.5 * w3)
           + g1 * c1 + g2 * c12 + g3 * c13 - b1 * w1)
     r2 = T2 - h2 * s2 * w11 + g2 * c12 - b2 * w2
-    r3 = passive_torque - h3 * s3 * w11 + g3 * c13 - b3 * w3
+    r3 = T3 - h3 * s3 * w11 + g3 * c13 - b3 * w3
     q1 = n11 * r1 + n12 * r2 + n13 * r3
     q2 = n12 * r1 + n22 * r2 + n23 * r3
     q3 = n13 * r1 + n23 * r2 + n33 * r3

@@ -62,7 +62,7 @@ def rk4_step(x, u, dt: float, params: RobotParams, substeps: int = 1,
     ndarray, shape (6,)
         The new state (a new array; ``x`` is not modified).
     """
-    if _kernels.is_compiled():
+    if _kernels.is_compiled() and passive_torque == 0.0:
         return _kernels.compiled_module().rk4_step(params, x, u, dt, substeps)
     T1, T2 = _floats(u)
     return np.array(_rk4(params._dyn, _floats(x), T1, T2, dt / substeps, substeps,
