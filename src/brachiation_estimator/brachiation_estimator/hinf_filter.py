@@ -6,7 +6,8 @@ and :func:`~.hinf_recursion.hinf_predict` (paper eqs. 74-75), arranged for a 1 k
 ``C^T R^-1 C`` and a factor of ``Q`` cached per tuning (:meth:`HInfinityKalmanFilter._refresh`),
 the posterior kept as a factor ``P = Z^T Z`` so the prediction is one Gram product, raw LAPACK
 calls in place. ``test_estimator_math`` checks it against the pure functions and, independently,
-against a textbook Kalman filter (``theta = 0``).
+against a textbook Kalman filter (``theta = 0``). With a non-zero ``disturbance_Q`` or
+``parameter_Q`` the state is augmented, ``[x; d; p]`` (:mod:`.disturbance_model`).
 
 The module has no I/O and imports only numpy, scipy and :mod:`brachiation_model`.
 """
@@ -25,6 +26,9 @@ from scipy.linalg.lapack import dpotrf as _dpotrf, dtrtri as _dtrtri
 from brachiation_model import kernels as _kernels, linearize, rk4_step
 from brachiation_model.kernels import dyn_array as _dyn_array
 
+from .disturbance_model import augmented_prediction, block_diagonal
+from .filter_lapack import (_definite_in_place, _finite, _index, _mahalanobis,
+                            _upper_factor_in_place)
 from .filter_config import FilterConfig
 from .hinf_recursion import (FilterHealth, FilterInputError, UpdateInfo, chol_lower,
                              measurement_matrix, measurement_missing)
@@ -33,54 +37,6 @@ __all__ = ['HInfinityKalmanFilter']
 
 _NOT_UPDATED = UpdateInfo(FilterHealth.NO_MEASUREMENT, math.nan, None, None)
 _NOT_COMPUTED = UpdateInfo(FilterHealth.DIVERGED, math.nan, None, None)
-
-
-def _definite_in_place(a: np.ndarray) -> bool:
-    """Whether the symmetric C-ordered ``a`` is positive definite; ``a`` is destroyed.
-
-    ``a.T`` is Fortran-ordered, so LAPACK factors it in place without the copy it would make of
-    ``a`` (0.4 us instead of 1.4 us for 6x6); its upper triangle is ``a``'s lower one.
-    """
-    return _dpotrf(a.T, 0, 0, 1)[1] == 0
-
-
-def _upper_factor_in_place(a: np.ndarray) -> Optional[np.ndarray]:
-    """Upper Cholesky factor ``U`` (``U^T U = a``, Fortran-ordered, other triangle zeroed) of the
-    symmetric C-ordered ``a``, computed in ``a``'s storage (``a`` is destroyed); ``None`` if ``a``
-    is not positive definite. Reads ``a``'s lower triangle.
-    """
-    factor, info = _dpotrf(a.T, 0, 1, 1)
-    return factor if info == 0 else None
-
-
-def _finite(x: np.ndarray, P: np.ndarray) -> bool:
-    """Whether every entry of ``x`` and ``P`` is finite, in ~0.6 us (a third of ``np.isfinite``).
-
-    One Python sum over both: a NaN or inf anywhere makes it non-finite. So does an overflow
-    of the sum (entries ~1e308), which is a runaway estimate anyway.
-    """
-    return math.isfinite(sum(x.tolist()) + sum(P.ravel().tolist()))
-
-
-def _index(indices):
-    """``indices`` as a slice when they are evenly spaced (a view, ~10x cheaper than a list)."""
-    idx = list(indices)
-    step = idx[1] - idx[0] if len(idx) > 1 else 1
-    if step > 0 and idx == list(range(idx[0], idx[-1] + 1, step)):
-        return slice(idx[0], idx[-1] + 1, step)
-    return idx
-
-
-def _mahalanobis(CL: np.ndarray, R: np.ndarray, innovation: np.ndarray) -> float:
-    r"""Distance :math:`\sqrt{\nu^T S^{-1} \nu}`, :math:`S = (CL)(CL)^T + R = C P C^T + R`.
-
-    ``inf`` if ``S`` is not positive definite (only with a broken ``P``).
-    """
-    factor = chol_lower(CL @ CL.T + R)
-    if factor is None:
-        return math.inf
-    whitened = _dtrtri(factor, lower=1)[0] @ innovation
-    return math.sqrt(whitened @ whitened)
 
 
 # ------------------------------------------------------------------------------- the filter class
@@ -100,16 +56,19 @@ class HInfinityKalmanFilter:
 
     Attributes
     ----------
-    x : ndarray (6,)
-        Current estimate [rad, rad/s]: posterior after :meth:`update`, prior after
-        :meth:`predict`.
-    P : ndarray (6, 6)
+    x : ndarray (6,), or (9,) with disturbance states
+        Current estimate [rad, rad/s] (then ``d`` [N m]): posterior after :meth:`update`, prior
+        after :meth:`predict`.
+    P : ndarray (n, n)
         Its covariance.
     Q, R, W, theta
         Tuning; an assignment goes through :meth:`FilterConfig.replace` (validated there,
         :class:`FilterConfigError`) and updates :attr:`config`. ``Q`` is continuous-time.
-    C : ndarray (m, 6)
+    C : ndarray (m, n)
         Measurement matrix (read-only).
+    n_disturbances, n_parameters : int
+        Disturbance states (0, or 3 with ``config.disturbance_Q`` non-zero) and mass / inertia
+        error states (0, or 6 with ``config.parameter_Q > 0``).
     params : RobotParams
         The filter's own nominal model.
     K : ndarray (6, m) or None
@@ -128,7 +87,14 @@ class HInfinityKalmanFilter:
             raise FilterInputError(f'config must be a FilterConfig, got {type(cfg).__name__}')
         self.config = cfg
         self.params = cfg.params
-        self._n, self._n_inputs = cfg.params.state_dim, cfg.params.input_dim   # 2N, M
+        self.n_disturbances = cfg.disturbance_states
+        self.n_parameters = cfg.parameter_states
+        # 2N robot states, M inputs; the augmented states (disturbances, parameter errors) after
+        self._n_state, self._n_inputs = cfg.params.state_dim, cfg.params.input_dim
+        if (self.n_disturbances or self.n_parameters) and cfg.params.robot != 'paper':
+            raise FilterInputError('disturbance / parameter states are built for the paper '
+                                   f'robot only, not for {cfg.params.robot!r}')
+        self._n = self._n_state + self.n_disturbances + self.n_parameters
         self._eye = np.eye(self._n)
         self._eye.setflags(write=False)
         self._C = measurement_matrix(cfg.measured_indices, self._n)
@@ -142,8 +108,9 @@ class HInfinityKalmanFilter:
         self._R_inv = np.linalg.inv(self._R)
         self._refresh()
         self._kernel = None     # the compiled step (the backend when built; taylor2 only)
-        if _kernels.is_compiled() and cfg.phi_method == 'taylor2' and cfg.params.robot == 'paper':
-            # (the compiled step has the paper's hand model built in)
+        if (_kernels.is_compiled() and cfg.phi_method == 'taylor2' and cfg.params.robot == 'paper'
+                and self._n == self._n_state):
+            # (the compiled step has the paper's hand model built in, without augmented states)
             from . import filter_kernel
             self._kernel = filter_kernel
             filter_kernel.warm_up(HInfinityKalmanFilter, cfg)
@@ -174,7 +141,9 @@ class HInfinityKalmanFilter:
         (at ``theta / (1 - margin)``) and of the step. ``F`` is a factor ``F^T F = Q`` with one
         row per non-zero eigenvalue, so that ``Q_d = (sqrt(dt) F M^T)^T (sqrt(dt) F M^T)``.
         """
-        C, R_inv, W, theta = self._C, self._R_inv, self._W, self._theta
+        extra = (self.n_disturbances, self.n_parameters)
+        C, R_inv, theta = self._C, self._R_inv, self._theta
+        W = block_diagonal(self._W, 0.0, 0.0, *extra)
         self._CtRinv = C.T @ R_inv
         self._R_inv_norm = 1.0 / float(np.linalg.eigvalsh(self._R)[0])    # 1 / lambda_min(R)
         self._H0 = (self._CtRinv @ C)[np.newaxis]
@@ -186,7 +155,8 @@ class HInfinityKalmanFilter:
             self._H = np.stack((self._H0[0] - (theta / (1.0 - self._margin)) * W,
                                 self._H0[0] - theta * W))
             self._check = True
-        Q = self._Q
+        Q = block_diagonal(self._Q, self.config.disturbance_Q, self.config.parameter_Q, *extra)
+        self._Q_augmented = Q
         if np.count_nonzero(Q - np.diag(Q.diagonal())) == 0:
             q = Q.diagonal()
             F = np.diag(np.sqrt(q))[q > 0.0]
@@ -195,14 +165,15 @@ class HInfinityKalmanFilter:
             keep = lam > 0.0
             F = np.sqrt(lam[keep])[:, np.newaxis] * V[:, keep].T
         self._Q_factor = F
-        self._gram = np.empty((self._n + F.shape[0], self._n))   # [Z Phi^T; sqrt(dt) F M^T]
-        self._gram_top, self._gram_bottom = self._gram[:self._n], self._gram[self._n:]
+        n = self._n
+        self._gram = np.empty((n + F.shape[0], n))                 # [Z Phi^T; sqrt(dt) F M^T]
+        self._gram_top, self._gram_bottom = self._gram[:n], self._gram[n:]
         self._factor_dt = math.nan                                  # dt of _Q_factor_dt
         self._Q_factor_dt = F
 
     @property
     def C(self) -> np.ndarray:
-        """Measurement matrix ``C`` (m, 6), read-only."""
+        """Measurement matrix ``C`` (m, n), read-only."""
         return self._C
 
     @property
@@ -256,6 +227,9 @@ class HInfinityKalmanFilter:
         """Restart from ``x0, P0`` (default: the configuration's).
 
         A node typically calls ``reset(x0)`` with the first measured angles and zero rates.
+        With augmented states, an ``x0`` of the 6 states starts ``d`` and ``p`` at 0 and a (6, 6)
+        ``P0`` gives them the covariances ``config.disturbance_P0``, ``parameter_P0``
+        (uncorrelated); (n,) and (n, n) are taken as they are.
 
         Raises
         ------
@@ -264,10 +238,16 @@ class HInfinityKalmanFilter:
         """
         x = self.config.x0 if x0 is None else np.asarray(x0, dtype=float)
         P = self.config.P0 if P0 is None else np.asarray(P0, dtype=float)
-        if x.shape != (self._n,) or not np.isfinite(x).all():
-            raise FilterInputError(f'x0 must be a finite ({self._n},) vector, got {x!r}')
-        if P.shape != (self._n, self._n) or not np.isfinite(P).all():
-            raise FilterInputError(f'P0 must be a finite ({self._n}, {self._n}) matrix')
+        n = self._n
+        if x.shape == (self._n_state,) != (n,):
+            x = np.concatenate((x, np.zeros(n - self._n_state)))
+        if P.shape == (self._n_state, self._n_state) != (n, n):
+            P = block_diagonal(P, self.config.disturbance_P0, self.config.parameter_P0,
+                               self.n_disturbances, self.n_parameters)
+        if x.shape != (n,) or not np.isfinite(x).all():
+            raise FilterInputError(f'x0 must be a finite ({n},) vector, got {x!r}')
+        if P.shape != (n, n) or not np.isfinite(P).all():
+            raise FilterInputError(f'P0 must be a finite ({n}, {n}) matrix')
         self.x = np.array(x, dtype=float)
         self.P = np.array(P, dtype=float)
 
@@ -333,13 +313,18 @@ class HInfinityKalmanFilter:
             self.x, self.P = x_pred, P_pred
             self.health = FilterHealth.OK
             return self.health
+        eye = self._eye
         try:
-            x_pred = rk4_step(x, u, dt, self.params, self._substeps)
-            A, _ = linearize(x, u, self.params)                      # at the posterior (x, u)
+            if self._n != self._n_state:
+                x_pred, A = augmented_prediction(x, u, dt, self.params, self._substeps,
+                                                 self.n_disturbances, self.n_parameters)
+            else:
+                x_pred = rk4_step(x, u, dt, self.params, self._substeps)
+                A, _ = linearize(x, u, self.params)                  # at the posterior (x, u)
             Ad = A * dt
-            M = self._eye + 0.5 * Ad                                      # shared by Phi and Q_d
+            M = eye + 0.5 * Ad                                       # shared by Phi and Q_d
             if self._phi_method == 'taylor2':
-                Phi = self._eye + Ad @ M                                  # I + A dt + (A dt)^2 / 2
+                Phi = eye + Ad @ M                                   # I + A dt + (A dt)^2 / 2
             else:
                 Phi = scipy.linalg.expm(Ad)
         except (ValueError, ArithmeticError, np.linalg.LinAlgError):
@@ -350,7 +335,7 @@ class HInfinityKalmanFilter:
             L = chol_lower(self._P)
             Z = None if L is None else L.T
         if Z is None:                                                # P not definite: plain form
-            P_pred = Phi @ self._P @ Phi.T + dt * (M @ self._Q @ M.T)
+            P_pred = Phi @ self._P @ Phi.T + dt * (M @ self._Q_augmented @ M.T)
             P_pred = 0.5 * (P_pred + P_pred.T)
         else:
             S = self._gram
@@ -362,6 +347,26 @@ class HInfinityKalmanFilter:
         self.x, self.P = x_pred, P_pred
         self.health = FilterHealth.OK
         return self.health
+
+    @property
+    def state(self) -> np.ndarray:
+        """The robot's state estimate (6,) [rad, rad/s]: ``x`` without the disturbances."""
+        return self.x[:self._n_state] if self._n != self._n_state else self.x
+
+    @property
+    def state_covariance(self) -> np.ndarray:
+        """Covariance (6, 6) of :attr:`state`."""
+        return self._P[:self._n_state, :self._n_state] if self._n != self._n_state else self._P
+
+    @property
+    def disturbance(self) -> np.ndarray:
+        """Estimated joint torque disturbances ``d`` (3,) [N m]; zeros without them."""
+        return self.x[self._n_state:self._n_state + 3] if self.n_disturbances else np.zeros(3)
+
+    @property
+    def parameter_errors(self) -> np.ndarray:
+        """Estimated relative errors (6,) of ``(m1, m2, m3, I1, I2, I3)``; zeros without them."""
+        return self.x[self._n_state + self.n_disturbances:] if self.n_parameters else np.zeros(6)
 
     def update(self, y: Optional[np.ndarray], gate: float = math.inf) -> FilterHealth:
         """Measurement update with angles ``y`` [rad] (see :func:`hinf_update`).
@@ -490,7 +495,7 @@ class HInfinityKalmanFilter:
 
         Returns
         -------
-        ndarray (6,)
+        ndarray (n,)
             The *posterior* estimate at the measurement instant (a copy), i.e. the value to feed
             the controller that computes ``u``. ``health`` holds the worse of the two outcomes.
         """

@@ -242,7 +242,9 @@ class OfflineLoop:
             command = stale
         divergence = faults.estimator_divergence
         if divergence is not None and abs(t - divergence[0]) < 0.5 * period:
-            estimator.filter.x = estimator.filter.x + np.array(divergence[1])
+            offset = np.zeros(estimator.filter.x.shape[0])   # (augmented states: not hit)
+            offset[:6] = divergence[1]
+            estimator.filter.x = estimator.filter.x + offset
         # np.clip, as two ufuncs (a third of np.clip's cost on a 2-vector; NaN passes alike)
         self._held = np.minimum(np.maximum(command, self._neg_limits), self._limits)
         self._command = command
