@@ -146,6 +146,9 @@ def test_twin_deliveries_pass_each_sample_once_and_forget_unmatched_ones():
     for k in range(10):  # bounded memory
         twins.first(1, bytes([k]))
     assert len(twins._pending[1]) <= 3
+    now[0] = 10.0        # two equal latched samples: each twin consumes one, a third is new
+    assert [twins.first(0, b's'), twins.first(0, b's'), twins.first(1, b's'),
+            twins.first(1, b's'), twins.first(1, b's')] == [True, True, False, False, True]
 
 
 # --- duplicate writers ----------------------------------------------------------------------

@@ -6,6 +6,9 @@ node can accumulate in real time. Publishers keep a long one (depth 1000): a rel
 drops a sample for a reader that has not acknowledged it once its history is full, so a recorder
 in another process that falls a few hundred messages behind still receives every message.
 """
+import time
+from collections import deque
+
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 LOOP_QOS = QoSProfile(
@@ -51,40 +54,26 @@ class TwinDeliveries:
     """
 
     def __init__(self, window: float = 2.0, size: int = 400, clock=None) -> None:
-        import time
-        from collections import Counter, deque
-
         self._clock = clock or time.monotonic
         self._window, self._size = window, size
         self._pending = (deque(), deque())        # (time, key) per subscription, oldest first
-        self._counts = (Counter(), Counter())
 
     def _expire(self, source: int, now: float) -> None:
-        pending, counts = self._pending[source], self._counts[source]
+        pending = self._pending[source]
         while pending and (now - pending[0][0] > self._window or len(pending) > self._size):
-            _, key = pending.popleft()
-            counts[key] -= 1
-            if counts[key] <= 0:
-                del counts[key]
+            pending.popleft()
 
     def first(self, source: int, key: bytes) -> bool:
         """True: pass the sample on; False: it is the twin of one already passed on."""
         now = self._clock()
         for side in (0, 1):
             self._expire(side, now)
-        other = 1 - source
-        if self._counts[other].get(key):
-            self._counts[other][key] -= 1      # matched: the oldest equal entry is consumed
-            pending = self._pending[other]
-            for index, (_, pending_key) in enumerate(pending):
-                if pending_key == key:
-                    del pending[index]
-                    break
-            if self._counts[other][key] <= 0:
-                del self._counts[other][key]
-            return False
+        other = self._pending[1 - source]
+        for index, (_, pending_key) in enumerate(other):
+            if pending_key == key:          # matched: the oldest equal entry is consumed
+                del other[index]
+                return False
         self._pending[source].append((now, key))
-        self._counts[source][key] += 1
         self._expire(source, now)
         return True
 
