@@ -283,3 +283,36 @@ def test_listener_sees_the_recorded_bytes_and_the_runner_reads_their_stamp(tmp_p
         assert [bytes(raw) for _, _, raw in reader.messages()] == heard, 'the bytes written'
     executor.remove_node(node)
     node.destroy_node()
+
+
+def test_the_start_up_wait_counts_loop_nodes_not_the_runners_own_subscriptions(tmp_path,
+                                                                                ros_context,
+                                                                                executor):
+    """The runner's recorder and live-metrics collector subscribe to state_estimate themselves:
+    a count of subscriptions is met by them with no controller there; the wait asks for the
+    controller node by name."""
+    from brachiation_experiments.graph import (REQUIRED_SUBSCRIBERS, TOPIC_TYPES, collector_node,
+                                               missing_readers)
+    from brachiation_msgs.msg import StateEstimate
+
+    recorder = BagRecorder(tmp_path / 'bag', TOPIC_TYPES, context=ros_context)
+    executor.add_node(recorder)
+    executor.add_node(collector_node(ros_context))
+
+    def readers_of(topic):
+        return {info.node_name for info in recorder.get_subscriptions_info_by_topic(
+            recorder.resolve_topic_name(topic))}
+    estimate = topics.STATE_ESTIMATE
+    try:
+        assert spin_until(executor, lambda: recorder.count_subscribers(estimate)
+                          >= REQUIRED_SUBSCRIBERS[estimate]), 'collector not discovered'
+        assert missing_readers(readers_of)[estimate] == ('controller_node',), \
+            'the recorder and the collector must not stand in for the controller'
+        controller = rclpy.create_node('controller_node', context=ros_context)
+        controller.create_subscription(StateEstimate, estimate, lambda _: None, LOOP_QOS)
+        executor.add_node(controller)
+        assert spin_until(executor, lambda: estimate not in missing_readers(readers_of)), \
+            'the controller node subscribed but is still missing'
+        assert topics.JOINT_STATES in missing_readers(readers_of), 'no estimator yet'
+    finally:
+        recorder.close()

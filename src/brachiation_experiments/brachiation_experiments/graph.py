@@ -2,8 +2,8 @@
 
 ``Loop`` starts the simulator, estimator and controller (in the caller's executor, or each as a
 child process the way ``ros2 run`` would); ``wait_for_graph`` waits until every loop topic has its
-subscribers; ``call_start`` starts the simulation; ``spin_until_end`` spins until the scenario's
-end in simulated time (or a stall); ``StopRequest`` turns SIGINT/SIGTERM into a clean stop.
+subscriber nodes (by name: :func:`missing_readers`); ``call_start`` starts the simulation;
+``spin_until_end`` spins until the scenario's end in simulated time (or a stall); ``StopRequest`` turns SIGINT/SIGTERM into a clean stop.
 """
 from __future__ import annotations
 
@@ -35,6 +35,29 @@ NODE_MODULES = {
 TOPIC_TYPES = topics.recorded_types()
 LATCHED_TOPICS = topics.latched_topics()
 REQUIRED_SUBSCRIBERS = topics.required_subscribers()
+RECORDER_NODE = 'bag_recorder'
+REQUIRED_READERS = {topic.name: tuple(topic.subscribers) + (RECORDER_NODE,)
+                    for topic in topics.TOPICS if topic.recorded}
+"""``{topic: names of the nodes that must subscribe to it}`` before a run starts: the topic's
+subscribers in the loop's default configuration (:mod:`brachiation_common.topics`), and the
+recorder."""
+
+
+def missing_readers(readers_of) -> dict[str, tuple]:
+    """``{topic: the required nodes not yet subscribed}`` of :data:`REQUIRED_READERS`.
+
+    ``readers_of(topic)`` gives the names of the nodes subscribed to ``topic`` now. Counted by
+    node, not by subscription: a count would be met by subscriptions that are not the loop's
+    (the recorder's own, the live-metrics collector's, the controller's two subscriptions of
+    one latched topic) before a loop node has subscribed.
+    """
+    missing = {}
+    for topic, needed in REQUIRED_READERS.items():
+        present = set(readers_of(topic))
+        absent = tuple(name for name in needed if name not in present)
+        if absent:
+            missing[topic] = absent
+    return missing
 
 
 class RunError(RuntimeError):
@@ -164,11 +187,9 @@ def wait_for_graph(recorder, executor, loop: Loop, stop: StopRequest,
     while True:
         stop.check('while the nodes were connecting')
         loop.check_alive()
-        missing = {topic: need for topic, need in REQUIRED_SUBSCRIBERS.items()
-                   if recorder.count_subscribers(topic) < need}
-        if not any(info.node_name == 'controller_node'
-                   for info in recorder.get_subscriptions_info_by_topic('/setpoint')):
-            missing['setpoint (controller_node)'] = 1
+        missing = missing_readers(lambda topic: {
+            info.node_name for info in recorder.get_subscriptions_info_by_topic(
+                recorder.resolve_topic_name(topic))})
         publishers = recorder.count_publishers('joint_states')
         if not missing and publishers >= 1:
             break
