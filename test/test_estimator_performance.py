@@ -164,3 +164,21 @@ def test_printed_linear_propagation_is_much_worse():
     print(f'\nrate RMSE after 1 s: printed linear propagation {rmse_lin:.3e} rad/s, '
           f'nonlinear RK4 {rmse_nl:.3e} rad/s')
     assert rmse_lin > 1e6 * rmse_nl and rmse_lin > 1e-2
+
+
+def test_estimation_run_is_the_offline_loop_with_the_simulators_dropout():
+    """run_estimation drives the offline loop (the one plant loop): a measurement dropout is the
+    simulator's fault (no sample: the estimator predicts through it, as the node does), and the
+    filter is the loop's own estimator's."""
+    import brachiation_experiments.estimation_study as study
+    from brachiation_estimator.hinf_recursion import FilterHealth as Health
+
+    assert not hasattr(study, 'Simulator') and not hasattr(study, 'StateEstimator'), \
+        'the study builds no plant or estimator of its own'
+    run = run_estimation(FilterConfig(), NOMINAL, offset_start(), U_EQ, DT, 1000,
+                         dropout=(0.3, 0.05))
+    gap = (run.t >= 0.3 - 1e-9) & (run.t < 0.35 - 1e-9)
+    assert gap.sum() == 50 and np.isnan(run.y[gap]).all() and not np.isnan(run.y[~gap]).any()
+    assert np.all(run.health[gap] == Health.NO_MEASUREMENT)
+    assert np.all(run.health[~gap] == Health.OK)
+    assert rmse(run, 0.5) < 1e-3, 'the estimate recovers after the dropout'

@@ -1,18 +1,17 @@
 """Estimation runs: a (possibly perturbed) plant observed by the filter, for studies and tests.
 
-The plant is sim_node's core (:class:`brachiation_sim.simulator.Simulator`: RK4, torque
-limits, seeded angle noise) and the estimator is the node's core
-(:class:`~.estimator.StateEstimator`), stepped exactly as the nodes step them; only the torque
-comes from a held value or a feedback of the estimate instead of the controller. For ``k = 0 ..
-n_steps - 1``::
+A run is the offline loop (:class:`~.offline_loop.OfflineLoop`, the one in-process plant loop:
+sim_node's plant core and loop policy, the estimator node's :class:`~.estimator.StateEstimator`),
+with the controller loop replaced by the study's torque: a held value, or a feedback of the
+estimate. For ``k = 0 .. n_steps - 1`` (``t_k = k dt`` as a message stamp carries it, whole ns)::
 
     y_k     = C x_k + v_k                         (v_k ~ N(0, noise_std^2 I), optional)
-    xhat_k  = estimator.advance(k dt, y_k, u_{k-1})   (predict with the held torque, update)
-    u_k     = u(k dt, xhat_k)  or the constant u
-    x_{k+1} = simulator.step() with u_k held over dt
+    xhat_k  = estimator.advance(t_k, y_k, u_{k-1})   (predict with the held torque, update)
+    u_k     = u(t_k, xhat_k)  or the constant u   (a gated y_k: u_{k-1} held, as the controller)
+    x_{k+1} = simulator step with u_k held over dt
 
 so ``x_hat[k]`` is the posterior estimate of ``x_true[k]``, the value a controller would use at
-``t = k dt``. Pure numerics, no I/O.
+``t_k``. Pure numerics, no I/O.
 """
 
 from __future__ import annotations
@@ -21,13 +20,17 @@ from typing import Callable, NamedTuple, Optional, Sequence, Union
 
 import numpy as np
 
+from brachiation_control.controller_config import ControllerConfig
+from brachiation_control.controller_loop import ControlMode, TickResult
+from brachiation_control.controller_settings import ControllerNodeSettings
+from brachiation_experiments.offline_loop import LoopConfigs, OfflineLoop
 from brachiation_model import RATE_INDICES, RobotParams
 
-from brachiation_estimator.estimator import EstimatorConfig, StateEstimator
+from brachiation_estimator.estimator import EstimatorConfig
 from brachiation_estimator.filter_config import FilterConfig
 from brachiation_estimator.hinf_filter import HInfinityKalmanFilter
 from brachiation_sim.sim_config import SimConfig
-from brachiation_sim.simulator import Simulator
+from brachiation_sim.sim_settings import SimNodeSettings
 
 __all__ = ['EstimationRun', 'run_estimation', 'rmse']
 
@@ -66,7 +69,7 @@ class EstimationRun(NamedTuple):
 def run_estimation(config: FilterConfig, plant_params: RobotParams, x0_plant: Sequence[float],
                    u: InputLike, dt: float, n_steps: int, *, noise_std: float = 0.0,
                    seed: int = 0, plant_substeps: int = 4, init_from_measurement: bool = True,
-                   drop: Optional[Callable[[int], bool]] = None) -> EstimationRun:
+                   dropout: Optional[Sequence[float]] = None) -> EstimationRun:
     """Simulate the plant and run the estimator on its (noisy) angle measurements.
 
     Parameters
@@ -91,34 +94,51 @@ def run_estimation(config: FilterConfig, plant_params: RobotParams, x0_plant: Se
         RK4 substeps of the plant (4 by default, so plant and filter do not share an integrator).
     init_from_measurement : bool
         Start the filter at the first measured angles with zero rates (else ``config.x0``).
-    drop : callable ``drop(k) -> bool``, optional
-        Sample indices whose measurement is missing (the estimator predicts through them).
+    dropout : (start, duration), optional
+        A window of simulated time [s] without measurements (the simulator's ``dropout``
+        fault: the estimator predicts through it).
     """
-    sim = Simulator(SimConfig(step_size=dt, substeps=plant_substeps,
-                              initial_state=tuple(float(v) for v in x0_plant),
-                              angle_noise_sigma=noise_std, seed=seed, model=plant_params))
-    estimator = StateEstimator(EstimatorConfig(
-        filter=config, init_from_first_measurement=init_from_measurement, rate=1.0 / dt,
-        max_gap=max(1.0, 10.0 * dt)))
+    sim = SimConfig(step_size=dt, substeps=plant_substeps,
+                    initial_state=tuple(float(v) for v in x0_plant),
+                    angle_noise_sigma=noise_std, seed=seed, model=plant_params,
+                    dropout=(0.0, 0.0) if dropout is None else tuple(dropout))
+    estimator = EstimatorConfig(filter=config, init_from_first_measurement=init_from_measurement,
+                                rate=1.0 / dt, max_gap=max(1.0, 10.0 * dt))
+    configs = LoopConfigs(sim, estimator, ControllerConfig(control_period=dt),
+                          ControllerNodeSettings(rate=1.0 / dt), SimNodeSettings())
+    loop = OfflineLoop(None, configs=configs, commands=_StudyTorque(u))
     n = int(n_steps)
     xs, xh, pd = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6))
-    ys = np.empty((n, len(config.measured_indices)))
+    ys = np.full((n, len(config.measured_indices)), np.nan)
     health = np.empty(n, dtype=int)
-    feedback = callable(u)
-    held = np.zeros(2) if feedback else np.asarray(u, dtype=float)
+    t = np.empty(n)
     for k in range(n):
-        y = sim.measure()
-        if drop is not None and drop(k):
-            y = np.full(len(y), np.nan)
-        step = estimator.advance(k * dt, None if np.isnan(y).any() else y, held)
-        xs[k], xh[k], pd[k], ys[k], health[k] = sim.state, step.x, step.P.diagonal(), y, \
-            step.health
-        if feedback:
-            held = np.asarray(u(k * dt, step.x.copy()), dtype=float)
-        sim.set_command(held)
-        held = sim.applied_torque.copy()
-        sim.step()
-    return EstimationRun(np.arange(n) * dt, xs, xh, ys, pd, health, estimator.filter)
+        tick = loop.tick(step_plant=k < n - 1)
+        t[k], xs[k], xh[k] = tick.ns * 1e-9, tick.x, tick.x_est
+        pd[k], health[k] = tick.estimate.P.diagonal(), tick.estimate.health
+        if tick.y is not None:
+            ys[k] = tick.y
+    return EstimationRun(t, xs, xh, ys, pd, health, loop.estimator.filter)
+
+
+class _StudyTorque:
+    """The command stage of an estimation run (:class:`~.offline_loop.CommandStage`): the held
+    torque ``u``, or ``u(t, x_hat)``; a gated estimate holds the last command."""
+
+    def __init__(self, u: InputLike) -> None:
+        self._feedback = u if callable(u) else None
+        self._last = np.zeros(2) if callable(u) else np.asarray(u, dtype=float)
+
+    def on_gripper_state(self, fallen: bool) -> None:
+        """No grippers in an estimation run."""
+
+    def on_estimate(self, stamp: float, x_hat: np.ndarray, frame: str = '') -> TickResult:
+        if self._feedback is not None:
+            self._last = np.asarray(self._feedback(stamp, x_hat), dtype=float)
+        return TickResult(ControlMode.ACTIVE, self._last, '')
+
+    def on_gated_estimate(self) -> TickResult:
+        return TickResult(ControlMode.HOLD, self._last, 'gated estimate')
 
 
 def rmse(run: EstimationRun, t_start: float = 0.0, indices: Sequence[int] = RATE_INDICES) -> float:

@@ -49,7 +49,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import Callable, NamedTuple, Optional
+from typing import Callable, NamedTuple, Optional, Protocol
 
 import numpy as np
 
@@ -59,11 +59,12 @@ from brachiation_control import controller_settings
 from brachiation_control.controller_base import Controller, ControlOutput
 from brachiation_control.controller_config import ControllerConfig
 from brachiation_control.controller_factory import make_controller
-from brachiation_control.controller_loop import ControllerLoop
+from brachiation_control.controller_loop import ControllerLoop, TickResult
 from brachiation_control.controller_settings import ControllerNodeSettings
 from brachiation_control.reference import ReferenceTrajectory
 from brachiation_estimator import estimator_settings
-from brachiation_estimator.estimator import EstimatorConfig, RejectReason, StateEstimator
+from brachiation_estimator.estimator import (EstimateStep, EstimatorConfig, RejectReason,
+                                              StateEstimator)
 from brachiation_experiments.analysis import RunData
 from brachiation_experiments.scenario import Faults, Scenario, ScenarioError
 from brachiation_experiments.scenario_parameters import node_parameters
@@ -75,7 +76,7 @@ from brachiation_sim.contact import HybridStatus
 from brachiation_sim.sim_config import SimConfig, TimeMode
 from brachiation_sim.simulator import PlantDivergedError, Simulator
 
-__all__ = ['LoopConfigs', 'OfflineLoop', 'OfflineRun', 'Tick', 'loop_configs', 'message_time',
+__all__ = ['CommandStage', 'LoopConfigs', 'OfflineLoop', 'OfflineRun', 'Tick', 'loop_configs', 'message_time',
            'run_offline']
 
 FAILING_RHO = 1e-3
@@ -168,20 +169,44 @@ class Tick(NamedTuple):
     u: np.ndarray                      # torque applied over the last period [N m]
     x_est: np.ndarray                  # the estimate after the measurement y_k (a copy)
     output: Optional[ControlOutput]    # the controller's output (None: no compute this tick)
+    y: Optional[np.ndarray] = None     # the measurement y_k [rad] (None: missing)
+    estimate: Optional[EstimateStep] = None   # the estimator's step (P, health, event)
+
+
+class CommandStage(Protocol):
+    """What the loop asks for a command: the controller loop's interface
+    (:class:`~brachiation_control.controller_loop.ControllerLoop`), which a study replaces by a
+    torque of its own (:func:`~.estimation_study.run_estimation`). Each handler returns a
+    :class:`~brachiation_control.controller_loop.TickResult` (its ``command``: the torque to
+    send, None: none) or None."""
+
+    def on_gripper_state(self, fallen: bool) -> None: ...
+
+    def on_estimate(self, stamp: float, x_hat: np.ndarray, frame: str = '') -> \
+        Optional[TickResult]: ...
+
+    def on_gated_estimate(self) -> Optional[TickResult]: ...
 
 
 class OfflineLoop:
     """The loop of the module docstring, one :meth:`tick` at a time (no storage of its own).
 
     :func:`run_offline` runs it for a scenario and keeps every tick; a long-run benchmark can tick
-    it for as long as it likes at constant memory. Parameters as :func:`run_offline`.
+    it for as long as it likes at constant memory. Parameters as :func:`run_offline`, and
+
+    configs : LoopConfigs, optional
+        The nodes' configurations (default: :func:`loop_configs` of ``scenario``).
+    commands : CommandStage, optional
+        What answers the estimates in place of the controller loop (then no controller is
+        built; ``make`` and ``reference`` are not used): an estimation study's own torque.
     """
 
     def __init__(self, scenario: Optional[Scenario],
                  make: Optional[Callable[[ControllerConfig], Controller]] = None,
                  estimator: Optional[Callable[[EstimatorConfig], object]] = None,
                  reference: Optional[ReferenceTrajectory] = None,
-                 configs: Optional[LoopConfigs] = None) -> None:
+                 configs: Optional[LoopConfigs] = None,
+                 commands: Optional[CommandStage] = None) -> None:
         if configs is None:
             configs = loop_configs(scenario)
         self.configs = configs
@@ -190,21 +215,26 @@ class OfflineLoop:
         self.sim_loop = SimLoop(self.sim, dataclasses.replace(
             configs.sim_settings, autostart=True, end_time=0.0))
         self.estimator = (estimator or StateEstimator)(configs.estimator)
-        self.controller = (make or make_controller)(configs.controller)
-        self.controller_loop = ControllerLoop(
-            configs.controller, dataclasses.replace(configs.controller_settings,
-                                                    tick_mode='on_estimate'),
-            controller=self.controller)
         self._faults = Faults() if scenario is None else scenario.faults
         self._hybrid = configs.sim.bars is not None
         self._clock = {'t': 0.0}
-        if self._faults.riccati_failure is not None:
-            _inject_riccati_failure(self.controller, self._faults.riccati_failure, self._clock)
         self._period = configs.sim.step_size
-        for setpoint in () if scenario is None else scenario.setpoints:   # as the runner sends
-            self.controller_loop.on_setpoint(message_time(setpoint.t), setpoint.theta)
-        if reference is not None:             # received before the first estimate
-            self.controller_loop.on_reference(0.0, reference)
+        self.controller: Optional[Controller] = None
+        self.controller_loop: Optional[ControllerLoop] = None
+        if commands is None:
+            self.controller = (make or make_controller)(configs.controller)
+            self.controller_loop = commands = ControllerLoop(
+                configs.controller, dataclasses.replace(configs.controller_settings,
+                                                        tick_mode='on_estimate'),
+                controller=self.controller)
+            if self._faults.riccati_failure is not None:
+                _inject_riccati_failure(self.controller, self._faults.riccati_failure,
+                                        self._clock)
+            for setpoint in () if scenario is None else scenario.setpoints:   # as the runner
+                commands.on_setpoint(message_time(setpoint.t), setpoint.theta)
+            if reference is not None:             # received before the first estimate
+                commands.on_reference(0.0, reference)
+        self.commands = commands
         self._limits = np.array(configs.estimator.filter.params.torque_limits)
         self._held = np.zeros(2)          # the estimator's copy of the last command
         self._command = np.zeros(2)       # what the last tick commands (step_plant applies it)
@@ -224,16 +254,16 @@ class OfflineLoop:
         x, u = sim.state.copy(), sim.applied_torque.copy()
         frame = ''
         if self._hybrid:   # gripper_states, then joint_states in the holding gripper's frame
-            self.controller_loop.on_gripper_state(sim.status is HybridStatus.FALL)
+            self.commands.on_gripper_state(sim.status is HybridStatus.FALL)
             estimator.hand_over(sim.contact.gripper)    # as the estimator node on a new frame
             frame = GRIPPER_FRAMES[sim.contact.gripper]
         step = estimator.advance(t, y, self._held)
         x_est = step.x.copy()
         self._clock['t'] = t
         if step.rejected is RejectReason.INNOVATION_GATE:
-            result = self.controller_loop.on_gated_estimate()
+            result = self.commands.on_gated_estimate()
         else:
-            result = self.controller_loop.on_estimate(t, step.x.copy(), frame)
+            result = self.commands.on_estimate(t, step.x.copy(), frame)
         command = np.zeros(2) if result is None or result.command is None else result.command
         stale = _stale_torque(faults, t, period)
         if stale is not None:
@@ -245,7 +275,7 @@ class OfflineLoop:
         self._command = command
         if step_plant:
             self.step_plant()
-        return Tick(ns, x, u, x_est, None if result is None else result.output)
+        return Tick(ns, x, u, x_est, None if result is None else result.output, y, step)
 
     @property
     def stamp(self) -> float:
