@@ -29,7 +29,7 @@ estimator_node:
     substeps: 1  # RK4 substeps of the prediction [-]
     existence_margin: 0.1  # margin of the existence condition check [-]
     init_from_first_measurement: true  # start from the first measured angles with zero rates instead of x0 [-]
-    rate: 1000.0  # nominal measurement rate: a longer gap is predicted in steps of 1/rate [Hz]
+    rate: 1000.0  # 1/Ts, Ts being the loop's one sample period (the same for the simulator, the estimator and the controller of a run): the nominal measurement rate; a longer gap is predicted in steps of 1/rate [Hz]
     max_gap: 1.0  # a longer gap between measurements restarts the filter [s]
     max_stamp_jump: 10.0  # a measurement stamped further ahead of the last accepted one is refused (a wild stamp) [s]
     max_abs_angle: 100000.0  # physical range |theta_i| of a measured or estimated angle (unwrapped) [rad]

@@ -22,6 +22,7 @@ import numpy as np
 from brachiation_model import RobotParams
 from brachiation_model.declaration import (checked_replace, config_from_mapping, declared,
                                            validate_declared)
+from brachiation_model.sampling import declared_period
 
 __all__ = [
     'ControllerConfigError',
@@ -132,11 +133,10 @@ class ControllerConfig:
         unit='N*m', length=2, low=0.0)
     wrap_angles: bool = declared(True, description='wrap angle errors to [-pi, pi) (false: x - '
                                  'x_d literally, as the paper)')
-    control_period: float = declared(0.001, description='nominal tick period: the integral '
-                                     "action steps by the time between the estimates' stamps, "
-                                     'this on the first tick, at most 5x this after a gap (the '
-                                     'node sets it to 1/rate)', unit='s', low=0.0,
-                                     exclusive_low=True, parameter=False)
+    control_period: float = declared_period("the integral action steps by the time between "
+                                            "the estimates' stamps, this on the first tick, at "
+                                            'most 5x this after a gap (the node sets it to '
+                                            '1/rate)', parameter=False)
     model: RobotParams = declared(default_factory=RobotParams, description='nominal model (the '
                                   'plant may differ)', ros_name='model')
 

@@ -53,6 +53,7 @@ import numpy as np
 
 from brachiation_common import topics
 from brachiation_common.node_log import LogFunction, python_log
+from brachiation_common.period_check import PeriodCheck
 from brachiation_control.command_gate import CommandGate
 from brachiation_control.controller_base import Controller, ControlOutput
 from brachiation_control.controller_config import ControllerConfig, ControllerInputError
@@ -151,6 +152,8 @@ class ControllerLoop:
         self.replaced_commands = 0
         self.lateness = LatenessMonitor(settings.late_bound, settings.on_time_ticks,
                                         1.0 / settings.rate)
+        # the estimates' stamps (the measurements') against the one sample period
+        self.period_check = PeriodCheck(1.0 / settings.rate, f'rate = {settings.rate:g} Hz')
         self.reset()
         if settings.use_default_setpoint:
             self._apply_setpoint(np.array(settings.default_setpoint, dtype=float))
@@ -226,6 +229,9 @@ class ControllerLoop:
                 self.controller.hand_over(_GRIPPER_OF_FRAME[frame], map_target=False)
         self.x_hat = x_hat
         self.estimate_stamp = stamp
+        mismatch = self.period_check.on_stamp(stamp)
+        if mismatch is not None:
+            self._log('warning', f'sample period: {mismatch}', None)
         self._estimate_wall = self._monotonic()
         if first:
             for setpoint_stamp, theta in self._unplaced:

@@ -49,7 +49,9 @@ pub ``effort_controller/commands`` (std_msgs/Float64MultiArray): [T1, T2] N·m, 
     within the torque limits. With ``command_readers`` > 0 (lockstep runs) none is published
     before that many subscriptions have matched (:mod:`~brachiation_control.command_gate`).
 pub ``controller_status`` (brachiation_msgs/ControllerStatus): every tick.
-pub ``/diagnostics`` (diagnostic_msgs/DiagnosticArray): a second writer on
+pub ``/diagnostics`` (diagnostic_msgs/DiagnosticArray): estimates that come at another period
+    than ``rate`` (WARN 'brachiation_control: sample period', also logged; once in on-estimate
+    mode, each second in timer mode); a second writer on
     ``effort_controller/commands`` (another controller) or ``joint_states`` (a rogue sensor), seen
     in the ROS graph every 0.5 s of wall time, is an ERROR status naming the writers (and an ERROR
     log line; OK once it ends; :mod:`~brachiation_common.writer_watch`). Timer mode, once per
@@ -174,10 +176,11 @@ class ControllerNode(Node):
         # sensor): ERROR in the log and on /diagnostics (writer_watch.py)
         self.writer_watch = WriterWatch(self, [topics.EFFORT_COMMANDS, topics.JOINT_STATES],
                                         own=[topics.EFFORT_COMMANDS])
+        self._diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
+        self._period_reported = False   # on-estimate mode: a period mismatch is sent once
         if not settings.tick_on_estimate:
             steady = Clock(clock_type=ClockType.STEADY_TIME)
             self.create_timer(1.0 / settings.rate, self._tick, clock=steady)
-            self._diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
             self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self.get_logger().info(
             f'{self._type} controller, {settings.tick_mode} ticks, Q={self.config.q_diag}, '
@@ -221,6 +224,10 @@ class ControllerNode(Node):
         x_hat[0::2], x_hat[1::2] = positions, velocities
         self._publish(self.loop.on_estimate(stamp_to_seconds(msg.header.stamp), x_hat,
                                             msg.header.frame_id))
+        if self.loop.period_check.mismatch and not self._period_reported \
+                and self.loop.tick_on_estimate:   # (timer mode: in the diagnostics each second)
+            self._period_reported = True
+            self._send_diagnostics([self._period_status()])
 
     def _on_setpoint(self, msg: JointState) -> None:
         try:
@@ -266,7 +273,19 @@ class ControllerNode(Node):
         status = DiagnosticStatus(level=level, name='brachiation_control: loop timing',
                                   hardware_id='controller_node', message=message,
                                   values=[KeyValue(key=k, value=v) for k, v in values.items()])
-        array = DiagnosticArray(status=[status])
+        self._send_diagnostics([status, self._period_status()])
+
+    def _period_status(self) -> DiagnosticStatus:
+        """The estimates' period against this node's (brachiation_common.period_check)."""
+        mismatch = self.loop.period_check.mismatch
+        return DiagnosticStatus(
+            level=DiagnosticStatus.WARN if mismatch else DiagnosticStatus.OK,
+            name='brachiation_control: sample period', hardware_id='controller_node',
+            message=mismatch or 'the estimates come at the rate this node runs at',
+            values=[KeyValue(key='period_s', value=f'{self.loop.period_check.period:.9g}')])
+
+    def _send_diagnostics(self, statuses: list) -> None:
+        array = DiagnosticArray(status=statuses)
         array.header.stamp = self.get_clock().now().to_msg()
         self._diag_pub.publish(array)
 

@@ -18,6 +18,7 @@ from brachiation_control.input_guard import EstimateLimits
 from brachiation_control.setpoint_queue import MAX_SETPOINT_ANGLE, SetpointPolicy
 from brachiation_model.declaration import check_declared, declared, declared_as
 from brachiation_model.paper import SETPOINT_1
+from brachiation_model.sampling import declared_rate
 
 __all__ = ['ControllerNodeSettings', 'PARAMETER_SPECS', 'configs_from_values']
 
@@ -31,9 +32,8 @@ class ControllerNodeSettings:
                               choices=('timer', 'on_estimate'))
     # 1 kHz, the paper's Ts = 1 ms, in real time too (docs/performance.md: CPU per node and late
     # ticks at 1 kHz and 500 Hz, measured).
-    rate: float = declared(1000.0, description='tick rate in timer mode, and 1/Ts of the integral '
-                           'action (set it to the estimate rate in on_estimate mode)', unit='Hz',
-                           low=1.0, high=10000.0)
+    rate: float = declared_rate('the tick rate in timer mode, and the integral action\'s '
+                                '1/Ts (set it to the estimate rate in on_estimate mode)')
     estimate_timeout: float = declared(0.05, description='older estimate: hold the last command '
                                        '(timer mode)', unit='s', low=1e-4, high=60.0)
     hold_timeout: float = declared(0.25, description='older estimate: the setpoint\'s '

@@ -56,8 +56,11 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 
+from brachiation_common.node_log import LogFunction, python_log
+from brachiation_common.period_check import PeriodCheck
 from brachiation_common.stamp_guard import StampGuard, StampProblem
 from brachiation_model.declaration import declared, validate_declared
+from brachiation_model.sampling import declared_rate
 from brachiation_model.hybrid import (HANDOVER_JACOBIAN, handover_covariance, handover_state,
                                       other_gripper, params_holding)
 
@@ -131,8 +134,8 @@ class EstimatorConfig:
                                     ros_name='')
     init_from_first_measurement: bool = declared(True, description='start from the first '
                                                  'measured angles with zero rates instead of x0')
-    rate: float = declared(1000.0, description='nominal measurement rate: a longer gap is '
-                           'predicted in steps of 1/rate', unit='Hz', low=1.0, high=100000.0)
+    rate: float = declared_rate('the nominal measurement rate; a longer gap is predicted in '
+                                'steps of 1/rate')
     max_gap: float = declared(1.0, description='a longer gap between measurements restarts the '
                               'filter', unit='s', low=1e-3, high=3600.0)
     max_stamp_jump: float = declared(10.0, description='a measurement stamped further ahead of '
@@ -263,7 +266,8 @@ class StateEstimator:
         Number of measurements per :class:`StepEvent`.
     """
 
-    def __init__(self, config: Optional[EstimatorConfig] = None) -> None:
+    def __init__(self, config: Optional[EstimatorConfig] = None,
+                 log: Optional[LogFunction] = None) -> None:
         self.config = EstimatorConfig() if config is None else config
         if not isinstance(self.config, EstimatorConfig):
             raise FilterInputError(
@@ -281,6 +285,9 @@ class StateEstimator:
         self.events = {event: 0 for event in StepEvent}
         self.gripper = 'A'                  # the frame of the measurements (see hand_over)
         self._stamps = StampGuard(cfg.max_stamp_jump, cfg.reanchor_count, cfg.max_gap)
+        # the measurements' stamps against the one sample period this node was given
+        self.period_check = PeriodCheck(self._max_step, f'rate = {cfg.rate:g} Hz')
+        self._log = log or python_log
         self.reset()
 
     def reset(self) -> None:
@@ -463,6 +470,9 @@ class StateEstimator:
                               predictions=predictions)
         self.last_stamp = t
         self._stamps.clear()
+        mismatch = self.period_check.on_stamp(t)
+        if mismatch is not None:
+            self._log('warning', f'sample period: {mismatch}', None)
         if missing:
             return self._step(t, health, event, predictions=predictions)
         self._last_update_stamp = t

@@ -39,6 +39,7 @@ from std_srvs.srv import Trigger
 from brachiation_common import topics
 from brachiation_common.conversions import (MessageError, efforts_from_msg, joint_positions,
                                             stamp_to_seconds)
+from brachiation_common.node_log import NodeLog
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import declare_parameters
 from brachiation_common.qos import LOOP_PUBLISHER_QOS, LOOP_QOS
@@ -97,7 +98,8 @@ class EstimatorNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__('estimator_node', **kwargs)
         values = declare_parameters(self, PARAMETER_SPECS)
-        self.estimator = StateEstimator(configs_from_values(values))
+        self.estimator = StateEstimator(configs_from_values(values),
+                                        log=NodeLog(self.get_logger()))
         self.config = self.estimator.config.filter
         self.filter = self.estimator.filter
         self._limit_list = [float(v) for v in self.config.params.torque_limits]  # [N m]

@@ -63,6 +63,7 @@ from brachiation_model import ModelParameterError, RobotParams
 from brachiation_model.declaration import check_field, check_known_keys
 from brachiation_model.ladder import ladder_bars
 from brachiation_model.paper import Setpoint
+from brachiation_model.sampling import SAMPLE_PERIOD
 from brachiation_sim.sim_config import SimConfig
 
 TIME_MODES = ('lockstep', 'realtime')
@@ -147,7 +148,7 @@ class Scenario:
     setpoints: tuple
     description: str = ''
     duration: float = 40.0
-    control_period: float = 0.001
+    control_period: float = SAMPLE_PERIOD.default   # the one Ts (brachiation_model.sampling)
     sim_substeps: int = 1
     time_mode: str = 'lockstep'
     initial_state: tuple = ()
@@ -317,7 +318,7 @@ def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
     if not 0 < duration <= MAX_DURATION:
         raise ScenarioError(f'duration: must be in (0, {MAX_DURATION:g}] s, got {duration}')
     # The keys that become simulator settings are checked by SimConfig's declarations.
-    period = _sim_setting(raw, 'control_period', '', 'step_size', 0.001)
+    period = _sim_setting(raw, 'control_period', '', 'step_size', SAMPLE_PERIOD.default)
     substeps = _sim_setting(raw, 'sim_substeps', '', 'substeps', 1)
     mode = _sim_setting(raw, 'time_mode', '', 'time_mode', 'lockstep')
 

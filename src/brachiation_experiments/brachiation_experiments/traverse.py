@@ -45,6 +45,7 @@ from brachiation_estimator.estimator import EstimatorConfig
 from brachiation_model import RobotParams, wrap_angle
 from brachiation_model.hybrid import other_gripper
 from brachiation_model.ladder import ladder_bars
+from brachiation_model.sampling import SAMPLE_PERIOD
 from brachiation_planner.collocation import SwingProblem, plan_swing
 from brachiation_planner.quasi_static import quasi_static_swing
 from brachiation_planner.state_machine import (BrachiationMachine, MachineConfig, Phase,
@@ -73,7 +74,7 @@ class TraverseConfig:
     angle_noise_sigma: float = 0.0
     measurement_delay: float = 0.0
     seed: int = 0
-    step_size: float = 0.001
+    step_size: float = SAMPLE_PERIOD.default   # Ts of the three cores (checked by SimConfig)
     swing_duration: float = 1.6
     first_swing_duration: float = 1.6
     nodes: int = 31

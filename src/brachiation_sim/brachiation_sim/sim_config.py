@@ -19,6 +19,7 @@ from typing import Optional, Sequence, Tuple
 from brachiation_model import INPUT_DIM, STATE_DIM, RobotParams
 from brachiation_model.declaration import declared, validate_declared
 from brachiation_model.paper import SETPOINT_1
+from brachiation_model.sampling import declared_period
 
 __all__ = ['MAX_ABS_STATE', 'MAX_ABS_TORQUE', 'PULSE_FIELDS', 'SimConfig', 'SimConfigError',
            'TimeMode', 'in_window']
@@ -65,9 +66,8 @@ class SimConfig:
                                    "'realtime' (a wall timer steps the plant every step_size) or "
                                    "'lockstep' (one step per received command)",
                                    choices=('realtime', 'lockstep'))
-    step_size: float = declared(0.001, description='simulation / control period Ts: each step '
-                                'integrates the plant over Ts with the held torque', unit='s',
-                                low=1e-5, high=0.1)
+    step_size: float = declared_period('each step integrates the plant over Ts with the '
+                                       'held torque')
     substeps: int = declared(1, description='RK4 sub-steps per step (zero-order hold)', low=1,
                              high=1000)
     initial_state: Tuple[float, ...] = declared(_DEFAULT_X0, description='x(0) = [th1, th1_dot, th2, '
