@@ -33,6 +33,10 @@ cannot drift apart. The rules (the controller node's docstring states them for a
 - **Start-up** (``command_readers``): no command goes out before that many readers of the
   command topic have matched (:class:`~brachiation_control.command_gate.CommandGate`); the newest
   one withheld goes out once they have, on the next estimate (a re-sent one too).
+- **Sample period**: the first 50 accepted estimates' stamps are compared with ``1/rate``
+  (:class:`~brachiation_common.period_check.PeriodCheck`): estimates at another period (the
+  simulator given another ``step_size``) are logged once as a warning
+  (:attr:`ControllerLoop.period_check` ``.mismatch``; the node puts it on ``/diagnostics``).
 - Every command is finite and within the limits (:func:`~brachiation_control.input_guard.
   finite_command`); a bad one is replaced by the equilibrium torque (``FAULT``).
 

@@ -41,6 +41,10 @@ to a measurement ``y`` stamped ``t`` (``t_last``: stamp of the last accepted mea
    consistent); the correction only shifts what the controller sees, and its noise is the
    measurement noise times :math:`\sqrt{\Delta t / 2\tau_b}`.
 
+The stamps of the first 50 accepted measurements are compared with ``1/rate``
+(:class:`~brachiation_common.period_check.PeriodCheck`): measurements at another period (the
+simulator given another ``step_size``) are logged once as a warning; the estimate is unaffected.
+
 A rejected measurement changes nothing but the rejection counters
 (:attr:`StateEstimator.rejections`). Every estimate returned is finite.
 
@@ -253,6 +257,8 @@ class StateEstimator:
     ----------
     config : EstimatorConfig, optional
         Default :class:`EstimatorConfig()`.
+    log : LogFunction, optional
+        Where the sample-period warning goes (default: Python logging; the node: its logger).
 
     Attributes
     ----------

@@ -25,6 +25,10 @@ node's ``gripper_states`` and ``joint_states`` do: the estimator hands over to i
 (the one hand-over of :mod:`brachiation_model.hybrid`); a state machine and the grips are the
 caller's stage between the ticks (:func:`~.traverse.run_traverse`).
 
+This is the one in-process plant loop: the traverse adds its grip stage between the ticks, and
+an estimation study (:func:`~.estimation_study.run_estimation`) replaces the controller loop by
+a :class:`CommandStage` of its own (a held torque, a feedback of the estimate).
+
 A measurement the simulator does not have (a dropout fault) is a missing one: the estimator
 predicts through it, as the node does with the empty positions the simulator node publishes. A
 measurement the estimator gates is answered with the last command held (``MODE_HOLD``):
