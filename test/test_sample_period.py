@@ -59,16 +59,21 @@ def grid(period, n, start=0.0, skip=()):
     grid(TS, 60),
     grid(TS, 80, start=1.7e9),                            # wall-clock stamps
     grid(TS, 120, skip=set(range(1, 120, 2)) - {51}),     # most samples lost, two in a row left
+    grid(TS, 200, skip=set(range(1, 200, 3))),            # a late real-time sim: gaps 1 and 2 Ts
+    grid(TS, 200, skip=set(range(1, 200, 2)) | {40, 80}),  # all gaps >= 2 Ts, but irregular
+    grid(2 * TS, 200, skip={30, 70, 71}),                 # 2 Ts, losing samples: not told apart
 ])
-def test_stamps_at_the_period_pass(stamps):
+def test_stamps_at_the_period_or_a_late_stream_pass(stamps):
     check = PeriodCheck(TS, 'rate = 1000 Hz')
     assert all(check.on_stamp(t) is None for t in stamps) and check.mismatch == ''
 
 
-@pytest.mark.parametrize('period', [2 * TS, 0.5 * TS, 1.02 * TS])
-def test_stamps_at_another_period_are_reported_once(period):
+@pytest.mark.parametrize('period, skip', [(2 * TS, ()), (0.5 * TS, ()), (1.02 * TS, ()),
+                                          (0.98 * TS, ()),
+                                          (0.5 * TS, set(range(1, 200, 3)))])  # faster, lossy
+def test_stamps_at_another_period_are_reported_once(period, skip):
     check = PeriodCheck(TS, 'rate = 1000 Hz', samples=50)
-    results = [check.on_stamp(t) for t in grid(period, 200)]
+    results = [check.on_stamp(t) for t in grid(period, 300, skip=skip)]
     reported = [r for r in results if r is not None]
     assert len(reported) == 1 and results.index(reported[0]) == 50, 'once, after 50 gaps'
     assert f'{period:.6g} s' in reported[0] and 'rate = 1000 Hz' in reported[0]

@@ -8,11 +8,20 @@ but not as its user meant it, so the estimator (on the measurements' stamps) and
 (on the estimates', which are the measurements') check it, and one of them sees any mismatch
 among the three.
 
-The simulator's stamps lie on its grid ``k Ts`` (in lockstep and in real time alike, where a
-late callback publishes one sample after several steps), so the smallest gap between
-consecutive accepted stamps is ``Ts`` as soon as two consecutive samples arrived, whatever was
-lost. After ``samples`` gaps, :meth:`PeriodCheck.on_stamp` compares the smallest with the
-node's period once: a relative difference beyond ``tolerance`` is reported (one message).
+The simulator's stamps lie on its grid ``k Ts``. In lockstep every step is published, so every
+gap is ``Ts``; in real time a late callback publishes one sample after several steps, so a gap
+is a multiple of ``Ts``. After ``samples`` gaps between consecutive accepted stamps,
+:meth:`PeriodCheck.on_stamp` compares them with the node's period ``T`` once, and reports (one
+message):
+
+- a smallest gap below ``T`` (beyond ``tolerance``): the samples come faster than ``T``, which
+  no loss or lateness explains;
+- a smallest gap above ``T`` when the gaps are regular (all equal within ``tolerance``, as in
+  lockstep or an unloaded real-time run): the samples come every ``g != T``.
+
+An irregular stream whose gaps are all above ``T`` (a loaded real-time simulator catching up,
+or one at ``2T`` that also loses samples) is not reported: lateness cannot be told from another
+period there, and a false warning on a loaded machine would be worse than none.
 """
 from __future__ import annotations
 
@@ -53,7 +62,7 @@ class PeriodCheck:
         self._done = False
         self._last: Optional[float] = None
         self._gaps = 0
-        self._smallest = math.inf
+        self._smallest, self._largest = math.inf, 0.0
 
     def on_stamp(self, t: float) -> Optional[str]:
         """An accepted sample stamped ``t`` [s]; returns the mismatch message the one time it is
@@ -61,13 +70,17 @@ class PeriodCheck:
         if self._done:
             return None
         if self._last is not None and t > self._last:
-            self._smallest = min(self._smallest, t - self._last)
+            gap = t - self._last
+            self._smallest, self._largest = min(self._smallest, gap), max(self._largest, gap)
             self._gaps += 1
         self._last = t
         if self._gaps < self.samples:
             return None
         self._done = True
-        if abs(self._smallest - self.period) <= self.tolerance * self.period + STAMP_RESOLUTION:
+        slack = self.tolerance * self.period + STAMP_RESOLUTION
+        faster = self._smallest < self.period - slack
+        regular = self._largest - self._smallest <= slack
+        if not faster and not (regular and self._smallest > self.period + slack):
             return None
         self.mismatch = (f'the samples come every {self._smallest:.6g} s, but this node runs '
                          f'at Ts = {self.period:.6g} s ({self.setting}): give the simulator '
