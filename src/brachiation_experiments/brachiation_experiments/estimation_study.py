@@ -23,12 +23,11 @@ import numpy as np
 from brachiation_control.controller_config import ControllerConfig
 from brachiation_control.controller_loop import ControlMode, TickResult
 from brachiation_control.controller_settings import ControllerNodeSettings
-from brachiation_experiments.offline_loop import LoopConfigs, OfflineLoop
-from brachiation_model import RATE_INDICES, RobotParams
-
 from brachiation_estimator.estimator import EstimatorConfig
 from brachiation_estimator.filter_config import FilterConfig
 from brachiation_estimator.hinf_filter import HInfinityKalmanFilter
+from brachiation_experiments.offline_loop import LoopConfigs, OfflineLoop
+from brachiation_model import RATE_INDICES, RobotParams
 from brachiation_sim.sim_config import SimConfig
 from brachiation_sim.sim_settings import SimNodeSettings
 
