@@ -35,6 +35,10 @@ cannot drift apart. The rules (the controller node's docstring states them for a
 - **Start-up** (``command_readers``): no command goes out before that many readers of the
   command topic have matched (:class:`~brachiation_control.command_gate.CommandGate`); the newest
   one withheld goes out once they have, on the next estimate (a re-sent one too).
+- **Sample period**: the first 50 accepted estimates' stamps are compared with ``1/rate``
+  (:class:`~brachiation_common.period_check.PeriodCheck`): estimates at another period (the
+  simulator given another ``step_size``) are logged once as a warning
+  (:attr:`ControllerLoop.period_check` ``.mismatch``; the node puts it on ``/diagnostics``).
 - Every command is finite and within the limits (:func:`~brachiation_control.input_guard.
   finite_command`); a bad one is replaced by the equilibrium torque (``FAULT``).
 
@@ -55,6 +59,7 @@ import numpy as np
 
 from brachiation_common import topics
 from brachiation_common.node_log import LogFunction, python_log
+from brachiation_common.period_check import PeriodCheck
 from brachiation_control.command_gate import CommandGate
 from brachiation_control.controller_base import Controller, ControlOutput
 from brachiation_control.controller_config import ControllerConfig, ControllerInputError
@@ -156,6 +161,8 @@ class ControllerLoop:
         self.lateness = LatenessMonitor(settings.late_bound, settings.on_time_ticks,
                                         1.0 / settings.rate)
         self._degraded_damping = np.array(settings.degraded_damping, dtype=float)   # [N m s/rad]
+        # the estimates' stamps (the measurements') against the one sample period
+        self.period_check = PeriodCheck(1.0 / settings.rate, f'rate = {settings.rate:g} Hz')
         self.reset()
         if settings.use_default_setpoint:
             self._apply_setpoint(np.array(default_setpoint(settings, config.model), dtype=float))
@@ -231,6 +238,9 @@ class ControllerLoop:
                 self.controller.hand_over(_GRIPPER_OF_FRAME[frame], map_target=False)
         self.x_hat = x_hat
         self.estimate_stamp = stamp
+        mismatch = self.period_check.on_stamp(stamp)
+        if mismatch is not None:
+            self._log('warning', f'sample period: {mismatch}', None)
         self._estimate_wall = self._monotonic()
         if not self.tick_on_estimate:
             self.lateness.estimate_arrived(self._estimate_wall, stamp)   # its lag on arrival
