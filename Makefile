@@ -36,10 +36,12 @@ smoke: venv
 # other and the short ones fill in at the end. The few tests marked realtime (they need wall-clock
 # progress) run after that, alone. TEST_WORKERS=0: all of it serially, in one process.
 TEST_WORKERS ?= 2
+# PYTEST_ARGS: extra pytest options for both phases, e.g. PYTEST_ARGS=--durations=30.
+PYTEST_ARGS ?=
 test: venv
 	@rc=0; \
-	$(PY) -m pytest test -n $(TEST_WORKERS) --dist load --maxschedchunk 1 -m 'not realtime' || rc=$$?; \
-	$(PY) -m pytest test -m realtime || rc=$$?; \
+	$(PY) -m pytest test -n $(TEST_WORKERS) --dist load --maxschedchunk 1 -m 'not realtime' $(PYTEST_ARGS) || rc=$$?; \
+	$(PY) -m pytest test -m realtime $(PYTEST_ARGS) || rc=$$?; \
 	exit $$rc
 
 bench: venv

@@ -11,8 +11,13 @@ import time
 from pathlib import Path
 from typing import Callable
 
-import numpy as np
-import pytest
+# One BLAS thread, as `make test` sets it (Makefile), also for a plain `pytest` run and the
+# processes tests start: threaded OpenBLAS made the collocation planner 10x slower on this loaded
+# 2-core machine (3.5 s -> 40 s per swing plan), past the suite's timeout. Set before numpy loads.
+os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
+
+import numpy as np  # noqa: E402 (after the BLAS setting)
+import pytest  # noqa: E402
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 CONFIG_DIR = REPO_ROOT / 'config'

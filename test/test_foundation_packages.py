@@ -52,15 +52,65 @@ def test_package_imports(module):
     importlib.import_module(module)
 
 
+# A child interpreter with ROS unimportable and the third-party numerics loaded once; for each
+# module name read on stdin it forks, the fork imports that module (none of our modules is loaded
+# before it: each is imported as in a fresh interpreter, with everything it imports) and reports
+# the error or the rcl* modules it loaded, as one JSON line. The same check as a `python -c` per
+# module, without paying the interpreter and numpy/scipy start-up (about 1 s of CPU) 46 times.
+_IMPORT_SERVER = _NO_ROS + """
+import json, os, traceback
+import numpy, scipy.linalg, scipy.optimize, scipy.sparse, yaml
+assert not [m for m in sys.modules if m.startswith('brachiation') and sys.modules[m]]
+for line in sys.stdin:
+    module = line.strip()
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:
+        os.close(read)
+        try:
+            __import__(module)
+            loaded = sorted(m for m in sys.modules if m.startswith('rcl') and sys.modules[m])
+            error = f'{module} loaded {loaded}' if loaded else ''
+        except BaseException:
+            error = traceback.format_exc()
+        os.write(write, error.encode())
+        os._exit(0)
+    os.close(write)
+    with os.fdopen(read, 'rb') as pipe:
+        error = pipe.read().decode()
+    _, status = os.waitpid(pid, 0)
+    if status != 0:
+        error += f'(the import of {module} ended the process: wait status {status})'
+    print(json.dumps({'module': module, 'error': error}), flush=True)
+"""
+
+
+@pytest.fixture(scope='module')
+def import_server():
+    """``check(module) -> error text ('' when it imports without ROS)``, see _IMPORT_SERVER."""
+    import json
+
+    server = subprocess.Popen([sys.executable, '-c', _IMPORT_SERVER], stdin=subprocess.PIPE,
+                              stdout=subprocess.PIPE, text=True)
+
+    def check(module: str) -> str:
+        server.stdin.write(module + '\n')
+        server.stdin.flush()
+        line = server.stdout.readline()
+        assert line, f'the import server exited (code {server.poll()})'
+        answer = json.loads(line)
+        assert answer['module'] == module
+        return answer['error']
+
+    yield check
+    server.stdin.close()
+    assert server.wait(timeout=60) == 0
+
+
 @pytest.mark.parametrize('module', ROS_FREE_MODULES)
-def test_core_imports_without_rclpy(module):
-    code = (
-        _NO_ROS +
-        f"import {module}\n"
-        "loaded = sorted(m for m in sys.modules if m.startswith('rcl') and sys.modules[m])\n"
-        "assert not loaded, loaded\n")
-    result = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True)
-    assert result.returncode == 0, result.stderr
+def test_core_imports_without_rclpy(module, import_server):
+    error = import_server(module)
+    assert not error, error
 
 
 _RUNS = {

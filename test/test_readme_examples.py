@@ -7,6 +7,8 @@ Every ```` ```bash ```` block of README.md is extracted; each command line must 
 - ``run``: as written, in a scratch copy of the repository (a symlink per top-level entry but
   ``out/``, so ``out/...`` lands in the scratch directory), on a DDS domain of the test's own;
 - ``slow``: the same, marked slow (``make run``: the 40 s demo; the quick benchmark);
+- ``realtime``: the same, marked realtime (nodes in real time: ``make test`` runs the block in its
+  serial phase, not beside the other tests, whose load would starve the real-time loop);
 - ``dry``: ``make -n`` of that target only (``make test`` is this suite);
 - ``skip``: not run here, with the reason (a real ROS install with ``/opt/ros``).
 
@@ -44,7 +46,7 @@ COMMANDS = {
     '--speed 0.5 --estimate': ('run', ''),
     '.venv/bin/brachiation-run --list': ('run', ''),
     '.venv/bin/sim_node & .venv/bin/estimator_node & .venv/bin/controller_node &':
-        ('run', 'three nodes in real time'),
+        ('realtime', 'three nodes in real time'),
     '.venv/bin/brachiation-setpoint pi/4 pi/2 pi/4': ('run', 'must not warn'),
     '.venv/bin/brachiation-setpoint --paper-a 4.5': ('run', ''),
     'kill %1 %2 %3': ('run', ''),
@@ -100,6 +102,8 @@ def _block_params():
             continue
         # a slow block is one or more full runs: on a loaded machine past the suite's 300 s
         marks = [pytest.mark.slow, pytest.mark.timeout(900)] if 'slow' in modes else []
+        if 'realtime' in modes:
+            marks.append(pytest.mark.realtime)
         params.append(pytest.param(block, id=f'block{k}-{block[0].split()[0].split("/")[-1]}',
                                    marks=marks))
     return params
