@@ -65,9 +65,12 @@ def test_closed_loop_in_one_executor(tmp_path, domain_id, capfd):
     assert printed['rmse'] == pytest.approx(result.metrics['rmse'], rel=1e-12)
 
 
+# The two tests below start node processes, but the loop is lockstep (no wall-clock rate) and
+# every wait is bounded by progress (run_scenario's stall patience: 10 s without simulated time),
+# so they run in make test's parallel phase, beside another test (measured: both passed there
+# beside test_closed_loop_in_one_executor, -n 2, load 4), not in its serial realtime phase.
 @pytest.mark.slow
 @pytest.mark.timeout(0)
-@pytest.mark.realtime
 def test_closed_loop_as_processes(tmp_path, domain_id):
     scenario = validate_scenario(SHORT)
     result = run_scenario(scenario, tmp_path / 'run', processes=True, progress=False,
@@ -80,7 +83,6 @@ def test_closed_loop_as_processes(tmp_path, domain_id):
 
 @pytest.mark.slow
 @pytest.mark.parametrize('processes', [False, True])
-@pytest.mark.realtime
 def test_ctrl_c_during_a_run_stops_the_nodes_and_closes_the_bag(tmp_path, domain_id, processes):
     import os
     import signal
