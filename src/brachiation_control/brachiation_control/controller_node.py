@@ -26,8 +26,11 @@ sub ``reference_trajectory`` (trajectory_msgs/JointTrajectory; transient-local o
     ``time_from_start`` strictly increasing. The header stamp is the start time on the estimates'
     clock (0: the latest estimate's stamp, i.e. now; a wall-clock stamp is placed like a
     setpoint's, see below). Checked at the edge: finite, angles and rates within the estimate
-    bounds, efforts within the torque limits, at most ``MAX_REFERENCE_POINTS`` points; a bad one
-    is rejected (logged, counted) and changes nothing. A message without points stops tracking:
+    bounds, efforts within the torque limits, at most ``MAX_REFERENCE_POINTS`` (10 000) points,
+    refused unread beyond ``reference_bytes_max`` bytes; a bad one is rejected (logged, counted)
+    and changes nothing. Read from its bytes ``REFERENCE_POINTS_PER_TICK`` (1000) points per
+    tick (:mod:`~brachiation_common.trajectory_cdr`; a large reference takes effect a few ticks
+    after it arrives, no tick waits for it; a newer one supersedes it). A message without points stops tracking:
     back to the last setpoint. **The latest of setpoint and reference wins**: a reference takes
     effect on receipt and drops the setpoints still queued (sent before it); a setpoint takes
     effect at its stamp and ends the reference.
@@ -81,25 +84,28 @@ from trajectory_msgs.msg import JointTrajectory
 from brachiation_common import topics
 from brachiation_common.conversions import (MessageError, gripper_reading, joint_positions,
                                             joint_positions_velocities, set_stamp,
-                                            stamp_to_seconds, trajectory_points)
+                                            stamp_to_seconds)
 from brachiation_common.node_log import NodeLog
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import declare_parameters
 from brachiation_common.qos import (LATCHED_QOS, LOOP_PUBLISHER_QOS, LOOP_QOS, SETPOINT_QOS,
                                     subscribe_any_durability)
+from brachiation_common.trajectory_cdr import (TrajectoryDecoder, TrajectoryFormatError,
+                                               max_trajectory_bytes)
 from brachiation_common.writer_watch import WriterWatch
 from brachiation_control.controller_base import ControlOutput
 from brachiation_control.controller_loop import ControllerLoop, TickResult
 from brachiation_control.controller_settings import (PARAMETER_SPECS, ControllerNodeSettings,
                                                      configs_from_values)
-from brachiation_control.reference import TrajectoryError
-from brachiation_model import JOINT_NAMES
+from brachiation_control.reference import (MAX_REFERENCE_POINTS, REFERENCE_POINTS_PER_TICK,
+                                           TrajectoryError)
 from brachiation_msgs.msg import ControllerStatus, GripperState, StateEstimate
 
 # Latched (a late joiner gets the last reference) with a history of 10, as the loop topics: a
 # burst from a plain (volatile) publisher is processed message by message, not cut to its last.
 REFERENCE_QOS = QoSProfile(history=LATCHED_QOS.history, depth=LOOP_QOS.depth,
                            reliability=LATCHED_QOS.reliability, durability=LATCHED_QOS.durability)
+
 
 __all__ = ['ControllerNode', 'ControllerNodeSettings', 'PARAMETER_SPECS', 'configs_from_values',
            'status_msg', 'main']
@@ -112,7 +118,7 @@ def status_msg(output: ControlOutput, tick: int, mode: int, controller_type: str
 
     ``into``: a message to fill in place (every field but the header), instead of a new one.
     """
-    gain = output.K if output.K is not None else np.zeros((0, 6))
+    gain = output.K if output.K is not None else np.zeros((0, len(output.e)))
     status = ControllerStatus() if into is None else into
     status.mode = mode
     status.controller_type = controller_type
@@ -149,6 +155,11 @@ class ControllerNode(Node):
                                    monotonic=time.monotonic,  # the timer's steady clock
                                    wall_clock=lambda: system.now().nanoseconds * 1e-9)
         self._type = self.config.controller_type.value
+        self._joint_names = self.config.model.joint_names     # the URDF's for a URDF robot
+        # a message larger than this cannot be a reference of MAX_REFERENCE_POINTS points of
+        # this robot's joints: refused unread
+        self.reference_bytes_max = max_trajectory_bytes(MAX_REFERENCE_POINTS,
+                                                        len(self._joint_names))
         self._settings = settings
         self._cmd_pub = self.create_publisher(Float64MultiArray, topics.EFFORT_COMMANDS,
                                               LOOP_PUBLISHER_QOS)
@@ -166,8 +177,10 @@ class ControllerNode(Node):
         # latched schedules and plain (default-QoS, volatile) publishers alike, each sample once
         subscribe_any_durability(self, JointState, topics.SETPOINT, self._on_setpoint,
                                  SETPOINT_QOS)
+        # read from its bytes, a bounded number of points per tick (trajectory_cdr.py)
+        self._pending_reference: Optional[TrajectoryDecoder] = None
         subscribe_any_durability(self, JointTrajectory, topics.REFERENCE_TRAJECTORY,
-                                 self._on_reference, REFERENCE_QOS)
+                                 self._on_reference, REFERENCE_QOS, raw=True)
         self.create_subscription(GripperState, topics.GRIPPER_STATES, self._on_gripper_state,
                                  LOOP_QOS)
         # a second writer of our commands (another controller) or of joint_states (a rogue
@@ -209,37 +222,63 @@ class ControllerNode(Node):
 
     # --- inputs: convert, call the loop ----------------------------------------------------
     def _on_estimate(self, msg) -> None:
+        self._advance_reference()
         if getattr(msg, 'health', None) == StateEstimate.HEALTH_GATED:
             self._publish(self.loop.on_gated_estimate())
             return
         try:
-            positions, velocities = joint_positions_velocities(msg, JOINT_NAMES)
+            positions, velocities = joint_positions_velocities(msg, self._joint_names)
         except MessageError as error:
             self._publish(self.loop.on_bad_estimate(error))
             return
-        x_hat = np.empty(6)
+        x_hat = np.empty(2 * len(self._joint_names))
         x_hat[0::2], x_hat[1::2] = positions, velocities
         self._publish(self.loop.on_estimate(stamp_to_seconds(msg.header.stamp), x_hat,
                                             msg.header.frame_id))
 
     def _on_setpoint(self, msg: JointState) -> None:
         try:
-            theta = joint_positions(msg, JOINT_NAMES)
+            theta = joint_positions(msg, self._joint_names)
         except MessageError as error:
             self.loop.reject('setpoint', error)
             return
         self.loop.on_setpoint(stamp_to_seconds(msg.header.stamp), theta, msg.header.frame_id)
 
-    def _on_reference(self, msg: JointTrajectory) -> None:
+    def _on_reference(self, data: bytes) -> None:
+        """A serialized reference: refused by its size alone if too large, else its header read
+        now and its points over the next ticks (:meth:`_advance_reference`; a small one at
+        once). A newer reference supersedes one still being read (the latest wins anyway)."""
+        if len(data) > self.reference_bytes_max:
+            self.loop.reject('reference trajectory', MessageError(
+                f'{len(data)} bytes, more than a {MAX_REFERENCE_POINTS}-point reference can '
+                f'take ({self.reference_bytes_max} bytes); not read'))
+            return
         try:
-            points = trajectory_points(msg, JOINT_NAMES)
+            decoder = TrajectoryDecoder(data, MAX_REFERENCE_POINTS)
+        except TrajectoryFormatError as error:
+            self.loop.reject('reference trajectory', error)
+            return
+        if self._pending_reference is not None:
+            self.get_logger().warning('a reference still being read is superseded by a newer one')
+        self._pending_reference = decoder
+        self._advance_reference()
+
+    def _advance_reference(self) -> None:
+        """Read ``REFERENCE_POINTS_PER_TICK`` more points of the pending reference; once all
+        are read, check it and hand it to the loop (bounded work per tick: issue 22)."""
+        decoder = self._pending_reference
+        if decoder is None or not decoder.advance(REFERENCE_POINTS_PER_TICK):
+            return
+        self._pending_reference = None
+        try:
+            points = decoder.points(self._joint_names)
             reference = None if points.times.size == 0 else self.loop.checked_reference(
                 points.times, points.positions, points.velocities, points.accelerations,
                 points.efforts)
-        except (MessageError, TrajectoryError) as error:
+        except (TrajectoryFormatError, TrajectoryError) as error:
             self.loop.reject('reference trajectory', error)
             return
-        self.loop.on_reference(points.start, reference, msg.header.frame_id)
+        self.loop.on_reference(points.start, reference, decoder.frame_id)
 
     def _on_gripper_state(self, msg: GripperState) -> None:
         try:
@@ -271,6 +310,7 @@ class ControllerNode(Node):
         self._diag_pub.publish(array)
 
     def _tick(self) -> None:
+        self._advance_reference()
         self._publish(self.loop.tick())
 
     def _publish(self, result: Optional[TickResult]) -> None:
@@ -289,7 +329,8 @@ class ControllerNode(Node):
             self._cmd_pub.publish(self._command)
         if result is None:
             return
-        effort = (0.0, 0.0) if result.effort is None else result.effort.tolist()
+        effort = ((0.0,) * self.config.model.input_dim if result.effort is None
+                  else result.effort.tolist())
         if result.output is not None:
             status = status_msg(result.output, self.loop.ticks, int(result.mode), self._type,
                                 result.message, self._status, self.loop.rejected_messages)
