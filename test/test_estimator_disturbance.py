@@ -9,8 +9,8 @@ from brachiation_estimator import (EstimatorConfig, FilterConfig, HInfinityKalma
                                    StateEstimator)
 from brachiation_estimator.disturbance_model import augmented_prediction
 from brachiation_estimator.estimator import StepEvent
-from brachiation_model import (RobotParams, equilibrium_torque, gravity, linearize, mass_matrix,
-                               rk4_step, x_dot)
+from brachiation_model import (JOINT_NAMES, RobotParams, equilibrium_torque, gravity, linearize,
+                               mass_matrix, rk4_step, x_dot)
 from brachiation_model.hybrid import handover_state
 
 NOMINAL = RobotParams()
@@ -162,8 +162,8 @@ def test_the_node_publishes_the_estimators_step_not_the_filters_raw_state():
     estimator, step = _held(config, SETPOINT_1, told, 0.3)
     assert estimator.filter.x.shape == (12,)
     assert np.abs(step.x[0::2] - estimator.filter.x[0:6:2]).max() > 0.0
-    estimate, joints = EstimateMessages().fill(estimator.filter, step, Header(), FilterHealth.OK,
-                                               '')
+    estimate, joints = EstimateMessages(JOINT_NAMES).fill(estimator.filter, step, Header(),
+                                                          FilterHealth.OK, '')
     np.testing.assert_array_equal(estimate.position, step.x[0::2])
     np.testing.assert_array_equal(estimate.velocity, step.x[1::2])
     np.testing.assert_array_equal(np.asarray(estimate.covariance).reshape(6, 6), step.P)

@@ -48,9 +48,8 @@ def test_state_estimate_round_trip(executor, ros_context):
 
     sent = StateEstimate(
         name=['joint1', 'joint2', 'joint3'], position=[0.1, 0.2, 0.3], velocity=[1.0, 2.0, 3.0],
-        health=StateEstimate.HEALTH_OK, healthy=True, theta=0.01, step=7)
-    sent.covariance[0] = 1e-6
-    sent.innovation[2] = -3e-4
+        health=StateEstimate.HEALTH_OK, healthy=True, theta=0.01, step=7,
+        covariance=[1e-6] + [0.0] * 35, innovation=[0.0, 0.0, -3e-4])   # 2N x 2N, N (unbounded)
     got = _round_trip(executor, ros_context, StateEstimate, topics.STATE_ESTIMATE, sent)
     assert list(got.name) == ['joint1', 'joint2', 'joint3']
     assert list(got.velocity) == [1.0, 2.0, 3.0]

@@ -22,7 +22,7 @@ import pytest
 from brachiation_common.parameter_specs import full_values
 from brachiation_control.controller_loop import ControllerLoop, ControlMode
 from brachiation_control.controller_settings import PARAMETER_SPECS, configs_from_values
-from brachiation_control.lateness import LatenessMonitor
+from brachiation_control.lateness import BASELINE_DRIFT, LatenessMonitor
 from brachiation_model.angles import wrap_angle
 from brachiation_model.paper import SETPOINT_1
 from brachiation_sim.sim_loop import SimLoop
@@ -138,8 +138,11 @@ def test_lateness_monitor_enters_at_once_and_leaves_after_on_time_ticks():
     assert monitor.estimate_arrived(5.0, 1.0) == 0.0       # the first offset: the baseline
     assert monitor.estimate_arrived(5.001, 1.001) == 0.0
     # 30 ms old already (less the baseline's allowed drift over the 31 ms since)
-    assert monitor.estimate_arrived(5.032, 1.002) == pytest.approx(0.030 - 0.01 * 0.031)
-    assert monitor.tick(5.032, 5.032) and 'estimate age 29.7 ms' in monitor.counts.last_reason
+    lag = 0.030 - BASELINE_DRIFT * 0.031
+    assert 0.010 < lag < 0.030
+    assert monitor.estimate_arrived(5.032, 1.002) == pytest.approx(lag)
+    assert monitor.tick(5.032, 5.032) and 'estimate age' in monitor.counts.last_reason
+    assert monitor.counts.max_age == pytest.approx(lag)
     assert monitor.estimate_arrived(5.033, 1.033) == pytest.approx(0.0, abs=1e-9)
     assert monitor.estimate_arrived(5.034, 0.0) == 0.0     # stamps jumped back: a new stream
     assert not LatenessMonitor(0.0, 3).tick(10.0, 0.0), 'late_bound 0: never degraded'

@@ -50,9 +50,13 @@ __all__ = ['LatenessMonitor', 'LatenessCounts', 'BASELINE_DRIFT', 'MAX_LAG']
 MAX_LAG = 1.0
 """[s] A larger lag on arrival is a new stream of stamps, not a lag (the baseline restarts)."""
 
-BASELINE_DRIFT = 0.01
-"""[s/s] How fast the baseline of the estimates' offset may rise (the stamps' clock falling
-behind: 42 ms of dropped steps are absorbed in 4.2 s, counted as lag until then)."""
+BASELINE_DRIFT = 0.25
+"""[s/s] How fast the baseline of the estimates' offset may rise: a stamp clock down to 0.75x the
+wall clock is followed (a simulator that cannot keep up drops steps, and its plant runs slow with
+its stamps: measured 0.81-0.83x with the three nodes at 1 kHz on an idle 2-core guest, where
+0.01 s/s kept the loop degraded for good and the README's setpoint was never tracked). A stall
+is still seen at once: an estimate that arrives ``j`` seconds late after a ``j``-second gap has
+a lag of ``0.75 j`` (late beyond a 10 ms bound from ``j`` = 13 ms)."""
 
 
 @dataclass

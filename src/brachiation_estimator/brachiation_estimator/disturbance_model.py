@@ -50,6 +50,7 @@ import numpy as np
 
 from brachiation_model import (RobotParams, coriolis, gravity, linearize, mass_matrix, rk4_step,
                                x_dot)
+from brachiation_model.params import PAPER
 
 from .filter_config import N_DISTURBANCES, N_INPUTS, N_PARAMETERS, N_STATES
 
@@ -63,6 +64,7 @@ class _Coefficients:
     """The model's coefficients ``_dyn`` (13,) without a :class:`RobotParams` around them."""
 
     __slots__ = ('_dyn',)
+    robot = PAPER   # the model functions' choice of model (the hand-derived paper model's)
 
     def __init__(self, coefficients) -> None:
         self._dyn = tuple(coefficients)
