@@ -32,7 +32,7 @@ import math
 import numpy as np
 from numba import njit
 
-from brachiation_model.compiled import JIT, matmul as _mm, tmatmul as _tmm
+from brachiation_model.compiled import JIT, chol_lower, matmul as _mm, tmatmul as _tmm
 
 from .riccati_types import RiccatiStatus
 
@@ -132,22 +132,7 @@ def _lyap_sym(F, C, gather_a, gather_b, flat_upper, full_from_sym):
 @njit(**JIT)
 def _definite(M):
     """Whether the symmetric ``M`` is positive definite (a Cholesky factorization exists)."""
-    n = M.shape[0]
-    G = np.zeros((n, n))
-    for j in range(n):
-        d = M[j, j]
-        for c in range(j):
-            d -= G[j, c] * G[j, c]
-        if not d > 0.0:
-            return False
-        g = math.sqrt(d)
-        G[j, j] = g
-        for i in range(j + 1, n):
-            s = M[i, j]
-            for c in range(j):
-                s -= G[i, c] * G[j, c]
-            G[i, j] = s / g
-    return True
+    return chol_lower(M)[1]
 
 
 @njit(**JIT)

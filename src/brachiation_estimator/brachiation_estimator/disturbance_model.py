@@ -97,6 +97,19 @@ def block_diagonal(state_block: np.ndarray, disturbance_block, parameter_block,
     return full
 
 
+def augmented_start(x: np.ndarray, P: np.ndarray, disturbance_P0, parameter_P0,
+                    n_disturbances: int, n_parameters: int) -> tuple[np.ndarray, np.ndarray]:
+    """A start ``(x, P)`` of the robot's 6 states extended to the augmented ones: ``d = p = 0``
+    and the covariances ``disturbance_P0``, ``parameter_P0 I`` (uncorrelated); an ``x`` or ``P``
+    of another shape is returned as it is (the caller checks the shapes)."""
+    n = N_STATES + n_disturbances + n_parameters
+    if x.shape == (N_STATES,) != (n,):
+        x = np.concatenate((x, np.zeros(n - N_STATES)))
+    if P.shape == (N_STATES, N_STATES) != (n, n):
+        P = block_diagonal(P, disturbance_P0, parameter_P0, n_disturbances, n_parameters)
+    return x, P
+
+
 def augmented_prediction(x: np.ndarray, u: np.ndarray, dt: float, params: RobotParams,
                          substeps: int, n_disturbances: int,
                          n_parameters: int) -> tuple[np.ndarray, np.ndarray]:

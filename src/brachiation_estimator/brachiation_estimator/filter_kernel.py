@@ -27,7 +27,8 @@ import math
 import numpy as np
 from numba import njit
 
-from brachiation_model.compiled import JIT, jacobians, matmul as _mm, rk4_into, tmatmul as _tmm
+from brachiation_model.compiled import (JIT, chol_lower, jacobians, matmul as _mm, rk4_into,
+                                        tmatmul as _tmm)
 
 from .filter_config import N_INPUTS
 
@@ -36,28 +37,6 @@ __all__ = ['NOT_DEFINITE', 'NOT_FINITE', 'OK', 'predict', 'update', 'warm_up']
 OK, NOT_DEFINITE, NOT_FINITE = 0, 1, 2
 """Outcome codes of the kernels: done; a factorization the update needs failed (only with NaN/inf
 in ``P``); a result is not finite. The class resets the filter on either failure."""
-
-
-@njit(**JIT)
-def _chol_lower(M):
-    """``(G, ok)``: lower ``G`` with ``G G^T = M`` (reads the lower triangle), ``ok`` False when
-    ``M`` is not positive definite (or has NaN on the way)."""
-    n = M.shape[0]
-    G = np.zeros((n, n))
-    for j in range(n):
-        d = M[j, j]
-        for c in range(j):
-            d -= G[j, c] * G[j, c]
-        if not d > 0.0:
-            return G, False
-        g = math.sqrt(d)
-        G[j, j] = g
-        for i in range(j + 1, n):
-            s = M[i, j]
-            for c in range(j):
-                s -= G[i, c] * G[j, c]
-            G[i, j] = s / g
-    return G, True
 
 
 @njit(**JIT)
@@ -90,18 +69,18 @@ def update(x, P, innovation, H, H0, check, CtRinv):
     existence check's, then the step's), ``H0 = C^T R^-1 C``.
     """
     n = P.shape[0]
-    L, ok = _chol_lower(P)
+    L, ok = chol_lower(P)
     if not ok:
         return NOT_DEFINITE, False, x, P, P, CtRinv
     Lt = L.T.copy()
     fallback = False
     G = L
     ok = False
-    if not check or _chol_lower(_tmm(L, _mm(H[0], L)) + np.eye(n))[1]:
-        G, ok = _chol_lower(_tmm(L, _mm(H[H.shape[0] - 1], L)) + np.eye(n))
+    if not check or chol_lower(_tmm(L, _mm(H[0], L)) + np.eye(n))[1]:
+        G, ok = chol_lower(_tmm(L, _mm(H[H.shape[0] - 1], L)) + np.eye(n))
     if not ok:
         fallback = True
-        G, ok = _chol_lower(_tmm(L, _mm(H0, L)) + np.eye(n))
+        G, ok = chol_lower(_tmm(L, _mm(H0, L)) + np.eye(n))
         if not ok:
             return NOT_DEFINITE, fallback, x, P, P, CtRinv
     Z = _mm(_lower_inverse(G), Lt)
@@ -127,7 +106,7 @@ def predict(k, x, u, dt, substeps, P, Z, has_factor, Q, Q_factor_dt):
     M = eye + 0.5 * Ad
     Phi = eye + _mm(Ad, M)
     if not has_factor:
-        L, ok = _chol_lower(P)
+        L, ok = chol_lower(P)
         Z = L.T.copy()
         has_factor = ok
     if has_factor:

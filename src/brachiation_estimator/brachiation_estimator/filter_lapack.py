@@ -10,7 +10,8 @@ import math
 from typing import Optional
 
 import numpy as np
-# Raw LAPACK: ~1 us per 6x6 call and single-threaded in OpenBLAS (see hinf_filter).
+# Raw LAPACK: ~1 us per 6x6 call and single-threaded in OpenBLAS (dtrtrs/dpotri are threaded
+# there and, with idle worker threads spinning, made the step 2-6x slower on a loaded 2-core box).
 from scipy.linalg.lapack import dpotrf as _dpotrf, dtrtri as _dtrtri
 
 from .hinf_recursion import chol_lower

@@ -7,9 +7,8 @@ and :func:`~.hinf_recursion.hinf_predict` (paper eqs. 74-75), arranged for a 1 k
 the posterior kept as a factor ``P = Z^T Z`` so the prediction is one Gram product, raw LAPACK
 calls in place. ``test_estimator_math`` checks it against the pure functions and, independently,
 against a textbook Kalman filter (``theta = 0``). With a non-zero ``disturbance_Q`` or
-``parameter_Q`` the state is augmented, ``[x; d; p]`` (:mod:`.disturbance_model`).
-
-The module has no I/O and imports only numpy, scipy and :mod:`brachiation_model`.
+``parameter_Q`` the state is augmented, ``[x; d; p]`` (:mod:`.disturbance_model`). No I/O;
+imports only numpy, scipy and :mod:`brachiation_model`.
 """
 
 from __future__ import annotations
@@ -19,14 +18,12 @@ from typing import Optional
 
 import numpy as np
 import scipy.linalg
-# Raw LAPACK: ~1 us per 6x6 call and single-threaded in OpenBLAS (dtrtrs/dpotri are threaded
-# there and, with idle worker threads spinning, made the step 2-6x slower on a loaded 2-core box).
-from scipy.linalg.lapack import dpotrf as _dpotrf, dtrtri as _dtrtri
+from scipy.linalg.lapack import dtrtri as _dtrtri   # raw LAPACK: see filter_lapack
 
 from brachiation_model import kernels as _kernels, linearize, rk4_step
 from brachiation_model.kernels import dyn_array as _dyn_array
 
-from .disturbance_model import augmented_prediction, block_diagonal
+from .disturbance_model import augmented_prediction, augmented_start, block_diagonal
 from .filter_lapack import (_definite_in_place, _finite, _index, _mahalanobis,
                             _upper_factor_in_place)
 from .filter_config import FilterConfig
@@ -227,9 +224,8 @@ class HInfinityKalmanFilter:
         """Restart from ``x0, P0`` (default: the configuration's).
 
         A node typically calls ``reset(x0)`` with the first measured angles and zero rates.
-        With augmented states, an ``x0`` of the 6 states starts ``d`` and ``p`` at 0 and a (6, 6)
-        ``P0`` gives them the covariances ``config.disturbance_P0``, ``parameter_P0``
-        (uncorrelated); (n,) and (n, n) are taken as they are.
+        With augmented states, an ``x0`` / ``P0`` of the 6 states is extended
+        (:func:`~.disturbance_model.augmented_start`); (n,) and (n, n) are taken as they are.
 
         Raises
         ------
@@ -239,11 +235,9 @@ class HInfinityKalmanFilter:
         x = self.config.x0 if x0 is None else np.asarray(x0, dtype=float)
         P = self.config.P0 if P0 is None else np.asarray(P0, dtype=float)
         n = self._n
-        if x.shape == (self._n_state,) != (n,):
-            x = np.concatenate((x, np.zeros(n - self._n_state)))
-        if P.shape == (self._n_state, self._n_state) != (n, n):
-            P = block_diagonal(P, self.config.disturbance_P0, self.config.parameter_P0,
-                               self.n_disturbances, self.n_parameters)
+        if n != self._n_state:            # (the augmented states are the paper robot's only)
+            x, P = augmented_start(x, P, self.config.disturbance_P0, self.config.parameter_P0,
+                                   self.n_disturbances, self.n_parameters)
         if x.shape != (n,) or not np.isfinite(x).all():
             raise FilterInputError(f'x0 must be a finite ({n},) vector, got {x!r}')
         if P.shape != (n, n) or not np.isfinite(P).all():

@@ -19,6 +19,7 @@ which the same callers treat as the same failure).
 from __future__ import annotations
 
 import hashlib
+import math
 import importlib.util
 import types
 from pathlib import Path
@@ -117,6 +118,29 @@ def tmatmul(X, Y):
             for j in range(m):
                 Z[i, j] += x * Y[l, j]
     return Z
+
+
+@njit(**JIT)
+def chol_lower(M):
+    """``(G, ok)``: lower ``G`` with ``G G^T = M`` (reads the lower triangle), ``ok`` False when
+    ``M`` is not positive definite (or has NaN on the way). Plain loops, for the kernels'
+    small matrices; the one Cholesky of the Riccati and filter kernels."""
+    n = M.shape[0]
+    G = np.zeros((n, n))
+    for j in range(n):
+        d = M[j, j]
+        for c in range(j):
+            d -= G[j, c] * G[j, c]
+        if not d > 0.0:
+            return G, False
+        g = math.sqrt(d)
+        G[j, j] = g
+        for i in range(j + 1, n):
+            s = M[i, j]
+            for c in range(j):
+                s -= G[i, c] * G[j, c]
+            G[i, j] = s / g
+    return G, True
 
 
 @njit(**JIT)
