@@ -15,7 +15,7 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from brachiation_common.trajectory_cdr import (TrajectoryDecoder, TrajectoryFormatError,
-                                               TrajectoryPoints)
+                                               TrajectoryPoints, joint_order)
 
 
 class MessageError(ValueError):
@@ -51,16 +51,8 @@ def _values_by_name(msg_names: Sequence[str], values: Sequence[float], wanted: S
         if not allow_nonfinite and not all(map(math.isfinite, result.tolist())):
             raise MessageError(f'non-finite {field} {result.tolist()}')
         return result
-    index = {name: i for i, name in enumerate(msg_names)}
-    if len(index) != len(msg_names):
-        raise MessageError(f'duplicate joint names {list(msg_names)}')
-    unknown = [name for name in msg_names if name not in wanted]
-    if unknown:
-        raise MessageError(f'unknown joint names {unknown} (expected {list(wanted)})')
-    missing = [name for name in wanted if name not in index]
-    if missing:
-        raise MessageError(f'missing joints {missing} in {list(msg_names)}')
-    result = np.array([values[index[name]] for name in wanted], dtype=float)
+    order = joint_order(msg_names, wanted, MessageError)
+    result = np.array([values[i] for i in order], dtype=float)
     if not allow_nonfinite and not np.isfinite(result).all():
         raise MessageError(f'non-finite {field} {result.tolist()}')
     return result

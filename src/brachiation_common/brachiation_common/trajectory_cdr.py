@@ -273,21 +273,24 @@ class TrajectoryDecoder:
                                 arrays['accelerations'], arrays['effort'])
 
 
-def joint_order(msg_names: Sequence[str], wanted: Sequence[str]) -> list:
-    """Indices into ``msg_names`` of the joints ``wanted``, in that order.
+def joint_order(msg_names: Sequence[str], wanted: Sequence[str],
+                error: type = TrajectoryFormatError) -> list:
+    """Indices into ``msg_names`` of the joints ``wanted``, in that order (the one name check
+    of trajectories here and of joint messages in :mod:`.conversions`).
 
     Raises
     ------
-    TrajectoryFormatError
-        Duplicate names, a name not wanted, a wanted joint missing.
+    error
+        (default :class:`TrajectoryFormatError`) Duplicate names, a name not wanted, a wanted
+        joint missing.
     """
     index = {name: i for i, name in enumerate(msg_names)}
     if len(index) != len(msg_names):
-        raise TrajectoryFormatError(f'duplicate joint names {list(msg_names)}')
+        raise error(f'duplicate joint names {list(msg_names)}')
     unknown = [name for name in msg_names if name not in wanted]
     if unknown:
-        raise TrajectoryFormatError(f'unknown joint names {unknown} (expected {list(wanted)})')
+        raise error(f'unknown joint names {unknown} (expected {list(wanted)})')
     missing = [name for name in wanted if name not in index]
     if missing:
-        raise TrajectoryFormatError(f'missing joints {missing} in {list(msg_names)}')
+        raise error(f'missing joints {missing} in {list(msg_names)}')
     return [index[name] for name in wanted]
