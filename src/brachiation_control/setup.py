@@ -21,6 +21,6 @@ setup(
     description='Nonlinear optimal H-infinity controller (Riccati re-solved every tick) and controller node.',
     license='Apache-2.0',
     entry_points={
-        'console_scripts': ['controller_node = brachiation_control.controller_node:main'],
+        'console_scripts': ['controller_node = brachiation_control.commands:controller_node'],
     },
 )

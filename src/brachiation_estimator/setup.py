@@ -21,6 +21,6 @@ setup(
     description='H-infinity Kalman filter and estimator node: reconstructs joint rates from joint angles.',
     license='Apache-2.0',
     entry_points={
-        'console_scripts': ['estimator_node = brachiation_estimator.estimator_node:main'],
+        'console_scripts': ['estimator_node = brachiation_estimator.commands:estimator_node'],
     },
 )

@@ -18,7 +18,7 @@ setup(
     description='Swing planner (direct collocation, quasi-static baseline) and the brachiation state machine of the 3-link robot.',
     license='Apache-2.0',
     entry_points={
-        'console_scripts': ['planner_node = brachiation_planner.planner_node:main',
-                            'state_machine_node = brachiation_planner.state_machine_node:main'],
+        'console_scripts': ['planner_node = brachiation_planner.commands:planner_node',
+                            'state_machine_node = brachiation_planner.commands:state_machine_node'],
     },
 )

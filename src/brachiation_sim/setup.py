@@ -21,7 +21,7 @@ setup(
     description='Simulator node of the brachiation robot: RK4 integration of the nonlinear model, JointState with angles only.',
     license='Apache-2.0',
     entry_points={
-        'console_scripts': ['sim_node = brachiation_sim.sim_node:main',
-                            'brachiation-urdf = brachiation_sim.urdf_cli:main'],
+        'console_scripts': ['sim_node = brachiation_sim.commands:sim_node',
+                            'brachiation-urdf = brachiation_sim.commands:urdf'],
     },
 )

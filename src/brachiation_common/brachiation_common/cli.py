@@ -172,4 +172,5 @@ def interruptible_entry(prog: str, module: str, attribute: str = 'main'):
             print(f'{prog}: interrupted', file=sys.stderr)
             return EXIT_INTERRUPTED
     main.__doc__ = f'Entry point of ``{prog}`` (``{module}.{attribute}``, interruptible).'
+    main.interruptible_target = f'{module}:{attribute}'   # what test_reliability_signals checks
     return main

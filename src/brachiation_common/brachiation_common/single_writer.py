@@ -74,6 +74,10 @@ class SingleWriterCheck:
         return {topic: writers for topic, writers in self._writers.items()
                 if len(writers) > self.allowed[topic]}
 
+    def writers(self, topic: str) -> tuple:
+        """The writers of ``topic`` seen at the last update (this node's own excluded)."""
+        return self._writers.get(topic, ())
+
     def others_write(self, topic: str) -> bool:
         """True while a writer other than this node writes ``topic`` (one of :attr:`own`)."""
         return len(self._writers.get(topic, ())) > 0 if topic in self.own else False

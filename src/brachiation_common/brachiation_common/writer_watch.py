@@ -10,7 +10,7 @@ before it acts (a controller refuses to command while another controller command
 """
 from __future__ import annotations
 
-from typing import Iterable
+from typing import Callable, Iterable, Optional
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
@@ -36,11 +36,15 @@ class WriterWatch:
         Those of ``watched`` the node writes itself (its own publisher is not counted).
     period : float
         Seconds of wall time between two polls.
+    on_poll : callable or None
+        Called with no argument after every poll (e.g. a controller's arbitration).
     """
 
     def __init__(self, node: Node, watched: Iterable[str], own: Iterable[str] = (),
-                 period: float = WATCH_PERIOD) -> None:
+                 period: float = WATCH_PERIOD,
+                 on_poll: Optional[Callable[[], None]] = None) -> None:
         self._node = node
+        self._on_poll = on_poll
         watched = list(watched)
         self._names = {topic: node.resolve_topic_name(topic) for topic in watched}
         self.check = SingleWriterCheck(self._names.values(),
@@ -79,6 +83,8 @@ class WriterWatch:
         duplicates = self.check.duplicates()
         if changed or duplicates:
             self._publish(duplicates)
+        if self._on_poll is not None:
+            self._on_poll()
 
     def _publish(self, duplicates: dict) -> None:
         status = DiagnosticStatus(
@@ -96,3 +102,7 @@ class WriterWatch:
     def others_write(self, topic: str) -> bool:
         """True while another node writes ``topic`` (one of the node's own topics)."""
         return self.check.others_write(self._names.get(topic, topic))
+
+    def writers(self, topic: str) -> tuple:
+        """The other writers of ``topic`` seen at the last poll (node names)."""
+        return self.check.writers(self._names.get(topic, topic))

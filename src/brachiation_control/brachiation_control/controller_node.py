@@ -51,6 +51,12 @@ sub ``gripper_states`` (brachiation_msgs/GripperState), hybrid plant: a state th
 pub ``effort_controller/commands`` (std_msgs/Float64MultiArray): [T1, T2] N·m, always finite and
     within the torque limits. With ``command_readers`` > 0 (lockstep runs) none is published
     before that many subscriptions have matched (:mod:`~brachiation_control.command_gate`).
+    None either while another controller commands: with a second writer on this topic the
+    later-started controller *yields* (keeps computing and publishing its status, marked
+    ``yielding: ...``, sends no command; a WARN line once per episode and a WARN
+    ``brachiation_control: command claim`` on ``/diagnostics``) and resumes once the other is
+    gone (:mod:`~brachiation_control.command_arbiter`; the start-time claims travel on
+    ``/diagnostics``).
 pub ``controller_status`` (brachiation_msgs/ControllerStatus): ``status.rate`` times per second of
     the estimates' clock (default 0: every tick, what the analysis reads); a tick that is not a
     plain active one (another mode, a message, a Riccati failure, a change of mode) always
@@ -73,6 +79,8 @@ up to ``hold_timeout``, then commands the setpoint's equilibrium torque only (do
 """
 from __future__ import annotations
 
+import os
+import socket
 import sys
 import time
 from typing import Optional
@@ -98,6 +106,7 @@ from brachiation_common.qos import (LATCHED_QOS, LOOP_PUBLISHER_QOS, LOOP_QOS, S
 from brachiation_common.trajectory_cdr import (TrajectoryDecoder, TrajectoryFormatError,
                                                max_trajectory_bytes)
 from brachiation_common.writer_watch import WriterWatch
+from brachiation_control.command_arbiter import CommandArbiter, CommandClaim
 from brachiation_control.controller_base import ControlOutput
 from brachiation_control.controller_loop import ControllerLoop, TickResult
 from brachiation_control.controller_settings import (PARAMETER_SPECS, ControllerNodeSettings,
@@ -112,6 +121,9 @@ from brachiation_msgs.msg import ControllerStatus, GripperState, StateEstimate
 REFERENCE_QOS = QoSProfile(history=LATCHED_QOS.history, depth=LOOP_QOS.depth,
                            reliability=LATCHED_QOS.reliability, durability=LATCHED_QOS.durability)
 
+
+# the /diagnostics status that carries a controller's claim to the command topic
+CLAIM_STATUS = 'brachiation_control: command claim'
 
 __all__ = ['ControllerNode', 'ControllerNodeSettings', 'PARAMETER_SPECS', 'configs_from_values',
            'status_msg', 'main']
@@ -193,8 +205,14 @@ class ControllerNode(Node):
         # a second writer of our commands (another controller) or of joint_states (a rogue
         # sensor): ERROR in the log and on /diagnostics (writer_watch.py)
         self.writer_watch = WriterWatch(self, [topics.EFFORT_COMMANDS, topics.JOINT_STATES],
-                                        own=[topics.EFFORT_COMMANDS])
+                                        own=[topics.EFFORT_COMMANDS], on_poll=self._arbitrate)
         self._diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
+        # another controller on our command topic: the later-started one yields
+        # (command_arbiter.py); the claims travel on /diagnostics
+        self.arbiter = CommandArbiter(CommandClaim(
+            time.time(), f'{socket.gethostname()}/{os.getpid()}/'
+            f'{self.get_fully_qualified_name()}/{id(self):x}'))
+        self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics, 10)
         self._period_reported = False   # on-estimate mode: a period mismatch is sent once
         if not settings.tick_on_estimate:
             steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -302,6 +320,41 @@ class ControllerNode(Node):
             return
         self.loop.on_gripper_state(reading.fallen)
 
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        """Hear other controllers' command claims (a malformed one is ignored)."""
+        for status in msg.status:
+            if status.name != CLAIM_STATUS:
+                continue
+            values = {kv.key: kv.value for kv in status.values}
+            try:
+                claim = CommandClaim(float(values['since']), str(values['ident']))
+            except (KeyError, ValueError):
+                continue
+            if np.isfinite(claim.since):
+                self.arbiter.on_claim(time.monotonic(), claim)
+
+    def _arbitrate(self) -> None:
+        """After each graph look: command or yield (command_arbiter.py); say so loudly."""
+        others = self.writer_watch.writers(topics.EFFORT_COMMANDS)
+        change = self.arbiter.on_writers(time.monotonic(), len(others))
+        if change is not None:
+            if self.arbiter.yielding:
+                self.get_logger().warning(f'{change}; writers: {", ".join(others)}')
+            else:
+                self.get_logger().info(change)
+        if others or change is not None:
+            arbiter = self.arbiter
+            self._send_diagnostics([DiagnosticStatus(
+                name=CLAIM_STATUS, hardware_id=self.get_name(),
+                level=DiagnosticStatus.WARN if arbiter.yielding else DiagnosticStatus.OK,
+                message=(f'yielding: {arbiter.reason}' if arbiter.yielding else
+                         'commanding' + (' (a later-started controller yields)' if others
+                                         else '')),
+                values=[KeyValue(key='since', value=repr(arbiter.own.since)),
+                        KeyValue(key='ident', value=arbiter.own.ident),
+                        KeyValue(key='yielding', value=str(arbiter.yielding)),
+                        KeyValue(key='other_writers', value=', '.join(others))])])
+
     # --- output ----------------------------------------------------------------------------
     def _publish_diagnostics(self) -> None:
         """Timer mode, at diagnostics.rate: the loop's lateness (lateness.py) on /diagnostics."""
@@ -350,7 +403,7 @@ class ControllerNode(Node):
         if not gate.open:   # the count query only while it matters (a few us per call)
             readers = self._cmd_pub.get_subscription_count()
             command = gate.release(command, readers)
-        if command is not None:
+        if command is not None and not self.arbiter.yielding:
             self._command.data = command.tolist()
             self._cmd_pub.publish(self._command)
         if result is None or not self._status_schedule.due(result, self.loop.status_stamp):
@@ -366,6 +419,9 @@ class ControllerNode(Node):
                                       tick=self.loop.ticks,
                                       rejected_inputs=self.loop.rejected_messages,
                                       effort=[float(v) for v in effort], message=result.message)
+        if self.arbiter.yielding:
+            status.message = f'yielding: {self.arbiter.reason}' + (
+                f'; {status.message}' if status.message else '')
         set_stamp(status.header.stamp, self.loop.status_stamp)
         self._status_pub.publish(status)
 

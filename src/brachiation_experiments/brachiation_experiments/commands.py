@@ -11,3 +11,6 @@ stack = interruptible_entry('brachiation-stack', 'brachiation_experiments.stack'
 analyze = interruptible_entry('brachiation-analyze', 'brachiation_experiments.analyze_cli')
 reproduce = interruptible_entry('brachiation-reproduce', 'brachiation_experiments.reproduce')
 traverse = interruptible_entry('brachiation-traverse', 'brachiation_experiments.traverse')
+setpoint_player = interruptible_entry('setpoint_player', 'brachiation_experiments.setpoint_player')
+animate = interruptible_entry('brachiation-animate', 'brachiation_experiments.animation')
+setpoint = interruptible_entry('brachiation-setpoint', 'brachiation_experiments.setpoint_cli')
