@@ -12,13 +12,17 @@ start-up, the run, the analysis). Then ``brachiation-analyze --reindex BAG`` whe
 unfinished; *lost* is the wall time from the last message in the recovered bag (its receive
 stamp) to the kill. A kill before the recorder existed has nothing to lose (counted apart).
 
-**SIGINT** (goal: 20 of 20 exit 0 or 130, bag readable): a random command of
-``brachiation-run`` (lockstep demo, real-time demo, ``--processes``), ``brachiation-record``,
-``controller_node`` in real time, SIGINT at a random moment of its life (0.3 s up to its usual
-end); pass = exit 0 or 130, no traceback, stopped within 10 s of the signal, and the bag (if
-one was started) readable without reindexing.
+**SIGINT** (goal: 20 of 20 exit 0 or 130, bag readable): in turn ``brachiation-run`` in lockstep
+(``short_demo``), in real time (the same, 10 s in real time), ``--processes``,
+``brachiation-record``, and each node executable on its own (``sim_node``, ``estimator_node``,
+``controller_node``, ``planner_node``, ``state_machine_node``, ``setpoint_player``); SIGINT at
+a uniform random moment 0.5-9 s after start; pass = exit 0 or 130, no traceback, stopped within
+``--stop-bound`` s (default 10) of the signal, and the bag (if one was started) readable by
+``brachiation-analyze`` (exit 0) without reindexing.
 
-Results are printed and merged into ``bench/results.json`` under ``crash``.
+Results are printed and, unless ``--no-save``, merged into ``bench/results.json`` under
+``crash``. ``--kinds`` picks the SIGINT commands (default all, in turn); run it in batches
+through ``/work/tools/slot`` (each trial is one command, about 10-25 s).
 """
 from __future__ import annotations
 
@@ -87,37 +91,60 @@ def kill_trial(rng: random.Random, scenario: Path) -> dict:
     return result
 
 
-def _command(kind: str, out: Path, scenario: Path) -> tuple[list, float]:
-    """The command line of an interrupt trial and its usual life time [s]."""
+NODES = ('sim_node', 'estimator_node', 'controller_node', 'planner_node', 'state_machine_node',
+         'setpoint_player')
+KINDS = ('run', 'run-realtime', 'run-processes', 'record') + NODES
+
+
+def _command(kind: str, out: Path, scenario: Path) -> list:
+    """The command line of an interrupt trial."""
     run = [str(BIN / 'brachiation-run')]
     if kind == 'run':
-        return run + ['short_demo', '--out', str(out), '--quiet'], 25.0
+        return run + ['short_demo', '--out', str(out), '--quiet']
     if kind == 'run-realtime':
-        return run + [str(scenario), '--out', str(out), '--quiet', '--no-animation'], 18.0
+        return run + [str(scenario), '--out', str(out), '--quiet', '--no-animation']
     if kind == 'run-processes':
         return run + ['short_demo', '--out', str(out), '--quiet', '--no-animation',
-                      '--processes'], 25.0
+                      '--processes']
     if kind == 'record':
         return [str(BIN / 'brachiation-record'), 'joint_states', 'rosout', '--out',
-                str(out / 'bag'), '--duration', '8'], 9.0
-    if kind == 'controller':
-        return [str(BIN / 'controller_node')], 6.0
+                str(out / 'bag'), '--duration', '8']
+    if kind in NODES:
+        return [str(BIN / kind)]
     raise ValueError(kind)
 
 
-def interrupt_trial(rng: random.Random, scenario: Path, kind: str) -> dict:
+def _analyzable(bag: Path) -> tuple[bool, str]:
+    """``brachiation-analyze BAG`` exits 0 (a bag of a loop run), or the bag is at least read
+    without error (a recording of other topics: nothing to analyse)."""
+    analyze = subprocess.run([str(BIN / 'brachiation-analyze'), str(bag)], capture_output=True,
+                             text=True, timeout=300)
+    if analyze.returncode == 0:
+        return True, 'analyzed'
+    try:
+        count = len(_bag_messages(bag))
+    except Exception as error:   # noqa: BLE001 - any failure to read is a failed trial
+        return False, f'unreadable: {error}'
+    text = (analyze.stdout + analyze.stderr).strip().splitlines()
+    unfinished = any('unfinished' in line for line in text)
+    return not unfinished, f'{count} messages, analyze rc {analyze.returncode}: ' + \
+        (text[-1] if text else '')
+
+
+def interrupt_trial(rng: random.Random, scenario: Path, kind: str,
+                    stop_bound: float = 10.0, delay_range=(0.5, 9.0)) -> dict:
+    """SIGINT ``kind`` (:data:`KINDS`) at a random moment of ``delay_range`` s; the outcome."""
     out = Path(tempfile.mkdtemp(prefix='bench_sigint_')) / 'run'
     if kind == 'record':
         out.mkdir(parents=True)
-    command, life = _command(kind, out, scenario)
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                               text=True)
-    delay = rng.uniform(0.3, life)
+    process = subprocess.Popen(_command(kind, out, scenario), stdout=subprocess.PIPE,
+                               stderr=subprocess.STDOUT, text=True)
+    delay = rng.uniform(*delay_range)
     time.sleep(delay)
     signalled = time.monotonic()
     process.send_signal(signal.SIGINT)
     try:
-        output, _ = process.communicate(timeout=60)
+        output, _ = process.communicate(timeout=max(60.0, 3 * stop_bound))
     except subprocess.TimeoutExpired:
         process.kill()
         output, _ = process.communicate()
@@ -125,15 +152,11 @@ def interrupt_trial(rng: random.Random, scenario: Path, kind: str) -> dict:
     stopped = time.monotonic() - signalled
     result = {'kind': kind, 'delay_s': round(delay, 2), 'rc': process.returncode,
               'stop_s': round(stopped, 2)}
-    ok = process.returncode in (0, 130) and 'Traceback' not in output and stopped <= 10.0
+    ok = process.returncode in (0, 130) and 'Traceback' not in output and stopped <= stop_bound
     bag = out / 'bag'
     if bag.exists():
-        try:
-            result['messages'] = len(_bag_messages(bag))
-            result['bag'] = 'readable'
-        except Exception as error:   # noqa: BLE001
-            result['bag'] = f'unreadable: {error}'
-            ok = False
+        readable, result['bag'] = _analyzable(bag)
+        ok = ok and readable
     else:
         result['bag'] = 'none'
     result['ok'] = ok
@@ -147,6 +170,12 @@ def main() -> int:
     parser.add_argument('--kills', type=int, default=10)
     parser.add_argument('--interrupts', type=int, default=20)
     parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--kinds', nargs='+', choices=KINDS, default=list(KINDS),
+                        help='the SIGINT commands, used in turn')
+    parser.add_argument('--stop-bound', type=float, default=10.0,
+                        help='seconds from SIGINT to exit for a pass')
+    parser.add_argument('--no-save', action='store_true',
+                        help='print only: do not merge into bench/results.json')
     args = parser.parse_args()
     rng = random.Random(args.seed)
     scenario = Path(tempfile.mkdtemp(prefix='bench_crash_scn_')) / 'realtime_demo.yaml'
@@ -156,10 +185,10 @@ def main() -> int:
     for k in range(args.kills):
         kills.append(kill_trial(rng, scenario))
         print(f'kill {k + 1}: {kills[-1]}', flush=True)
-    kinds = ['run', 'run-realtime', 'run-processes', 'record', 'controller']
     interrupts = []
     for k in range(args.interrupts):
-        interrupts.append(interrupt_trial(rng, scenario, kinds[k % len(kinds)]))
+        interrupts.append(interrupt_trial(rng, scenario, args.kinds[k % len(args.kinds)],
+                                          args.stop_bound))
         print(f'sigint {k + 1}: {interrupts[-1]}', flush=True)
     recovered = sum(1 for r in kills if r['recovered'] and r.get('lost_s', 0.0) <= 1.0)
     clean = sum(1 for r in interrupts if r['ok'])
@@ -172,7 +201,8 @@ def main() -> int:
     print(f'kill -9: {recovered}/{len(kills)} recovered with <= 1 s lost; SIGINT: '
           f'{clean}/{len(interrupts)} clean; load {summary["load_before"]} -> '
           f'{summary["load_after"]}')
-    merge_results({'crash': summary})
+    if not args.no_save:
+        merge_results({'crash': summary})
     return 0 if recovered == len(kills) and clean == len(interrupts) else 1
 
 

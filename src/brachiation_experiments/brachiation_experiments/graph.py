@@ -253,6 +253,14 @@ class SimClock:
     it with every step, as it publishes ``/clock``, so the runner needs no ``/clock`` subscription
     of its own (which would cost the simulator a publish, and the executor a delivery, per tick).
 
+    :attr:`time` is measured from the plant's time 0, :attr:`origin`. In lockstep the stamps
+    start at 0 (``origin`` 0). In real time they are on the simulator's clock (seconds since the
+    epoch), and the robot is held on its stand with advancing stamps until the first command
+    (``hold_until_first_command``): ``origin`` is then the stamp of the last sample before the
+    first ``effort_controller/commands`` message the recorder gets, and :attr:`time` stays 0
+    until then. (Compared with raw stamps, a real-time run of 10 s ended at its first sample,
+    after the 0.5 s settle: issue 22.)
+
     Spinning until a future is done lets the executor serve every message of the loop without
     returning to Python in between (with the EventsExecutor, the whole lockstep loop runs in C++
     apart from the nodes' callbacks). ``reached`` is done once the time reaches ``end``. The
@@ -260,34 +268,60 @@ class SimClock:
     runs empty, which a lockstep loop never lets happen: :meth:`slice` gives a future that the
     clock's own callback completes once ``seconds`` of wall time have passed, so the runner gets
     control back to check for a stop request, a stall and progress.
+
+    Parameters
+    ----------
+    recorder : BagRecorder (anything with ``add_listener(topic, callback)``)
+    end : float
+        Simulated time [s] from ``origin`` at which the run is over.
+    lockstep : bool
+        Stamps from 0 (True) or on the simulator's clock, origin at the first command (False).
+    monotonic : callable
+        The wall clock of the slices [s] (``time.monotonic``; a test passes its own).
     """
 
-    def __init__(self, recorder, end: float, topic: str = topics.GROUND_TRUTH) -> None:
+    def __init__(self, recorder, end: float, topic: str = topics.GROUND_TRUTH,
+                 lockstep: bool = True, monotonic=time.monotonic) -> None:
         from rclpy.task import Future
 
-        self.time = 0.0  # [s]
+        self.time = 0.0  # [s] from origin
+        self.stamp = None   # [s] latest ground-truth stamp
+        self.origin = 0.0 if lockstep else None   # [s] stamp of the plant's time 0
         self.end = end   # [s]
         self.reached = Future()
         self._future = Future
         self._slice = Future()
+        self._monotonic = monotonic
         self._slice_end = 0.0  # [s] monotonic wall time
+        self._commanded = False
         recorder.add_listener(topic, self._on_stamped)
+        if not lockstep:
+            recorder.add_listener(topics.EFFORT_COMMANDS, self._on_command)
 
     def slice(self, seconds: float):
         """A future done at the first clock message after ``seconds`` of wall time, or at the end."""
         self._slice = self._future()
-        self._slice_end = time.monotonic() + seconds
+        self._slice_end = self._monotonic() + seconds
         if self.reached.done():
             self._slice.set_result(self.time)
         return self._slice
 
+    def _on_command(self, raw: bytes) -> None:
+        self._commanded = True
+        if self.origin is None and self.stamp is not None:
+            self.origin = self.stamp      # held on its stand until now
+
     def _on_stamped(self, raw: bytes) -> None:
-        self.time = header_stamp_seconds(raw)
+        self.stamp = header_stamp_seconds(raw)
+        if self.origin is None and self._commanded:   # the command came before any sample
+            self.origin = self.stamp
+        if self.origin is not None:
+            self.time = self.stamp - self.origin
         if self.time >= self.end and not self.reached.done():
             self.reached.set_result(self.time)
             if not self._slice.done():
                 self._slice.set_result(self.time)
-        elif not self._slice.done() and time.monotonic() >= self._slice_end:
+        elif not self._slice.done() and self._monotonic() >= self._slice_end:
             self._slice.set_result(self.time)
 
 

@@ -221,7 +221,8 @@ def _run(scenario, params, out_dir, bag_path, processes, progress, domain_id, an
                                     sim_time_origin=scenario.time_mode == 'lockstep',
                                     joint_names=scenario.plant_params().joint_names)
             executor.add_node(player)
-            sim_clock = SimClock(recorder, end=scenario.duration - 0.5 * scenario.control_period)
+            sim_clock = SimClock(recorder, end=scenario.duration - 0.5 * scenario.control_period,
+                                 lockstep=scenario.time_mode == 'lockstep')
             wait_for_graph(recorder, executor, loop, stop=stop)
             # The controller must hold the schedule before the first measurement goes out
             # (otherwise it commands zero torque until the transient-local delivery lands).
