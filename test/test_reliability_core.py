@@ -26,7 +26,7 @@ def test_guard_accepts_an_increasing_stream_and_ignores_resent_estimates():
 
 @pytest.mark.parametrize('index, value, reason', [
     (0, math.nan, EstimateRejection.NON_FINITE), (1, math.inf, EstimateRejection.NON_FINITE),
-    (2, 1e306, EstimateRejection.ANGLE_RANGE), (4, -100.5, EstimateRejection.ANGLE_RANGE),
+    (2, 1e306, EstimateRejection.ANGLE_RANGE), (4, -1.0e5 - 0.5, EstimateRejection.ANGLE_RANGE),
     (1, 1e308, EstimateRejection.RATE_RANGE), (5, -500.1, EstimateRejection.RATE_RANGE)])
 def test_guard_rejects_values_without_changing_state(index, value, reason):
     guard = EstimateGuard()

@@ -6,6 +6,7 @@ Each entry point of every package's ``setup.py`` is an
 *from* the signal (exit -2, a ``KeyboardInterrupt`` traceback): what ``controller_node`` did.
 """
 import ast
+import os
 import importlib
 import signal
 import subprocess
@@ -65,3 +66,67 @@ def test_sigint_while_controller_node_imports_is_a_clean_stop():
     _, err = process.communicate(timeout=60)
     assert process.returncode in (0, 130), (process.returncode, err[-2000:])
     assert 'Traceback' not in err, err[-2000:]
+
+
+SLOW_IMPORT = '''
+import time
+print('importing', flush=True)
+end = time.monotonic() + 1.5
+while time.monotonic() < end:     # a library's import with a bare except: it swallows a
+    try:                          # KeyboardInterrupt raised into it
+        time.sleep(0.01)
+    except BaseException:
+        pass
+
+
+def main(argv=None):
+    time.sleep(60)                # the command's work: must not start after a Ctrl-C
+    return 0
+'''
+
+
+def test_sigint_during_an_import_that_swallows_keyboard_interrupt_still_stops(tmp_path):
+    """A signal during the import only sets a flag (nothing raised into library code, which
+    may swallow it and run on: a lockstep run went to its end, exit 0, 27 s after Ctrl-C);
+    the entry exits 130 once the import is done, without running the command."""
+    (tmp_path / 'slow_import_command.py').write_text(SLOW_IMPORT)
+    process = subprocess.Popen(
+        [sys.executable, '-c', 'import sys; from brachiation_common.cli import '
+         'interruptible_entry; sys.exit(interruptible_entry("slow", "slow_import_command")())'],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
+        env={**os.environ, 'PYTHONPATH': str(tmp_path)})
+    assert process.stdout.readline().strip() == 'importing'
+    process.send_signal(signal.SIGINT)
+    started = time.monotonic()
+    _, err = process.communicate(timeout=30)
+    assert process.returncode == 130, (process.returncode, err)
+    assert time.monotonic() - started < 20, 'the command ran after the Ctrl-C'
+    assert err.strip() == 'slow: interrupted', err
+
+
+def test_a_signal_before_the_nodes_spin_stops_them_at_once(monkeypatch):
+    """run_nodes starts from cli.interrupted(): a Ctrl-C the entry saw (and library code
+    swallowed) before the nodes' own handlers existed stops them before their first spin."""
+    from brachiation_common import cli, node_main
+
+    monkeypatch.setattr(cli, '_SIGNALLED', [signal.SIGINT])
+    spun = []
+
+    class Executor:
+        def add_node(self, node):
+            pass
+
+        def remove_node(self, node):
+            pass
+
+        def spin_once(self, timeout_sec=None):
+            spun.append(timeout_sec)
+
+        def shutdown(self):
+            pass
+    monkeypatch.setattr(node_main, 'make_executor', Executor)
+    import rclpy
+    monkeypatch.setattr(rclpy, 'init', lambda **_: None)
+    monkeypatch.setattr(node_main, 'apply_realtime_parameters', lambda nodes: None)
+    assert node_main.run_nodes(lambda: [], 'x', ['x']) == 0
+    assert spun == [], 'spun although a stop was requested before'

@@ -148,15 +148,40 @@ def command_parser(prog: str, module_doc: str, examples: Sequence[tuple[str, str
 EXIT_INTERRUPTED = 130   # 128 + SIGINT, what a shell reports for a command stopped by Ctrl-C
 
 
+_SIGNALLED: list = []   # SIGINT/SIGTERM received since an interruptible entry started
+
+
+def interrupted() -> bool:
+    """True once a SIGINT or SIGTERM reached this process's :func:`interruptible_entry`.
+
+    A command's own stop handling (``StopRequest``, ``run_nodes``) starts from this, so a
+    signal that came before it took over (and that a library swallowed) still stops it.
+    """
+    return bool(_SIGNALLED)
+
+
+def _flag_only(signum, _frame) -> None:
+    _SIGNALLED.append(signum)
+
+
+def _flag_and_raise(signum, _frame) -> None:
+    _SIGNALLED.append(signum)
+    raise KeyboardInterrupt
+
+
 def interruptible_entry(prog: str, module: str, attribute: str = 'main'):
     """A console-script entry point that imports ``module`` only once it is running.
 
     The entry points of the long commands (``brachiation-run``, ``-record``, ``-benchmark``)
-    import rclpy, numpy and the nodes: about a second in which a SIGINT used to end the process
-    with an uncaught ``KeyboardInterrupt`` (Python then dies *from* the signal: exit -2, seen in
-    2 of 5 interrupted runs, issue 22). Here the signal is a ``KeyboardInterrupt`` that is
-    caught: exit 130 with one line; SIGTERM is made to do the same. The command's own
-    ``main(argv)`` (which handles signals in its own way once it runs) is called unchanged.
+    and of the nodes import rclpy, numpy and the compiled kernels: seconds on a loaded machine.
+    A SIGINT raised there as a ``KeyboardInterrupt`` used to end the process *from* the signal
+    (exit -2, seen in 2 of 5 interrupted runs, issue 22), or was swallowed by library code
+    (a bare ``except``), so the command then ran to its end (a lockstep run, exit 0 after 27 s)
+    or never stopped (a node). Here a SIGINT or SIGTERM during the import only sets a flag
+    (:func:`interrupted`): once the import is done the entry exits 130 with one line. After it,
+    until the command installs its own handling, a signal raises ``KeyboardInterrupt`` (and
+    sets the flag, which the command's handling starts from): exit 130 too. The command's own
+    ``main(argv)`` is called unchanged.
     """
     def main(argv=None) -> int:
         import importlib
@@ -164,10 +189,18 @@ def interruptible_entry(prog: str, module: str, attribute: str = 'main'):
         import sys
         import threading
 
-        if threading.current_thread() is threading.main_thread():
-            signal.signal(signal.SIGTERM, signal.default_int_handler)
+        in_main = threading.current_thread() is threading.main_thread()
+        if in_main:
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                signal.signal(sig, _flag_only)
         try:
-            return getattr(importlib.import_module(module), attribute)(argv)
+            command = getattr(importlib.import_module(module), attribute)
+            if interrupted():
+                raise KeyboardInterrupt
+            if in_main:
+                for sig in (signal.SIGINT, signal.SIGTERM):
+                    signal.signal(sig, _flag_and_raise)
+            return command(argv)
         except KeyboardInterrupt:
             print(f'{prog}: interrupted', file=sys.stderr)
             return EXIT_INTERRUPTED

@@ -16,6 +16,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from brachiation_common.trajectory_cdr import (TrajectoryDecoder, TrajectoryFormatError,
                                                TrajectoryPoints, joint_order)
+from brachiation_model.state_ranges import state_range_problem
 
 
 class MessageError(ValueError):
@@ -84,10 +85,15 @@ def joint_positions_velocities(msg: JointState, joint_names: Sequence[str]
 
 def state_vector(msg, joint_names: Sequence[str]) -> np.ndarray:
     """``x = [q1, w1, q2, w2, q3, w3]`` (6,) from a message with positions and velocities by
-    name (a StateEstimate or JointState; checks as :func:`joint_positions_velocities`)."""
+    name (a StateEstimate or JointState; checks as :func:`joint_positions_velocities`), within
+    the robot's state range (:func:`brachiation_model.state_ranges.state_range_problem`, the
+    estimator's and the controller's bounds)."""
     positions, velocities = joint_positions_velocities(msg, joint_names)
     x = np.empty(2 * len(joint_names))
     x[0::2], x[1::2] = positions, velocities
+    problem = state_range_problem(x)
+    if problem is not None:
+        raise MessageError(problem)
     return x
 
 

@@ -20,7 +20,7 @@ import rclpy
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from brachiation_common.cli import terminal_text
+from brachiation_common.cli import interrupted, terminal_text
 from brachiation_common.executors import make_executor
 from brachiation_common.parameters import NodeParameterError, ParameterSpec, config_from_values
 from brachiation_common.realtime import (PREFIX as REALTIME_PREFIX, RealtimeReport,
@@ -145,7 +145,8 @@ def run_nodes(make_nodes: Callable[[], list[Node]], name: str, args: list[str] |
         return 0
     # before rclpy.init: a signal during the init or the nodes' construction is a clean stop
     # (once the context exists, a KeyboardInterrupt would leave it and its threads behind)
-    stop_requested = []
+    # (a signal the entry point saw before, e.g. while importing, counts: cli.interrupted)
+    stop_requested = [True] if interrupted() else []
     for sig in STOP_SIGNALS:
         signal.signal(sig, lambda *_: stop_requested.append(True))
     try:

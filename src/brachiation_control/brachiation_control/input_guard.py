@@ -50,6 +50,7 @@ import numpy as np
 
 from brachiation_common.stamp_guard import StampGuard, StampProblem
 from brachiation_model.declaration import declared, validate_declared
+from brachiation_model.state_ranges import MAX_ABS_STATE_ANGLE, MAX_ABS_STATE_RATE
 
 __all__ = ['EstimateLimits', 'EstimateRejection', 'EstimateGuard', 'FallbackMode',
            'fallback_mode', 'fallback_torque', 'finite_command']
@@ -73,9 +74,11 @@ class EstimateLimits:
     Parameters
     ----------
     max_abs_angle : float
-        ``|th_i|`` bound [rad].
+        ``|th_i|`` bound [rad]; default the estimator's, ``state_ranges.MAX_ABS_STATE_ANGLE``
+        (1e5 rad: the angles are not wrapped, a wound-up link is a legal state; 100 rad locked a
+        robot whose passive link had spun out of control for good).
     max_abs_rate : float
-        ``|dth_i|`` bound [rad/s].
+        ``|dth_i|`` bound [rad/s]; default ``state_ranges.MAX_ABS_STATE_RATE``.
     max_stamp_jump : float
         Largest accepted step of the stamp beyond the last accepted one [s].
     reanchor_count : int
@@ -85,10 +88,11 @@ class EstimateLimits:
     its parameters of the same names (:class:`~.controller_settings.ControllerNodeSettings`).
     """
 
-    max_abs_angle: float = declared(100.0, description='estimates with a larger |angle| are '
-                                    'rejected', unit='rad', low=1.0, high=1e6)
-    max_abs_rate: float = declared(500.0, description='estimates with a larger |rate| are '
-                                   'rejected', unit='rad/s', low=1.0, high=1e6)
+    max_abs_angle: float = declared(MAX_ABS_STATE_ANGLE, description='estimates with a larger '
+                                    '|angle| are rejected (the estimator\'s range: '
+                                    'brachiation_model.state_ranges)', unit='rad', low=1.0, high=1e6)
+    max_abs_rate: float = declared(MAX_ABS_STATE_RATE, description='estimates with a larger '
+                                   '|rate| are rejected', unit='rad/s', low=1.0, high=1e6)
     max_stamp_jump: float = declared(10.0, description='estimates stamped further ahead of the '
                                      'last accepted one are rejected', unit='s', low=1e-3,
                                      high=1e6)

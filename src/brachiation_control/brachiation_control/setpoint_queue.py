@@ -25,6 +25,7 @@ import numpy as np
 
 from brachiation_model import RobotParams, passive_joint_residual
 from brachiation_model.paper import SETPOINT_1
+from brachiation_model.state_ranges import MAX_ABS_SETPOINT_ANGLE
 
 __all__ = ['SetpointPolicy', 'SetpointError', 'SetpointQueue', 'PASSIVE_TOLERANCE',
            'default_setpoint', 'MAX_SETPOINT_ANGLE', 'passive_equilibrium_warning', 'WALL_CLOCK_EPOCH',
@@ -33,7 +34,7 @@ __all__ = ['SetpointPolicy', 'SetpointError', 'SetpointQueue', 'PASSIVE_TOLERANC
 PASSIVE_TOLERANCE = 1e-6
 """Largest gravity torque on the passive joint of an accepted setpoint [N m]."""
 
-MAX_SETPOINT_ANGLE = 2.0 * math.pi
+MAX_SETPOINT_ANGLE = MAX_ABS_SETPOINT_ANGLE   # [rad] brachiation_model.state_ranges
 """Largest accepted |theta_i| of a setpoint [rad]."""
 
 

@@ -65,6 +65,7 @@ from brachiation_common.period_check import PeriodCheck
 from brachiation_common.stamp_guard import StampGuard, StampProblem
 from brachiation_model.declaration import declared, validate_declared
 from brachiation_model.sampling import declared_rate
+from brachiation_model.state_ranges import MAX_ABS_STATE_ANGLE, MAX_ABS_STATE_RATE
 from brachiation_model.hybrid import (HANDOVER_JACOBIAN, handover_covariance, handover_state,
                                       other_gripper, params_holding)
 
@@ -145,12 +146,12 @@ class EstimatorConfig:
     max_stamp_jump: float = declared(10.0, description='a measurement stamped further ahead of '
                                      'the last accepted one is refused (a wild stamp)',
                                      unit='s', low=1e-3, high=1e6)
-    max_abs_angle: float = declared(1.0e5, description='physical range |theta_i| of a measured '
-                                    'or estimated angle (unwrapped)', unit='rad', low=0.0,
-                                    exclusive_low=True, high=1e9)
-    max_abs_rate: float = declared(500.0, description='physical range of an estimated rate; '
-                                   'beyond it the estimate has diverged', unit='rad/s', low=0.0,
-                                   exclusive_low=True, high=1e6)
+    max_abs_angle: float = declared(MAX_ABS_STATE_ANGLE, description='physical range |theta_i| '
+                                    'of a measured or estimated angle (unwrapped)', unit='rad',
+                                    low=0.0, exclusive_low=True, high=1e9)
+    max_abs_rate: float = declared(MAX_ABS_STATE_RATE, description='physical range of an '
+                                   'estimated rate; beyond it the estimate has diverged',
+                                   unit='rad/s', low=0.0, exclusive_low=True, high=1e6)
     gate: float = declared(1000.0, description='innovation gate on the Mahalanobis distance of '
                            'the innovation; 0: no gate', low=0.0, high=1e9)
     gate_reset_count: int = declared(5, description='this many gated measurements in a row '

@@ -80,6 +80,9 @@ class StopRequest:
         self._previous = {}
 
     def __enter__(self) -> 'StopRequest':
+        from brachiation_common.cli import interrupted
+
+        self.requested = interrupted()   # a signal before this (e.g. one a library swallowed)
         if threading.current_thread() is threading.main_thread():
             for sig in (signal.SIGINT, signal.SIGTERM):
                 self._previous[sig] = signal.signal(sig, self._request)

@@ -67,13 +67,14 @@ from brachiation_model.declaration import check_field, check_known_keys
 from brachiation_model.ladder import ladder_bars
 from brachiation_model.paper import Setpoint
 from brachiation_model.sampling import SAMPLE_PERIOD
+from brachiation_model.state_ranges import MAX_ABS_SETPOINT_ANGLE
 from brachiation_sim.sim_config import SimConfig
 
 TIME_MODES = ('lockstep', 'realtime')
 MAX_DURATION = 86_400.0
 """Longest run [s] of simulated time (a day: 8.6e7 ticks at 1 kHz; beyond is a typo)."""
 MAX_SETPOINTS = 100      # brachiation_common.qos.MAX_SETPOINT_SCHEDULE
-MAX_ABS_ANGLE = 2.0 * math.pi
+MAX_ABS_ANGLE = MAX_ABS_SETPOINT_ANGLE   # [rad] a setpoint's range, as the controller's
 """Largest |setpoint angle| [rad]: the controller's own setpoint check
 (``brachiation_control.setpoint_queue``), so a schedule it would reject fails on load."""
 _PLANT_SCALES = {'inertia_scale': 3, 'mass_scale': 3, 'length_scale': 3, 'friction_scale': 3,
