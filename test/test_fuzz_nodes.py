@@ -7,18 +7,19 @@ the messages: its subscription callbacks are counted), every published command i
 within the torque limits, every published state is finite. After the garbage: a valid stream is
 tracked again within a bounded number of messages.
 
-Profiles: ``make test`` runs a small, derandomized one (:data:`EXAMPLES` per node, default 15:
-deterministic, it cannot flake). The full run, >= 500 examples per node::
+Profile: as ``test_fuzz_brachiation.py`` (its harness): one example publishes a *batch* of
+``BATCH`` (8) drawn messages per input, then a valid one, and waits until the node has processed
+each; ``make test`` runs ``PER_INPUT`` (512) drawn messages per input of every node, derandomized
+(deterministic: it cannot flake), and the counts are asserted. A random run::
 
-    BRACHIATION_FUZZ_EXAMPLES=500 BRACHIATION_FUZZ_RANDOM=1 .venv/bin/python -m pytest \\
+    BRACHIATION_FUZZ_RANDOM=1 BRACHIATION_FUZZ_PER_INPUT=2000 .venv/bin/python -m pytest \\
         test/test_fuzz_nodes.py -q
 """
 import math
-import os
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
@@ -26,18 +27,13 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from brachiation_common import topics
 from brachiation_common.conversions import joint_state_msg, seconds_to_stamp
-from brachiation_common.qos import SETPOINT_QOS
 from brachiation_control.controller_node import ControllerNode
 from brachiation_estimator.estimator_node import EstimatorNode
 from brachiation_model.paper import SETPOINT_1
 from brachiation_msgs.msg import ControllerStatus, StateEstimate
 from brachiation_sim.sim_node import SimNode
-from conftest import Peer, spin_until
-
-EXAMPLES = int(os.environ.get('BRACHIATION_FUZZ_EXAMPLES', '15'))
-FUZZ = settings(max_examples=EXAMPLES, deadline=None, database=None,
-                derandomize=not os.environ.get('BRACHIATION_FUZZ_RANDOM'),
-                suppress_health_check=list(HealthCheck))
+from conftest import spin_until
+from test_fuzz_brachiation import BATCH, FUZZ, PER_INPUT, Peer, batches, count_callbacks
 LIMITS = np.array([200.0, 300.0])
 JOINTS = ['joint1', 'joint2', 'joint3']
 
@@ -93,29 +89,6 @@ def _command(data, dims, offset):
 
 
 # --- harness --------------------------------------------------------------------------------
-def count_callbacks(node, topic):
-    """Wrap the node's subscription callback on ``topic``; return a list whose length counts
-    the messages the node has processed (the proof it is alive and got each one)."""
-    calls = []
-    for sub in node.subscriptions:
-        if sub.topic_name == '/' + topic:
-            callback = sub.callback
-
-            def counted(msg, callback=callback):
-                callback(msg)
-                calls.append(None)
-            sub.callback = counted
-            return calls
-    raise AssertionError(f'{node.get_name()} does not subscribe to {topic}')
-
-
-def send_all(peer, messages, main, tagged=None):
-    """Send each message on ``main`` = (publisher, calls), or a ``(tag, msg)`` on ``tagged``."""
-    for msg in messages:
-        publisher, calls = tagged if isinstance(msg, tuple) else main
-        peer.send(publisher, msg[1] if isinstance(msg, tuple) else msg, calls)
-
-
 def _finite(values):
     return all(math.isfinite(v) for v in values)
 
@@ -126,18 +99,20 @@ def _commands_safe(commands):
 
 
 # --- controller_node ------------------------------------------------------------------------
+@pytest.mark.slow   # 512 messages per input: ~40 s at load 3
 def test_fuzz_controller_node(executor, ros_context):
     node = ControllerNode(context=ros_context, parameter_overrides=[
         Parameter('tick_mode', value='on_estimate')])
     executor.add_node(node)
     estimate_calls = count_callbacks(node, topics.STATE_ESTIMATE)
     setpoint_calls = count_callbacks(node, topics.SETPOINT)
-    peer = Peer(executor, ros_context, 'fuzz_peer')
+    peer = Peer(executor, ros_context)
     estimate_pub = peer.publisher(StateEstimate, topics.STATE_ESTIMATE)
-    setpoint_pub = peer.publisher(JointState, topics.SETPOINT, SETPOINT_QOS)
+    setpoint_pub = peer.publisher(JointState, topics.SETPOINT)   # plain (volatile): 1 callback
     commands = peer.record(Float64MultiArray, topics.EFFORT_COMMANDS)
     statuses = peer.record(ControllerStatus, topics.CONTROLLER_STATUS)
-    assert peer.wait_for_subscribers(estimate_pub, setpoint_pub)
+    assert spin_until(executor, lambda: estimate_pub.get_subscription_count() > 0
+                      and setpoint_pub.get_subscription_count() > 0)
     clock = [0.0]
 
     def valid_estimate():
@@ -145,21 +120,22 @@ def test_fuzz_controller_node(executor, ros_context):
         return joint_state_like(StateEstimate, clock[0], np.add(SETPOINT_1, 0.05))
 
     @FUZZ
-    @given(garbage=st.lists(st.one_of(estimates, named_estimates,
-                                      st.tuples(st.just('setpoint'), joint_states)),
-                            min_size=1, max_size=3))
-    def example(garbage):
-        send_all(peer, garbage + [valid_estimate()], (estimate_pub, estimate_calls),
-                      (setpoint_pub, setpoint_calls))
+    @given(garbage=batches(st.one_of(estimates, named_estimates)), setpoints=batches(joint_states))
+    def example(garbage, setpoints):
+        peer.send_batch(estimate_pub, garbage, estimate_calls)
+        peer.send_batch(setpoint_pub, setpoints, setpoint_calls)
+        peer.send_batch(estimate_pub, [valid_estimate()], estimate_calls)
         assert _commands_safe(commands), commands[-5:]
         assert all(_finite(s.effort) for s in statuses)
 
     example()
+    assert peer.sent[topics.SETPOINT] >= PER_INPUT
+    assert peer.sent[topics.STATE_ESTIMATE] >= PER_INPUT + PER_INPUT // BATCH
     # the garbage stops: a valid stream (and setpoint) is tracked again within a bounded count
-    peer.send(setpoint_pub, joint_state_msg(JOINTS, seconds_to_stamp(0.0), SETPOINT_1),
-              setpoint_calls)
+    peer.send_batch(setpoint_pub, [joint_state_msg(JOINTS, seconds_to_stamp(0.0), SETPOINT_1)],
+                    setpoint_calls)
     for _ in range(2 * node.loop.guard.limits.reanchor_count):
-        peer.send(estimate_pub, valid_estimate(), estimate_calls)
+        peer.send_batch(estimate_pub, [valid_estimate()], estimate_calls)
     assert spin_until(executor, lambda: statuses and abs(
         statuses[-1].header.stamp.sec + statuses[-1].header.stamp.nanosec * 1e-9 - clock[0])
         < 1e-6), 'the valid stream is not tracked again'
@@ -177,17 +153,19 @@ def joint_state_like(msg_type, t, positions, velocities=(0.0, 0.0, 0.0)):
 
 
 # --- estimator_node -------------------------------------------------------------------------
+@pytest.mark.slow   # 512 messages per input: ~40 s at load 3
 def test_fuzz_estimator_node(executor, ros_context):
     node = EstimatorNode(context=ros_context)
     executor.add_node(node)
     measurement_calls = count_callbacks(node, topics.JOINT_STATES)
     command_calls = count_callbacks(node, topics.EFFORT_COMMANDS)
-    peer = Peer(executor, ros_context, 'fuzz_peer')
+    peer = Peer(executor, ros_context)
     measurement_pub = peer.publisher(JointState, topics.JOINT_STATES)
     command_pub = peer.publisher(Float64MultiArray, topics.EFFORT_COMMANDS)
     outputs = peer.record(StateEstimate, topics.STATE_ESTIMATE)
     joints = peer.record(JointState, topics.ESTIMATED_JOINT_STATES)
-    assert peer.wait_for_subscribers(measurement_pub, command_pub)
+    assert spin_until(executor, lambda: measurement_pub.get_subscription_count() > 0
+                      and command_pub.get_subscription_count() > 0)
     clock = [0.0]
 
     def valid_measurement():
@@ -195,21 +173,23 @@ def test_fuzz_estimator_node(executor, ros_context):
         return joint_state_like(JointState, clock[0], SETPOINT_1, ())
 
     @FUZZ
-    @given(garbage=st.lists(st.one_of(joint_states, named_joint_states,
-                                      st.tuples(st.just('command'), commands)),
-                            min_size=1, max_size=3))
-    def example(garbage):
-        send_all(peer, garbage + [valid_measurement()], (measurement_pub, measurement_calls),
-                      (command_pub, command_calls))
+    @given(garbage=batches(st.one_of(joint_states, named_joint_states)),
+           garbage_commands=batches(commands))
+    def example(garbage, garbage_commands):
+        peer.send_batch(measurement_pub, garbage, measurement_calls)
+        peer.send_batch(command_pub, garbage_commands, command_calls)
+        peer.send_batch(measurement_pub, [valid_measurement()], measurement_calls)
         for estimate in outputs:
             assert _finite(estimate.position) and _finite(estimate.velocity)
             assert _finite(estimate.covariance) and _finite(estimate.innovation)
         assert all(_finite(j.position) and _finite(j.velocity) for j in joints)
 
     example()
-    peer.send(command_pub, Float64MultiArray(data=[0.0, 0.0]), command_calls)
+    assert peer.sent[topics.EFFORT_COMMANDS] >= PER_INPUT
+    assert peer.sent[topics.JOINT_STATES] >= PER_INPUT
+    peer.send_batch(command_pub, [Float64MultiArray(data=[0.0, 0.0])], command_calls)
     for _ in range(2 * node.estimator.config.reanchor_count):
-        peer.send(measurement_pub, valid_measurement(), measurement_calls)
+        peer.send_batch(measurement_pub, [valid_measurement()], measurement_calls)
     assert spin_until(executor, lambda: outputs and abs(
         outputs[-1].header.stamp.sec + outputs[-1].header.stamp.nanosec * 1e-9 - clock[0])
         < 1e-6), 'the valid stream is not tracked again'
@@ -217,30 +197,32 @@ def test_fuzz_estimator_node(executor, ros_context):
 
 
 # --- sim_node -------------------------------------------------------------------------------
+@pytest.mark.slow   # 512 messages per input: ~40 s at load 3
 def test_fuzz_sim_node(executor, ros_context):
     node = SimNode(context=ros_context, parameter_overrides=[
         Parameter('time_mode', value='lockstep'), Parameter('markers.enabled', value=False)])
     executor.add_node(node)
     command_calls = count_callbacks(node, topics.EFFORT_COMMANDS)
-    peer = Peer(executor, ros_context, 'fuzz_peer')
+    peer = Peer(executor, ros_context)
     command_pub = peer.publisher(Float64MultiArray, topics.EFFORT_COMMANDS)
     measured = peer.record(JointState, topics.JOINT_STATES)
     truth = peer.record(JointState, topics.GROUND_TRUTH)
-    assert peer.wait_for_subscribers(command_pub)
+    assert spin_until(executor, lambda: command_pub.get_subscription_count() > 0)
 
     @FUZZ
-    @given(garbage=st.lists(commands, min_size=1, max_size=3))
+    @given(garbage=batches(commands))
     def example(garbage):
-        send_all(peer, garbage + [Float64MultiArray(data=[0.0, 0.0])],
-                 (command_pub, command_calls))
+        peer.send_batch(command_pub, garbage + [Float64MultiArray(data=[0.0, 0.0])],
+                        command_calls)
         assert all(_finite(m.position) for m in measured)
         for m in truth:
             assert _finite(m.position) and _finite(m.velocity) and _finite(m.effort)
             assert np.all(np.abs(m.effort[:2]) <= LIMITS)
 
     example()
+    assert peer.sent[topics.EFFORT_COMMANDS] >= PER_INPUT
     steps = node.sim.steps
     for _ in range(5):
-        peer.send(command_pub, Float64MultiArray(data=[1.0, -1.0]), command_calls)
+        peer.send_batch(command_pub, [Float64MultiArray(data=[1.0, -1.0])], command_calls)
     assert node.sim.steps == steps + 5 and node.sim.applied_torque.tolist() == [1.0, -1.0]
     assert spin_until(executor, lambda: list(truth[-1].effort) == [1.0, -1.0, 0.0])
