@@ -137,8 +137,10 @@ def interrupt_trial(rng: random.Random, scenario: Path, kind: str,
     out = Path(tempfile.mkdtemp(prefix='bench_sigint_')) / 'run'
     if kind == 'record':
         out.mkdir(parents=True)
+    # faulthandler: a process that does not stop prints every thread's stack on SIGABRT
     process = subprocess.Popen(_command(kind, out, scenario), stdout=subprocess.PIPE,
-                               stderr=subprocess.STDOUT, text=True)
+                               stderr=subprocess.STDOUT, text=True,
+                               env={**os.environ, 'PYTHONFAULTHANDLER': '1'})
     delay = rng.uniform(*delay_range)
     time.sleep(delay)
     signalled = time.monotonic()
@@ -146,9 +148,14 @@ def interrupt_trial(rng: random.Random, scenario: Path, kind: str,
     try:
         output, _ = process.communicate(timeout=max(60.0, 3 * stop_bound))
     except subprocess.TimeoutExpired:
-        process.kill()
-        output, _ = process.communicate()
-        return {'kind': kind, 'delay_s': round(delay, 2), 'ok': False, 'why': 'did not stop'}
+        process.send_signal(signal.SIGABRT)
+        try:
+            output, _ = process.communicate(timeout=10)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            output, _ = process.communicate()
+        return {'kind': kind, 'delay_s': round(delay, 2), 'ok': False, 'why': 'did not stop',
+                'output': output[-3000:]}
     stopped = time.monotonic() - signalled
     result = {'kind': kind, 'delay_s': round(delay, 2), 'rc': process.returncode,
               'stop_s': round(stopped, 2)}
