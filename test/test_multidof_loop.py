@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from brachiation_common.topics import GROUND_TRUTH, STATE_ESTIMATE
-from brachiation_experiments.bag_analysis import _read_topics, run_data_from_bag
+from brachiation_experiments.bag_analysis import read_columns, run_data_from_bag
 from brachiation_experiments.offline_loop import run_offline
 from brachiation_experiments.run import run_scenario
 from brachiation_experiments.scenario import validate_scenario
@@ -79,9 +79,9 @@ def test_dds_lockstep_loop_holds_the_setpoint_and_equals_the_offline_loop(robot,
     np.testing.assert_allclose(offline.x_est, dds.x_est, rtol=1e-12, atol=1e-12)
     error = _final_error(dds, np.array(scenario.setpoints[0].theta))
     assert error < CASES[robot][2], f'{robot} over DDS: final angle error {error:.3g} rad'
-    messages = _read_topics(result.bag_path, '')
+    columns = read_columns(result.bag_path, '')
     for topic in (GROUND_TRUTH, STATE_ESTIMATE):
-        assert tuple(messages[topic][-1].name) == params.joint_names, topic
-    estimate = messages[STATE_ESTIMATE][-1]
-    assert len(estimate.covariance) == params.state_dim ** 2
-    assert len(estimate.innovation) == params.state_dim // 2
+        assert tuple(columns[topic].groups[-1].strings['name']) == params.joint_names, topic
+    _, estimates, _ = bag_messages(result.bag_path, STATE_ESTIMATE)[-1]
+    assert len(estimates.covariance) == params.state_dim ** 2
+    assert len(estimates.innovation) == params.state_dim // 2

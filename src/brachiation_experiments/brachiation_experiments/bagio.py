@@ -8,7 +8,7 @@ from __future__ import annotations
 import functools
 import sys
 from pathlib import Path
-from typing import Iterator, NamedTuple
+from typing import Iterable, Iterator, NamedTuple
 
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
@@ -71,14 +71,18 @@ def open_writer(path: Path, storage: str = 'mcap') -> Writer:
     return writer
 
 
-def read_messages(path: Path, topics: list[str] | None = None
-                  ) -> Iterator[tuple[str, int, object]]:
-    """Yield ``(topic, receive_time_ns, message)`` for ``topics`` (all when None), in time order.
+def read_raw(path: Path, topics: Iterable[str] | None = None) -> Iterator[tuple[object, int, bytes]]:
+    """Yield ``(connection, receive_time_ns, serialized message)`` for ``topics`` (all when
+    None), in time order; ``connection.topic`` and ``connection.msgtype`` name topic and type.
 
     Topic names are absolute in a bag; relative names in ``topics`` are taken from the root
     (``joint_states`` means ``/joint_states``).
+
+    Raises
+    ------
+    BagError
+        The bag cannot be opened or read (a missing or corrupt storage file).
     """
-    store = typestore()
     wanted = None if topics is None else {t if t.startswith('/') else '/' + t for t in topics}
     try:
         reader = Reader(Path(path))
@@ -86,13 +90,25 @@ def read_messages(path: Path, topics: list[str] | None = None
     except Exception as error:  # rosbags raises several types for unreadable bags
         raise BagError(f'cannot open bag {path}: {error}') from error
     try:
-        connections = [c for c in reader.connections if wanted is None or c.topic in wanted]
+        connections = [c for c in reader.connections
+                       if wanted is None or '/' + c.topic.lstrip('/') in wanted]
         if not connections:
             return  # rosbags reads every connection when given none
-        for connection, timestamp, raw in reader.messages(connections=connections):
-            yield connection.topic, timestamp, store.deserialize_cdr(raw, connection.msgtype)
+        try:
+            yield from reader.messages(connections=connections)
+        except Exception as error:  # rosbags raises several types for damaged chunks
+            raise BagError(f'cannot read bag {path}: {error}') from error
     finally:
         reader.close()
+
+
+def read_messages(path: Path, topics: list[str] | None = None
+                  ) -> Iterator[tuple[str, int, object]]:
+    """Yield ``(topic, receive_time_ns, message)`` for ``topics`` (all when None), in time order
+    (:func:`read_raw`, each message deserialized)."""
+    store = typestore()
+    for connection, timestamp, raw in read_raw(path, topics):
+        yield connection.topic, timestamp, store.deserialize_cdr(raw, connection.msgtype)
 
 
 # --- a bag that survives a crash: flushed chunks, and the recovery of an unfinished bag ---------
