@@ -209,3 +209,25 @@ def test_foxglove_layout_uses_recorded_topics():
         assert path.split('.')[0] in recorded, f'{path}: topic not recorded by brachiation-run'
     placed = re.findall(r'"([^"]+![^"]+)"', json.dumps(layout['layout']))
     assert set(placed) == set(panels), 'every panel is placed in the layout tree'
+
+
+def test_the_plots_envelope_keeps_every_buckets_extremes_in_time_order():
+    from brachiation_experiments.run_outputs import envelope
+
+    rng = np.random.default_rng(3)
+    t = np.arange(40_001) * 1e-3
+    y = np.cumsum(rng.normal(size=t.size))
+    y[1000:1300] = np.nan                      # a gap
+    t_kept, y_kept = envelope(t, y, buckets=1500)
+    assert len(t_kept) <= 3000 and np.all(np.diff(t_kept) > 0)
+    size = -(-t.size // 1500)
+    for start in range(0, t.size, size):
+        chunk = y[start:start + size]
+        kept = y_kept[(t_kept >= t[start]) & (t_kept <= t[min(start + size, t.size) - 1])]
+        if np.all(np.isnan(chunk)):
+            assert np.all(np.isnan(kept))
+        else:
+            assert np.nanmax(chunk) in kept and np.nanmin(chunk) in kept
+    short_t, short_y = envelope(t[:5000], y[:5000], buckets=1500)
+    assert short_t is t[:5000].base or np.array_equal(short_t, t[:5000])
+    np.testing.assert_array_equal(short_y, y[:5000])

@@ -26,6 +26,35 @@ def _pyplot():
     return plt
 
 
+#: Samples per line kept by :func:`envelope` (two per bucket): several per pixel column of the
+#: plots (about 500 px wide each at 90 dpi).
+ENVELOPE_BUCKETS = 1500
+
+
+def envelope(t: np.ndarray, y: np.ndarray, buckets: int = ENVELOPE_BUCKETS
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """The samples of ``y(t)`` a plot shows: in each of ``buckets`` runs of consecutive samples,
+    its smallest and its largest (in time order); all of them when there are few.
+
+    A line through these points covers the same pixels as the line through all samples (the
+    extremes of every pixel column are kept), at a fraction of the drawing time. NaN samples
+    (gaps) are kept as NaN buckets.
+    """
+    n = len(t)
+    if n <= 4 * buckets:
+        return t, y
+    size = -(-n // buckets)
+    pad = size * buckets - n
+    values = np.concatenate([y, np.full(pad, np.nan)]).reshape(buckets, size)
+    finite = np.isfinite(values)
+    low = np.where(finite, values, np.inf).argmin(axis=1)
+    high = np.where(finite, values, -np.inf).argmax(axis=1)
+    start = np.arange(buckets) * size
+    picks = np.unique(np.concatenate([start + low, start + high]))   # sorted, once each
+    picks = picks[picks < n]
+    return t[picks], y[picks]
+
+
 def plot_run(run: RunData, title: str, path: Path) -> Path:
     """Figure like the paper's: angles and rates vs their targets, angle errors, torques.
 
@@ -37,18 +66,20 @@ def plot_run(run: RunData, title: str, path: Path) -> Path:
     target = 'reference' if run.reference is not None else 'setpoint'
     fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex=True)
     for k, (i, label) in enumerate(zip((0, 2, 4), ANGLE_LABELS)):
-        line, = axes[0, 0].plot(run.t, run.x[:, i], label=label)
-        axes[0, 0].plot(run.t, x_d[:, i], '--', color=line.get_color(), linewidth=0.8)
+        line, = axes[0, 0].plot(*envelope(run.t, run.x[:, i]), label=label)
+        axes[0, 0].plot(*envelope(run.t, x_d[:, i]), '--', color=line.get_color(),
+                        linewidth=0.8)
         error = np.abs(run.x[:, i] - x_d[:, i])
-        axes[1, 0].semilogy(run.t, np.where(np.isfinite(error), np.maximum(error, 1e-12), np.nan),
+        axes[1, 0].semilogy(*envelope(run.t, np.where(np.isfinite(error),
+                                                      np.maximum(error, 1e-12), np.nan)),
                             label=label)
-        axes[0, 1].plot(run.t, run.x[:, i + 1], label=RATE_LABELS[k])
+        axes[0, 1].plot(*envelope(run.t, run.x[:, i + 1]), label=RATE_LABELS[k])
     frame = ' (holding frame)' if run.reference is not None else ''
     axes[0, 0].set_ylabel(f'angle [rad]{frame} (dashed: {target})')
     axes[0, 1].set_ylabel('rate [rad/s]')
     axes[1, 0].set_ylabel(f'|angle − {target}| [rad]')
-    axes[1, 1].plot(run.t, run.u[:, 0], label='T1')
-    axes[1, 1].plot(run.t, run.u[:, 1], label='T2')
+    axes[1, 1].plot(*envelope(run.t, run.u[:, 0]), label='T1')
+    axes[1, 1].plot(*envelope(run.t, run.u[:, 1]), label='T2')
     axes[1, 1].set_ylabel('torque [N·m]')
     for ax in axes.ravel():
         ax.grid(True, alpha=0.3)
@@ -56,7 +87,9 @@ def plot_run(run: RunData, title: str, path: Path) -> Path:
     for ax in axes[1]:
         ax.set_xlabel('t [s]')
     fig.suptitle(title)
-    fig.tight_layout()
+    # fixed margins (the figure's size is fixed): tight_layout drew the figure twice, 40 % of
+    # the plot's time for 40 000 samples
+    fig.subplots_adjust(left=0.075, right=0.99, bottom=0.08, top=0.93, wspace=0.17, hspace=0.06)
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path
@@ -72,8 +105,8 @@ def plot_estimation(run: RunData, title: str, path: Path) -> Path | None:
     fig, axes = plt.subplots(1, 2, figsize=(12, 3.8), sharex=True)
     error = np.maximum(np.abs(run.x_est - truth), 1e-16)
     for i in range(3):
-        axes[0].semilogy(run.t_est, error[:, 2 * i], label=ANGLE_LABELS[i])
-        axes[1].semilogy(run.t_est, error[:, 2 * i + 1], label=RATE_LABELS[i])
+        axes[0].semilogy(*envelope(run.t_est, error[:, 2 * i]), label=ANGLE_LABELS[i])
+        axes[1].semilogy(*envelope(run.t_est, error[:, 2 * i + 1]), label=RATE_LABELS[i])
     axes[0].set_ylabel('|angle estimation error| [rad]')
     axes[1].set_ylabel('|rate estimation error| [rad/s]')
     for ax in axes:
@@ -82,7 +115,7 @@ def plot_estimation(run: RunData, title: str, path: Path) -> Path | None:
         ax.legend(fontsize=8, loc='lower center', bbox_to_anchor=(0.5, 1.0), ncol=3,
                   frameon=False)
     fig.suptitle(title)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.075, right=0.99, bottom=0.13, top=0.80, wspace=0.17)
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path
