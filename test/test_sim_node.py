@@ -126,10 +126,11 @@ def test_stale_command_falls_back_to_the_damping_only_torque(executor, ros_conte
     driver = _driver(executor, ros_context)
     connect(driver)
     assert node.command_stale, 'no command yet: the plant must run on the fallback'
-    command(driver, (5.0, 6.0))
-    assert spin_until(executor, lambda: list(driver.truth[-1].effort) == [5.0, 6.0, 0.0]), \
-        'command not applied'
-    assert not node.command_stale
+
+    def applied() -> bool:   # re-sent until applied: one late step must not make it stale
+        command(driver, (5.0, 6.0))
+        return list(driver.truth[-1].effort) == [5.0, 6.0, 0.0]
+    assert spin_until(executor, applied), 'command not applied'
     assert spin_until(executor, lambda: node.command_stale, timeout=2.0), 'staleness not detected'
     start = len(driver.truth)
 

@@ -32,7 +32,7 @@ from typing import Iterator
 import numpy as np
 
 __all__ = ['BACKENDS', 'KernelBackendError', 'backend', 'compile_all', 'compiled_module',
-           'dyn_array', 'is_compiled', 'set_backend', 'use']
+           'dyn_array', 'is_compiled', 'preload', 'set_backend', 'use']
 
 BACKENDS = ('numba', 'numpy')
 ENV_VARIABLE = 'BRACHIATION_KERNELS'
@@ -89,6 +89,16 @@ def compiled_module():
         from . import compiled as module
         _state['compiled'] = module
     return module
+
+
+def preload() -> None:
+    """Load the compiled model kernels now, when this process uses them (no-op otherwise).
+
+    Importing :mod:`.compiled` loads the kernels from the on-disk cache (about 1 s here); a node
+    calls this while it is built, so that the cost is not paid by its first step, which would
+    then start about 1 s late (a real-time simulator would see its first command go stale)."""
+    if is_compiled():
+        compiled_module()
 
 
 def compile_all() -> None:

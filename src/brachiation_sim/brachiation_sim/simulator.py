@@ -48,7 +48,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from brachiation_model import INPUT_DIM, JOINT_NAMES, rk4_step
-from brachiation_model import hybrid
+from brachiation_model import hybrid, kernels
 
 from .contact import GripError, HybridEvent, HybridState, HybridStatus
 from .sensor import AngleSensor
@@ -114,6 +114,7 @@ class Simulator:
         self._damping = np.array(config.stale_damping)
         self._inputs = config.model.input_dim                   # M
         self._actuated_rates = [2 * j + 1 for j in config.model.actuated_joints]
+        kernels.preload()            # not on the first step: it would start ~1 s late
         self.reset()
 
     def reset(self) -> None:
