@@ -71,7 +71,8 @@ def open_writer(path: Path, storage: str = 'mcap') -> Writer:
     return writer
 
 
-def read_raw(path: Path, topics: Iterable[str] | None = None) -> Iterator[tuple[object, int, bytes]]:
+def read_raw(path: Path, topics: Iterable[str] | None = None
+             ) -> Iterator[tuple[object, int, bytes]]:
     """Yield ``(connection, receive_time_ns, serialized message)`` for ``topics`` (all when
     None), in time order; ``connection.topic`` and ``connection.msgtype`` name topic and type.
 
