@@ -33,15 +33,30 @@ smoke: venv
 # The suite over both cores (pytest-xdist): two worker processes, each test on a DDS domain of its
 # own (conftest.py locks them). The tests marked slow are collected first and handed out one at a
 # time to whichever worker is free (--maxschedchunk 1), so the long DDS/build tests overlap each
-# other and the short ones fill in at the end. The few tests marked realtime (they need wall-clock
-# progress) run after that, alone. TEST_WORKERS=0: all of it serially, in one process.
+# other and the short ones fill in at the end. The few tests marked realtime (nodes in real time:
+# they need wall-clock progress, most of it waiting) run beside them in a third pytest process;
+# the parallel part runs at nice 10 so that the real-time nodes (SCHED_FIFO where allowed, else
+# nice 0) get the CPU they need; its output is printed after the parallel part's.
+# TEST_WORKERS=0: all of it serially, in one process. REALTIME_BESIDE=0: the realtime tests after
+# the others, alone (as before).
 TEST_WORKERS ?= 2
-# PYTEST_ARGS: extra pytest options for both phases, e.g. PYTEST_ARGS=--durations=30.
+REALTIME_BESIDE ?= 1
+# PYTEST_ARGS: extra pytest options for both parts, e.g. PYTEST_ARGS=--durations=30.
 PYTEST_ARGS ?=
+REALTIME_LOG := .pytest-realtime.log
 test: venv
-	@rc=0; \
-	$(PY) -m pytest test -n $(TEST_WORKERS) --dist load --maxschedchunk 1 -m 'not realtime' $(PYTEST_ARGS) || rc=$$?; \
-	$(PY) -m pytest test -m realtime $(PYTEST_ARGS) || rc=$$?; \
+	@rc=0; rt=; \
+	if [ "$(REALTIME_BESIDE)" = 1 ]; then \
+	  $(PY) -m pytest test -m realtime $(PYTEST_ARGS) > $(REALTIME_LOG) 2>&1 & rt=$$!; \
+	fi; \
+	nice -n 10 $(PY) -m pytest test -n $(TEST_WORKERS) --dist load --maxschedchunk 1 \
+	  -m 'not realtime' $(PYTEST_ARGS) || rc=$$?; \
+	if [ -n "$$rt" ]; then \
+	  wait $$rt || rc=$$?; echo "== the realtime tests (run beside the others)"; \
+	  cat $(REALTIME_LOG); rm -f $(REALTIME_LOG); \
+	else \
+	  $(PY) -m pytest test -m realtime $(PYTEST_ARGS) || rc=$$?; \
+	fi; \
 	exit $$rc
 
 bench: venv

@@ -8,7 +8,8 @@ Every ```` ```bash ```` block of README.md is extracted; each command line must 
   ``out/``, so ``out/...`` lands in the scratch directory), on a DDS domain of the test's own;
 - ``slow``: the same, marked slow (``make run``: the 40 s demo; the quick benchmark);
 - ``realtime``: the same, marked realtime (nodes in real time: ``make test`` runs the block in its
-  serial phase, not beside the other tests, whose load would starve the real-time loop);
+  own pytest process, beside the other tests, which run at nice 10 so that the real-time nodes
+  get the CPU first);
 - ``dry``: ``make -n`` of that target only (``make test`` is this suite);
 - ``skip``: not run here, with the reason (a real ROS install with ``/opt/ros``).
 
