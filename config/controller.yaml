@@ -41,7 +41,7 @@ controller_node:
     rate: 1000.0  # 1/Ts, Ts being the loop's one sample period (the same for the simulator, the estimator and the controller of a run): the tick rate in timer mode, and the integral action's 1/Ts (set it to the estimate rate in on_estimate mode) [Hz]
     estimate_timeout: 0.05  # older estimate: hold the last command (timer mode) [s]
     hold_timeout: 0.25  # older estimate: the setpoint's equilibrium torque only (timer mode; >= estimate_timeout) [s]
-    max_abs_angle: 100.0  # estimates with a larger |angle| are rejected [rad]
+    max_abs_angle: 100000.0  # estimates with a larger |angle| are rejected (the estimator's range: brachiation_model.state_ranges) [rad]
     max_abs_rate: 500.0  # estimates with a larger |rate| are rejected [rad/s]
     max_stamp_jump: 10.0  # estimates stamped further ahead of the last accepted one are rejected [s]
     reanchor_count: 5  # this many consistent estimates in a row off the last accepted stamp re-anchor on the new stream [-]
