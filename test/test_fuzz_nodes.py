@@ -18,7 +18,6 @@ each; ``make test`` runs ``PER_INPUT`` (512) drawn messages per input of every n
 import math
 
 import numpy as np
-import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from rclpy.parameter import Parameter
@@ -99,7 +98,6 @@ def _commands_safe(commands):
 
 
 # --- controller_node ------------------------------------------------------------------------
-@pytest.mark.slow   # 512 messages per input: ~40 s at load 3
 def test_fuzz_controller_node(executor, ros_context):
     node = ControllerNode(context=ros_context, parameter_overrides=[
         Parameter('tick_mode', value='on_estimate')])
@@ -153,7 +151,6 @@ def joint_state_like(msg_type, t, positions, velocities=(0.0, 0.0, 0.0)):
 
 
 # --- estimator_node -------------------------------------------------------------------------
-@pytest.mark.slow   # 512 messages per input: ~40 s at load 3
 def test_fuzz_estimator_node(executor, ros_context):
     node = EstimatorNode(context=ros_context)
     executor.add_node(node)
@@ -197,7 +194,6 @@ def test_fuzz_estimator_node(executor, ros_context):
 
 
 # --- sim_node -------------------------------------------------------------------------------
-@pytest.mark.slow   # 512 messages per input: ~40 s at load 3
 def test_fuzz_sim_node(executor, ros_context):
     node = SimNode(context=ros_context, parameter_overrides=[
         Parameter('time_mode', value='lockstep'), Parameter('markers.enabled', value=False)])
