@@ -9,7 +9,9 @@ input is acted on again afterwards.
 
 Cost: one example publishes a *batch* of :data:`BATCH` messages per input before it waits (the
 subscriptions keep 10), so the default profile reaches ``EXAMPLES * BATCH`` >= 500 messages per
-input at a small cost per message; the counts are asserted (``sent``).
+input at a small cost per message; the counts are asserted (``sent``). ``test_fuzz_nodes.py``
+(the loop nodes' inputs) and ``test_reliability_files.py`` (scenario and params files, >= 500
+examples each) complete the set: every input of every node, >= 500 each, in ``make test``.
 """
 import math
 import os
@@ -236,6 +238,7 @@ def test_fuzz_planner_node(executor, ros_context):
 
     example()
     assert peer.sent[topics.SWING_REQUEST] >= PER_INPUT
+    assert peer.sent[topics.STATE_ESTIMATE] >= PER_INPUT
     assert node.plans + node.failures == peer.sent[topics.SWING_REQUEST]
 
 
