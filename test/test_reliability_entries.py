@@ -71,7 +71,7 @@ def test_sigint_while_controller_node_imports_is_a_clean_stop():
 SLOW_IMPORT = '''
 import time
 print('importing', flush=True)
-end = time.monotonic() + 1.5
+end = time.monotonic() + 40.0
 while time.monotonic() < end:     # a library's import with a bare except: it swallows a
     try:                          # KeyboardInterrupt raised into it
         time.sleep(0.01)
@@ -86,9 +86,9 @@ def main(argv=None):
 
 
 def test_sigint_during_an_import_that_swallows_keyboard_interrupt_still_stops(tmp_path):
-    """A signal during the import only sets a flag (nothing raised into library code, which
-    may swallow it and run on: a lockstep run went to its end, exit 0, 27 s after Ctrl-C);
-    the entry exits 130 once the import is done, without running the command."""
+    """A signal during the import ends the process at once, exit 130 (nothing raised into
+    library code, which may swallow it and run on: a lockstep run went to its end, exit 0,
+    27 s after Ctrl-C), without running the command."""
     (tmp_path / 'slow_import_command.py').write_text(SLOW_IMPORT)
     process = subprocess.Popen(
         [sys.executable, '-c', 'import sys; from brachiation_common.cli import '
@@ -98,9 +98,12 @@ def test_sigint_during_an_import_that_swallows_keyboard_interrupt_still_stops(tm
     assert process.stdout.readline().strip() == 'importing'
     process.send_signal(signal.SIGINT)
     started = time.monotonic()
-    _, err = process.communicate(timeout=30)
+    try:
+        _, err = process.communicate(timeout=25)
+    finally:
+        process.kill()
     assert process.returncode == 130, (process.returncode, err)
-    assert time.monotonic() - started < 20, 'the command ran after the Ctrl-C'
+    assert time.monotonic() - started < 20, 'it waited for the import (40 s) or ran on'
     assert err.strip() == 'slow: interrupted', err
 
 

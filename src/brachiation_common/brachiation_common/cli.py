@@ -160,9 +160,6 @@ def interrupted() -> bool:
     return bool(_SIGNALLED)
 
 
-def _flag_only(signum, _frame) -> None:
-    _SIGNALLED.append(signum)
-
 
 def _flag_and_raise(signum, _frame) -> None:
     _SIGNALLED.append(signum)
@@ -177,22 +174,29 @@ def interruptible_entry(prog: str, module: str, attribute: str = 'main'):
     A SIGINT raised there as a ``KeyboardInterrupt`` used to end the process *from* the signal
     (exit -2, seen in 2 of 5 interrupted runs, issue 22), or was swallowed by library code
     (a bare ``except``), so the command then ran to its end (a lockstep run, exit 0 after 27 s)
-    or never stopped (a node). Here a SIGINT or SIGTERM during the import only sets a flag
-    (:func:`interrupted`): once the import is done the entry exits 130 with one line. After it,
+    or never stopped (a node). Here a SIGINT or SIGTERM during the import ends the process at
+    once, exit 130 with one line, raising nothing into the importing code: nothing exists yet
+    that needs a clean-up (no node, no bag, no child; imports write no file but atomically),
+    and a machine at load 40 made a mere flag wait 20 s for the import to end. After it,
     until the command installs its own handling, a signal raises ``KeyboardInterrupt`` (and
     sets the flag, which the command's handling starts from): exit 130 too. The command's own
     ``main(argv)`` is called unchanged.
     """
     def main(argv=None) -> int:
         import importlib
+        import os
         import signal
         import sys
         import threading
 
+        def exit_now(_signum, _frame):
+            os.write(2, f'{prog}: interrupted\n'.encode())
+            os._exit(EXIT_INTERRUPTED)
+
         in_main = threading.current_thread() is threading.main_thread()
         if in_main:
             for sig in (signal.SIGINT, signal.SIGTERM):
-                signal.signal(sig, _flag_only)
+                signal.signal(sig, exit_now)
         try:
             command = getattr(importlib.import_module(module), attribute)
             if interrupted():
