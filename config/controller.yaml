@@ -4,7 +4,7 @@
 # Edit a copy to change values; bad values stop the node with a message naming them.
 controller_node:
   ros__parameters:
-    controller_type: "hinf"  # 'hinf' (the paper), 'lqr' (fixed gain at the setpoint) or 'pd' (PD + gravity): one of 'hinf', 'lqr', 'pd' [-]
+    controller_type: "hinf"  # 'hinf' (the paper), 'lqr' (fixed gain at the setpoint), 'pd' (PD + gravity) or 'mpc' (nonlinear MPC baseline): one of 'hinf', 'lqr', 'pd', 'mpc' [-]
     q_diag: [30000.0, 1.0, 10000.0, 0.3, 100.0, 1.0]  # diagonal of the state weight Q of eq. 54, state order [th1, th1_dot, th2, th2_dot, th3, th3_dot] (2N entries: [q0, dq0, q1, dq1, ...] for another robot) [-]
     r: 0.01  # control weight r of the Riccati equation (eq. 54) [-]
     rho: 30.0  # attenuation level rho of eq. 54 [-]
@@ -20,6 +20,10 @@ controller_node:
     max_angle_error: 0.05  # feedback sees the angle error scaled to at most this norm; 0: no limit (the paper) [rad]
     integral_gain: [1500.0, 750.0]  # integral action on the errors of joints 1, 2 (one per actuator; our addition; [0, 0]: the paper) [N*m/(rad*s)]
     integral_limit: [50.0, 50.0]  # anti-windup bound on the integral torque of joints 1, 2 (one per actuator) [N*m]
+    mpc_horizon: 0.5  # MPC: prediction horizon [s]
+    mpc_intervals: 20  # MPC: multiple-shooting intervals over the horizon (one RK4 step each) [-]
+    mpc_sqp_iterations: 1  # MPC: SQP iterations (one QP each) per tick; 1: real-time iteration [-]
+    mpc_max_solve_time: 0.0  # MPC: CPU-time bound of one QP (qpOASES); a QP that hits it is a failed solve (LQR fallback, reported); 0: no bound [s]
     wrap_angles: true  # wrap angle errors to [-pi, pi) (false: x - x_d literally, as the paper) [-]
     model:
       m1: 1.0  # mass of link 1 [kg]

@@ -22,7 +22,7 @@ ROSDEP_KEYS = {
     'tqdm': 'python3-tqdm', 'dask': 'python3-dask', 'distributed': 'python3-distributed',
     'mcap_ros2': 'python3-mcap-ros2-support-pip', 'urdf_parser_py': 'python3-urdf-parser-py',
     'imageio_ffmpeg': 'python3-imageio-ffmpeg-pip', 'mujoco': 'python3-mujoco-pip',
-    'mcap': 'python3-mcap-pip', 'numba': 'python3-numba',
+    'mcap': 'python3-mcap-pip', 'numba': 'python3-numba', 'casadi': 'python3-casadi-pip',
 }
 # Provided by every ament_python package's own runtime (no key of its own).
 IMPLICIT = {'setuptools', 'ament_index_python'}

@@ -14,6 +14,7 @@
   <exec_depend>brachiation_common</exec_depend>
   <exec_depend>brachiation_model</exec_depend>
   <exec_depend>brachiation_msgs</exec_depend>
+  <exec_depend>python3-casadi-pip</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-scipy</exec_depend>

@@ -64,7 +64,7 @@ def _parser() -> argparse.ArgumentParser:
                         help='LocalCluster workers (default: one per core)')
     parser.add_argument('--serial', action='store_true', help='no Dask: run in this process')
     parser.add_argument('--pairs', help='comma list of <controller>+<filter> (controllers: '
-                        "ours, paper, lqr, pd or a --controller name; filters: "
+                        "ours, paper, lqr, pd, mpc or a --controller name; filters: "
                         f"{', '.join(FILTERS)})")
     parser.add_argument('--controller', action='append', default=[], metavar='NAME=MOD:FUNC',
                         help="a user's controller factory f(ControllerConfig) -> Controller")

@@ -78,11 +78,12 @@ CONTROLLERS = {
               'linearize_at': 'last_control', 'max_angle_error': 0.0, 'wrap_angles': False},
     'lqr': {'controller_type': 'lqr'},
     'pd': {'controller_type': 'pd'},
+    'mpc': {'controller_type': 'mpc'},
 }
 """Built-in controllers: controller-node parameter overrides. ``ours``: our defaults; ``paper``:
 the paper's law exactly (``u = -K e``: no feedforward, no integral, linearised at the last
 control, no error limit, no angle wrapping); ``lqr``: fixed LQR gain at the setpoint; ``pd``:
-PD + gravity. Their other settings are our defaults."""
+PD + gravity; ``mpc``: the nonlinear MPC baseline (``brachiation_control.mpc_controller``). Their other settings are our defaults."""
 
 NOISE_TUNING = {'Q': [1e-8, 1e-2, 1e-8, 1e-2, 1e-8, 1e-2], 'R': [1e-3, 1e-3, 1e-3],
                 'theta': 0.0, 'bias_time_constant': 1.0}

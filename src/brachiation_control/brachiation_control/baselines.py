@@ -20,9 +20,26 @@ from .controller_base import Controller, ControlOutput
 from .controller_config import ControllerConfig
 from .riccati_types import RiccatiStatus, SolveMethod
 
-__all__ = ['LqrController', 'PdGravityController']
+__all__ = ['LqrController', 'PdGravityController', 'setpoint_lqr']
 
 _nan = math.nan
+
+
+def setpoint_lqr(x_d: np.ndarray, u_eq: np.ndarray, params, config: ControllerConfig):
+    """``(K, P)`` of the LQR at the setpoint, or ``(None, message)`` when it cannot be solved.
+
+    ``A^T P + P A + Q - (1/r) P B B^T P = 0`` with ``(A, B)`` the model linearised at
+    ``(x_d, u_eq)``, ``Q = diag(q_diag)``; ``K = (1/r) B^T P`` (read-only), ``P`` symmetrised.
+    """
+    A, B = linearize(x_d, u_eq, params)
+    try:
+        P = sla.solve_continuous_are(A, B, config.Q, config.r * np.eye(B.shape[1]))
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        return None, f'LQR Riccati failed at this setpoint: {exc}'
+    P = 0.5 * (P + P.T)
+    K = (B.T @ P) / config.r
+    K.setflags(write=False)
+    return K, P
 
 
 class LqrController(Controller):
@@ -45,18 +62,12 @@ class LqrController(Controller):
         """Nothing to forget beyond the gain, which depends only on the setpoint."""
 
     def _on_setpoint(self) -> None:
-        cfg = self._cfg
-        A, B = linearize(self._x_d, self._u_eq, self._params)
-        try:
-            P = sla.solve_continuous_are(A, B, cfg.Q, cfg.r * np.eye(self._m))
-        except (np.linalg.LinAlgError, ValueError) as exc:
+        K, P = setpoint_lqr(self._x_d, self._u_eq, self._params, self._cfg)
+        if K is None:
             self._K = self._P = None
-            self._error = f'LQR Riccati failed at this setpoint: {exc}'
+            self._error = P
             return
-        P = 0.5 * (P + P.T)
-        self._P = P
-        self._K = (B.T @ P) / cfg.r
-        self._K.setflags(write=False)
+        self._K, self._P = K, P
         self._min_eig = float(np.linalg.eigvalsh(P)[0])
         self._error = ''
 

@@ -51,6 +51,7 @@ class ControllerType(str, enum.Enum):
     HINF = 'hinf'     # paper's nonlinear H-infinity controller
     LQR = 'lqr'       # fixed LQR gain, linearized once at the setpoint
     PD = 'pd'         # PD on the actuated joints + gravity compensation
+    MPC = 'mpc'       # nonlinear MPC (CasADi, multiple shooting, real-time iteration)
 
 
 class LinearizeAt(str, enum.Enum):
@@ -115,8 +116,9 @@ class ControllerConfig:
     """
 
     controller_type: ControllerType = declared(
-        ControllerType.HINF, description="'hinf' (the paper), 'lqr' (fixed gain at the setpoint) "
-        "or 'pd' (PD + gravity)", choices=[m.value for m in ControllerType])
+        ControllerType.HINF, description="'hinf' (the paper), 'lqr' (fixed gain at the setpoint), "
+        "'pd' (PD + gravity) or 'mpc' (nonlinear MPC baseline)",
+        choices=[m.value for m in ControllerType])
     q_diag: Tuple[float, ...] = declared(
         (3.0e4, 1.0, 1.0e4, 0.3, 100.0, 1.0), description='diagonal of the state weight Q of eq. '
         '54, state order [th1, th1_dot, th2, th2_dot, th3, th3_dot] (2N entries: [q0, dq0, '
@@ -155,6 +157,16 @@ class ControllerConfig:
     integral_limit: Tuple[float, float] = declared(
         (50.0, 50.0), description='anti-windup bound on the integral torque of joints 1, 2 '
         '(one per actuator)', unit='N*m', length=0, low=0.0)
+    mpc_horizon: float = declared(0.5, description='MPC: prediction horizon', unit='s',
+                                  low=1e-3, high=10.0)
+    mpc_intervals: int = declared(20, description='MPC: multiple-shooting intervals over the '
+                                  'horizon (one RK4 step each)', low=2, high=200)
+    mpc_sqp_iterations: int = declared(1, description='MPC: SQP iterations (one QP each) per '
+                                       'tick; 1: real-time iteration', low=1, high=50)
+    mpc_max_solve_time: float = declared(0.0, description='MPC: CPU-time bound of one QP '
+                                         '(qpOASES); a QP that hits it is a failed solve (LQR '
+                                         'fallback, reported); 0: no bound', unit='s', low=0.0,
+                                         high=10.0)
     wrap_angles: bool = declared(True, description='wrap angle errors to [-pi, pi) (false: x - '
                                  'x_d literally, as the paper)')
     control_period: float = declared_period("the integral action steps by the time between "

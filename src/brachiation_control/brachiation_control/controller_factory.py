@@ -5,12 +5,14 @@ from .baselines import LqrController, PdGravityController
 from .controller_base import Controller
 from .controller_config import ControllerConfig, ControllerType
 from .hinf_controller import HInfinityController
+from .mpc_controller import MpcController
 
 __all__ = ['make_controller', 'CONTROLLERS']
 
 CONTROLLERS = {ControllerType.HINF: HInfinityController,
                ControllerType.LQR: LqrController,
-               ControllerType.PD: PdGravityController}
+               ControllerType.PD: PdGravityController,
+               ControllerType.MPC: MpcController}
 """Controller class per :class:`ControllerType`."""
 
 
