@@ -23,7 +23,7 @@ controller_node:
     mpc_horizon: 0.5  # MPC: prediction horizon [s]
     mpc_intervals: 20  # MPC: multiple-shooting intervals over the horizon (one RK4 step each) [-]
     mpc_sqp_iterations: 1  # MPC: SQP iterations (one QP each) per tick; 1: real-time iteration [-]
-    mpc_max_solve_time: 0.0  # MPC: CPU-time bound of one QP (qpOASES); a QP that hits it is a failed solve (LQR fallback, reported); 0: no bound [s]
+    mpc_max_solve_time: 0.0  # MPC: a tick whose solve takes longer (wall time) is a late solve: LQR fallback, reported; 0: no bound [s]
     wrap_angles: true  # wrap angle errors to [-pi, pi) (false: x - x_d literally, as the paper) [-]
     model:
       m1: 1.0  # mass of link 1 [kg]

@@ -163,10 +163,9 @@ class ControllerConfig:
                                   'horizon (one RK4 step each)', low=2, high=200)
     mpc_sqp_iterations: int = declared(1, description='MPC: SQP iterations (one QP each) per '
                                        'tick; 1: real-time iteration', low=1, high=50)
-    mpc_max_solve_time: float = declared(0.0, description='MPC: CPU-time bound of one QP '
-                                         '(qpOASES); a QP that hits it is a failed solve (LQR '
-                                         'fallback, reported); 0: no bound', unit='s', low=0.0,
-                                         high=10.0)
+    mpc_max_solve_time: float = declared(0.0, description='MPC: a tick whose solve takes '
+                                         'longer (wall time) is a late solve: LQR fallback, '
+                                         'reported; 0: no bound', unit='s', low=0.0, high=10.0)
     wrap_angles: bool = declared(True, description='wrap angle errors to [-pi, pi) (false: x - '
                                  'x_d literally, as the paper)')
     control_period: float = declared_period("the integral action steps by the time between "

@@ -7,22 +7,28 @@ Each tick solves the multiple-shooting problem of :mod:`.mpc_problem` (horizon
 solution) from the estimate, the angle errors wrapped (the model is 2 pi periodic in the angles,
 so the problem is posed at ``x_d + e``) and applies the first input of the solution.
 
-**A failed solve** (the QP solver reports failure, hits ``nWSR`` or ``mpc_max_solve_time``, or
-returns a non-finite solution) is reported, never raised: that tick applies the LQR law at the
-setpoint, ``u = u_d - K e`` clipped (the gain of the MPC's terminal cost), with
-``riccati_ok = False``, ``riccati_reused = True``, ``status = SOLVER_FAILED``, ``failures``
-counted and the reason in ``message``; the next tick starts cold. Every torque is finite.
+**A failed solve** (the QP solver reports failure or hits its bound of ``nWSR = 10 N``
+working-set changes, or the solution is not finite) and **a late one** (its wall time above
+``mpc_max_solve_time``, when that is > 0: the answer would come too late to be the command of
+this estimate) are reported, never raised: that tick applies the law of the ``lqr`` controller,
+``u = u_d - K e_f`` clipped (``K`` the gain of the MPC's terminal cost, ``e_f`` the error with
+its angle part limited to ``max_angle_error``; microseconds to evaluate), with
+``riccati_ok = False``, ``riccati_reused = True``, ``status = SOLVER_FAILED`` (a late solve:
+``NOT_CONVERGED``), ``failures`` counted and the reason in ``message``. After a failure the next
+tick starts cold; a late solve keeps its solution as the warm start. Every torque is finite.
+``mpc_max_solve_time`` is 0 (off) by default: with it, results depend on the machine's speed.
 
 Output fields (:class:`~brachiation_control.controller_base.ControlOutput`) as the MPC fills
 them: ``K`` the LQR gain of the terminal cost, ``P_min_eig`` its ``P``'s smallest eigenvalue,
 ``V = 1/2 e^T P e``, ``solve_time_us`` the wall time of the tick's SQP iterations,
 ``nk_iterations`` the QP solver's working-set changes, ``riccati_ok`` the MPC solve succeeded,
-``residual`` and ``rho`` NaN. ``use_feedforward``, ``max_angle_error``, ``integral_gain`` and
-``linearize_at`` do not apply (the MPC's input reference is the setpoint's equilibrium torque;
+``residual`` and ``rho`` NaN. ``use_feedforward``, ``integral_gain`` and ``linearize_at`` do
+not apply, nor ``max_angle_error`` except in the fallback (the MPC's input reference is the setpoint's equilibrium torque;
 with a reference trajectory, its ``x_d(t), u_d(t)`` held over the horizon).
 
 CasADi is imported when the first :class:`MpcController` is built (the other controllers do not
-load it). Core module: numpy, CasADi (via :mod:`.mpc_problem`) and ``brachiation_model``; no I/O.
+load it); the problem is built with the controller (about 1 s, plus about 6 s the first time on
+a machine, when the compiled linearisation enters the cache of :mod:`.mpc_codegen`). Core module: numpy, CasADi (via :mod:`.mpc_problem`) and ``brachiation_model``; no I/O.
 """
 from __future__ import annotations
 
@@ -64,6 +70,7 @@ class MpcController(Controller):
         self._error = 'no setpoint'
         self._failures = 0
         self._last_t: Optional[float] = None
+        self.problem     # built now (about 1 s; the first time on a machine + 6 s to compile)
 
     @property
     def problem(self):
@@ -73,7 +80,7 @@ class MpcController(Controller):
             cfg = self._cfg
             self._problem = MpcProblem(self._params, cfg.mpc_horizon, cfg.mpc_intervals,
                                        cfg.q_diag, cfg.r, cfg.torque_limits,
-                                       cfg.mpc_sqp_iterations, cfg.mpc_max_solve_time)
+                                       cfg.mpc_sqp_iterations)
             self._problem_params = self._params
             if self._P is not None:
                 self._problem.set_terminal_cost(self._P)
@@ -123,18 +130,28 @@ class MpcController(Controller):
         start = time.perf_counter()
         solution = problem.solve(self._x_d + e, self._x_d, u_target, elapsed)
         solve_time_us = 1e6 * (time.perf_counter() - start)
-        if solution.ok:
+        bound = self._cfg.mpc_max_solve_time
+        late = solution.ok and bound > 0.0 and solve_time_us > 1e6 * bound
+        ok = solution.ok and not late
+        if ok:
             u_unc, status, message = solution.u, RiccatiStatus.OK, self._setpoint_warning
         else:
             self._failures += 1
-            u_unc = u_target - self._K @ e
-            status = RiccatiStatus.SOLVER_FAILED
-            message = (f'MPC solve failed ({solution.status}): LQR fallback at the setpoint'
+            u_unc = u_target - self._K @ self._feedback_error(e)
+            if late:
+                status = RiccatiStatus.NOT_CONVERGED
+                reason = f'MPC solve late ({solve_time_us:.0f} us > {1e6 * bound:.0f} us)'
+            else:
+                status = RiccatiStatus.SOLVER_FAILED
+                reason = f'MPC solve failed ({solution.status})'
+            message = (f'{reason}: LQR fallback at the setpoint'
                        + (f'; {self._setpoint_warning}' if self._setpoint_warning else ''))
         u, sat = self._clip(u_unc)
+        with np.errstate(over='ignore', invalid='ignore'):     # V of a wild estimate: inf
+            V = 0.5 * float(e @ self._P @ e)
         return ControlOutput(u=u, u_unclipped=u_unc, saturated=sat, K=self._K,
-                             P_min_eig=self._min_eig, residual=_nan, riccati_ok=solution.ok,
-                             riccati_reused=not solution.ok, failures=self._failures,
+                             P_min_eig=self._min_eig, residual=_nan, riccati_ok=ok,
+                             riccati_reused=not ok, failures=self._failures,
                              solve_time_us=solve_time_us, nk_iterations=solution.qp_iterations,
-                             rho=_nan, V=0.5 * float(e @ self._P @ e), e=e, message=message,
+                             rho=_nan, V=V, e=e, message=message,
                              status=status, method=SolveMethod.NONE)

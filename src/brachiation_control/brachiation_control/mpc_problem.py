@@ -101,12 +101,10 @@ class MpcProblem:
         ``u_max`` [N m].
     iterations : int
         SQP iterations (QPs) per tick.
-    max_solve_time : float
-        qpOASES CPU-time bound of one QP [s]; 0: none.
     """
 
     def __init__(self, params: RobotParams, horizon: float, intervals: int, q_diag, r: float,
-                 torque_limits, iterations: int = 1, max_solve_time: float = 0.0):
+                 torque_limits, iterations: int = 1):
         self.horizon, self.intervals = float(horizon), int(intervals)
         self.step = self.horizon / self.intervals
         self.iterations = int(iterations)
@@ -124,8 +122,6 @@ class MpcProblem:
         self._options = {'printLevel': 'none', 'error_on_fail': False,
                          'initialStatusBounds': 'inactive',
                          'nWSR': 5 * _NU * n}
-        if max_solve_time > 0.0:
-            self._options['CPUtime'] = float(max_solve_time)
         self._qp = self._new_qp()
         self._xs: Optional[np.ndarray] = None     # the last solution (N+1, 6), (N, 2)
         self._us: Optional[np.ndarray] = None
