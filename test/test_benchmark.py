@@ -30,7 +30,7 @@ def test_full_selection_has_the_issue_counts():
     assert counts == {'model': 12 * 21, 'angle_noise': 21 * 10, 'torque_noise': 21 * 10,
                       'actuator': 2 * 21, 'delay': 21, 'perturbation': 50, 'control_rate': 21,
                       'torque_limit': 21}
-    assert len(spec.cases(spec.FULL)) == 13 * 2 * 827     # the issue's 12 pairs + ours+tuned
+    assert len(spec.cases(spec.FULL)) == 16 * 2 * 827     # the issue's 15 pairs + ours+tuned
     assert spec.levels('control_rate')[0] == pytest.approx(50.0)
     assert spec.levels('control_rate')[-1] == pytest.approx(2000.0)
     assert spec.levels('torque_noise')[-1] == 20.0 and spec.levels('delay')[-1] == 0.04

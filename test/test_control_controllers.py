@@ -12,6 +12,7 @@ from brachiation_control.controller_config import (ControllerConfig, ControllerC
                                                    ControllerInputError, LinearizeAt)
 from brachiation_control.hinf_are_solvers import solve_hinf_are_schur
 from brachiation_control.riccati_types import RiccatiStatus, SolveMethod
+from brachiation_control.mpc_controller import MpcController
 from brachiation_control.hinf_controller import HInfinityController
 from brachiation_experiments.analysis import chatter_fraction
 from brachiation_control.riccati_solver import RiccatiResult
@@ -34,7 +35,9 @@ def _x(theta, rates=(0.0, 0.0, 0.0)):
     ('rho', True),
     ('use_feedforward', 'yes'),
     ('linearize_at', 'somewhere'),
-    ('controller_type', 'mpc'),
+    ('controller_type', 'ilqr'),
+    ('mpc_intervals', 1),
+    ('mpc_horizon', 0.0),
     ('pd_kp', (-1.0, 1.0)),
     ('pd_kd', (1.0, float('inf'))),
     ('rho_raise_factor', 1.0),
@@ -203,7 +206,8 @@ def test_rho_far_too_small_fails_safely_then_rho_raise_recovers():
 
 
 def test_same_interface_for_all_controller_types():
-    kinds = (('hinf', HInfinityController), ('lqr', LqrController), ('pd', PdGravityController))
+    kinds = (('hinf', HInfinityController), ('lqr', LqrController), ('pd', PdGravityController),
+             ('mpc', MpcController))
     for kind, cls in kinds:
         ctrl = make_controller(ControllerConfig(controller_type=kind))
         assert isinstance(ctrl, cls)

@@ -3,7 +3,7 @@
 Examples::
 
     brachiation-benchmark --quick                       # one pair, a few values (22 runs)
-    brachiation-benchmark                               # everything: 13 pairs x 2 tasks x 827 runs
+    brachiation-benchmark                               # everything: 16 pairs x 2 tasks x 827 runs
     brachiation-benchmark --levels 5 --seeds 3 --profiles 5 --pairs ours+hinf,paper+hinf
     brachiation-benchmark --scheduler tcp://10.0.0.1:8786  # on an existing Dask cluster
     brachiation-benchmark --controller mine=my_pkg.my_module:make_controller

@@ -314,7 +314,7 @@ class BenchmarkSpec:
 
 
 FULL = BenchmarkSpec()
-"""The whole benchmark: 13 pairs (the issue's 12 and ``ours+tuned``) x 2 tasks x 827 runs."""
+"""The whole benchmark: 16 pairs (the issue's 15 and ``ours+tuned``) x 2 tasks x 827 runs."""
 QUICK = BenchmarkSpec(pairs=('ours+hinf',), tasks=('rest',), indices=(5, 15),
                       model_parameters=('m1', 'I3', 'l2'), seeds=1, profiles=2)
 """``--quick``: two values per sweep, three model parameters, one seed, two profiles, one pair."""
