@@ -31,8 +31,10 @@ states out (``delta X = Gamma delta U + phi``, the full-condensing of acados'
 .. math:: \min_{\delta U} \tfrac12 \delta U^T H_c \delta U + g_c^T \delta U
           \quad\text{s.t.}\quad -u_{max} - \bar U \le \delta U \le u_{max} - \bar U
 
-with qpOASES (active set, hot-started from the previous QP's working set, at most ``nWSR``
-working-set changes); ``iterations`` of them per tick (1: the RTI scheme). The step is the
+with qpOASES (active set, at most ``nWSR`` working-set changes), unless the unconstrained
+minimiser (one Cholesky solve, ``-H_c^{-1} g_c``) lies within the bounds: it is then the QP's
+solution (the QP is convex), which is the case whenever no torque limit is reached, and costs a
+fraction of a qpOASES call. ``iterations`` such QPs per tick (1: the RTI scheme). The step is the
 full Newton step of the multiple-shooting QP (the defects ``c_k`` closed). The guess is the last solution, shifted
 by the time since it was computed (linear interpolation along the horizon), with ``x_0``
 replaced by the new estimate; cold (no solution yet, or after a failure) it is the estimate
@@ -50,6 +52,7 @@ from typing import NamedTuple, Optional
 
 import casadi as ca
 import numpy as np
+import scipy.linalg as sla
 
 from brachiation_model import RobotParams
 
@@ -157,6 +160,20 @@ class MpcProblem:
         xs[0] = x0
         return xs, us
 
+    @staticmethod
+    def _unconstrained_step(H, g, lower, upper):
+        """``(du, 0, '')``: the minimiser of ``1/2 du^T H du + g^T du`` by Cholesky when it lies
+        within the bounds (then it is the QP's solution: the QP is convex), else
+        ``(None, 0, '')`` (qpOASES is needed); ``H`` not positive definite: also None."""
+        try:
+            factor = np.linalg.cholesky(H)
+        except np.linalg.LinAlgError:
+            return None, 0, ''
+        du = -sla.cho_solve((factor, True), g, check_finite=False)
+        if np.all(du >= lower) and np.all(du <= upper):
+            return du, 0, ''
+        return None, 0, ''
+
     def _condensed_step(self, xs, us, x_d, u_d):
         """One QP: ``(xs, us)`` after the full step, the working-set changes and a failure
         status ('' when it succeeded)."""
@@ -182,12 +199,17 @@ class MpcProblem:
         H[np.diag_indices_from(H)] += 2.0 * self._input_weight
         g = 2.0 * (weighted.T @ error + self._input_weight * (us - u_d).reshape(-1))
         u_flat = us.reshape(-1)
-        result = self._qp(h=H, g=g, lbx=-self._umax - u_flat, ubx=self._umax - u_flat)
-        stats = self._qp.stats()
-        iterations = int(stats.get('iter_count', 0) or 0)
-        du = np.asarray(result['x']).reshape(-1)
-        if not stats.get('success', False) or not np.all(np.isfinite(du)):
-            return None, None, iterations, str(stats.get('return_status', 'failed'))
+        lower, upper = -self._umax - u_flat, self._umax - u_flat
+        du, iterations, status = self._unconstrained_step(H, g, lower, upper)
+        if du is None:
+            result = self._qp(h=H, g=g, lbx=lower, ubx=upper)
+            stats = self._qp.stats()
+            iterations = int(stats.get('iter_count', 0) or 0)
+            du = np.asarray(result['x']).reshape(-1)
+            status = '' if stats.get('success', False) else str(stats.get('return_status',
+                                                                           'failed'))
+        if status or not np.all(np.isfinite(du)):
+            return None, None, iterations, status or 'non-finite QP solution'
         xs_new = xs.copy()
         xs_new[1:] += (gamma @ du + phi.reshape(-1)).reshape(n, _NX)
         if not np.all(np.isfinite(xs_new)):
