@@ -137,3 +137,22 @@ def test_controller_node_with_mpc_commands_finite_torques_over_dds(executor, ros
     assert commands.shape == (5, 2) and np.all(np.isfinite(commands))
     assert np.all(np.abs(commands) <= LIMITS) and np.any(commands != 0.0)
     np.testing.assert_allclose(status.effort, commands[-1])
+
+
+def test_a_benchmark_run_of_the_mpc_imports_no_rclpy():
+    """What a Dask worker does with an mpc pair: run_case in a fresh process, without ROS."""
+    import json
+    import subprocess
+    import sys
+
+    code = ('import json, sys\n'
+            'from brachiation_benchmark.evaluate import run_case\n'
+            'from brachiation_benchmark.spec import Case\n'
+            "case = Case('model', 'm1', 1.2, 0, 'offset', 'mpc', 'hinf', duration=0.4)\n"
+            'result = run_case(case.as_dict())\n'
+            "print(json.dumps({'rclpy': 'rclpy' in sys.modules, 'error': result.get('error'),\n"
+            "                  'diverged': 'diverged' in result['reasons']}))\n")
+    done = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                          timeout=120, check=True)
+    report = json.loads(done.stdout.strip().splitlines()[-1])
+    assert report == {'rclpy': False, 'error': None, 'diverged': False}, report

@@ -160,7 +160,7 @@ def test_bad_estimates_are_rejected(executor, ros_context):
 
 
 @pytest.mark.parametrize('name, value', [('r', -1.0), ('q_diag', [1.0] * 5),
-                                         ('controller_type', 'mpc'), ('tick_mode', 'sometimes'),
+                                         ('controller_type', 'ilqr'), ('tick_mode', 'sometimes'),
                                          ('model.torque_limits', [1.0, -1.0]),
                                          ('linearize_at', 'nowhere'), ('model.m2', 0.0)])
 def test_bad_parameters_stop_start_up(ros_context, name, value):

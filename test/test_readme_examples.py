@@ -52,7 +52,7 @@ COMMANDS = {
     '.venv/bin/brachiation-setpoint --paper-a 4.5': ('run', ''),
     'kill %1 %2 %3': ('run', ''),
     '.venv/bin/brachiation-benchmark --quick': ('slow', '22 runs on Dask'),
-    '.venv/bin/brachiation-benchmark': ('skip', '21 502 runs: hours (the counts: '
+    '.venv/bin/brachiation-benchmark': ('skip', '26 464 runs: hours (the counts: '
                                         'test_benchmark.test_full_selection_has_the_issue_counts)'),
     '.venv/bin/brachiation-run ladder_10 --out out/ladder': ('slow', '10 swings, 30 s simulated'),
 }
