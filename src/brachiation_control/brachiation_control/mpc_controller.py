@@ -23,12 +23,15 @@ them: ``K`` the LQR gain of the terminal cost, ``P_min_eig`` its ``P``'s smalles
 ``V = 1/2 e^T P e``, ``solve_time_us`` the wall time of the tick's SQP iterations,
 ``nk_iterations`` the QP solver's working-set changes, ``riccati_ok`` the MPC solve succeeded,
 ``residual`` and ``rho`` NaN. ``use_feedforward``, ``integral_gain`` and ``linearize_at`` do
-not apply, nor ``max_angle_error`` except in the fallback (the MPC's input reference is the setpoint's equilibrium torque;
-with a reference trajectory, its ``x_d(t), u_d(t)`` held over the horizon).
+not apply, nor ``max_angle_error`` except in the fallback (the MPC's input reference is the
+setpoint's equilibrium torque; with a reference trajectory, its ``x_d(t), u_d(t)`` held over
+the horizon).
 
 CasADi is imported when the first :class:`MpcController` is built (the other controllers do not
 load it); the problem is built with the controller (about 1 s, plus about 6 s the first time on
-a machine, when the compiled linearisation enters the cache of :mod:`.mpc_codegen`). Core module: numpy, CasADi (via :mod:`.mpc_problem`) and ``brachiation_model``; no I/O.
+a machine, when the compiled linearisation enters the cache of :mod:`.mpc_codegen`).
+
+Core module: numpy, CasADi (via :mod:`.mpc_problem`) and ``brachiation_model``; no I/O.
 """
 from __future__ import annotations
 

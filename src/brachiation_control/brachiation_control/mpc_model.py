@@ -1,4 +1,4 @@
-r"""The robot's equations of motion in CasADi symbols, for the MPC baseline (:mod:`.mpc_controller`).
+r"""The robot's equations of motion in CasADi symbols, for the MPC (:mod:`.mpc_controller`).
 
 Derived here by Lagrange's equations from the same :class:`~brachiation_model.RobotParams`
 (masses, lengths, inertias, friction, ``g``) and the same kinematics as
