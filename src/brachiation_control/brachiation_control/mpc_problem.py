@@ -34,11 +34,11 @@ states out (``delta X = Gamma delta U + phi``, the full-condensing of acados'
 with qpOASES (active set, at most ``nWSR`` working-set changes), unless the unconstrained
 minimiser (one Cholesky solve, ``-H_c^{-1} g_c``) lies within the bounds: it is then the QP's
 solution (the QP is convex; so it is whenever the optimal inputs stay off the torque limits,
-e.g. near the setpoint), at a fraction of a qpOASES call's cost. ``iterations`` such QPs per tick (1: the RTI scheme). The step is
-the full Newton step of the multiple-shooting QP (the defects ``c_k`` closed). The guess is the
-last solution, shifted by the time since it was computed (linear interpolation along the
-horizon), with ``x_0`` replaced by the new estimate; cold (no solution yet, or after a
-failure) it is the estimate held and ``u_d``.
+e.g. near the setpoint), at a fraction of a qpOASES call's cost. ``iterations`` such QPs per
+tick (1: the RTI scheme). The step is the full Newton step of the multiple-shooting QP (the
+defects ``c_k`` closed). The guess is the last solution, shifted by the time since it was
+computed (linear interpolation along the horizon), with ``x_0`` replaced by the new estimate;
+cold (no solution yet, or after a failure) it is the estimate held and ``u_d``.
 
 A QP whose solver reports failure, or whose solution is not finite, is a failed solve: the
 caller gets ``ok = False`` and the warm start is dropped (never an exception).
