@@ -156,3 +156,29 @@ def test_a_benchmark_run_of_the_mpc_imports_no_rclpy():
                           timeout=120, check=True)
     report = json.loads(done.stdout.strip().splitlines()[-1])
     assert report == {'rclpy': False, 'error': None, 'diverged': False}, report
+
+
+def test_the_compiled_linearisation_serves_any_parameters_and_matches_the_model():
+    """One Function for every parameter set (the hand-over's swapped model, a plant variant):
+    its step equals the plant's RK4 step of those parameters, its Jacobian finite differences."""
+    from brachiation_control.mpc_codegen import compiled
+    from brachiation_control.mpc_model import linearised_step, parameter_vector
+
+    step = compiled(linearised_step(0.025))
+    rng = np.random.default_rng(22)
+    for params in (RobotParams(), RobotParams(m2=1.4, l1=1.2, b3=0.3)):
+        x, u = rng.uniform(-1.0, 1.0, 6), rng.uniform(-50.0, 50.0, 2)
+        x_next, A, B = (np.asarray(v) for v in step(x, u, parameter_vector(params)))
+        np.testing.assert_allclose(x_next.ravel(), rk4_step(x, u, 0.025, params), rtol=1e-12,
+                                   atol=1e-12)
+        h = 1e-6
+        for j in range(6):
+            dx = np.zeros(6)
+            dx[j] = h
+            column = (rk4_step(x + dx, u, 0.025, params) - rk4_step(x - dx, u, 0.025, params))
+            np.testing.assert_allclose(A[:, j], column / (2 * h), rtol=1e-6, atol=1e-7)
+        for j in range(2):
+            du = np.zeros(2)
+            du[j] = h
+            column = (rk4_step(x, u + du, 0.025, params) - rk4_step(x, u - du, 0.025, params))
+            np.testing.assert_allclose(B[:, j], column / (2 * h), rtol=1e-6, atol=1e-7)

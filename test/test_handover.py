@@ -68,7 +68,7 @@ def test_estimator_hand_over_before_the_start_only_switches_the_model():
     assert estimator.last_stamp is None and estimator.filter.params == swapped_params(ASYMMETRIC)
 
 
-@pytest.mark.parametrize('controller_type', ['hinf', 'lqr', 'pd'])
+@pytest.mark.parametrize('controller_type', ['hinf', 'lqr', 'pd', 'mpc'])
 def test_controller_hand_over_holds_the_same_pose_on_the_holding_gripper_model(controller_type):
     controller = make_controller(ControllerConfig(model=ASYMMETRIC,
                                                   controller_type=controller_type))

@@ -4,11 +4,11 @@ CasADi's SX virtual machine runs the shooting linearisation (20 RK4 steps of the
 model with their exact Jacobians, about 300 000 instructions) in 6-10 ms; the same Function as
 generated C, compiled with ``-O2``, in about 0.3 ms. :func:`compiled` writes the C source
 (CasADi's ``CodeGenerator``), compiles it with the system's C compiler (``$CC``, else ``cc``)
-into ``<cache>/<name>-<sha256 of the source>.so`` and loads it with ``casadi.external``: the
-source embeds every model constant, so a new model or step is a new file, and an equal one is
-compiled once per machine (about 6 s) and shared by every process (the benchmark's workers
-included; files are written to a temporary name and renamed, so concurrent builders never load
-half a file).
+into ``<cache>/<name>-<sha256 of the source>.so`` and loads it with ``casadi.external``: a
+changed Function (for the MPC: another step ``h``; the model's parameters are an input, not in
+the source) is a new file, an equal one is compiled once per machine (about 6 s) and shared by
+every process (the benchmark's workers included; files are written to a temporary name and
+renamed, so concurrent builders never load half a file).
 
 Without a compiler, or if the build fails, the interpreted Function is returned and
 :func:`is_compiled` tells which (results equal to rounding either way).

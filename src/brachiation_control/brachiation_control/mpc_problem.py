@@ -57,7 +57,7 @@ import scipy.linalg as sla
 from brachiation_model import RobotParams
 
 from .mpc_codegen import compiled, is_compiled
-from .mpc_model import linearised_step
+from .mpc_model import linearised_step, parameter_vector
 
 __all__ = ['MpcSolution', 'MpcProblem']
 
@@ -112,7 +112,8 @@ class MpcProblem:
         self.step = self.horizon / self.intervals
         self.iterations = int(iterations)
         n = self.intervals
-        step_function = compiled(linearised_step(params, self.step))
+        self._parameters = parameter_vector(params)
+        step_function = compiled(linearised_step(self.step))
         self.compiled = is_compiled(step_function)
         """Whether the linearisation runs compiled C (:mod:`.mpc_codegen`)."""
         self._linearised = step_function.map(n)
@@ -178,7 +179,7 @@ class MpcProblem:
         """One QP: ``(xs, us)`` after the full step, the working-set changes and a failure
         status ('' when it succeeded)."""
         n = self.intervals
-        x_next, A, B = self._linearised(xs[:-1].T, us.T)
+        x_next, A, B = self._linearised(xs[:-1].T, us.T, self._parameters)
         x_next = np.asarray(x_next).T                       # (N, 6)
         A = np.asarray(A).reshape(_NX, n, _NX)             # A[:, k, :] = A_k
         B = np.asarray(B).reshape(_NX, n, _NU)
