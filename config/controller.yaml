@@ -38,7 +38,7 @@ controller_node:
       torque_limits: [200.0, 300.0]  # actuator limits |T1|, |T2| (paper: 200, 300; another robot: one per actuator, the default standing for its own); every node clips to them [N*m]
       robot: "paper"  # the robot: 'paper' (these m1..g), a shipped one ('acromonk', 'ricmonk', 'two_link', 'five_link') or a path to a .yaml description or a planar .urdf (then m1..g are not used) [-]
     tick_mode: "timer"  # 'timer' (real time at rate) or 'on_estimate' (one tick per new estimate: lockstep): one of 'timer', 'on_estimate' [-]
-    rate: 1000.0  # 1/Ts, Ts being the loop's one sample period (the same for the simulator, the estimator and the controller of a run): the tick rate in timer mode, and the integral action's 1/Ts (set it to the estimate rate in on_estimate mode) [Hz]
+    rate: 500.0  # 1/Ts, Ts being the loop's one sample period (the same for the simulator, the estimator and the controller of a run): the tick rate in timer mode, and the integral action's 1/Ts (set it to the estimate rate in on_estimate mode) [Hz]
     estimate_timeout: 0.05  # older estimate: hold the last command (timer mode) [s]
     hold_timeout: 0.25  # older estimate: the setpoint's equilibrium torque only (timer mode; >= estimate_timeout) [s]
     max_abs_angle: 100.0  # estimates with a larger |angle| are rejected [rad]

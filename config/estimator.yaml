@@ -34,7 +34,7 @@ estimator_node:
     parameter_Q: 0.0  # random-walk intensity of the relative errors of the six masses and inertias, estimated with the state; 0: none [1/s]
     parameter_P0: 0.25  # initial variance of each relative mass or inertia error [-]
     init_from_first_measurement: true  # start from the first measured angles with zero rates instead of x0 [-]
-    rate: 1000.0  # 1/Ts, Ts being the loop's one sample period (the same for the simulator, the estimator and the controller of a run): the nominal measurement rate; a longer gap is predicted in steps of 1/rate [Hz]
+    rate: 500.0  # 1/Ts, Ts being the loop's one sample period (the same for the simulator, the estimator and the controller of a run): the nominal measurement rate; a longer gap is predicted in steps of 1/rate [Hz]
     max_gap: 1.0  # a longer gap between measurements restarts the filter [s]
     max_stamp_jump: 10.0  # a measurement stamped further ahead of the last accepted one is refused (a wild stamp) [s]
     max_abs_angle: 100000.0  # physical range |theta_i| of a measured or estimated angle (unwrapped) [rad]

@@ -5,7 +5,7 @@
 sim_node:
   ros__parameters:
     time_mode: "realtime"  # how simulated time advances: 'realtime' (a wall timer steps the plant every step_size) or 'lockstep' (one step per received command): one of 'realtime', 'lockstep' [-]
-    step_size: 0.001  # Ts, the loop's one sample period (the same for the simulator, the estimator and the controller of a run): each step integrates the plant over Ts with the held torque [s]
+    step_size: 0.002  # Ts, the loop's one sample period (the same for the simulator, the estimator and the controller of a run): each step integrates the plant over Ts with the held torque [s]
     substeps: 1  # RK4 sub-steps per step (zero-order hold) [-]
     initial_state: [0.7283185307179586, 0.0, 1.3566370614359173, 0.0, 1.042477796076938, 0.0]  # x(0) = [th1, th1_dot, th2, th2_dot, th3, th3_dot] (another robot: 2N entries; default 0.1 rad off its rest) [rad, rad/s]
     command_timeout: 0.1  # a command older than this is stale: the actuators fall back to the damping-only torque of stale_damping (real time) [s]

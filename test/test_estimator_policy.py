@@ -12,7 +12,12 @@ from conftest import hinf_update_condition, roundoff_bound
 
 SETPOINT_1 = np.array([math.pi / 5, 2 * math.pi / 5, math.pi / 2 - math.pi / 5])
 U_HOLD = equilibrium_torque(SETPOINT_1, RobotParams())
-DT = 1e-3  # s: the default nominal period (rate 1 kHz)
+DT = 1e-3  # s: the nominal period of these tests (rate 1 kHz, the paper's; the nodes' is 500 Hz)
+
+
+def config_1khz(**settings) -> EstimatorConfig:
+    """The estimator's configuration at ``rate = 1 / DT`` (the stamps below are on that grid)."""
+    return EstimatorConfig(**{'rate': 1.0 / DT, **settings})
 
 
 def _trajectory(n, dt=DT, kick=0.2):
@@ -38,7 +43,7 @@ def _update_tolerance(filt):
 
 
 def test_first_measurement_starts_at_the_measured_angles_and_updates():
-    estimator = StateEstimator()
+    estimator = StateEstimator(config_1khz())
     y = SETPOINT_1 + 0.01
     step = estimator.advance(0.5, y, U_HOLD)
     assert step.event is StepEvent.STARTED and step.accepted and step.predictions == 0
@@ -58,7 +63,7 @@ def test_first_measurement_starts_at_the_measured_angles_and_updates():
 
 
 def test_first_measurement_can_start_at_x0():
-    estimator = StateEstimator(EstimatorConfig(init_from_first_measurement=False))
+    estimator = StateEstimator(config_1khz(init_from_first_measurement=False))
     step = estimator.advance(0.0, SETPOINT_1, U_HOLD)
     flt = HInfinityKalmanFilter()
     flt.update(SETPOINT_1)
@@ -66,7 +71,7 @@ def test_first_measurement_can_start_at_x0():
 
 
 def test_gap_longer_than_max_gap_restarts():
-    estimator = StateEstimator(EstimatorConfig(max_gap=0.5))
+    estimator = StateEstimator(config_1khz(max_gap=0.5))
     estimator.advance(0.0, SETPOINT_1, U_HOLD)
     estimator.advance(0.001, SETPOINT_1, U_HOLD)
     moved = SETPOINT_1 + 0.3
@@ -82,7 +87,7 @@ def test_gap_longer_than_max_gap_restarts():
 def test_gap_of_k_periods_is_k_single_predictions(k):
     xs = _trajectory(3 + k)
     u = U_HOLD + [1.0, -0.5]
-    estimator = StateEstimator()
+    estimator = StateEstimator(config_1khz())
     for i in range(3):
         estimator.advance(i * DT, xs[i, 0::2], u)
     reference = HInfinityKalmanFilter(estimator.config.filter)
@@ -103,7 +108,7 @@ def test_gap_of_k_periods_is_k_single_predictions(k):
 def test_split_gap_equals_k_single_period_steps():
     """Predicting 3 periods at once equals three 1-period predictions with no update between."""
     xs = _trajectory(6)
-    a, b = StateEstimator(), HInfinityKalmanFilter()
+    a, b = StateEstimator(config_1khz()), HInfinityKalmanFilter()
     a.advance(0.0, xs[0, 0::2], U_HOLD)
     b.reset(a.filter.x, a.filter.P)
     step = a.advance(3 * DT, xs[3, 0::2], U_HOLD)
@@ -116,7 +121,7 @@ def test_split_gap_equals_k_single_period_steps():
 
 def test_duplicate_and_older_stamps_are_ignored_and_counted():
     xs = _trajectory(4)
-    estimator = StateEstimator()
+    estimator = StateEstimator(config_1khz())
     estimator.advance(0.0, xs[0, 0::2], U_HOLD)
     estimator.advance(DT, xs[1, 0::2], U_HOLD)
     x, P = estimator.filter.x.copy(), estimator.filter.P.copy()
@@ -134,7 +139,7 @@ def test_duplicate_and_older_stamps_are_ignored_and_counted():
 
 
 def test_missing_measurement_predicts_only():
-    estimator = StateEstimator()
+    estimator = StateEstimator(config_1khz())
     estimator.advance(0.0, SETPOINT_1, U_HOLD)
     step = estimator.advance(DT, np.array([math.nan, 0.0, 0.0]), U_HOLD)
     assert step.health == FilterHealth.NO_MEASUREMENT and step.innovation is None
@@ -142,7 +147,7 @@ def test_missing_measurement_predicts_only():
 
 
 def test_reset_starts_again_at_the_next_measurement():
-    estimator = StateEstimator()
+    estimator = StateEstimator(config_1khz())
     estimator.advance(10.0, SETPOINT_1, U_HOLD)
     estimator.reset()
     assert estimator.last_stamp is None
@@ -155,14 +160,14 @@ def test_reset_starts_again_at_the_next_measurement():
                                           ('filter', {'theta': 1.0})])
 def test_bad_estimator_config_names_the_field(field, value):
     with pytest.raises(FilterConfigError, match=field):
-        EstimatorConfig(**{field: value})
+        config_1khz(**{field: value})
 
 
 # --------------------------------------------------------------------------- hostile inputs
 def _running(n=50, config=None):
     """An estimator fed ``n`` clean samples of a swinging robot; returns it and the trajectory."""
     xs = _trajectory(n + 40)
-    estimator = StateEstimator(config)
+    estimator = StateEstimator(config_1khz() if config is None else config)
     for k in range(n):
         step = estimator.advance(k * DT, xs[k, 0::2], U_HOLD)
         assert step.accepted and step.health == FilterHealth.OK
@@ -215,7 +220,7 @@ def test_a_robot_that_has_wound_up_many_turns_is_still_tracked():
     """Unwrapped angles of a link that spun 100 turns are valid (the model is 2 pi-periodic)."""
     turns = 2.0 * math.pi * np.array([100.0, -100.0, 300.0])
     xs = _trajectory(200)
-    estimator = StateEstimator()
+    estimator = StateEstimator(config_1khz())
     for k in range(200):
         step = estimator.advance(k * DT, xs[k, 0::2] + turns, U_HOLD)
         assert step.accepted and step.health == FilterHealth.OK, (k, step.event)
@@ -306,7 +311,7 @@ def test_non_finite_stamp_is_rejected():
 
 
 def test_a_missing_first_measurement_does_not_start():
-    estimator = StateEstimator()
+    estimator = StateEstimator(config_1khz())
     step = estimator.advance(0.0, None, U_HOLD)
     assert step.rejected is RejectReason.NO_START and estimator.last_stamp is None
     assert np.isfinite(step.x).all()
@@ -322,7 +327,7 @@ def test_diverged_estimate_restarts_at_the_measurement_and_output_stays_finite()
 
 
 def test_implausible_rates_count_as_divergence():
-    config = EstimatorConfig(max_abs_rate=1.0)
+    config = config_1khz(max_abs_rate=1.0)
     estimator, xs = _running(config=config)
     estimator.filter.x = estimator.filter.x + [0, 5.0, 0, 0, 0, 0]       # finite but absurd
     step = estimator.advance(50 * DT, xs[50, 0::2], U_HOLD)
@@ -342,7 +347,7 @@ def test_hostile_stream_never_yields_non_finite_or_healthy_garbage():
     """Random mix of good, NaN, huge, glitched and badly stamped samples."""
     rng = np.random.default_rng(7)
     xs = _trajectory(2000)
-    estimator = StateEstimator()
+    estimator = StateEstimator(config_1khz())
     for k in range(2000):
         y, t = xs[k, 0::2].copy(), k * DT
         kind = rng.integers(8)
@@ -365,11 +370,11 @@ def test_hostile_stream_never_yields_non_finite_or_healthy_garbage():
                                           ('max_abs_rate', math.inf)])
 def test_bad_safety_config_names_the_field(field, value):
     with pytest.raises(FilterConfigError, match=field):
-        EstimatorConfig(**{field: value})
+        config_1khz(**{field: value})
 
 
 def test_no_gate_accepts_glitches():
-    estimator, xs = _running(config=EstimatorConfig(gate=0.0))
+    estimator, xs = _running(config=config_1khz(gate=0.0))
     step = estimator.advance(50 * DT, xs[50, 0::2] + 3.0, U_HOLD)
     assert step.event is StepEvent.UPDATED
 
@@ -395,9 +400,9 @@ def _run_with_a_dead_actuator(config):
 def test_an_unknown_torque_is_a_model_error_not_an_outlier():
     """The innovations of a dead actuator reach d of about 28: the default gate uses them all
     (a tight gate would reject the true robot and restart over and over)."""
-    events = _run_with_a_dead_actuator(EstimatorConfig())
+    events = _run_with_a_dead_actuator(config_1khz())
     assert set(events[1:]) == {StepEvent.UPDATED}
-    tight = _run_with_a_dead_actuator(EstimatorConfig(gate=10.0))
+    tight = _run_with_a_dead_actuator(config_1khz(gate=10.0))
     assert StepEvent.REJECTED in tight
 
 
@@ -413,8 +418,8 @@ def _held_with_a_torque_error(config, seconds=6.0, error=(5.0, 0.0)):
 def test_angle_bias_correction_removes_the_bias_of_an_unmodelled_torque():
     low_q = dict(Q=(1e-8, 1e-2) * 3, R=(1e-3,) * 3, theta=0.0)
     from brachiation_estimator import FilterConfig
-    _, biased = _held_with_a_torque_error(EstimatorConfig(filter=FilterConfig(**low_q)))
-    estimator, corrected = _held_with_a_torque_error(EstimatorConfig(
+    _, biased = _held_with_a_torque_error(config_1khz(filter=FilterConfig(**low_q)))
+    estimator, corrected = _held_with_a_torque_error(config_1khz(
         filter=FilterConfig(**low_q), bias_time_constant=0.2))
     bias = np.abs(biased.x[0::2] - SETPOINT_1).max()
     assert bias > 1e-2, f'the low-Q filter should be biased by 5 N m, got {bias:.3g} rad'
@@ -425,13 +430,13 @@ def test_angle_bias_correction_removes_the_bias_of_an_unmodelled_torque():
 
 
 def test_angle_bias_correction_off_returns_the_filters_own_estimate():
-    estimator, step = _held_with_a_torque_error(EstimatorConfig(), seconds=0.05)
+    estimator, step = _held_with_a_torque_error(config_1khz(), seconds=0.05)
     assert step.x is estimator.filter.x
     np.testing.assert_array_equal(estimator.angle_bias, 0.0)
 
 
 def test_angle_bias_correction_restarts_with_the_filter():
-    estimator, _ = _held_with_a_torque_error(EstimatorConfig(bias_time_constant=0.2),
+    estimator, _ = _held_with_a_torque_error(config_1khz(bias_time_constant=0.2),
                                              seconds=0.5)
     assert np.abs(estimator.angle_bias).max() > 0.0
     step = estimator.advance(10.0, SETPOINT_1, U_HOLD)        # a gap > max_gap: restart

@@ -48,7 +48,7 @@ def _quiet(*_):
 
 # --- the simulator locked to the wall clock -------------------------------------------------------
 def _sim_loop(clock: FakeClock, **settings) -> SimLoop:
-    sim = Simulator(SimConfig(time_mode='realtime'))
+    sim = Simulator(SimConfig(time_mode='realtime', step_size=TS))
     return SimLoop(sim, SimNodeSettings(**settings), log=_quiet, monotonic=clock)
 
 
@@ -209,7 +209,7 @@ def _closed_loop_errors(late_bound: float, estimate_every: int, seconds: float,
     loop = _controller_loop(clock, late_bound=late_bound)
     x0 = np.zeros(6)
     x0[0::2] = np.array(SETPOINT_1) + offset
-    plant = SimLoop(Simulator(SimConfig(time_mode='realtime', initial_state=tuple(x0))),
+    plant = SimLoop(Simulator(SimConfig(time_mode='realtime', step_size=TS, initial_state=tuple(x0))),
                     SimNodeSettings(hold_until_first_command=False), log=_quiet,
                     monotonic=clock)
     history = [(0.0, plant.sim.state.copy())]

@@ -37,15 +37,23 @@ def test_the_periods_are_the_one_declaration(cls, name):
 @pytest.mark.parametrize('cls', [EstimatorConfig, ControllerNodeSettings])
 def test_the_rates_are_the_one_declaration_inverted(cls):
     f, decl = field(cls, 'rate')
-    assert f.default == 1.0 / SAMPLE_PERIOD.default == 1000.0
+    assert f.default == 1.0 / SAMPLE_PERIOD.default == 500.0
     assert (decl.low, decl.high, decl.unit) == (1.0 / SAMPLE_PERIOD.high, 1e5, 'Hz')
     assert SAMPLE_PERIOD.description in decl.description
 
 
-def test_scenario_and_traverse_default_to_the_one_period_and_check_its_range():
-    assert Scenario('s', ()).control_period == TS and TraverseConfig().step_size == TS
+def test_the_nodes_default_to_500_hz_the_paper_runs_keep_1_ms():
+    """issue 18: three processes on 2 cores do not keep 1 kHz; the paper's runs keep its 1 ms."""
+    assert (SAMPLE_PERIOD.default, SAMPLE_PERIOD.paper) == (0.002, 0.001)
+    assert SimConfig().step_size == ControllerConfig().control_period == 0.002
+    assert EstimatorConfig().rate == ControllerNodeSettings().rate == 500.0
+
+
+def test_scenario_and_traverse_default_to_the_papers_period_and_check_its_range():
+    paper = SAMPLE_PERIOD.paper
+    assert Scenario('s', ()).control_period == paper and TraverseConfig().step_size == paper
     raw = {'name': 's', 'setpoints': [{'t': 0.0, 'theta': list(SETPOINT_1)}]}
-    assert validate_scenario(raw).control_period == TS
+    assert validate_scenario(raw).control_period == paper
     with pytest.raises(ValueError, match='control_period'):
         validate_scenario({**raw, 'control_period': SAMPLE_PERIOD.high * 2})
 
@@ -64,7 +72,7 @@ def grid(period, n, start=0.0, skip=()):
     grid(2 * TS, 200, skip={30, 70, 71}),                 # 2 Ts, losing samples: not told apart
 ])
 def test_stamps_at_the_period_or_a_late_stream_pass(stamps):
-    check = PeriodCheck(TS, 'rate = 1000 Hz')
+    check = PeriodCheck(TS, 'rate = 500 Hz')
     assert all(check.on_stamp(t) is None for t in stamps) and check.mismatch == ''
 
 
@@ -72,11 +80,11 @@ def test_stamps_at_the_period_or_a_late_stream_pass(stamps):
                                           (0.98 * TS, ()),
                                           (0.5 * TS, set(range(1, 200, 3)))])  # faster, lossy
 def test_stamps_at_another_period_are_reported_once(period, skip):
-    check = PeriodCheck(TS, 'rate = 1000 Hz', samples=50)
+    check = PeriodCheck(TS, 'rate = 500 Hz', samples=50)
     results = [check.on_stamp(t) for t in grid(period, 300, skip=skip)]
     reported = [r for r in results if r is not None]
     assert len(reported) == 1 and results.index(reported[0]) == 50, 'once, after 50 gaps'
-    assert f'{period:.6g} s' in reported[0] and 'rate = 1000 Hz' in reported[0]
+    assert f'{period:.6g} s' in reported[0] and 'rate = 500 Hz' in reported[0]
     assert check.mismatch == reported[0]
 
 
@@ -96,7 +104,7 @@ def test_the_estimator_warns_of_measurements_at_another_period(sim_period, warne
     assert all(level == 'warning' for level, text in lines if 'sample period' in text)
 
 
-@pytest.mark.parametrize('rate, warned', [(1000.0, False), (500.0, True)])
+@pytest.mark.parametrize('rate, warned', [(1.0 / TS, False), (0.5 / TS, True)])
 def test_the_controller_loop_warns_of_estimates_at_another_period(rate, warned):
     lines, log = collecting_log()
     loop = ControllerLoop(ControllerConfig(control_period=1.0 / rate),
@@ -110,7 +118,7 @@ def test_the_controller_loop_warns_of_estimates_at_another_period(rate, warned):
 
 
 def test_a_lockstep_controller_node_reports_the_mismatch_on_diagnostics(executor, ros_context):
-    """controller_node at rate 500 Hz fed estimates every 1 ms: one WARN on /diagnostics."""
+    """controller_node at rate 1 kHz fed estimates every 2 ms (TS): one WARN on /diagnostics."""
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
     from rclpy.parameter import Parameter
 
@@ -121,7 +129,7 @@ def test_a_lockstep_controller_node_reports_the_mismatch_on_diagnostics(executor
     from conftest import Peer, spin_until
 
     node = ControllerNode(context=ros_context, parameter_overrides=[
-        Parameter('tick_mode', value='on_estimate'), Parameter('rate', value=500.0)])
+        Parameter('tick_mode', value='on_estimate'), Parameter('rate', value=2.0 / TS)])
     executor.add_node(node)
     peer = Peer(executor, ros_context, 'period_test_peer')
     diagnostics = peer.record(DiagnosticArray, topics.DIAGNOSTICS)
@@ -143,4 +151,4 @@ def test_a_lockstep_controller_node_reports_the_mismatch_on_diagnostics(executor
         executor.spin_once(timeout_sec=0.01)
     found = period_warnings()
     assert len(found) == 1 and found[0].level == DiagnosticStatus.WARN, found
-    assert '0.001 s' in found[0].message and 'rate = 500 Hz' in found[0].message
+    assert f'{TS:g} s' in found[0].message and 'rate = 1000 Hz' in found[0].message

@@ -38,7 +38,7 @@ def test_no_bars_is_the_old_plant_bit_for_bit():
         np.testing.assert_array_equal(a.measure(), b.measure())
     # and equal to the plain RK4 of the model
     x = np.array(SimConfig().initial_state)
-    sim = Simulator(SimConfig())
+    sim = Simulator(SimConfig(step_size=1e-3))
     for _ in range(50):
         sim.set_command([1.0, -1.0])
         x = bm.rk4_step(x, [1.0, -1.0], 1e-3, RobotParams())

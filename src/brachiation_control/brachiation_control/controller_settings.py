@@ -32,8 +32,8 @@ class ControllerNodeSettings:
     tick_mode: str = declared('timer', description="'timer' (real time at rate) or "
                               "'on_estimate' (one tick per new estimate: lockstep)",
                               choices=('timer', 'on_estimate'))
-    # 1 kHz, the paper's Ts = 1 ms, in real time too (docs/performance.md: CPU per node and late
-    # ticks at 1 kHz and 500 Hz, measured).
+    # 500 Hz by default (brachiation_model.sampling): three processes on 2 cores do not keep
+    # 1 kHz (README "Real time": late ticks, RTF and CPU per node at 250 Hz-1 kHz, measured).
     rate: float = declared_rate('the tick rate in timer mode, and the integral action\'s '
                                 '1/Ts (set it to the estimate rate in on_estimate mode)')
     estimate_timeout: float = declared(0.05, description='older estimate: hold the last command '

@@ -5,7 +5,7 @@ Schema (``config/scenarios/*.yaml``; every key but ``name`` and ``setpoints`` is
     name: setpoint_4                 # str, used for output names
     description: ...                 # str, free text
     duration: 40.0                   # run length [s] (simulated time)
-    control_period: 0.001            # Ts of plant step, estimator and controller [s]
+    control_period: 0.001            # Ts of plant step, estimator and controller [s] (default: the paper's 1 ms)
     sim_substeps: 1                  # RK4 sub-steps per period
     time_mode: lockstep              # lockstep | realtime
     model: {robot: paper}            # paper | acromonk | ricmonk | two_link | five_link | <path
@@ -151,7 +151,7 @@ class Scenario:
     setpoints: tuple
     description: str = ''
     duration: float = 40.0
-    control_period: float = SAMPLE_PERIOD.default   # the one Ts (brachiation_model.sampling)
+    control_period: float = SAMPLE_PERIOD.paper   # the paper's Ts (brachiation_model.sampling)
     sim_substeps: int = 1
     time_mode: str = 'lockstep'
     initial_state: tuple = ()
@@ -329,7 +329,7 @@ def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
     if not 0 < duration <= MAX_DURATION:
         raise ScenarioError(f'duration: must be in (0, {MAX_DURATION:g}] s, got {duration}')
     # The keys that become simulator settings are checked by SimConfig's declarations.
-    period = _sim_setting(raw, 'control_period', '', 'step_size', SAMPLE_PERIOD.default)
+    period = _sim_setting(raw, 'control_period', '', 'step_size', SAMPLE_PERIOD.paper)
     substeps = _sim_setting(raw, 'sim_substeps', '', 'substeps', 1)
     mode = _sim_setting(raw, 'time_mode', '', 'time_mode', 'lockstep')
 

@@ -74,7 +74,7 @@ class TraverseConfig:
     angle_noise_sigma: float = 0.0
     measurement_delay: float = 0.0
     seed: int = 0
-    step_size: float = SAMPLE_PERIOD.default   # Ts of the three cores (checked by SimConfig)
+    step_size: float = SAMPLE_PERIOD.paper   # Ts of the three cores (the paper's; checked by SimConfig)
     swing_duration: float = 1.6
     first_swing_duration: float = 1.6
     nodes: int = 31

@@ -1,6 +1,6 @@
 """The one sample period of the loop, declared once (ROS-free).
 
-The paper's loop runs at one period :math:`T_s` (1 ms): the simulator steps the plant over it,
+The loop runs at one period :math:`T_s`: the simulator steps the plant over it,
 the estimator predicts a gap in steps of at most it, the controller ticks (timer mode) and steps
 its integral action by it. Each node exposes it under the name its users already pass
 (``sim_node``: ``step_size`` [s]; ``estimator_node`` and ``controller_node``: ``rate`` [Hz] =
@@ -9,6 +9,12 @@ its integral action by it. Each node exposes it under the name its users already
 :func:`declared_rate`. A lockstep run gives the three nodes the scenario's one value; nodes
 started by hand with different values are reported by the estimator and the controller, which
 see the samples' stamps (:class:`brachiation_common.period_check.PeriodCheck`).
+
+Two values: the nodes' default :attr:`SamplePeriod.default` (2 ms, 500 Hz: the highest rate at
+which the three node processes started by hand keep their period on a 2-core machine, issue 18;
+README "Real time") and the paper's :attr:`SamplePeriod.paper` (1 ms), the period of every
+scenario, study and traverse that does not give its own (the paper's runs, their metrics and
+tables do not move with the nodes' default).
 """
 from __future__ import annotations
 
@@ -27,14 +33,19 @@ class SamplePeriod:
     Attributes
     ----------
     default : float
-        :math:`T_s` [s] (the paper's 1 ms).
+        :math:`T_s` [s] of the nodes' parameters and of the cores' configurations (2 ms: three
+        rclpy processes on 2 cores do not keep 1 ms; README "Real time").
+    paper : float
+        The paper's :math:`T_s` [s] (1 ms): the default ``control_period`` of a scenario and
+        ``step_size`` of a traverse, so the offline reproduction runs keep the paper's period.
     low, high : float
         Inclusive range of :math:`T_s` [s]; as a rate, ``[1/high, 1/low]`` Hz.
     description : str
         What :math:`T_s` is; each use adds what it does with it.
     """
 
-    default: float = 0.001
+    default: float = 0.002
+    paper: float = 0.001
     low: float = 1e-5
     high: float = 0.1
     description: str = "the loop's one sample period (the same for the simulator, the " \
