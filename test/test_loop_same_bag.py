@@ -95,15 +95,16 @@ def test_events_executor_records_the_same_bag_as_the_reference(tmp_path, domain_
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason='open (issue 18): since the optional augmented filter states landed '
-                   '(07dd151) the stack and the processes differ from the 8th estimate on '
-                   '(1e-6 rad; the same with BRACHIATION_KERNELS=numpy); suspected: the '
-                   "estimator's command/measurement order, which nothing fixes in lockstep",
-                   strict=False)
 def test_the_composed_stack_records_the_same_bag_as_the_three_processes(tmp_path, domain_id):
     """issue 18: ``brachiation-stack`` (sim, estimator, controller: three nodes, one process,
     one executor) and the three node processes, in lockstep: the same topics, the same messages,
-    stamps included (lockstep stamps are simulated time), byte for byte."""
+    stamps included (lockstep stamps are simulated time), byte for byte.
+
+    The estimator predicts with the efforts of ``joint_states`` (the torque the simulator held),
+    not with the last command it received: three processes deliver the command and the next
+    measurement to it in either order (the controller's publish may reach the simulator, which
+    steps and publishes, before it reaches the estimator), which once made the two bags differ
+    by 1e-6 rad from the 8th estimate on, in some runs."""
     scenario = validate_scenario(SHORT)
     processes = run_scenario(scenario, tmp_path / 'processes', processes=True, progress=False,
                              domain_id=domain_id)

@@ -143,6 +143,30 @@ def test_resent_and_old_measurements_are_not_used(executor, ros_context):
     assert last.step == first.step + 1
 
 
+def test_the_efforts_of_joint_states_are_the_torque_of_the_prediction(executor, ros_context):
+    """A measurement carrying efforts (the simulator's commanded torque over the step that ended
+    there) is predicted to with them, clipped, not with the last command received: the estimate
+    does not depend on which of the two reached the estimator first."""
+    from brachiation_estimator.estimator import StateEstimator
+
+    estimator, peer = _started(executor, ros_context)
+    peer.commands.publish(Float64MultiArray(data=[50.0, 50.0]))
+    assert spin_until(executor, lambda: estimator._u.tolist() == [50.0, 50.0])
+    moved = np.add(SETPOINT_1, [0.01, -0.02, 0.005])
+    msg = joint_state_msg(JOINTS, seconds_to_stamp(0.002), moved, efforts=[250.0, -5.0, 0.0])
+    peer.measurements.publish(msg)
+    assert spin_until(executor, lambda: len(peer.estimates) == 2)
+    core = StateEstimator(estimator.estimator.config)
+    core.advance(0.001, SETPOINT_1, np.zeros(2))
+    expected = core.advance(0.002, moved, np.array([200.0, -5.0])).x   # |T1| <= 200
+    np.testing.assert_array_equal(peer.estimates[-1].position, expected[0::2])
+    np.testing.assert_array_equal(peer.estimates[-1].velocity, expected[1::2])
+    _measure(peer, 0.003, moved)                                          # no efforts
+    assert spin_until(executor, lambda: len(peer.estimates) == 3)
+    without = core.advance(0.003, moved, np.array([50.0, 50.0])).x        # the last command
+    np.testing.assert_array_equal(peer.estimates[-1].velocity, without[1::2])
+
+
 def test_bad_command_is_rejected(executor, ros_context):
     estimator, peer = _started(executor, ros_context)
     peer.commands.publish(Float64MultiArray(data=[1.0, math.nan]))

@@ -12,6 +12,7 @@ from brachiation_common import topics
 from brachiation_common.parameters import NodeParameterError
 from brachiation_common.qos import LOOP_QOS
 from brachiation_model import RobotParams, integrate
+from brachiation_model.sampling import SAMPLE_PERIOD
 from brachiation_sim.sim_node import SimNode
 from conftest import CONFIG_DIR, Peer, spin_until
 
@@ -47,22 +48,28 @@ def lockstep(driver, steps, values=(0.0, 0.0)):
 
 
 def make_sim(executor, context, **overrides):
+    """A sim_node at the tests' period, 1 ms (the paper's; the shipped default is 2 ms)."""
+    overrides.setdefault('step_size', 0.001)
     params = [Parameter(name, value=value) for name, value in overrides.items()]
     node = SimNode(context=context, parameter_overrides=params)
     executor.add_node(node)
     return node
 
 
-def test_joint_states_carry_angles_only(executor, ros_context):
+def test_joint_states_carry_angles_and_the_commanded_torque_no_rates(executor, ros_context):
     make_sim(executor, ros_context, time_mode='lockstep')
     driver = _driver(executor, ros_context)
     connect(driver)
     msg = driver.measured[-1]
     assert list(msg.name) == ['joint1', 'joint2', 'joint3']
     assert len(msg.position) == 3 and all(math.isfinite(p) for p in msg.position)
-    assert len(msg.velocity) == 0 and len(msg.effort) == 0, 'joint_states must hold angles only'
+    assert len(msg.velocity) == 0, 'joint_states must not carry the rates'
+    assert list(msg.effort) == [0.0, 0.0, 0.0], 'no command yet: zero torque'
     truth = driver.truth[-1]
     assert len(truth.velocity) == 3 and len(truth.effort) == 3
+    lockstep(driver, 1, values=(250.0, -4.0))       # beyond |T1| <= 200: clipped
+    assert list(driver.measured[-1].effort) == [200.0, -4.0, 0.0], \
+        'the torque commanded over the step that ended at this sample, after the limits'
 
 
 def test_free_fall_matches_pure_integrator(executor, ros_context):
@@ -169,7 +176,7 @@ def test_yaml_file_starts_the_node(executor, ros_context):
     node = SimNode(context=ros_context,
                    cli_args=['--ros-args', '--params-file', str(CONFIG_DIR / 'sim.yaml')])
     executor.add_node(node)
-    assert node.config.step_size == 0.001 and node.config.plant.torque_limits == (200.0, 300.0)
+    assert node.config.step_size == SAMPLE_PERIOD.default and node.config.plant.torque_limits == (200.0, 300.0)
 
 
 @pytest.mark.parametrize('name, value', [('step_size', -1.0), ('substeps', 0),
@@ -237,7 +244,8 @@ def test_held_robot_publishes_fresh_stamps_until_commanded(executor, ros_context
 def test_real_time_factor_is_measured_and_a_slow_simulation_warns(ros_context, monkeypatch):
     """Against a controllable clock: 0.5 s of simulated time in 1 s of wall time is x0.5."""
     node = SimNode(context=ros_context, parameter_overrides=[
-        Parameter('time_mode', value='realtime'), Parameter('markers.enabled', value=False)])
+        Parameter('time_mode', value='realtime'), Parameter('markers.enabled', value=False),
+        Parameter('step_size', value=0.001)])
     wall = [100.0]
     monkeypatch.setattr(node, '_now_wall', lambda: wall[0])
     warnings = []

@@ -74,6 +74,12 @@ def joint_positions(msg: JointState, joint_names: Sequence[str],
     return _values_by_name(msg.name, msg.position, joint_names, 'position', allow_nonfinite)
 
 
+def joint_efforts(msg: JointState, joint_names: Sequence[str]) -> np.ndarray:
+    """Efforts [N m] of ``joint_names`` (in that order) from a JointState (checks as
+    :func:`joint_positions`, non-finite efforts refused)."""
+    return _values_by_name(msg.name, msg.effort, joint_names, 'effort')
+
+
 def joint_positions_velocities(msg: JointState, joint_names: Sequence[str]
                                ) -> tuple[np.ndarray, np.ndarray]:
     """Positions and velocities of ``joint_names`` from a JointState (checks as above)."""

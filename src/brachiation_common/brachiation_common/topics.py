@@ -76,7 +76,8 @@ _SIM, _EST, _CTRL = 'sim_node', 'estimator_node', 'controller_node'
 
 TOPICS = (
     Topic(JOINT_STATES, 'sensor_msgs/msg/JointState', (_SIM,), (_EST,), True, False,
-          'measured joint angles joint1..3 [rad] (positions only)', single_writer=True),
+          'measured joint angles joint1..3 [rad] and the torque commanded over the last step '
+          '[N m] (no rates)', single_writer=True),
     Topic(GROUND_TRUTH, 'sensor_msgs/msg/JointState', (_SIM,), (), True, False,
           'true angles [rad], rates [rad/s] and applied torques [N*m] (evaluation only)'),
     Topic(STATE_ESTIMATE, 'brachiation_msgs/msg/StateEstimate', (_EST,), (_CTRL,), True, False,

@@ -14,8 +14,13 @@ sub ``joint_states`` (sensor_msgs/JointState): positions of joint1..joint3 [rad]
     rejected: the unchanged estimate is published with ``HEALTH_NO_MEASUREMENT``
     (``HEALTH_GATED`` for the gate: the estimate is suspect) and the reason in ``message``.
     Restarts are logged and their reason is in ``message``.
+    Efforts in ``joint_states`` (the simulator's: the torque commanded over the step that ended at
+    that sample) are the torque of the prediction to that measurement (clipped to
+    ``torque_limits``), so the estimate does not depend on whether the command or the
+    measurement arrived first (they come from two processes); without efforts, the last command:
 sub ``effort_controller/commands`` (std_msgs/Float64MultiArray): [T1, T2] N·m, held and used
-    (clipped to ``torque_limits``, as the actuators do) in the prediction to the next measurement.
+    (clipped to ``torque_limits``, as the actuators do) in the prediction to the next measurement
+    when it carries no efforts.
     Hybrid plant: ``header.frame_id`` names the gripper the angles are measured from
     (``gripper_a`` / ``gripper_b``); when it switches between the two (a hand-over), the estimate
     is carried over to the new frame first, and the filter's model becomes the one hanging from
@@ -39,8 +44,8 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from brachiation_common import topics
-from brachiation_common.conversions import (MessageError, efforts_from_msg, joint_positions,
-                                            stamp_to_seconds)
+from brachiation_common.conversions import (MessageError, efforts_from_msg, joint_efforts,
+                                            joint_positions, stamp_to_seconds)
 from brachiation_common.node_log import NodeLog
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import declare_parameters
@@ -111,6 +116,7 @@ class EstimatorNode(Node):
         self.filter = self.estimator.filter
         self._limit_list = [float(v) for v in self.config.params.torque_limits]  # [N m]
         self._joint_names = self.config.params.joint_names   # the URDF's for a URDF robot
+        self._actuated = list(self.config.params.actuated_joints)
         self.rejected_messages = 0
         self.reset()
         # The command subscription is created first: within one executor wake-up it is served
@@ -150,18 +156,25 @@ class EstimatorNode(Node):
         except MessageError as error:
             self._reject('effort command', error)
             return
-        # Clipped to the actuator limits like np.clip, in Python (np.clip: ~5 us on 2 values).
-        self._u = np.array([min(max(v, -limit), limit)
-                            for v, limit in zip(u.tolist(), self._limit_list)])
+        self._u = self._clipped(u.tolist())
+
+    def _clipped(self, torques: list) -> np.ndarray:
+        """Clipped to the actuator limits like np.clip, in Python (np.clip: ~5 us on 2 values)."""
+        return np.array([min(max(v, -limit), limit)
+                         for v, limit in zip(torques, self._limit_list)])
 
     def _on_joint_states(self, msg: JointState) -> None:
         y = None                     # empty positions: no value, predicted through
-        if len(msg.position):
-            try:
+        u = self._u                  # without efforts: the last command
+        try:
+            if len(msg.position):
                 y = joint_positions(msg, self._joint_names, allow_nonfinite=True)
-            except MessageError as error:
-                self._reject('joint_states', error)
-                return
+            if len(msg.effort):
+                efforts = joint_efforts(msg, self._joint_names).tolist()
+                u = self._clipped([efforts[j] for j in self._actuated])
+        except MessageError as error:
+            self._reject('joint_states', error)
+            return
         frame = msg.header.frame_id
         if frame != self._frame:
             gripper = _GRIPPER_OF_FRAME.get(frame)
@@ -170,7 +183,7 @@ class EstimatorNode(Node):
                 self.get_logger().info(f'hand-over: estimate carried from {self._frame} to {frame}')
             self._frame = frame
         stamp = stamp_to_seconds(msg.header.stamp)
-        step = self.estimator.advance(stamp, y, self._u)
+        step = self.estimator.advance(stamp, y, u)
         if step.rejected is RejectReason.DUPLICATE_STAMP:
             # A re-sent measurement (the lockstep simulator re-sends when no command came): the
             # same estimate again, in case it was lost on its way to the controller (a node still

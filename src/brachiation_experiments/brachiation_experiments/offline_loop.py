@@ -12,7 +12,8 @@ as a message carries it) is exactly what the three nodes do in a lockstep run:
 
 1. the simulator publishes the measurement ``y_k`` (and the ground truth ``x_k`` with the torque
    applied over the last period);
-2. the estimator advances to ``t_k`` with the last command it received (clipped to the limits);
+2. the estimator advances to ``t_k`` with the torque the simulator was commanded over the last
+   period (``joint_states``' efforts; clipped to the limits);
 3. the controller loop takes the estimate (:meth:`ControllerLoop.on_estimate`): it applies a
    setpoint due at ``t_k`` and computes ``u_k``;
 4. the simulator loop takes ``u_k`` (:meth:`SimLoop.on_command`: clipped, held, one step to
@@ -241,8 +242,8 @@ class OfflineLoop:
         self.commands = commands
         self._limits = np.array(configs.estimator.filter.params.torque_limits)
         self._neg_limits = -self._limits
-        self._held = np.zeros(len(self._limits))      # the estimator's copy of the last command
-        self._command = self._held.copy()  # what the last tick commands (step_plant applies it)
+        # what the last tick commands (step_plant applies it)
+        self._command = np.zeros(len(self._limits))
 
     @property
     def setpoints(self):
@@ -262,7 +263,9 @@ class OfflineLoop:
             self.commands.on_gripper_state(sim.status is HybridStatus.FALL)
             estimator.hand_over(sim.contact.gripper)    # as the estimator node on a new frame
             frame = GRIPPER_FRAMES[sim.contact.gripper]
-        step = estimator.advance(t, y, self._held)
+        # the torque the plant held over the last step, as joint_states' efforts carry it
+        held = np.minimum(np.maximum(sim.commanded_torque, self._neg_limits), self._limits)
+        step = estimator.advance(t, y, held)
         x_est = step.x.copy()
         self._clock['t'] = t
         if step.rejected is RejectReason.INNOVATION_GATE:
@@ -279,8 +282,6 @@ class OfflineLoop:
             offset = np.zeros(estimator.filter.x.shape[0])   # (augmented states: not hit)
             offset[:6] = divergence[1]
             estimator.filter.x = estimator.filter.x + offset
-        # np.clip, as two ufuncs (a third of np.clip's cost on a 2-vector; NaN passes alike)
-        self._held = np.minimum(np.maximum(command, self._neg_limits), self._limits)
         self._command = command
         if step_plant:
             self.step_plant()

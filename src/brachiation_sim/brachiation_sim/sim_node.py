@@ -6,8 +6,10 @@ sub ``effort_controller/commands`` (std_msgs/Float64MultiArray): [T1, T2] N·m, 
     JointGroupEffortController contract; clipped to the limits and held. A command of the wrong
     length, non-finite or beyond ``max_command`` is rejected (logged, rate-limited, counted in
     ``/diagnostics`` as ``rejected_commands``); the held torque is kept.
-pub ``joint_states`` (sensor_msgs/JointState): joint1..joint3 positions only [rad] (velocity and
-    effort empty), with optional Gaussian noise; stamped with simulated time. During a dropout
+pub ``joint_states`` (sensor_msgs/JointState): joint1..joint3 positions [rad], with optional
+    Gaussian noise, and efforts [N·m]: the torque commanded over the step that ended at this
+    sample, after the limits (joint3: 0; as ros2_control's mock hardware echoes its command);
+    velocity empty; stamped with simulated time. During a dropout
     fault (``fault.dropout``) the positions are empty: the sensor has no value (the sensor_msgs
     convention), and the estimator predicts through it.
 pub ``ground_truth/joint_states`` (sensor_msgs/JointState): true positions [rad], velocities
@@ -230,6 +232,11 @@ class SimNode(Node):
             set_stamp(self._measurement.header.stamp, stamp_seconds)
             angles = self.sim.measure()
             self._measurement.position = [] if angles is None else angles.tolist()
+            # The torque the actuators were commanded over the step that ended here (after the
+            # limits; 0 on the passive joints), as ros2_control's mock hardware echoes its
+            # command: the estimator predicts with exactly it, whichever of the command and
+            # this sample reaches it first.
+            self._measurement.effort = self._by_joint(self.sim.commanded_torque)
             self._measured = True
         self._state_pub.publish(self._measurement)
         # Topics nobody subscribes to are not published: nothing can tell the difference (they
@@ -244,14 +251,18 @@ class SimNode(Node):
             set_stamp(truth.header.stamp, stamp_seconds)
             truth.position = state[0::2].tolist()
             truth.velocity = state[RATE_SLICE].tolist()
-            effort = [0.0] * len(truth.name)          # joint order; 0 on the passive joints
-            for joint, torque in zip(self._actuated, self.sim.applied_torque.tolist()):
-                effort[joint] = torque
-            truth.effort = effort
+            truth.effort = self._by_joint(self.sim.applied_torque)
             self._truth_pub.publish(truth)
         if self._markers is not None and self.config.time_mode is TimeMode.LOCKSTEP \
                 and self._markers.due(self.sim.time):
             self._publish_markers()  # after the loop's messages: off the critical path
+
+    def _by_joint(self, torque) -> list:
+        """Actuator torques [N m] as a JointState's efforts: joint order, 0 on passive joints."""
+        effort = [0.0] * len(self._truth.name)
+        for joint, value in zip(self._actuated, torque.tolist()):
+            effort[joint] = value
+        return effort
 
     def _publish_markers(self) -> None:
         theta = self.sim.state[0::2]
