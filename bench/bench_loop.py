@@ -41,6 +41,7 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
+import math
 import os
 import platform
 import signal
@@ -268,7 +269,13 @@ def realtime_trial(rate: float, window: float, settle: float, deployment: str = 
         measured_at = {}
         for t, m in in_window('joint_states'):
             measured_at.setdefault((m.header.stamp.sec, m.header.stamp.nanosec), t)
-        diagnostics = in_window('/diagnostics', margin=1.0)
+        # By the stamp their node gave them (its system clock, the clock of wall0 / wall1), not
+        # by when the recorder got them: at 1 kHz the three SCHED_FIFO nodes left the recorder
+        # (priority 40, below them) ~1 % of a core, it received the window's reports late or
+        # not at all, and the late count of the README's start came out NaN.
+        diagnostics = [(stamp, m) for _, m in in_window('/diagnostics', margin=math.inf)
+                       if wall0 <= (stamp := m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec)
+                       <= wall1]
     period = 1.0 / rate
     tick_times = np.array([t for t, _ in status])
     gaps = np.diff(tick_times)
@@ -288,6 +295,9 @@ def realtime_trial(rate: float, window: float, settle: float, deployment: str = 
         return int(reports[-1][1][key]) - int(reports[0][1][key]) if len(reports) >= 2 else 0
 
     ticks = delta(timing, 'ticks')
+    # The simulator's own real-time factor: its simulated time against its reports' stamps.
+    sim_rtf = ((float(plant[-1][1]['sim_time_s']) - float(plant[0][1]['sim_time_s']))
+               / (plant[-1][0] - plant[0][0])) if len(plant) >= 2 else float('nan')
     return {
         'deployment': deployment, 'realtime_option': realtime, 'hogs': hogs, 'rate_hz': rate,
         'ticks': len(tick_times),
@@ -296,6 +306,11 @@ def realtime_trial(rate: float, window: float, settle: float, deployment: str = 
         'late_pct_at_recorder': 100.0 * float(np.mean(gaps > 2 * period)) if len(gaps) else 100.0,
         'degraded_pct': 100.0 * float(np.mean(modes == 5)) if len(modes) else float('nan'),
         'realtime_factor': float((stamps[-1] - stamps[0]) / (received[-1] - received[0])),
+        'realtime_factor_at_sim': sim_rtf,
+        # the share of the controller's ticks whose status the recorder got (a starved
+        # recorder: its receive-time figures above are not the loop's)
+        'recorder_status_pct': 100.0 * (len(tick_times) / (wall1 - wall0))
+        / (ticks / (timing[-1][0] - timing[0][0])) if ticks else float('nan'),
         'sim_late_steps': delta(plant, 'late_steps'),
         'sim_dropped_steps': delta(plant, 'dropped_steps'),
         'max_error_rad': float(np.max(np.abs(error))) if error.size else float('nan'),
