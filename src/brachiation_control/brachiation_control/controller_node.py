@@ -355,6 +355,10 @@ class ControllerNode(Node):
             self._cmd_pub.publish(self._command)
         if result is None or not self._status_schedule.due(result, self.loop.status_stamp):
             return
+        if not self._status_pub.get_subscription_count():
+            # volatile: unheard, it makes no difference; a publish costs ~70 us without a
+            # reader, 3.5 % of a core at 500 Hz (docs/performance.md, "The floor of a node")
+            return
         effort = ((0.0,) * self.config.model.input_dim if result.effort is None
                   else result.effort.tolist())
         if result.output is not None:

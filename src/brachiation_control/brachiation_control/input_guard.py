@@ -215,6 +215,9 @@ def finite_command(u, limits, replacement) -> tuple[np.ndarray, bool]:
     """
     values = np.asarray(u, dtype=float).reshape(-1)
     bound = np.asarray(limits, dtype=float)
-    if values.shape == bound.shape and np.all(np.abs(values) <= bound):  # False for NaN
+    # on Python floats: np.all(np.abs(...) <= ...) cost ~5 us a tick on 2 values (a profile of
+    # controller_node at 500 Hz: 5.6 % of its samples)
+    if values.shape == bound.shape and all(
+            abs(v) <= b for v, b in zip(values.tolist(), bound.tolist())):  # False for NaN
         return values, True
     return np.clip(np.nan_to_num(np.asarray(replacement, dtype=float)), -bound, bound), False
