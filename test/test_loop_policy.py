@@ -157,7 +157,8 @@ def test_a_target_sent_for_the_other_frame_waits_for_the_switch():
 
 def sim_loop(time_mode, **settings):
     clock = Clock()
-    sim = Simulator(SimConfig(time_mode=time_mode, initial_state=(1.0, 0.0, 0.0, 0.0, 0.0, 0.0)))
+    sim = Simulator(SimConfig(time_mode=time_mode, step_size=0.001,   # the tests' 1 ms
+                              initial_state=(1.0, 0.0, 0.0, 0.0, 0.0, 0.0)))
     loop = SimLoop(sim, SimNodeSettings(**settings), log=lambda *args: None, monotonic=clock)
     return loop, clock, sim
 
