@@ -12,7 +12,7 @@ X0 = (1.2, 0.0, 0.3, 0.0, 0.1, 0.0)
 
 
 def test_disturbance_is_added_only_inside_its_window():
-    sim = Simulator(SimConfig(initial_state=X0, disturbance_torque=(5.0, -3.0),
+    sim = Simulator(SimConfig(initial_state=X0, step_size=0.001, disturbance_torque=(5.0, -3.0),
                               disturbance_start=0.002, disturbance_end=0.004))
     sim.set_command([1.0, 1.0])
     x, params = np.array(X0), RobotParams()
