@@ -41,7 +41,6 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
-import math
 import os
 import platform
 import signal
@@ -142,8 +141,7 @@ def lockstep_run(executor_kind: str, processes: bool, duration: float, substeps:
     loop_s = t[-1] - t[0]
     result = {'ticks_per_s': ticks / loop_s, 'wall_us_per_tick': 1e6 * loop_s / ticks}
     if timer is not None:
-        # The numerics run inside the loop only (none before the first sample), so their share
-        # of the loop window is their total.
+        # the numerics run inside the loop only: their total is their share of the window
         result['numerics_us_per_tick'] = 1e6 * timer.seconds / ticks
         result['ros_overhead_us_per_tick'] = result['wall_us_per_tick'] - \
             result['numerics_us_per_tick']
@@ -168,10 +166,11 @@ def _diagnostic_counts(messages, name: str) -> list[tuple[float, dict]]:
 
 
 def _write_params(path: Path, rate: float, realtime: bool) -> Path:
-    """A params file: the controller's rate, and the real-time option for every node."""
+    """A params file: the loop's rate for all three nodes, the real-time option for every node."""
     import yaml
-
-    content = {'controller_node': {'ros__parameters': {'rate': float(rate)}}}
+    content = {name: {'ros__parameters': values} for name, values in (
+        ('sim_node', {'step_size': 1.0 / rate}), ('estimator_node', {'rate': float(rate)}),
+        ('controller_node', {'rate': float(rate)}))}
     if not realtime:
         content['/**'] = {'ros__parameters': {'realtime': {'priority': 0}}}
     path.write_text(yaml.safe_dump(content))
@@ -243,13 +242,11 @@ def realtime_trial(rate: float, window: float, settle: float, deployment: str = 
         cpu = {name: 100.0 * (cpu1[name] - cpu0[name]) / (wall1 - wall0) for name in procs}
         refused = sum(Path(out, f'{name}.log').read_text().count('real-time option refused')
                       for name in logs)
-
         undecodable = []
 
         def in_window(topic, margin=0.0):
-            """(receive time, message) in the window; a message rosbags cannot decode is counted
-            (seen once at 500 Hz on a machine at load ~18, not reproduced) instead of ending
-            the benchmark."""
+            """(receive time, message) in the window; an undecodable message is counted (seen
+            once at 500 Hz at load ~18, not reproduced) instead of ending the benchmark."""
             from rosbags.rosbag2 import Reader
 
             store = typestore()
@@ -269,11 +266,9 @@ def realtime_trial(rate: float, window: float, settle: float, deployment: str = 
         measured_at = {}
         for t, m in in_window('joint_states'):
             measured_at.setdefault((m.header.stamp.sec, m.header.stamp.nanosec), t)
-        # By the stamp their node gave them (its system clock, the clock of wall0 / wall1), not
-        # by when the recorder got them: at 1 kHz the three SCHED_FIFO nodes left the recorder
-        # (priority 40, below them) ~1 % of a core, it received the window's reports late or
-        # not at all, and the late count of the README's start came out NaN.
-        diagnostics = [(stamp, m) for _, m in in_window('/diagnostics', margin=math.inf)
+        # by their nodes' stamps (wall0's clock), not by when the recorder got them: at 1 kHz,
+        # starved below the SCHED_FIFO nodes, it got them late or never (NaN late counts)
+        diagnostics = [(stamp, m) for _, m in in_window('/diagnostics', margin=float('inf'))
                        if wall0 <= (stamp := m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec)
                        <= wall1]
     period = 1.0 / rate
@@ -295,8 +290,7 @@ def realtime_trial(rate: float, window: float, settle: float, deployment: str = 
         return int(reports[-1][1][key]) - int(reports[0][1][key]) if len(reports) >= 2 else 0
 
     ticks = delta(timing, 'ticks')
-    # The simulator's own real-time factor: its simulated time against its reports' stamps.
-    sim_rtf = ((float(plant[-1][1]['sim_time_s']) - float(plant[0][1]['sim_time_s']))
+    sim_rtf = ((float(plant[-1][1]['sim_time_s']) - float(plant[0][1]['sim_time_s']))  # own
                / (plant[-1][0] - plant[0][0])) if len(plant) >= 2 else float('nan')
     return {
         'deployment': deployment, 'realtime_option': realtime, 'hogs': hogs, 'rate_hz': rate,
@@ -307,8 +301,7 @@ def realtime_trial(rate: float, window: float, settle: float, deployment: str = 
         'degraded_pct': 100.0 * float(np.mean(modes == 5)) if len(modes) else float('nan'),
         'realtime_factor': float((stamps[-1] - stamps[0]) / (received[-1] - received[0])),
         'realtime_factor_at_sim': sim_rtf,
-        # the share of the controller's ticks whose status the recorder got (a starved
-        # recorder: its receive-time figures above are not the loop's)
+        # below 100: a starved recorder, its receive-time figures above are not the loop's
         'recorder_status_pct': 100.0 * (len(tick_times) / (wall1 - wall0))
         / (ticks / (timing[-1][0] - timing[0][0])) if ticks else float('nan'),
         'sim_late_steps': delta(plant, 'late_steps'),
