@@ -16,6 +16,7 @@ controller_node:
     rho_max_raises: 4  # retries per tick (0: no retry) [-]
     nk_max_iter: 6  # Newton-Kleinman iterations before the Schur fallback [-]
     warm_start: true  # Newton-Kleinman fast path warm-started from the last P (false: Schur every tick) [-]
+    stability_margin: 0.0  # alpha of the shifted Riccati equation (A + alpha I): every closed-loop mode of the linearization decays at least as exp(-alpha t); 0: the paper [1/s]
     check_stabilizing: true  # also require A - S P Hurwitz (the stabilizing ARE solution) when verifying P [-]
     max_angle_error: 0.05  # feedback sees the angle error scaled to at most this norm; 0: no limit (the paper) [rad]
     integral_gain: [1500.0, 750.0]  # integral action on the errors of joints 1, 2 (one per actuator; our addition; [0, 0]: the paper) [N*m/(rad*s)]

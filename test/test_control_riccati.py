@@ -344,3 +344,42 @@ def test_the_controllers_warm_started_ticks_are_scipys_riccati_solution():
         tol = roundoff_bound(_riccati_condition(A, S, cfg.Q, P))
         assert np.linalg.norm(out.K - K) / np.linalg.norm(K) < tol, k
     assert methods[1:] == [SolveMethod.NEWTON_KLEINMAN] * 19, 'the fast path was not used'
+
+
+@pytest.mark.parametrize('alpha', [0.5, 2.0])
+def test_stability_margin_solves_the_shifted_equation_scalar_closed_form(alpha):
+    a, b, q, r, rho = -0.3, 0.7, 3.0, 0.5, 2.0
+    res = HInfRiccatiSolver(np.array([[q]]), r, rho, stability_margin=alpha).solve(
+        np.array([[a]]), np.array([[b]]))
+    assert res.ok, res.reason
+    assert res.P[0, 0] == pytest.approx(_scalar_solution(a + alpha, b, q, r, rho), rel=1e-12)
+    assert a - b * res.K[0, 0] < -alpha      # the closed loop decays faster than exp(-alpha t)
+
+
+def test_stability_margin_places_every_closed_loop_pole_left_of_minus_alpha():
+    """RicMonk at rest: no diagonal Q moves the barely controllable hook swing beyond -0.05 1/s;
+    the shifted equation moves every pole left of -alpha, and the gain certifies the decay
+    ``(A - B K)^T P + P (A - B K) <= -2 alpha P``."""
+    from brachiation_model.robots import cached_robot
+    tree = cached_robot('ricmonk').tree
+    q = tree.passive_equilibrium(np.array([0.0, 0.1, 0.1]))
+    A, B = tree.linearize(tree.state(q), tree.equilibrium_torque(q))
+    weights = np.diag([100.0, 1.0, 10.0, 1.0, 10.0, 1.0])
+    plain = HInfRiccatiSolver(weights, 1.0, 1000.0).solve(A, B)
+    assert plain.ok and np.max(np.linalg.eigvals(A - B @ plain.K).real) > -0.05
+    alpha = 1.0
+    shifted = HInfRiccatiSolver(weights, 1.0, 1000.0, stability_margin=alpha).solve(A, B)
+    assert shifted.ok, shifted.reason
+    closed = A - B @ shifted.K
+    assert np.max(np.linalg.eigvals(closed).real) < -alpha
+    decay = closed.T @ shifted.P + shifted.P @ closed + 2 * alpha * shifted.P
+    assert np.max(np.linalg.eigvalsh(0.5 * (decay + decay.T))) < 0.0
+
+
+def test_zero_stability_margin_is_the_papers_equation_and_a_negative_one_is_refused():
+    A, B = _paper_lin()
+    plain = HInfRiccatiSolver(Q, R_WEIGHT, 30.0).solve(A, B)
+    zero = HInfRiccatiSolver(Q, R_WEIGHT, 30.0, stability_margin=0.0).solve(A, B)
+    np.testing.assert_array_equal(plain.P, zero.P)
+    with pytest.raises(RiccatiShapeError):
+        HInfRiccatiSolver(Q, R_WEIGHT, 30.0, stability_margin=-1.0)

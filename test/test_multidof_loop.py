@@ -17,8 +17,11 @@ from brachiation_experiments.scenario import validate_scenario
 from brachiation_model import RobotParams
 from brachiation_model.robots import cached_robot
 
-# robot: (actuated joints moved from rest [rad], duration [s], bound on the final angle error [rad])
-CASES = {'acromonk': (0.3, 8.0, 1e-3)}
+# robot: (actuated joints moved from rest [rad], duration [s], bound on the final angle error
+# [rad], initial offset of the passive joints from the setpoint [rad]; the actuated joints start
+# 0.1 rad off). RicMonk's hook swing is barely controllable: 6 N m cannot take a 0.1 rad hook
+# swing out (docs/multidof.md), so it starts hanging at the setpoint's hook angle.
+CASES = {'acromonk': (0.3, 8.0, 1e-3, 0.1), 'ricmonk': (0.1, 10.0, 1e-3, 0.0)}
 
 
 def _setpoint(robot: str, step: float) -> np.ndarray:
@@ -28,12 +31,22 @@ def _setpoint(robot: str, step: float) -> np.ndarray:
     return description.tree.passive_equilibrium(guess)
 
 
+def _initial_state(robot: str, theta_d: np.ndarray) -> np.ndarray:
+    """At rest, the actuated joints 0.1 rad off ``theta_d``, the passive ones CASES' offset."""
+    tree = cached_robot(robot).tree
+    offset = np.full(tree.n, CASES[robot][3])
+    offset[list(tree.actuated)] = 0.1
+    return tree.state(theta_d + offset)
+
+
 def _scenario(robot: str):
-    step, duration, _ = CASES[robot]
+    step, duration, _, _ = CASES[robot]
+    theta_d = _setpoint(robot, step)
     return validate_scenario({
         'name': f'hold_{robot}', 'duration': duration, 'control_period': 0.002,
         'time_mode': 'lockstep', 'model': {'robot': robot},
-        'setpoints': [{'t': 0.0, 'theta': _setpoint(robot, step).tolist()}]})
+        'initial_state': _initial_state(robot, theta_d).tolist(),
+        'setpoints': [{'t': 0.0, 'theta': theta_d.tolist()}]})
 
 
 def _final_error(run, theta_d) -> float:

@@ -35,6 +35,9 @@ controller:
   q_diag: [100.0, 1.0, 10.0, 1.0, 10.0, 1.0]       # hook, tail (Joint1), arm 2 (Joint3)
   r: 1.0
   rho: 1000.0
+  stability_margin: 1.0                         # 1/s: the hook swing is barely controllable
+                                                # (no diagonal Q moves its pole beyond -0.05 1/s;
+                                                # A + alpha I does: docs/multidof.md)
   max_angle_error: 0.3                          # rad
   pd_kp: [10.0, 10.0]                           # N m / rad
   pd_kd: [1.0, 1.0]                             # N m s / rad

@@ -106,6 +106,9 @@ class ControllerConfig:
       integrating only while the angle error is inside ``max_angle_error`` and no torque
       saturates, reset on every new setpoint. It removes the static offset ``ΔG / K`` that a
       plant heavier than the model leaves (+30 % mass: 4.5e-3 rad without, < 1e-4 rad with).
+    - ``stability_margin``: the Riccati equation is solved for ``A + alpha I`` (a prescribed
+      degree of stability): a mode that ``Q`` cannot speed up, such as RicMonk's barely
+      controllable hook swing, is made to decay at rate ``alpha`` (docs/multidof.md).
     - The torque limits are the model's (``model.torque_limits``, :attr:`torque_limits`).
 
     Raises
@@ -144,6 +147,10 @@ class ControllerConfig:
                                 'fallback', low=1, high=100)
     warm_start: bool = declared(True, description='Newton-Kleinman fast path warm-started from '
                                 'the last P (false: Schur every tick)')
+    stability_margin: float = declared(
+        0.0, description='alpha of the shifted Riccati equation (A + alpha I): every '
+        'closed-loop mode of the linearization decays at least as exp(-alpha t); 0: the paper',
+        unit='1/s', low=0.0, high=100.0)
     check_stabilizing: bool = declared(True, description='also require A - S P Hurwitz (the '
                                        'stabilizing ARE solution) when verifying P')
     max_angle_error: float = declared(0.05, description='feedback sees the angle error scaled to '

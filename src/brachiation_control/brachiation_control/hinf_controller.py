@@ -73,7 +73,8 @@ class HInfinityController(Controller):
         cfg = config
         self._solver = HInfRiccatiSolver(cfg.Q, cfg.r, cfg.rho, nk_max_iter=cfg.nk_max_iter,
                                          check_stabilizing=cfg.check_stabilizing,
-                                         warm_start=cfg.warm_start)
+                                         warm_start=cfg.warm_start,
+                                         stability_margin=cfg.stability_margin)
         self._use_last = cfg.linearize_at is LinearizeAt.LAST_CONTROL
         self._rhos = tuple(cfg.rho * cfg.rho_raise_factor ** k
                            for k in range(cfg.rho_max_raises + 1))

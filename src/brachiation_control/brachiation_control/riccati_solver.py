@@ -26,7 +26,8 @@ from brachiation_model import kernels as _kernels
 from .hinf_are import check_weights, fro_norm, hinf_quadratic_term, verify_raw
 from .hinf_are_solvers import newton_kleinman_raw, schur_raw
 from .riccati_types import (NK_MAX_ITER, NK_MIN_CONTRACTION, NK_TOL, RESIDUAL_TOL,
-                            RiccatiCheck, RiccatiNoSolutionError, RiccatiStatus, SolveMethod)
+                            RiccatiCheck, RiccatiNoSolutionError, RiccatiShapeError,
+                            RiccatiStatus, SolveMethod)
 from .lyapunov import sym_lyap_maps
 
 __all__ = ['RiccatiResult', 'HInfRiccatiSolver', 'solve_hinf_are']
@@ -108,6 +109,11 @@ class HInfRiccatiSolver:
         Also require ``A - S P`` Hurwitz (one extra 6 x 6 eigenvalue computation).
     warm_start : bool
         Use the fast path (False: Schur every call).
+    stability_margin : float
+        ``alpha >= 0`` [1/s]: solve for ``A + alpha I`` instead of ``A`` (the prescribed degree
+        of stability of Anderson & Moore, *Optimal Control*, Sec. 3.5). The accepted ``P`` then
+        certifies ``(A - B K)^T P + P (A - B K) <= -Q - 2 alpha P``: every closed-loop mode decays
+        at least as ``exp(-alpha t)``. 0 (default): the paper's equation, unchanged.
 
     Raises
     ------
@@ -117,9 +123,15 @@ class HInfRiccatiSolver:
 
     def __init__(self, Q, r: float, rho: float, L=None, *, nk_tol: float = NK_TOL,
                  nk_max_iter: int = NK_MAX_ITER, residual_tol: float = RESIDUAL_TOL,
-                 check_stabilizing: bool = True, warm_start: bool = True):
+                 check_stabilizing: bool = True, warm_start: bool = True,
+                 stability_margin: float = 0.0):
         self._Q, L_checked = check_weights(Q, r, rho, L)
         n = self._Q.shape[0]
+        if not (math.isfinite(stability_margin) and stability_margin >= 0.0):
+            raise RiccatiShapeError(f'stability_margin must be finite and >= 0, got '
+                                    f'{stability_margin!r}')
+        # alpha I added to every A (None: alpha = 0, the paper's equation untouched)
+        self._shift = float(stability_margin) * np.eye(n) if stability_margin > 0.0 else None
         self._L = None if L is None else L_checked    # None: L = I (the paper, eq. 55)
         self._n = n
         self._r = float(r)
@@ -238,7 +250,8 @@ class HInfRiccatiSolver:
 
     def solve(self, A, B, P0=None, rho: Optional[float] = None, store: bool = True,
               fast: bool = True) -> RiccatiResult:
-        """Solve for the linearization ``(A, B)``; never raises.
+        """Solve for the linearization ``(A, B)`` (``A + alpha I`` with a stability margin);
+        never raises.
 
         Parameters
         ----------
@@ -263,6 +276,8 @@ class HInfRiccatiSolver:
         try:
             A = np.asarray(A, dtype=float)
             B = np.asarray(B, dtype=float)
+            if self._shift is not None and A.shape == self._shift.shape:
+                A = A + self._shift
             problem = self._shape_problem(A, B, rho)
             if problem:
                 return self._result(None, RiccatiStatus.INVALID_INPUT, problem, none, 0, False,
