@@ -20,8 +20,10 @@ from brachiation_model.robots import cached_robot
 # robot: (actuated joints moved from rest [rad], duration [s], bound on the final angle error
 # [rad], initial offset of the passive joints from the setpoint [rad]; the actuated joints start
 # 0.1 rad off). RicMonk's hook swing is barely controllable: 6 N m cannot take a 0.1 rad hook
-# swing out (docs/multidof.md), so it starts hanging at the setpoint's hook angle.
-CASES = {'acromonk': (0.3, 8.0, 1e-3, 0.1), 'ricmonk': (0.1, 10.0, 1e-3, 0.0)}
+# swing out (docs/multidof.md), so it starts hanging at the setpoint's hook angle; so does the
+# 5-link chain (passive pivot and joint 4).
+CASES = {'acromonk': (0.3, 8.0, 1e-3, 0.1), 'ricmonk': (0.1, 10.0, 1e-3, 0.0),
+         'five_link': (0.1, 8.0, 1e-3, 0.0)}
 
 
 def _setpoint(robot: str, step: float) -> np.ndarray:

@@ -18,9 +18,12 @@ rest: [1.5707963267948966, 0.0, 0.0, 0.0, 0.0]
 controller:
   q_diag: [10.0, 1.0, 10.0, 0.1, 10.0, 0.1, 10.0, 1.0, 10.0, 0.1]
   r: 10.0
-  rho: 30.0
+  rho: 1000.0                                   # rho = 30 has no solution of the shifted equation
+  stability_margin: 1.5                         # 1/s: the pivot swing is barely controllable
+                                                # (open loop -0.0055 +- 3.7j 1/s; docs/multidof.md)
   max_angle_error: 0.3                          # rad
   pd_kp: [10.0, 10.0, 10.0]                     # N m / rad
   pd_kd: [1.0, 1.0, 1.0]                        # N m s / rad
-  integral_gain: [2.0, 2.0, 2.0]                # N m / (rad s)
+  integral_gain: [0.0, 0.0, 0.0]                # N m / (rad s): none (2.0 slows the settling
+                                                # 8x: 6e-4 rad left after 8 s, 4e-5 without)
   integral_limit: [0.5, 0.5, 0.5]               # N m
