@@ -39,6 +39,7 @@ sim_node:
       length_scale: [1.0, 1.0, 1.0]  # true plant: factors on l1, l2, l3 (inertias scale by the square) [-]
       friction_scale: [1.0, 1.0, 1.0]  # true plant: factors on b1, b2, b3 [-]
       torque_limit_scale: [1.0, 1.0]  # true plant: factors on the actuator limits |T1|, |T2| (the nodes keep the model) [-]
+      engine: "rk4"  # what steps the true plant: 'rk4' (our model, classic RK4) or 'mujoco' (the same robot from the same description, stepped by MuJoCo's RK4; no bars): one of 'rk4', 'mujoco' [-]
     actuator:
       torque_noise_sigma: 0.0  # standard deviation of the Gaussian torque noise on T1, T2, drawn each step (seeded by seed) [N*m]
       time_constant: 0.0  # first-order lag of the actuators between command and torque; 0: none [s]

@@ -20,6 +20,8 @@ Schema (``config/scenarios/*.yaml``; every key but ``name`` and ``setpoints`` is
       inertia_scale: [1.0, 1.0, 1.0] # factors on I1..I3, mass_scale: factors on m1..m3,
                                      # length_scale: l1..l3, friction_scale: b1..b3,
                                      # torque_limit_scale: [s1, s2] on the actuator limits
+      engine: rk4                    # rk4 (our model, RK4) | mujoco (the same robot stepped
+                                     # by MuJoCo; not with a ladder)
     noise: {angle_sigma: 0.0, torque_sigma: 0.0, seed: 0}   # angle [rad] and torque [N·m] noise
     actuator: {time_constant: 0.0, response_gain: 1.0}       # lag tau [s]; u += k (u_cmd - u)
     sensor: {delay: 0.0}             # the sensor returns the angles of t - delay [s]
@@ -67,6 +69,7 @@ from brachiation_model.declaration import check_field, check_known_keys
 from brachiation_model.ladder import ladder_bars
 from brachiation_model.paper import Setpoint
 from brachiation_model.sampling import SAMPLE_PERIOD
+from brachiation_sim.plant_engine import ENGINES
 from brachiation_sim.sim_config import SimConfig
 
 TIME_MODES = ('lockstep', 'realtime')
@@ -79,7 +82,8 @@ MAX_ABS_ANGLE = 2.0 * math.pi
 _PLANT_SCALES = {'inertia_scale': 3, 'mass_scale': 3, 'length_scale': 3, 'friction_scale': 3,
                  'torque_limit_scale': 2}
 """Plant scale factors (:meth:`RobotParams.scaled`) and their lengths."""
-_PLANT_FIELDS = {f.name for f in dataclasses.fields(RobotParams)} | set(_PLANT_SCALES)
+_PLANT_FIELDS = ({f.name for f in dataclasses.fields(RobotParams)} | set(_PLANT_SCALES)
+                 | {'engine'})
 
 
 class ScenarioError(ValueError):
@@ -185,11 +189,17 @@ class Scenario:
 
     def plant_params(self) -> RobotParams:
         """The true plant's :class:`RobotParams` (overrides and scales applied)."""
-        fields = {k: v for k, v in self.plant.items() if k not in _PLANT_SCALES}
+        fields = {k: v for k, v in self.plant.items() if k not in _PLANT_SCALES and k != 'engine'}
         if self.robot != 'paper':        # another robot is its own plant (no scales)
             return RobotParams(**fields, robot=self.robot)
         return RobotParams(**fields).scaled(**{k: v for k, v in self.plant.items()
                                                if k in _PLANT_SCALES})
+
+    @property
+    def plant_engine(self) -> str:
+        """``plant.engine``: what steps the true plant, ``'rk4'`` (ours, default) or
+        ``'mujoco'`` (:mod:`brachiation_sim.plant_engine`)."""
+        return self.plant.get('engine', 'rk4')
 
     def with_changes(self, **changes) -> 'Scenario':
         """A copy with some fields replaced (re-validated)."""
@@ -370,7 +380,9 @@ def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
     for key, length in _PLANT_SCALES.items():
         if key in plant:
             plant[key] = _vector(plant[key], length, f'plant.{key}')
-    for key in set(plant) - set(_PLANT_SCALES):
+    if plant.get('engine', 'rk4') not in ENGINES:
+        raise ScenarioError(f"plant.engine: one of {', '.join(ENGINES)}, got {plant['engine']!r}")
+    for key in set(plant) - set(_PLANT_SCALES) - {'engine'}:
         plant[key] = number(plant[key], f'plant.{key}')
 
     noise = _check_keys(raw.get('noise', {}), {'angle_sigma', 'torque_sigma', 'seed'}, 'noise')
@@ -413,6 +425,8 @@ def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
             raise ScenarioError(f"ladder.irregular: true or false, got {section['irregular']!r}")
         ladder = {'swings': swings, 'spacing': spacing,
                   'irregular': section.get('irregular', False), 'seed': ladder_seed}
+        if plant.get('engine', 'rk4') != 'rk4':
+            raise ScenarioError('plant.engine: a ladder runs on our hybrid plant only (rk4)')
 
     scenario = Scenario(
         name=raw['name'], description=str(raw.get('description', '')), duration=duration,

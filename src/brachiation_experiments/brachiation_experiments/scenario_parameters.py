@@ -23,6 +23,9 @@ def node_parameters(scenario: Scenario) -> dict[str, dict]:
         'autostart': False, 'end_time': scenario.duration,
     }
     for key, value in scenario.plant.items():  # scales perturb the plant; values replace the model
+        if key == 'engine':
+            sim['plant.engine'] = value
+            continue
         group = 'plant' if key.endswith('_scale') else 'model'
         sim[f'{group}.{key}'] = list(value) if isinstance(value, tuple) else float(value)
     if scenario.disturbance is not None:
@@ -64,7 +67,7 @@ def node_parameters(scenario: Scenario) -> dict[str, dict]:
         sim['hybrid.bars'] = [float(v) for v in bars.ravel()]
         nodes['state_machine_node'] = {'hybrid.bars': sim['hybrid.bars']}
         for key, value in scenario.plant.items():
-            if not key.endswith('_scale'):   # the machine plans on the nominal model too
+            if not key.endswith('_scale') and key != 'engine':   # it plans on the nominal model
                 nodes['state_machine_node'][f'planner.model.{key}'] = float(value)
     return nodes
 

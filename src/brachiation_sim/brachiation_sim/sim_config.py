@@ -22,6 +22,8 @@ from brachiation_model.declaration import declared, validate_declared
 from brachiation_model.paper import SETPOINT_1
 from brachiation_model.sampling import declared_period
 
+from .plant_engine import ENGINES
+
 __all__ = ['MAX_ABS_STATE', 'MAX_ABS_TORQUE', 'PULSE_FIELDS', 'SimConfig', 'SimConfigError',
            'TimeMode', 'in_window']
 
@@ -119,6 +121,10 @@ class SimConfig:
                                          'actuator limits |T1|, |T2| (the nodes keep the model)',
                                          length=2, low=0.0, exclusive_low=True,
                                          ros_name='plant.torque_limit_scale')
+    plant_engine: str = declared('rk4', description="what steps the true plant: 'rk4' (our "
+                                 "model, classic RK4) or 'mujoco' (the same robot from the same "
+                                 "description, stepped by MuJoCo's RK4; no bars)",
+                                 choices=ENGINES, ros_name='plant.engine')
     torque_noise_sigma: float = declared(0.0, description='standard deviation of the Gaussian '
                                          'torque noise on T1, T2, drawn each step (seeded by '
                                          'seed)', unit='N*m', low=0.0, high=1e4,
@@ -177,6 +183,9 @@ class SimConfig:
         if self.noise_spikes[1] > 0.0 and self.noise_spikes[2] <= 0.0:
             raise SimConfigError(f'noise_spikes: the period must be > 0 s, got '
                                  f'{self.noise_spikes[2]}')
+        if self.plant_engine == 'mujoco' and self.bars is not None:
+            raise SimConfigError("plant.engine 'mujoco' steps the one-pivot plant only (the "
+                                 'hybrid plant with bars is ours)')
         if self.max_command < max(self.model.torque_limits):
             raise SimConfigError(f'max_command must be >= the torque limits '
                                  f'{self.model.torque_limits}, got {self.max_command}')

@@ -47,10 +47,11 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from brachiation_model import INPUT_DIM, JOINT_NAMES, rk4_step
+from brachiation_model import INPUT_DIM, JOINT_NAMES
 from brachiation_model import hybrid
 
 from .contact import GripError, HybridEvent, HybridState, HybridStatus
+from .plant_engine import make_plant_engine
 from .sensor import AngleSensor
 from .sim_config import SimConfig, in_window
 
@@ -128,6 +129,9 @@ class Simulator:
         # Its own stream, so switching torque noise on leaves the angle-noise draws unchanged.
         self._torque_rng = np.random.default_rng((self.config.seed, 1))
         self.plant = self.config.plant
+        # steps the hanging plant: our RK4 or MuJoCo (plant.engine), renewed with the holding
+        # frame on a hand-over
+        self._engine = make_plant_engine(self.config.plant_engine, self.plant)
         self.status = HybridStatus.HANGING
         self.events: list[HybridEvent] = []
         self.contact: Optional[hybrid.Contact] = None
@@ -218,7 +222,7 @@ class Simulator:
             if self.config.torque_noise_sigma > 0.0:
                 torque = torque + self._torque_rng.normal(0.0, self.config.torque_noise_sigma,
                                                           size=self._inputs)
-            state = rk4_step(self.state, torque, self._dt, self.plant, self.config.substeps)
+            state = self._engine.step(self.state, torque, self._dt, self.config.substeps)
         elif self.status is HybridStatus.DOUBLE_SUPPORT:   # the bars take the torques
             state = hybrid.double_support_step(self.state, self._dt, self.plant,
                                                self.config.substeps)
@@ -298,6 +302,7 @@ class Simulator:
         """Switch the state, the plant and the delay line to the other gripper's frame."""
         self.state = hybrid.handover_state(self.state)
         self.plant = hybrid.params_holding(self.second_contact.gripper, self.config.plant)
+        self._engine = make_plant_engine(self.config.plant_engine, self.plant)
         self.contact, self.second_contact = self.second_contact, None
         self.status = HybridStatus.HANGING
         self.sensor.hand_over(self.state[ANGLE_SLICE])
