@@ -92,7 +92,7 @@ def test_offline_loop_holds_setpoint_1_on_mujoco_as_on_our_plant():
     ours = run_offline(_on('rk4')).run
     np.testing.assert_allclose(mujoco_run.x, ours.x, rtol=0, atol=1e-9)
     error = _steady_error(mujoco_run, np.array(scenario.setpoints[0].theta))
-    assert error < 2e-3, f'setpoint 1 on MuJoCo: {error:.3g} rad over the last second'
+    assert error < 2e-4, f'setpoint 1 on MuJoCo: {error:.3g} rad over the last second'
 
 
 @pytest.mark.slow
@@ -108,4 +108,4 @@ def test_dds_lockstep_loop_on_mujoco_holds_setpoint_1_and_equals_the_offline_loo
     np.testing.assert_allclose(dds.x, offline.x, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(dds.u, offline.u, rtol=1e-12, atol=1e-12)
     error = _steady_error(dds, np.array(scenario.setpoints[0].theta))
-    assert error < 2e-3, f'setpoint 1 on MuJoCo over DDS: {error:.3g} rad over the last second'
+    assert error < 2e-4, f'setpoint 1 on MuJoCo over DDS: {error:.3g} rad over the last second'

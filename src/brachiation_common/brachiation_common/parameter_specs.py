@@ -129,7 +129,8 @@ def _with_parameter_name(config_cls: type, text: str) -> str:
 
 def full_values(specs, overrides: dict) -> dict[str, Any]:
     """``{name: value}`` of every spec: its default, replaced by ``overrides`` (what a node
-    declaring ``specs`` with these overrides reads back)."""
+    declaring ``specs`` with these overrides reads back), knowing the overrides as given
+    (:class:`~brachiation_model.declaration.GivenValues`)."""
     values = {spec.name: spec.default for spec in specs}
     values.update(overrides)
-    return values
+    return declaration.GivenValues(values, overrides)

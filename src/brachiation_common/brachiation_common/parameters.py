@@ -13,6 +13,8 @@ from typing import Any, Iterable
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from brachiation_model.declaration import GivenValues
+
 from brachiation_common.parameter_specs import (NodeParameterError, ParameterSpec,
                                                 config_from_values, full_values, parameter_specs)
 
@@ -43,7 +45,8 @@ def _coerced_override(node: Node, spec: ParameterSpec) -> None:
 
 
 def declare_parameters(node: Node, specs: Iterable[ParameterSpec]) -> dict[str, Any]:
-    """Declare every spec on ``node`` and return ``{name: value}``.
+    """Declare every spec on ``node`` and return ``{name: value}`` (a
+    :class:`~brachiation_model.declaration.GivenValues`: the overridden names are the given ones).
 
     Values given by ``--ros-args -p``/``--params-file`` or ``parameter_overrides`` replace the
     defaults (an integer is accepted for a double); rclpy checks types and ranges and raises on
@@ -66,6 +69,7 @@ def declare_parameters(node: Node, specs: Iterable[ParameterSpec]) -> dict[str, 
         values[spec.name] = value
     known = {spec.name for spec in specs} | _RCLPY_PARAMETERS
     unknown = sorted(set(node._parameter_overrides) - known)
+    values = GivenValues(values, set(node._parameter_overrides) & set(values))
     if unknown:
         node.get_logger().warning(
             f'ignoring unknown parameter(s) {unknown} (a typo, or meant for another node?); '

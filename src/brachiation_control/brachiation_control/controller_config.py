@@ -16,13 +16,14 @@ import dataclasses
 import enum
 import math
 from dataclasses import dataclass
-from typing import Any, Mapping, Tuple
+from typing import Any, Mapping, Optional, Tuple
 
 import numpy as np
 
 from brachiation_model import RobotParams
 from brachiation_model.declaration import (check_known_keys, checked_replace,
-                                           config_from_mapping, declared, validate_declared)
+                                           config_from_mapping, declared, given_field, is_given,
+                                           validate_declared)
 from brachiation_model.params import PAPER
 from brachiation_model.sampling import declared_period
 
@@ -68,20 +69,21 @@ def _fail(name: str, reason: str) -> ControllerConfigError:
 
 
 def _apply_robot_defaults(config: 'ControllerConfig') -> bool:
-    """Replace the fields still at the paper's defaults by the robot's tuning.
+    """Replace the fields not given explicitly by the robot's tuning.
 
     The tuning is the ``controller:`` section of the robot's description
     (``config/robots/<robot>.yaml``): the paper's gains (for 200 / 300 N m actuators and a 2.5 kg
-    robot) are the default of every field, so a field left at its default takes the robot's
-    value; a value given explicitly is kept. Returns whether anything changed.
+    robot) are the default of every field, so a field not given takes the robot's value; a value
+    given explicitly is kept, even one equal to the paper's default (``config.given``:
+    :func:`~brachiation_model.declaration.is_given`). Returns whether anything changed.
     """
     from brachiation_model.robots import cached_robot
     tuning = cached_robot(config.model.robot).tuning.get('controller', {})
-    check_known_keys(tuning, [f.name for f in dataclasses.fields(config) if f.name != 'model'],
-                     _fail, where='controller: ')
+    check_known_keys(tuning, [f.name for f in dataclasses.fields(config)
+                              if f.name not in ('model', 'given')], _fail, where='controller: ')
     changed = False
     for field in dataclasses.fields(config):
-        if field.name in tuning and getattr(config, field.name) == field.default:
+        if field.name in tuning and not is_given(config, field.name, field.default):
             object.__setattr__(config, field.name, tuning[field.name])
             changed = True
     return changed
@@ -170,6 +172,7 @@ class ControllerConfig:
                                             '1/rate)', parameter=False)
     model: RobotParams = declared(default_factory=RobotParams, description='nominal model (the '
                                   'plant may differ)', ros_name='model')
+    given: Optional[frozenset] = given_field()   # the fields set explicitly (None: not known)
 
     def __post_init__(self) -> None:
         validate_declared(self, _fail)      # coerced to the annotations, checked against ranges

@@ -25,14 +25,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any, Mapping, Tuple
+from typing import Any, Mapping, Optional, Tuple
 
 import numpy as np
 
 from brachiation_model import ANGLE_INDICES, RobotParams
 from brachiation_model.params import PAPER
 from brachiation_model.declaration import (check_declared, checked_replace, coerce_declared,
-                                           config_from_mapping, declared)
+                                           config_from_mapping, declared, given_field)
 
 __all__ = [
     'FilterConfig',
@@ -72,8 +72,12 @@ _DEFAULT_MARGIN = 0.1            # existence condition checked at theta / (1 - m
 _DEFAULT_DISTURBANCE_P0 = (1.0e2,) * 3   # N^2 m^2: 10 N m, the size of a 30 % mass error
 
 
-def _at_default(value: Any, default: tuple) -> bool:
-    """Whether ``value`` is the declared (paper-sized) default ``default``."""
+def _at_default(config: 'FilterConfig', name: str, default: tuple) -> bool:
+    """Whether the field ``name`` was left at its declared (paper-sized) ``default``: not given
+    explicitly (``config.given``), or, when that is not known, equal to it."""
+    if config.given is not None:
+        return name not in config.given
+    value = getattr(config, name)
     return isinstance(value, (tuple, list)) and tuple(value) == tuple(default)
 
 
@@ -92,9 +96,9 @@ def _size_defaults(config: 'FilterConfig') -> None:
              'measured_indices': tuple(config.params.angle_indices)}
     for name, default in (('W', _DEFAULT_W), ('Q', _DEFAULT_Q), ('P0', _DEFAULT_P0),
                           ('R', _DEFAULT_R), ('measured_indices', tuple(ANGLE_INDICES))):
-        if _at_default(getattr(config, name), default):
+        if _at_default(config, name, default):
             object.__setattr__(config, name, sized[name])
-    if _at_default(config.x0, DEFAULT_X0):
+    if _at_default(config, 'x0', DEFAULT_X0):
         rest = np.zeros(2 * joints)
         rest[0::2] = cached_robot(config.params.robot).rest_angles()
         object.__setattr__(config, 'x0', tuple(rest.tolist()))
@@ -269,6 +273,7 @@ class FilterConfig:
                                   '0: none', unit='1/s', low=0.0, high=1e6)
     parameter_P0: float = declared(0.25, description='initial variance of each relative mass '
                                    'or inertia error', low=0.0, exclusive_low=True, high=1e6)
+    given: Optional[frozenset] = given_field()   # the fields set explicitly (None: not known)
 
     def __post_init__(self) -> None:
         """Validate every field and store matrices as read-only full ``float64`` arrays."""

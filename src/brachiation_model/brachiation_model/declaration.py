@@ -29,7 +29,7 @@ import numbers
 import typing
 from typing import Any, Callable, Iterable, Iterator, Optional, Sequence
 
-__all__ = ['Declaration', 'declared', 'declared_as', 'declaration_of', 'declared_fields', 'check_declared',
+__all__ = ['Declaration', 'GivenValues', 'given_field', 'is_given', 'declared', 'declared_as', 'declaration_of', 'declared_fields', 'check_declared',
            'coerce_declared', 'validate_declared', 'check_field', 'check_known_keys',
            'ros_default', 'parameter_fields', 'group_prefix', 'parameter_defaults',
            'config_from_values', 'config_from_mapping',
@@ -327,6 +327,39 @@ def parameter_defaults(cls, prefix: str = '') -> dict:
     return values
 
 
+class GivenValues(dict):
+    """Parameter values ``{name: value}`` that know which names were given explicitly
+    (:attr:`given`: by an override, a params file, a scenario), as opposed to declared defaults.
+    :func:`config_from_values` passes the given fields on to a config with a ``given`` field."""
+
+    def __init__(self, values, given) -> None:
+        super().__init__(values)
+        self.given = frozenset(given)
+
+
+def given_field():
+    """The ``given`` field of a config: the names of the fields set explicitly, or None (not
+    known: a config built in Python, where a value differing from its default counts as given).
+    Not a parameter, not compared."""
+    return dataclasses.field(default=None, compare=False, repr=False)
+
+
+def is_given(config, name: str, default: Any) -> bool:
+    """Whether the field ``name`` of ``config`` was set explicitly: in ``config.given`` when
+    that is known, else when its value differs from ``default`` (tuples compared as tuples).
+    A robot's tuning replaces only the fields that were not (an explicit value equal to the
+    paper's default stays)."""
+    if config.given is not None:
+        return name in config.given
+    value = getattr(config, name)
+    if isinstance(default, tuple) and value is not None and not isinstance(value, str):
+        try:
+            return tuple(value) != default
+        except TypeError:
+            return True
+    return value != default
+
+
 def config_from_values(cls, values: dict, prefix: str = '', **fixed: Any):
     """Build ``cls`` from parameter values keyed by parameter name (the inverse of the above).
 
@@ -335,6 +368,11 @@ def config_from_values(cls, values: dict, prefix: str = '', **fixed: Any):
     they are. The config validates itself and raises its own typed error.
     """
     kwargs: dict = {}
+    given = getattr(values, 'given', None)
+    if given is not None and any(f.name == 'given' for f in dataclasses.fields(cls)):
+        kwargs['given'] = frozenset(
+            [field.name for field, _, name, nested in parameter_fields(cls, prefix)
+             if nested is None and name in given] + list(fixed))
     for field, decl, name, nested in parameter_fields(cls, prefix):
         if field.name in fixed:
             continue
@@ -357,6 +395,8 @@ def config_from_values(cls, values: dict, prefix: str = '', **fixed: Any):
 def checked_replace(obj, changes: dict, fail: Callable[[str, str], Exception]):
     """A validated copy of the dataclass ``obj`` with ``changes``; unknown names raise ``fail``."""
     check_known_keys(changes, (field.name for field in dataclasses.fields(obj)), fail)
+    if getattr(obj, 'given', None) is not None and 'given' not in changes:
+        changes = {**changes, 'given': obj.given | frozenset(changes)}
     return dataclasses.replace(obj, **changes)
 
 
@@ -375,7 +415,7 @@ def config_from_mapping(cls, mapping, fail: Callable[[str, str], Exception]):
         raise fail('<config>', f'expected a mapping, got {type(mapping).__name__}')
     fields = {field.name: field for field in dataclasses.fields(cls)}
     check_known_keys(mapping, fields, fail)
-    kwargs = {}
+    kwargs = {'given': frozenset(mapping)} if 'given' in fields and 'given' not in mapping else {}
     for key, value in mapping.items():
         default = _default(fields[key])
         if dataclasses.is_dataclass(default) and hasattr(value, 'items'):

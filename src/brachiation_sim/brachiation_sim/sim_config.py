@@ -18,7 +18,7 @@ from typing import Optional, Sequence, Tuple
 
 from brachiation_model import RobotParams
 from brachiation_model.params import PAPER
-from brachiation_model.declaration import declared, validate_declared
+from brachiation_model.declaration import declared, given_field, is_given, validate_declared
 from brachiation_model.paper import SETPOINT_1
 from brachiation_model.sampling import declared_period
 
@@ -165,6 +165,7 @@ class SimConfig:
     actuator2_zero: Tuple[float, ...] = declared((0.0, 0.0), description='fault: [start, duration] of '
                                      'actuator 2 stuck at zero torque', unit='s', length=2,
                                      low=0.0, high=1e9, ros_name='fault.actuator2_zero')
+    given: Optional[frozenset] = given_field()   # the fields set explicitly (None: not known)
 
     def __post_init__(self) -> None:
         """Coerce and check every field; raise :class:`SimConfigError` naming the first bad one."""
@@ -227,15 +228,15 @@ def _size_defaults(config: 'SimConfig') -> None:
     from brachiation_model.robots import cached_robot
     set_ = object.__setattr__
     n, m = config.model.state_dim, config.model.input_dim
-    if tuple(config.initial_state) == _DEFAULT_X0:
+    if not is_given(config, 'initial_state', _DEFAULT_X0):
         rest = cached_robot(config.model.robot).rest_angles()
         x0 = [0.0] * n
         for j, angle in enumerate(rest.tolist()):
             x0[2 * j] = angle + (0.1 if j in config.model.actuated_joints else 0.0)
         set_(config, 'initial_state', tuple(x0))
-    if tuple(config.disturbance_torque) == (0.0, 0.0):
+    if not is_given(config, 'disturbance_torque', (0.0, 0.0)):
         set_(config, 'disturbance_torque', (0.0,) * m)
-    if tuple(config.stale_damping) == (20.0, 20.0):
+    if not is_given(config, 'stale_damping', (20.0, 20.0)):
         set_(config, 'stale_damping', (20.0,) * m)
     for name in _PLANT_SCALES:
         if any(v != 1.0 for v in getattr(config, name)):
