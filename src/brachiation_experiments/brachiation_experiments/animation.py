@@ -303,8 +303,12 @@ def render_gif(run: RunData, params: RobotParams, path: Path,
     AnimationError
         Empty time window, or an estimate was asked for and the run has none.
 
-    The MP4 is written beside the GIF (:func:`save_animation`).
+    The MP4 is written beside the GIF (:func:`save_animation`). A robot other than the paper's
+    is drawn by :func:`brachiation_experiments.tree_animation.render_tree_gif` (N links).
     """
+    if params.robot != 'paper':       # another robot: its N links (tree_animation)
+        from brachiation_experiments.tree_animation import render_tree_gif
+        return render_tree_gif(run, params, path, options)
     if options.estimate != 'off' and (run.t_est is None or not len(run.t_est)):
         raise AnimationError('--estimate: the run has no state_estimate messages to draw')
     times = frame_times(run, options)
