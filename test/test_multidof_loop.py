@@ -11,6 +11,7 @@ import pytest
 
 from brachiation_common.topics import GROUND_TRUTH, STATE_ESTIMATE
 from brachiation_experiments.bag_analysis import read_columns, run_data_from_bag
+from brachiation_experiments.bagio import read_messages
 from brachiation_experiments.offline_loop import run_offline
 from brachiation_experiments.run import run_scenario
 from brachiation_experiments.scenario import validate_scenario
@@ -97,6 +98,6 @@ def test_dds_lockstep_loop_holds_the_setpoint_and_equals_the_offline_loop(robot,
     columns = read_columns(result.bag_path, '')
     for topic in (GROUND_TRUTH, STATE_ESTIMATE):
         assert tuple(columns[topic].groups[-1].strings['name']) == params.joint_names, topic
-    _, estimates, _ = bag_messages(result.bag_path, STATE_ESTIMATE)[-1]
+    _, _, estimates = list(read_messages(result.bag_path, [STATE_ESTIMATE]))[-1]
     assert len(estimates.covariance) == params.state_dim ** 2
     assert len(estimates.innovation) == params.state_dim // 2
