@@ -32,7 +32,7 @@ import numpy as np
 from brachiation_model import ANGLE_INDICES, RobotParams
 from brachiation_model.params import PAPER
 from brachiation_model.declaration import (check_declared, checked_replace, coerce_declared,
-                                           config_from_mapping, declared, given_field)
+                                           config_from_mapping, declared, given_field, is_given)
 
 __all__ = [
     'FilterConfig',
@@ -72,14 +72,6 @@ _DEFAULT_MARGIN = 0.1            # existence condition checked at theta / (1 - m
 _DEFAULT_DISTURBANCE_P0 = (1.0e2,) * 3   # N^2 m^2: 10 N m, the size of a 30 % mass error
 
 
-def _at_default(config: 'FilterConfig', name: str, default: tuple) -> bool:
-    """Whether the field ``name`` was left at its declared (paper-sized) ``default``: not given
-    explicitly (``config.given``), or, when that is not known, equal to it."""
-    if config.given is not None:
-        return name not in config.given
-    value = getattr(config, name)
-    return isinstance(value, (tuple, list)) and tuple(value) == tuple(default)
-
 
 def _size_defaults(config: 'FilterConfig') -> None:
     """Size the paper's defaults for another robot (``2N`` states, ``N`` joint angles measured).
@@ -96,9 +88,9 @@ def _size_defaults(config: 'FilterConfig') -> None:
              'measured_indices': tuple(config.params.angle_indices)}
     for name, default in (('W', _DEFAULT_W), ('Q', _DEFAULT_Q), ('P0', _DEFAULT_P0),
                           ('R', _DEFAULT_R), ('measured_indices', tuple(ANGLE_INDICES))):
-        if _at_default(config, name, default):
+        if not is_given(config, name, tuple(default)):
             object.__setattr__(config, name, sized[name])
-    if _at_default(config, 'x0', DEFAULT_X0):
+    if not is_given(config, 'x0', tuple(DEFAULT_X0)):
         rest = np.zeros(2 * joints)
         rest[0::2] = cached_robot(config.params.robot).rest_angles()
         object.__setattr__(config, 'x0', tuple(rest.tolist()))
