@@ -11,14 +11,20 @@ import pytest
 
 from brachiation_common.topics import GROUND_TRUTH, STATE_ESTIMATE
 from brachiation_experiments.bag_analysis import read_columns, run_data_from_bag
+from brachiation_experiments.bagio import read_messages
 from brachiation_experiments.offline_loop import run_offline
 from brachiation_experiments.run import run_scenario
 from brachiation_experiments.scenario import validate_scenario
 from brachiation_model import RobotParams
 from brachiation_model.robots import cached_robot
 
-# robot: (actuated joints moved from rest [rad], duration [s], bound on the final angle error [rad])
-CASES = {'acromonk': (0.3, 8.0, 1e-3)}
+# robot: (actuated joints moved from rest [rad], duration [s], bound on the final angle error
+# [rad], initial offset of the passive joints from the setpoint [rad]; the actuated joints start
+# 0.1 rad off). RicMonk's hook swing is barely controllable: 6 N m cannot take a 0.1 rad hook
+# swing out (docs/multidof.md), so it starts hanging at the setpoint's hook angle; so does the
+# 5-link chain (passive pivot and joint 4).
+CASES = {'acromonk': (0.3, 8.0, 1e-3, 0.1), 'ricmonk': (0.1, 10.0, 1e-3, 0.0),
+         'five_link': (0.1, 8.0, 1e-3, 0.0)}
 
 
 def _setpoint(robot: str, step: float) -> np.ndarray:
@@ -28,12 +34,22 @@ def _setpoint(robot: str, step: float) -> np.ndarray:
     return description.tree.passive_equilibrium(guess)
 
 
+def _initial_state(robot: str, theta_d: np.ndarray) -> np.ndarray:
+    """At rest, the actuated joints 0.1 rad off ``theta_d``, the passive ones CASES' offset."""
+    tree = cached_robot(robot).tree
+    offset = np.full(tree.n, CASES[robot][3])
+    offset[list(tree.actuated)] = 0.1
+    return tree.state(theta_d + offset)
+
+
 def _scenario(robot: str):
-    step, duration, _ = CASES[robot]
+    step, duration, _, _ = CASES[robot]
+    theta_d = _setpoint(robot, step)
     return validate_scenario({
         'name': f'hold_{robot}', 'duration': duration, 'control_period': 0.002,
         'time_mode': 'lockstep', 'model': {'robot': robot},
-        'setpoints': [{'t': 0.0, 'theta': _setpoint(robot, step).tolist()}]})
+        'initial_state': _initial_state(robot, theta_d).tolist(),
+        'setpoints': [{'t': 0.0, 'theta': theta_d.tolist()}]})
 
 
 def _final_error(run, theta_d) -> float:
@@ -82,6 +98,6 @@ def test_dds_lockstep_loop_holds_the_setpoint_and_equals_the_offline_loop(robot,
     columns = read_columns(result.bag_path, '')
     for topic in (GROUND_TRUTH, STATE_ESTIMATE):
         assert tuple(columns[topic].groups[-1].strings['name']) == params.joint_names, topic
-    _, estimates, _ = bag_messages(result.bag_path, STATE_ESTIMATE)[-1]
+    _, _, estimates = list(read_messages(result.bag_path, [STATE_ESTIMATE]))[-1]
     assert len(estimates.covariance) == params.state_dim ** 2
     assert len(estimates.innovation) == params.state_dim // 2

@@ -16,13 +16,14 @@ import dataclasses
 import enum
 import math
 from dataclasses import dataclass
-from typing import Any, Mapping, Tuple
+from typing import Any, Mapping, Optional, Tuple
 
 import numpy as np
 
 from brachiation_model import RobotParams
 from brachiation_model.declaration import (check_known_keys, checked_replace,
-                                           config_from_mapping, declared, validate_declared)
+                                           config_from_mapping, declared, given_field, is_given,
+                                           validate_declared)
 from brachiation_model.params import PAPER
 from brachiation_model.sampling import declared_period
 
@@ -69,20 +70,21 @@ def _fail(name: str, reason: str) -> ControllerConfigError:
 
 
 def _apply_robot_defaults(config: 'ControllerConfig') -> bool:
-    """Replace the fields still at the paper's defaults by the robot's tuning.
+    """Replace the fields not given explicitly by the robot's tuning.
 
     The tuning is the ``controller:`` section of the robot's description
     (``config/robots/<robot>.yaml``): the paper's gains (for 200 / 300 N m actuators and a 2.5 kg
-    robot) are the default of every field, so a field left at its default takes the robot's
-    value; a value given explicitly is kept. Returns whether anything changed.
+    robot) are the default of every field, so a field not given takes the robot's value; a value
+    given explicitly is kept, even one equal to the paper's default (``config.given``:
+    :func:`~brachiation_model.declaration.is_given`). Returns whether anything changed.
     """
     from brachiation_model.robots import cached_robot
     tuning = cached_robot(config.model.robot).tuning.get('controller', {})
-    check_known_keys(tuning, [f.name for f in dataclasses.fields(config) if f.name != 'model'],
-                     _fail, where='controller: ')
+    check_known_keys(tuning, [f.name for f in dataclasses.fields(config)
+                              if f.name not in ('model', 'given')], _fail, where='controller: ')
     changed = False
     for field in dataclasses.fields(config):
-        if field.name in tuning and getattr(config, field.name) == field.default:
+        if field.name in tuning and not is_given(config, field.name, field.default):
             object.__setattr__(config, field.name, tuning[field.name])
             changed = True
     return changed
@@ -107,6 +109,9 @@ class ControllerConfig:
       integrating only while the angle error is inside ``max_angle_error`` and no torque
       saturates, reset on every new setpoint. It removes the static offset ``ΔG / K`` that a
       plant heavier than the model leaves (+30 % mass: 4.5e-3 rad without, < 1e-4 rad with).
+    - ``stability_margin``: the Riccati equation is solved for ``A + alpha I`` (a prescribed
+      degree of stability): a mode that ``Q`` cannot speed up, such as RicMonk's barely
+      controllable hook swing, is made to decay at rate ``alpha`` (docs/multidof.md).
     - The torque limits are the model's (``model.torque_limits``, :attr:`torque_limits`).
 
     Raises
@@ -146,6 +151,10 @@ class ControllerConfig:
                                 'fallback', low=1, high=100)
     warm_start: bool = declared(True, description='Newton-Kleinman fast path warm-started from '
                                 'the last P (false: Schur every tick)')
+    stability_margin: float = declared(
+        0.0, description='alpha of the shifted Riccati equation (A + alpha I): every '
+        'closed-loop mode of the linearization decays at least as exp(-alpha t); 0: the paper',
+        unit='1/s', low=0.0, high=100.0)
     check_stabilizing: bool = declared(True, description='also require A - S P Hurwitz (the '
                                        'stabilizing ARE solution) when verifying P')
     max_angle_error: float = declared(0.05, description='feedback sees the angle error scaled to '
@@ -174,6 +183,7 @@ class ControllerConfig:
                                             '1/rate)', parameter=False)
     model: RobotParams = declared(default_factory=RobotParams, description='nominal model (the '
                                   'plant may differ)', ros_name='model')
+    given: Optional[frozenset] = given_field()   # the fields set explicitly (None: not known)
 
     def __post_init__(self) -> None:
         validate_declared(self, _fail)      # coerced to the annotations, checked against ranges
