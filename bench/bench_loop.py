@@ -141,8 +141,7 @@ def lockstep_run(executor_kind: str, processes: bool, duration: float, substeps:
     loop_s = t[-1] - t[0]
     result = {'ticks_per_s': ticks / loop_s, 'wall_us_per_tick': 1e6 * loop_s / ticks}
     if timer is not None:
-        # The numerics run inside the loop only (none before the first sample), so their share
-        # of the loop window is their total.
+        # the numerics run inside the loop only: their total is their share of the window
         result['numerics_us_per_tick'] = 1e6 * timer.seconds / ticks
         result['ros_overhead_us_per_tick'] = result['wall_us_per_tick'] - \
             result['numerics_us_per_tick']
@@ -167,10 +166,11 @@ def _diagnostic_counts(messages, name: str) -> list[tuple[float, dict]]:
 
 
 def _write_params(path: Path, rate: float, realtime: bool) -> Path:
-    """A params file: the controller's rate, and the real-time option for every node."""
+    """A params file: the loop's rate for all three nodes, the real-time option for every node."""
     import yaml
-
-    content = {'controller_node': {'ros__parameters': {'rate': float(rate)}}}
+    content = {name: {'ros__parameters': values} for name, values in (
+        ('sim_node', {'step_size': 1.0 / rate}), ('estimator_node', {'rate': float(rate)}),
+        ('controller_node', {'rate': float(rate)}))}
     if not realtime:
         content['/**'] = {'ros__parameters': {'realtime': {'priority': 0}}}
     path.write_text(yaml.safe_dump(content))
@@ -242,13 +242,11 @@ def realtime_trial(rate: float, window: float, settle: float, deployment: str = 
         cpu = {name: 100.0 * (cpu1[name] - cpu0[name]) / (wall1 - wall0) for name in procs}
         refused = sum(Path(out, f'{name}.log').read_text().count('real-time option refused')
                       for name in logs)
-
         undecodable = []
 
         def in_window(topic, margin=0.0):
-            """(receive time, message) in the window; a message rosbags cannot decode is counted
-            (seen once at 500 Hz on a machine at load ~18, not reproduced) instead of ending
-            the benchmark."""
+            """(receive time, message) in the window; an undecodable message is counted (seen
+            once at 500 Hz at load ~18, not reproduced) instead of ending the benchmark."""
             from rosbags.rosbag2 import Reader
 
             store = typestore()
@@ -268,7 +266,11 @@ def realtime_trial(rate: float, window: float, settle: float, deployment: str = 
         measured_at = {}
         for t, m in in_window('joint_states'):
             measured_at.setdefault((m.header.stamp.sec, m.header.stamp.nanosec), t)
-        diagnostics = in_window('/diagnostics', margin=1.0)
+        # by their nodes' stamps (wall0's clock), not by when the recorder got them: at 1 kHz,
+        # starved below the SCHED_FIFO nodes, it got them late or never (NaN late counts)
+        diagnostics = [(stamp, m) for _, m in in_window('/diagnostics', margin=float('inf'))
+                       if wall0 <= (stamp := m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec)
+                       <= wall1]
     period = 1.0 / rate
     tick_times = np.array([t for t, _ in status])
     gaps = np.diff(tick_times)
@@ -288,6 +290,8 @@ def realtime_trial(rate: float, window: float, settle: float, deployment: str = 
         return int(reports[-1][1][key]) - int(reports[0][1][key]) if len(reports) >= 2 else 0
 
     ticks = delta(timing, 'ticks')
+    sim_rtf = ((float(plant[-1][1]['sim_time_s']) - float(plant[0][1]['sim_time_s']))  # own
+               / (plant[-1][0] - plant[0][0])) if len(plant) >= 2 else float('nan')
     return {
         'deployment': deployment, 'realtime_option': realtime, 'hogs': hogs, 'rate_hz': rate,
         'ticks': len(tick_times),
@@ -296,6 +300,10 @@ def realtime_trial(rate: float, window: float, settle: float, deployment: str = 
         'late_pct_at_recorder': 100.0 * float(np.mean(gaps > 2 * period)) if len(gaps) else 100.0,
         'degraded_pct': 100.0 * float(np.mean(modes == 5)) if len(modes) else float('nan'),
         'realtime_factor': float((stamps[-1] - stamps[0]) / (received[-1] - received[0])),
+        'realtime_factor_at_sim': sim_rtf,
+        # below 100: a starved recorder, its receive-time figures above are not the loop's
+        'recorder_status_pct': 100.0 * (len(tick_times) / (wall1 - wall0))
+        / (ticks / (timing[-1][0] - timing[0][0])) if ticks else float('nan'),
         'sim_late_steps': delta(plant, 'late_steps'),
         'sim_dropped_steps': delta(plant, 'dropped_steps'),
         'max_error_rad': float(np.max(np.abs(error))) if error.size else float('nan'),

@@ -4,7 +4,7 @@
 # Edit a copy to change values; bad values stop the node with a message naming them.
 controller_node:
   ros__parameters:
-    controller_type: "hinf"  # 'hinf' (the paper), 'lqr' (fixed gain at the setpoint) or 'pd' (PD + gravity): one of 'hinf', 'lqr', 'pd' [-]
+    controller_type: "hinf"  # 'hinf' (the paper), 'lqr' (fixed gain at the setpoint), 'pd' (PD + gravity) or 'mpc' (nonlinear MPC baseline): one of 'hinf', 'lqr', 'pd', 'mpc' [-]
     q_diag: [30000.0, 1.0, 10000.0, 0.3, 100.0, 1.0]  # diagonal of the state weight Q of eq. 54, state order [th1, th1_dot, th2, th2_dot, th3, th3_dot] (2N entries: [q0, dq0, q1, dq1, ...] for another robot) [-]
     r: 0.01  # control weight r of the Riccati equation (eq. 54) [-]
     rho: 30.0  # attenuation level rho of eq. 54 [-]
@@ -16,10 +16,15 @@ controller_node:
     rho_max_raises: 4  # retries per tick (0: no retry) [-]
     nk_max_iter: 6  # Newton-Kleinman iterations before the Schur fallback [-]
     warm_start: true  # Newton-Kleinman fast path warm-started from the last P (false: Schur every tick) [-]
+    stability_margin: 0.0  # alpha of the shifted Riccati equation (A + alpha I): every closed-loop mode of the linearization decays at least as exp(-alpha t); 0: the paper [1/s]
     check_stabilizing: true  # also require A - S P Hurwitz (the stabilizing ARE solution) when verifying P [-]
     max_angle_error: 0.05  # feedback sees the angle error scaled to at most this norm; 0: no limit (the paper) [rad]
     integral_gain: [1500.0, 750.0]  # integral action on the errors of joints 1, 2 (one per actuator; our addition; [0, 0]: the paper) [N*m/(rad*s)]
     integral_limit: [50.0, 50.0]  # anti-windup bound on the integral torque of joints 1, 2 (one per actuator) [N*m]
+    mpc_horizon: 0.5  # MPC: prediction horizon [s]
+    mpc_intervals: 20  # MPC: multiple-shooting intervals over the horizon (one RK4 step each) [-]
+    mpc_sqp_iterations: 1  # MPC: SQP iterations (one QP each) per tick; 1: real-time iteration [-]
+    mpc_max_solve_time: 0.0  # MPC: a tick whose solve takes longer (wall time) is a late solve: LQR fallback, reported; 0: no bound [s]
     wrap_angles: true  # wrap angle errors to [-pi, pi) (false: x - x_d literally, as the paper) [-]
     model:
       m1: 1.0  # mass of link 1 [kg]
@@ -38,7 +43,7 @@ controller_node:
       torque_limits: [200.0, 300.0]  # actuator limits |T1|, |T2| (paper: 200, 300; another robot: one per actuator, the default standing for its own); every node clips to them [N*m]
       robot: "paper"  # the robot: 'paper' (these m1..g), a shipped one ('acromonk', 'ricmonk', 'two_link', 'five_link') or a path to a .yaml description or a planar .urdf (then m1..g are not used) [-]
     tick_mode: "timer"  # 'timer' (real time at rate) or 'on_estimate' (one tick per new estimate: lockstep): one of 'timer', 'on_estimate' [-]
-    rate: 1000.0  # 1/Ts, Ts being the loop's one sample period (the same for the simulator, the estimator and the controller of a run): the tick rate in timer mode, and the integral action's 1/Ts (set it to the estimate rate in on_estimate mode) [Hz]
+    rate: 500.0  # 1/Ts, Ts being the loop's one sample period (the same for the simulator, the estimator and the controller of a run): the tick rate in timer mode, and the integral action's 1/Ts (set it to the estimate rate in on_estimate mode) [Hz]
     estimate_timeout: 0.05  # older estimate: hold the last command (timer mode) [s]
     hold_timeout: 0.25  # older estimate: the setpoint's equilibrium torque only (timer mode; >= estimate_timeout) [s]
     max_abs_angle: 100000.0  # estimates with a larger |angle| are rejected (the estimator's range: brachiation_model.state_ranges) [rad]

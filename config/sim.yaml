@@ -5,7 +5,7 @@
 sim_node:
   ros__parameters:
     time_mode: "realtime"  # how simulated time advances: 'realtime' (a wall timer steps the plant every step_size) or 'lockstep' (one step per received command): one of 'realtime', 'lockstep' [-]
-    step_size: 0.001  # Ts, the loop's one sample period (the same for the simulator, the estimator and the controller of a run): each step integrates the plant over Ts with the held torque [s]
+    step_size: 0.002  # Ts, the loop's one sample period (the same for the simulator, the estimator and the controller of a run): each step integrates the plant over Ts with the held torque [s]
     substeps: 1  # RK4 sub-steps per step (zero-order hold) [-]
     initial_state: [0.7283185307179586, 0.0, 1.3566370614359173, 0.0, 1.042477796076938, 0.0]  # x(0) = [th1, th1_dot, th2, th2_dot, th3, th3_dot] (another robot: 2N entries; default 0.1 rad off its rest) [rad, rad/s]
     command_timeout: 0.1  # a command older than this is stale: the actuators fall back to the damping-only torque of stale_damping (real time) [s]
@@ -39,6 +39,7 @@ sim_node:
       length_scale: [1.0, 1.0, 1.0]  # true plant: factors on l1, l2, l3 (inertias scale by the square) [-]
       friction_scale: [1.0, 1.0, 1.0]  # true plant: factors on b1, b2, b3 [-]
       torque_limit_scale: [1.0, 1.0]  # true plant: factors on the actuator limits |T1|, |T2| (the nodes keep the model) [-]
+      engine: "rk4"  # what steps the true plant: 'rk4' (our model, classic RK4) or 'mujoco' (the same robot from the same description, stepped by MuJoCo's RK4; no bars): one of 'rk4', 'mujoco' [-]
     actuator:
       torque_noise_sigma: 0.0  # standard deviation of the Gaussian torque noise on T1, T2, drawn each step (seeded by seed) [N*m]
       time_constant: 0.0  # first-order lag of the actuators between command and torque; 0: none [s]

@@ -16,13 +16,14 @@ import dataclasses
 import enum
 import math
 from dataclasses import dataclass
-from typing import Any, Mapping, Tuple
+from typing import Any, Mapping, Optional, Tuple
 
 import numpy as np
 
 from brachiation_model import RobotParams
 from brachiation_model.declaration import (check_known_keys, checked_replace,
-                                           config_from_mapping, declared, validate_declared)
+                                           config_from_mapping, declared, given_field, is_given,
+                                           validate_declared)
 from brachiation_model.params import PAPER
 from brachiation_model.sampling import declared_period
 
@@ -51,6 +52,7 @@ class ControllerType(str, enum.Enum):
     HINF = 'hinf'     # paper's nonlinear H-infinity controller
     LQR = 'lqr'       # fixed LQR gain, linearized once at the setpoint
     PD = 'pd'         # PD on the actuated joints + gravity compensation
+    MPC = 'mpc'       # nonlinear MPC (CasADi, multiple shooting, real-time iteration)
 
 
 class LinearizeAt(str, enum.Enum):
@@ -68,20 +70,21 @@ def _fail(name: str, reason: str) -> ControllerConfigError:
 
 
 def _apply_robot_defaults(config: 'ControllerConfig') -> bool:
-    """Replace the fields still at the paper's defaults by the robot's tuning.
+    """Replace the fields not given explicitly by the robot's tuning.
 
     The tuning is the ``controller:`` section of the robot's description
     (``config/robots/<robot>.yaml``): the paper's gains (for 200 / 300 N m actuators and a 2.5 kg
-    robot) are the default of every field, so a field left at its default takes the robot's
-    value; a value given explicitly is kept. Returns whether anything changed.
+    robot) are the default of every field, so a field not given takes the robot's value; a value
+    given explicitly is kept, even one equal to the paper's default (``config.given``:
+    :func:`~brachiation_model.declaration.is_given`). Returns whether anything changed.
     """
     from brachiation_model.robots import cached_robot
     tuning = cached_robot(config.model.robot).tuning.get('controller', {})
-    check_known_keys(tuning, [f.name for f in dataclasses.fields(config) if f.name != 'model'],
-                     _fail, where='controller: ')
+    check_known_keys(tuning, [f.name for f in dataclasses.fields(config)
+                              if f.name not in ('model', 'given')], _fail, where='controller: ')
     changed = False
     for field in dataclasses.fields(config):
-        if field.name in tuning and getattr(config, field.name) == field.default:
+        if field.name in tuning and not is_given(config, field.name, field.default):
             object.__setattr__(config, field.name, tuning[field.name])
             changed = True
     return changed
@@ -106,6 +109,9 @@ class ControllerConfig:
       integrating only while the angle error is inside ``max_angle_error`` and no torque
       saturates, reset on every new setpoint. It removes the static offset ``ΔG / K`` that a
       plant heavier than the model leaves (+30 % mass: 4.5e-3 rad without, < 1e-4 rad with).
+    - ``stability_margin``: the Riccati equation is solved for ``A + alpha I`` (a prescribed
+      degree of stability): a mode that ``Q`` cannot speed up, such as RicMonk's barely
+      controllable hook swing, is made to decay at rate ``alpha`` (docs/multidof.md).
     - The torque limits are the model's (``model.torque_limits``, :attr:`torque_limits`).
 
     Raises
@@ -115,8 +121,9 @@ class ControllerConfig:
     """
 
     controller_type: ControllerType = declared(
-        ControllerType.HINF, description="'hinf' (the paper), 'lqr' (fixed gain at the setpoint) "
-        "or 'pd' (PD + gravity)", choices=[m.value for m in ControllerType])
+        ControllerType.HINF, description="'hinf' (the paper), 'lqr' (fixed gain at the setpoint), "
+        "'pd' (PD + gravity) or 'mpc' (nonlinear MPC baseline)",
+        choices=[m.value for m in ControllerType])
     q_diag: Tuple[float, ...] = declared(
         (3.0e4, 1.0, 1.0e4, 0.3, 100.0, 1.0), description='diagonal of the state weight Q of eq. '
         '54, state order [th1, th1_dot, th2, th2_dot, th3, th3_dot] (2N entries: [q0, dq0, '
@@ -144,6 +151,10 @@ class ControllerConfig:
                                 'fallback', low=1, high=100)
     warm_start: bool = declared(True, description='Newton-Kleinman fast path warm-started from '
                                 'the last P (false: Schur every tick)')
+    stability_margin: float = declared(
+        0.0, description='alpha of the shifted Riccati equation (A + alpha I): every '
+        'closed-loop mode of the linearization decays at least as exp(-alpha t); 0: the paper',
+        unit='1/s', low=0.0, high=100.0)
     check_stabilizing: bool = declared(True, description='also require A - S P Hurwitz (the '
                                        'stabilizing ARE solution) when verifying P')
     max_angle_error: float = declared(0.05, description='feedback sees the angle error scaled to '
@@ -155,6 +166,15 @@ class ControllerConfig:
     integral_limit: Tuple[float, float] = declared(
         (50.0, 50.0), description='anti-windup bound on the integral torque of joints 1, 2 '
         '(one per actuator)', unit='N*m', length=0, low=0.0)
+    mpc_horizon: float = declared(0.5, description='MPC: prediction horizon', unit='s',
+                                  low=1e-3, high=10.0)
+    mpc_intervals: int = declared(20, description='MPC: multiple-shooting intervals over the '
+                                  'horizon (one RK4 step each)', low=2, high=200)
+    mpc_sqp_iterations: int = declared(1, description='MPC: SQP iterations (one QP each) per '
+                                       'tick; 1: real-time iteration', low=1, high=50)
+    mpc_max_solve_time: float = declared(0.0, description='MPC: a tick whose solve takes '
+                                         'longer (wall time) is a late solve: LQR fallback, '
+                                         'reported; 0: no bound', unit='s', low=0.0, high=10.0)
     wrap_angles: bool = declared(True, description='wrap angle errors to [-pi, pi) (false: x - '
                                  'x_d literally, as the paper)')
     control_period: float = declared_period("the integral action steps by the time between "
@@ -163,6 +183,7 @@ class ControllerConfig:
                                             '1/rate)', parameter=False)
     model: RobotParams = declared(default_factory=RobotParams, description='nominal model (the '
                                   'plant may differ)', ros_name='model')
+    given: Optional[frozenset] = given_field()   # the fields set explicitly (None: not known)
 
     def __post_init__(self) -> None:
         validate_declared(self, _fail)      # coerced to the annotations, checked against ranges

@@ -5,7 +5,7 @@ Schema (``config/scenarios/*.yaml``; every key but ``name`` and ``setpoints`` is
     name: setpoint_4                 # str, used for output names
     description: ...                 # str, free text
     duration: 40.0                   # run length [s] (simulated time)
-    control_period: 0.001            # Ts of plant step, estimator and controller [s]
+    control_period: 0.001            # Ts of plant step, estimator and controller [s] (default: the paper's 1 ms)
     sim_substeps: 1                  # RK4 sub-steps per period
     time_mode: lockstep              # lockstep | realtime
     model: {robot: paper}            # paper | acromonk | ricmonk | two_link | five_link | <path
@@ -20,6 +20,8 @@ Schema (``config/scenarios/*.yaml``; every key but ``name`` and ``setpoints`` is
       inertia_scale: [1.0, 1.0, 1.0] # factors on I1..I3, mass_scale: factors on m1..m3,
                                      # length_scale: l1..l3, friction_scale: b1..b3,
                                      # torque_limit_scale: [s1, s2] on the actuator limits
+      engine: rk4                    # rk4 (our model, RK4) | mujoco (the same robot stepped
+                                     # by MuJoCo; not with a ladder)
     noise: {angle_sigma: 0.0, torque_sigma: 0.0, seed: 0}   # angle [rad] and torque [N·m] noise
     actuator: {time_constant: 0.0, response_gain: 1.0}       # lag tau [s]; u += k (u_cmd - u)
     sensor: {delay: 0.0}             # the sensor returns the angles of t - delay [s]
@@ -68,6 +70,7 @@ from brachiation_model.ladder import ladder_bars
 from brachiation_model.paper import Setpoint
 from brachiation_model.sampling import SAMPLE_PERIOD
 from brachiation_model.state_ranges import MAX_ABS_SETPOINT_ANGLE
+from brachiation_sim.plant_engine import ENGINES
 from brachiation_sim.sim_config import SimConfig
 
 TIME_MODES = ('lockstep', 'realtime')
@@ -80,7 +83,8 @@ MAX_ABS_ANGLE = MAX_ABS_SETPOINT_ANGLE   # [rad] a setpoint's range, as the cont
 _PLANT_SCALES = {'inertia_scale': 3, 'mass_scale': 3, 'length_scale': 3, 'friction_scale': 3,
                  'torque_limit_scale': 2}
 """Plant scale factors (:meth:`RobotParams.scaled`) and their lengths."""
-_PLANT_FIELDS = {f.name for f in dataclasses.fields(RobotParams)} | set(_PLANT_SCALES)
+_PLANT_FIELDS = ({f.name for f in dataclasses.fields(RobotParams)} | set(_PLANT_SCALES)
+                 | {'engine'})
 
 
 class ScenarioError(ValueError):
@@ -152,7 +156,7 @@ class Scenario:
     setpoints: tuple
     description: str = ''
     duration: float = 40.0
-    control_period: float = SAMPLE_PERIOD.default   # the one Ts (brachiation_model.sampling)
+    control_period: float = SAMPLE_PERIOD.paper   # the paper's Ts (brachiation_model.sampling)
     sim_substeps: int = 1
     time_mode: str = 'lockstep'
     initial_state: tuple = ()
@@ -186,11 +190,17 @@ class Scenario:
 
     def plant_params(self) -> RobotParams:
         """The true plant's :class:`RobotParams` (overrides and scales applied)."""
-        fields = {k: v for k, v in self.plant.items() if k not in _PLANT_SCALES}
+        fields = {k: v for k, v in self.plant.items() if k not in _PLANT_SCALES and k != 'engine'}
         if self.robot != 'paper':        # another robot is its own plant (no scales)
             return RobotParams(**fields, robot=self.robot)
         return RobotParams(**fields).scaled(**{k: v for k, v in self.plant.items()
                                                if k in _PLANT_SCALES})
+
+    @property
+    def plant_engine(self) -> str:
+        """``plant.engine``: what steps the true plant, ``'rk4'`` (ours, default) or
+        ``'mujoco'`` (:mod:`brachiation_sim.plant_engine`)."""
+        return self.plant.get('engine', 'rk4')
 
     def with_changes(self, **changes) -> 'Scenario':
         """A copy with some fields replaced (re-validated)."""
@@ -330,7 +340,7 @@ def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
     if not 0 < duration <= MAX_DURATION:
         raise ScenarioError(f'duration: must be in (0, {MAX_DURATION:g}] s, got {duration}')
     # The keys that become simulator settings are checked by SimConfig's declarations.
-    period = _sim_setting(raw, 'control_period', '', 'step_size', SAMPLE_PERIOD.default)
+    period = _sim_setting(raw, 'control_period', '', 'step_size', SAMPLE_PERIOD.paper)
     substeps = _sim_setting(raw, 'sim_substeps', '', 'substeps', 1)
     mode = _sim_setting(raw, 'time_mode', '', 'time_mode', 'lockstep')
 
@@ -371,7 +381,9 @@ def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
     for key, length in _PLANT_SCALES.items():
         if key in plant:
             plant[key] = _vector(plant[key], length, f'plant.{key}')
-    for key in set(plant) - set(_PLANT_SCALES):
+    if plant.get('engine', 'rk4') not in ENGINES:
+        raise ScenarioError(f"plant.engine: one of {', '.join(ENGINES)}, got {plant['engine']!r}")
+    for key in set(plant) - set(_PLANT_SCALES) - {'engine'}:
         plant[key] = number(plant[key], f'plant.{key}')
 
     noise = _check_keys(raw.get('noise', {}), {'angle_sigma', 'torque_sigma', 'seed'}, 'noise')
@@ -414,6 +426,8 @@ def validate_scenario(raw: Mapping[str, Any]) -> Scenario:
             raise ScenarioError(f"ladder.irregular: true or false, got {section['irregular']!r}")
         ladder = {'swings': swings, 'spacing': spacing,
                   'irregular': section.get('irregular', False), 'seed': ladder_seed}
+        if plant.get('engine', 'rk4') != 'rk4':
+            raise ScenarioError('plant.engine: a ladder runs on our hybrid plant only (rk4)')
 
     scenario = Scenario(
         name=raw['name'], description=str(raw.get('description', '')), duration=duration,

@@ -18,9 +18,11 @@ from typing import Optional, Sequence, Tuple
 
 from brachiation_model import RobotParams
 from brachiation_model.params import PAPER
-from brachiation_model.declaration import declared, validate_declared
+from brachiation_model.declaration import declared, given_field, is_given, validate_declared
 from brachiation_model.paper import SETPOINT_1
 from brachiation_model.sampling import declared_period
+
+from .plant_engine import ENGINES
 
 __all__ = ['MAX_ABS_STATE', 'MAX_ABS_TORQUE', 'PULSE_FIELDS', 'SimConfig', 'SimConfigError',
            'TimeMode', 'in_window']
@@ -119,6 +121,10 @@ class SimConfig:
                                          'actuator limits |T1|, |T2| (the nodes keep the model)',
                                          length=2, low=0.0, exclusive_low=True,
                                          ros_name='plant.torque_limit_scale')
+    plant_engine: str = declared('rk4', description="what steps the true plant: 'rk4' (our "
+                                 "model, classic RK4) or 'mujoco' (the same robot from the same "
+                                 "description, stepped by MuJoCo's RK4; no bars)",
+                                 choices=ENGINES, ros_name='plant.engine')
     torque_noise_sigma: float = declared(0.0, description='standard deviation of the Gaussian '
                                          'torque noise on T1, T2, drawn each step (seeded by '
                                          'seed)', unit='N*m', low=0.0, high=1e4,
@@ -159,6 +165,7 @@ class SimConfig:
     actuator2_zero: Tuple[float, ...] = declared((0.0, 0.0), description='fault: [start, duration] of '
                                      'actuator 2 stuck at zero torque', unit='s', length=2,
                                      low=0.0, high=1e9, ros_name='fault.actuator2_zero')
+    given: Optional[frozenset] = given_field()   # the fields set explicitly (None: not known)
 
     def __post_init__(self) -> None:
         """Coerce and check every field; raise :class:`SimConfigError` naming the first bad one."""
@@ -177,6 +184,9 @@ class SimConfig:
         if self.noise_spikes[1] > 0.0 and self.noise_spikes[2] <= 0.0:
             raise SimConfigError(f'noise_spikes: the period must be > 0 s, got '
                                  f'{self.noise_spikes[2]}')
+        if self.plant_engine == 'mujoco' and self.bars is not None:
+            raise SimConfigError("plant.engine 'mujoco' steps the one-pivot plant only (the "
+                                 'hybrid plant with bars is ours)')
         if self.max_command < max(self.model.torque_limits):
             raise SimConfigError(f'max_command must be >= the torque limits '
                                  f'{self.model.torque_limits}, got {self.max_command}')
@@ -218,15 +228,15 @@ def _size_defaults(config: 'SimConfig') -> None:
     from brachiation_model.robots import cached_robot
     set_ = object.__setattr__
     n, m = config.model.state_dim, config.model.input_dim
-    if tuple(config.initial_state) == _DEFAULT_X0:
+    if not is_given(config, 'initial_state', _DEFAULT_X0):
         rest = cached_robot(config.model.robot).rest_angles()
         x0 = [0.0] * n
         for j, angle in enumerate(rest.tolist()):
             x0[2 * j] = angle + (0.1 if j in config.model.actuated_joints else 0.0)
         set_(config, 'initial_state', tuple(x0))
-    if tuple(config.disturbance_torque) == (0.0, 0.0):
+    if not is_given(config, 'disturbance_torque', (0.0, 0.0)):
         set_(config, 'disturbance_torque', (0.0,) * m)
-    if tuple(config.stale_damping) == (20.0, 20.0):
+    if not is_given(config, 'stale_damping', (20.0, 20.0)):
         set_(config, 'stale_damping', (20.0,) * m)
     for name in _PLANT_SCALES:
         if any(v != 1.0 for v in getattr(config, name)):
