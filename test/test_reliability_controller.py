@@ -72,7 +72,7 @@ def test_huge_finite_estimates_are_rejected_and_never_give_nan(executor, ros_con
     _tick(executor, peer, 0.001, _theta(5))
     publish_estimate(peer, 0.002, _theta(5), rates=(1e308, 1e308, 1e308))
     publish_estimate(peer, 0.003, [1e306, 0.0, 0.0])
-    publish_estimate(peer, 0.004, [1000.0, 0.0, 0.0])
+    publish_estimate(peer, 0.004, [2e5, 0.0, 0.0])          # beyond the 1e5 rad range
     _held(executor, peer, node, 3)
     status = _tick(executor, peer, 0.005, _theta(5))
     assert status.mode == ControllerStatus.MODE_ACTIVE and len(peer.statuses) == 5
