@@ -14,6 +14,7 @@ from trajectory_msgs.msg import JointTrajectory
 from brachiation_common import topics
 from brachiation_common.conversions import joint_state_msg, seconds_to_stamp, trajectory_msg
 from brachiation_common.qos import LATCHED_QOS, LOOP_PUBLISHER_QOS
+from brachiation_msgs.msg import StateEstimate
 from conftest import spin_until
 from test_node_controller import JOINTS, _lockstep, _theta, publish_estimate, publish_setpoint
 
@@ -107,8 +108,12 @@ def test_a_second_commands_or_joint_states_writer_is_reported_by_the_controller(
     states = rogue.create_publisher(JointState, topics.JOINT_STATES, LOOP_PUBLISHER_QOS)
     assert spin_until(executor, lambda: errors(topics.JOINT_STATES, 'rogue_controller')), \
         'no ERROR on /diagnostics naming the second joint_states writer'
+    estimates = rogue.create_publisher(StateEstimate, topics.STATE_ESTIMATE, LOOP_PUBLISHER_QOS)
+    assert spin_until(executor, lambda: errors(topics.STATE_ESTIMATE, 'rogue_controller')), \
+        'no ERROR on /diagnostics naming the second state_estimate writer'
     rogue.destroy_publisher(commands)
     rogue.destroy_publisher(states)
+    rogue.destroy_publisher(estimates)
     assert spin_until(executor, lambda: not node.writer_watch.check.duplicates())
     assert spin_until(executor, lambda: any(
         s.name == ours and s.level == DiagnosticStatus.OK for s in diagnostics[-1].status))

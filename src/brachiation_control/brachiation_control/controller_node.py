@@ -202,9 +202,10 @@ class ControllerNode(Node):
                                  self._on_reference, REFERENCE_QOS, raw=True)
         self.create_subscription(GripperState, topics.GRIPPER_STATES, self._on_gripper_state,
                                  LOOP_QOS)
-        # a second writer of our commands (another controller) or of joint_states (a rogue
-        # sensor): ERROR in the log and on /diagnostics (writer_watch.py)
-        self.writer_watch = WriterWatch(self, [topics.EFFORT_COMMANDS, topics.JOINT_STATES],
+        # a second writer on a loop topic that must have one (topics.single_writer_topics: our
+        # commands -- another controller --, joint_states -- a rogue sensor --, the estimate, the
+        # gripper states): ERROR in the log and on /diagnostics (writer_watch.py)
+        self.writer_watch = WriterWatch(self, topics.single_writer_topics(),
                                         own=[topics.EFFORT_COMMANDS], on_poll=self._arbitrate)
         self._diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         # another controller on our command topic: the later-started one yields
