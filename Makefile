@@ -34,9 +34,9 @@ smoke: venv
 # own (conftest.py locks them). The tests marked slow are collected first and handed out one at a
 # time to whichever worker is free (--maxschedchunk 1), so the long DDS/build tests overlap each
 # other and the short ones fill in at the end. The few tests marked realtime (nodes in real time:
-# they need wall-clock progress, most of it waiting) run beside them in a third pytest process;
-# the parallel part runs at nice 10 so that the real-time nodes (SCHED_FIFO where allowed, else
-# nice 0) get the CPU they need; its output is printed after the parallel part's.
+# they need wall-clock progress, most of it waiting) run beside them in a third pytest process
+# (their nodes run SCHED_FIFO where allowed); its output is printed after the parallel part's.
+# Not niced: niced workers beside two outside busy loops ran the suite about 5x slower.
 # TEST_WORKERS=0: all of it serially, in one process. REALTIME_BESIDE=0: the realtime tests after
 # the others, alone (as before).
 TEST_WORKERS ?= 2
@@ -49,7 +49,7 @@ test: venv
 	if [ "$(REALTIME_BESIDE)" = 1 ]; then \
 	  $(PY) -m pytest test -m realtime $(PYTEST_ARGS) > $(REALTIME_LOG) 2>&1 & rt=$$!; \
 	fi; \
-	nice -n 10 $(PY) -m pytest test -n $(TEST_WORKERS) --dist load --maxschedchunk 1 \
+	$(PY) -m pytest test -n $(TEST_WORKERS) --dist load --maxschedchunk 1 \
 	  -m 'not realtime' $(PYTEST_ARGS) || rc=$$?; \
 	if [ -n "$$rt" ]; then \
 	  wait $$rt || rc=$$?; echo "== the realtime tests (run beside the others)"; \
