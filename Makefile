@@ -34,13 +34,14 @@ smoke: venv
 # own (conftest.py locks them). The tests marked slow are collected first and handed out one at a
 # time to whichever worker is free (--maxschedchunk 1), so the long DDS/build tests overlap each
 # other and the short ones fill in at the end. The few tests marked realtime (nodes in real time:
-# they need wall-clock progress, most of it waiting) run beside them in a third pytest process
-# (their nodes run SCHED_FIFO where allowed); its output is printed after the parallel part's.
-# Not niced: niced workers beside two outside busy loops ran the suite about 5x slower.
-# TEST_WORKERS=0: all of it serially, in one process. REALTIME_BESIDE=0: the realtime tests after
-# the others, alone (as before).
+# they need wall-clock progress) run after that, alone. REALTIME_BESIDE=1 runs them beside the
+# parallel part in a third pytest process instead (62 s saved on the idle machine), but then
+# they share the CPU with the workers: with two outside busy loops too, test_viz_cli's in-process
+# real-time loop stayed degraded and failed; niced workers (nice 10) beside outside load ran the
+# suite about 5x slower. So the default stays the serial phase.
+# TEST_WORKERS=0: all of it serially, in one process.
 TEST_WORKERS ?= 2
-REALTIME_BESIDE ?= 1
+REALTIME_BESIDE ?= 0
 # PYTEST_ARGS: extra pytest options for both parts, e.g. PYTEST_ARGS=--durations=30.
 PYTEST_ARGS ?=
 REALTIME_LOG := .pytest-realtime.log

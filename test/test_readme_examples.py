@@ -8,7 +8,7 @@ Every ```` ```bash ```` block of README.md is extracted; each command line must 
   ``out/``, so ``out/...`` lands in the scratch directory), on a DDS domain of the test's own;
 - ``slow``: the same, marked slow (``make run``: the 40 s demo; the quick benchmark);
 - ``realtime``: the same, marked realtime (nodes in real time: ``make test`` runs the block in its
-  own pytest process, beside the other tests; its nodes run SCHED_FIFO where the OS allows);
+  serial phase, after the other tests, whose load would starve the real-time loop);
 - ``dry``: ``make -n`` of that target only (``make test`` is this suite);
 - ``skip``: not run here, with the reason (a real ROS install with ``/opt/ros``).
 
