@@ -154,6 +154,7 @@ def test_the_node_publishes_the_estimators_step_not_the_filters_raw_state():
     its angles are not the estimate: the message carries the step's x (6,) and P (6, 6)."""
     from std_msgs.msg import Header
 
+    from brachiation_common.loop_messages import read_joint_state, read_state_estimate
     from brachiation_estimator.estimator_node import EstimateMessages
     from brachiation_estimator.hinf_recursion import FilterHealth
     config = EstimatorConfig(filter=FilterConfig(**LOW_Q, parameter_Q=1e-3),
@@ -162,8 +163,10 @@ def test_the_node_publishes_the_estimators_step_not_the_filters_raw_state():
     estimator, step = _held(config, SETPOINT_1, told, 0.3)
     assert estimator.filter.x.shape == (12,)
     assert np.abs(step.x[0::2] - estimator.filter.x[0:6:2]).max() > 0.0
-    estimate, joints = EstimateMessages(JOINT_NAMES).fill(estimator.filter, step, Header(),
-                                                          FilterHealth.OK, '')
+    messages = EstimateMessages(JOINT_NAMES)
+    estimate = read_state_estimate(messages.estimate(estimator.filter, step, Header(),
+                                                     FilterHealth.OK, ''))
+    joints = read_joint_state(messages.joints(step, Header()))
     np.testing.assert_array_equal(estimate.position, step.x[0::2])
     np.testing.assert_array_equal(estimate.velocity, step.x[1::2])
     np.testing.assert_array_equal(np.asarray(estimate.covariance).reshape(6, 6), step.P)

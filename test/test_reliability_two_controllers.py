@@ -9,6 +9,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.parameter import Parameter
 
 from brachiation_common import topics
+from brachiation_common.loop_messages import read_float64_array
 from brachiation_control.command_arbiter import CommandArbiter, CommandClaim
 from brachiation_control.controller_node import CLAIM_STATUS, ControllerNode
 from conftest import spin_until
@@ -87,7 +88,9 @@ def _controller(executor, ros_context, setpoint, name):
         Parameter('default_setpoint', value=[float(v) for v in setpoint])])
     sent = []
     publish = node._cmd_pub.publish
-    node._cmd_pub.publish = lambda msg: (sent.append(list(msg.data)), publish(msg))
+    # the node publishes its commands as bytes (brachiation_common.loop_messages)
+    node._cmd_pub.publish = lambda data: (sent.append(list(read_float64_array(data).data)),
+                                          publish(data))
     executor.add_node(node)
     return node, sent
 

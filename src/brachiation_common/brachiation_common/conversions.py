@@ -14,6 +14,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from brachiation_common.loop_messages import stamp_parts
 from brachiation_common.trajectory_cdr import (TrajectoryDecoder, TrajectoryFormatError,
                                                TrajectoryPoints, joint_order)
 from brachiation_model.state_ranges import state_range_problem
@@ -24,16 +25,15 @@ class MessageError(ValueError):
 
 
 def seconds_to_stamp(seconds: float) -> Time:
-    """``builtin_interfaces/Time`` for a time in seconds (≥ 0)."""
-    nanoseconds = int(round(seconds * 1e9))
-    return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
+    """``builtin_interfaces/Time`` for a time in seconds (≥ 0; :func:`.loop_messages.stamp_parts`)."""
+    sec, nanosec = stamp_parts(seconds)
+    return Time(sec=sec, nanosec=nanosec)
 
 
 def set_stamp(stamp: Time, seconds: float) -> None:
     """Set a ``builtin_interfaces/Time`` in place to a time in seconds (≥ 0); as
     :func:`seconds_to_stamp`, without allocating a message on a hot path."""
-    nanoseconds = int(round(seconds * 1e9))
-    stamp.sec, stamp.nanosec = divmod(nanoseconds, 1_000_000_000)
+    stamp.sec, stamp.nanosec = stamp_parts(seconds)
 
 
 def stamp_to_seconds(stamp: Time) -> float:

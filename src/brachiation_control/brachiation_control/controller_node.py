@@ -83,7 +83,7 @@ import os
 import socket
 import sys
 import time
-from typing import Optional
+from typing import Optional, Sequence
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -96,8 +96,12 @@ from trajectory_msgs.msg import JointTrajectory
 
 from brachiation_common import topics
 from brachiation_common.conversions import (MessageError, gripper_reading, joint_positions,
-                                            joint_positions_velocities, set_stamp,
+                                            joint_positions_velocities,
                                             stamp_to_seconds)
+from brachiation_common.loop_messages import (CdrFormatError, ControllerStatusView, Header,
+                                              Stamp, controller_status_bytes,
+                                              float64_array_bytes, read_joint_state,
+                                              read_state_estimate, stamp_parts)
 from brachiation_common.node_log import NodeLog
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import declare_parameters
@@ -126,39 +130,31 @@ REFERENCE_QOS = QoSProfile(history=LATCHED_QOS.history, depth=LOOP_QOS.depth,
 CLAIM_STATUS = 'brachiation_control: command claim'
 
 __all__ = ['ControllerNode', 'ControllerNodeSettings', 'PARAMETER_SPECS', 'configs_from_values',
-           'status_msg', 'main']
+           'status_view', 'main']
 
 
-def status_msg(output: ControlOutput, tick: int, mode: int, controller_type: str,
-               message: str, into: ControllerStatus | None = None,
-               rejected: int = 0) -> ControllerStatus:
+def status_view(output: Optional[ControlOutput], tick: int, mode: int, controller_type: str,
+                message: str, rejected: int, effort: Sequence[float], stamp: Stamp
+                ) -> ControllerStatusView:
     """The ControllerStatus of one tick (NaN fields stay NaN: "not computed this tick").
 
-    ``into``: a message to fill in place (every field but the header), instead of a new one.
+    ``effort`` [N m] is the command sent; without a control ``output`` (no estimate yet, a held
+    or fallback tick) the solver's fields are 0 and its sequences empty, as in a new message.
     """
+    header = Header(stamp, '')
+    if output is None:
+        return ControllerStatusView(header, mode, controller_type, tick, rejected, False, False,
+                                    0, 0.0, 0.0, 0, 0.0, 0.0, (), 0, 0, 0.0, (), (),
+                                    effort, (), message)
     gain = output.K if output.K is not None else np.zeros((0, len(output.e)))
-    status = ControllerStatus() if into is None else into
-    status.mode = mode
-    status.controller_type = controller_type
-    status.tick = tick
-    status.rejected_inputs = rejected
-    status.riccati_ok = bool(output.riccati_ok)
-    status.gain_reused = bool(output.riccati_reused)
-    status.riccati_failures = int(output.failures)
-    status.riccati_residual = float(output.residual)
-    status.solve_time_us = float(output.solve_time_us)
-    status.solver_iterations = int(output.nk_iterations)
-    status.p_min_eigenvalue = float(output.P_min_eig)
-    status.rho = float(output.rho)
-    status.gain = gain.ravel().tolist()
-    status.gain_rows, status.gain_cols = gain.shape
-    status.lyapunov_value = float(output.V)
-    status.tracking_error = np.asarray(output.e, float).tolist()
-    status.effort_unclipped = np.asarray(output.u_unclipped, float).tolist()
-    status.effort = np.asarray(output.u, float).tolist()
-    status.saturated = [bool(v) for v in output.saturated]
-    status.message = message
-    return status
+    rows, cols = gain.shape
+    return ControllerStatusView(
+        header, mode, controller_type, tick, rejected, bool(output.riccati_ok),
+        bool(output.riccati_reused), int(output.failures), float(output.residual),
+        float(output.solve_time_us), int(output.nk_iterations), float(output.P_min_eig),
+        float(output.rho), gain.ravel().tolist(), rows, cols, float(output.V),
+        np.asarray(output.e, float).tolist(), np.asarray(output.u_unclipped, float).tolist(),
+        effort, [bool(v) for v in output.saturated], message)
 
 
 class ControllerNode(Node):
@@ -183,16 +179,15 @@ class ControllerNode(Node):
                                               LOOP_PUBLISHER_QOS)
         self._status_pub = self.create_publisher(ControllerStatus, topics.CONTROLLER_STATUS,
                                                  LOOP_PUBLISHER_QOS)
-        # Preallocated messages of an active tick, refilled in place (see status_msg).
-        self._command = Float64MultiArray()
-        self._status = ControllerStatus()
         self._status_schedule = StatusSchedule(settings.status_rate)   # status_rate.py
         if settings.estimate_input == 'state_estimate':
+            self._read_estimate = read_state_estimate
             self.create_subscription(StateEstimate, topics.STATE_ESTIMATE, self._on_estimate,
-                                     LOOP_QOS)
+                                     LOOP_QOS, raw=True)   # read from its bytes (loop_messages)
         else:
+            self._read_estimate = read_joint_state
             self.create_subscription(JointState, topics.ESTIMATED_JOINT_STATES, self._on_estimate,
-                                     LOOP_QOS)
+                                     LOOP_QOS, raw=True)
         # latched schedules and plain (default-QoS, volatile) publishers alike, each sample once
         subscribe_any_durability(self, JointState, topics.SETPOINT, self._on_setpoint,
                                  SETPOINT_QOS)
@@ -250,8 +245,13 @@ class ControllerNode(Node):
         self._status_schedule.reset()
 
     # --- inputs: convert, call the loop ----------------------------------------------------
-    def _on_estimate(self, msg) -> None:
+    def _on_estimate(self, data: bytes) -> None:
         self._advance_reference()
+        try:
+            msg = self._read_estimate(data)
+        except CdrFormatError as error:
+            self._publish(self.loop.on_bad_estimate(error))
+            return
         if getattr(msg, 'health', None) == StateEstimate.HEALTH_GATED:
             self._publish(self.loop.on_gated_estimate())
             return
@@ -405,8 +405,7 @@ class ControllerNode(Node):
             readers = self._cmd_pub.get_subscription_count()
             command = gate.release(command, readers)
         if command is not None and not self.arbiter.yielding:
-            self._command.data = command.tolist()
-            self._cmd_pub.publish(self._command)
+            self._cmd_pub.publish(float64_array_bytes(command.tolist()))
         if result is None or not self._status_schedule.due(result, self.loop.status_stamp):
             return
         if not self._status_pub.get_subscription_count():
@@ -415,20 +414,12 @@ class ControllerNode(Node):
             return
         effort = ((0.0,) * self.config.model.input_dim if result.effort is None
                   else result.effort.tolist())
-        if result.output is not None:
-            status = status_msg(result.output, self.loop.ticks, int(result.mode), self._type,
-                                result.message, self._status, self.loop.rejected_messages)
-            status.effort = list(effort)
-        else:
-            status = ControllerStatus(mode=int(result.mode), controller_type=self._type,
-                                      tick=self.loop.ticks,
-                                      rejected_inputs=self.loop.rejected_messages,
-                                      effort=[float(v) for v in effort], message=result.message)
+        message = result.message
         if self.arbiter.yielding:
-            status.message = f'yielding: {self.arbiter.reason}' + (
-                f'; {status.message}' if status.message else '')
-        set_stamp(status.header.stamp, self.loop.status_stamp)
-        self._status_pub.publish(status)
+            message = f'yielding: {self.arbiter.reason}' + (f'; {message}' if message else '')
+        self._status_pub.publish(controller_status_bytes(status_view(
+            result.output, self.loop.ticks, int(result.mode), self._type, message,
+            self.loop.rejected_messages, effort, stamp_parts(self.loop.status_stamp))))
 
 
 def main(args: list[str] | None = None) -> int:

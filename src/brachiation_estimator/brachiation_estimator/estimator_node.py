@@ -46,6 +46,9 @@ from std_srvs.srv import Trigger
 from brachiation_common import topics
 from brachiation_common.conversions import (MessageError, efforts_from_msg, joint_efforts,
                                             joint_positions, stamp_to_seconds)
+from brachiation_common.loop_messages import (CdrFormatError, Header, joint_state_bytes,
+                                              read_float64_array, read_joint_state,
+                                              state_estimate_bytes)
 from brachiation_common.node_log import NodeLog
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import declare_parameters
@@ -67,38 +70,34 @@ _EVENT_TEXT = {StepEvent.RESTARTED: 'measurement gap too long: filter restarted'
                StepEvent.DIVERGED: 'estimate diverged: waiting for a valid measurement'}
 
 class EstimateMessages:
-    """The StateEstimate and JointState of the filter's estimate, preallocated and refilled.
+    """The serialized StateEstimate and JointState of the filter's estimate.
 
-    One pair of messages per node, refilled in place each step: constructing two messages per
-    step cost more than the filling (measured in docs/performance.md).
+    Written as bytes (:mod:`brachiation_common.loop_messages`): building and publishing the
+    typed messages cost more than the filling (docs/performance.md, "Raw messages").
     """
 
     def __init__(self, joint_names) -> None:
-        self.estimate = StateEstimate(name=list(joint_names))
-        self.joints = JointState(name=list(joint_names))
-        self._no_innovation = np.zeros(len(joint_names))
+        self._names = tuple(joint_names)
+        self._no_innovation = (0.0,) * len(self._names)
 
-    def fill(self, flt: HInfinityKalmanFilter, step: EstimateStep, header, health: FilterHealth,
-             message: str) -> tuple[StateEstimate, JointState]:
-        """Fill both messages from the estimator's step (its estimate ``step.x``, with the
-        angle-bias correction, and covariance) and the filter's counters; return them."""
+    def estimate(self, flt: HInfinityKalmanFilter, step: EstimateStep, header: Header,
+                 health: int, message: str) -> bytes:
+        """The StateEstimate of the estimator's step (its estimate ``step.x``, with the
+        angle-bias correction, and covariance) and the filter's counters, stamped ``header``."""
         x = step.x
         innovation = step.innovation
-        estimate, joints = self.estimate, self.joints
-        estimate.header = header
-        estimate.position = x[0::2].tolist()
-        estimate.velocity = x[1::2].tolist()
-        estimate.covariance = np.array(step.P, dtype=float).ravel()
-        estimate.innovation = self._no_innovation if innovation is None else \
-            np.array(innovation, dtype=float)
-        estimate.health = int(health)
-        estimate.healthy = health == FilterHealth.OK
-        estimate.theta = float(flt.theta)
-        estimate.step = flt.step_count
-        estimate.message = message
-        joints.header.stamp = header.stamp
-        joints.position, joints.velocity = estimate.position, estimate.velocity
-        return estimate, joints
+        return state_estimate_bytes(
+            header.stamp.sec, header.stamp.nanosec, header.frame_id, self._names,
+            x[0::2].tolist(), x[1::2].tolist(), np.asarray(step.P, dtype=float).ravel().tolist(),
+            self._no_innovation if innovation is None else np.asarray(innovation,
+                                                                      dtype=float).tolist(),
+            int(health), health == FilterHealth.OK, float(flt.theta), flt.step_count, message)
+
+    def joints(self, step: EstimateStep, header: Header) -> bytes:
+        """The JointState (positions and rates) of the step's estimate, stamped ``header``."""
+        x = step.x
+        return joint_state_bytes(header.stamp.sec, header.stamp.nanosec, '', self._names,
+                                 x[0::2].tolist(), x[1::2].tolist())
 
 _GRIPPER_OF_FRAME = {frame: gripper for gripper, frame in topics.GRIPPER_FRAMES.items()}
 
@@ -121,15 +120,17 @@ class EstimatorNode(Node):
         self.reset()
         # The command subscription is created first: within one executor wake-up it is served
         # before a measurement that arrived at the same time.
+        # Both raw: read from their bytes (brachiation_common.loop_messages).
         self.create_subscription(Float64MultiArray, topics.EFFORT_COMMANDS,
-                                 self._on_command, LOOP_QOS)
-        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, LOOP_QOS)
+                                 self._on_command, LOOP_QOS, raw=True)
+        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, LOOP_QOS,
+                                 raw=True)
         self._estimate_pub = self.create_publisher(StateEstimate, topics.STATE_ESTIMATE,
                                                    LOOP_PUBLISHER_QOS)
         self._joint_pub = self.create_publisher(JointState, topics.ESTIMATED_JOINT_STATES,
                                                 LOOP_PUBLISHER_QOS)
         self._messages = EstimateMessages(self._joint_names)
-        self._published = False     # _messages.estimate holds a published estimate
+        self._published = None      # (stamp, bytes) of the last estimate published
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.get_logger().info(f'H-infinity Kalman filter, theta={self.config.theta}')
 
@@ -150,10 +151,10 @@ class EstimatorNode(Node):
         self.rejected_messages += 1
         self.get_logger().warning(f'rejected {what}: {error}', throttle_duration_sec=1.0)
 
-    def _on_command(self, msg: Float64MultiArray) -> None:
+    def _on_command(self, data: bytes) -> None:
         try:
-            u = efforts_from_msg(msg, len(self._limit_list))
-        except MessageError as error:
+            u = efforts_from_msg(read_float64_array(data), len(self._limit_list))
+        except (CdrFormatError, MessageError) as error:
             self._reject('effort command', error)
             return
         self._u = self._clipped(u.tolist())
@@ -163,16 +164,17 @@ class EstimatorNode(Node):
         return np.array([min(max(v, -limit), limit)
                          for v, limit in zip(torques, self._limit_list)])
 
-    def _on_joint_states(self, msg: JointState) -> None:
+    def _on_joint_states(self, data: bytes) -> None:
         y = None                     # empty positions: no value, predicted through
         u = self._u                  # without efforts: the last command
         try:
+            msg = read_joint_state(data)
             if len(msg.position):
                 y = joint_positions(msg, self._joint_names, allow_nonfinite=True)
             if len(msg.effort):
                 efforts = joint_efforts(msg, self._joint_names).tolist()
                 u = self._clipped([efforts[j] for j in self._actuated])
-        except MessageError as error:
+        except (CdrFormatError, MessageError) as error:
             self._reject('joint_states', error)
             return
         frame = msg.header.frame_id
@@ -189,9 +191,8 @@ class EstimatorNode(Node):
             # same estimate again, in case it was lost on its way to the controller (a node still
             # being discovered). The controller ignores an estimate it already has, so this never
             # makes the plant step twice.
-            last = self._messages.estimate
-            if last.header.stamp == msg.header.stamp and self._published:
-                self._estimate_pub.publish(last)
+            if self._published is not None and self._published[0] == msg.header.stamp:
+                self._estimate_pub.publish(self._published[1])
             return
         # Any other stamp rejection is answered too (the held estimate, at the rejected stamp,
         # HEALTH_NO_MEASUREMENT): a lockstep loop steps once per command, so a measurement
@@ -203,12 +204,12 @@ class EstimatorNode(Node):
             self.get_logger().warning(text, throttle_duration_sec=1.0)
         health = StateEstimate.HEALTH_GATED if step.rejected is RejectReason.INNOVATION_GATE \
             else step.health
-        estimate, joints = self._messages.fill(self.filter, step, msg.header, health, text)
+        estimate = self._messages.estimate(self.filter, step, msg.header, health, text)
         self._estimate_pub.publish(estimate)
-        self._published = True
+        self._published = (msg.header.stamp, estimate)
         # volatile: unheard, it makes no difference
         if self._joints_gate(stamp) and self._joint_pub.get_subscription_count():
-            self._joint_pub.publish(joints)
+            self._joint_pub.publish(self._messages.joints(step, msg.header))
 
 
 def main(args: list[str] | None = None) -> int:

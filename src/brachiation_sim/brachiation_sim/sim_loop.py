@@ -106,8 +106,7 @@ class SimLoop:
         try:
             self.sim.set_command(values)
         except CommandError as error:
-            self._log('warning', f'rejected effort command: {error}; keeping '
-                      f'{self.sim.applied_torque.tolist()}', 'rejected command')
+            self.reject_command(error)
             return False
         self._last_command_wall = self._monotonic()
         if not self.running:
@@ -119,6 +118,12 @@ class SimLoop:
             self._awaiting_command = False
             return self.step()
         return False
+
+    def reject_command(self, error: Exception) -> None:
+        """A command that cannot be used (its values, or bytes that are no command): logged,
+        rate-limited; the held torque is kept."""
+        self._log('warning', f'rejected effort command: {error}; keeping '
+                  f'{self.sim.applied_torque.tolist()}', 'rejected command')
 
     def step(self) -> bool:
         """Advance one step unless the end time is reached or the plant diverges; True: stepped."""

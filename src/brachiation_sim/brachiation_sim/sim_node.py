@@ -59,6 +59,8 @@ from visualization_msgs.msg import MarkerArray
 
 from brachiation_common import topics
 from brachiation_common.conversions import seconds_to_stamp, set_stamp
+from brachiation_common.loop_messages import (CdrFormatError, joint_state_bytes,
+                                              read_float64_array, stamp_parts)
 from brachiation_common.node_log import NodeLog
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import declare_parameters
@@ -100,7 +102,7 @@ class SimNode(Node):
         self._clock_pub = self.create_publisher(ClockMsg, topics.CLOCK, 10)
         self._diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         self.create_subscription(Float64MultiArray, topics.EFFORT_COMMANDS,
-                                 self._on_command, LOOP_QOS)
+                                 self._on_command, LOOP_QOS, raw=True)   # (loop_messages)
         # Subscribed with or without bars: the graph looks the same to a runner either way.
         self.create_subscription(GripperCommand, topics.GRIPPER_COMMANDS, self._on_grip,
                                  LOOP_QOS)
@@ -114,11 +116,10 @@ class SimNode(Node):
         self._rtf_warn = settings.realtime_warn_factor
         self._rtf_window: tuple | None = None  # (wall time, steps, stepped before) at its start
         self.real_time_factor = float('nan')  # of the last complete window (real time)
-        # Preallocated messages, refilled every step (no message construction on the hot path).
-        joint_names = list(self.config.model.joint_names)   # the URDF's for a URDF robot
-        self._measurement = JointState(name=joint_names)
-        self._measured = False  # _measurement holds a measurement of the current run
-        self._truth = JointState(name=list(joint_names))
+        # The loop's messages are written as bytes (brachiation_common.loop_messages).
+        self._joint_names = tuple(self.config.model.joint_names)   # the URDF's for a URDF robot
+        self._frame = ''        # header.frame_id: the holding gripper's frame with bars
+        self._measurement = None   # the serialized measurement of the current step, once made
         self._actuated = self.config.model.actuated_joints
         self._clock_msg = ClockMsg()
         if lockstep:
@@ -162,8 +163,13 @@ class SimNode(Node):
         return self.loop.stale
 
     # --- callbacks: convert, call the loop, publish ------------------------------------------
-    def _on_command(self, msg: Float64MultiArray) -> None:
-        if self.loop.on_command(msg.data):
+    def _on_command(self, data: bytes) -> None:
+        try:
+            values = read_float64_array(data).data
+        except CdrFormatError as error:
+            self.loop.reject_command(error)
+            return
+        if self.loop.on_command(values):
             self._publish()
 
     def _on_grip(self, msg: GripperCommand) -> None:
@@ -223,21 +229,21 @@ class SimNode(Node):
         lockstep run does not depend on how often the first measurement had to be re-sent.
         """
         stamp_seconds = self.loop.stamp
+        sec, nanosec = stamp_parts(stamp_seconds)
         if self._gripper_state is not None:
             # first: a consumer of both has the contact state before the angles in its frame
             self._gripper_pub.publish(self._gripper_state.fill(self.sim, stamp_seconds))
-            frame = topics.GRIPPER_FRAMES[self.sim.contact.gripper]
-            self._measurement.header.frame_id = self._truth.header.frame_id = frame
-        if not resend or not self._measured:
-            set_stamp(self._measurement.header.stamp, stamp_seconds)
+            self._frame = topics.GRIPPER_FRAMES[self.sim.contact.gripper]
+        if not resend or self._measurement is None:
             angles = self.sim.measure()
-            self._measurement.position = [] if angles is None else angles.tolist()
             # The torque the actuators were commanded over the step that ended here (after the
             # limits; 0 on the passive joints), as ros2_control's mock hardware echoes its
             # command: the estimator predicts with exactly it, whichever of the command and
             # this sample reaches it first.
-            self._measurement.effort = self._by_joint(self.sim.commanded_torque)
-            self._measured = True
+            self._measurement = joint_state_bytes(
+                sec, nanosec, self._frame, self._joint_names,
+                () if angles is None else angles.tolist(), (),
+                self._by_joint(self.sim.commanded_torque))
         self._state_pub.publish(self._measurement)
         # Topics nobody subscribes to are not published: nothing can tell the difference (they
         # are volatile), and each publish costs tens of microseconds of the 1 ms period.
@@ -247,19 +253,16 @@ class SimNode(Node):
         if self._publish_truth and self._truth_gate(self.sim.time) \
                 and self._truth_pub.get_subscription_count():
             state = self.sim.state
-            truth = self._truth
-            set_stamp(truth.header.stamp, stamp_seconds)
-            truth.position = state[0::2].tolist()
-            truth.velocity = state[RATE_SLICE].tolist()
-            truth.effort = self._by_joint(self.sim.applied_torque)
-            self._truth_pub.publish(truth)
+            self._truth_pub.publish(joint_state_bytes(
+                sec, nanosec, self._frame, self._joint_names, state[0::2].tolist(),
+                state[RATE_SLICE].tolist(), self._by_joint(self.sim.applied_torque)))
         if self._markers is not None and self.config.time_mode is TimeMode.LOCKSTEP \
                 and self._markers.due(self.sim.time):
             self._publish_markers()  # after the loop's messages: off the critical path
 
     def _by_joint(self, torque) -> list:
         """Actuator torques [N m] as a JointState's efforts: joint order, 0 on passive joints."""
-        effort = [0.0] * len(self._truth.name)
+        effort = [0.0] * len(self._joint_names)
         for joint, value in zip(self._actuated, torque.tolist()):
             effort[joint] = value
         return effort

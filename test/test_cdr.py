@@ -1,0 +1,161 @@
+"""The loop's messages read and written as bytes (brachiation_common.cdr / loop_messages) agree
+with rclpy's own serialization, both ways, on drawn messages; garbage is refused, never raised
+as anything but CdrFormatError."""
+import math
+import random
+
+import pytest
+from rclpy.serialization import deserialize_message, serialize_message
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+from brachiation_common.cdr import CdrFormatError
+from brachiation_common.loop_messages import (float64_array_bytes, joint_state_bytes,
+                                              read_float64_array, read_joint_state,
+                                              read_state_estimate, state_estimate_bytes)
+from brachiation_msgs.msg import StateEstimate
+
+DRAWS = 300
+TEXTS = ('', 'a', 'ab', 'abc', 'abcd', 'joint1', 'gripper_A', 'Größe ✓', 'x' * 37)
+
+
+def _floats(rng: random.Random, n: int) -> list:
+    pool = (0.0, -0.0, 1.0, -1e308, 1e308, math.inf, -math.inf, 5e-324, math.pi)
+    return [rng.choice(pool) if rng.random() < 0.3 else rng.uniform(-1e3, 1e3)
+            for _ in range(n)]
+
+
+def _same(a, b) -> bool:
+    """Equal values, NaN equal to NaN, -0.0 told from 0.0 (the bytes must carry the sign)."""
+    return len(a) == len(b) and all(
+        (math.isnan(x) and math.isnan(y)) or (x == y and math.copysign(1, x) == math.copysign(1, y))
+        for x, y in zip(a, b))
+
+
+def _joint_state(rng: random.Random) -> JointState:
+    msg = JointState()
+    msg.header.stamp.sec = rng.randint(-2**31, 2**31 - 1)
+    msg.header.stamp.nanosec = rng.randint(0, 2**32 - 1)
+    msg.header.frame_id = rng.choice(TEXTS)
+    msg.name = [rng.choice(TEXTS) for _ in range(rng.randint(0, 5))]
+    msg.position, msg.velocity, msg.effort = (_floats(rng, rng.randint(0, 6)) for _ in range(3))
+    if rng.random() < 0.2:
+        msg.position = [math.nan] + list(msg.position)
+    return msg
+
+
+def _check_joint_state(view, msg) -> None:
+    assert (view.header.stamp.sec, view.header.stamp.nanosec) == (msg.header.stamp.sec,
+                                                                  msg.header.stamp.nanosec)
+    assert view.header.frame_id == msg.header.frame_id
+    assert list(view.name) == list(msg.name)
+    for field in ('position', 'velocity', 'effort'):
+        assert _same(getattr(view, field), list(getattr(msg, field))), field
+
+
+def test_joint_states_read_and_written_as_rclpy_serializes_them():
+    rng = random.Random(1)
+    for _ in range(DRAWS):
+        msg = _joint_state(rng)
+        _check_joint_state(read_joint_state(serialize_message(msg)), msg)
+        data = joint_state_bytes(msg.header.stamp.sec, msg.header.stamp.nanosec,
+                                 msg.header.frame_id, msg.name, msg.position, msg.velocity,
+                                 msg.effort)
+        _check_joint_state(read_joint_state(data), deserialize_message(data, JointState))
+        _check_joint_state(read_joint_state(data), msg)
+
+
+def test_state_estimates_read_and_written_as_rclpy_serializes_them():
+    rng = random.Random(2)
+    for _ in range(DRAWS):
+        base = _joint_state(rng)
+        msg = StateEstimate(header=base.header, name=base.name, position=base.position,
+                            velocity=base.velocity, covariance=_floats(rng, rng.choice((0, 36))),
+                            innovation=_floats(rng, rng.randint(0, 3)),
+                            health=rng.randint(0, 255), healthy=rng.random() < 0.5,
+                            theta=_floats(rng, 1)[0], step=rng.randint(0, 2**64 - 1),
+                            message=rng.choice(TEXTS))
+        data = state_estimate_bytes(msg.header.stamp.sec, msg.header.stamp.nanosec,
+                                    msg.header.frame_id, msg.name, msg.position, msg.velocity,
+                                    msg.covariance, msg.innovation, msg.health, msg.healthy,
+                                    msg.theta, msg.step, msg.message)
+        for view, reference in ((read_state_estimate(serialize_message(msg)), msg),
+                                (read_state_estimate(data), deserialize_message(data,
+                                                                                StateEstimate))):
+            assert view.header.frame_id == reference.header.frame_id
+            assert view.header.stamp.sec == reference.header.stamp.sec
+            assert list(view.name) == list(reference.name)
+            for field in ('position', 'velocity', 'covariance', 'innovation'):
+                assert _same(getattr(view, field), list(getattr(reference, field))), field
+            assert (view.health, view.healthy, view.step, view.message) == (
+                reference.health, reference.healthy, reference.step, reference.message)
+            assert _same([view.theta], [reference.theta])
+
+
+def test_effort_commands_read_and_written_as_rclpy_serializes_them():
+    rng = random.Random(3)
+    for _ in range(DRAWS):
+        msg = Float64MultiArray(data=_floats(rng, rng.randint(0, 7)))
+        for _ in range(rng.randint(0, 2)):   # a layout that a command need not carry
+            msg.layout.dim.append(MultiArrayDimension(label=rng.choice(TEXTS),
+                                                      size=rng.randint(0, 9), stride=3))
+        msg.layout.data_offset = rng.randint(0, 5)
+        assert _same(read_float64_array(serialize_message(msg)).data, list(msg.data))
+        data = float64_array_bytes(msg.data)
+        assert _same(deserialize_message(data, Float64MultiArray).data, list(msg.data))
+
+
+@pytest.mark.parametrize('read', [read_joint_state, read_state_estimate, read_float64_array])
+def test_garbage_and_truncated_bytes_are_refused_as_a_format_error(read):
+    """Every prefix of a valid message and random bytes: a view or CdrFormatError, nothing
+    else (an IndexError, struct.error or MemoryError would kill a node's callback)."""
+    rng = random.Random(4)
+    valid = serialize_message(StateEstimate(name=['joint1', 'joint2', 'joint3'],
+                                            position=[1.0, 2.0, 3.0], covariance=[0.5] * 36,
+                                            message='ok'))
+    candidates = [valid[:k] for k in range(len(valid))]
+    candidates += [bytes(rng.getrandbits(8) for _ in range(rng.randint(0, 64)))
+                   for _ in range(500)]
+    candidates += [b'\x00\x01\x00\x00' + bytes([255] * 12),   # a count of 2**32 - 1
+                   b'\x00\x00\x00\x00' + bytes(range(40))]    # big-endian
+    refused = 0
+    for data in candidates:
+        try:
+            read(data)
+        except CdrFormatError:
+            refused += 1
+    assert refused >= len(valid) - 8   # the prefixes cut inside a field are all refused
+
+
+def test_controller_statuses_read_and_written_as_rclpy_serializes_them():
+    from brachiation_common.loop_messages import (ControllerStatusView, Header, Stamp,
+                                                  controller_status_bytes,
+                                                  read_controller_status)
+    from brachiation_msgs.msg import ControllerStatus
+    rng = random.Random(5)
+    for _ in range(DRAWS):
+        n = rng.randint(0, 3)
+        view = ControllerStatusView(
+            Header(Stamp(rng.randint(0, 2**31 - 1), rng.randint(0, 10**9 - 1)),
+                   rng.choice(TEXTS)), rng.randint(0, 255), rng.choice(TEXTS),
+            rng.randint(0, 2**64 - 1), rng.randint(0, 2**32 - 1), rng.random() < 0.5,
+            rng.random() < 0.5, rng.randint(0, 2**32 - 1), *_floats(rng, 2),
+            rng.randint(0, 2**32 - 1), *_floats(rng, 2), _floats(rng, 2 * 3 * (n > 0)), 2, 6,
+            _floats(rng, 1)[0], _floats(rng, 3 * n), _floats(rng, n), _floats(rng, n),
+            [rng.random() < 0.5 for _ in range(n)], rng.choice(TEXTS))
+        data = controller_status_bytes(view)
+        typed = deserialize_message(data, ControllerStatus)
+        for back in (read_controller_status(data), read_controller_status(serialize_message(typed))):
+            for field in ControllerStatusView._fields:
+                mine, theirs = getattr(view, field), getattr(back, field)
+                if field == 'header':
+                    assert (tuple(mine.stamp), mine.frame_id) == (tuple(theirs.stamp),
+                                                                  theirs.frame_id)
+                elif isinstance(mine, float):
+                    assert _same([mine], [theirs]), field
+                elif isinstance(mine, (list, tuple)) and mine and isinstance(mine[0], float):
+                    assert _same(theirs, mine), field
+                else:
+                    assert list(theirs) == list(mine) if isinstance(mine, (list, tuple)) \
+                        else theirs == mine, field
+        assert typed.tick == view.tick and typed.message == view.message
