@@ -9,10 +9,11 @@ from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from brachiation_common.cdr import CdrFormatError
-from brachiation_common.loop_messages import (float64_array_bytes, joint_state_bytes,
-                                              read_float64_array, read_joint_state,
-                                              read_state_estimate, state_estimate_bytes)
+from brachiation_common.cdr import CdrFormatError, Header, MultiArrayLayout, Stamp
+from brachiation_common.loop_messages import (ControllerStatusView,
+                                              JointStateView, StateEstimateView, message_bytes,
+                                              read_controller_status, read_float64_array,
+                                              read_joint_state, read_state_estimate)
 from brachiation_msgs.msg import StateEstimate
 
 DRAWS = 300
@@ -44,6 +45,10 @@ def _joint_state(rng: random.Random) -> JointState:
     return msg
 
 
+def _header(msg) -> Header:
+    return Header(Stamp(msg.header.stamp.sec, msg.header.stamp.nanosec), msg.header.frame_id)
+
+
 def _check_joint_state(view, msg) -> None:
     assert (view.header.stamp.sec, view.header.stamp.nanosec) == (msg.header.stamp.sec,
                                                                   msg.header.stamp.nanosec)
@@ -58,9 +63,8 @@ def test_joint_states_read_and_written_as_rclpy_serializes_them():
     for _ in range(DRAWS):
         msg = _joint_state(rng)
         _check_joint_state(read_joint_state(serialize_message(msg)), msg)
-        data = joint_state_bytes(msg.header.stamp.sec, msg.header.stamp.nanosec,
-                                 msg.header.frame_id, msg.name, msg.position, msg.velocity,
-                                 msg.effort)
+        data = message_bytes(JointStateView(
+            _header(msg), msg.name, msg.position, msg.velocity, msg.effort))
         _check_joint_state(read_joint_state(data), deserialize_message(data, JointState))
         _check_joint_state(read_joint_state(data), msg)
 
@@ -75,10 +79,9 @@ def test_state_estimates_read_and_written_as_rclpy_serializes_them():
                             health=rng.randint(0, 255), healthy=rng.random() < 0.5,
                             theta=_floats(rng, 1)[0], step=rng.randint(0, 2**64 - 1),
                             message=rng.choice(TEXTS))
-        data = state_estimate_bytes(msg.header.stamp.sec, msg.header.stamp.nanosec,
-                                    msg.header.frame_id, msg.name, msg.position, msg.velocity,
-                                    msg.covariance, msg.innovation, msg.health, msg.healthy,
-                                    msg.theta, msg.step, msg.message)
+        data = message_bytes(StateEstimateView(
+            _header(msg), msg.name, msg.position, msg.velocity, msg.covariance, msg.innovation,
+            msg.health, msg.healthy, msg.theta, msg.step, msg.message))
         for view, reference in ((read_state_estimate(serialize_message(msg)), msg),
                                 (read_state_estimate(data), deserialize_message(data,
                                                                                 StateEstimate))):
@@ -100,12 +103,16 @@ def test_effort_commands_read_and_written_as_rclpy_serializes_them():
             msg.layout.dim.append(MultiArrayDimension(label=rng.choice(TEXTS),
                                                       size=rng.randint(0, 9), stride=3))
         msg.layout.data_offset = rng.randint(0, 5)
-        assert _same(read_float64_array(serialize_message(msg)).data, list(msg.data))
-        data = float64_array_bytes(msg.data)
-        assert _same(deserialize_message(data, Float64MultiArray).data, list(msg.data))
+        view = read_float64_array(serialize_message(msg))
+        assert _same(view.data, list(msg.data))
+        assert view.layout == MultiArrayLayout(
+            tuple((d.label, d.size, d.stride) for d in msg.layout.dim), msg.layout.data_offset)
+        back = deserialize_message(message_bytes(view), Float64MultiArray)
+        assert _same(back.data, list(msg.data)) and back.layout == msg.layout
 
 
-@pytest.mark.parametrize('read', [read_joint_state, read_state_estimate, read_float64_array])
+@pytest.mark.parametrize('read', [read_joint_state, read_state_estimate, read_float64_array,
+                                  read_controller_status])
 def test_garbage_and_truncated_bytes_are_refused_as_a_format_error(read):
     """Every prefix of a valid message and random bytes: a view or CdrFormatError, nothing
     else (an IndexError, struct.error or MemoryError would kill a node's callback)."""
@@ -128,9 +135,6 @@ def test_garbage_and_truncated_bytes_are_refused_as_a_format_error(read):
 
 
 def test_controller_statuses_read_and_written_as_rclpy_serializes_them():
-    from brachiation_common.loop_messages import (ControllerStatusView, Header, Stamp,
-                                                  controller_status_bytes,
-                                                  read_controller_status)
     from brachiation_msgs.msg import ControllerStatus
     rng = random.Random(5)
     for _ in range(DRAWS):
@@ -143,7 +147,7 @@ def test_controller_statuses_read_and_written_as_rclpy_serializes_them():
             rng.randint(0, 2**32 - 1), *_floats(rng, 2), _floats(rng, 2 * 3 * (n > 0)), 2, 6,
             _floats(rng, 1)[0], _floats(rng, 3 * n), _floats(rng, n), _floats(rng, n),
             [rng.random() < 0.5 for _ in range(n)], rng.choice(TEXTS))
-        data = controller_status_bytes(view)
+        data = message_bytes(view)
         typed = deserialize_message(data, ControllerStatus)
         for back in (read_controller_status(data), read_controller_status(serialize_message(typed))):
             for field in ControllerStatusView._fields:

@@ -152,9 +152,8 @@ def test_parameter_jacobian_is_the_derivative_of_the_model_in_the_masses_and_ine
 def test_the_node_publishes_the_estimators_step_not_the_filters_raw_state():
     """With parameter states the filter's x has 12 entries and, with the angle-bias correction,
     its angles are not the estimate: the message carries the step's x (6,) and P (6, 6)."""
-    from std_msgs.msg import Header
-
-    from brachiation_common.loop_messages import read_joint_state, read_state_estimate
+    from brachiation_common.loop_messages import (Header, Stamp, read_joint_state,
+                                                  read_state_estimate)
     from brachiation_estimator.estimator_node import EstimateMessages
     from brachiation_estimator.hinf_recursion import FilterHealth
     config = EstimatorConfig(filter=FilterConfig(**LOW_Q, parameter_Q=1e-3),
@@ -164,9 +163,11 @@ def test_the_node_publishes_the_estimators_step_not_the_filters_raw_state():
     assert estimator.filter.x.shape == (12,)
     assert np.abs(step.x[0::2] - estimator.filter.x[0:6:2]).max() > 0.0
     messages = EstimateMessages(JOINT_NAMES)
-    estimate = read_state_estimate(messages.estimate(estimator.filter, step, Header(),
+    header = Header(Stamp(3, 5), 'gripper_a')
+    estimate = read_state_estimate(messages.estimate(estimator.filter, step, header,
                                                      FilterHealth.OK, ''))
-    joints = read_joint_state(messages.joints(step, Header()))
+    joints = read_joint_state(messages.joints(step, header))
+    assert estimate.header == header and joints.header == Header(Stamp(3, 5), '')
     np.testing.assert_array_equal(estimate.position, step.x[0::2])
     np.testing.assert_array_equal(estimate.velocity, step.x[1::2])
     np.testing.assert_array_equal(np.asarray(estimate.covariance).reshape(6, 6), step.P)

@@ -17,12 +17,35 @@ its padding, and each side reads the other's exactly (test_cdr.py).
 from __future__ import annotations
 
 import struct
+from typing import NamedTuple
 
-__all__ = ['CdrFormatError', 'CdrReader', 'CdrWriter', 'LITTLE_ENDIAN_HEADER']
+__all__ = ['CdrFormatError', 'CdrReader', 'CdrWriter', 'Header', 'LITTLE_ENDIAN_HEADER',
+           'MultiArrayLayout', 'Stamp']
 
 LITTLE_ENDIAN_HEADER = b'\x00\x01\x00\x00'   # CDR_LE, no options
 _U32 = struct.Struct('<I')
 _ZEROS = bytes(8)
+
+
+class Stamp(NamedTuple):
+    """``builtin_interfaces/Time``: ``sec`` [s] and ``nanosec`` [ns]."""
+
+    sec: int
+    nanosec: int
+
+
+class Header(NamedTuple):
+    """``std_msgs/Header``."""
+
+    stamp: Stamp
+    frame_id: str
+
+
+class MultiArrayLayout(NamedTuple):
+    """``std_msgs/MultiArrayLayout``: ``dim`` as (label, size, stride) triples, ``data_offset``."""
+
+    dim: tuple = ()
+    data_offset: int = 0
 
 
 class CdrFormatError(ValueError):
@@ -70,10 +93,6 @@ class CdrReader:
         """One ``bool`` (a byte; any non-zero value is true)."""
         return self._take('B', 1, 1)[0] != 0
 
-    def int32(self) -> int:
-        """One ``int32``."""
-        return self._take('i', 4, 4)[0]
-
     def uint32(self) -> int:
         """One ``uint32``."""
         return self._take('I', 4, 4)[0]
@@ -89,6 +108,18 @@ class CdrReader:
     def stamp(self) -> tuple[int, int]:
         """A ``builtin_interfaces/Time``: (sec, nanosec)."""
         return self._take('iI', 8, 4)
+
+    def header(self) -> Header:
+        """A ``std_msgs/Header``."""
+        return Header(Stamp(*self.stamp()), self.string())
+
+    def multiarray_layout(self) -> MultiArrayLayout:
+        """A ``std_msgs/MultiArrayLayout``."""
+        (count,) = self._take('I', 4, 4)
+        if 13 * count > self._end - self._pos:   # label (>= 5 bytes), size, stride
+            raise CdrFormatError(f'{count} layout dimensions cannot fit in {self._end} bytes')
+        dims = tuple((self.string(), self.uint32(), self.uint32()) for _ in range(count))
+        return MultiArrayLayout(dims, self.uint32())
 
     def string(self) -> str:
         """One ``string`` (UTF-8; undecodable bytes replaced)."""
@@ -118,10 +149,6 @@ class CdrReader:
     def float64s(self) -> tuple[float, ...]:
         """One ``float64[]``."""
         return self._sequence('d', 8)
-
-    def uint32s(self) -> tuple[int, ...]:
-        """One ``uint32[]``."""
-        return self._sequence('I', 4)
 
     def booleans(self) -> tuple[bool, ...]:
         """One ``bool[]``."""
@@ -170,6 +197,20 @@ class CdrWriter:
         """A ``builtin_interfaces/Time``."""
         self._put('iI', 8, 4, sec, nanosec)
 
+    def header(self, header: Header) -> None:
+        """A ``std_msgs/Header``."""
+        self.stamp(*header.stamp)
+        self.string(header.frame_id)
+
+    def multiarray_layout(self, layout: MultiArrayLayout) -> None:
+        """A ``std_msgs/MultiArrayLayout``."""
+        self.uint32(len(layout.dim))
+        for label, size, stride in layout.dim:
+            self.string(label)
+            self.uint32(size)
+            self.uint32(stride)
+        self.uint32(layout.data_offset)
+
     def string(self, text: str) -> None:
         """One ``string`` (UTF-8)."""
         encoded = text.encode('utf-8') + b'\x00'
@@ -191,10 +232,6 @@ class CdrWriter:
     def float64s(self, values) -> None:
         """One ``float64[]``."""
         self._sequence('d', 8, values)
-
-    def uint32s(self, values) -> None:
-        """One ``uint32[]``."""
-        self._sequence('I', 4, values)
 
     def booleans(self, values) -> None:
         """One ``bool[]``."""

@@ -1,12 +1,15 @@
 """The loop's messages read from and written as serialized bytes (ROS-free: :mod:`.cdr`).
 
 Every control tick carries a measurement (``sensor_msgs/JointState``), an estimate
-(``brachiation_msgs/StateEstimate``) and a command (``std_msgs/Float64MultiArray``) between
-the three nodes. The nodes subscribe to them raw and publish them as bytes (why:
-:mod:`.cdr`); what a callback gets is a view with the message's field names
+(``brachiation_msgs/StateEstimate``), a command (``std_msgs/Float64MultiArray``) and the
+controller's status (``brachiation_msgs/ControllerStatus``) between the nodes and the recorder.
+The nodes subscribe to them raw and publish them as bytes (why: :mod:`.cdr`). A message is a
+view: a named tuple with the message's own field names, in its declaration order
 (``msg.header.stamp.sec``, ``msg.name``, ``msg.position`` ...; sequences as tuples), so the
-checks of :mod:`.conversions` read a view exactly as they read a message. Other publishers are
-unaffected: the bytes on the wire are the message's CDR either way.
+checks of :mod:`.conversions` read a view exactly as they read a message. Each view's
+:data:`SCHEMAS` entry names the CDR reader/writer method of every field, the one description
+both :func:`read_message` and :func:`message_bytes` follow. Other publishers and subscribers
+are unaffected: the bytes on the wire are the message's CDR either way.
 
 A view is read in full or refused: :class:`~.cdr.CdrFormatError` (a ``ValueError``) for bytes
 that are not a message of that type (truncated, sequences longer than the bytes, a string
@@ -14,50 +17,37 @@ without its NUL); the values themselves are checked by the caller, as before.
 """
 from __future__ import annotations
 
+from functools import partial
 from typing import NamedTuple, Sequence
 
-from brachiation_common.cdr import CdrFormatError, CdrReader, CdrWriter
+from brachiation_common.cdr import (CdrFormatError, CdrReader, CdrWriter, Header,
+                                    MultiArrayLayout, Stamp)
 
 __all__ = ['CdrFormatError', 'ControllerStatusView', 'Float64ArrayView', 'Header',
-           'JointStateView', 'Stamp', 'StateEstimateView', 'controller_status_bytes',
-           'float64_array_bytes', 'joint_state_bytes', 'read_controller_status',
-           'read_float64_array', 'read_joint_state', 'read_state_estimate', 'stamp_parts',
-           'state_estimate_bytes']
-
-
-class Stamp(NamedTuple):
-    """``builtin_interfaces/Time``: ``sec`` [s] and ``nanosec`` [ns]."""
-
-    sec: int
-    nanosec: int
-
-
-class Header(NamedTuple):
-    """``std_msgs/Header``."""
-
-    stamp: Stamp
-    frame_id: str
+           'JointStateView', 'MultiArrayLayout', 'SCHEMAS', 'Stamp', 'StateEstimateView',
+           'message_bytes', 'read_controller_status', 'read_float64_array', 'read_joint_state',
+           'read_message', 'read_state_estimate', 'stamp_parts']
 
 
 class JointStateView(NamedTuple):
-    """``sensor_msgs/JointState`` read from its bytes (sequences as tuples)."""
+    """``sensor_msgs/JointState``."""
 
     header: Header
-    name: tuple
-    position: tuple
-    velocity: tuple
-    effort: tuple
+    name: Sequence[str]
+    position: Sequence[float]
+    velocity: Sequence[float] = ()
+    effort: Sequence[float] = ()
 
 
 class StateEstimateView(NamedTuple):
-    """``brachiation_msgs/StateEstimate`` read from its bytes (sequences as tuples)."""
+    """``brachiation_msgs/StateEstimate`` (units: the message's definition)."""
 
     header: Header
-    name: tuple
-    position: tuple
-    velocity: tuple
-    covariance: tuple
-    innovation: tuple
+    name: Sequence[str]
+    position: Sequence[float]
+    velocity: Sequence[float]
+    covariance: Sequence[float]
+    innovation: Sequence[float]
     health: int
     healthy: bool
     theta: float
@@ -66,8 +56,7 @@ class StateEstimateView(NamedTuple):
 
 
 class ControllerStatusView(NamedTuple):
-    """``brachiation_msgs/ControllerStatus``: its fields (units: the message's definition),
-    written by :func:`controller_status_bytes` and read back by :func:`read_controller_status`."""
+    """``brachiation_msgs/ControllerStatus`` (units: the message's definition)."""
 
     header: Header
     mode: int
@@ -94,10 +83,23 @@ class ControllerStatusView(NamedTuple):
 
 
 class Float64ArrayView(NamedTuple):
-    """``std_msgs/Float64MultiArray`` read from its bytes: its ``data`` (the layout is read
-    and checked for form, then dropped: the loop's commands carry none)."""
+    """``std_msgs/Float64MultiArray`` (the loop's commands carry an empty layout)."""
 
-    data: tuple
+    layout: MultiArrayLayout
+    data: Sequence[float]
+
+
+#: view type -> the CdrReader / CdrWriter method of each field, in declaration order
+SCHEMAS = {
+    JointStateView: ('header', 'strings', 'float64s', 'float64s', 'float64s'),
+    StateEstimateView: ('header', 'strings', 'float64s', 'float64s', 'float64s', 'float64s',
+                        'uint8', 'boolean', 'float64', 'uint64', 'string'),
+    ControllerStatusView: ('header', 'uint8', 'string', 'uint64', 'uint32', 'boolean',
+                           'boolean', 'uint32', 'float64', 'float64', 'uint32', 'float64',
+                           'float64', 'float64s', 'uint32', 'uint32', 'float64', 'float64s',
+                           'float64s', 'float64s', 'booleans', 'string'),
+    Float64ArrayView: ('multiarray_layout', 'float64s'),
+}
 
 
 def stamp_parts(seconds: float) -> Stamp:
@@ -106,147 +108,27 @@ def stamp_parts(seconds: float) -> Stamp:
     return Stamp(*divmod(int(round(seconds * 1e9)), 1_000_000_000))
 
 
-def _header(reader: CdrReader) -> Header:
-    sec, nanosec = reader.stamp()
-    return Header(Stamp(sec, nanosec), reader.string())
-
-
-def read_joint_state(data: bytes) -> JointStateView:
-    """A ``sensor_msgs/JointState`` from its serialized bytes.
+def read_message(view: type, data: bytes):
+    """The message ``view`` (a type of :data:`SCHEMAS`) read from its serialized ``data``.
 
     Raises
     ------
     CdrFormatError
-        The bytes are not a JointState.
+        The bytes are not such a message.
     """
     reader = CdrReader(data)
-    return JointStateView(_header(reader), reader.strings(), reader.float64s(),
-                          reader.float64s(), reader.float64s())
+    return view(*[getattr(reader, kind)() for kind in SCHEMAS[view]])
 
 
-def read_state_estimate(data: bytes) -> StateEstimateView:
-    """A ``brachiation_msgs/StateEstimate`` from its serialized bytes.
-
-    Raises
-    ------
-    CdrFormatError
-        The bytes are not a StateEstimate.
-    """
-    reader = CdrReader(data)
-    return StateEstimateView(_header(reader), reader.strings(), reader.float64s(),
-                             reader.float64s(), reader.float64s(), reader.float64s(),
-                             reader.uint8(), reader.boolean(), reader.float64(),
-                             reader.uint64(), reader.string())
-
-
-def read_float64_array(data: bytes) -> Float64ArrayView:
-    """A ``std_msgs/Float64MultiArray`` from its serialized bytes.
-
-    Raises
-    ------
-    CdrFormatError
-        The bytes are not a Float64MultiArray.
-    """
-    reader = CdrReader(data)
-    dims = reader.uint32()
-    if 13 * dims > len(data):   # a dimension takes at least 13 bytes (label, size, stride)
-        raise CdrFormatError(f'{dims} layout dimensions cannot fit in {len(data)} bytes')
-    for _ in range(dims):
-        reader.string()
-        reader.uint32()
-        reader.uint32()
-    reader.uint32()   # data_offset
-    return Float64ArrayView(reader.float64s())
-
-
-def read_controller_status(data: bytes) -> ControllerStatusView:
-    """A ``brachiation_msgs/ControllerStatus`` from its serialized bytes.
-
-    Raises
-    ------
-    CdrFormatError
-        The bytes are not a ControllerStatus.
-    """
-    r = CdrReader(data)
-    return ControllerStatusView(
-        _header(r), r.uint8(), r.string(), r.uint64(), r.uint32(), r.boolean(), r.boolean(),
-        r.uint32(), r.float64(), r.float64(), r.uint32(), r.float64(), r.float64(),
-        r.float64s(), r.uint32(), r.uint32(), r.float64(), r.float64s(), r.float64s(),
-        r.float64s(), r.booleans(), r.string())
-
-
-def _write_header(writer: CdrWriter, sec: int, nanosec: int, frame_id: str) -> None:
-    writer.stamp(sec, nanosec)
-    writer.string(frame_id)
-
-
-def joint_state_bytes(sec: int, nanosec: int, frame_id: str, names: Sequence[str],
-                      position: Sequence[float], velocity: Sequence[float] = (),
-                      effort: Sequence[float] = ()) -> bytes:
-    """A serialized ``sensor_msgs/JointState`` (stamp ``sec`` [s] + ``nanosec`` [ns])."""
+def message_bytes(message) -> bytes:
+    """The serialized bytes (CDR) of a view of :data:`SCHEMAS`."""
     writer = CdrWriter()
-    _write_header(writer, sec, nanosec, frame_id)
-    writer.strings(names)
-    writer.float64s(position)
-    writer.float64s(velocity)
-    writer.float64s(effort)
+    for kind, value in zip(SCHEMAS[type(message)], message):
+        getattr(writer, kind)(value)
     return writer.bytes()
 
 
-def state_estimate_bytes(sec: int, nanosec: int, frame_id: str, names: Sequence[str],
-                         position: Sequence[float], velocity: Sequence[float],
-                         covariance: Sequence[float], innovation: Sequence[float], health: int,
-                         healthy: bool, theta: float, step: int, message: str) -> bytes:
-    """A serialized ``brachiation_msgs/StateEstimate`` (fields: the message's definition)."""
-    writer = CdrWriter()
-    _write_header(writer, sec, nanosec, frame_id)
-    writer.strings(names)
-    writer.float64s(position)
-    writer.float64s(velocity)
-    writer.float64s(covariance)
-    writer.float64s(innovation)
-    writer.uint8(health)
-    writer.boolean(healthy)
-    writer.float64(theta)
-    writer.uint64(step)
-    writer.string(message)
-    return writer.bytes()
-
-
-def float64_array_bytes(values: Sequence[float]) -> bytes:
-    """A serialized ``std_msgs/Float64MultiArray`` with an empty layout and ``data = values``
-    (the JointGroupEffortController command)."""
-    writer = CdrWriter()
-    writer.uint32(0)   # layout.dim: none
-    writer.uint32(0)   # layout.data_offset
-    writer.float64s(values)
-    return writer.bytes()
-
-
-def controller_status_bytes(status: ControllerStatusView) -> bytes:
-    """A serialized ``brachiation_msgs/ControllerStatus``."""
-    w = CdrWriter()
-    stamp = status.header.stamp
-    _write_header(w, stamp.sec, stamp.nanosec, status.header.frame_id)
-    w.uint8(status.mode)
-    w.string(status.controller_type)
-    w.uint64(status.tick)
-    w.uint32(status.rejected_inputs)
-    w.boolean(status.riccati_ok)
-    w.boolean(status.gain_reused)
-    w.uint32(status.riccati_failures)
-    w.float64(status.riccati_residual)
-    w.float64(status.solve_time_us)
-    w.uint32(status.solver_iterations)
-    w.float64(status.p_min_eigenvalue)
-    w.float64(status.rho)
-    w.float64s(status.gain)
-    w.uint32(status.gain_rows)
-    w.uint32(status.gain_cols)
-    w.float64(status.lyapunov_value)
-    w.float64s(status.tracking_error)
-    w.float64s(status.effort_unclipped)
-    w.float64s(status.effort)
-    w.booleans(status.saturated)
-    w.string(status.message)
-    return w.bytes()
+read_joint_state = partial(read_message, JointStateView)
+read_state_estimate = partial(read_message, StateEstimateView)
+read_controller_status = partial(read_message, ControllerStatusView)
+read_float64_array = partial(read_message, Float64ArrayView)

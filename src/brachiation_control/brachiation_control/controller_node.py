@@ -98,9 +98,9 @@ from brachiation_common import topics
 from brachiation_common.conversions import (MessageError, gripper_reading, joint_positions,
                                             joint_positions_velocities,
                                             stamp_to_seconds)
-from brachiation_common.loop_messages import (CdrFormatError, ControllerStatusView, Header,
-                                              Stamp, controller_status_bytes,
-                                              float64_array_bytes, read_joint_state,
+from brachiation_common.loop_messages import (CdrFormatError, ControllerStatusView,
+                                              Float64ArrayView, Header, MultiArrayLayout, Stamp,
+                                              message_bytes, read_joint_state,
                                               read_state_estimate, stamp_parts)
 from brachiation_common.node_log import NodeLog
 from brachiation_common.node_main import run_node
@@ -125,6 +125,8 @@ from brachiation_msgs.msg import ControllerStatus, GripperState, StateEstimate
 REFERENCE_QOS = QoSProfile(history=LATCHED_QOS.history, depth=LOOP_QOS.depth,
                            reliability=LATCHED_QOS.reliability, durability=LATCHED_QOS.durability)
 
+
+_NO_LAYOUT = MultiArrayLayout()   # a command's (JointGroupEffortController's): none
 
 # the /diagnostics status that carries a controller's claim to the command topic
 CLAIM_STATUS = 'brachiation_control: command claim'
@@ -405,7 +407,7 @@ class ControllerNode(Node):
             readers = self._cmd_pub.get_subscription_count()
             command = gate.release(command, readers)
         if command is not None and not self.arbiter.yielding:
-            self._cmd_pub.publish(float64_array_bytes(command.tolist()))
+            self._cmd_pub.publish(message_bytes(Float64ArrayView(_NO_LAYOUT, command.tolist())))
         if result is None or not self._status_schedule.due(result, self.loop.status_stamp):
             return
         if not self._status_pub.get_subscription_count():
@@ -417,7 +419,7 @@ class ControllerNode(Node):
         message = result.message
         if self.arbiter.yielding:
             message = f'yielding: {self.arbiter.reason}' + (f'; {message}' if message else '')
-        self._status_pub.publish(controller_status_bytes(status_view(
+        self._status_pub.publish(message_bytes(status_view(
             result.output, self.loop.ticks, int(result.mode), self._type, message,
             self.loop.rejected_messages, effort, stamp_parts(self.loop.status_stamp))))
 

@@ -46,9 +46,9 @@ from std_srvs.srv import Trigger
 from brachiation_common import topics
 from brachiation_common.conversions import (MessageError, efforts_from_msg, joint_efforts,
                                             joint_positions, stamp_to_seconds)
-from brachiation_common.loop_messages import (CdrFormatError, Header, joint_state_bytes,
-                                              read_float64_array, read_joint_state,
-                                              state_estimate_bytes)
+from brachiation_common.loop_messages import (CdrFormatError, Header, JointStateView,
+                                              StateEstimateView, message_bytes,
+                                              read_float64_array, read_joint_state)
 from brachiation_common.node_log import NodeLog
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import declare_parameters
@@ -86,18 +86,18 @@ class EstimateMessages:
         angle-bias correction, and covariance) and the filter's counters, stamped ``header``."""
         x = step.x
         innovation = step.innovation
-        return state_estimate_bytes(
-            header.stamp.sec, header.stamp.nanosec, header.frame_id, self._names,
-            x[0::2].tolist(), x[1::2].tolist(), np.asarray(step.P, dtype=float).ravel().tolist(),
+        return message_bytes(StateEstimateView(
+            header, self._names, x[0::2].tolist(), x[1::2].tolist(),
+            np.asarray(step.P, dtype=float).ravel().tolist(),
             self._no_innovation if innovation is None else np.asarray(innovation,
                                                                       dtype=float).tolist(),
-            int(health), health == FilterHealth.OK, float(flt.theta), flt.step_count, message)
+            int(health), health == FilterHealth.OK, float(flt.theta), flt.step_count, message))
 
     def joints(self, step: EstimateStep, header: Header) -> bytes:
         """The JointState (positions and rates) of the step's estimate, stamped ``header``."""
         x = step.x
-        return joint_state_bytes(header.stamp.sec, header.stamp.nanosec, '', self._names,
-                                 x[0::2].tolist(), x[1::2].tolist())
+        return message_bytes(JointStateView(Header(header.stamp, ''), self._names,
+                                            x[0::2].tolist(), x[1::2].tolist()))
 
 _GRIPPER_OF_FRAME = {frame: gripper for gripper, frame in topics.GRIPPER_FRAMES.items()}
 

@@ -59,8 +59,8 @@ from visualization_msgs.msg import MarkerArray
 
 from brachiation_common import topics
 from brachiation_common.conversions import seconds_to_stamp, set_stamp
-from brachiation_common.loop_messages import (CdrFormatError, joint_state_bytes,
-                                              read_float64_array, stamp_parts)
+from brachiation_common.loop_messages import (CdrFormatError, Header, JointStateView,
+                                              message_bytes, read_float64_array, stamp_parts)
 from brachiation_common.node_log import NodeLog
 from brachiation_common.node_main import run_node
 from brachiation_common.parameters import declare_parameters
@@ -229,7 +229,7 @@ class SimNode(Node):
         lockstep run does not depend on how often the first measurement had to be re-sent.
         """
         stamp_seconds = self.loop.stamp
-        sec, nanosec = stamp_parts(stamp_seconds)
+        stamp = stamp_parts(stamp_seconds)
         if self._gripper_state is not None:
             # first: a consumer of both has the contact state before the angles in its frame
             self._gripper_pub.publish(self._gripper_state.fill(self.sim, stamp_seconds))
@@ -240,10 +240,10 @@ class SimNode(Node):
             # limits; 0 on the passive joints), as ros2_control's mock hardware echoes its
             # command: the estimator predicts with exactly it, whichever of the command and
             # this sample reaches it first.
-            self._measurement = joint_state_bytes(
-                sec, nanosec, self._frame, self._joint_names,
+            self._measurement = message_bytes(JointStateView(
+                Header(stamp, self._frame), self._joint_names,
                 () if angles is None else angles.tolist(), (),
-                self._by_joint(self.sim.commanded_torque))
+                self._by_joint(self.sim.commanded_torque)))
         self._state_pub.publish(self._measurement)
         # Topics nobody subscribes to are not published: nothing can tell the difference (they
         # are volatile), and each publish costs tens of microseconds of the 1 ms period.
@@ -253,9 +253,9 @@ class SimNode(Node):
         if self._publish_truth and self._truth_gate(self.sim.time) \
                 and self._truth_pub.get_subscription_count():
             state = self.sim.state
-            self._truth_pub.publish(joint_state_bytes(
-                sec, nanosec, self._frame, self._joint_names, state[0::2].tolist(),
-                state[RATE_SLICE].tolist(), self._by_joint(self.sim.applied_torque)))
+            self._truth_pub.publish(message_bytes(JointStateView(
+                Header(stamp, self._frame), self._joint_names, state[0::2].tolist(),
+                state[RATE_SLICE].tolist(), self._by_joint(self.sim.applied_torque))))
         if self._markers is not None and self.config.time_mode is TimeMode.LOCKSTEP \
                 and self._markers.due(self.sim.time):
             self._publish_markers()  # after the loop's messages: off the critical path
