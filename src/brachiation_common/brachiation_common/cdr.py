@@ -16,6 +16,7 @@ its padding, and each side reads the other's exactly (test_cdr.py).
 """
 from __future__ import annotations
 
+import functools
 import struct
 from typing import NamedTuple
 
@@ -23,8 +24,16 @@ __all__ = ['CdrFormatError', 'CdrReader', 'CdrWriter', 'Header', 'LITTLE_ENDIAN_
            'MultiArrayLayout', 'Stamp']
 
 LITTLE_ENDIAN_HEADER = b'\x00\x01\x00\x00'   # CDR_LE, no options
-_U32 = struct.Struct('<I')
 _ZEROS = bytes(8)
+_STRUCTS: dict = {}   # format (with its byte order) -> struct.Struct, made once
+
+
+def _struct(fmt: str) -> struct.Struct:
+    """The compiled ``struct.Struct`` of ``fmt`` (cached: compiling costs more than packing)."""
+    compiled = _STRUCTS.get(fmt)
+    if compiled is None:
+        compiled = _STRUCTS[fmt] = struct.Struct(fmt)
+    return compiled
 
 
 class Stamp(NamedTuple):
@@ -83,7 +92,7 @@ class CdrReader:
         if end > self._end:
             raise CdrFormatError('truncated message')
         self._pos = end
-        return struct.unpack_from(self._order + fmt, self._data, pos)
+        return _struct(self._order + fmt).unpack_from(self._data, pos)
 
     def uint8(self) -> int:
         """One ``uint8`` (also a ``byte`` / ``char``)."""
@@ -155,6 +164,17 @@ class CdrReader:
         return tuple(value != 0 for value in self._sequence('B', 1))
 
 
+@functools.lru_cache(maxsize=64)
+def _string_block(texts: tuple) -> bytes:
+    """A ``string[]`` from a 4-byte aligned position: its count, then each string aligned to 4
+    (the layout does not depend on where the block starts, as long as it is aligned)."""
+    writer = CdrWriter()
+    writer.uint32(len(texts))
+    for text in texts:
+        writer.string(text)
+    return writer.bytes()[len(LITTLE_ENDIAN_HEADER):]
+
+
 class CdrWriter:
     """Write the fields of one message in declaration order, little-endian; :meth:`bytes` at
     the end. Values are not range-checked beyond what ``struct`` refuses (``struct.error``):
@@ -170,7 +190,7 @@ class CdrWriter:
         pad = (-self._pos) % align
         if pad:
             self._parts.append(_ZEROS[:pad])
-        self._parts.append(struct.pack('<' + fmt, *values))
+        self._parts.append(_struct('<' + fmt).pack(*values))
         self._pos += pad + size
 
     def uint8(self, value: int) -> None:
@@ -219,10 +239,13 @@ class CdrWriter:
         self._pos += len(encoded)
 
     def strings(self, texts) -> None:
-        """One ``string[]``."""
-        self.uint32(len(texts))
-        for text in texts:
-            self.string(text)
+        """One ``string[]`` (the bytes of a tuple of texts are made once: joint names)."""
+        block = _string_block(tuple(texts))
+        pad = (-self._pos) % 4
+        if pad:
+            self._parts.append(_ZEROS[:pad])
+        self._parts.append(block)
+        self._pos += pad + len(block)
 
     def _sequence(self, code: str, size: int, values) -> None:
         self.uint32(len(values))

@@ -102,6 +102,13 @@ SCHEMAS = {
 }
 
 
+#: view type -> the unbound CdrReader / CdrWriter methods of its fields (no lookup per message)
+_READERS = {view: tuple(getattr(CdrReader, kind) for kind in kinds)
+            for view, kinds in SCHEMAS.items()}
+_WRITERS = {view: tuple(getattr(CdrWriter, kind) for kind in kinds)
+            for view, kinds in SCHEMAS.items()}
+
+
 def stamp_parts(seconds: float) -> Stamp:
     """A time [s] (≥ 0) as a stamp: whole seconds and nanoseconds, rounded to the nearest
     nanosecond."""
@@ -117,14 +124,14 @@ def read_message(view: type, data: bytes):
         The bytes are not such a message.
     """
     reader = CdrReader(data)
-    return view(*[getattr(reader, kind)() for kind in SCHEMAS[view]])
+    return view(*[read(reader) for read in _READERS[view]])
 
 
 def message_bytes(message) -> bytes:
     """The serialized bytes (CDR) of a view of :data:`SCHEMAS`."""
     writer = CdrWriter()
-    for kind, value in zip(SCHEMAS[type(message)], message):
-        getattr(writer, kind)(value)
+    for write, value in zip(_WRITERS[type(message)], message):
+        write(writer, value)
     return writer.bytes()
 
 
