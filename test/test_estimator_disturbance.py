@@ -196,3 +196,48 @@ def test_parameter_states_make_an_inertia_error_part_of_the_model():
     with_p = _rate_error_on_a_heavier_plant(FilterConfig(**base, parameter_Q=1e-3))
     print(f'rate RMSE without {without:.3g}, with {with_p:.3g} rad/s')
     assert with_p < 0.1 * without
+
+
+def test_compiled_augmented_model_equals_the_numpy_reference():
+    """The compiled prediction and Jacobian (the regressor written out) against
+    :func:`augmented_prediction` (the regressor from the model's own M, C, G), at random
+    states, disturbances and parameter errors, for each combination of augmented states."""
+    from brachiation_estimator import filter_kernel
+    from brachiation_estimator.disturbance_model import coefficient_basis
+    from brachiation_model import kernels
+    rng = np.random.default_rng(5)
+    k0, K = coefficient_basis(NOMINAL)
+    for n_d, n_p in ((3, 6), (0, 6), (3, 0)):
+        for _ in range(40):
+            xa = np.concatenate((rng.uniform(-3, 3, 6), rng.uniform(-5, 5, n_d),
+                                 rng.uniform(-0.5, 0.5, n_p)))
+            u = rng.uniform(-20, 20, 2)
+            with kernels.use('numpy'):
+                x_ref, A_ref = augmented_prediction(xa, u, DT, NOMINAL, 2, n_d, n_p)
+            x_c, A_c = filter_kernel.augmented_model(k0, K, xa, u, DT, 2, n_d, n_p)
+            assert np.abs(x_c - x_ref).max() <= 1e-12 * np.abs(x_ref).max()
+            assert np.abs(A_c - A_ref).max() <= 1e-12 * np.abs(A_ref).max()
+
+
+def test_augmented_filter_runs_agree_on_both_backends():
+    """A closed loop (noise, a heavier plant, parameter and disturbance states) on the numpy
+    reference and on the compiled kernels: states, estimates and torques equal to 1e-9 relative
+    (the torques reach 60 N m; the controller amplifies the estimate's rounding differences)."""
+    from brachiation_experiments.offline_loop import run_offline
+    from brachiation_experiments.scenario import validate_scenario
+    from brachiation_model import kernels
+    scenario = validate_scenario({
+        'name': 'augmented_backends', 'duration': 1.5, 'control_period': 0.002,
+        'initial_state': [math.pi / 2, 0, 0, 0, 0, 0],
+        'setpoints': [{'t': 0.0, 'theta': [0.519, 0.359, math.pi / 2 - 0.519]}],
+        'plant': {'inertia_scale': [1.6, 1.0, 1.3]}, 'noise': {'angle_sigma': 1e-3, 'seed': 4},
+        'estimator': {'Q': [1e-8, 1e-2] * 3, 'R': [1e-5] * 3, 'theta': 0.0,
+                      'parameter_Q': 1e-3, 'disturbance_Q': [1.0] * 3}})
+    runs = {}
+    for name in ('numpy', 'numba'):
+        with kernels.use(name):
+            runs[name] = run_offline(scenario).run
+    for field in ('x_est', 'x', 'u'):
+        reference = getattr(runs['numpy'], field)
+        difference = np.abs(reference - getattr(runs['numba'], field)).max()
+        assert difference <= 1e-9 * max(1.0, np.abs(reference).max()), (field, difference)

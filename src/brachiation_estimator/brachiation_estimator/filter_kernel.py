@@ -27,12 +27,14 @@ import math
 import numpy as np
 from numba import njit
 
-from brachiation_model.compiled import (JIT, chol_lower, jacobians, matmul as _mm, rk4_into,
-                                        tmatmul as _tmm)
+from brachiation_model.compiled import (JIT, accel as _accel, chol_lower, jacobians,
+                                        matmul as _mm, rk4 as _rk4, rk4_into, tmatmul as _tmm)
+from brachiation_model.compiled import _constants, _jacobians_tuple as _jacobians
 
 from .filter_config import N_INPUTS
 
-__all__ = ['NOT_DEFINITE', 'NOT_FINITE', 'OK', 'predict', 'update', 'warm_up']
+__all__ = ['NOT_DEFINITE', 'NOT_FINITE', 'OK', 'augmented_model', 'predict', 'predict_augmented',
+           'update', 'warm_up']
 
 OK, NOT_DEFINITE, NOT_FINITE = 0, 1, 2
 """Outcome codes of the kernels: done; a factorization the update needs failed (only with NaN/inf
@@ -93,14 +95,9 @@ def update(x, P, innovation, H, H0, check, CtRinv):
 
 
 @njit(**JIT)
-def predict(k, x, u, dt, substeps, P, Z, has_factor, Q, Q_factor_dt):
-    """Time update; ``(code, x_pred, P_pred)`` (``code`` OK or NOT_FINITE).
-
-    ``Z`` is a factor ``Z^T Z = P`` when ``has_factor``; ``Q_factor_dt = sqrt(dt) F``.
-    """
+def _propagate(x, P, x_pred, A, dt, Z, has_factor, Q, Q_factor_dt):
+    """``(code, x_pred, P_pred)`` of :func:`predict` from the model's ``x_pred`` and ``A``."""
     n = x.shape[0]
-    x_pred = rk4_into(k, x, u, dt / substeps, substeps, np.empty(n))
-    A, _ = jacobians(k, x, u)
     eye = np.eye(n)
     Ad = A * dt
     M = eye + 0.5 * Ad
@@ -121,15 +118,113 @@ def predict(k, x, u, dt, substeps, P, Z, has_factor, Q, Q_factor_dt):
     return OK, x_pred, P_pred
 
 
-_WARM = []
+@njit(**JIT)
+def predict(k, x, u, dt, substeps, P, Z, has_factor, Q, Q_factor_dt):
+    """Time update; ``(code, x_pred, P_pred)`` (``code`` OK or NOT_FINITE).
+
+    ``Z`` is a factor ``Z^T Z = P`` when ``has_factor``; ``Q_factor_dt = sqrt(dt) F``.
+    """
+    n = x.shape[0]
+    x_pred = rk4_into(k, x, u, dt / substeps, substeps, np.empty(n))
+    A, _ = jacobians(k, x, u)
+    return _propagate(x, P, x_pred, A, dt, Z, has_factor, Q, Q_factor_dt)
+
+
+@njit(**JIT)
+def predict_augmented(k0, K, x, u, dt, substeps, n_disturbances, n_parameters, P, Z,
+                      has_factor, Q, Q_factor_dt):
+    """:func:`predict` of the state augmented by disturbances ``d`` and parameter errors ``p``:
+    the model's part is :func:`augmented_model`, the covariance's that of :func:`predict`."""
+    x_pred, A = augmented_model(k0, K, x, u, dt, substeps, n_disturbances, n_parameters)
+    return _propagate(x, P, x_pred, A, dt, Z, has_factor, Q, Q_factor_dt)
+
+
+@njit(**JIT)
+def augmented_model(k0, K, x, u, dt, substeps, n_disturbances, n_parameters):
+    r"""``(x_pred, A)`` of :func:`~.disturbance_model.augmented_prediction` (the numpy reference)
+    in one compiled call.
+
+    ``k0`` (13,), ``K`` (13, 6): the coefficients and their change per relative mass / inertia
+    error (:func:`~.disturbance_model.coefficient_basis`), ``k = k0 + K p``. The regressor is
+    written out: :math:`Y_k = \partial (M(k)\ddot\theta + C(k) + G(k))/\partial k` (3, 10) in
+    the coefficients ``p1, a2, a3, h2, h3, d2, d3, g1, g2, g3`` (the model is linear in them),
+    so :math:`G_p = -M^{-1} Y_k K_{1:10}`; ``M^{-1}`` in the closed form of the model's
+    Jacobians (Schur complement, ``M23 = 0``).
+    """
+    n = x.shape[0]
+    T1, T2, T3 = u[0], u[1], 0.0
+    if n_disturbances:
+        T1 += x[6]
+        T2 += x[7]
+        T3 = x[8]
+    k = k0.copy()
+    split = 6 + n_disturbances
+    for j in range(n_parameters):
+        pj = x[split + j]
+        for i in range(k.shape[0]):
+            k[i] += K[i, j] * pj
+    c = _constants(k)
+    t1, w1, t2, w2, t3, w3 = x[0], x[1], x[2], x[3], x[4], x[5]
+    s = _rk4(c, (t1, w1, t2, w2, t3, w3), T1, T2, dt / substeps, substeps, T3)
+    x_pred = x.copy()
+    for i in range(6):
+        x_pred[i] = s[i]
+    A6, _ = _jacobians(c, t1, w1, t2, w2, t3, w3, T1, T2, T3)
+    A = np.zeros((n, n))
+    A[:6, :6] = A6
+    p1, a2, a3, h2, h3, d2, d3 = k[0], k[1], k[2], k[3], k[4], k[5], k[6]
+    c2, s2, c3, s3 = math.cos(t2), math.sin(t2), math.cos(t3), math.sin(t3)
+    m12 = d2 + h2 * c2
+    m13 = d3 + h3 * c3
+    k2 = m12 / d2
+    k3 = m13 / d3
+    inv_s = 1.0 / (p1 + a2 * c2 + a3 * c3 - k2 * m12 - k3 * m13)
+    inverse_mass = np.array(((inv_s, -k2 * inv_s, -k3 * inv_s),
+                             (-k2 * inv_s, 1.0 / d2 + k2 * k2 * inv_s, k2 * k3 * inv_s),
+                             (-k3 * inv_s, k2 * k3 * inv_s, 1.0 / d3 + k3 * k3 * inv_s)))
+    if n_disturbances:
+        for i in range(3):
+            for j in range(3):
+                A[1 + 2 * i, 6 + j] = inverse_mass[i, j]
+    if n_parameters:
+        q1, q2, q3 = _accel(c, t1, w1, t2, w2, t3, w3, T1, T2, T3)
+        c1, c12, c13 = math.cos(t1), math.cos(t1 + t2), math.cos(t1 + t3)
+        w11 = w1 * w1
+        Yk = np.zeros((3, 10))
+        Yk[0, 0] = q1
+        Yk[0, 1] = c2 * q1 - s2 * w2 * (w1 + 0.5 * w2)
+        Yk[0, 2] = c3 * q1 - s3 * w3 * (w1 + 0.5 * w3)
+        Yk[0, 3] = c2 * q2
+        Yk[0, 4] = c3 * q3
+        Yk[0, 5] = q2
+        Yk[0, 6] = q3
+        Yk[0, 7] = -c1
+        Yk[0, 8] = -c12
+        Yk[0, 9] = -c13
+        Yk[1, 3] = c2 * q1 + s2 * w11
+        Yk[1, 5] = q1 + q2
+        Yk[1, 8] = -c12
+        Yk[2, 4] = c3 * q1 + s3 * w11
+        Yk[2, 6] = q1 + q3
+        Yk[2, 9] = -c13
+        Gp = _mm(inverse_mass, _mm(Yk, K[:10]))
+        for i in range(3):
+            for j in range(n_parameters):
+                A[1 + 2 * i, split + j] = -Gp[i, j]
+    return x_pred, A
+
+
+_WARM = set()
 
 
 def warm_up(filter_class, config) -> None:
     """Load (or compile) the kernels once per process, when the first compiled filter is built
-    rather than at its first step: one update and one prediction of a throwaway filter."""
-    if _WARM:
+    rather than at its first step: one update and one prediction of a throwaway filter (once
+    for the robot's state, once for an augmented one: their predictions are different kernels)."""
+    key = bool(config.disturbance_states or config.parameter_states)
+    if key in _WARM:
         return
-    _WARM.append(True)
+    _WARM.add(key)
     flt = filter_class(config)
     flt.update(flt.x[list(config.measured_indices)])
     flt.predict(np.zeros(N_INPUTS), 1e-3)

@@ -23,7 +23,8 @@ from scipy.linalg.lapack import dtrtri as _dtrtri   # raw LAPACK: see filter_lap
 from brachiation_model import kernels as _kernels, linearize, rk4_step
 from brachiation_model.kernels import dyn_array as _dyn_array
 
-from .disturbance_model import augmented_prediction, augmented_start, block_diagonal
+from .disturbance_model import (augmented_prediction, augmented_start, block_diagonal,
+                                coefficient_basis)
 from .filter_lapack import (_definite_in_place, _finite, _index, _mahalanobis,
                             _upper_factor_in_place)
 from .filter_config import FilterConfig
@@ -34,6 +35,12 @@ __all__ = ['HInfinityKalmanFilter']
 
 _NOT_UPDATED = UpdateInfo(FilterHealth.NO_MEASUREMENT, math.nan, None, None)
 _NOT_COMPUTED = UpdateInfo(FilterHealth.DIVERGED, math.nan, None, None)
+
+
+def _tuning(name: str, doc: str) -> property:
+    """A tuning attribute: reads ``_<name>``; an assignment goes through ``_retune``."""
+    return property(lambda self: getattr(self, '_' + name),
+                    lambda self, value: self._retune(**{name: value}), doc=doc)
 
 
 # ------------------------------------------------------------------------------- the filter class
@@ -105,9 +112,9 @@ class HInfinityKalmanFilter:
         self._R_inv = np.linalg.inv(self._R)
         self._refresh()
         self._kernel = None     # the compiled step (the backend when built; taylor2 only)
-        if (_kernels.is_compiled() and cfg.phi_method == 'taylor2' and cfg.params.robot == 'paper'
-                and self._n == self._n_state):
-            # (the compiled step has the paper's hand model built in, without augmented states)
+        self._basis = (None,)   # (params, k0, K) of the compiled augmented step
+        if _kernels.is_compiled() and cfg.phi_method == 'taylor2' and cfg.params.robot == 'paper':
+            # (the compiled step has the paper's hand model built in)
             from . import filter_kernel
             self._kernel = filter_kernel
             filter_kernel.warm_up(HInfinityKalmanFilter, cfg)
@@ -173,41 +180,11 @@ class HInfinityKalmanFilter:
         """Measurement matrix ``C`` (m, n), read-only."""
         return self._C
 
-    @property
-    def Q(self) -> np.ndarray:
-        """Continuous-time process-noise intensity (6, 6)."""
-        return self._Q
-
-    @Q.setter
-    def Q(self, value) -> None:
-        self._retune(Q=value)
-
-    @property
-    def R(self) -> np.ndarray:
-        """Measurement-noise covariance (m, m) [rad^2]; setting it recomputes ``R^{-1}``."""
-        return self._R
-
-    @R.setter
-    def R(self, value) -> None:
-        self._retune(R=value)
-
-    @property
-    def W(self) -> np.ndarray:
-        """H-infinity weight (6, 6), PSD."""
-        return self._W
-
-    @W.setter
-    def W(self, value) -> None:
-        self._retune(W=value)
-
-    @property
-    def theta(self) -> float:
-        """H-infinity level, >= 0."""
-        return self._theta
-
-    @theta.setter
-    def theta(self, value) -> None:
-        self._retune(theta=value)
+    Q = _tuning('Q', 'Continuous-time process-noise intensity (6, 6).')
+    R = _tuning('R', "Measurement-noise covariance (m, m) [rad^2]; setting it recomputes R's "
+                'inverse.')
+    W = _tuning('W', 'H-infinity weight (6, 6), PSD.')
+    theta = _tuning('theta', 'H-infinity level, >= 0.')
 
     @property
     def P(self) -> np.ndarray:
@@ -299,9 +276,17 @@ class HInfinityKalmanFilter:
             self._factor_dt = dt
         if self._kernel is not None:
             Z = self._P_factor
-            code, x_pred, P_pred = self._kernel.predict(
-                _dyn_array(self.params), x, u, dt, self._substeps, self._P, self._P if Z is None
-                else Z, Z is not None, self._Q, self._Q_factor_dt)
+            covariance = (self._P, self._P if Z is None else Z, Z is not None)
+            if self._n == self._n_state:
+                code, x_pred, P_pred = self._kernel.predict(
+                    _dyn_array(self.params), x, u, dt, self._substeps, *covariance, self._Q,
+                    self._Q_factor_dt)
+            else:
+                if self._basis[0] is not self.params:     # a new model (a hand-over): its basis
+                    self._basis = (self.params, *coefficient_basis(self.params))
+                code, x_pred, P_pred = self._kernel.predict_augmented(
+                    *self._basis[1:], x, u, dt, self._substeps, self.n_disturbances,
+                    self.n_parameters, *covariance, self._Q_augmented, self._Q_factor_dt)
             if code != self._kernel.OK:
                 return self._diverged()
             self.x, self.P = x_pred, P_pred
