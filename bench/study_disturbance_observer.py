@@ -2,7 +2,8 @@
 """Study of the estimator's disturbance-torque state under angle noise and a wrong model.
 
 Run: ``.venv/bin/python bench/study_disturbance_observer.py [CANDIDATES.json|-] [tuned|held|all]``
-(``-``: the built-in :data:`CANDIDATES`; 4 filters x 9 conditions, about 10 min on an idle core)
+(``-``: the built-in :data:`CANDIDATES`; 4 filters x 9 conditions, about 10 min on an idle core;
+a JSON file or ``{...}`` text of candidates in its place)
 
 Each condition is one offline run (:func:`brachiation_experiments.offline_loop.run_offline`,
 the nodes' cores as the lockstep graph): hanging start at rest, two passive-equilibrium
@@ -45,12 +46,17 @@ HELD = [
 ]
 
 CANDIDATES = {
+    'paper': {'Q': [1e-8, 1.0] * 3, 'R': [1e-6] * 3, 'theta': 10.0, 'parameter_Q': 0.0},
+    'tuned': {'Q': [1e-8, 1e-2] * 3, 'R': [1e-3] * 3, 'theta': 0.0, 'bias_time_constant': 1.0,
+              'parameter_Q': 0.0},
+    'd1': {'Q': [1e-8, 1e-2] * 3, 'R': [1e-3] * 3, 'theta': 0.0, 'disturbance_Q': [1.0] * 3,
+           'parameter_Q': 0.0},
     'default': {},
-    'tuned': {'Q': [1e-8, 1e-2] * 3, 'R': [1e-3] * 3, 'theta': 0.0, 'bias_time_constant': 1.0},
-    'd1': {'Q': [1e-8, 1e-2] * 3, 'R': [1e-3] * 3, 'theta': 0.0, 'disturbance_Q': [1.0] * 3},
-    'p': {'Q': [1e-8, 1e-2] * 3, 'R': [1e-5] * 3, 'theta': 0.0, 'parameter_Q': 1e-3},
 }
-"""The filters of the table in docs/estimator.md (estimator-node overrides)."""
+"""The filters of the table in docs/estimator.md (estimator-node overrides): ``paper`` the
+paper's H-infinity filter (the default until 2026-12-21, "default" in the table's first runs),
+``default`` the default since (the table's ``p``: ``Q_rate`` 1e-2, ``R`` 1e-5, theta 0,
+``parameter_Q`` 1e-3)."""
 
 
 def scenario(plant, sigma, seed, setpoints, estimator):
@@ -71,7 +77,10 @@ def measure(condition, estimator):
 
 
 def main(argv):
-    candidates = json.loads(open(argv[0]).read()) if argv and argv[0] != '-' else CANDIDATES
+    candidates = CANDIDATES
+    if argv and argv[0] != '-':
+        text = argv[0] if argv[0].lstrip().startswith('{') else open(argv[0]).read()
+        candidates = json.loads(text)
     which = argv[1] if len(argv) > 1 else 'all'
     conditions = [('tuned', c) for c in TUNED] * (which in ('tuned', 'all')) \
         + [('held', c) for c in HELD] * (which in ('held', 'all'))

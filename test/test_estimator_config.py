@@ -23,6 +23,16 @@ def test_defaults_are_valid_and_full_shape():
     assert cfg.theta >= 0.0 and cfg.measured_indices == (0, 2, 4)
     assert isinstance(cfg.params, RobotParams)
     np.testing.assert_array_equal(cfg.C, np.eye(6)[[0, 2, 4]])
+    # the default since 2026-12-21: low Q on the rates, R = 10 sigma^2, the Kalman filter, and
+    # the six mass / inertia error states (docs/estimator.md, "A model that is wrong")
+    np.testing.assert_array_equal(np.diag(cfg.Q), [1e-8, 1e-2] * 3)
+    np.testing.assert_array_equal(np.diag(cfg.R), [1e-5] * 3)
+    assert cfg.theta == 0.0 and cfg.parameter_Q == 1e-3 and cfg.parameter_states == 6
+    assert cfg.disturbance_states == 0
+    paper = FilterConfig.paper()             # the paper's H-infinity filter on 6 states
+    np.testing.assert_array_equal(np.diag(paper.Q), [1e-8, 1.0] * 3)
+    np.testing.assert_array_equal(np.diag(paper.R), [1e-6] * 3)
+    assert paper.theta == 10.0 and paper.parameter_states == 0
     with pytest.raises(ValueError):
         cfg.Q[0, 0] = 1.0                       # stored read-only
     with pytest.raises(AttributeError):
@@ -85,7 +95,7 @@ def test_from_mapping_and_replace():
 
 
 def test_filter_setters_validate():
-    filt = HInfinityKalmanFilter()
+    filt = HInfinityKalmanFilter(FilterConfig.paper())
     filt.R = [4e-6] * 3
     np.testing.assert_allclose(filt._R_inv, np.eye(3) / 4e-6)
     with pytest.raises(FilterConfigError) as excinfo:
@@ -100,7 +110,7 @@ def test_filter_setters_validate():
 # --------------------------------------------------------------------------- class behaviour
 def _running_filter(**kwargs):
     params = RobotParams()
-    filt = HInfinityKalmanFilter(FilterConfig(**kwargs))
+    filt = HInfinityKalmanFilter(FilterConfig.paper(**kwargs))
     x = np.zeros(6)
     x[[0, 2, 4]] = SETPOINT_1 + 0.1
     filt.reset(x)
@@ -177,7 +187,7 @@ def test_step_returns_posterior_and_worst_health():
 @pytest.mark.parametrize('u, dt', [([1.0], DT), ([np.nan, 0.0], DT), ([0.0, 0.0], 0.0),
                                    ([0.0, 0.0], math.inf), ([0.0, 0.0], -1e-3)])
 def test_predict_rejects_bad_arguments(u, dt):
-    filt = HInfinityKalmanFilter()
+    filt = HInfinityKalmanFilter(FilterConfig.paper())
     with pytest.raises(FilterInputError):
         filt.predict(u, dt)
 

@@ -17,7 +17,7 @@ NOMINAL = RobotParams()
 SETPOINT_1 = np.array([math.pi / 5, 2 * math.pi / 5, math.pi / 2 - math.pi / 5])
 U_HOLD = equilibrium_torque(SETPOINT_1, NOMINAL)
 DT = 1e-3   # s
-LOW_Q = dict(Q=(1e-8, 1e-2) * 3, R=(1e-3,) * 3, theta=0.0)
+LOW_Q = dict(Q=(1e-8, 1e-2) * 3, R=(1e-3,) * 3, theta=0.0, parameter_Q=0.0)
 WITH_D = dict(LOW_Q, disturbance_Q=(10.0,) * 3)
 
 
@@ -63,11 +63,13 @@ def test_a_zero_passive_torque_is_the_model_bitwise():
         np.testing.assert_array_equal(a, b)
 
 
-def test_disturbance_state_is_off_by_default():
-    assert FilterConfig().disturbance_states == 0
+def test_disturbance_state_is_off_and_the_parameter_states_on_by_default():
+    assert FilterConfig().disturbance_states == 0 and FilterConfig().parameter_states == 6
     flt = HInfinityKalmanFilter()
-    assert flt.x.shape == (6,) and flt.P.shape == (6, 6) and flt.n_disturbances == 0
+    assert flt.x.shape == (12,) and flt.P.shape == (12, 12) and flt.n_disturbances == 0
     np.testing.assert_array_equal(flt.disturbance, 0.0)
+    np.testing.assert_array_equal(flt.parameter_errors, 0.0)
+    assert FilterConfig.paper().parameter_states == 0
 
 
 def _held(config, y, told, seconds=6.0):
@@ -156,7 +158,7 @@ def test_the_node_publishes_the_estimators_step_not_the_filters_raw_state():
 
     from brachiation_estimator.estimator_node import EstimateMessages
     from brachiation_estimator.hinf_recursion import FilterHealth
-    config = EstimatorConfig(filter=FilterConfig(**LOW_Q, parameter_Q=1e-3),
+    config = EstimatorConfig(filter=FilterConfig(**{**LOW_Q, 'parameter_Q': 1e-3}),
                              bias_time_constant=0.2)
     told = U_HOLD + np.array([5.0, 0.0])
     estimator, step = _held(config, SETPOINT_1, told, 0.3)
@@ -192,7 +194,7 @@ def test_parameter_states_make_an_inertia_error_part_of_the_model():
     """Inertias 1.6x the model's: with the mass/inertia error states the rates are estimated
     far better than by the same low-Q filter without them (which trusts the wrong model)."""
     base = dict(Q=(1e-8, 1e-2) * 3, R=(1e-5,) * 3, theta=0.0)
-    without = _rate_error_on_a_heavier_plant(FilterConfig(**base))
+    without = _rate_error_on_a_heavier_plant(FilterConfig(**base, parameter_Q=0.0))
     with_p = _rate_error_on_a_heavier_plant(FilterConfig(**base, parameter_Q=1e-3))
     print(f'rate RMSE without {without:.3g}, with {with_p:.3g} rad/s')
     assert with_p < 0.1 * without

@@ -222,7 +222,7 @@ def test_predict_propagates_the_nonlinear_model():
 def test_ekf_and_theta_zero_filter_agree_over_a_run():
     """Several full cycles: theta = 0 class == textbook EKF (update + the same prediction)."""
     params = RobotParams()
-    cfg = FilterConfig(theta=0.0)
+    cfg = FilterConfig.paper(theta=0.0)
     filt = HInfinityKalmanFilter(cfg)
     u = equilibrium_torque(SETPOINT_1, params)
     x_plant = setpoint_state(0.1, (0.5, -0.5, 0.3))
@@ -247,7 +247,7 @@ def test_ekf_and_theta_zero_filter_agree_over_a_run():
 # --------------------------------------------------------------------------- class == functions
 def test_class_and_pure_functions_agree():
     params = RobotParams()
-    cfg = FilterConfig()
+    cfg = FilterConfig.paper()
     filt = HInfinityKalmanFilter(cfg)
     u = equilibrium_torque(SETPOINT_1, params)
     x_plant = setpoint_state(0.1, (0.5, -0.5, 0.3))
@@ -296,7 +296,7 @@ def test_fast_class_path_matches_the_pure_functions(fields):
     """The class's cached/Gram-form recursion equals the textbook-shaped functions up to
     round-off (3e-13 seen, bound :func:`conftest.roundoff_bound` of the update's condition)."""
     params = RobotParams()
-    cfg = FilterConfig(**fields)
+    cfg = FilterConfig.paper(**fields)
     idx = list(cfg.measured_indices)
     filt = HInfinityKalmanFilter(cfg)
     u = equilibrium_torque(SETPOINT_1, params) + [3.0, -2.0]
@@ -322,7 +322,7 @@ def test_fast_class_path_matches_the_pure_functions(fields):
 
 
 def test_predict_without_a_definite_covariance_uses_the_plain_form():
-    filt = HInfinityKalmanFilter()
+    filt = HInfinityKalmanFilter(FilterConfig.paper())
     P = np.diag([1e-2, 2e-2, 1e-2, 2e-2, 1e-2, 0.0])         # PSD, not definite: no Cholesky
     filt.reset(setpoint_state(0.0), P)
     u = equilibrium_torque(SETPOINT_1, RobotParams())
@@ -332,7 +332,7 @@ def test_predict_without_a_definite_covariance_uses_the_plain_form():
 
 
 def test_tuning_assignment_refreshes_the_cached_matrices():
-    a, b = HInfinityKalmanFilter(), HInfinityKalmanFilter(FilterConfig(theta=3.0, R=4e-6, Q=0.5))
+    a, b = HInfinityKalmanFilter(FilterConfig.paper()), HInfinityKalmanFilter(FilterConfig.paper(theta=3.0, R=4e-6, Q=0.5))
     a.theta, a.R, a.Q = 3.0, 4e-6, 0.5
     y = SETPOINT_1 + 1e-3
     for flt in (a, b):
@@ -354,7 +354,7 @@ def printed_predict(x, P, u, dt, params, Q):
     return rk4_step(x, u, dt, params), Phi @ P @ Phi.T + dt * half @ Q @ half.T
 
 
-@pytest.mark.parametrize('theta', [FilterConfig().theta, 60.0])
+@pytest.mark.parametrize('theta', [FilterConfig.paper().theta, 60.0])
 def test_the_filter_class_is_the_printed_recursion_step_by_step(theta):
     """An independent check of the class's fast path (cached H, stacked existence check, Gram-
     form prediction; otherwise it is compared only with hinf_update / hinf_predict, its own
@@ -363,7 +363,7 @@ def test_the_filter_class_is_the_printed_recursion_step_by_step(theta):
     here by its eigenvalues, allows (theta = 60 starts above the limit: fallbacks, then OK), and
     its prediction equals eq. 75 written out (:func:`printed_predict`)."""
     params = RobotParams()
-    cfg = FilterConfig(theta=theta)
+    cfg = FilterConfig.paper(theta=theta)
     filt = HInfinityKalmanFilter(cfg)
     u = equilibrium_torque(SETPOINT_1, params) + [2.0, -1.0]
     x_plant = setpoint_state(0.1, (0.5, -0.5, 0.3))

@@ -44,15 +44,22 @@ def report(name, run):
     return ang, rate
 
 
-def test_rates_converge_noise_free_held_torque():
-    """Paper setpoint 1, start 0.1 rad off it with unknown rates, held equilibrium torque."""
-    run = run_estimation(FilterConfig(), NOMINAL, offset_start(), U_EQ, DT, 3000)
-    ang, rate = report('held torque, noise-free', run)
+@pytest.mark.parametrize('name, settle, bound', [('default', 1.0, 2e-3), ('paper', 0.1, 1e-3)])
+def test_rates_converge_noise_free_held_torque(name, settle, bound):
+    """Paper setpoint 1, start 0.1 rad off it with unknown rates, held equilibrium torque (the
+    robot swings). Measured, noise-free: the paper's filter (Q_rate = 1, R = 1e-6, theta = 10)
+    is within 1e-3 rad/s after 10 ms and exact after; the default's lower rate bandwidth
+    (Q_rate = 1e-2, R = 1e-5) takes 0.55 s, and its mass / inertia error states, pushed by the
+    unknown start, keep a rate error of up to 1.44e-3 rad/s (RMSE 5.3e-4) after 1 s."""
+    cfg = FilterConfig() if name == 'default' else FilterConfig.paper()
+    run = run_estimation(cfg, NOMINAL, offset_start(), U_EQ, DT, 3000)
+    ang, rate = report(f'{name}: held torque, noise-free', run)
     assert rate <= 1e-3 and ang <= 1e-4
     err = np.abs(run.x_hat - run.x_true)[:, list(RATE_INDICES)].max(axis=1)
     t_conv = run.t[np.argmax(err < 1e-3)]
-    print(f'rate error < 1e-3 rad/s after {1e3 * t_conv:.0f} ms (initial error 0.5 rad/s)')
-    assert t_conv < 0.1 and np.all(err[run.t >= 0.1] < 1e-3)
+    print(f'rate error < 1e-3 rad/s after {1e3 * t_conv:.0f} ms (initial error 0.5 rad/s), '
+          f'max after {settle:g} s {err[run.t >= settle].max():.3g} rad/s')
+    assert t_conv < settle and np.all(err[run.t >= settle] < bound)
     assert np.all(run.health == FilterHealth.OK)
 
 
@@ -100,7 +107,7 @@ def test_larger_theta_is_more_robust_to_inertia_mismatch():
     theta_big = 20.0    # ~0.6 of the steady-state existence limit (~31) at setpoint 1
     runs = {}
     for theta in (0.0, theta_big):
-        cfg = FilterConfig(theta=theta)
+        cfg = FilterConfig.paper(theta=theta)
         runs[theta, 'heavy'] = run_estimation(cfg, HEAVY, HANGING, pd_on_estimate, DT, 5000)
         runs[theta, 'nominal'] = run_estimation(cfg, NOMINAL, HANGING, pd_on_estimate, DT, 5000)
     r0 = report('theta = 0, +30 % inertia', runs[0.0, 'heavy'])[1]
@@ -124,7 +131,7 @@ def test_theta_versus_q_inflation_tradeoff():
     """
     print()
     for q, theta in ((1.0, 0.0), (1.0, 10.0), (1.0, 20.0), (3.0, 0.0)):
-        cfg = FilterConfig(theta=theta, Q=(1e-8, q) * 3)
+        cfg = FilterConfig.paper(theta=theta, Q=(1e-8, q) * 3)
         noisy = run_estimation(cfg, NOMINAL, offset_start(), U_EQ, DT, 3000, noise_std=1e-3,
                                seed=42)
         heavy = run_estimation(cfg, HEAVY, HANGING, pd_on_estimate, DT, 5000)

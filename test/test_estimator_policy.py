@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from brachiation_estimator import (EstimatorConfig, FilterConfigError, FilterHealth,
+from brachiation_estimator import (EstimatorConfig, FilterConfig, FilterConfigError, FilterHealth,
                                    HInfinityKalmanFilter, RejectReason, StateEstimator,
                                    StepEvent)
 from brachiation_model import RobotParams, equilibrium_torque, rk4_step
@@ -17,7 +17,7 @@ DT = 1e-3  # s: the nominal period of these tests (rate 1 kHz, the paper's; the 
 
 def config_1khz(**settings) -> EstimatorConfig:
     """The estimator's configuration at ``rate = 1 / DT`` (the stamps below are on that grid)."""
-    return EstimatorConfig(**{'rate': 1.0 / DT, **settings})
+    return EstimatorConfig(**{'rate': 1.0 / DT, 'filter': FilterConfig.paper(), **settings})
 
 
 def _trajectory(n, dt=DT, kick=0.2):
@@ -53,7 +53,7 @@ def test_first_measurement_starts_at_the_measured_angles_and_updates():
     np.testing.assert_array_equal(step.x[1::2], 0.0)
     assert estimator.last_stamp == 0.5
     # the same as a filter started by hand at y and updated with y
-    flt = HInfinityKalmanFilter()
+    flt = HInfinityKalmanFilter(FilterConfig.paper())
     x0 = np.zeros(6)
     x0[0::2] = y
     flt.reset(x0)
@@ -65,7 +65,7 @@ def test_first_measurement_starts_at_the_measured_angles_and_updates():
 def test_first_measurement_can_start_at_x0():
     estimator = StateEstimator(config_1khz(init_from_first_measurement=False))
     step = estimator.advance(0.0, SETPOINT_1, U_HOLD)
-    flt = HInfinityKalmanFilter()
+    flt = HInfinityKalmanFilter(FilterConfig.paper())
     flt.update(SETPOINT_1)
     np.testing.assert_array_equal(step.x, flt.x)
 
@@ -108,7 +108,7 @@ def test_gap_of_k_periods_is_k_single_predictions(k):
 def test_split_gap_equals_k_single_period_steps():
     """Predicting 3 periods at once equals three 1-period predictions with no update between."""
     xs = _trajectory(6)
-    a, b = StateEstimator(config_1khz()), HInfinityKalmanFilter()
+    a, b = StateEstimator(config_1khz()), HInfinityKalmanFilter(FilterConfig.paper())
     a.advance(0.0, xs[0, 0::2], U_HOLD)
     b.reset(a.filter.x, a.filter.P)
     step = a.advance(3 * DT, xs[3, 0::2], U_HOLD)
@@ -418,9 +418,9 @@ def _held_with_a_torque_error(config, seconds=6.0, error=(5.0, 0.0)):
 def test_angle_bias_correction_removes_the_bias_of_an_unmodelled_torque():
     low_q = dict(Q=(1e-8, 1e-2) * 3, R=(1e-3,) * 3, theta=0.0)
     from brachiation_estimator import FilterConfig
-    _, biased = _held_with_a_torque_error(config_1khz(filter=FilterConfig(**low_q)))
+    _, biased = _held_with_a_torque_error(config_1khz(filter=FilterConfig.paper(**low_q)))
     estimator, corrected = _held_with_a_torque_error(config_1khz(
-        filter=FilterConfig(**low_q), bias_time_constant=0.2))
+        filter=FilterConfig.paper(**low_q), bias_time_constant=0.2))
     bias = np.abs(biased.x[0::2] - SETPOINT_1).max()
     assert bias > 1e-2, f'the low-Q filter should be biased by 5 N m, got {bias:.3g} rad'
     np.testing.assert_allclose(corrected.x[0::2], SETPOINT_1, atol=1e-3 * bias)

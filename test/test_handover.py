@@ -39,7 +39,7 @@ def test_the_target_map_is_the_angle_part_of_the_state_map():
 
 
 def test_estimator_hand_over_maps_the_estimate_its_covariance_and_switches_the_model():
-    config = EstimatorConfig(filter=FilterConfig(params=ASYMMETRIC))
+    config = EstimatorConfig(filter=FilterConfig.paper(params=ASYMMETRIC))
     estimator = StateEstimator(config)
     estimator.hand_over('A')                                 # already A: nothing
     assert estimator.filter.params == ASYMMETRIC
@@ -63,7 +63,7 @@ def test_estimator_hand_over_maps_the_estimate_its_covariance_and_switches_the_m
 
 
 def test_estimator_hand_over_before_the_start_only_switches_the_model():
-    estimator = StateEstimator(EstimatorConfig(filter=FilterConfig(params=ASYMMETRIC)))
+    estimator = StateEstimator(EstimatorConfig(filter=FilterConfig.paper(params=ASYMMETRIC)))
     estimator.hand_over('B')
     assert estimator.last_stamp is None and estimator.filter.params == swapped_params(ASYMMETRIC)
 

@@ -54,13 +54,13 @@ def test_objects_keep_the_backend_they_were_built_with():
     cfg = ControllerConfig()
     with kernels.use('numpy'):
         solver = HInfRiccatiSolver(cfg.Q, cfg.r, cfg.rho)
-        flt = HInfinityKalmanFilter(FilterConfig())
+        flt = HInfinityKalmanFilter(FilterConfig.paper())
     with kernels.use('numba'):
         assert solver._kernel is None and flt._kernel is None
         assert HInfRiccatiSolver(cfg.Q, cfg.r, cfg.rho)._kernel is not None
-        assert HInfinityKalmanFilter(FilterConfig())._kernel is not None
+        assert HInfinityKalmanFilter(FilterConfig.paper())._kernel is not None
         # expm has no compiled kernel: that filter runs the reference
-        assert HInfinityKalmanFilter(FilterConfig(phi_method='expm'))._kernel is None
+        assert HInfinityKalmanFilter(FilterConfig.paper(phi_method='expm'))._kernel is None
 
 
 # ------------------------------------------------------------------------------------- model
@@ -178,7 +178,7 @@ def random_spd(rng, scale):
 
 @pytest.mark.parametrize('theta', [0.0, 0.5, 50.0])
 def test_filter_kernels_equal_the_numpy_path_on_random_states(theta):
-    cfg = FilterConfig(theta=theta, existence_margin=0.1 if theta else 0.0)
+    cfg = FilterConfig.paper(theta=theta, existence_margin=0.1 if theta else 0.0)
     rng = np.random.default_rng(11)
     u = equilibrium_torque(SETPOINT, cfg.params)
     for x in random_states(rng, 60, spread=0.1):
@@ -200,7 +200,7 @@ def test_filter_kernels_equal_the_numpy_path_on_random_states(theta):
 def test_filter_kernel_is_the_printed_textbook_recursion(theta):
     """Eq. 74 as printed (explicit inverses; theta = 0 also the Kalman form P^+ = (I - K C) P^-)
     and eq. 75 as printed (Phi = I + A dt + (A dt)^2 / 2, Q_d = dt M Q M^T)."""
-    cfg = FilterConfig(theta=theta, existence_margin=0.0)
+    cfg = FilterConfig.paper(theta=theta, existence_margin=0.0)
     R, W, Q, p = cfg.R, cfg.W, cfg.Q, cfg.params
     _, flt = filters(cfg)
     rng = np.random.default_rng(13)
@@ -229,7 +229,7 @@ def test_filter_kernel_is_the_printed_textbook_recursion(theta):
 
 
 def test_filter_kernel_resets_on_a_broken_covariance():
-    reference, compiled = filters(FilterConfig())
+    reference, compiled = filters(FilterConfig.paper())
     for flt in (reference, compiled):
         flt.P = -np.eye(6)
         assert flt.update(np.zeros(3)) is FilterHealth.DIVERGED
