@@ -16,6 +16,12 @@ RK4, :mod:`brachiation_model.compiled`), :math:`A = \partial f/\partial x`,
 ``Z`` of the posterior, :math:`Z = L^T` from a Cholesky factorization of ``P``, and without that,
 the plain :math:`\Phi P \Phi^T + dt M Q M^T`.
 
+:func:`predict_augmented` is the same time update on the state augmented by the torque
+disturbances and the mass / inertia errors (:mod:`.disturbance_model`); its model part,
+:func:`augmented_model`, replaces the numpy reference's six Python calls of the model's ``M``,
+``C``, ``G`` by the regressor written out (``test_estimator_disturbance`` holds the two equal to
+1e-12 per call and 1e-9 over a closed loop).
+
 The policy around them (missing measurements, the innovation gate, counters, resets) stays in the
 class. Shape-generic in ``n`` states and ``m`` measurements except for the model's RK4 and
 Jacobians. ``test_kernels`` holds both to the numpy path (1e-12) and to a textbook filter.

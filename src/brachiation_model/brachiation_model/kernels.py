@@ -102,8 +102,8 @@ def preload() -> None:
 
 
 def compile_all() -> None:
-    """Compile (or load) every kernel of the suite now: the model's, the filter's (one filter
-    built) and the Riccati solver's (one solver built). ``make venv`` runs it so that the cache
+    """Compile (or load) every kernel of the suite now: the model's, the filter's (the default
+    and the paper's filter built) and the Riccati solver's (one solver built). ``make venv`` runs it so that the cache
     exists before the first test. The packages are imported here, not at the top: this module
     belongs to the model, which the other two import."""
     import importlib
@@ -114,7 +114,8 @@ def compile_all() -> None:
         model.rk4_step(params, np.zeros(6), np.zeros(2), 1e-3, 1)
         model.linearize(params, np.zeros(6), np.zeros(2))
         estimator = importlib.import_module('brachiation_estimator')
-        estimator.HInfinityKalmanFilter(estimator.FilterConfig())
+        estimator.HInfinityKalmanFilter(estimator.FilterConfig())          # 12 states
+        estimator.HInfinityKalmanFilter(estimator.FilterConfig.paper())    # 6 states
         control = importlib.import_module('brachiation_control.controller_config')
         cfg = control.ControllerConfig()
         solver = importlib.import_module('brachiation_control.riccati_solver')
