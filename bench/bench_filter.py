@@ -138,7 +138,9 @@ def functions_run(cfg, ys, us, out=None, clock=None):
 def estimator_run(cfg, ys, us, out=None, clock=None):
     """The node's path: one :meth:`StateEstimator.advance` per measurement, stamps k * DT, with
     the filter ``cfg`` (None: the default, with its mass / inertia error states)."""
-    estimator = StateEstimator() if cfg is None else StateEstimator(EstimatorConfig(filter=cfg))
+    config = EstimatorConfig(rate=1.0 / DT) if cfg is None else EstimatorConfig(filter=cfg,
+                                                                            rate=1.0 / DT)
+    estimator = StateEstimator(config)
     advance = estimator.advance
     for k, (y, u) in enumerate(zip(ys, us)):
         # the node holds the last command: u of sample k is applied until sample k + 1
