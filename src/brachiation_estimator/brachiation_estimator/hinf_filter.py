@@ -60,9 +60,9 @@ class HInfinityKalmanFilter:
 
     Attributes
     ----------
-    x : ndarray (6,), or (9,) with disturbance states
-        Current estimate [rad, rad/s] (then ``d`` [N m]): posterior after :meth:`update`, prior
-        after :meth:`predict`.
+    x : ndarray (6,); (12,) by default, (9,) or (15,) with disturbance states
+        Current estimate [rad, rad/s] (then ``d`` [N m], then ``p``): posterior after
+        :meth:`update`, prior after :meth:`predict`.
     P : ndarray (n, n)
         Its covariance.
     Q, R, W, theta
