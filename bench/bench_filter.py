@@ -137,7 +137,7 @@ def functions_run(cfg, ys, us, out=None, clock=None):
 
 def estimator_run(cfg, ys, us, out=None, clock=None):
     """The node's path: one :meth:`StateEstimator.advance` per measurement, stamps k * DT, with
-    the filter ``cfg`` (None: the default, with its mass / inertia error states)."""
+    the filter ``cfg`` (None: the default)."""
     config = EstimatorConfig(rate=1.0 / DT) if cfg is None else EstimatorConfig(filter=cfg,
                                                                             rate=1.0 / DT)
     estimator = StateEstimator(config)
@@ -156,11 +156,12 @@ def estimator_run(cfg, ys, us, out=None, clock=None):
 def step_distributions(cfg, ys, us, only_estimators=False):
     """p50 / p99 per step [us] of each timed variant, repeats interleaved, all samples pooled.
 
-    ``estimator_step`` is the default estimator (12 states), ``estimator_step_paper`` the same
-    policy around the paper's 6-state filter ``cfg``; the filter steps are ``cfg``'s."""
+    ``estimator_step`` is the default estimator, ``estimator_step_mismatch`` the same policy
+    around ``FilterConfig.mismatch()`` (12 states); the filter steps are ``cfg``'s."""
     clock = time.perf_counter_ns
     variants = {'estimator_step': lambda out: estimator_run(None, ys, us, out, clock),
-                'estimator_step_paper': lambda out: estimator_run(cfg, ys, us, out, clock),
+                'estimator_step_mismatch': lambda out: estimator_run(FilterConfig.mismatch(), ys,
+                                                                     us, out, clock),
                 'filter_step': lambda out: class_run(cfg, ys, us, out, clock),
                 'reference_step': lambda out: functions_run(cfg, ys, us, out, clock)}
     if only_estimators:
@@ -203,15 +204,15 @@ def time_call(fn, n=5000):
 
 
 def estimators_main():
-    """``bench_filter.py estimators``: the default estimator's step against the paper filter's
-    in the same run (ratio of the p50), nothing merged into results.json."""
-    cfg = FilterConfig.paper()
+    """``bench_filter.py estimators``: the mismatch filter's estimator step against the
+    default's in the same run (ratio of the p50), nothing merged into results.json."""
+    cfg = FilterConfig()
     ys, us, _ = record_run(RobotParams(), cfg)
     dist = step_distributions(cfg, ys, us, only_estimators=True)
     for name, (p50, p99) in dist.items():
         print(f'{name:24s} p50 {p50:7.1f} us  p99 {p99:7.1f} us')
-    print(f'default / paper (p50): '
-          f'{dist["estimator_step"][0] / dist["estimator_step_paper"][0]:.2f}')
+    print(f'mismatch / default (p50): '
+          f'{dist["estimator_step_mismatch"][0] / dist["estimator_step"][0]:.2f}')
 
 
 def main():
@@ -219,13 +220,13 @@ def main():
         return estimators_main()
     t_start = time.perf_counter()
     params = RobotParams()
-    cfg = FilterConfig.paper()      # the recursion's comparisons: the paper's 6-state filter
+    cfg = FilterConfig()
     cfg_expm = cfg.replace(phi_method='expm')
     ys, us, xs = record_run(params, cfg)
     print(f'python {sys.version.split()[0]}, numpy {np.__version__}, scipy {scipy.__version__}, '
           f'OPENBLAS_NUM_THREADS={os.environ.get("OPENBLAS_NUM_THREADS", "unset")}')
-    print(f'{N_SAMPLES} samples, best of {REPEATS}; the paper filter '
-          f'(theta={cfg.theta:g}, phi={cfg.phi_method}); estimator_step: the default\n')
+    print(f'{N_SAMPLES} samples, best of {REPEATS}; default config '
+          f'(theta={cfg.theta:g}, phi={cfg.phi_method})\n')
 
     # ---------------------------------------------------------------- step cost
     rows = interleaved_best_us([
@@ -298,9 +299,9 @@ def main():
     merge_results({
         'estimator_step_us_p50': round(dist['estimator_step'][0], 2),
         'estimator_step_us_p99': round(dist['estimator_step'][1], 2),
-        'estimator_step_paper_us_p50': round(dist['estimator_step_paper'][0], 2),
-        'estimator_step_vs_paper': round(dist['estimator_step'][0]
-                                         / dist['estimator_step_paper'][0], 2),
+        'estimator_step_mismatch_us_p50': round(dist['estimator_step_mismatch'][0], 2),
+        'estimator_step_mismatch_vs_default': round(dist['estimator_step_mismatch'][0]
+                                                    / dist['estimator_step'][0], 2),
         'filter_step_us_p50': round(dist['filter_step'][0], 2),
         'filter_step_us_p99': round(dist['filter_step'][1], 2),
         'filter_reference_step_us_p50': round(ref50, 2),

@@ -46,17 +46,15 @@ HELD = [
 ]
 
 CANDIDATES = {
-    'paper': {'Q': [1e-8, 1.0] * 3, 'R': [1e-6] * 3, 'theta': 10.0, 'parameter_Q': 0.0},
     'tuned': {'Q': [1e-8, 1e-2] * 3, 'R': [1e-3] * 3, 'theta': 0.0, 'bias_time_constant': 1.0,
               'parameter_Q': 0.0},
     'd1': {'Q': [1e-8, 1e-2] * 3, 'R': [1e-3] * 3, 'theta': 0.0, 'disturbance_Q': [1.0] * 3,
            'parameter_Q': 0.0},
     'default': {},
+    'p': {'Q': [1e-8, 1e-2] * 3, 'R': [1e-5] * 3, 'theta': 0.0, 'parameter_Q': 1e-3},
 }
-"""The filters of the table in docs/estimator.md (estimator-node overrides): ``paper`` the
-paper's H-infinity filter (the default until 2026-12-21, "default" in the table's first runs),
-``default`` the default since (the table's ``p``: ``Q_rate`` 1e-2, ``R`` 1e-5, theta 0,
-``parameter_Q`` 1e-3)."""
+"""The filters of the table in docs/estimator.md (estimator-node overrides); ``p`` is
+``FilterConfig.mismatch()``; ``tuned`` and ``d1`` set ``parameter_Q`` 0 explicitly."""
 
 
 def scenario(plant, sigma, seed, setpoints, estimator):

@@ -4,10 +4,10 @@
 # Edit a copy to change values; bad values stop the node with a message naming them.
 estimator_node:
   ros__parameters:
-    theta: 0.0  # H-infinity level theta (0: the Kalman filter) [1/(units of W) (s^2/rad^2 with the default W)]
+    theta: 10.0  # H-infinity level theta (0: the Kalman filter) [1/(units of W) (s^2/rad^2 with the default W)]
     W: [0.0, 1.0, 0.0, 1.0, 0.0, 1.0]  # diagonal of the error weight W (6; 2N) [-]
-    Q: [1.0e-08, 0.01, 1.0e-08, 0.01, 1.0e-08, 0.01]  # diagonal of the continuous process-noise intensity Q (6; 2N) [rad^2/s, rad^2/s^3]
-    R: [1.0e-05, 1.0e-05, 1.0e-05]  # diagonal of the angle-noise covariance R (3; N) [rad^2]
+    Q: [1.0e-08, 1.0, 1.0e-08, 1.0, 1.0e-08, 1.0]  # diagonal of the continuous process-noise intensity Q (6; 2N) [rad^2/s, rad^2/s^3]
+    R: [1.0e-06, 1.0e-06, 1.0e-06]  # diagonal of the angle-noise covariance R (3; N) [rad^2]
     P0: [0.01, 0.02, 0.01, 0.02, 0.01, 0.02]  # diagonal of the initial covariance (6; 2N) [rad^2, (rad/s)^2]
     x0: [1.5707963267948966, 0.0, 0.0, 0.0, 0.0, 0.0]  # initial estimate (see init_from_first_measurement; another robot: default hanging at rest) [rad, rad/s]
     model:
@@ -31,7 +31,7 @@ estimator_node:
     existence_margin: 0.1  # margin of the existence condition check [-]
     disturbance_Q: [0.0, 0.0, 0.0]  # diagonal of the random-walk intensity of the joint torque disturbances d (3), estimated with the state; 0: no disturbance state [N^2 m^2/s]
     disturbance_P0: [100.0, 100.0, 100.0]  # diagonal of the initial covariance of the torque disturbances (3) [N^2 m^2]
-    parameter_Q: 0.001  # random-walk intensity of the relative errors of the six masses and inertias, estimated with the state; 0: none [1/s]
+    parameter_Q: 0.0  # random-walk intensity of the relative errors of the six masses and inertias, estimated with the state; 0: none [1/s]
     parameter_P0: 0.25  # initial variance of each relative mass or inertia error [-]
     init_from_first_measurement: true  # start from the first measured angles with zero rates instead of x0 [-]
     rate: 500.0  # 1/Ts, Ts being the loop's one sample period (the same for the simulator, the estimator and the controller of a run): the nominal measurement rate; a longer gap is predicted in steps of 1/rate [Hz]

@@ -23,16 +23,16 @@ def test_defaults_are_valid_and_full_shape():
     assert cfg.theta >= 0.0 and cfg.measured_indices == (0, 2, 4)
     assert isinstance(cfg.params, RobotParams)
     np.testing.assert_array_equal(cfg.C, np.eye(6)[[0, 2, 4]])
-    # the default since 2026-12-21: low Q on the rates, R = 10 sigma^2, the Kalman filter, and
-    # the six mass / inertia error states (docs/estimator.md, "A model that is wrong")
-    np.testing.assert_array_equal(np.diag(cfg.Q), [1e-8, 1e-2] * 3)
-    np.testing.assert_array_equal(np.diag(cfg.R), [1e-5] * 3)
-    assert cfg.theta == 0.0 and cfg.parameter_Q == 1e-3 and cfg.parameter_states == 6
-    assert cfg.disturbance_states == 0
-    paper = FilterConfig.paper()             # the paper's H-infinity filter on 6 states
-    np.testing.assert_array_equal(np.diag(paper.Q), [1e-8, 1.0] * 3)
-    np.testing.assert_array_equal(np.diag(paper.R), [1e-6] * 3)
-    assert paper.theta == 10.0 and paper.parameter_states == 0
+    # the default is the paper's H-infinity filter on 6 states (FilterConfig.paper() names it)
+    for paper in (cfg, FilterConfig.paper()):
+        np.testing.assert_array_equal(np.diag(paper.Q), [1e-8, 1.0] * 3)
+        np.testing.assert_array_equal(np.diag(paper.R), [1e-6] * 3)
+        assert paper.theta == 10.0 and paper.parameter_states == paper.disturbance_states == 0
+    # the filter for noise and a wrong model (docs/estimator.md, "A model that is wrong")
+    mismatch = FilterConfig.mismatch()
+    np.testing.assert_array_equal(np.diag(mismatch.Q), [1e-8, 1e-2] * 3)
+    np.testing.assert_array_equal(np.diag(mismatch.R), [1e-5] * 3)
+    assert mismatch.theta == 0.0 and mismatch.parameter_states == 6
     with pytest.raises(ValueError):
         cfg.Q[0, 0] = 1.0                       # stored read-only
     with pytest.raises(AttributeError):

@@ -63,13 +63,14 @@ def test_a_zero_passive_torque_is_the_model_bitwise():
         np.testing.assert_array_equal(a, b)
 
 
-def test_disturbance_state_is_off_and_the_parameter_states_on_by_default():
-    assert FilterConfig().disturbance_states == 0 and FilterConfig().parameter_states == 6
+def test_disturbance_and_parameter_states_are_off_by_default():
+    assert FilterConfig().disturbance_states == 0 and FilterConfig().parameter_states == 0
     flt = HInfinityKalmanFilter()
-    assert flt.x.shape == (12,) and flt.P.shape == (12, 12) and flt.n_disturbances == 0
+    assert flt.x.shape == (6,) and flt.P.shape == (6, 6) and flt.n_disturbances == 0
     np.testing.assert_array_equal(flt.disturbance, 0.0)
     np.testing.assert_array_equal(flt.parameter_errors, 0.0)
-    assert FilterConfig.paper().parameter_states == 0
+    flt = HInfinityKalmanFilter(FilterConfig.mismatch())
+    assert flt.x.shape == (12,) and flt.n_parameters == 6 and flt.n_disturbances == 0
 
 
 def _held(config, y, told, seconds=6.0):

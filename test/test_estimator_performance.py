@@ -44,14 +44,15 @@ def report(name, run):
     return ang, rate
 
 
-@pytest.mark.parametrize('name, settle, bound', [('default', 1.0, 2e-3), ('paper', 0.1, 1e-3)])
+@pytest.mark.parametrize('name, settle, bound', [('mismatch', 1.0, 2e-3), ('default', 0.1, 1e-3)])
 def test_rates_converge_noise_free_held_torque(name, settle, bound):
     """Paper setpoint 1, start 0.1 rad off it with unknown rates, held equilibrium torque (the
-    robot swings). Measured, noise-free: the paper's filter (Q_rate = 1, R = 1e-6, theta = 10)
-    is within 1e-3 rad/s after 10 ms and exact after; the default's lower rate bandwidth
-    (Q_rate = 1e-2, R = 1e-5) takes 0.55 s, and its mass / inertia error states, pushed by the
-    unknown start, keep a rate error of up to 1.44e-3 rad/s (RMSE 5.3e-4) after 1 s."""
-    cfg = FilterConfig() if name == 'default' else FilterConfig.paper()
+    robot swings). Measured, noise-free: the default, the paper's filter (Q_rate = 1, R = 1e-6,
+    theta = 10), is within 1e-3 rad/s after 10 ms and exact after; the ``mismatch`` filter's
+    lower rate bandwidth (Q_rate = 1e-2, R = 1e-5) takes 0.55 s, and its mass / inertia error
+    states, pushed by the unknown start, keep a rate error of up to 1.44e-3 rad/s (RMSE
+    5.3e-4) after 1 s."""
+    cfg = FilterConfig() if name == 'default' else FilterConfig.mismatch()
     run = run_estimation(cfg, NOMINAL, offset_start(), U_EQ, DT, 3000)
     ang, rate = report(f'{name}: held torque, noise-free', run)
     assert rate <= 1e-3 and ang <= 1e-4

@@ -46,7 +46,7 @@ __all__ = [
     'full_matrix',
     'check_definite',
     'tuning_matrix',
-    'MULTI_DOF_TUNING',
+    'MISMATCH_TUNING',
 ]
 
 N_STATES = 6   # [th1, dth1, th2, dth2, th3, dth3]
@@ -59,27 +59,26 @@ PHI_METHODS = ('taylor2', 'expm')
 DEFAULT_X0 = (math.pi / 2.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 # ---------------------------------------------------------------------------- default tuning
-# Chosen for Ts = 1-2 ms, angle-only measurements (encoder-grade noise sigma ~ 1e-3 rad) and a
-# model that may be wrong (a mass or an inertia off by up to 60 %): a low process noise on the
-# rates filters the angle noise, and the six mass / inertia error states make the wrong model
-# right instead of Q covering it. The reasoning and the measured performance (held-out plants
-# and noise) are in docs/estimator.md, "A model that is wrong".
+# Chosen for Ts = 1 ms and angle-only measurements (encoder-grade noise sigma ~ 1e-3 rad); the
+# reasoning and the measured performance are in docs/estimator.md.
 _SIGMA_ANGLE = 1.0e-3            # rad, assumed angle-measurement noise standard deviation
-_DEFAULT_R = (1.0e-5,) * 3         # rad^2: 10 _SIGMA_ANGLE^2 (a lower bandwidth)
+_DEFAULT_R = (_SIGMA_ANGLE ** 2,) * 3                 # rad^2
 _Q_ANGLE = 1.0e-8                # rad^2/s: angles integrate the rates (kinematics exact)
-_Q_RATE = 1.0e-2                 # rad^2/s^3: unmodelled joint accelerations (friction...)
+_Q_RATE = 1.0                    # rad^2/s^3: unmodelled joint accelerations (friction, inertia)
 _DEFAULT_Q = (_Q_ANGLE, _Q_RATE) * 3
 _DEFAULT_P0 = (1.0e-2, 2.0e-2) * 3  # rad^2, (rad/s)^2: 0.1 rad, 0.14 rad/s (starts near rest)
 _DEFAULT_W = (0.0, 1.0, 0.0, 1.0, 0.0, 1.0)           # weight the rates (what we estimate)
-_DEFAULT_THETA = 0.0             # the Kalman filter: theta with this low Q destabilizes it
+_DEFAULT_THETA = 10.0            # s^2/rad^2 with W above: ~1/3 of the steady-state limit (~31)
 _DEFAULT_MARGIN = 0.1            # existence condition checked at theta / (1 - margin)
 _DEFAULT_DISTURBANCE_P0 = (1.0e2,) * 3   # N^2 m^2: 10 N m, the size of a 30 % mass error
-_DEFAULT_PARAMETER_Q = 1.0e-3    # 1/s: random walk of the relative mass / inertia errors
 
-#: The tuning of every other robot (the augmented states are the paper robot's only): the
-#: paper's H-infinity filter as it was the default before 2026-12-21 (per joint).
-MULTI_DOF_TUNING = {'Q': (_Q_ANGLE, 1.0), 'R': (_SIGMA_ANGLE ** 2,), 'theta': 10.0,
-                    'parameter_Q': 0.0}
+#: The filter for angle noise and a wrong model (docs/estimator.md, "A model that is wrong"):
+#: low process noise on the rates, R = 10 sigma^2, the Kalman filter, and the six mass /
+#: inertia error states (12 states). Not the default: it fails two cases of the fault catalogue
+#: (an estimate off by 3 rad, a 20 ms measurement delay) that the default survives.
+MISMATCH_TUNING = {'Q': (_Q_ANGLE, 1.0e-2) * 3, 'R': (1.0e-5,) * 3, 'theta': 0.0,
+                   'parameter_Q': 1.0e-3}
+
 
 
 def _size_defaults(config: 'FilterConfig') -> None:
@@ -87,24 +86,18 @@ def _size_defaults(config: 'FilterConfig') -> None:
 
     The defaults are per joint: ``W``, ``Q``, ``P0`` repeat their (angle, rate) pair, ``R`` its
     angle variance, per joint; ``measured_indices`` are the angles; ``x0`` is the robot hanging
-    at rest (:meth:`~brachiation_model.robots.RobotDescription.rest_angles`). ``Q``, ``R``,
-    ``theta`` and ``parameter_Q`` are :data:`MULTI_DOF_TUNING` (no mass / inertia error states:
-    they are built for the paper robot's hand model only). A value given explicitly is kept
-    (and must have the robot's size).
+    at rest (:meth:`~brachiation_model.robots.RobotDescription.rest_angles`). A value given
+    explicitly is kept (and must have the robot's size).
     """
     from brachiation_model.robots import cached_robot
     joints = config.params.state_dim // 2
-    tuning = MULTI_DOF_TUNING
-    sized = {'W': _DEFAULT_W[:2] * joints, 'Q': tuning['Q'] * joints,
-             'P0': _DEFAULT_P0[:2] * joints, 'R': tuning['R'] * joints,
+    sized = {'W': _DEFAULT_W[:2] * joints, 'Q': _DEFAULT_Q[:2] * joints,
+             'P0': _DEFAULT_P0[:2] * joints, 'R': _DEFAULT_R[:1] * joints,
              'measured_indices': tuple(config.params.angle_indices)}
     for name, default in (('W', _DEFAULT_W), ('Q', _DEFAULT_Q), ('P0', _DEFAULT_P0),
                           ('R', _DEFAULT_R), ('measured_indices', tuple(ANGLE_INDICES))):
         if not is_given(config, name, tuple(default)):
             object.__setattr__(config, name, sized[name])
-    for name, default in (('theta', _DEFAULT_THETA), ('parameter_Q', _DEFAULT_PARAMETER_Q)):
-        if not is_given(config, name, default):
-            object.__setattr__(config, name, tuning[name])
     if not is_given(config, 'x0', tuple(DEFAULT_X0)):
         rest = np.zeros(2 * joints)
         rest[0::2] = cached_robot(config.params.robot).rest_angles()
@@ -190,19 +183,16 @@ class FilterConfig:
     ----------
     theta : float
         H-infinity performance level ``theta >= 0`` [1/(units of W)]. ``theta = 0`` is the
-        (extended) Kalman filter, the default: with the default low ``Q`` a ``theta > 0`` makes
-        the estimate diverge (docs/estimator.md); the paper's filter is ``theta = 10`` with
-        ``Q_rate = 1``, ``R = 1e-6``, the default of the other robots (:data:`MULTI_DOF_TUNING`).
+        (extended) Kalman filter. Default 10 s^2/rad^2, about a third of the value (~31) above
+        which the steady-state recursion at setpoint 1 has no solution.
     W : scalar, (6,) diagonal or (6, 6)
         Symmetric positive semidefinite weight of the estimation error in the H-infinity cost.
         Default ``diag(0, 1, 0, 1, 0, 1)``: the rates, which are what the filter reconstructs.
     Q : scalar, (6,) or (6, 6)
         Continuous-time process-noise intensity, symmetric PSD (rad^2/s, rad^2/s^3).
-        Default ``diag(1e-8, 1e-2, 1e-8, 1e-2, 1e-8, 1e-2)`` (with the parameter states, which
-        take up what a wrong model gets wrong).
+        Default ``diag(1e-8, 1, 1e-8, 1, 1e-8, 1)``.
     R : scalar, (m,) or (m, m)
-        Measurement-noise covariance, symmetric positive definite (rad^2). Default ``1e-5 I3``
-        (ten times the variance of 1e-3 rad of noise: a lower bandwidth).
+        Measurement-noise covariance, symmetric positive definite (rad^2). Default ``1e-6 I3``.
     P0 : scalar, (6,) or (6, 6)
         Initial covariance, symmetric positive definite. Default ``diag(1e-2, 2e-2, ...)``
         (0.1 rad, 0.14 rad/s standard deviations), small enough that the default ``theta``
@@ -240,8 +230,7 @@ class FilterConfig:
     parameter_Q : float
         Random-walk intensity (1/s) of the relative errors ``p`` of the model's six masses and
         inertias ``(m1, m2, m3, I1, I2, I3)``, estimated with the state (the filter's model is
-        ``theta_j = theta_j,nominal (1 + p_j)``, :mod:`.disturbance_model`); 0: none. Default
-        1e-3 (the paper robot; other robots: 0).
+        ``theta_j = theta_j,nominal (1 + p_j)``, :mod:`.disturbance_model`); 0 (default): none.
     parameter_P0 : float
         Initial variance of each ``p_j`` (``p`` starts at 0). Default 0.25 (50 %).
 
@@ -279,7 +268,7 @@ class FilterConfig:
                                   unit='N^2 m^2/s')
     disturbance_P0: Any = declared(_DEFAULT_DISTURBANCE_P0, description='diagonal of the initial '
                                    'covariance of the torque disturbances (3)', unit='N^2 m^2')
-    parameter_Q: float = declared(_DEFAULT_PARAMETER_Q, description='random-walk intensity of the relative errors '
+    parameter_Q: float = declared(0.0, description='random-walk intensity of the relative errors '
                                   'of the six masses and inertias, estimated with the state; '
                                   '0: none', unit='1/s', low=0.0, high=1e6)
     parameter_P0: float = declared(0.25, description='initial variance of each relative mass '
@@ -334,20 +323,29 @@ class FilterConfig:
 
     @classmethod
     def paper(cls, **fields: Any) -> 'FilterConfig':
-        """The paper's H-infinity filter on the robot's 6 states: ``theta = 10``, ``Q_rate = 1``,
-        ``R = 1e-6``, no mass / inertia error states (:data:`MULTI_DOF_TUNING` for three
-        joints; the default until 2026-12-21), with ``fields`` changed.
+        """The paper's H-infinity filter on the robot's 6 states (``theta = 10``, ``Q_rate = 1``,
+        ``R = 1e-6``, no mass / inertia error states; today the default, named for the tests
+        and studies that must stay on it), with ``fields`` changed.
 
         Raises
         ------
         FilterConfigError
             For an unknown field name or an invalid value.
         """
-        joints = N_STATES // 2
-        tuning = {'Q': MULTI_DOF_TUNING['Q'] * joints, 'R': MULTI_DOF_TUNING['R'] * joints,
-                  'theta': MULTI_DOF_TUNING['theta'],
-                  'parameter_Q': MULTI_DOF_TUNING['parameter_Q']}
-        return cls(**{**tuning, **fields})
+        return cls(**{'Q': _DEFAULT_Q, 'R': _DEFAULT_R, 'theta': _DEFAULT_THETA,
+                      'parameter_Q': 0.0, **fields})
+
+    @classmethod
+    def mismatch(cls, **fields: Any) -> 'FilterConfig':
+        """The filter for angle noise and a wrong model, :data:`MISMATCH_TUNING` (12 states),
+        with ``fields`` changed.
+
+        Raises
+        ------
+        FilterConfigError
+            For an unknown field name or an invalid value.
+        """
+        return cls(**{**MISMATCH_TUNING, **fields})
 
     @classmethod
     def field_names(cls) -> tuple:
