@@ -17,7 +17,7 @@ NOMINAL = RobotParams()
 SETPOINT_1 = np.array([math.pi / 5, 2 * math.pi / 5, math.pi / 2 - math.pi / 5])
 U_HOLD = equilibrium_torque(SETPOINT_1, NOMINAL)
 DT = 1e-3   # s
-LOW_Q = dict(Q=(1e-8, 1e-2) * 3, R=(1e-3,) * 3, theta=0.0)
+LOW_Q = dict(Q=(1e-8, 1e-2) * 3, R=(1e-3,) * 3, theta=0.0, parameter_Q=0.0)
 WITH_D = dict(LOW_Q, disturbance_Q=(10.0,) * 3)
 
 
@@ -63,11 +63,14 @@ def test_a_zero_passive_torque_is_the_model_bitwise():
         np.testing.assert_array_equal(a, b)
 
 
-def test_disturbance_state_is_off_by_default():
-    assert FilterConfig().disturbance_states == 0
+def test_disturbance_and_parameter_states_are_off_by_default():
+    assert FilterConfig().disturbance_states == 0 and FilterConfig().parameter_states == 0
     flt = HInfinityKalmanFilter()
     assert flt.x.shape == (6,) and flt.P.shape == (6, 6) and flt.n_disturbances == 0
     np.testing.assert_array_equal(flt.disturbance, 0.0)
+    np.testing.assert_array_equal(flt.parameter_errors, 0.0)
+    flt = HInfinityKalmanFilter(FilterConfig.mismatch())
+    assert flt.x.shape == (12,) and flt.n_parameters == 6 and flt.n_disturbances == 0
 
 
 def _held(config, y, told, seconds=6.0):
@@ -156,7 +159,7 @@ def test_the_node_publishes_the_estimators_step_not_the_filters_raw_state():
                                                   read_state_estimate)
     from brachiation_estimator.estimator_node import EstimateMessages
     from brachiation_estimator.hinf_recursion import FilterHealth
-    config = EstimatorConfig(filter=FilterConfig(**LOW_Q, parameter_Q=1e-3),
+    config = EstimatorConfig(filter=FilterConfig(**{**LOW_Q, 'parameter_Q': 1e-3}),
                              bias_time_constant=0.2)
     told = U_HOLD + np.array([5.0, 0.0])
     estimator, step = _held(config, SETPOINT_1, told, 0.3)
@@ -196,7 +199,52 @@ def test_parameter_states_make_an_inertia_error_part_of_the_model():
     """Inertias 1.6x the model's: with the mass/inertia error states the rates are estimated
     far better than by the same low-Q filter without them (which trusts the wrong model)."""
     base = dict(Q=(1e-8, 1e-2) * 3, R=(1e-5,) * 3, theta=0.0)
-    without = _rate_error_on_a_heavier_plant(FilterConfig(**base))
+    without = _rate_error_on_a_heavier_plant(FilterConfig(**base, parameter_Q=0.0))
     with_p = _rate_error_on_a_heavier_plant(FilterConfig(**base, parameter_Q=1e-3))
     print(f'rate RMSE without {without:.3g}, with {with_p:.3g} rad/s')
     assert with_p < 0.1 * without
+
+
+def test_compiled_augmented_model_equals_the_numpy_reference():
+    """The compiled prediction and Jacobian (the regressor written out) against
+    :func:`augmented_prediction` (the regressor from the model's own M, C, G), at random
+    states, disturbances and parameter errors, for each combination of augmented states."""
+    from brachiation_estimator import filter_kernel
+    from brachiation_estimator.disturbance_model import coefficient_basis
+    from brachiation_model import kernels
+    rng = np.random.default_rng(5)
+    k0, K = coefficient_basis(NOMINAL)
+    for n_d, n_p in ((3, 6), (0, 6), (3, 0)):
+        for _ in range(40):
+            xa = np.concatenate((rng.uniform(-3, 3, 6), rng.uniform(-5, 5, n_d),
+                                 rng.uniform(-0.5, 0.5, n_p)))
+            u = rng.uniform(-20, 20, 2)
+            with kernels.use('numpy'):
+                x_ref, A_ref = augmented_prediction(xa, u, DT, NOMINAL, 2, n_d, n_p)
+            x_c, A_c = filter_kernel.augmented_model(k0, K, xa, u, DT, 2, n_d, n_p)
+            assert np.abs(x_c - x_ref).max() <= 1e-12 * np.abs(x_ref).max()
+            assert np.abs(A_c - A_ref).max() <= 1e-12 * np.abs(A_ref).max()
+
+
+def test_augmented_filter_runs_agree_on_both_backends():
+    """A closed loop (noise, a heavier plant, parameter and disturbance states) on the numpy
+    reference and on the compiled kernels: states, estimates and torques equal to 1e-9 relative
+    (the torques reach 60 N m; the controller amplifies the estimate's rounding differences)."""
+    from brachiation_experiments.offline_loop import run_offline
+    from brachiation_experiments.scenario import validate_scenario
+    from brachiation_model import kernels
+    scenario = validate_scenario({
+        'name': 'augmented_backends', 'duration': 1.5, 'control_period': 0.002,
+        'initial_state': [math.pi / 2, 0, 0, 0, 0, 0],
+        'setpoints': [{'t': 0.0, 'theta': [0.519, 0.359, math.pi / 2 - 0.519]}],
+        'plant': {'inertia_scale': [1.6, 1.0, 1.3]}, 'noise': {'angle_sigma': 1e-3, 'seed': 4},
+        'estimator': {'Q': [1e-8, 1e-2] * 3, 'R': [1e-5] * 3, 'theta': 0.0,
+                      'parameter_Q': 1e-3, 'disturbance_Q': [1.0] * 3}})
+    runs = {}
+    for name in ('numpy', 'numba'):
+        with kernels.use(name):
+            runs[name] = run_offline(scenario).run
+    for field in ('x_est', 'x', 'u'):
+        reference = getattr(runs['numpy'], field)
+        difference = np.abs(reference - getattr(runs['numba'], field)).max()
+        assert difference <= 1e-9 * max(1.0, np.abs(reference).max()), (field, difference)

@@ -46,6 +46,7 @@ __all__ = [
     'full_matrix',
     'check_definite',
     'tuning_matrix',
+    'MISMATCH_TUNING',
 ]
 
 N_STATES = 6   # [th1, dth1, th2, dth2, th3, dth3]
@@ -70,6 +71,13 @@ _DEFAULT_W = (0.0, 1.0, 0.0, 1.0, 0.0, 1.0)           # weight the rates (what w
 _DEFAULT_THETA = 10.0            # s^2/rad^2 with W above: ~1/3 of the steady-state limit (~31)
 _DEFAULT_MARGIN = 0.1            # existence condition checked at theta / (1 - margin)
 _DEFAULT_DISTURBANCE_P0 = (1.0e2,) * 3   # N^2 m^2: 10 N m, the size of a 30 % mass error
+
+#: The filter for angle noise and a wrong model (docs/estimator.md, "A model that is wrong"):
+#: low process noise on the rates, R = 10 sigma^2, the Kalman filter, and the six mass /
+#: inertia error states (12 states). Not the default: it fails two cases of the fault catalogue
+#: (an estimate off by 3 rad, a 20 ms measurement delay) that the default survives.
+MISMATCH_TUNING = {'Q': (_Q_ANGLE, 1.0e-2) * 3, 'R': (1.0e-5,) * 3, 'theta': 0.0,
+                   'parameter_Q': 1.0e-3}
 
 
 
@@ -312,6 +320,32 @@ class FilterConfig:
     def C(self) -> np.ndarray:
         """Measurement matrix ``C = I6[measured_indices, :]`` (``I_2N``; a new array)."""
         return np.eye(self.params.state_dim)[list(self.measured_indices), :]
+
+    @classmethod
+    def paper(cls, **fields: Any) -> 'FilterConfig':
+        """The paper's H-infinity filter on the robot's 6 states (``theta = 10``, ``Q_rate = 1``,
+        ``R = 1e-6``, no mass / inertia error states; today the default, named for the tests
+        and studies that must stay on it), with ``fields`` changed.
+
+        Raises
+        ------
+        FilterConfigError
+            For an unknown field name or an invalid value.
+        """
+        return cls(**{'Q': _DEFAULT_Q, 'R': _DEFAULT_R, 'theta': _DEFAULT_THETA,
+                      'parameter_Q': 0.0, **fields})
+
+    @classmethod
+    def mismatch(cls, **fields: Any) -> 'FilterConfig':
+        """The filter for angle noise and a wrong model, :data:`MISMATCH_TUNING` (12 states),
+        with ``fields`` changed.
+
+        Raises
+        ------
+        FilterConfigError
+            For an unknown field name or an invalid value.
+        """
+        return cls(**{**MISMATCH_TUNING, **fields})
 
     @classmethod
     def field_names(cls) -> tuple:
