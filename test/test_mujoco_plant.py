@@ -2,10 +2,11 @@
 
 The simulator's plant (:mod:`brachiation_sim.plant_engine`) is either our RK4 of the model or
 MuJoCo's RK4 of the same robot (the MJCF of the same planar tree). The paper's setpoint 1 runs
-through the three nodes in lockstep on the MuJoCo plant: it holds the setpoint, the DDS loop
-equals the offline loop on the same engine to 1e-12, and both stay within rounding growth of
-the run on our own plant (the two engines are the same scheme on two implementations of the
-dynamics, docs/multidof.md).
+through the three nodes in lockstep on the MuJoCo plant: it meets the paper schedules' goals
+(steady angle RMSE <= 1e-5 rad, settling <= 5 s; a 12 s schedule, steady window its last 4 s),
+the DDS loop equals the offline loop on the same engine to 1e-12, and both stay within rounding
+growth of the run on our own plant (the two engines are the same scheme on two implementations
+of the dynamics, docs/multidof.md; the 8 full schedules on MuJoCo are tabled there).
 """
 import dataclasses
 
@@ -14,6 +15,7 @@ import pytest
 
 import mujoco  # noqa: F401  (pinned in requirements.txt: this test must not be skipped)
 
+from brachiation_experiments.analysis import compute_metrics
 from brachiation_experiments.bag_analysis import run_data_from_bag
 from brachiation_experiments.offline_loop import run_offline
 from brachiation_experiments.run import run_scenario
@@ -27,6 +29,10 @@ from brachiation_sim.simulator import Simulator
 
 SETPOINT_1 = 'config/scenarios/setpoint_1.yaml'
 DURATION = 8.0      # [s] of simulated time at 1 kHz
+GOAL_DURATION = 12.0        # [s]: the shortened schedule of the DDS test
+GOAL_STEADY_WINDOW = 4.0    # [s]: its steady-state window (the last 4 s; 10 s in the full runs)
+GOAL_STEADY_RMSE = 1e-5     # [rad] the paper schedules' goals (issue 21)
+GOAL_SETTLING = 5.0         # [s]
 
 
 def _on(engine: str, duration: float = DURATION):
@@ -97,9 +103,9 @@ def test_offline_loop_holds_setpoint_1_on_mujoco_as_on_our_plant():
 
 @pytest.mark.slow
 @pytest.mark.timeout(0)
-def test_dds_lockstep_loop_on_mujoco_holds_setpoint_1_and_equals_the_offline_loop(tmp_path,
-                                                                                 domain_id):
-    scenario = _on('mujoco')
+def test_dds_lockstep_loop_on_mujoco_meets_the_goals_and_equals_the_offline_loop(tmp_path,
+                                                                                domain_id):
+    scenario = _on('mujoco', GOAL_DURATION)
     result = run_scenario(scenario, tmp_path / 'run', progress=False, domain_id=domain_id,
                           analyse=False)
     dds = run_data_from_bag(result.bag_path, params=RobotParams())
@@ -107,5 +113,8 @@ def test_dds_lockstep_loop_on_mujoco_holds_setpoint_1_and_equals_the_offline_loo
     assert len(dds.t) == len(offline.t)
     np.testing.assert_allclose(dds.x, offline.x, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(dds.u, offline.u, rtol=1e-12, atol=1e-12)
-    error = _steady_error(dds, np.array(scenario.setpoints[0].theta))
-    assert error < 2e-4, f'setpoint 1 on MuJoCo over DDS: {error:.3g} rad over the last second'
+    metrics = compute_metrics(dds, steady_window=GOAL_STEADY_WINDOW)
+    steady = max(metrics['rmse_steady'][i] for i in (0, 2, 4))
+    settling = metrics['settling_time_s'][0]
+    assert steady <= GOAL_STEADY_RMSE, f'steady angle RMSE {steady:.3g} rad on MuJoCo over DDS'
+    assert settling is not None and settling <= GOAL_SETTLING, f'settling {settling} s'
