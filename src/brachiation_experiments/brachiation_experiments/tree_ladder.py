@@ -21,7 +21,7 @@ Per swing: ``duration_s`` (release to catch), ``work_j`` :math:`=\int\sum_j|u_j\
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import Callable, Optional
 
 import numpy as np
 
@@ -155,14 +155,19 @@ def _track(tree, solver, plan, x, target, site, config):
         peak = max(peak, float(np.max(np.abs(u))))
         sq_err += float(np.sum((x[0::2] - x_ref[0::2]) ** 2))
         x, t, ticks = x_next, t + dt, ticks + 1
+        previous = distance
         distance = float(np.linalg.norm(tree.site_position(x[0::2], site) - target))
-        if t >= 0.8 * end and distance <= config.catch_radius:
+        # the hook closes inside the radius at the plan's end or at the closest approach
+        if (t >= 0.8 * end and distance <= config.catch_radius
+                and (t >= end or distance > previous)):
             return x, t, work, peak, sq_err, ticks, True, distance
     return x, t, work, peak, sq_err, ticks, False, distance
 
 
-def run_tree_ladder(config: TreeLadderConfig = TreeLadderConfig()) -> TreeLadderResult:
-    """Traverse ``config.swings`` bars (module docstring).
+def run_tree_ladder(config: TreeLadderConfig = TreeLadderConfig(),
+                    on_swing: Optional[Callable[[int, TreeSwing], None]] = None
+                    ) -> TreeLadderResult:
+    """Traverse ``config.swings`` bars (module docstring); ``on_swing(k, swing)`` after each.
 
     Raises
     ------
@@ -184,15 +189,22 @@ def run_tree_ladder(config: TreeLadderConfig = TreeLadderConfig()) -> TreeLadder
     x = tree.state(double_support_rest(tree, free, (-d, 0.0), guess))
     pivot = np.zeros(2)                           # world (e1, e2) of the holding gripper
     frame = 0
+    last_plans = [None, None]                     # each frame's last plan: the next's guess
     solvers = [_gains(config, robot.tuning.get('controller', {}), f[0].state_dim) for f in frames]
     for k in range(1, config.swings + 1):
         tree, _hold, free = frames[frame]
         target = (k * d - pivot[0], -pivot[1])
+        problem = TreeSwingProblem(tree=tree, start=tuple(x), site=free, target=target,
+                                   duration=config.swing_duration, nodes=config.nodes,
+                                   torque_fraction=config.torque_fraction)
         try:
-            plan = plan_tree_swing(TreeSwingProblem(
-                tree=tree, start=tuple(x), site=free, target=target,
-                duration=config.swing_duration, nodes=config.nodes,
-                torque_fraction=config.torque_fraction))
+            try:          # from this frame's last plan, else from the interpolated guess
+                plan = plan_tree_swing(problem, guess=last_plans[frame])
+            except PlanningError:
+                if last_plans[frame] is None:
+                    raise
+                plan = plan_tree_swing(problem)
+            last_plans[frame] = plan
         except PlanningError as exc:
             result.swings.append(TreeSwing(False, 0.0, 0.0, float('inf'), 0.0, 0.0, float('nan'),
                                            float('nan'), reason=f'planning: {exc}'))
@@ -207,6 +219,8 @@ def run_tree_ladder(config: TreeLadderConfig = TreeLadderConfig()) -> TreeLadder
         x, lost = catch_impact(tree, x, free)
         result.swings.append(TreeSwing(True, t, work, work / (result.mass * 9.81 * d), peak,
                                        lost, rmse, distance))
+        if on_swing is not None:
+            on_swing(k, result.swings[-1])
         pivot = pivot + tree.site_position(x[0::2], free)
         x = swaps[frame].state(x)
         frame = 1 - frame

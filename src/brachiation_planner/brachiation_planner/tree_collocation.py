@@ -24,6 +24,7 @@ Core module: numpy, scipy and ``brachiation_model`` only.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 import scipy.optimize
@@ -82,7 +83,7 @@ class TreeSwingProblem:
     torque_fraction: float = 0.8
     rest_weight: float = 0.01
     tolerance: float = 1e-7
-    max_iter: int = 300
+    max_iter: int = 500
 
     def __post_init__(self) -> None:
         """Coerce to float tuples and check sizes and ranges (``ValueError`` naming the field)."""
@@ -171,6 +172,24 @@ def double_support_rest(tree: PlanarTree, site: str, target, q_guess) -> np.ndar
     return reach_configuration(tree, site, target, result.x)
 
 
+def _swing_goal(tree: PlanarTree, site: str, target, q_start) -> np.ndarray:
+    """The guess's end pose: the double-support rest at ``target`` reached from the start
+    mirrored in the vertical through the pivot (``-q``: a reflection turns every joint the
+    other way), each link's absolute angle then taken as the equivalent (mod 2 pi) that moves
+    it the short way, except the free gripper's link, which swings *through the bottom*
+    (its path passes the angle at which the gripper hangs straight below its joint): the same
+    motion whichever way the description's ``q = 0`` points (both hand-over frames)."""
+    q_goal = double_support_rest(tree, site, target, -np.asarray(q_start))
+    phi_start, phi_goal = tree.A @ q_start, tree.A @ q_goal
+    phi = phi_start + (phi_goal - phi_start + np.pi) % (2.0 * np.pi) - np.pi
+    body, offset = tree.sites[site]
+    down = 0.5 * np.pi - np.arctan2(offset[1], offset[0])     # R(phi) offset along +e2
+    lo, hi = sorted((phi_start[body], phi[body]))
+    if not np.any(np.abs(((lo - down) // (2 * np.pi)) - ((hi - down) // (2 * np.pi))) > 0):
+        phi[body] += -2.0 * np.pi if phi[body] > phi_start[body] else 2.0 * np.pi
+    return tree._ainv @ phi
+
+
 class _Transcription:
     """Index bookkeeping, objective and constraints of one :class:`TreeSwingProblem`."""
 
@@ -257,11 +276,7 @@ class _Transcription:
     def initial_guess(self):
         start = np.array(self.p.start)
         q_start = start[0::2]
-        # -q: the start mirrored in the vertical through the pivot (a reflection turns every
-        # link the other way, whichever way the description's q = 0 points); then the nearest
-        # equivalent of each angle, so the guess swings through the bottom, not over the top
-        q_goal = double_support_rest(self.tree, self.p.site, self.p.target, -q_start)
-        q_goal = q_start + (q_goal - q_start + np.pi) % (2.0 * np.pi) - np.pi
+        q_goal = _swing_goal(self.tree, self.p.site, self.p.target, q_start)
         s = np.linspace(0.0, 1.0, self.n)[:, None]
         states = np.zeros((self.n, self.nx))
         states[:, 0::2] = (1.0 - s) * q_start + s * q_goal
@@ -271,8 +286,13 @@ class _Transcription:
         return np.concatenate((states.ravel(), torques.ravel()))
 
 
-def plan_tree_swing(problem: TreeSwingProblem, strict: bool = True) -> TreeSwingPlan:
+def plan_tree_swing(problem: TreeSwingProblem, strict: bool = True,
+                    guess: Optional[TreeSwingPlan] = None) -> TreeSwingPlan:
     """Plan one swing (module docstring).
+
+    ``guess``: a plan of a similar swing (same nodes) to start from instead of the
+    interpolated guess (its first state replaced by the start): the ladder's previous swing in
+    the same frame, which cuts the iterations.
 
     Raises
     ------
@@ -282,9 +302,20 @@ def plan_tree_swing(problem: TreeSwingProblem, strict: bool = True) -> TreeSwing
     tr = _Transcription(problem)
     constraints = [{'type': 'eq', 'fun': tr.equalities, 'jac': tr.equalities_jac},
                    {'type': 'ineq', 'fun': tr.approach, 'jac': tr.approach_jac}]
-    result = scipy.optimize.minimize(tr.objective, tr.initial_guess(), jac=tr.objective_grad,
+    if guess is not None and guess.states.shape == (problem.nodes, problem.tree.state_dim):
+        states = np.array(guess.states)
+        start = np.array(problem.start)
+        # the same pose may carry other multiples of 2 pi (angles are not wrapped)
+        turns = np.round((start[0::2] - states[0, 0::2]) / (2.0 * np.pi))
+        states[:, 0::2] += 2.0 * np.pi * turns
+        states[0] = start
+        z0 = np.concatenate((states.ravel(), np.ravel(guess.torques)))
+    else:
+        z0 = tr.initial_guess()
+    result = scipy.optimize.minimize(tr.objective, z0, jac=tr.objective_grad,
                                      bounds=tr.bounds(), constraints=constraints, method='SLSQP',
-                                     options={'maxiter': problem.max_iter, 'ftol': problem.tolerance})
+                                     options={'maxiter': problem.max_iter,
+                                              'ftol': problem.tolerance})
     states, torques = tr.split(result.x)
     defect = float(np.abs(tr.equalities(result.x)).max())
     plan = TreeSwingPlan(times=np.linspace(0.0, problem.duration, problem.nodes),
