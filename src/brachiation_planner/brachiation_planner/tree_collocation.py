@@ -65,9 +65,11 @@ class TreeSwingProblem:
     rest_weight : float
         ``w_r`` of the terminal rate term.
     tolerance : float
-        SLSQP's ``ftol``; a plan is accepted with defects ``<= 100 * tolerance`` and the
-        approach speed met (a feasible plan is accepted when SLSQP stops at ``max_iter``
-        still lowering the cost: the tracking needs a feasible plan, not the optimum).
+        SLSQP's ``ftol``.
+    max_defect : float
+        A plan is accepted with defects ``<= max_defect`` [rad, rad/s] and the approach speed
+        met, also when SLSQP stops at ``max_iter`` still lowering the cost (the tracking needs
+        a feasible plan, not the optimum; 1e-4 is 50x below the tracking's RMSE, 5e-3 rad).
     max_iter : int
         SLSQP iterations.
     """
@@ -83,6 +85,7 @@ class TreeSwingProblem:
     torque_fraction: float = 0.8
     rest_weight: float = 0.01
     tolerance: float = 1e-7
+    max_defect: float = 1e-4
     max_iter: int = 500
 
     def __post_init__(self) -> None:
@@ -297,7 +300,8 @@ def plan_tree_swing(problem: TreeSwingProblem, strict: bool = True,
     Raises
     ------
     PlanningError
-        With ``strict``: the optimiser failed or a defect exceeds ``100 * tolerance``.
+        With ``strict``: the plan is not feasible (a defect above ``max_defect`` or the
+        approach too fast).
     """
     tr = _Transcription(problem)
     constraints = [{'type': 'eq', 'fun': tr.equalities, 'jac': tr.equalities_jac},
@@ -322,7 +326,7 @@ def plan_tree_swing(problem: TreeSwingProblem, strict: bool = True,
                          states=states.copy(), torques=torques.copy(),
                          converged=bool(result.success), max_defect=defect,
                          message=str(result.message))
-    feasible = (defect <= 100.0 * problem.tolerance
+    feasible = (defect <= problem.max_defect
                 and tr.approach(result.x)[0] >= -0.1 * problem.approach_speed ** 2)
     if strict and not feasible:
         raise PlanningError(f'swing to {problem.target} not planned: {plan.message} '
