@@ -11,7 +11,7 @@ export OPENBLAS_NUM_THREADS ?= 1
 # `make run DEMO_DOMAIN=<id>`.
 DEMO_DOMAIN ?= $(or $(ROS_DOMAIN_ID),230)
 
-.PHONY: venv run test bench reproduce smoke clean
+.PHONY: venv run test test-long bench reproduce smoke clean
 
 venv:
 	@scripts/setup_env.sh
@@ -48,17 +48,21 @@ REALTIME_LOG := .pytest-realtime.log
 test: venv
 	@rc=0; rt=; \
 	if [ "$(REALTIME_BESIDE)" = 1 ]; then \
-	  $(PY) -m pytest test -m realtime $(PYTEST_ARGS) > $(REALTIME_LOG) 2>&1 & rt=$$!; \
+	  $(PY) -m pytest test -m 'realtime and not long' $(PYTEST_ARGS) > $(REALTIME_LOG) 2>&1 & rt=$$!; \
 	fi; \
 	$(PY) -m pytest test -n $(TEST_WORKERS) --dist load --maxschedchunk 1 \
-	  -m 'not realtime' $(PYTEST_ARGS) || rc=$$?; \
+	  -m 'not realtime and not long' $(PYTEST_ARGS) || rc=$$?; \
 	if [ -n "$$rt" ]; then \
 	  wait $$rt || rc=$$?; echo "== the realtime tests (run beside the others)"; \
 	  cat $(REALTIME_LOG); rm -f $(REALTIME_LOG); \
 	else \
-	  $(PY) -m pytest test -m realtime $(PYTEST_ARGS) || rc=$$?; \
+	  $(PY) -m pytest test -m 'realtime and not long' $(PYTEST_ARGS) || rc=$$?; \
 	fi; \
 	exit $$rc
+
+# The tests marked long (minutes of optimisation each: a planned RicMonk swing), not in `make test`.
+test-long: venv
+	$(PY) -m pytest test -m long $(PYTEST_ARGS)
 
 bench: venv
 	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done

@@ -86,7 +86,7 @@ def test_double_support_rest_reaches_the_back_bar_with_the_tail_hanging():
         reach_configuration(tree, free, (2.0, 0.0), np.zeros(3))
 
 
-@pytest.mark.slow
+@pytest.mark.long   # 1-6 min of collocation: `make test-long`, not `make test`
 def test_one_ricmonk_swing_catches_the_front_bar_within_the_goals():
     result = run_tree_ladder(TreeLadderConfig(robot='ricmonk', swings=1))
     (swing,) = result.swings
