@@ -163,3 +163,44 @@ def test_controller_statuses_read_and_written_as_rclpy_serializes_them():
                     assert list(theirs) == list(mine) if isinstance(mine, (list, tuple)) \
                         else theirs == mine, field
         assert typed.tick == view.tick and typed.message == view.message
+
+
+def test_a_repeated_shape_is_read_and_written_by_its_compiled_layout_exactly():
+    """The loop's case: the same names and lengths every tick. After the first message the
+    compiled layout reads and writes them (cdr_layouts); every message still equals rclpy's, and
+    a message of the learnt length whose counts or terminators differ is not read by it."""
+    from brachiation_common import cdr_layouts
+    from brachiation_common.loop_messages import SCHEMAS
+    rng = random.Random(6)
+    kinds = SCHEMAS[StateEstimateView]
+    for k in range(200):
+        msg = StateEstimate(name=['joint1', 'joint2', 'joint3'], position=_floats(rng, 3),
+                            velocity=_floats(rng, 3), covariance=_floats(rng, 36),
+                            innovation=_floats(rng, 3), health=k % 5, healthy=k % 2 == 0,
+                            theta=rng.uniform(0, 9), step=k, message='ab' if k % 3 else 'cd')
+        msg.header.stamp.sec, msg.header.frame_id = k, 'gripper_a'
+        data = serialize_message(msg)
+        if k:   # learnt from the first: the compiled path reads it
+            assert cdr_layouts.unpack(kinds, data) is not None
+        view = read_state_estimate(data)
+        assert _same(view.covariance, list(msg.covariance)) and view.step == k
+        assert view.message == msg.message and view.healthy == msg.healthy
+        written = message_bytes(view)
+        assert cdr_layouts.pack(kinds, view) == written
+        again = deserialize_message(written, StateEstimate)
+        assert _same(again.position, list(msg.position)) and again.theta == msg.theta
+    # the learnt length, but the position count says 2 (its bytes shifted): not the fast path
+    base = bytearray(data)
+    count_at = base.index(b'\x03\x00\x00\x00', 4 + 8 + 4 + 10 + 4)
+    base[count_at] = 2
+    assert cdr_layouts.unpack(kinds, bytes(base)) is None
+    try:
+        read_state_estimate(bytes(base))
+    except CdrFormatError:
+        pass
+    # the learnt length, a string without its terminator: not the fast path either
+    unterminated = bytearray(data)
+    unterminated[-1] = ord('x')
+    assert cdr_layouts.unpack(kinds, bytes(unterminated)) is None
+    with pytest.raises(CdrFormatError):
+        read_state_estimate(bytes(unterminated))

@@ -21,7 +21,7 @@ import struct
 from typing import NamedTuple
 
 __all__ = ['CdrFormatError', 'CdrReader', 'CdrWriter', 'Header', 'LITTLE_ENDIAN_HEADER',
-           'MultiArrayLayout', 'Stamp']
+           'MultiArrayLayout', 'Stamp', 'string_block']
 
 LITTLE_ENDIAN_HEADER = b'\x00\x01\x00\x00'   # CDR_LE, no options
 _ZEROS = bytes(8)
@@ -165,7 +165,7 @@ class CdrReader:
 
 
 @functools.lru_cache(maxsize=64)
-def _string_block(texts: tuple) -> bytes:
+def string_block(texts: tuple) -> bytes:
     """A ``string[]`` from a 4-byte aligned position: its count, then each string aligned to 4
     (the layout does not depend on where the block starts, as long as it is aligned)."""
     writer = CdrWriter()
@@ -240,7 +240,7 @@ class CdrWriter:
 
     def strings(self, texts) -> None:
         """One ``string[]`` (the bytes of a tuple of texts are made once: joint names)."""
-        block = _string_block(tuple(texts))
+        block = string_block(tuple(texts))
         pad = (-self._pos) % 4
         if pad:
             self._parts.append(_ZEROS[:pad])

@@ -20,6 +20,7 @@ from __future__ import annotations
 from functools import partial
 from typing import NamedTuple, Sequence
 
+from brachiation_common import cdr_layouts
 from brachiation_common.cdr import (CdrFormatError, CdrReader, CdrWriter, Header,
                                     MultiArrayLayout, Stamp)
 
@@ -123,12 +124,21 @@ def read_message(view: type, data: bytes):
     CdrFormatError
         The bytes are not such a message.
     """
+    kinds = SCHEMAS[view]
+    fields = cdr_layouts.unpack(kinds, data)   # the last shape again: one struct call
+    if fields is not None:
+        return view(*fields)
     reader = CdrReader(data)
-    return view(*[read(reader) for read in _READERS[view]])
+    message = view(*[read(reader) for read in _READERS[view]])
+    cdr_layouts.learn(kinds, message, len(data))
+    return message
 
 
 def message_bytes(message) -> bytes:
     """The serialized bytes (CDR) of a view of :data:`SCHEMAS`."""
+    data = cdr_layouts.pack(SCHEMAS[type(message)], message)   # by its compiled shape
+    if data is not None:
+        return data
     writer = CdrWriter()
     for write, value in zip(_WRITERS[type(message)], message):
         write(writer, value)
