@@ -20,6 +20,16 @@ the estimate's time ``t`` (held at its ends); :meth:`Controller.set_setpoint` dr
 reference; ``set_reference(None)`` returns to the last setpoint. Without a reference a tick does
 exactly what it did before references existed (same operations, bit-identical outputs).
 
+**Approach shaping** (``approach_shaping``, on by default; the paper's robot): a new setpoint
+that is a passive equilibrium is not fed to the feedback as a step. The first tick after it
+plans a rest-to-rest motion of the model from its estimate to the setpoint
+(:func:`~brachiation_control.approach.plan_approach`: the passive joint's swing planned away)
+and ``x_d(t), u_d(t)`` follow that motion, with its inverse-dynamics feedforward, until it ends
+at the setpoint at rest; from then on the tick is the setpoint's (``x_d``, ``u_d`` exactly those
+of :meth:`Controller.set_setpoint`). A hand-over's mapped setpoint (the same pose) is not shaped;
+a reference ends an approach. Controllers that plan their own approach (the MPC) set
+``shapes_approach = False``.
+
 Core module: imports numpy and ``brachiation_model`` only; no I/O.
 """
 from __future__ import annotations
@@ -33,6 +43,7 @@ import numpy as np
 from brachiation_model import equilibrium_torque, wrap_angle
 from brachiation_model.hybrid import handover_setpoint, other_gripper, params_holding
 
+from .approach import ApproachError, ApproachLimits, plan_approach
 from .controller_config import ControllerConfig, ControllerConfigError, ControllerInputError
 from .riccati_types import RiccatiStatus, SolveMethod
 from .reference import ReferenceTrajectory
@@ -130,6 +141,10 @@ def setpoint_state(theta_d) -> np.ndarray:
 class Controller(abc.ABC):
     """Common interface: ``reset()``, ``set_setpoint(theta_d)``, ``compute(x_hat)``."""
 
+    shapes_approach = True
+    """Follow a planned approach after a new setpoint when ``approach_shaping`` (module
+    docstring); False: a controller that plans its own."""
+
     def __init__(self, config: ControllerConfig):
         if not isinstance(config, ControllerConfig):
             raise ControllerConfigError(
@@ -154,6 +169,14 @@ class Controller(abc.ABC):
         self._u_ref = np.zeros(self._m)  # u_d(t) of the reference at the last tick [N m]
         self._reference_t: Optional[float] = None   # [s] time of the last reference sample
         self._gripper = 'A'             # the frame of the estimates (see hand_over)
+        self._shaping = (config.approach_shaping and self.shapes_approach and self._paper_sized
+                         and config.model.robot == 'paper')
+        self._approach_limits = ApproachLimits(config.approach_min_time,
+                                               config.approach_max_rate)
+        self._approach_pending = False
+        self._approach: Optional[ReferenceTrajectory] = None   # the approach being followed
+        self._approach_t: Optional[float] = None    # [s] time of its last sample
+        self._approach_error = ''
 
     @property
     def config(self) -> ControllerConfig:
@@ -184,9 +207,22 @@ class Controller(abc.ABC):
         """Non-empty when the setpoint cannot be held at rest (passive joint not in equilibrium)."""
         return self._setpoint_warning
 
-    def set_setpoint(self, theta_d) -> None:
+    @property
+    def approach(self) -> Optional[ReferenceTrajectory]:
+        """The approach being followed (module docstring), on the estimates' clock; None: none."""
+        return self._approach
+
+    @property
+    def approach_error(self) -> str:
+        """Why the last approach could not be planned ('' : it was, or none was due)."""
+        return self._approach_error
+
+    def set_setpoint(self, theta_d, shaped: bool = True) -> None:
         """Set the joint-angle setpoint ``[th1_d, th2_d, th3_d]`` [rad] (rates 0; another robot:
         one angle per joint, ``N``).
+
+        With ``approach_shaping`` (and ``shaped``) a setpoint that is a passive equilibrium is
+        approached along a planned motion from the state of the next tick (module docstring).
 
         A setpoint with ``th1_d + th3_d != pi/2`` (any robot: a passive joint not at rest) is
         accepted but flagged (:attr:`setpoint_warning`, and in every :class:`ControlOutput`
@@ -211,6 +247,8 @@ class Controller(abc.ABC):
         self._u_eq = equilibrium_torque(th, self._params)
         self._u_ff = self._u_eq.copy() if self._cfg.use_feedforward else np.zeros(self._m)
         self._setpoint_warning = passive_equilibrium_warning(th, self._params)
+        self._approach = None
+        self._approach_pending = shaped and self._shaping and self._setpoint_warning == ''
         self._on_setpoint()
 
     def _on_setpoint(self) -> None:
@@ -236,7 +274,7 @@ class Controller(abc.ABC):
         self._gripper = gripper
         self._params = params_holding(gripper, self._cfg.model)
         if map_target and self._x_d is not None:
-            self.set_setpoint(handover_setpoint(self._x_d[0::2]))
+            self.set_setpoint(handover_setpoint(self._x_d[0::2]), shaped=False)
 
     def set_reference(self, reference: Optional[ReferenceTrajectory]) -> None:
         """Track ``reference`` from now on; ``None``: back to the last setpoint (if any).
@@ -250,6 +288,8 @@ class Controller(abc.ABC):
         ControllerInputError
             ``reference`` is neither a :class:`ReferenceTrajectory` nor None.
         """
+        self._approach = None
+        self._approach_pending = False
         if reference is None:
             if self._reference is not None:
                 self._reference = None
@@ -390,4 +430,40 @@ class Controller(abc.ABC):
         # Python's isfinite on the six floats: a third of numpy's isfinite(x).all() here.
         if x.shape != (self._n,) or not all(map(_isfinite, x.tolist())):
             return None, f'state estimate must be {self._n} finite numbers; output zero torque'
+        if self._approach_pending or self._approach is not None:
+            self._follow_approach(x, t)
         return x, ''
+
+    def _follow_approach(self, x: np.ndarray, t: Optional[float]) -> None:
+        """Plan the approach from ``x`` on the first tick after a setpoint; set ``x_d``, ``u_d``
+        to its sample at ``t`` [s] (without ``t``: one ``control_period`` after the last);
+        after its end, the setpoint's own ``x_d``, ``u_d``.
+
+        The plan starts at the angles nearest the setpoint modulo 2π when ``wrap_angles`` (the
+        error the feedback sees is wrapped too). A plan that fails leaves the plain step
+        (:attr:`approach_error` says why).
+        """
+        if t is None:
+            t = 0.0 if self._approach_t is None else self._approach_t + self._cfg.control_period
+        self._approach_t = t
+        if self._approach_pending:
+            self._approach_pending = False
+            start = x.copy()
+            if self._wrap_angles:
+                start[0::2] = self._setpoint_theta + wrap_angle(x[0::2] - self._setpoint_theta)
+            try:
+                plan = plan_approach(start, self._setpoint_theta, self._params,
+                                     self._approach_limits, self._umax)
+            except (ApproachError, ArithmeticError, ValueError) as exc:
+                self._approach_error = f'no approach planned: {exc}'
+                return
+            self._approach_error = ''
+            self._approach = plan.shifted(t)
+        if t >= self._approach.end_time:
+            self._approach = None
+            self._x_d = setpoint_state(self._setpoint_theta)
+            self._u_ff = self._u_eq.copy() if self._cfg.use_feedforward else np.zeros(self._m)
+            return
+        x_d, u_d = self._approach.sample(t)
+        self._x_d = x_d
+        self._u_ff = u_d if self._cfg.use_feedforward else np.zeros(self._m)

@@ -112,6 +112,10 @@ class ControllerConfig:
     - ``stability_margin``: the Riccati equation is solved for ``A + alpha I`` (a prescribed
       degree of stability): a mode that ``Q`` cannot speed up, such as RicMonk's barely
       controllable hook swing, is made to decay at rate ``alpha`` (docs/multidof.md).
+    - ``approach_shaping``: on a new setpoint (not a hand-over's mapped one) that is a passive
+      equilibrium of the paper's robot, the first tick plans
+      :func:`~brachiation_control.approach.plan_approach` from its estimate, and ``x_d(t), u_d(t)``
+      follow it until it ends at the setpoint at rest (``docs/controller.md``, "Approach").
     - The torque limits are the model's (``model.torque_limits``, :attr:`torque_limits`).
 
     Raises
@@ -160,6 +164,17 @@ class ControllerConfig:
     max_angle_error: float = declared(0.05, description='feedback sees the angle error scaled to '
                                       'at most this norm; 0: no limit (the paper)', unit='rad',
                                       low=0.0, high=100.0)
+    approach_shaping: bool = declared(
+        True, description='a new setpoint is approached along a planned rest-to-rest motion of '
+        'the model from the current state (the passive joint\'s swing planned away, '
+        'brachiation_control.approach) tracked with its inverse-dynamics feedforward; false: '
+        'the step goes straight to the feedback')
+    approach_min_time: float = declared(1.0, description='shortest approach', unit='s',
+                                        low=0.05, high=60.0)
+    approach_max_rate: float = declared(1.5, description='largest planned rate of an actuated '
+                                        'joint on an approach (sets its duration, 1.875 D / '
+                                        'rate for a distance D)', unit='rad/s', low=1e-3,
+                                        high=100.0)
     integral_gain: Tuple[float, float] = declared(
         (1500.0, 750.0), description='integral action on the errors of joints 1, 2 (one per '
         'actuator; our addition; [0, 0]: the paper)', unit='N*m/(rad*s)', length=0, low=0.0)

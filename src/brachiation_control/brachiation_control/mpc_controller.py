@@ -60,6 +60,8 @@ class MpcController(Controller):
         The model is not the paper's 3-link robot (``model``).
     """
 
+    shapes_approach = False   # its horizon plans the approach (no approach shaping)
+
     def __init__(self, config: ControllerConfig):
         super().__init__(config)
         if not self._paper_sized or config.model.robot != 'paper':
