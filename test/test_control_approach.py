@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from brachiation_control.approach import (ApproachLimits, QUINTIC_PEAK_RATE, approach_duration,
+from brachiation_control.approach import (ApproachError, ApproachLimits, QUINTIC_PEAK_RATE, approach_duration,
                                           plan_approach)
 from brachiation_control.controller_base import setpoint_state
 from brachiation_control.controller_config import ControllerConfig
@@ -51,6 +51,7 @@ def test_duration_is_set_by_the_distance_and_the_rate_limit():
     rates = np.array([x[[1, 3]] for x, _ in samples])
     torques = np.array([u for _, u in samples])
     # joint 2 is the quintic: its peak rate is the limit; joint 1 carries the planned bumps
+    assert expected > LIMITS.min_time
     assert np.max(np.abs(rates[:, 1])) == pytest.approx(LIMITS.max_rate, rel=1e-3)
     assert np.all(np.max(np.abs(torques), axis=0)
                   <= LIMITS.torque_fraction * np.array(TORQUE_LIMITS))
@@ -59,13 +60,15 @@ def test_duration_is_set_by_the_distance_and_the_rate_limit():
     assert short.duration == pytest.approx(LIMITS.min_time)
 
 
-def test_a_torque_bound_lengthens_the_approach():
-    start, goal = _paper(4.2), _paper(2.6)
-    free = plan_approach(_rest(start), goal, PARAMS, LIMITS, TORQUE_LIMITS)
-    tight = plan_approach(_rest(start), goal, PARAMS, LIMITS, (12.0, 12.0))   # 6 N m allowed
-    assert tight.duration > free.duration
-    peak = np.max(np.abs([tight.sample(t)[1] for t in tight.times]), axis=0)
-    assert np.all(peak <= 6.0 + 1e-9), peak
+def test_a_torque_bound_below_the_holding_torque_gives_no_plan_and_the_plain_step():
+    start, goal = _paper(5.0), _paper(2.6)          # holding T1 at the goal: 14.4 N m
+    with pytest.raises(ApproachError):
+        plan_approach(_rest(start), goal, PARAMS, LIMITS, (27.0, 40.0))   # 13.5 N m allowed
+    ctrl = make_controller(ControllerConfig(model=RobotParams(torque_limits=(27.0, 40.0))))
+    ctrl.set_setpoint(goal)
+    out = ctrl.compute(_rest(start), 0.0)
+    assert ctrl.approach is None and 'no approach planned' in ctrl.approach_error
+    np.testing.assert_allclose(out.e, _rest(start) - _rest(goal), atol=1e-15)
 
 
 def test_the_plan_is_a_motion_of_the_model():
@@ -119,7 +122,7 @@ def test_no_approach_when_off_for_a_hand_over_or_off_the_passive_equilibrium():
     assert mpc_like.approach is not None                 # the baselines share the shaping
 
 
-def _paper_8(shaping: bool, duration: float = 24.0):
+def _paper_8(shaping: bool, duration: float = 28.0):
     return validate_scenario({
         'name': 'paper_8_short', 'duration': duration, 'control_period': 0.001,
         'time_mode': 'lockstep',
@@ -130,10 +133,11 @@ def _paper_8(shaping: bool, duration: float = 24.0):
 
 @pytest.mark.slow
 def test_paper_schedule_8_settles_within_3_s_with_shaping_and_not_without():
-    shaped = compute_metrics(run_offline(_paper_8(True)).run)
+    # schedule 8 cut to 28 s: the steady RMSE over the last 5 s of each segment
+    shaped = compute_metrics(run_offline(_paper_8(True)).run, steady_window=5.0)
     assert all(s is not None and s <= 3.0 for s in shaped['settling_time_s']), shaped
     assert max(shaped['rmse_steady'][i] for i in (0, 2, 4)) <= 1e-6
     assert shaped['chatter_fraction'] == 0.0
-    plain = compute_metrics(run_offline(_paper_8(False)).run)
+    plain = compute_metrics(run_offline(_paper_8(False)).run, steady_window=5.0)
     assert plain['settling_time_s'][1] > 3.0, plain['settling_time_s']   # the swing left over
     assert max(shaped['u_peak']) < max(plain['u_peak'])

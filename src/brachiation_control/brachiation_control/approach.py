@@ -24,7 +24,7 @@ ends at rest at the setpoint, passive joint included, over a duration ``T``:
             \dot\theta_1^2 - g_3 \cos(\theta_1 + \theta_3) + b_3 \dot\theta_3}{M_{33}},
 
   integrated by RK4 along :math:`\theta_1(t)` from the state's ``θ3, θ̇3``; ``c1, c2`` are found by
-  Newton's method (finite-difference Jacobian) so that :math:`\theta_3(T) = \theta_{3,d}` and
+  Broyden's method (from a finite-difference Jacobian) so that :math:`\theta_3(T) = \theta_{3,d}` and
   :math:`\dot\theta_3(T) = 0` -- the swing is planned away, not left for the feedback.
 
 The result is a :class:`~brachiation_control.reference.ReferenceTrajectory` (knots every
@@ -55,7 +55,8 @@ __all__ = ['ApproachError', 'ApproachLimits', 'plan_approach', 'approach_duratio
 
 QUINTIC_PEAK_RATE = 1.875
 """Peak rate of the rest-to-rest quintic over distance ``D`` in time ``T``: ``1.875 D / T``."""
-_NEWTON_ITERATIONS = 8
+_NEWTON_ITERATIONS = 12
+_MAX_BUMP = 1e3               # [rad] |c1|, |c2| beyond this: no plan at this duration
 _NEWTON_TOLERANCE = 1e-9        # [rad, rad/s] on theta3(T) - theta3_d, dtheta3(T)
 _MAX_LENGTHENINGS = 6
 _PEAK_STRIDE = 5                # knots between two checks of the planned torque
@@ -81,7 +82,7 @@ class ApproachLimits:
         RK4 steps of the passive joint's integration (and knots - 1 of the reference).
     """
 
-    min_time: float = 1.5
+    min_time: float = 1.0
     max_rate: float = 1.5
     torque_fraction: float = 0.5
     steps: int = 150
@@ -191,8 +192,9 @@ def _passive_acceleration(k, t1, w1, a1, t3, w3) -> float:
 def _solve_bumps(k, joint1: _Joint1, x0, theta3_d: float):
     """``(c1, c2)`` with ``θ3(T) = θ3_d``, ``θ̇3(T) = 0``, or None when not found.
 
-    Newton's chord method: the finite-difference Jacobian of the first iterate is kept (the
-    end state is nearly linear in ``c``).
+    Broyden's method: the finite-difference Jacobian at ``c = 0``, then rank-one updates
+    :math:`J \leftarrow J + (\Delta r - J \Delta c) \Delta c^T / \Delta c^T \Delta c` (one
+    integration per iteration; superlinear, about 7 iterations on the paper's steps).
     """
     T, steps = joint1.T, joint1.steps
 
@@ -204,16 +206,20 @@ def _solve_bumps(k, joint1: _Joint1, x0, theta3_d: float):
     r = residual(c)
     delta = 1e-3
     J = np.column_stack([(residual(c + delta * e) - r) / delta for e in np.eye(2)])
-    if not np.all(np.isfinite(J)) or abs(np.linalg.det(J)) < 1e-12:
-        return None
     for _ in range(_NEWTON_ITERATIONS):
         if np.max(np.abs(r)) <= _NEWTON_TOLERANCE:
             return float(c[0]), float(c[1])
-        c = c - np.linalg.solve(J, r)
-        if not np.all(np.isfinite(c)) or np.max(np.abs(c)) > 1e3:
+        try:
+            dc = -np.linalg.solve(J, r)
+        except np.linalg.LinAlgError:
             return None
-        r = residual(c)
-    return (float(c[0]), float(c[1])) if np.max(np.abs(r)) <= 1e3 * _NEWTON_TOLERANCE else None
+        c = c + dc
+        if not np.all(np.isfinite(c)) or np.max(np.abs(c)) > _MAX_BUMP:
+            return None
+        r_new = residual(c)
+        J = J + np.outer(r_new - r - J @ dc, dc) / float(dc @ dc)
+        r = r_new
+    return (float(c[0]), float(c[1])) if np.max(np.abs(r)) <= _NEWTON_TOLERANCE else None
 
 
 def _reference(k, joint1: _Joint1, q2, c, x0, params: RobotParams):
