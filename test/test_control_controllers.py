@@ -18,6 +18,12 @@ from brachiation_experiments.analysis import chatter_fraction
 from brachiation_control.riccati_solver import RiccatiResult
 from brachiation_model import RobotParams, equilibrium_torque, linearize
 
+
+def _law_config(**fields) -> ControllerConfig:
+    """A configuration whose setpoints go straight to the feedback law (``approach_shaping``
+    off): these tests pin the law at a fixed setpoint; the shaping is test_control_approach.py's."""
+    return ControllerConfig(**{'approach_shaping': False, **fields})
+
 PAPER_1 = [math.pi / 5, 2 * math.pi / 5, math.pi / 2 - math.pi / 5]
 
 
@@ -73,7 +79,7 @@ def test_config_from_mapping_and_replace():
 
 
 def test_at_the_setpoint_the_output_is_the_feedforward():
-    ctrl = HInfinityController(ControllerConfig())
+    ctrl = HInfinityController(_law_config())
     ctrl.set_setpoint(PAPER_1)
     out = ctrl.compute(_x(PAPER_1))
     assert isinstance(out, ControlOutput)
@@ -85,7 +91,7 @@ def test_at_the_setpoint_the_output_is_the_feedforward():
 
 @pytest.mark.parametrize('mode', ['setpoint_torque', 'last_control'])
 def test_gain_is_one_over_r_bt_p_at_the_configured_linearization_point(mode):
-    cfg = ControllerConfig(linearize_at=mode, max_angle_error=0.0,
+    cfg = _law_config(linearize_at=mode, max_angle_error=0.0,
                            integral_gain=(0.0, 0.0))  # the paper's law exactly
     ctrl = HInfinityController(cfg)
     ctrl.set_setpoint(PAPER_1)
@@ -105,7 +111,7 @@ def test_gain_is_one_over_r_bt_p_at_the_configured_linearization_point(mode):
 
 
 def test_error_limit_scales_only_the_angle_part():
-    cfg = ControllerConfig(max_angle_error=0.05)
+    cfg = _law_config(max_angle_error=0.05)
     ctrl = HInfinityController(cfg)
     ctrl.set_setpoint(PAPER_1)
     x = _x(np.add(PAPER_1, [0.3, -0.4, 0.0]), (0.5, 0.0, -0.5))
@@ -118,7 +124,7 @@ def test_error_limit_scales_only_the_angle_part():
 
 
 def test_saturation_is_clipped_and_flagged():
-    cfg = ControllerConfig(max_angle_error=0.0,
+    cfg = _law_config(max_angle_error=0.0,
                            model=RobotParams(torque_limits=(20.0, 30.0)))
     ctrl = HInfinityController(cfg)
     ctrl.set_setpoint(PAPER_1)
@@ -129,7 +135,7 @@ def test_saturation_is_clipped_and_flagged():
 
 
 def test_setpoint_off_the_passive_equilibrium_is_flagged_not_rejected():
-    ctrl = HInfinityController(ControllerConfig())
+    ctrl = HInfinityController(_law_config())
     ctrl.set_setpoint([0.5, 0.5, 0.5])
     assert not ctrl.setpoint_is_passive_equilibrium
     assert 'equilibrium of the passive joint' in ctrl.setpoint_warning
@@ -143,7 +149,7 @@ def test_setpoint_off_the_passive_equilibrium_is_flagged_not_rejected():
 
 @pytest.mark.parametrize('cls', [HInfinityController, LqrController, PdGravityController])
 def test_bad_tick_inputs_give_zero_torque_without_raising(cls):
-    ctrl = cls(ControllerConfig())
+    ctrl = cls(_law_config())
     out = ctrl.compute(_x(PAPER_1))
     assert np.array_equal(out.u, [0.0, 0.0]) and 'setpoint' in out.message
     ctrl.set_setpoint(PAPER_1)
@@ -161,7 +167,7 @@ def _failed(rho):
 
 def test_riccati_failure_mid_run_keeps_last_good_gain(monkeypatch):
     # no integral action, so that equal gains give equal torques tick after tick
-    ctrl = HInfinityController(ControllerConfig(integral_gain=(0.0, 0.0)))
+    ctrl = HInfinityController(_law_config(integral_gain=(0.0, 0.0)))
     ctrl.set_setpoint(PAPER_1)
     x = _x(np.add(PAPER_1, 0.01))
     good = ctrl.compute(x)
@@ -181,7 +187,7 @@ def test_riccati_failure_mid_run_keeps_last_good_gain(monkeypatch):
 
 
 def test_internal_error_in_the_tick_does_not_raise(monkeypatch):
-    ctrl = HInfinityController(ControllerConfig())
+    ctrl = HInfinityController(_law_config())
     ctrl.set_setpoint(PAPER_1)
 
     def boom(*args, **kw):
@@ -192,12 +198,12 @@ def test_internal_error_in_the_tick_does_not_raise(monkeypatch):
 
 
 def test_rho_far_too_small_fails_safely_then_rho_raise_recovers():
-    strict = HInfinityController(ControllerConfig(rho=0.01, rho_max_raises=0))
+    strict = HInfinityController(_law_config(rho=0.01, rho_max_raises=0))
     strict.set_setpoint(PAPER_1)
     out = strict.compute(_x(np.add(PAPER_1, 0.01)))
     assert not out.riccati_ok and out.K is None and np.array_equal(out.u, [0.0, 0.0])
     assert out.failures == 1 and 'no good gain yet' in out.message
-    raising = HInfinityController(ControllerConfig(rho=1.0, rho_raise_factor=10.0,
+    raising = HInfinityController(_law_config(rho=1.0, rho_raise_factor=10.0,
                                                    rho_max_raises=3))
     raising.set_setpoint(PAPER_1)
     out = raising.compute(_x(np.add(PAPER_1, 0.01)))
@@ -209,7 +215,7 @@ def test_same_interface_for_all_controller_types():
     kinds = (('hinf', HInfinityController), ('lqr', LqrController), ('pd', PdGravityController),
              ('mpc', MpcController))
     for kind, cls in kinds:
-        ctrl = make_controller(ControllerConfig(controller_type=kind))
+        ctrl = make_controller(_law_config(controller_type=kind))
         assert isinstance(ctrl, cls)
         ctrl.reset()
         ctrl.set_setpoint(PAPER_1)
@@ -221,7 +227,7 @@ def test_same_interface_for_all_controller_types():
 
 
 def test_pd_law():
-    cfg = ControllerConfig(controller_type='pd', pd_kp=(100.0, 50.0), pd_kd=(10.0, 5.0),
+    cfg = _law_config(controller_type='pd', pd_kp=(100.0, 50.0), pd_kd=(10.0, 5.0),
                            max_angle_error=0.0)
     ctrl = make_controller(cfg)
     ctrl.set_setpoint(PAPER_1)
@@ -261,7 +267,7 @@ def test_angle_errors_are_wrapped_by_default():
     outputs = {}
     for wrap in (True, False):
         for name, state in (('x', x), ('turned', turned)):
-            ctrl = make_controller(ControllerConfig(wrap_angles=wrap))
+            ctrl = make_controller(_law_config(wrap_angles=wrap))
             ctrl.set_setpoint(theta)
             outputs[wrap, name] = ctrl.compute(state)
     np.testing.assert_allclose(outputs[True, 'turned'].e, outputs[True, 'x'].e, atol=1e-12)
@@ -270,7 +276,7 @@ def test_angle_errors_are_wrapped_by_default():
 
 
 def test_integral_action_integrates_only_near_the_setpoint_and_resets_on_a_new_one():
-    cfg = ControllerConfig()
+    cfg = _law_config()
     ctrl = HInfinityController(cfg)
     ctrl.set_setpoint(PAPER_1)
     far = _x(np.add(PAPER_1, 0.2))            # |e_theta| > max_angle_error: no integration
@@ -303,7 +309,7 @@ def test_max_angle_error_scales_the_angle_error_exactly_at_the_limit(ratio):
     max_angle_error (direction kept), rate errors untouched. The ratios just above 1 pin the
     threshold itself (a limit applied 5 % late fails at 1.02)."""
     e_max = 0.05
-    cfg = ControllerConfig(max_angle_error=e_max, integral_gain=(0.0, 0.0),
+    cfg = _law_config(max_angle_error=e_max, integral_gain=(0.0, 0.0),
                            model=RobotParams(torque_limits=(1e6, 1e6)))
     ctrl = HInfinityController(cfg)
     ctrl.set_setpoint(PAPER_1)
@@ -325,7 +331,7 @@ def test_max_angle_error_scales_the_angle_error_exactly_at_the_limit(ratio):
                                                 ((20.0, 300.0), (0,)), ((20.0, 5.0), (0, 1))])
 def test_integral_is_frozen_while_any_torque_saturates(limits, saturating):
     """Anti-windup: K_I z does not move on a tick where either joint's torque was clipped."""
-    ctrl = HInfinityController(ControllerConfig(model=RobotParams(torque_limits=limits)))
+    ctrl = HInfinityController(_law_config(model=RobotParams(torque_limits=limits)))
     ctrl.set_setpoint(PAPER_1)
     near = _x(np.add(PAPER_1, [0.01, -0.01, 0.0]))      # inside max_angle_error
     for _ in range(5):
@@ -341,7 +347,7 @@ def test_integral_is_frozen_while_any_torque_saturates(limits, saturating):
 def test_rho_raise_does_not_persist_to_the_next_tick(monkeypatch):
     """A tick that needed a raised rho reports it; the next tick starts from the configured rho
     again (and, when that one is feasible, uses it)."""
-    cfg = ControllerConfig(rho_raise_factor=2.0, rho_max_raises=3)
+    cfg = _law_config(rho_raise_factor=2.0, rho_max_raises=3)
     ctrl = HInfinityController(cfg)
     ctrl.set_setpoint(PAPER_1)
     solve = ctrl.solver.solve
@@ -371,7 +377,7 @@ def test_lqr_gain_is_scipys_continuous_are_gain(a):
     """The LQR baseline at a setpoint: K = R^-1 B^T P with R = r I and P from
     scipy.linalg.solve_continuous_are(A, B, Q, R) at the setpoint linearization; the Riccati
     equation A^T P + P A + Q - P B R^-1 B^T P = 0 holds and A - B K is Hurwitz."""
-    cfg = ControllerConfig(controller_type='lqr')
+    cfg = _law_config(controller_type='lqr')
     theta = [math.pi / a, 2 * math.pi / a, math.pi / 2 - math.pi / a]
     ctrl = make_controller(cfg)
     ctrl.set_setpoint(theta)

@@ -5,12 +5,18 @@ from brachiation_control.controller_config import ControllerConfig
 from brachiation_control.hinf_controller import MAX_INTEGRAL_STEPS, HInfinityController
 from brachiation_model import paper
 
+
+def _law_config(**fields) -> ControllerConfig:
+    """A configuration whose setpoints go straight to the feedback law (``approach_shaping``
+    off): these tests pin the law at a fixed setpoint; the shaping is test_control_approach.py's."""
+    return ControllerConfig(**{'approach_shaping': False, **fields})
+
 THETA = np.array(paper.SETPOINT_1)
 NEAR = np.array([THETA[0] + 0.01, 0.0, THETA[1] - 0.01, 0.0, THETA[2], 0.0])   # inside the limit
 
 
 def _integral_after(times, period=0.001):
-    controller = HInfinityController(ControllerConfig(control_period=period))
+    controller = HInfinityController(_law_config(control_period=period))
     controller.set_setpoint(THETA)
     for t in times:
         controller.compute(NEAR, t)

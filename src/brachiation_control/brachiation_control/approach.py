@@ -190,7 +190,7 @@ def _passive_acceleration(k, t1, w1, a1, t3, w3) -> float:
 
 
 def _solve_bumps(k, joint1: _Joint1, x0, theta3_d: float):
-    """``(c1, c2)`` with ``θ3(T) = θ3_d``, ``θ̇3(T) = 0``, or None when not found.
+    r"""``(c1, c2)`` with ``θ3(T) = θ3_d``, ``θ̇3(T) = 0``, or None when not found.
 
     Broyden's method: the finite-difference Jacobian at ``c = 0``, then rank-one updates
     :math:`J \leftarrow J + (\Delta r - J \Delta c) \Delta c^T / \Delta c^T \Delta c` (one

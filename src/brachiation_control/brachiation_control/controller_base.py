@@ -288,8 +288,6 @@ class Controller(abc.ABC):
         ControllerInputError
             ``reference`` is neither a :class:`ReferenceTrajectory` nor None.
         """
-        self._approach = None
-        self._approach_pending = False
         if reference is None:
             if self._reference is not None:
                 self._reference = None
@@ -304,6 +302,8 @@ class Controller(abc.ABC):
                 f'reference must be a ReferenceTrajectory, got {type(reference).__name__}')
         if reference.torques is None:
             reference = reference.with_params(self._params)
+        self._approach = None             # the reference is its own plan
+        self._approach_pending = False
         self._reference = reference
         self._setpoint_warning = ''
         self._reference_t = None
