@@ -100,7 +100,8 @@ def test_a_solve_over_its_time_bound_is_a_reported_failure():
     assert not out.riccati_ok and out.failures == 1 and 'MPC solve late' in out.message
     assert out.status is RiccatiStatus.NOT_CONVERGED
     assert np.all(np.isfinite(out.u)) and np.all(np.abs(out.u) <= LIMITS)
-    lqr = make_controller(ControllerConfig(controller_type='lqr'))
+    # the fallback is the LQR law at the setpoint (the MPC shapes no approach)
+    lqr = make_controller(ControllerConfig(controller_type='lqr', approach_shaping=False))
     lqr.set_setpoint(SETPOINT_1)
     np.testing.assert_allclose(out.u, lqr.compute(x).u, rtol=1e-12, atol=1e-9)
     unbounded = MpcController(ControllerConfig(controller_type='mpc'))

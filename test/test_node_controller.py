@@ -44,6 +44,9 @@ def publish_setpoint(peer, theta, t=0.0, names=JOINTS):
 
 
 def _lockstep(executor, ros_context, **params):
+    # approach_shaping off: these tests read a setpoint's timing from the step's own error
+    # (x - setpoint); the shaping, which starts from the state, is test_control_approach.py's
+    params = {'approach_shaping': False, **params}
     overrides = [Parameter('tick_mode', value='on_estimate'),
                  Parameter('use_default_setpoint', value=False)]
     overrides += [Parameter(k, value=v) for k, v in params.items()]
