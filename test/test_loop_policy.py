@@ -30,7 +30,8 @@ class Clock:
 def controller_loop(tick_mode='on_estimate', model=RobotParams(), **settings):
     clock = Clock()
     log = []
-    loop = ControllerLoop(ControllerConfig(model=model),
+    # approach_shaping off: these tests read the target the loop applied (controller.setpoint)
+    loop = ControllerLoop(ControllerConfig(model=model, approach_shaping=False),
                           ControllerNodeSettings(tick_mode=tick_mode, **settings),
                           log=lambda level, text, key=None: log.append((level, text)),
                           monotonic=clock)

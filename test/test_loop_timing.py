@@ -149,6 +149,9 @@ def test_lateness_monitor_enters_at_once_and_leaves_after_on_time_ticks():
 
 
 def _controller_loop(clock: FakeClock, **overrides) -> ControllerLoop:
+    # approach_shaping off: the degraded law is judged against the setpoint's own u_d (during a
+    # shaped approach it follows the approach's feedforward: docs/controller.md, open points)
+    overrides = {'approach_shaping': False, **overrides}
     config, settings = configs_from_values(full_values(PARAMETER_SPECS, overrides))
     return ControllerLoop(config, settings, log=_quiet, monotonic=clock,
                           wall_clock=lambda: 0.0)
