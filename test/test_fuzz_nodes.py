@@ -99,8 +99,10 @@ def _commands_safe(commands):
 
 # --- controller_node ------------------------------------------------------------------------
 def test_fuzz_controller_node(executor, ros_context):
+    # approach_shaping off: the recovery check below pins the feedback law at a fixed step (the
+    # clipped 0.05 rad error), not an approach plan's reference
     node = ControllerNode(context=ros_context, parameter_overrides=[
-        Parameter('tick_mode', value='on_estimate')])
+        Parameter('tick_mode', value='on_estimate'), Parameter('approach_shaping', value=False)])
     executor.add_node(node)
     estimate_calls = count_callbacks(node, topics.STATE_ESTIMATE)
     setpoint_calls = count_callbacks(node, topics.SETPOINT)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 from dataclasses import dataclass
 
 from rclpy.node import Node
@@ -93,10 +94,25 @@ class SetpointPlayer(Node):
         self.get_logger().info(f'published {len(self.schedule)} setpoints')
 
     def wait_delivered(self, timeout: float) -> bool:
-        """True once every matched subscriber has acknowledged the whole schedule."""
+        """True once every subscriber of the topic the graph knows of (at least one) has
+        matched this publisher and acknowledged the whole schedule, within ``timeout`` [s].
+
+        Matched first: ``wait_for_all_acked`` counts only the readers matched so far, and a
+        subscriber discovered but not yet matched (the controller's transient-local one, on a
+        loaded machine) would get the schedule after the first measurement: the controller then
+        ticked once with no setpoint (zero torque) and the run differed from the same run
+        elsewhere (test_loop_same_bag, 1 run in 4 at load 5).
+        """
         from rclpy.duration import Duration
 
-        return self._pub.wait_for_all_acked(Duration(seconds=timeout))
+        deadline = time.monotonic() + timeout
+        topic = self._pub.topic_name
+        while not (0 < self.count_subscribers(topic) <= self._pub.get_subscription_count()):
+            if time.monotonic() > deadline:
+                return False
+            time.sleep(0.005)   # matching runs in the middleware's threads: nothing to spin
+        return self._pub.wait_for_all_acked(
+            Duration(seconds=max(deadline - time.monotonic(), 0.0)))
 
 
 def main(args: list[str] | None = None) -> int:
