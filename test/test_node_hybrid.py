@@ -93,7 +93,12 @@ def test_catch_handover_and_fall_through_the_nodes(executor, ros_context):
     # and the controller holds the same physical pose (mapped to the new frame)
     after = [m for m in peer.truth if _stamp(m) > handover_time + 0.1]
     assert after and all(m.header.frame_id == 'gripper_b' for m in after)
-    np.testing.assert_allclose(controller.controller.setpoint[0::2], after_handover)
+    # the target: the setpoint itself, or the end of the approach to it still being followed
+    # (approach shaping, on by default: a rest-to-rest plan of at least approach_min_time)
+    approach = controller.controller.approach
+    target = controller.controller.setpoint if approach is None else \
+        approach.sample(approach.end_time)[0]
+    np.testing.assert_allclose(target[0::2], after_handover, atol=1e-12)
     for m in after:
         error = [wrap_angle(v) for v in np.subtract(m.position, mapped)]
         assert np.max(np.abs(error)) < 0.05, (m.position, mapped)

@@ -184,8 +184,8 @@ class Controller(abc.ABC):
 
     @property
     def setpoint(self) -> Optional[np.ndarray]:
-        """Setpoint state ``x_d`` (None before :meth:`set_setpoint`); with a reference, its
-        ``x_d(t)`` at the last tick."""
+        """Setpoint state ``x_d`` (None before :meth:`set_setpoint`); with a reference or while
+        an approach is followed (:attr:`approach`), its ``x_d(t)`` at the last tick."""
         return None if self._x_d is None else self._x_d.copy()
 
     @property
