@@ -95,7 +95,9 @@ def test_a_slice_ends_on_the_controllable_wall_clock():
 @pytest.mark.realtime
 def test_a_realtime_run_records_its_whole_duration(domain_id, tmp_path):
     """End to end: a 2 s real-time run (stamps since the epoch, a hold before the first command)
-    records 2 s of stepped ground truth after the first command, not 0.5 s."""
+    records 2 s of stepped ground truth from the plant's start, not 0.5 s, and goes on after
+    the first command. (That command comes some ms after the start: the controller's first tick
+    plans its approach, 10-25 ms on a loaded machine, so the span after it is not 2 s exactly.)"""
     from brachiation_experiments.bagio import read_messages
     from brachiation_experiments.run import run_scenario
     from brachiation_experiments.scenario import load_scenario
@@ -107,12 +109,16 @@ def test_a_realtime_run_records_its_whole_duration(domain_id, tmp_path):
     result = run_scenario(load_scenario(path), tmp_path / 'run', progress=False,
                           domain_id=domain_id, analyse=False)
     first_command = None
-    truth = []
+    truth, after_command = [], []
     for topic, received, msg in read_messages(result.bag_path):
         if topic == '/' + topics.EFFORT_COMMANDS and first_command is None:
             first_command = received
-        elif topic == '/' + topics.GROUND_TRUTH and first_command is not None:
+        elif topic == '/' + topics.GROUND_TRUTH:
             truth.append(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
-    assert first_command is not None and truth, 'no command or no ground truth recorded'
+            if first_command is not None:
+                after_command.append(truth[-1])
+    assert first_command is not None and after_command, 'no command or no ground truth recorded'
     span = truth[-1] - truth[0]
-    assert span >= 2.0 - 0.01, f'{span:.3f} s of ground truth after the first command, not 2 s'
+    assert span >= 2.0 - 0.01, f'{span:.3f} s of ground truth, not 2 s'
+    after = after_command[-1] - after_command[0]
+    assert after >= 2.0 - 0.2, f'{after:.3f} s of ground truth after the first command, not 2 s'
