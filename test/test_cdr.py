@@ -204,3 +204,12 @@ def test_a_repeated_shape_is_read_and_written_by_its_compiled_layout_exactly():
     assert cdr_layouts.unpack(kinds, bytes(unterminated)) is None
     with pytest.raises(CdrFormatError):
         read_state_estimate(bytes(unterminated))
+
+
+def test_the_compiled_format_caches_do_not_grow_with_ever_new_lengths():
+    """A writer of ever-new sequence lengths (a fuzzer, a hostile node) leaves bounded caches."""
+    from brachiation_common import cdr, cdr_layouts
+    for n in range(2000):
+        data = serialize_message(JointState(name=['j'] * (n % 7), position=[0.5] * n))
+        assert len(read_joint_state(data).position) == n
+    assert len(cdr._STRUCTS) <= 257 and len(cdr_layouts._COMPILED) <= 257

@@ -32,6 +32,8 @@ def _struct(fmt: str) -> struct.Struct:
     """The compiled ``struct.Struct`` of ``fmt`` (cached: compiling costs more than packing)."""
     compiled = _STRUCTS.get(fmt)
     if compiled is None:
+        if len(_STRUCTS) > 256:   # sequences of ever-new lengths (a hostile writer): no growth
+            _STRUCTS.clear()
         compiled = _STRUCTS[fmt] = struct.Struct(fmt)
     return compiled
 
